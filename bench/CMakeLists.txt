@@ -1,0 +1,4 @@
+# Benchmarks: each area keeps its own targets in a file of its own.
+include(${CMAKE_CURRENT_SOURCE_DIR}/core.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/io.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/server.cmake OPTIONAL)

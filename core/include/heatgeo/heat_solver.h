@@ -1,0 +1,123 @@
+// The heat method for geodesic distance (Crane, Weischedel, Wardetzky,
+// "Geodesics in Heat", ACM TOG 2013; "The Heat Method for Distance
+// Computation", CACM 2017), with every mesh-only quantity prepared once:
+//
+//   (1) (M + t L) u = δ_S         heat flow for time t = m h²   (L = -Lc, PSD)
+//   (2) X = -∇u / |∇u|             per face
+//   (3) b = ∇·X                    per vertex
+//   (4) L φ = -b                   Poisson; φ shifted so the sources are 0
+//
+// prepare() factors both systems with CHOLMOD; a query is then triangular
+// solves plus O(F) sparse products. A prepared HeatSolver is immutable: every
+// query method is const and safe to call from many threads at once (each call
+// uses its own workspace; no lock is held during a solve).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "heatgeo/mesh.h"
+
+namespace heatgeo::core {
+
+enum class BoundaryCondition {
+  kNeumann,    // zero normal derivative; the default of the plain method
+  kDirichlet,  // u = 0 on the boundary
+  kAverage,    // the mean of both solutions (CACM 2017, Sec. 3.3): needs both factors
+};
+
+enum class FactorMethod { kAuto, kSimplicial, kSupernodal };
+enum class Ordering { kAuto, kAmd, kMetis };
+
+struct PrepareOptions {
+  double time_factor = 1.0;  // m in t = m h², h the mean edge length; must be > 0
+  BoundaryCondition boundary = BoundaryCondition::kAverage;
+  FactorMethod method = FactorMethod::kAuto;  // kAuto: chosen by size (see heat_solver.cpp)
+  Ordering ordering = Ordering::kAuto;
+  // Run the numeric factorizations of the heat and Poisson systems in parallel.
+  bool parallel_factor = true;
+};
+
+// A point on the surface: a face and barycentric weights on its three
+// corners, in the order of the face's vertices. Weights must be finite and
+// nonnegative; they are normalized to sum to 1.
+struct SurfacePoint {
+  std::uint32_t face = 0;
+  std::array<double, 3> bary{1.0, 0.0, 0.0};
+};
+
+// A source is a vertex or a surface point.
+struct Source {
+  enum class Kind { kVertex, kPoint };
+  Kind kind = Kind::kVertex;
+  std::uint32_t vertex = 0;
+  SurfacePoint point;
+
+  static Source atVertex(std::uint32_t v) { return Source{Kind::kVertex, v, {}}; }
+  static Source atPoint(std::uint32_t face, std::array<double, 3> bary) {
+    return Source{Kind::kPoint, 0, SurfacePoint{face, bary}};
+  }
+};
+
+struct PrepareStats {
+  double time_step = 0;          // t actually used
+  double mean_edge_length = 0;   // h
+  std::size_t components = 0;
+  std::size_t boundary_vertices = 0;
+  std::size_t skipped_faces = 0;   // zero-area faces that contribute nothing
+  double mollify_delta = 0;        // length added to every edge (see operators.h)
+  bool supernodal = false;
+  bool metis = false;
+  double analyze_ms = 0;
+  double factor_ms = 0;
+  double prepare_ms = 0;  // total, operators included
+};
+
+class HeatSolver {
+ public:
+  // Prepares the solver for `mesh` (which must pass validateMesh). Throws
+  // Error(kInvalidMesh) for an invalid mesh or options and
+  // Error(kSolverFailure) when a factorization fails.
+  static std::shared_ptr<const HeatSolver> prepare(const Mesh& mesh,
+                                                   const PrepareOptions& options = {});
+
+  ~HeatSolver();
+  HeatSolver(const HeatSolver&) = delete;
+  HeatSolver& operator=(const HeatSolver&) = delete;
+
+  // Geodesic distance from the nearest of `sources` to every vertex, in the
+  // mesh's vertex order; +infinity for vertices no source reaches (other
+  // components). Never NaN. Throws Error(kOutOfRange) for an index outside
+  // the mesh, Error(kInvalidInput) for an empty set or bad barycentric weights.
+  std::vector<double> distance(std::span<const Source> sources) const;
+
+  // Several source sets in one multi-right-hand-side solve: cheaper per set
+  // than separate calls. Result[k] is distance(sets[k]).
+  std::vector<std::vector<double>> distanceBatch(
+      std::span<const std::vector<Source>> sets) const;
+
+  // Throws as distance() would for these sources; does no work otherwise.
+  void checkSources(std::span<const Source> sources) const;
+
+  // The value of a per-vertex field at a surface point (barycentric
+  // interpolation; +inf if any corner is +inf).
+  double evaluate(std::span<const double> field, const SurfacePoint& point) const;
+
+  std::size_t numVertices() const;
+  std::size_t numFaces() const;
+  // Bytes held by factors, operators and the mesh copy: what a cache budgets.
+  std::size_t bytesHeld() const;
+  const PrepareStats& stats() const;
+
+  struct Impl;
+
+ private:
+  explicit HeatSolver(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace heatgeo::core

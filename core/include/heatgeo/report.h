@@ -1,0 +1,33 @@
+// The validation report of a mesh: what the CLI's `info` prints and what the
+// server returns on upload.
+#pragma once
+
+#include <cstddef>
+
+#include "heatgeo/io.h"
+#include "heatgeo/mesh.h"
+#include "heatgeo/topology.h"
+
+namespace heatgeo::core {
+
+struct MeshReport {
+  MeshFormat format = MeshFormat::kAuto;
+  std::size_t vertices = 0;
+  std::size_t faces = 0;
+  std::size_t welded_vertices = 0;
+  std::size_t dropped_faces = 0;      // fewer than 3 distinct vertices, dropped on read
+  std::size_t degenerate_faces = 0;   // zero (or numerically zero) area, kept
+  std::size_t polygons_triangulated = 0;
+  TopologyReport topology;
+  Vec3 bbox_min{0, 0, 0};
+  Vec3 bbox_max{0, 0, 0};
+  double mean_edge_length = 0;
+};
+
+// A face is degenerate when its area is below this fraction of its longest
+// edge squared (so the test is scale-invariant).
+inline constexpr double kDegenerateAreaRatio = 1e-12;
+
+MeshReport makeReport(const Mesh& mesh, const ReadStats& stats = {});
+
+}  // namespace heatgeo::core

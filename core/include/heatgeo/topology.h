@@ -1,0 +1,34 @@
+// Combinatorial facts about a mesh: connected components, boundary loops,
+// nonmanifold edges and vertices. Pure functions of the face list.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "heatgeo/mesh.h"
+
+namespace heatgeo::core {
+
+struct Components {
+  // label[v] in [0, count); a vertex referenced by no face is its own component.
+  std::vector<std::uint32_t> label;
+  std::uint32_t count = 0;
+};
+
+// Components of the vertex graph induced by `faces` (vertices sharing a face
+// are connected). Union-find, O(F α(V)).
+Components connectedComponents(std::size_t num_vertices, const std::vector<Triangle>& faces);
+
+struct TopologyReport {
+  std::size_t components = 0;           // over all vertices, unreferenced ones included
+  std::size_t unreferenced_vertices = 0;
+  std::size_t boundary_edges = 0;       // edges with exactly one incident face
+  std::size_t boundary_loops = 0;       // closed chains of boundary edges
+  std::size_t nonmanifold_edges = 0;    // edges with three or more incident faces
+  std::size_t nonmanifold_vertices = 0; // vertices whose face fan is not one disk or half-disk
+  std::size_t duplicate_faces = 0;      // faces with the same vertex set as an earlier one
+};
+
+TopologyReport analyzeTopology(const Mesh& mesh);
+
+}  // namespace heatgeo::core
