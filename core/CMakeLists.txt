@@ -7,6 +7,14 @@ add_library(heatgeo_core
   src/cholmod_solver.cpp
   src/heat_solver.cpp
   # Readers and the validation report (issue 3):
+  src/io.cpp
+  src/io_off.cpp
+  src/io_obj.cpp
+  src/io_ply.cpp
+  src/io_stl.cpp
+  src/io_json.cpp  # nlohmann-json, header-only, private to this file
+  src/io_raw.cpp
+  src/report.cpp
 )
 target_include_directories(heatgeo_core PUBLIC include PRIVATE src)
 target_link_libraries(heatgeo_core PUBLIC Eigen3::Eigen PRIVATE CHOLMOD::CHOLMOD Threads::Threads)
