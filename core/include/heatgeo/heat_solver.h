@@ -26,7 +26,8 @@ namespace heatgeo::core {
 
 enum class BoundaryCondition {
   kNeumann,    // zero normal derivative; the default of the plain method
-  kDirichlet,  // u = 0 on the boundary
+  kDirichlet,  // u = 0 on the boundary (a source set with weight on a boundary
+               // vertex, which this would zero out, falls back to Neumann)
   kAverage,    // the mean of both solutions (CACM 2017, Sec. 3.3): needs both factors
 };
 
@@ -68,7 +69,6 @@ struct PrepareStats {
   double mean_edge_length = 0;   // h
   std::size_t components = 0;
   std::size_t boundary_vertices = 0;
-  std::size_t skipped_faces = 0;   // zero-area faces that contribute nothing
   double mollify_delta = 0;        // length added to every edge (see operators.h)
   bool supernodal = false;
   bool metis = false;

@@ -1,0 +1,67 @@
+// A small wrapper that keeps CHOLMOD out of the algorithm code (after
+// geometry-central's PositiveDefiniteSolver), with two things it lacks:
+// one symbolic analysis can serve several numeric factorizations of matrices
+// with the same pattern, and solve() is const and thread-safe.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+
+#include "heatgeo/operators.h"
+
+namespace heatgeo::core::detail {
+
+struct CholeskyConfig {
+  bool supernodal = false;
+  bool metis = false;
+};
+
+// The fill-reducing ordering and elimination structure of a sparsity pattern.
+class CholeskySymbolic {
+ public:
+  // `lower` holds the lower triangle (diagonal included) in compressed
+  // column form; only its pattern is used.
+  CholeskySymbolic(const SparseMatrix& lower, const CholeskyConfig& config);
+  ~CholeskySymbolic();
+  CholeskySymbolic(const CholeskySymbolic&) = delete;
+  CholeskySymbolic& operator=(const CholeskySymbolic&) = delete;
+
+  const CholeskyConfig& config() const { return config_; }
+  struct State;
+  State& state() const { return *state_; }
+
+ private:
+  CholeskyConfig config_;
+  std::unique_ptr<State> state_;
+};
+
+// A numeric Cholesky factorization A = P'LL'P of a symmetric positive
+// definite matrix whose lower triangle has the symbolic's pattern (or a
+// subset of it).
+class CholeskyFactor {
+ public:
+  // Throws Error(kSolverFailure) if A is not positive definite or memory runs out.
+  CholeskyFactor(const CholeskySymbolic& symbolic, const SparseMatrix& lower);
+  ~CholeskyFactor();
+  CholeskyFactor(const CholeskyFactor&) = delete;
+  CholeskyFactor& operator=(const CholeskyFactor&) = delete;
+
+  // Solves A X = B for `ncols` right-hand sides stored column-major with
+  // leading dimension n (B and X may alias). Const and safe to call from
+  // many threads at once: every call works in its own CHOLMOD workspace, and
+  // CHOLMOD only reads the factor during a solve.
+  void solve(const double* b, double* x, std::size_t ncols) const;
+
+  std::size_t rows() const { return n_; }
+  // Bytes held by the factor's arrays.
+  std::size_t bytes() const { return bytes_; }
+
+  struct State;
+
+ private:
+  std::size_t n_ = 0;
+  std::size_t bytes_ = 0;
+  std::unique_ptr<State> state_;
+};
+
+}  // namespace heatgeo::core::detail

@@ -1,0 +1,424 @@
+#include "heatgeo/heat_solver.h"
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <thread>
+
+#include "cholmod_solver.h"
+#include "heatgeo/error.h"
+#include "heatgeo/operators.h"
+#include "heatgeo/topology.h"
+
+namespace heatgeo::core {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using detail::CholeskyConfig;
+using detail::CholeskyFactor;
+using detail::CholeskySymbolic;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Below this many vertices a simplicial factor answers single queries faster;
+// above it the supernodal factor (dense BLAS blocks) factors far faster and
+// solves batches better. Measured in bench/ (see README, "Benchmarks").
+constexpr std::size_t kSupernodalThreshold = 50'000;
+// Above this many vertices METIS's nested dissection gives less fill than AMD.
+constexpr std::size_t kMetisThreshold = 200'000;
+
+double msSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+// Vertices on an edge with exactly one incident face.
+std::vector<char> boundaryVertices(const Mesh& mesh) {
+  std::vector<std::uint64_t> keys;
+  keys.reserve(mesh.faces.size() * 3);
+  for (const Triangle& t : mesh.faces) {
+    for (int k = 0; k < 3; ++k) {
+      std::uint32_t a = t[k], b = t[(k + 1) % 3];
+      if (a > b) std::swap(a, b);
+      keys.push_back((std::uint64_t{a} << 32) | b);
+    }
+  }
+  std::sort(keys.begin(), keys.end());
+  std::vector<char> boundary(mesh.vertices.size(), 0);
+  for (std::size_t i = 0; i < keys.size();) {
+    std::size_t j = i + 1;
+    while (j < keys.size() && keys[j] == keys[i]) ++j;
+    if (j - i == 1) boundary[keys[i] >> 32] = boundary[keys[i] & 0xffffffffu] = 1;
+    i = j;
+  }
+  return boundary;
+}
+
+// Copies the values of `lower` and turns the rows and columns of the
+// constrained vertices into identity rows, keeping every stored entry (as an
+// explicit zero) so that all systems share one sparsity pattern.
+SparseMatrix constrain(const SparseMatrix& lower, const std::vector<char>& constrained) {
+  SparseMatrix out = lower;
+  for (int col = 0; col < out.outerSize(); ++col) {
+    for (SparseMatrix::InnerIterator it(out, col); it; ++it) {
+      const auto row = it.row();
+      if (row == col) {
+        if (constrained[static_cast<std::size_t>(col)]) it.valueRef() = 1.0;
+      } else if (constrained[static_cast<std::size_t>(row)] ||
+                 constrained[static_cast<std::size_t>(col)]) {
+        it.valueRef() = 0.0;
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+struct HeatSolver::Impl {
+  std::vector<Triangle> faces;
+  std::size_t num_vertices = 0;
+  Components components;
+  std::vector<char> boundary;           // per vertex
+  std::vector<std::uint32_t> pinned;    // one vertex per component, fixed to 0 in the Poisson solve
+  RowSparseMatrix gradient;             // 2F × V, per-face 2D frames
+  Eigen::VectorXd face_area;
+  std::unique_ptr<CholeskyFactor> heat_neumann;
+  std::unique_ptr<CholeskyFactor> heat_dirichlet;  // only on meshes with boundary, when asked
+  std::unique_ptr<CholeskyFactor> poisson;
+  BoundaryCondition boundary_condition = BoundaryCondition::kAverage;
+  PrepareStats stats;
+  std::size_t bytes = 0;
+
+  void solveBatch(std::span<const std::vector<Source>> sets, Eigen::MatrixXd& phi) const;
+};
+
+HeatSolver::HeatSolver(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+HeatSolver::~HeatSolver() = default;
+
+std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
+                                                      const PrepareOptions& options) {
+  const auto start = Clock::now();
+  validateMesh(mesh);
+  if (!(options.time_factor > 0) || !std::isfinite(options.time_factor)) {
+    throw Error(ErrorCode::kInvalidInput, "time factor must be a finite positive number");
+  }
+  auto impl = std::make_unique<Impl>();
+  const std::size_t n = mesh.vertices.size();
+  impl->faces = mesh.faces;
+  impl->num_vertices = n;
+  impl->components = connectedComponents(n, mesh.faces);
+  impl->boundary = boundaryVertices(mesh);
+  const bool has_boundary = std::any_of(impl->boundary.begin(), impl->boundary.end(),
+                                        [](char b) { return b != 0; });
+
+  const EdgeLengths lengths = edgeLengths(mesh);
+  const double h = lengths.mean_edge_length;
+  if (!(h > 0)) throw Error(ErrorCode::kInvalidMesh, "mesh has zero mean edge length");
+  const double t = options.time_factor * h * h;
+
+  const SparseMatrix laplacian = cotanLaplacian(mesh, lengths);
+  const Eigen::VectorXd mass = lumpedMass(mesh, lengths);
+  impl->face_area = faceAreas(lengths);
+  impl->gradient = gradientOperator(mesh, lengths);
+
+  // Lower triangles of the three systems, all on the pattern of L (which
+  // stores every diagonal entry).
+  const SparseMatrix lower = laplacian.triangularView<Eigen::Lower>();
+  std::vector<char> isolated(n, 0);
+  {
+    std::vector<char> referenced(n, 0);
+    for (const Triangle& f : mesh.faces) {
+      for (std::uint32_t v : f) referenced[v] = 1;
+    }
+    for (std::size_t v = 0; v < n; ++v) isolated[v] = !referenced[v];
+  }
+  SparseMatrix heat = lower * t;
+  for (int col = 0; col < heat.outerSize(); ++col) {
+    for (SparseMatrix::InnerIterator it(heat, col); it; ++it) {
+      if (it.row() == col) it.valueRef() += mass[col];
+    }
+  }
+  heat = constrain(heat, isolated);  // M + tL has an empty row at an unreferenced vertex
+
+  // L is singular once per connected component (its null space is the
+  // constants on each). Fixing one vertex per component to 0 removes exactly
+  // that null space; since the discrete divergence of any field sums to 0 on
+  // each component, the remaining system is consistent and its solution is
+  // the exact minimizer up to the per-component constant that the final shift
+  // removes anyway.
+  std::vector<char> fixed = isolated;
+  impl->pinned.assign(impl->components.count, UINT32_MAX);
+  for (std::uint32_t v = 0; v < n; ++v) {
+    std::uint32_t& p = impl->pinned[impl->components.label[v]];
+    if (p == UINT32_MAX) {
+      p = v;
+      fixed[v] = 1;
+    }
+  }
+  const SparseMatrix poisson = constrain(lower, fixed);
+
+  const bool want_dirichlet =
+      has_boundary && options.boundary != BoundaryCondition::kNeumann;
+  SparseMatrix heat_dirichlet;
+  if (want_dirichlet) {
+    std::vector<char> clamp = isolated;
+    for (std::size_t v = 0; v < n; ++v) clamp[v] = clamp[v] || impl->boundary[v];
+    heat_dirichlet = constrain(heat, clamp);
+  }
+
+  CholeskyConfig config;
+  config.supernodal = options.method == FactorMethod::kAuto ? n >= kSupernodalThreshold
+                                                            : options.method == FactorMethod::kSupernodal;
+  config.metis =
+      options.ordering == Ordering::kAuto ? n >= kMetisThreshold : options.ordering == Ordering::kMetis;
+
+  const auto analyze_start = Clock::now();
+  const CholeskySymbolic symbolic(lower, config);
+  impl->stats.analyze_ms = msSince(analyze_start);
+
+  const auto factor_start = Clock::now();
+  std::exception_ptr failure;
+  auto factorInto = [&](std::unique_ptr<CholeskyFactor>& out, const SparseMatrix& a) {
+    try {
+      out = std::make_unique<CholeskyFactor>(symbolic, a);
+    } catch (...) {
+      failure = std::current_exception();  // each thread writes only on failure; joined below
+    }
+  };
+  if (options.parallel_factor) {
+    std::exception_ptr poisson_failure;
+    std::thread poisson_thread([&] {
+      try {
+        impl->poisson = std::make_unique<CholeskyFactor>(symbolic, poisson);
+      } catch (...) {
+        poisson_failure = std::current_exception();
+      }
+    });
+    factorInto(impl->heat_neumann, heat);
+    if (want_dirichlet && !failure) factorInto(impl->heat_dirichlet, heat_dirichlet);
+    poisson_thread.join();
+    if (!failure) failure = poisson_failure;
+  } else {
+    factorInto(impl->heat_neumann, heat);
+    if (want_dirichlet && !failure) factorInto(impl->heat_dirichlet, heat_dirichlet);
+    if (!failure) factorInto(impl->poisson, poisson);
+  }
+  if (failure) std::rethrow_exception(failure);
+  impl->stats.factor_ms = msSince(factor_start);
+
+  impl->boundary_condition = has_boundary ? options.boundary : BoundaryCondition::kNeumann;
+  impl->stats.time_step = t;
+  impl->stats.mean_edge_length = h;
+  impl->stats.components = impl->components.count;
+  impl->stats.boundary_vertices =
+      static_cast<std::size_t>(std::count(impl->boundary.begin(), impl->boundary.end(), 1));
+  impl->stats.mollify_delta = lengths.mollify_delta;
+  impl->stats.supernodal = config.supernodal;
+  impl->stats.metis = config.metis;
+
+  std::size_t bytes = impl->heat_neumann->bytes() + impl->poisson->bytes();
+  if (impl->heat_dirichlet) bytes += impl->heat_dirichlet->bytes();
+  bytes += static_cast<std::size_t>(impl->gradient.nonZeros()) * (sizeof(double) + sizeof(int)) +
+           static_cast<std::size_t>(impl->gradient.rows() + 1) * sizeof(int);
+  bytes += static_cast<std::size_t>(impl->face_area.size()) * sizeof(double);
+  bytes += impl->faces.size() * sizeof(Triangle);
+  bytes += n * (sizeof(std::uint32_t) + sizeof(char));
+  bytes += impl->pinned.size() * sizeof(std::uint32_t);
+  impl->bytes = bytes + sizeof(Impl);
+  impl->stats.prepare_ms = msSince(start);
+  return std::shared_ptr<const HeatSolver>(new HeatSolver(std::move(impl)));
+}
+
+void HeatSolver::checkSources(std::span<const Source> sources) const {
+  if (sources.empty()) throw Error(ErrorCode::kInvalidInput, "source set is empty");
+  for (std::size_t s = 0; s < sources.size(); ++s) {
+    const Source& src = sources[s];
+    if (src.kind == Source::Kind::kVertex) {
+      if (src.vertex >= impl_->num_vertices) {
+        throw Error(ErrorCode::kOutOfRange, "source " + std::to_string(s) + ": vertex " +
+                                                std::to_string(src.vertex) + " is out of range (" +
+                                                std::to_string(impl_->num_vertices) + " vertices)");
+      }
+      continue;
+    }
+    if (src.point.face >= impl_->faces.size()) {
+      throw Error(ErrorCode::kOutOfRange, "source " + std::to_string(s) + ": face " +
+                                              std::to_string(src.point.face) + " is out of range (" +
+                                              std::to_string(impl_->faces.size()) + " faces)");
+    }
+    double sum = 0;
+    for (double b : src.point.bary) {
+      if (!std::isfinite(b) || b < 0) {
+        throw Error(ErrorCode::kInvalidInput,
+                    "source " + std::to_string(s) +
+                        ": barycentric weights must be finite and nonnegative");
+      }
+      sum += b;
+    }
+    if (!(sum > 0)) {
+      throw Error(ErrorCode::kInvalidInput,
+                  "source " + std::to_string(s) + ": barycentric weights sum to zero");
+    }
+  }
+}
+
+void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
+                                  Eigen::MatrixXd& phi) const {
+  const auto n = static_cast<Eigen::Index>(num_vertices);
+  const auto k = static_cast<Eigen::Index>(sets.size());
+  const auto nf = static_cast<Eigen::Index>(faces.size());
+
+  // (1) Heat: unit heat at each source, split over a face's corners for points.
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, k);
+  std::vector<char> on_boundary(static_cast<std::size_t>(k), 0);
+  for (Eigen::Index c = 0; c < k; ++c) {
+    for (const Source& src : sets[static_cast<std::size_t>(c)]) {
+      if (src.kind == Source::Kind::kVertex) {
+        rhs(src.vertex, c) += 1.0;
+        on_boundary[c] |= boundary[src.vertex];
+      } else {
+        const auto& b = src.point.bary;
+        const double sum = b[0] + b[1] + b[2];
+        const Triangle& f = faces[src.point.face];
+        for (int i = 0; i < 3; ++i) {
+          rhs(f[i], c) += b[i] / sum;
+          if (b[i] > 0) on_boundary[c] |= boundary[f[i]];
+        }
+      }
+    }
+  }
+  Eigen::MatrixXd u(n, k);
+  const bool need_neumann = boundary_condition != BoundaryCondition::kDirichlet ||
+                            std::any_of(on_boundary.begin(), on_boundary.end(),
+                                        [](char b) { return b != 0; });
+  if (need_neumann || !heat_dirichlet) heat_neumann->solve(rhs.data(), u.data(), k);
+  if (heat_dirichlet && boundary_condition != BoundaryCondition::kNeumann) {
+    Eigen::MatrixXd rhs_d = rhs;
+    for (Eigen::Index v = 0; v < n; ++v) {
+      if (boundary[v]) rhs_d.row(v).setZero();
+    }
+    Eigen::MatrixXd ud(n, k);
+    heat_dirichlet->solve(rhs_d.data(), ud.data(), k);
+    for (Eigen::Index c = 0; c < k; ++c) {
+      if (on_boundary[c]) continue;  // Dirichlet would zero this source: keep Neumann
+      if (boundary_condition == BoundaryCondition::kAverage) {
+        u.col(c) = 0.5 * (u.col(c) + ud.col(c));
+      } else {
+        u.col(c) = ud.col(c);
+      }
+    }
+  }
+
+  // (2) X = -∇u/|∇u| per face, (3) b = div X.
+  Eigen::MatrixXd grad = gradient * u;  // 2F × k
+  for (Eigen::Index c = 0; c < k; ++c) {
+    double* g = grad.col(c).data();
+    for (Eigen::Index f = 0; f < nf; ++f) {
+      double gx = g[2 * f], gy = g[2 * f + 1];
+      // Scale before squaring: far from the source |∇u| can be ~1e-200 or
+      // less, where gx² + gy² underflows to 0 long before gx and gy do.
+      const double m = std::max(std::abs(gx), std::abs(gy));
+      if (m > 0 && std::isfinite(m)) {
+        gx /= m;
+        gy /= m;
+        const double inv = face_area[f] / std::sqrt(gx * gx + gy * gy);
+        g[2 * f] = -gx * inv;  // area-weighted, ready for Gᵀ
+        g[2 * f + 1] = -gy * inv;
+      } else {
+        g[2 * f] = g[2 * f + 1] = 0.0;
+      }
+    }
+  }
+  Eigen::MatrixXd div = gradient.transpose() * grad;  // V × k, = -(paper's ∇·X)
+
+  // (4) L φ = div with one vertex per component fixed at 0.
+  for (std::uint32_t p : pinned) div.row(p).setZero();
+  phi.resize(n, k);
+  poisson->solve(div.data(), phi.data(), k);
+}
+
+std::vector<std::vector<double>> HeatSolver::distanceBatch(
+    std::span<const std::vector<Source>> sets) const {
+  for (const auto& set : sets) checkSources(set);
+  std::vector<std::vector<double>> out(sets.size());
+  if (sets.empty()) return out;
+  Eigen::MatrixXd phi;
+  impl_->solveBatch(sets, phi);
+
+  const Components& comps = impl_->components;
+  std::vector<double> shift(comps.count);
+  std::vector<std::uint32_t> count(comps.count);
+  for (std::size_t c = 0; c < sets.size(); ++c) {
+    const double* col = phi.col(static_cast<Eigen::Index>(c)).data();
+    std::fill(shift.begin(), shift.end(), 0.0);
+    std::fill(count.begin(), count.end(), 0u);
+    // Shift each component so that its sources sit at 0 (the mean over its
+    // sources: with several, the heat method's φ is only approximately equal
+    // at all of them).
+    for (const Source& src : sets[c]) {
+      std::uint32_t v;
+      double value;
+      if (src.kind == Source::Kind::kVertex) {
+        v = src.vertex;
+        value = col[v];
+      } else {
+        const Triangle& f = impl_->faces[src.point.face];
+        const auto& b = src.point.bary;
+        const double sum = b[0] + b[1] + b[2];
+        v = f[0];
+        value = (b[0] * col[f[0]] + b[1] * col[f[1]] + b[2] * col[f[2]]) / sum;
+      }
+      shift[comps.label[v]] += value;
+      ++count[comps.label[v]];
+    }
+    std::vector<double>& d = out[c];
+    d.resize(impl_->num_vertices);
+    for (std::size_t v = 0; v < impl_->num_vertices; ++v) {
+      const std::uint32_t label = comps.label[v];
+      if (count[label] == 0) {
+        d[v] = kInf;
+        continue;
+      }
+      const double value = col[v] - shift[label] / count[label];
+      if (!std::isfinite(value)) {
+        throw Error(ErrorCode::kSolverFailure,
+                    "non-finite distance at vertex " + std::to_string(v));
+      }
+      // Discretization error can leave values just below the sources' level.
+      d[v] = std::max(value, 0.0);
+    }
+  }
+  return out;
+}
+
+std::vector<double> HeatSolver::distance(std::span<const Source> sources) const {
+  std::vector<std::vector<Source>> one(1, std::vector<Source>(sources.begin(), sources.end()));
+  return std::move(distanceBatch(one)[0]);
+}
+
+double HeatSolver::evaluate(std::span<const double> field, const SurfacePoint& point) const {
+  if (field.size() != impl_->num_vertices) {
+    throw Error(ErrorCode::kInvalidInput, "field has the wrong length");
+  }
+  checkSources(std::span<const Source>{std::array{Source{Source::Kind::kPoint, 0, point}}});
+  const Triangle& f = impl_->faces[point.face];
+  const auto& b = point.bary;
+  const double sum = b[0] + b[1] + b[2];
+  double value = 0;
+  for (int i = 0; i < 3; ++i) {
+    if (b[i] == 0) continue;
+    if (std::isinf(field[f[i]])) return kInf;
+    value += b[i] * field[f[i]];
+  }
+  return value / sum;
+}
+
+std::size_t HeatSolver::numVertices() const { return impl_->num_vertices; }
+std::size_t HeatSolver::numFaces() const { return impl_->faces.size(); }
+std::size_t HeatSolver::bytesHeld() const { return impl_->bytes; }
+const PrepareStats& HeatSolver::stats() const { return impl_->stats; }
+
+}  // namespace heatgeo::core
