@@ -1,0 +1,303 @@
+// The prepared solver's contract: zeros at sources, symmetry, the triangle
+// inequality, components, surface points, batches, threads, errors.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <thread>
+
+#include "heatgeo/error.h"
+#include "heatgeo/generators.h"
+#include "heatgeo/heat_solver.h"
+#include "heatgeo/operators.h"
+#include "test_support.h"
+
+namespace heatgeo::core {
+namespace {
+
+std::vector<double> from(const HeatSolver& solver, std::vector<Source> sources) {
+  return solver.distance(sources);
+}
+
+void expectNoNaN(const std::vector<double>& d) {
+  for (double x : d) ASSERT_FALSE(std::isnan(x));
+}
+
+TEST(HeatSolver, ZeroAtSourceAndPositiveElsewhere) {
+  const Mesh mesh = torus(40, 20);
+  const auto solver = HeatSolver::prepare(mesh);
+  for (std::uint32_t s : {0u, 123u, 555u}) {
+    const auto d = from(*solver, {Source::atVertex(s)});
+    EXPECT_EQ(d[s], 0.0);
+    expectNoNaN(d);
+    for (std::size_t v = 0; v < d.size(); ++v) {
+      if (v != s) {
+        EXPECT_GT(d[v], 0.0);
+      }
+    }
+  }
+}
+
+TEST(HeatSolver, ApproximatelySymmetric) {
+  // The heat method is not exactly symmetric; on a fine regular mesh
+  // d(a,b) and d(b,a) agree to within the discretization error (~1%).
+  const Mesh mesh = icosphere(4);
+  const auto solver = HeatSolver::prepare(mesh);
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<std::uint32_t> pick(0, static_cast<std::uint32_t>(mesh.numVertices() - 1));
+  for (int trial = 0; trial < 5; ++trial) {
+    const std::uint32_t a = pick(rng), b = pick(rng);
+    const double ab = from(*solver, {Source::atVertex(a)})[b];
+    const double ba = from(*solver, {Source::atVertex(b)})[a];
+    EXPECT_NEAR(ab, ba, 0.01 * std::max(ab, 0.1)) << a << " " << b;
+  }
+}
+
+TEST(HeatSolver, TriangleInequality) {
+  // d(a,c) <= d(a,b) + d(b,c), up to the discretization error.
+  const Mesh mesh = irregularSquare(30, 1.0, 0.3, 2);
+  const auto solver = HeatSolver::prepare(mesh);
+  std::mt19937 rng(9);
+  std::uniform_int_distribution<std::uint32_t> pick(0, static_cast<std::uint32_t>(mesh.numVertices() - 1));
+  for (int trial = 0; trial < 10; ++trial) {
+    const std::uint32_t a = pick(rng), b = pick(rng);
+    const auto da = from(*solver, {Source::atVertex(a)});
+    const auto db = from(*solver, {Source::atVertex(b)});
+    for (std::size_t c = 0; c < da.size(); c += 7) {
+      EXPECT_LE(da[c], da[b] + db[c] + 0.02) << a << " " << b << " " << c;
+    }
+  }
+}
+
+TEST(HeatSolver, UnreachableComponentsAreInfinite) {
+  Mesh mesh = concatenate(icosphere(2), torus(16, 8));
+  mesh.vertices.push_back({5, 5, 5});  // unreferenced: its own component
+  const auto solver = HeatSolver::prepare(mesh);
+  EXPECT_EQ(solver->stats().components, 3u);
+  const std::size_t sphere_n = icosphere(2).numVertices();
+  const auto d = from(*solver, {Source::atVertex(0)});
+  for (std::size_t v = 0; v < d.size(); ++v) {
+    if (v < sphere_n) {
+      EXPECT_TRUE(std::isfinite(d[v]));
+    } else {
+      EXPECT_EQ(d[v], INFINITY);
+    }
+  }
+  // Each component's distances are those of the component alone, with the
+  // same time step (t follows the mean edge length of the whole mesh).
+  PrepareOptions same_t;
+  const double h_alone = meanEdgeLength(icosphere(2));
+  same_t.time_factor = solver->stats().time_step / (h_alone * h_alone);
+  const auto alone = from(*HeatSolver::prepare(icosphere(2), same_t), {Source::atVertex(0)});
+  for (std::size_t v = 0; v < sphere_n; ++v) EXPECT_NEAR(d[v], alone[v], 1e-9);
+  // Sources in two components: both finite, the lone vertex still unreachable.
+  const auto both = from(*solver, {Source::atVertex(0), Source::atVertex(static_cast<std::uint32_t>(sphere_n))});
+  EXPECT_TRUE(std::isfinite(both[sphere_n + 5]));
+  EXPECT_EQ(both[sphere_n], 0.0);
+  EXPECT_EQ(both.back(), INFINITY);
+  // A source at the lone vertex: 0 there, unreachable elsewhere.
+  const auto lone = from(*solver, {Source::atVertex(static_cast<std::uint32_t>(mesh.numVertices() - 1))});
+  EXPECT_EQ(lone.back(), 0.0);
+  EXPECT_EQ(lone[0], INFINITY);
+}
+
+TEST(HeatSolver, CornerPointEqualsVertexSource) {
+  const Mesh mesh = icosphere(3);
+  const auto solver = HeatSolver::prepare(mesh);
+  const Triangle& f = mesh.faces[17];
+  const auto at_vertex = from(*solver, {Source::atVertex(f[1])});
+  const auto at_point = from(*solver, {Source::atPoint(17, {0.0, 1.0, 0.0})});
+  for (std::size_t v = 0; v < at_vertex.size(); ++v) EXPECT_NEAR(at_vertex[v], at_point[v], 1e-12);
+  // Unnormalized weights mean the same point.
+  const auto scaled = from(*solver, {Source::atPoint(17, {0.0, 3.0, 0.0})});
+  for (std::size_t v = 0; v < at_vertex.size(); ++v) EXPECT_NEAR(scaled[v], at_point[v], 1e-12);
+}
+
+TEST(HeatSolver, MultiSourceIsCloseToMinimumOfSingles) {
+  const Mesh mesh = icosphere(4);
+  const auto solver = HeatSolver::prepare(mesh);
+  const std::vector<std::uint32_t> srcs = {0, 1000, 2000};
+  std::vector<Source> set;
+  std::vector<double> minimum(mesh.numVertices(), INFINITY);
+  for (std::uint32_t s : srcs) {
+    set.push_back(Source::atVertex(s));
+    const auto d = from(*solver, {Source::atVertex(s)});
+    for (std::size_t v = 0; v < d.size(); ++v) minimum[v] = std::min(minimum[v], d[v]);
+  }
+  const auto multi = solver->distance(set);
+  double sum = 0, max_err = 0, exact_sum = 0;
+  for (std::size_t v = 0; v < multi.size(); ++v) {
+    sum += std::abs(multi[v] - minimum[v]);
+    max_err = std::max(max_err, std::abs(multi[v] - minimum[v]));
+    double exact = INFINITY;
+    for (std::uint32_t s : srcs) {
+      exact = std::min(exact, test::greatCircle(mesh.vertices[s], mesh.vertices[v], 1.0));
+    }
+    exact_sum += std::abs(multi[v] - exact);
+  }
+  // Both fields carry the method's own error (single sources here: ~0.017
+  // mean absolute on the unit sphere), and near the medial axis between
+  // sources the heat method smooths the kink of the minimum. Measured: mean
+  // difference 0.026, max 0.083; mean error against the exact minimum 0.019.
+  EXPECT_LT(sum / multi.size(), 0.035);
+  EXPECT_LT(max_err, 0.12);
+  EXPECT_LT(exact_sum / multi.size(), 0.025);
+  for (std::uint32_t s : srcs) EXPECT_LT(multi[s], 0.02);
+}
+
+TEST(HeatSolver, BatchEqualsSingles) {
+  const Mesh mesh = torus(30, 15);
+  const auto solver = HeatSolver::prepare(mesh);
+  std::vector<std::vector<Source>> sets = {{Source::atVertex(3)},
+                                           {Source::atVertex(100), Source::atVertex(250)},
+                                           {Source::atPoint(40, {0.2, 0.3, 0.5})}};
+  const auto batch = solver->distanceBatch(sets);
+  ASSERT_EQ(batch.size(), 3u);
+  for (std::size_t k = 0; k < sets.size(); ++k) {
+    const auto single = solver->distance(sets[k]);
+    for (std::size_t v = 0; v < single.size(); ++v) EXPECT_NEAR(batch[k][v], single[v], 1e-10);
+  }
+}
+
+TEST(HeatSolver, ConcurrentQueriesMatchSequential) {
+  const Mesh mesh = icosphere(4);
+  const auto solver = HeatSolver::prepare(mesh);
+  const int kThreads = 8, kPerThread = 6;
+  std::vector<std::vector<double>> expected;
+  for (int i = 0; i < kThreads * kPerThread; ++i) {
+    expected.push_back(from(*solver, {Source::atVertex(static_cast<std::uint32_t>(i * 37))}));
+  }
+  std::vector<std::vector<std::vector<double>>> got(kThreads);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kThreads; ++t) {
+    threads.emplace_back([&, t] {
+      for (int i = 0; i < kPerThread; ++i) {
+        const int q = t * kPerThread + i;
+        got[t].push_back(from(*solver, {Source::atVertex(static_cast<std::uint32_t>(q * 37))}));
+      }
+    });
+  }
+  for (auto& th : threads) th.join();
+  for (int t = 0; t < kThreads; ++t) {
+    for (int i = 0; i < kPerThread; ++i) EXPECT_EQ(got[t][i], expected[t * kPerThread + i]);
+  }
+}
+
+TEST(HeatSolver, FactorMethodsAndOrderingsAgree) {
+  const Mesh mesh = disk(25);
+  std::vector<double> reference;
+  for (FactorMethod method : {FactorMethod::kSimplicial, FactorMethod::kSupernodal}) {
+    for (Ordering ordering : {Ordering::kAmd, Ordering::kMetis}) {
+      for (bool parallel : {false, true}) {
+        PrepareOptions opt;
+        opt.method = method;
+        opt.ordering = ordering;
+        opt.parallel_factor = parallel;
+        const auto solver = HeatSolver::prepare(mesh, opt);
+        EXPECT_EQ(solver->stats().supernodal, method == FactorMethod::kSupernodal);
+        EXPECT_EQ(solver->stats().metis, ordering == Ordering::kMetis);
+        const auto d = from(*solver, {Source::atVertex(7)});
+        if (reference.empty()) reference = d;
+        for (std::size_t v = 0; v < d.size(); ++v) EXPECT_NEAR(d[v], reference[v], 1e-9);
+      }
+    }
+  }
+}
+
+TEST(HeatSolver, TimeFactorChangesSmoothing) {
+  const Mesh mesh = icosphere(4);
+  PrepareOptions small, large;
+  small.time_factor = 1;
+  large.time_factor = 100;
+  const auto a = HeatSolver::prepare(mesh, small);
+  const auto b = HeatSolver::prepare(mesh, large);
+  EXPECT_NEAR(b->stats().time_step, 100 * a->stats().time_step, 1e-12);
+  const double h = meanEdgeLength(mesh);
+  EXPECT_NEAR(a->stats().time_step, h * h, 1e-15);
+  const auto da = from(*a, {Source::atVertex(0)});
+  const auto db = from(*b, {Source::atVertex(0)});
+  double diff = 0;
+  for (std::size_t v = 0; v < da.size(); ++v) diff = std::max(diff, std::abs(da[v] - db[v]));
+  EXPECT_GT(diff, 1e-3);  // a larger t smooths the distance: the fields differ
+}
+
+TEST(HeatSolver, DegenerateAndSliverMeshesGiveFiniteDistances) {
+  Mesh mesh = addSlivers(icosphere(3), 0.3, 4);
+  // Plus an exactly collinear face and a face with coincident corners.
+  const auto n = static_cast<std::uint32_t>(mesh.vertices.size());
+  const Vec3 a = mesh.vertices[0], b = mesh.vertices[1];
+  mesh.vertices.push_back({(a[0] + b[0]) / 2, (a[1] + b[1]) / 2, (a[2] + b[2]) / 2});
+  mesh.vertices.push_back(a);
+  mesh.faces.push_back({0, n, 1});
+  mesh.faces.push_back({0, n + 1, 2});
+  const auto solver = HeatSolver::prepare(mesh);
+  EXPECT_GT(solver->stats().mollify_delta, 0);
+  for (std::uint32_t s : {0u, 50u, n, n + 1}) {
+    const auto d = from(*solver, {Source::atVertex(s)});
+    for (double x : d) ASSERT_TRUE(std::isfinite(x));
+    // Still a distance on the unit sphere: nothing beyond a half circumference
+    // plus discretization slack.
+    for (double x : d) EXPECT_LT(x, 3.5);
+  }
+}
+
+TEST(HeatSolver, BytesHeldCoversTheFactors) {
+  const Mesh mesh = icosphere(5);
+  const auto solver = HeatSolver::prepare(mesh);
+  // At least the gradient operator's values (6 per face) and two factors of
+  // at least n nonzeros each.
+  EXPECT_GT(solver->bytesHeld(), mesh.numFaces() * 6 * sizeof(double) +
+                                     2 * mesh.numVertices() * sizeof(double));
+  EXPECT_LT(solver->bytesHeld(), std::size_t{1} << 30);
+}
+
+TEST(HeatSolver, RejectsBadInput) {
+  const Mesh mesh = icosphere(1);
+  const auto solver = HeatSolver::prepare(mesh);
+  auto codeOf = [&](std::vector<Source> s) {
+    try {
+      solver->distance(s);
+    } catch (const Error& e) {
+      return e.code();
+    }
+    return ErrorCode::kInternal;
+  };
+  EXPECT_EQ(codeOf({}), ErrorCode::kInvalidInput);
+  EXPECT_EQ(codeOf({Source::atVertex(42)}), ErrorCode::kOutOfRange);
+  EXPECT_EQ(codeOf({Source::atPoint(80, {1, 0, 0})}), ErrorCode::kOutOfRange);
+  EXPECT_EQ(codeOf({Source::atPoint(0, {NAN, 0, 0})}), ErrorCode::kInvalidInput);
+  EXPECT_EQ(codeOf({Source::atPoint(0, {-0.5, 1, 0.5})}), ErrorCode::kInvalidInput);
+  EXPECT_EQ(codeOf({Source::atPoint(0, {0, 0, 0})}), ErrorCode::kInvalidInput);
+
+  PrepareOptions bad;
+  bad.time_factor = 0;
+  EXPECT_THROW(HeatSolver::prepare(mesh, bad), Error);
+  bad.time_factor = NAN;
+  EXPECT_THROW(HeatSolver::prepare(mesh, bad), Error);
+  Mesh empty;
+  EXPECT_THROW(HeatSolver::prepare(empty), Error);
+  Mesh nan_mesh = mesh;
+  nan_mesh.vertices[3][1] = NAN;
+  EXPECT_THROW(HeatSolver::prepare(nan_mesh), Error);
+  Mesh bad_index = mesh;
+  bad_index.faces[2][0] = 1000;
+  EXPECT_THROW(HeatSolver::prepare(bad_index), Error);
+}
+
+TEST(HeatSolver, DirichletFallsBackToNeumannForBoundarySources) {
+  const Mesh mesh = grid(20, 20);
+  PrepareOptions opt;
+  opt.boundary = BoundaryCondition::kDirichlet;
+  const auto dirichlet = HeatSolver::prepare(mesh, opt);
+  opt.boundary = BoundaryCondition::kNeumann;
+  const auto neumann = HeatSolver::prepare(mesh, opt);
+  // Vertex 0 is a corner: a Dirichlet solve would zero its heat.
+  const auto d = from(*dirichlet, {Source::atVertex(0)});
+  const auto n = from(*neumann, {Source::atVertex(0)});
+  for (std::size_t v = 0; v < d.size(); ++v) EXPECT_NEAR(d[v], n[v], 1e-12);
+  const std::size_t far = mesh.numVertices() - 1;  // the opposite corner, √2 away
+  EXPECT_NEAR(d[far], std::sqrt(2.0), 0.05);
+}
+
+}  // namespace
+}  // namespace heatgeo::core
