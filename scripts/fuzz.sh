@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets of the mesh readers with clang (a configure of
+# their own in build-fuzz, apart from the g++ build) and runs each for SECONDS
+# (default 20) on a copy of its seed corpus. Fails on any crash, sanitizer
+# report, leak, timeout or broken invariant; the input that did it is left in
+# build-fuzz/artifacts/<format>/.
+#
+#   scripts/fuzz.sh            # 20 s per target
+#   scripts/fuzz.sh 600        # a longer run: 10 min per target
+#   FUZZ_TARGETS="ply stl" scripts/fuzz.sh 3600   # some targets only
+# A crash reproduces with: build-fuzz/fuzz_<format> <artifact file>
+set -euo pipefail
+seconds="${1:-20}"
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build="$root/build-fuzz"
+targets=(${FUZZ_TARGETS:-off obj ply stl json raw auto})
+jobs="${FUZZ_BUILD_JOBS:-2}"
+
+cmake -S "$root/fuzz" -B "$build" -DCMAKE_CXX_COMPILER=clang++ >/dev/null
+cmake --build "$build" -j"$jobs" --target "${targets[@]/#/fuzz_}"
+
+status=0
+for t in "${targets[@]}"; do
+  corpus="$build/corpus/$t"
+  artifacts="$build/artifacts/$t"
+  mkdir -p "$corpus" "$artifacts"
+  cp -n "$root/fuzz/corpus/$t/"* "$corpus/" 2>/dev/null || true
+  dict=()
+  [[ -f "$root/fuzz/dict/$t.dict" ]] && dict=(-dict="$root/fuzz/dict/$t.dict")
+  echo "== fuzz_$t: ${seconds}s"
+  if ! "$build/fuzz_$t" "${dict[@]}" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+       -max_len=65536 -print_final_stats=1 -artifact_prefix="$artifacts/" "$corpus" \
+       >"$build/fuzz_$t.log" 2>&1; then
+    echo "fuzz_$t FAILED: see $build/fuzz_$t.log and $artifacts/" >&2
+    tail -n 40 "$build/fuzz_$t.log" >&2
+    status=1
+  else
+    grep -E "stat::number_of_executed_units|stat::peak_rss_mb" "$build/fuzz_$t.log" | sed "s/^/  /"
+  fi
+done
+exit $status
