@@ -1,0 +1,46 @@
+# heatgeo-server: the HTTP service over the core (issue 4). Layers, one
+# direction: http_server.cpp (the only file that includes httplib.h) →
+# service (typed requests → responses) → registry/cache/storage → core.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+find_package(prometheus-cpp CONFIG REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+find_package(ZLIB REQUIRED)
+
+add_library(heatgeo_server_lib
+  src/api_error.cpp
+  src/config.cpp
+  src/codec.cpp
+  src/json_out.cpp
+  src/mesh_id.cpp
+  src/storage.cpp
+  src/solver_cache.cpp
+  src/registry.cpp
+  src/metrics.cpp
+  src/requests.cpp
+  src/service.cpp
+)
+target_include_directories(heatgeo_server_lib PUBLIC include)
+target_link_libraries(heatgeo_server_lib
+  PUBLIC heatgeo_core nlohmann_json::nlohmann_json spdlog::spdlog prometheus-cpp::core
+  PRIVATE CLI11::CLI11 OpenSSL::Crypto ZLIB::ZLIB Threads::Threads)
+target_compile_definitions(heatgeo_server_lib PRIVATE
+  HEATGEO_OPENAPI_PATH="${CMAKE_SOURCE_DIR}/proto/openapi.yaml")
+
+# The OpenAPI document is served from the binary itself so GET
+# /v1/openapi.yaml never depends on the working directory.
+set(HEATGEO_OPENAPI_CPP ${CMAKE_CURRENT_BINARY_DIR}/openapi_embedded.cpp)
+add_custom_command(
+  OUTPUT ${HEATGEO_OPENAPI_CPP}
+  COMMAND ${CMAKE_COMMAND} -DINPUT=${CMAKE_SOURCE_DIR}/proto/openapi.yaml
+          -DOUTPUT=${HEATGEO_OPENAPI_CPP} -P ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake
+  DEPENDS ${CMAKE_SOURCE_DIR}/proto/openapi.yaml ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake
+  COMMENT "Embedding proto/openapi.yaml")
+target_sources(heatgeo_server_lib PRIVATE ${HEATGEO_OPENAPI_CPP})
+
+add_executable(heatgeo-server src/main.cpp src/http_server.cpp)
+target_link_libraries(heatgeo-server PRIVATE heatgeo_server_lib PkgConfig::HTTPLIB Threads::Threads)
+install(TARGETS heatgeo-server RUNTIME DESTINATION bin)

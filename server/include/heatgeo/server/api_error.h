@@ -1,0 +1,64 @@
+// Errors as the API reports them: an HTTP status, a stable snake_case code and
+// a message, sent as {"error": {"code": ..., "message": ...}}. Core error codes
+// keep the core's spelling (core::errorCodeName); the server adds its own.
+// toApiError() is the one place mapping core codes and exceptions to statuses.
+#pragma once
+
+#include <exception>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+#include "heatgeo/error.h"
+
+namespace heatgeo::server {
+
+// Server-side codes, beside the core's (invalid_input, invalid_mesh,
+// out_of_range, too_large, unsupported_format, solver_failure, io_error, internal).
+namespace codes {
+inline constexpr std::string_view kNotFound = "not_found";
+inline constexpr std::string_view kMethodNotAllowed = "method_not_allowed";
+inline constexpr std::string_view kUnsupportedEncoding = "unsupported_encoding";
+inline constexpr std::string_view kOverloaded = "overloaded";
+inline constexpr std::string_view kUnavailable = "unavailable";
+}  // namespace codes
+
+class ApiError : public std::runtime_error {
+ public:
+  ApiError(int status, std::string_view code, const std::string& message)
+      : std::runtime_error(message), status_(status), code_(code) {}
+  int status() const noexcept { return status_; }
+  const std::string& code() const noexcept { return code_; }
+  // Seconds for Retry-After on 503, 0 for none.
+  int retryAfter() const noexcept { return retry_after_; }
+  ApiError& withRetryAfter(int seconds) {
+    retry_after_ = seconds;
+    return *this;
+  }
+
+ private:
+  int status_;
+  std::string code_;
+  int retry_after_ = 0;
+};
+
+// The HTTP status of a core error code.
+int httpStatus(core::ErrorCode code);
+
+ApiError badRequest(const std::string& message);  // 400 invalid_input
+ApiError notFound(const std::string& message);    // 404 not_found
+ApiError overloaded(const std::string& message);  // 503 overloaded, Retry-After: 1
+
+// Maps any exception to what the client sees. For 5xx the message is a
+// generic text: the caller logs `internal_detail` (the real what()) once with
+// the request ID and never sends it.
+struct MappedError {
+  ApiError error;
+  std::string internal_detail;  // empty for 4xx
+};
+MappedError toApiError(std::exception_ptr ep);
+
+// {"error": {"code": ..., "message": ...}}
+std::string errorBody(std::string_view code, std::string_view message);
+
+}  // namespace heatgeo::server

@@ -1,0 +1,55 @@
+// The server's configuration: every knob has a command-line flag and a
+// HEATGEO_* environment variable (the flag wins), with defaults that need
+// nothing else running (a local data folder, loopback only).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace heatgeo::server {
+
+struct Limits {
+  std::uint64_t max_upload_bytes = std::uint64_t{256} << 20;  // mesh bodies, after decoding
+  std::uint64_t max_query_bytes = std::uint64_t{16} << 20;    // JSON query bodies
+  std::uint64_t max_vertices = 5'000'000;
+  std::size_t max_sources = 10'000;   // per source set, and for targets
+  std::size_t max_batch = 64;         // source sets per query
+  double request_timeout_s = 30.0;    // waiting for a solve slot or a preparation
+};
+
+struct Config {
+  std::string host = "127.0.0.1";
+  int port = 8080;
+  std::string data_dir = "./heatgeo-data";
+  std::size_t cache_mb = 1024;
+  // HTTP worker threads: each open connection holds one while it is served
+  // or kept alive, so this bounds concurrent connections, not CPU use.
+  std::size_t threads = 64;
+  // Solves and preparations running at once (CPU work); 0 = hardware threads.
+  std::size_t solve_threads = 0;
+  // Requests allowed to wait for a solve slot before 503 Overloaded.
+  std::size_t max_queue = 256;
+  Limits limits;
+  // Socket-level protections (see README, "Hardening").
+  double read_timeout_s = 5.0;
+  double write_timeout_s = 5.0;
+  double keep_alive_timeout_s = 2.0;
+  std::size_t keep_alive_max = 100;
+  // Origins allowed by CORS; "*" allows any. Empty: no CORS headers.
+  std::vector<std::string> cors_origins;
+  std::string log_level = "info";
+
+  std::uint64_t cacheBytes() const { return std::uint64_t{cache_mb} << 20; }
+};
+
+// Parses flags and HEATGEO_* variables. Returns nullopt after printing help
+// or an error (the exit code is then in `exit_code`).
+std::optional<Config> parseConfig(int argc, char** argv, int& exit_code);
+
+// Splits "a, b,c" into {"a", "b", "c"}.
+std::vector<std::string> splitList(const std::string& text);
+
+}  // namespace heatgeo::server

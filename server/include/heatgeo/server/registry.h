@@ -1,0 +1,70 @@
+// The meshes this server knows: stored metadata (MeshStore), prepared solvers
+// (SolverCache), and the single-flight bookkeeping that makes concurrent
+// uploads of one mesh prepare it once. No HTTP here.
+#pragma once
+
+#include <future>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "heatgeo/mesh.h"
+#include "heatgeo/server/mesh_id.h"
+#include "heatgeo/server/solver_cache.h"
+#include "heatgeo/server/storage.h"
+
+namespace heatgeo::server {
+
+class Metrics;
+
+struct UploadOutcome {
+  StoredMeta meta;
+  bool created = false;        // false: the mesh was already stored (or being stored)
+  std::size_t bytes_held = 0;  // of the prepared solver
+  double prepare_ms = 0;       // this upload's preparation; 0 when not created
+};
+
+class Registry {
+ public:
+  Registry(MeshStore& store, SolverCache& cache, Slots& cpu, Metrics* metrics);
+
+  // Reads the metadata of every stored mesh; returns how many.
+  std::size_t loadIndex(std::vector<std::string>* skipped = nullptr);
+
+  // Stores and prepares `mesh` (already read and validated) unless a mesh
+  // with the same ID exists. Concurrent uploads of one ID prepare it once:
+  // the others wait for the first and report created = false.
+  // Throws ApiError 413 when the prepared solver exceeds the whole cache
+  // budget (nothing is stored then), core::Error from preparation.
+  UploadOutcome upload(const core::Mesh& mesh, const MeshOptions& options,
+                       const nlohmann::json& report, Clock::time_point deadline);
+
+  std::optional<StoredMeta> find(const std::string& id);
+  std::vector<StoredMeta> list() const;
+  // Removes from memory and disk; false when unknown.
+  bool remove(const std::string& id);
+
+  // The prepared solver, preparing it from disk when it is not in memory.
+  // Throws ApiError 404 when the mesh is unknown, 503 at the deadline.
+  SolverCache::Lookup solver(const std::string& id, Clock::time_point deadline);
+
+  SolverCache& cache() { return cache_; }
+
+ private:
+  SolverPtr prepareTimed(const core::Mesh& mesh, const MeshOptions& options,
+                         std::string_view reason, Clock::time_point deadline, double* ms);
+
+  MeshStore& store_;
+  SolverCache& cache_;
+  Slots& cpu_;
+  Metrics* metrics_;
+  mutable std::mutex mutex_;
+  std::map<std::string, StoredMeta> index_;
+  std::map<std::string, std::shared_future<UploadOutcome>> uploading_;
+};
+
+}  // namespace heatgeo::server

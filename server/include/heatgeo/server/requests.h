@@ -1,0 +1,50 @@
+// Requests parsed into typed structs (after OSRM's *_parameters.hpp): every
+// handler input is validated here, with errors that say where (400 for
+// malformed input, 415 for an unknown format, 422 for indices out of range).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "heatgeo/heat_solver.h"
+#include "heatgeo/io.h"
+#include "heatgeo/server/config.h"
+#include "heatgeo/server/http_types.h"
+#include "heatgeo/server/mesh_id.h"
+
+namespace heatgeo::server {
+
+struct UploadRequest {
+  std::string_view body;  // the mesh file, decoded (views HttpRequest::body)
+  core::MeshFormat format = core::MeshFormat::kAuto;  // kAuto: sniff
+  MeshOptions options;
+};
+
+// Format from the `format` query parameter, else Content-Type, else sniffing;
+// options from `time_factor` and `boundary`. Throws ApiError.
+UploadRequest parseUploadRequest(const HttpRequest& req);
+
+// The format a Content-Type names: kAuto for generic types
+// (application/octet-stream, text/plain, none), nullopt for unknown ones.
+std::optional<core::MeshFormat> formatFromContentType(std::string_view content_type);
+
+struct DistanceRequest {
+  std::string mesh_id;
+  // One set for "sources"; several for "source_sets" (batched).
+  std::vector<std::vector<core::Source>> sets;
+  bool batched = false;
+  // Empty unless "targets" was given: then distances only there, in this order.
+  std::vector<core::Source> targets;
+  bool has_targets = false;
+  bool binary = false;  // Accept: application/octet-stream
+};
+
+// Parses {"sources": [...]} or {"source_sets": [[...], ...]}, optional
+// "targets". A source or target is a vertex index or {"face": f, "bary": [a, b, c]}.
+// Checks counts against `limits`; index ranges are checked against the mesh
+// later (422). Throws ApiError.
+DistanceRequest parseDistanceRequest(const HttpRequest& req, const Limits& limits);
+
+}  // namespace heatgeo::server

@@ -1,0 +1,114 @@
+// The service layer: the route table, the handlers (plain HttpRequest in,
+// HttpResponse out: no sockets), and what every response gets on the way out
+// (request ID, CORS, gzip, metrics, access log). http_server.cpp only moves
+// bytes between cpp-httplib and this class.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "heatgeo/server/api_error.h"
+#include "heatgeo/server/config.h"
+#include "heatgeo/server/http_types.h"
+#include "heatgeo/server/metrics.h"
+#include "heatgeo/server/registry.h"
+#include "heatgeo/server/requests.h"
+#include "heatgeo/server/solver_cache.h"
+#include "heatgeo/server/storage.h"
+
+namespace heatgeo::server {
+
+enum class RouteId {
+  kHealthz,
+  kReadyz,
+  kMetrics,
+  kOpenApi,
+  kListMeshes,
+  kUpload,
+  kGetMesh,
+  kDeleteMesh,
+  kDistance,
+};
+
+struct RouteSpec {
+  RouteId id;
+  std::string_view method;
+  std::string_view path_template;  // the metrics label, e.g. "/v1/meshes/{id}"
+};
+
+// The one table of routes.
+const std::vector<RouteSpec>& routeTable();
+
+struct RouteMatch {
+  const RouteSpec* route = nullptr;  // null: no route for this method
+  std::string path_template;         // "unmatched" when the path matches nothing
+  std::vector<std::string> allowed;  // methods this path accepts (for 405 and CORS)
+  std::map<std::string, std::string> params;
+};
+RouteMatch matchRoute(std::string_view method, std::string_view path);
+
+// The client's X-Request-Id when it matches [A-Za-z0-9-]{1,64}, else a fresh one.
+std::string requestIdFor(const std::optional<std::string>& client_value);
+
+class Service {
+ public:
+  // Opens (creating) the data directory and loads the index of stored meshes.
+  explicit Service(Config config);
+
+  // Routes and handles a request whose body has been read, and finishes the
+  // response (see finish). Never throws.
+  HttpResponse handle(HttpRequest& req, Clock::time_point received);
+
+  // The largest body this method and path accept (0: none expected).
+  std::uint64_t bodyLimit(std::string_view method, std::string_view path) const;
+
+  // An error response with the standard body.
+  static HttpResponse errorResponse(const ApiError& e);
+  // Maps an exception (see toApiError), logging 5xx detail once with the request ID.
+  HttpResponse exceptionResponse(std::exception_ptr ep, const HttpRequest& req);
+
+  // Adds X-Request-Id, CORS headers and gzip; records metrics; writes the
+  // access log line. Call exactly once per response.
+  void finish(const HttpRequest& req, HttpResponse& res, std::string_view route_template,
+              Clock::time_point received);
+
+  void setReady(bool ready) { ready_ = ready; }
+  void setDraining() { draining_ = true; }
+  const Config& config() const { return config_; }
+  Metrics& metrics() { return metrics_; }
+  Registry& registry() { return registry_; }
+
+  // Handlers, public for unit tests.
+  HttpResponse upload(const UploadRequest& req);
+  HttpResponse listMeshes();
+  HttpResponse getMesh(const std::string& id);
+  HttpResponse deleteMesh(const std::string& id);
+  HttpResponse distance(const DistanceRequest& req, Clock::time_point received);
+  HttpResponse healthz() const;
+  HttpResponse readyz() const;
+  HttpResponse metricsText() const;
+  static HttpResponse openapi();
+
+ private:
+  HttpResponse route(HttpRequest& req, const RouteMatch& match, Clock::time_point received);
+  HttpResponse preflight(const HttpRequest& req, const RouteMatch& match) const;
+  bool originAllowed(const std::string& origin) const;
+  Clock::time_point deadlineFrom(Clock::time_point start) const;
+
+  Config config_;
+  Metrics metrics_;
+  MeshStore store_;
+  Slots cpu_;
+  SolverCache cache_;
+  Registry registry_;
+  std::atomic<bool> ready_{false};
+  std::atomic<bool> draining_{false};
+};
+
+}  // namespace heatgeo::server

@@ -1,0 +1,109 @@
+// Prepared solvers in memory, bounded by a byte budget (HeatSolver::bytesHeld),
+// least recently used evicted first. A miss runs the loader once per ID even
+// when many requests miss together (single flight): the others wait for the
+// same result, or give up at their deadline without cancelling it.
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <future>
+#include <list>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <unordered_map>
+
+#include "heatgeo/heat_solver.h"
+
+namespace heatgeo::server {
+
+class Metrics;
+
+using SolverPtr = std::shared_ptr<const core::HeatSolver>;
+using Clock = std::chrono::steady_clock;
+
+class SolverCache {
+ public:
+  using Loader = std::function<SolverPtr()>;
+
+  struct Lookup {
+    SolverPtr solver;
+    bool hit = false;      // found prepared, no wait
+    bool loaded = false;   // this call ran the loader
+    double wait_ms = 0;    // time spent loading or waiting for another load
+  };
+
+  enum class State { kAbsent, kLoading, kCached };
+
+  SolverCache(std::uint64_t budget_bytes, Metrics* metrics);
+
+  // The solver for `id`: from memory, or from `load` (run by exactly one
+  // caller at a time per ID). Rethrows the loader's exception to every waiter.
+  // Throws ApiError 503 when `deadline` passes while waiting for another load.
+  Lookup get(const std::string& id, const Loader& load, Clock::time_point deadline);
+
+  // Puts a freshly prepared solver in (most recently used), evicting others.
+  void insert(const std::string& id, SolverPtr solver);
+  void erase(const std::string& id);
+
+  State state(const std::string& id) const;
+  std::optional<std::size_t> bytesOf(const std::string& id) const;
+  std::uint64_t bytesHeld() const;
+  std::size_t entries() const;
+  std::uint64_t budget() const { return budget_; }
+
+ private:
+  struct Entry {
+    std::string id;
+    SolverPtr solver;
+    std::size_t bytes;
+  };
+  using Lru = std::list<Entry>;  // front: most recently used
+
+  void insertLocked(const std::string& id, SolverPtr solver);
+  void publishLocked();
+
+  const std::uint64_t budget_;
+  Metrics* metrics_;
+  mutable std::mutex mutex_;
+  Lru lru_;
+  std::unordered_map<std::string, Lru::iterator> index_;
+  std::unordered_map<std::string, std::shared_future<SolverPtr>> loading_;
+  std::uint64_t bytes_ = 0;
+};
+
+// A counting semaphore with a bounded wait queue and deadlines: admission
+// control for CPU work (solves and preparations).
+class Slots {
+ public:
+  Slots(std::size_t slots, std::size_t max_waiting);
+  // False when the queue is full or the deadline passes.
+  bool acquire(Clock::time_point deadline);
+  void release();
+  std::size_t inUse() const;
+  std::size_t waiting() const;
+
+  class Guard {
+   public:
+    explicit Guard(Slots& s) : s_(&s) {}
+    Guard(const Guard&) = delete;
+    Guard& operator=(const Guard&) = delete;
+    ~Guard() { s_->release(); }
+
+   private:
+    Slots* s_;
+  };
+
+ private:
+  const std::size_t slots_;
+  const std::size_t max_waiting_;
+  mutable std::mutex mutex_;
+  std::condition_variable cv_;
+  std::size_t used_ = 0;
+  std::size_t waiting_ = 0;
+};
+
+}  // namespace heatgeo::server

@@ -1,0 +1,264 @@
+// The only translation unit that includes httplib.h. It moves bytes between
+// cpp-httplib 0.11.4 and Service, and closes that version's gaps itself:
+//  - body limits hold for chunked bodies and bodies without Content-Length
+//    (counted while streaming through the ContentReader, aborted when over);
+//  - compressed bodies are decoded by httplib chunk by chunk, and the same
+//    counter sees the decoded bytes, so a compression bomb stops at the limit;
+//  - an exception never reaches the client (exception handler: generic 500,
+//    detail logged once with the request ID);
+//  - idle keep-alive and slow clients are bounded by read/keep-alive timeouts
+//    and a worker pool sized for open connections, apart from the CPU slots.
+#include "heatgeo/server/http_server.h"
+
+#include <httplib.h>
+#include <pthread.h>
+#include <signal.h>
+#include <spdlog/spdlog.h>
+
+#include <cctype>
+#include <cmath>
+#include <thread>
+
+#include "heatgeo/error.h"
+#include "heatgeo/server/api_error.h"
+#include "heatgeo/server/service.h"
+
+namespace heatgeo::server {
+
+namespace {
+
+std::string lowerCopy(std::string s) {
+  for (char& ch : s) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  return s;
+}
+
+HttpRequest convert(const httplib::Request& req) {
+  HttpRequest r;
+  r.method = req.method;
+  r.path = req.path;
+  r.remote = req.remote_addr + ":" + std::to_string(req.remote_port);
+  for (const auto& [name, value] : req.headers) {
+    auto key = lowerCopy(name);
+    auto [it, inserted] = r.headers.emplace(key, value);
+    if (!inserted) it->second += ", " + value;
+  }
+  for (const auto& [name, value] : req.params) r.query.emplace(name, value);
+  r.request_id = requestIdFor(r.header("x-request-id"));
+  // Service::finish owns response compression (fast level, every type). Hide
+  // Accept-Encoding from httplib so it does not gzip text and JSON a second
+  // time. The Request is const only in the handler signature: httplib owns a
+  // mutable object for the duration of the request.
+  const_cast<httplib::Request&>(req).headers.erase("Accept-Encoding");
+  return r;
+}
+
+void write(const HttpResponse& from, httplib::Response& to) {
+  to.status = from.status;
+  for (const auto& [name, value] : from.headers) to.set_header(name, value);
+  if (from.content_type.empty()) {
+    to.body = from.body;
+  } else {
+    to.set_content(from.body, from.content_type);
+  }
+}
+
+// Maps a status httplib produced on its own (bad request line, URI too long,
+// declared length over the payload limit, undecodable encoding) to our codes.
+ApiError fromLibraryStatus(int status) {
+  switch (status) {
+    case 413:
+      return ApiError(413, core::errorCodeName(core::ErrorCode::kTooLarge),
+                      "the request body is too large");
+    case 414:
+      return ApiError(414, core::errorCodeName(core::ErrorCode::kInvalidInput),
+                      "the request URI is too long");
+    case 415:
+      return ApiError(415, codes::kUnsupportedEncoding, "unsupported Content-Encoding");
+    case 404:
+      return notFound("no such endpoint");
+    default:
+      if (status >= 500) {
+        return ApiError(status, core::errorCodeName(core::ErrorCode::kInternal),
+                        "internal error");
+      }
+      return ApiError(status, core::errorCodeName(core::ErrorCode::kInvalidInput),
+                      "malformed request");
+  }
+}
+
+std::pair<time_t, time_t> secUsec(double seconds) {
+  const auto sec = static_cast<time_t>(std::floor(seconds));
+  const auto usec = static_cast<time_t>((seconds - static_cast<double>(sec)) * 1e6);
+  return {sec, usec};
+}
+
+}  // namespace
+
+int runServer(const Config& config) {
+  // Signals go to one waiting thread, never to a worker mid-request.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGUSR1);  // internal wake-up when listen() fails
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+
+  Service service(config);
+  httplib::Server svr;
+
+  const std::size_t pool = config.threads;
+  svr.new_task_queue = [pool] { return new httplib::ThreadPool(pool); };
+  {
+    auto [s, us] = secUsec(config.read_timeout_s);
+    svr.set_read_timeout(s, us);
+  }
+  {
+    auto [s, us] = secUsec(config.write_timeout_s);
+    svr.set_write_timeout(s, us);
+  }
+  svr.set_keep_alive_timeout(
+      std::max<time_t>(1, static_cast<time_t>(std::ceil(config.keep_alive_timeout_s))));
+  svr.set_keep_alive_max_count(config.keep_alive_max);
+  // Declared lengths over the largest limit are refused before reading; the
+  // per-route limit is enforced while streaming below.
+  svr.set_payload_max_length(
+      std::max(config.limits.max_upload_bytes, config.limits.max_query_bytes));
+
+  auto plain = [&service](const httplib::Request& req, httplib::Response& res) {
+    const auto received = Clock::now();
+    HttpRequest r = convert(req);
+    r.body = req.body;
+    write(service.handle(r, received), res);
+  };
+
+  auto streaming = [&service](const httplib::Request& req, httplib::Response& res,
+                              const httplib::ContentReader& reader) {
+    const auto received = Clock::now();
+    HttpRequest r = convert(req);
+    const std::uint64_t limit = service.bodyLimit(r.method, r.path);
+    const bool chunked =
+        lowerCopy(req.get_header_value("Transfer-Encoding")).find("chunked") != std::string::npos;
+    const bool has_body = chunked || req.get_header_value<std::uint64_t>("Content-Length") > 0;
+    if (limit == 0) {
+      // No route takes a body here (404, 405): answer without reading it.
+      HttpResponse out = service.handle(r, received);
+      if (has_body) out.setHeader("Connection", "close");
+      return write(out, res);
+    }
+    if (!has_body) {
+      // HTTP/1.1: no Content-Length and not chunked means an empty body
+      // (httplib 0.11.4 would wait for the peer to close instead).
+      return write(service.handle(r, received), res);
+    }
+
+    auto refuse = [&](const ApiError& e) {
+      HttpResponse out = Service::errorResponse(e);
+      out.setHeader("Connection", "close");  // the rest of the body is never read
+      service.finish(r, out, matchRoute(r.method, r.path).path_template, received);
+      write(out, res);
+    };
+    const std::string encoding = lowerCopy(req.get_header_value("Content-Encoding"));
+    if (!encoding.empty() && encoding != "identity" && encoding != "gzip" &&
+        encoding != "deflate" && encoding != "br") {
+      return refuse(ApiError(415, codes::kUnsupportedEncoding,
+                             "Content-Encoding '" + encoding +
+                                 "' is not supported (identity, gzip, deflate, br)"));
+    }
+    const std::string length = req.get_header_value("Content-Length");
+    if (!length.empty() && encoding.empty()) {
+      char* end = nullptr;
+      const unsigned long long declared = std::strtoull(length.c_str(), &end, 10);
+      if (declared > limit) {
+        return refuse(ApiError(413, core::errorCodeName(core::ErrorCode::kTooLarge),
+                               "the body of " + length + " bytes exceeds the limit of " +
+                                   std::to_string(limit) + " bytes"));
+      }
+    }
+    bool over = false;
+    const bool ok = reader([&](const char* data, size_t n) {
+      if (r.body.size() + n > limit) {
+        over = true;
+        return false;
+      }
+      r.body.append(data, n);
+      return true;
+    });
+    if (over) {
+      return refuse(ApiError(413, core::errorCodeName(core::ErrorCode::kTooLarge),
+                             "the body exceeds the limit of " + std::to_string(limit) +
+                                 " bytes (after decoding)"));
+    }
+    if (!ok) {
+      return refuse(ApiError(400, core::errorCodeName(core::ErrorCode::kInvalidInput),
+                             "the request body could not be read (truncated, timed out or "
+                             "badly encoded)"));
+    }
+    write(service.handle(r, received), res);
+  };
+
+  const std::string any = ".*";
+  svr.Get(any, plain);
+  svr.Delete(any, plain);
+  svr.Options(any, plain);
+  svr.Post(any, streaming);
+  svr.Put(any, streaming);
+  svr.Patch(any, streaming);
+
+  svr.set_error_handler(httplib::Server::HandlerWithResponse(
+      [&service](const httplib::Request& req, httplib::Response& res) {
+    if (!res.body.empty() || res.has_header("X-Request-Id")) {
+      return httplib::Server::HandlerResponse::Unhandled;  // one of ours
+    }
+    const auto received = Clock::now();
+    HttpRequest r = convert(req);
+    HttpResponse out = Service::errorResponse(fromLibraryStatus(res.status));
+    service.finish(r, out, "unmatched", received);
+    write(out, res);
+    return httplib::Server::HandlerResponse::Handled;
+  }));
+  svr.set_exception_handler(
+      [&service](const httplib::Request& req, httplib::Response& res, std::exception_ptr ep) {
+        const auto received = Clock::now();
+        HttpRequest r = convert(req);
+        HttpResponse out = service.exceptionResponse(ep, r);
+        service.finish(r, out, matchRoute(r.method, r.path).path_template, received);
+        res.headers.clear();
+        write(out, res);
+      });
+
+  int port = config.port;
+  if (port == 0) {
+    port = svr.bind_to_any_port(config.host);
+    if (port < 0) port = 0;
+  } else if (!svr.bind_to_port(config.host, port)) {
+    port = 0;
+  }
+  if (port == 0) {
+    spdlog::critical("cannot bind {}:{}", config.host, config.port);
+    return 1;
+  }
+
+  std::thread waiter([&] {
+    int sig = 0;
+    sigwait(&signals, &sig);
+    if (sig != SIGUSR1) {
+      spdlog::info("signal={} stopping: no new connections, finishing requests in flight",
+                   sig == SIGTERM ? "SIGTERM" : "SIGINT");
+    }
+    service.setDraining();
+    svr.stop();
+  });
+
+  service.setReady(true);
+  spdlog::info("listening on http://{}:{} threads={} solve_threads={} cache_mb={}", config.host,
+               port, config.threads, config.solve_threads, config.cache_mb);
+  const bool ok = svr.listen_after_bind();
+  // listen_after_bind returns once the pool has finished every request.
+  pthread_kill(waiter.native_handle(), SIGUSR1);
+  waiter.join();
+  spdlog::info("stopped");
+  return ok ? 0 : 1;
+}
+
+}  // namespace heatgeo::server

@@ -1,0 +1,226 @@
+#include "heatgeo/server/requests.h"
+
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <limits>
+#include <nlohmann/json.hpp>
+
+#include "heatgeo/error.h"
+#include "heatgeo/server/api_error.h"
+
+namespace heatgeo::server {
+
+namespace {
+
+using nlohmann::json;
+
+std::string lower(std::string_view s) {
+  std::string out(s);
+  for (char& ch : out) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  return out;
+}
+
+ApiError unsupported(const std::string& message) {
+  return ApiError(415, core::errorCodeName(core::ErrorCode::kUnsupportedFormat), message);
+}
+
+ApiError outOfRange(const std::string& message) {
+  return ApiError(422, core::errorCodeName(core::ErrorCode::kOutOfRange), message);
+}
+
+ApiError tooLarge(const std::string& message) {
+  return ApiError(413, core::errorCodeName(core::ErrorCode::kTooLarge), message);
+}
+
+// A single query value; 400 when repeated.
+std::optional<std::string> queryValue(const HttpRequest& req, const std::string& name) {
+  auto [first, last] = req.query.equal_range(name);
+  if (first == last) return std::nullopt;
+  if (std::next(first) != last) throw badRequest("query parameter '" + name + "' is repeated");
+  return first->second;
+}
+
+void rejectUnknownQuery(const HttpRequest& req, std::initializer_list<std::string_view> known) {
+  for (const auto& [name, value] : req.query) {
+    bool ok = false;
+    for (auto k : known) ok = ok || name == k;
+    if (!ok) throw badRequest("unknown query parameter '" + name + "'");
+  }
+}
+
+std::uint32_t parseIndex(const json& j, const std::string& where, const char* what) {
+  if (j.is_number_unsigned()) {
+    const auto v = j.get<std::uint64_t>();
+    if (v > std::numeric_limits<std::uint32_t>::max()) {
+      throw outOfRange(where + ": " + what + " " + std::to_string(v) + " is out of range");
+    }
+    return static_cast<std::uint32_t>(v);
+  }
+  if (j.is_number_integer()) {
+    throw outOfRange(where + ": " + what + " " + std::to_string(j.get<std::int64_t>()) +
+                     " is negative");
+  }
+  throw badRequest(where + ": " + what + " must be a nonnegative integer");
+}
+
+core::Source parseSource(const json& j, const std::string& where) {
+  if (j.is_number()) return core::Source::atVertex(parseIndex(j, where, "vertex index"));
+  if (!j.is_object()) {
+    throw badRequest(where + ": expected a vertex index or {\"face\": f, \"bary\": [a, b, c]}");
+  }
+  for (const auto& [key, value] : j.items()) {
+    if (key != "face" && key != "bary") throw badRequest(where + ": unknown key '" + key + "'");
+  }
+  if (!j.contains("face") || !j.contains("bary")) {
+    throw badRequest(where + ": a surface point needs both \"face\" and \"bary\"");
+  }
+  const auto face = parseIndex(j.at("face"), where + ".face", "face index");
+  const json& b = j.at("bary");
+  if (!b.is_array() || b.size() != 3) {
+    throw badRequest(where + ".bary: expected an array of three numbers");
+  }
+  std::array<double, 3> bary{};
+  for (std::size_t k = 0; k < 3; ++k) {
+    if (!b[k].is_number()) throw badRequest(where + ".bary[" + std::to_string(k) + "]: not a number");
+    bary[k] = b[k].get<double>();
+    if (!std::isfinite(bary[k]) || bary[k] < 0) {
+      throw badRequest(where + ".bary[" + std::to_string(k) +
+                       "]: weights must be finite and nonnegative");
+    }
+  }
+  if (bary[0] + bary[1] + bary[2] <= 0) throw badRequest(where + ".bary: weights sum to zero");
+  return core::Source::atPoint(face, bary);
+}
+
+std::vector<core::Source> parseSourceList(const json& j, const std::string& where,
+                                          std::size_t max_count) {
+  if (!j.is_array()) throw badRequest(where + ": expected an array");
+  if (j.empty()) throw badRequest(where + ": must not be empty");
+  if (j.size() > max_count) {
+    throw tooLarge(where + ": " + std::to_string(j.size()) + " entries, more than the limit of " +
+                   std::to_string(max_count) + " (--max-sources)");
+  }
+  std::vector<core::Source> out;
+  out.reserve(j.size());
+  for (std::size_t i = 0; i < j.size(); ++i) {
+    out.push_back(parseSource(j[i], where + "[" + std::to_string(i) + "]"));
+  }
+  return out;
+}
+
+}  // namespace
+
+std::optional<core::MeshFormat> formatFromContentType(std::string_view content_type) {
+  std::string type = lower(content_type.substr(0, content_type.find(';')));
+  while (!type.empty() && (type.back() == ' ' || type.back() == '\t')) type.pop_back();
+  if (type.empty() || type == "application/octet-stream" || type == "text/plain" ||
+      type == "application/x-www-form-urlencoded") {
+    return core::MeshFormat::kAuto;  // curl --data-binary sends the last one
+  }
+  const auto slash = type.find('/');
+  if (slash == std::string::npos) return std::nullopt;
+  std::string sub = type.substr(slash + 1);
+  for (std::string_view prefix : {"x-", "vnd."}) {
+    if (sub.rfind(prefix, 0) == 0) sub = sub.substr(prefix.size());
+  }
+  if (sub == "sla") return core::MeshFormat::kStl;  // application/sla, the registered STL type
+  if (sub == "raw" || sub == "auto") return std::nullopt;
+  return core::formatFromName(sub);
+}
+
+UploadRequest parseUploadRequest(const HttpRequest& req) {
+  rejectUnknownQuery(req, {"format", "time_factor", "boundary"});
+  UploadRequest out;
+  out.body = req.body;
+  if (auto name = queryValue(req, "format")) {
+    if (lower(*name) == "auto") {
+      out.format = core::MeshFormat::kAuto;
+    } else if (auto f = core::formatFromName(*name)) {
+      out.format = *f;
+    } else {
+      throw unsupported("unknown format '" + *name + "' (known: off, obj, ply, stl, json, raw)");
+    }
+  } else if (auto ct = req.header("content-type")) {
+    auto f = formatFromContentType(*ct);
+    if (!f) {
+      throw unsupported("Content-Type '" + *ct +
+                        "' names no mesh format; use application/octet-stream to sniff, or "
+                        "?format=off|obj|ply|stl|json|raw");
+    }
+    out.format = *f;
+  }
+  if (auto tf = queryValue(req, "time_factor")) {
+    double v = 0;
+    const auto res = std::from_chars(tf->data(), tf->data() + tf->size(), v);
+    if (res.ec != std::errc() || res.ptr != tf->data() + tf->size() || !std::isfinite(v) ||
+        v <= 0) {
+      throw badRequest("time_factor must be a positive number, got '" + *tf + "'");
+    }
+    out.options.time_factor = v;
+  }
+  if (auto b = queryValue(req, "boundary")) {
+    if (!parseBoundary(*b, out.options.boundary)) {
+      throw badRequest("boundary must be neumann, dirichlet or average, got '" + *b + "'");
+    }
+  }
+  if (req.body.empty()) throw badRequest("the request body is empty: send the mesh file");
+  return out;
+}
+
+DistanceRequest parseDistanceRequest(const HttpRequest& req, const Limits& limits) {
+  rejectUnknownQuery(req, {});
+  DistanceRequest out;
+  if (auto it = req.path_params.find("id"); it != req.path_params.end()) out.mesh_id = it->second;
+  if (auto accept = req.header("accept")) {
+    out.binary = lower(*accept).find("application/octet-stream") != std::string::npos;
+  }
+  if (auto ct = req.header("content-type")) {
+    const std::string type = lower(ct->substr(0, ct->find(';')));
+    if (type != "application/json" && type != "application/x-www-form-urlencoded" &&
+        type != "text/plain") {
+      throw unsupported("query bodies are JSON (Content-Type: application/json), got '" + *ct +
+                        "'");
+    }
+  }
+  json body;
+  try {
+    body = json::parse(req.body);
+  } catch (const json::parse_error& e) {
+    throw badRequest(std::string("malformed JSON: ") + e.what());
+  }
+  if (!body.is_object()) throw badRequest("the body must be a JSON object");
+  for (const auto& [key, value] : body.items()) {
+    if (key != "sources" && key != "source_sets" && key != "targets") {
+      throw badRequest("unknown key '" + key + "' (expected sources, source_sets, targets)");
+    }
+  }
+  const bool has_sources = body.contains("sources");
+  const bool has_sets = body.contains("source_sets");
+  if (has_sources == has_sets) throw badRequest("give exactly one of \"sources\" and \"source_sets\"");
+  if (has_sources) {
+    out.sets.push_back(parseSourceList(body["sources"], "sources", limits.max_sources));
+  } else {
+    const json& sets = body["source_sets"];
+    if (!sets.is_array() || sets.empty()) {
+      throw badRequest("source_sets: expected a nonempty array of source arrays");
+    }
+    if (sets.size() > limits.max_batch) {
+      throw tooLarge("source_sets: " + std::to_string(sets.size()) +
+                     " sets, more than the limit of " + std::to_string(limits.max_batch) +
+                     " (--max-batch)");
+    }
+    out.batched = true;
+    for (std::size_t k = 0; k < sets.size(); ++k) {
+      out.sets.push_back(
+          parseSourceList(sets[k], "source_sets[" + std::to_string(k) + "]", limits.max_sources));
+    }
+  }
+  if (body.contains("targets")) {
+    out.has_targets = true;
+    out.targets = parseSourceList(body["targets"], "targets", limits.max_sources);
+  }
+  return out;
+}
+
+}  // namespace heatgeo::server

@@ -1,0 +1,527 @@
+#include "heatgeo/server/service.h"
+
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <cmath>
+#include <random>
+#include <regex>
+
+#include "heatgeo/error.h"
+#include "heatgeo/io.h"
+#include "heatgeo/report.h"
+#include "heatgeo/server/codec.h"
+#include "heatgeo/server/json_out.h"
+
+namespace heatgeo::server {
+
+extern const std::string_view kOpenApiYaml;  // generated from proto/openapi.yaml
+
+namespace {
+
+using nlohmann::json;
+
+double msBetween(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+json reportJson(const core::MeshReport& r) {
+  const auto& t = r.topology;
+  return {{"format", core::formatName(r.format)},
+          {"vertices", r.vertices},
+          {"faces", r.faces},
+          {"welded_vertices", r.welded_vertices},
+          {"dropped_faces", r.dropped_faces},
+          {"degenerate_faces", r.degenerate_faces},
+          {"polygons_triangulated", r.polygons_triangulated},
+          {"topology",
+           {{"components", t.components},
+            {"unreferenced_vertices", t.unreferenced_vertices},
+            {"boundary_edges", t.boundary_edges},
+            {"boundary_loops", t.boundary_loops},
+            {"nonmanifold_edges", t.nonmanifold_edges},
+            {"nonmanifold_vertices", t.nonmanifold_vertices},
+            {"duplicate_faces", t.duplicate_faces}}},
+          {"bbox", {{"min", r.bbox_min}, {"max", r.bbox_max}}},
+          {"mean_edge_length", r.mean_edge_length}};
+}
+
+json optionsJson(const MeshOptions& o) {
+  return {{"time_factor", o.time_factor}, {"boundary", boundaryName(o.boundary)}};
+}
+
+HttpResponse jsonResponse(int status, const json& body) {
+  HttpResponse res;
+  res.status = status;
+  res.body = body.dump(-1, ' ', false, json::error_handler_t::replace);
+  res.body.push_back('\n');
+  return res;
+}
+
+std::string sanitizeForLog(std::string_view s) {
+  std::string out;
+  out.reserve(std::min<std::size_t>(s.size(), 256));
+  for (char ch : s.substr(0, 256)) {
+    const auto c = static_cast<unsigned char>(ch);
+    out.push_back(c < 0x20 || c == 0x7f || c == '"' ? '?' : ch);
+  }
+  return out;
+}
+
+// Path templates as regexes, in table order.
+struct CompiledRoute {
+  std::regex pattern;
+  std::string_view path_template;
+  std::vector<std::string> param_names;
+};
+
+const std::vector<CompiledRoute>& compiledPaths() {
+  static const std::vector<CompiledRoute> paths = [] {
+    std::vector<CompiledRoute> out;
+    std::vector<std::string_view> seen;
+    for (const auto& r : routeTable()) {
+      if (std::find(seen.begin(), seen.end(), r.path_template) != seen.end()) continue;
+      seen.push_back(r.path_template);
+      std::string re;
+      std::vector<std::string> names;
+      std::string_view t = r.path_template;
+      for (std::size_t i = 0; i < t.size();) {
+        if (t[i] == '{') {
+          const auto close = t.find('}', i);
+          names.emplace_back(t.substr(i + 1, close - i - 1));
+          re += "([^/]+)";
+          i = close + 1;
+        } else {
+          if (std::string_view(".+*?()[]^$|\\").find(t[i]) != std::string_view::npos) re += '\\';
+          re += t[i++];
+        }
+      }
+      out.push_back({std::regex(re), r.path_template, names});
+    }
+    return out;
+  }();
+  return paths;
+}
+
+}  // namespace
+
+const std::vector<RouteSpec>& routeTable() {
+  static const std::vector<RouteSpec> table{
+      {RouteId::kHealthz, "GET", "/healthz"},
+      {RouteId::kReadyz, "GET", "/readyz"},
+      {RouteId::kMetrics, "GET", "/metrics"},
+      {RouteId::kOpenApi, "GET", "/v1/openapi.yaml"},
+      {RouteId::kListMeshes, "GET", "/v1/meshes"},
+      {RouteId::kUpload, "POST", "/v1/meshes"},
+      {RouteId::kGetMesh, "GET", "/v1/meshes/{id}"},
+      {RouteId::kDeleteMesh, "DELETE", "/v1/meshes/{id}"},
+      {RouteId::kDistance, "POST", "/v1/meshes/{id}/distance"},
+  };
+  return table;
+}
+
+RouteMatch matchRoute(std::string_view method, std::string_view path) {
+  RouteMatch m;
+  m.path_template = "unmatched";
+  const std::string p(path);
+  for (const auto& c : compiledPaths()) {
+    std::smatch sm;
+    if (!std::regex_match(p, sm, c.pattern)) continue;
+    m.path_template = std::string(c.path_template);
+    for (std::size_t i = 0; i < c.param_names.size(); ++i) m.params[c.param_names[i]] = sm[i + 1];
+    const std::string_view head_as = method == "HEAD" ? std::string_view("GET") : method;
+    for (const auto& r : routeTable()) {
+      if (r.path_template != c.path_template) continue;
+      m.allowed.emplace_back(r.method);
+      if (r.method == head_as) m.route = &r;
+    }
+    break;
+  }
+  return m;
+}
+
+std::string requestIdFor(const std::optional<std::string>& client_value) {
+  if (client_value && !client_value->empty() && client_value->size() <= 64) {
+    bool ok = true;
+    for (char ch : *client_value) {
+      ok = ok && (std::isalnum(static_cast<unsigned char>(ch)) || ch == '-');
+    }
+    if (ok) return *client_value;
+  }
+  static const std::uint64_t prefix = [] {
+    std::random_device rd;
+    return (std::uint64_t{rd()} << 32) ^ rd();
+  }();
+  static std::atomic<std::uint64_t> counter{0};
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%012llx-%08llx",
+                static_cast<unsigned long long>(prefix & 0xffffffffffffULL),
+                static_cast<unsigned long long>(counter.fetch_add(1) & 0xffffffffULL));
+  return buf;
+}
+
+Service::Service(Config config)
+    : config_(std::move(config)),
+      store_(config_.data_dir),
+      cpu_(config_.solve_threads, config_.max_queue),
+      cache_(config_.cacheBytes(), &metrics_),
+      registry_(store_, cache_, cpu_, &metrics_) {
+  const auto cleaned = store_.cleanTemporaries(std::chrono::seconds(600));
+  std::vector<std::string> skipped;
+  const std::size_t n = registry_.loadIndex(&skipped);
+  for (const auto& s : skipped) spdlog::warn("skipped stored mesh: {}", s);
+  spdlog::info("data_dir={} meshes={} temporaries_removed={}", store_.root().string(), n, cleaned);
+}
+
+Clock::time_point Service::deadlineFrom(Clock::time_point start) const {
+  return start + std::chrono::duration_cast<Clock::duration>(
+                     std::chrono::duration<double>(config_.limits.request_timeout_s));
+}
+
+std::uint64_t Service::bodyLimit(std::string_view method, std::string_view path) const {
+  const auto m = matchRoute(method, path);
+  if (m.route == nullptr) return 0;
+  if (m.route->id == RouteId::kUpload) return config_.limits.max_upload_bytes;
+  if (m.route->id == RouteId::kDistance) return config_.limits.max_query_bytes;
+  return 0;
+}
+
+HttpResponse Service::errorResponse(const ApiError& e) {
+  HttpResponse res;
+  res.status = e.status();
+  res.body = errorBody(e.code(), e.what());
+  if (e.retryAfter() > 0) res.setHeader("Retry-After", std::to_string(e.retryAfter()));
+  return res;
+}
+
+HttpResponse Service::exceptionResponse(std::exception_ptr ep, const HttpRequest& req) {
+  auto mapped = toApiError(ep);
+  if (!mapped.internal_detail.empty()) {
+    spdlog::error("request_id={} method={} path=\"{}\" status={} detail=\"{}\"", req.request_id,
+                  req.method, sanitizeForLog(req.path), mapped.error.status(),
+                  sanitizeForLog(mapped.internal_detail));
+  }
+  if (mapped.error.code() == codes::kOverloaded) metrics_.overloaded();
+  return errorResponse(mapped.error);
+}
+
+HttpResponse Service::handle(HttpRequest& req, Clock::time_point received) {
+  const RouteMatch match = matchRoute(req.method, req.path);
+  HttpResponse res;
+  try {
+    res = route(req, match, received);
+  } catch (...) {
+    res = exceptionResponse(std::current_exception(), req);
+  }
+  finish(req, res, match.path_template, received);
+  return res;
+}
+
+HttpResponse Service::route(HttpRequest& req, const RouteMatch& match,
+                            Clock::time_point received) {
+  if (req.method == "OPTIONS" && !match.allowed.empty()) return preflight(req, match);
+  if (match.allowed.empty()) throw notFound("no such endpoint: " + req.path);
+  if (match.route == nullptr) {
+    std::string allow;
+    for (const auto& m : match.allowed) allow += (allow.empty() ? "" : ", ") + m;
+    HttpResponse res = errorResponse(ApiError(405, codes::kMethodNotAllowed,
+                                              req.method + " is not allowed here; allowed: " +
+                                                  allow));
+    res.setHeader("Allow", allow + (allow.find("GET") != std::string::npos ? ", HEAD" : "") +
+                               ", OPTIONS");
+    return res;
+  }
+  req.path_params = match.params;
+  if (auto it = req.path_params.find("id"); it != req.path_params.end()) {
+    if (!isValidMeshId(it->second)) throw notFound("no mesh with id " + it->second);
+  }
+  switch (match.route->id) {
+    case RouteId::kHealthz:
+      return healthz();
+    case RouteId::kReadyz:
+      return readyz();
+    case RouteId::kMetrics:
+      return metricsText();
+    case RouteId::kOpenApi:
+      return openapi();
+    case RouteId::kListMeshes:
+      return listMeshes();
+    case RouteId::kUpload:
+      return upload(parseUploadRequest(req));
+    case RouteId::kGetMesh:
+      return getMesh(req.path_params.at("id"));
+    case RouteId::kDeleteMesh:
+      return deleteMesh(req.path_params.at("id"));
+    case RouteId::kDistance:
+      return distance(parseDistanceRequest(req, config_.limits), received);
+  }
+  throw std::logic_error("unhandled route");
+}
+
+HttpResponse Service::preflight(const HttpRequest& req, const RouteMatch& match) const {
+  HttpResponse res;
+  res.status = 204;
+  res.content_type.clear();
+  std::string allow;
+  for (const auto& m : match.allowed) allow += m + ", ";
+  if (allow.find("GET") != std::string::npos) allow += "HEAD, ";
+  allow += "OPTIONS";
+  res.setHeader("Allow", allow);
+  const auto origin = req.header("origin");
+  if (origin && originAllowed(*origin) && req.header("access-control-request-method")) {
+    res.setHeader("Access-Control-Allow-Methods", allow);
+    res.setHeader("Access-Control-Allow-Headers",
+                  "Content-Type, Accept, Accept-Encoding, Content-Encoding, X-Request-Id");
+    res.setHeader("Access-Control-Max-Age", "600");
+  }
+  return res;
+}
+
+bool Service::originAllowed(const std::string& origin) const {
+  for (const auto& o : config_.cors_origins) {
+    if (o == "*" || o == origin) return true;
+  }
+  return false;
+}
+
+void Service::finish(const HttpRequest& req, HttpResponse& res, std::string_view route_template,
+                     Clock::time_point received) {
+  res.setHeader("X-Request-Id", req.request_id);
+  if (auto origin = req.header("origin"); origin && originAllowed(*origin)) {
+    const bool any = std::find(config_.cors_origins.begin(), config_.cors_origins.end(), "*") !=
+                     config_.cors_origins.end();
+    res.setHeader("Access-Control-Allow-Origin", any ? "*" : *origin);
+    if (!any) res.setHeader("Vary", "Origin");
+    res.setHeader("Access-Control-Expose-Headers",
+                  "X-Request-Id, Retry-After, Location, X-Heatgeo-Count, X-Heatgeo-Fields, "
+                  "X-Heatgeo-Max-Distance");
+  }
+  if (res.body.size() >= 1024 && !res.header("Content-Encoding") && req.method != "HEAD") {
+    if (auto ae = req.header("accept-encoding"); ae && acceptsGzip(*ae)) {
+      res.body = gzipCompress(res.body);
+      res.setHeader("Content-Encoding", "gzip");
+      auto vary = res.header("Vary");
+      res.setHeader("Vary", vary ? *vary + ", Accept-Encoding" : "Accept-Encoding");
+    }
+  }
+  const double seconds = std::chrono::duration<double>(Clock::now() - received).count();
+  metrics_.observeRequest(route_template, req.method, res.status, seconds);
+  spdlog::info(
+      "request_id={} remote={} method={} path=\"{}\" route={} status={} bytes_in={} "
+      "bytes_out={} duration_ms={:.3f}",
+      req.request_id, req.remote.empty() ? "-" : req.remote, sanitizeForLog(req.method),
+      sanitizeForLog(req.path), route_template, res.status, req.body.size(), res.body.size(),
+      seconds * 1e3);
+}
+
+// ---- handlers ----
+
+HttpResponse Service::upload(const UploadRequest& req) {
+  const auto start = Clock::now();
+  core::ReadLimits limits;
+  limits.max_bytes = config_.limits.max_upload_bytes;
+  limits.max_vertices = config_.limits.max_vertices;
+  limits.max_faces = std::min<std::uint64_t>(limits.max_faces, 4 * config_.limits.max_vertices);
+  auto parsed = core::readMesh(req.body, req.format, limits);
+  const json report = reportJson(core::makeReport(parsed.mesh, parsed.stats));
+  auto out = registry_.upload(parsed.mesh, req.options, report, deadlineFrom(start));
+  json body{{"id", out.meta.id},
+            {"created", out.created},
+            {"options", optionsJson(out.meta.options)},
+            {"vertices", out.meta.vertices},
+            {"faces", out.meta.faces},
+            {"report", out.meta.report},
+            {"stored_bytes", out.meta.mesh_bytes},
+            {"bytes_held", out.bytes_held},
+            {"prepare_ms", out.prepare_ms}};
+  HttpResponse res = jsonResponse(out.created ? 201 : 200, body);
+  res.setHeader("Location", "/v1/meshes/" + out.meta.id);
+  return res;
+}
+
+namespace {
+json cacheJson(SolverCache& cache, const std::string& id) {
+  const auto state = cache.state(id);
+  const auto bytes = cache.bytesOf(id);
+  return {{"state", state == SolverCache::State::kCached    ? "cached"
+                    : state == SolverCache::State::kLoading ? "preparing"
+                                                            : "on_disk"},
+          {"bytes_held", bytes ? json(*bytes) : json(nullptr)}};
+}
+}  // namespace
+
+HttpResponse Service::listMeshes() {
+  json items = json::array();
+  for (const auto& m : registry_.list()) {
+    items.push_back({{"id", m.id},
+                     {"vertices", m.vertices},
+                     {"faces", m.faces},
+                     {"options", optionsJson(m.options)},
+                     {"created_at", m.created_at},
+                     {"cache", cacheJson(cache_, m.id)}});
+  }
+  const auto count = items.size();
+  return jsonResponse(200, {{"meshes", std::move(items)},
+                            {"count", count},
+                            {"cache",
+                             {{"bytes_held", cache_.bytesHeld()},
+                              {"budget_bytes", cache_.budget()},
+                              {"entries", cache_.entries()}}}});
+}
+
+HttpResponse Service::getMesh(const std::string& id) {
+  auto meta = registry_.find(id);
+  if (!meta) throw notFound("no mesh with id " + id);
+  return jsonResponse(200, {{"id", meta->id},
+                            {"vertices", meta->vertices},
+                            {"faces", meta->faces},
+                            {"options", optionsJson(meta->options)},
+                            {"report", meta->report},
+                            {"stored_bytes", meta->mesh_bytes},
+                            {"created_at", meta->created_at},
+                            {"cache", cacheJson(cache_, id)}});
+}
+
+HttpResponse Service::deleteMesh(const std::string& id) {
+  if (!registry_.remove(id)) throw notFound("no mesh with id " + id);
+  HttpResponse res;
+  res.status = 204;
+  res.content_type.clear();
+  return res;
+}
+
+HttpResponse Service::distance(const DistanceRequest& req, Clock::time_point received) {
+  const auto deadline = deadlineFrom(received);
+  const auto lookup = registry_.solver(req.mesh_id, deadline);
+  const core::HeatSolver& solver = *lookup.solver;
+  for (const auto& set : req.sets) solver.checkSources(set);
+  for (std::size_t i = 0; i < req.targets.size(); ++i) {
+    const auto& t = req.targets[i];
+    const bool bad = t.kind == core::Source::Kind::kVertex ? t.vertex >= solver.numVertices()
+                                                           : t.point.face >= solver.numFaces();
+    if (bad) {
+      throw ApiError(422, core::errorCodeName(core::ErrorCode::kOutOfRange),
+                     "targets[" + std::to_string(i) + "]: " +
+                         (t.kind == core::Source::Kind::kVertex
+                              ? "vertex " + std::to_string(t.vertex) + " is out of range (" +
+                                    std::to_string(solver.numVertices()) + " vertices)"
+                              : "face " + std::to_string(t.point.face) + " is out of range (" +
+                                    std::to_string(solver.numFaces()) + " faces)"));
+    }
+  }
+
+  const auto queued = Clock::now();
+  if (!cpu_.acquire(deadline)) {
+    metrics_.overloaded();
+    throw overloaded("too many queries in progress");
+  }
+  std::vector<std::vector<double>> fields;
+  const auto solve_start = Clock::now();
+  {
+    Slots::Guard guard(cpu_);
+    if (req.batched) {
+      fields = solver.distanceBatch(req.sets);
+    } else {
+      fields.push_back(solver.distance(req.sets.front()));
+    }
+  }
+  const auto solve_end = Clock::now();
+  if (req.has_targets) {
+    for (auto& field : fields) {
+      std::vector<double> at;
+      at.reserve(req.targets.size());
+      for (const auto& t : req.targets) {
+        at.push_back(t.kind == core::Source::Kind::kVertex ? field[t.vertex]
+                                                           : solver.evaluate(field, t.point));
+      }
+      field = std::move(at);
+    }
+  }
+
+  const std::size_t count = fields.front().size();
+  HttpResponse res;
+  res.status = 200;
+  const double queue_ms = msBetween(queued, solve_start);
+  const double solve_ms = msBetween(solve_start, solve_end);
+  if (req.binary) {
+    res.content_type = "application/octet-stream";
+    res.body.reserve(4 * count * fields.size());
+    std::string maxes;
+    for (const auto& f : fields) {
+      appendFloat32Le(res.body, f);
+      if (!maxes.empty()) maxes += ',';
+      const double mx = maxFinite(f);
+      std::string num;
+      appendNumber(num, mx);
+      maxes += num;
+    }
+    res.setHeader("X-Heatgeo-Count", std::to_string(count));
+    res.setHeader("X-Heatgeo-Fields", std::to_string(fields.size()));
+    res.setHeader("X-Heatgeo-Max-Distance", maxes);
+    res.setHeader("X-Heatgeo-Solve-Ms", std::to_string(solve_ms));
+    res.setHeader("X-Heatgeo-Cache", lookup.hit ? "hit" : "miss");
+    return res;
+  }
+  std::string& out = res.body;
+  out.reserve(64 + fields.size() * (count * 20 + 64));
+  out += "{\"id\":";
+  appendString(out, req.mesh_id);
+  out += ",\"vertices\":" + std::to_string(solver.numVertices());
+  out += ",\"count\":" + std::to_string(count);
+  auto appendField = [&out](const std::vector<double>& f) {
+    out += "\"distances\":";
+    appendNumberArray(out, f);
+    out += ",\"max_distance\":";
+    appendNumber(out, maxFinite(f));
+  };
+  if (req.batched) {
+    out += ",\"fields\":[";
+    for (std::size_t k = 0; k < fields.size(); ++k) {
+      out += k == 0 ? "{" : ",{";
+      appendField(fields[k]);
+      out += "}";
+    }
+    out += "]";
+  } else {
+    out += ",";
+    appendField(fields.front());
+  }
+  out += ",\"cache\":";
+  out += lookup.hit ? "\"hit\"" : "\"miss\"";
+  out += ",\"timing\":{\"prepare_ms\":";
+  appendNumber(out, lookup.wait_ms);
+  out += ",\"queue_ms\":";
+  appendNumber(out, queue_ms);
+  out += ",\"solve_ms\":";
+  appendNumber(out, solve_ms);
+  out += ",\"total_ms\":";
+  appendNumber(out, msBetween(received, Clock::now()));
+  out += "}}\n";
+  return res;
+}
+
+HttpResponse Service::healthz() const { return jsonResponse(200, {{"status", "alive"}}); }
+
+HttpResponse Service::readyz() const {
+  if (draining_) {
+    return errorResponse(ApiError(503, codes::kUnavailable, "shutting down"));
+  }
+  if (!ready_) return errorResponse(ApiError(503, codes::kUnavailable, "starting"));
+  return jsonResponse(200, {{"status", "ready"}});
+}
+
+HttpResponse Service::metricsText() const {
+  HttpResponse res;
+  res.content_type = "text/plain; version=0.0.4";
+  res.body = metrics_.serialize();
+  return res;
+}
+
+HttpResponse Service::openapi() {
+  HttpResponse res;
+  res.content_type = "application/yaml";
+  res.body = std::string(kOpenApiYaml);
+  return res;
+}
+
+}  // namespace heatgeo::server
