@@ -2,7 +2,10 @@
 
 #include <cholmod.h>
 
+#include <dlfcn.h>
+
 #include <cstring>
+#include <mutex>
 #include <string>
 
 #include "heatgeo/error.h"
@@ -63,6 +66,26 @@ std::size_t factorBytes(const cholmod_factor* f) {
   return bytes;
 }
 
+// CHOLMOD's supernodal kernels call BLAS on each supernode. A threaded BLAS
+// (Debian's OpenBLAS) spawns its own threads for each of those calls, which
+// on top of our own parallelism (the numeric factorizations run side by side,
+// and a server answers queries on many threads) oversubscribes the cores:
+// measured here, single-query solves ran 2.5-3x slower with OpenBLAS threads
+// than without. So BLAS runs single-threaded in this process; parallelism
+// comes from our threads. The symbol is looked up at run time, since the BLAS
+// behind libblas.so.3 is whichever the system's alternatives select.
+void useSingleThreadedBlas() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    for (const char* name : {"openblas_set_num_threads", "goto_set_num_threads"}) {
+      if (void* sym = dlsym(RTLD_DEFAULT, name)) {
+        reinterpret_cast<void (*)(int)>(sym)(1);
+        return;
+      }
+    }
+  });
+}
+
 }  // namespace
 
 struct CholeskySymbolic::State {
@@ -77,6 +100,7 @@ struct CholeskyFactor::State {
 
 CholeskySymbolic::CholeskySymbolic(const SparseMatrix& lower, const CholeskyConfig& config)
     : config_(config), state_(std::make_unique<State>()) {
+  useSingleThreadedBlas();
   cholmod_start(&state_->common);
   configure(state_->common, config);
   cholmod_sparse a = viewLower(lower);

@@ -83,8 +83,16 @@ struct HeatSolver::Impl {
   Components components;
   std::vector<char> boundary;           // per vertex
   std::vector<std::uint32_t> pinned;    // one vertex per component, fixed to 0 in the Poisson solve
-  RowSparseMatrix gradient;             // 2F × V, per-face 2D frames
-  Eigen::VectorXd face_area;
+  // The gradient operator of operators.h in face-corner form: for each face,
+  // the 2D gradient of each corner's hat function, and the face's area. A
+  // query reads it once per source set in one fused pass (gradient,
+  // normalization, divergence), instead of two sparse products.
+  struct FaceGradient {
+    double gx[3];
+    double gy[3];
+    double area;
+  };
+  std::vector<FaceGradient> face_gradient;
   std::unique_ptr<CholeskyFactor> heat_neumann;
   std::unique_ptr<CholeskyFactor> heat_dirichlet;  // only on meshes with boundary, when asked
   std::unique_ptr<CholeskyFactor> poisson;
@@ -92,7 +100,8 @@ struct HeatSolver::Impl {
   PrepareStats stats;
   std::size_t bytes = 0;
 
-  void solveBatch(std::span<const std::vector<Source>> sets, Eigen::MatrixXd& phi) const;
+  void solveBatch(std::span<const std::vector<Source>> sets, Eigen::MatrixXd& phi,
+                  QueryTiming& timing) const;
 };
 
 HeatSolver::HeatSolver(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -121,8 +130,20 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
 
   const SparseMatrix laplacian = cotanLaplacian(mesh, lengths);
   const Eigen::VectorXd mass = lumpedMass(mesh, lengths);
-  impl->face_area = faceAreas(lengths);
-  impl->gradient = gradientOperator(mesh, lengths);
+  {
+    const Eigen::VectorXd areas = faceAreas(lengths);
+    const RowSparseMatrix grad = gradientOperator(mesh, lengths);
+    impl->face_gradient.resize(mesh.faces.size());
+    for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+      Impl::FaceGradient& fg = impl->face_gradient[f];
+      fg.area = areas[static_cast<Eigen::Index>(f)];
+      for (int i = 0; i < 3; ++i) {
+        const auto col = static_cast<int>(mesh.faces[f][i]);
+        fg.gx[i] = grad.coeff(static_cast<Eigen::Index>(2 * f), col);
+        fg.gy[i] = grad.coeff(static_cast<Eigen::Index>(2 * f + 1), col);
+      }
+    }
+  }
 
   // Lower triangles of the three systems, all on the pattern of L (which
   // stores every diagonal entry).
@@ -221,9 +242,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
 
   std::size_t bytes = impl->heat_neumann->bytes() + impl->poisson->bytes();
   if (impl->heat_dirichlet) bytes += impl->heat_dirichlet->bytes();
-  bytes += static_cast<std::size_t>(impl->gradient.nonZeros()) * (sizeof(double) + sizeof(int)) +
-           static_cast<std::size_t>(impl->gradient.rows() + 1) * sizeof(int);
-  bytes += static_cast<std::size_t>(impl->face_area.size()) * sizeof(double);
+  bytes += impl->face_gradient.size() * sizeof(Impl::FaceGradient);
   bytes += impl->faces.size() * sizeof(Triangle);
   bytes += n * (sizeof(std::uint32_t) + sizeof(char));
   bytes += impl->pinned.size() * sizeof(std::uint32_t);
@@ -266,7 +285,7 @@ void HeatSolver::checkSources(std::span<const Source> sources) const {
 }
 
 void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
-                                  Eigen::MatrixXd& phi) const {
+                                  Eigen::MatrixXd& phi, QueryTiming& timing) const {
   const auto n = static_cast<Eigen::Index>(num_vertices);
   const auto k = static_cast<Eigen::Index>(sets.size());
   const auto nf = static_cast<Eigen::Index>(faces.size());
@@ -290,6 +309,7 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
       }
     }
   }
+  const auto heat_start = Clock::now();
   Eigen::MatrixXd u(n, k);
   const bool need_neumann = boundary_condition != BoundaryCondition::kDirichlet ||
                             std::any_of(on_boundary.begin(), on_boundary.end(),
@@ -312,41 +332,52 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
     }
   }
 
-  // (2) X = -∇u/|∇u| per face, (3) b = div X.
-  Eigen::MatrixXd grad = gradient * u;  // 2F × k
+  timing.heat_ms = msSince(heat_start);
+
+  // (2) X = -∇u/|∇u| per face, (3) b = div X, fused: one pass over the faces.
+  const auto field_start = Clock::now();
+  Eigen::MatrixXd div = Eigen::MatrixXd::Zero(n, k);  // = -(paper's ∇·X), integrated
   for (Eigen::Index c = 0; c < k; ++c) {
-    double* g = grad.col(c).data();
+    const double* uc = u.col(c).data();
+    double* bc = div.col(c).data();
     for (Eigen::Index f = 0; f < nf; ++f) {
-      double gx = g[2 * f], gy = g[2 * f + 1];
+      const Triangle& t = faces[static_cast<std::size_t>(f)];
+      const FaceGradient& fg = face_gradient[static_cast<std::size_t>(f)];
+      const double u0 = uc[t[0]], u1 = uc[t[1]], u2 = uc[t[2]];
+      double gx = fg.gx[0] * u0 + fg.gx[1] * u1 + fg.gx[2] * u2;
+      double gy = fg.gy[0] * u0 + fg.gy[1] * u1 + fg.gy[2] * u2;
       // Scale before squaring: far from the source |∇u| can be ~1e-200 or
       // less, where gx² + gy² underflows to 0 long before gx and gy do.
       const double m = std::max(std::abs(gx), std::abs(gy));
-      if (m > 0 && std::isfinite(m)) {
-        gx /= m;
-        gy /= m;
-        const double inv = face_area[f] / std::sqrt(gx * gx + gy * gy);
-        g[2 * f] = -gx * inv;  // area-weighted, ready for Gᵀ
-        g[2 * f + 1] = -gy * inv;
-      } else {
-        g[2 * f] = g[2 * f + 1] = 0.0;
-      }
+      if (!(m > 0) || !std::isfinite(m)) continue;  // flat u: no direction, X = 0
+      gx /= m;
+      gy /= m;
+      const double s = -fg.area / std::sqrt(gx * gx + gy * gy);
+      const double xx = gx * s, xy = gy * s;  // area-weighted X
+      bc[t[0]] += fg.gx[0] * xx + fg.gy[0] * xy;
+      bc[t[1]] += fg.gx[1] * xx + fg.gy[1] * xy;
+      bc[t[2]] += fg.gx[2] * xx + fg.gy[2] * xy;
     }
   }
-  Eigen::MatrixXd div = gradient.transpose() * grad;  // V × k, = -(paper's ∇·X)
+  timing.field_ms = msSince(field_start);
 
   // (4) L φ = div with one vertex per component fixed at 0.
+  const auto poisson_start = Clock::now();
   for (std::uint32_t p : pinned) div.row(p).setZero();
   phi.resize(n, k);
   poisson->solve(div.data(), phi.data(), k);
+  timing.poisson_ms = msSince(poisson_start);
 }
 
 std::vector<std::vector<double>> HeatSolver::distanceBatch(
-    std::span<const std::vector<Source>> sets) const {
+    std::span<const std::vector<Source>> sets, QueryTiming* timing) const {
+  const auto start = Clock::now();
   for (const auto& set : sets) checkSources(set);
   std::vector<std::vector<double>> out(sets.size());
   if (sets.empty()) return out;
   Eigen::MatrixXd phi;
-  impl_->solveBatch(sets, phi);
+  QueryTiming local;
+  impl_->solveBatch(sets, phi, local);
 
   const Components& comps = impl_->components;
   std::vector<double> shift(comps.count);
@@ -391,12 +422,15 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
       d[v] = std::max(value, 0.0);
     }
   }
+  local.total_ms = msSince(start);
+  if (timing) *timing = local;
   return out;
 }
 
-std::vector<double> HeatSolver::distance(std::span<const Source> sources) const {
+std::vector<double> HeatSolver::distance(std::span<const Source> sources,
+                                         QueryTiming* timing) const {
   std::vector<std::vector<Source>> one(1, std::vector<Source>(sources.begin(), sources.end()));
-  return std::move(distanceBatch(one)[0]);
+  return std::move(distanceBatch(one, timing)[0]);
 }
 
 double HeatSolver::evaluate(std::span<const double> field, const SurfacePoint& point) const {

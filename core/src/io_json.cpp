@@ -18,7 +18,8 @@ enum class Key { kNone, kVertices, kFaces, kPositions, kIndices, kOther };
 
 class Handler : public nlohmann::json_sax<nlohmann::json> {
  public:
-  explicit Handler(MeshBuilder& builder) : builder_(builder) {}
+  Handler(MeshBuilder& builder, std::size_t input_size)
+      : builder_(builder), input_size_(input_size) {}
 
   bool null() override { return scalar("null"); }
   bool boolean(bool) override { return scalar("a boolean"); }
@@ -114,6 +115,12 @@ class Handler : public nlohmann::json_sax<nlohmann::json> {
     std::string what = ex.what();
     // Drop nlohmann's "[json.exception.parse_error.101] " prefix.
     if (std::size_t close = what.find("] "); close != std::string::npos) what.erase(0, close + 2);
+    // nlohmann counts the end of input as one past the last byte.
+    position = std::min(position, input_size_);
+    // 406: a number too large for a double, i.e. an infinite coordinate, the
+    // same kInvalidMesh every other format gives a non-finite coordinate.
+    if (ex.id == 406)
+      builder_.fail(ErrorCode::kInvalidMesh, Where::byte(position), "non-finite number: " + what);
     builder_.fail(ErrorCode::kInvalidInput, Where::byte(position), what);
   }
 
@@ -176,6 +183,7 @@ class Handler : public nlohmann::json_sax<nlohmann::json> {
   }
   bool scalar(const char* what) {
     if (skip_ > 0 || (depth_ == 1 && key_ == Key::kOther)) return true;
+    if (depth_ == 0) fail(ErrorCode::kInvalidInput, "the top level must be an object");
     fail(ErrorCode::kInvalidInput, path() + " is " + what + ", expected a number");
   }
   // A number where the state says one may stand.
@@ -214,6 +222,7 @@ class Handler : public nlohmann::json_sax<nlohmann::json> {
   }
 
   MeshBuilder& builder_;
+  std::size_t input_size_;
   int depth_ = 0;           // 1: in the top object, 2: in a key's array, 3: in an item
   std::size_t skip_ = 0;    // nesting depth inside a skipped value
   Key key_ = Key::kNone;
@@ -230,7 +239,7 @@ class Handler : public nlohmann::json_sax<nlohmann::json> {
 
 ReadResult readJson(std::string_view bytes, const ReadLimits& limits) {
   MeshBuilder builder(kFormat, limits);
-  Handler handler(builder);
+  Handler handler(builder, bytes.size());
   nlohmann::json::sax_parse(bytes.begin(), bytes.end(), &handler);
   handler.finish();
   return builder.finish(MeshFormat::kJson);

@@ -82,6 +82,10 @@ ReadResult readObj(std::string_view bytes, const ReadLimits& limits) {
                            " is not a number");
       }
       // A fourth value (w) or three more (a color) are ignored.
+      if (!(std::isfinite(xyz[0]) && std::isfinite(xyz[1]) && std::isfinite(xyz[2])))
+        builder.fail(ErrorCode::kInvalidMesh, where,
+                     "vertex " + std::to_string(builder.numVertices() + 1) +
+                         " has a non-finite coordinate");
       builder.addVertex(xyz[0], xyz[1], xyz[2], where);
     } else if (keyword == "f") {
       polygon.clear();

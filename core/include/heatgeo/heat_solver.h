@@ -77,6 +77,14 @@ struct PrepareStats {
   double prepare_ms = 0;  // total, operators included
 };
 
+// Where a query's time went, in milliseconds of wall time.
+struct QueryTiming {
+  double heat_ms = 0;     // step 1: the heat solve(s)
+  double field_ms = 0;    // steps 2-3: normalized gradient and its divergence
+  double poisson_ms = 0;  // step 4: the Poisson solve
+  double total_ms = 0;    // all of the above plus setup and the final shift
+};
+
 class HeatSolver {
  public:
   // Prepares the solver for `mesh` (which must pass validateMesh). Throws
@@ -93,12 +101,13 @@ class HeatSolver {
   // mesh's vertex order; +infinity for vertices no source reaches (other
   // components). Never NaN. Throws Error(kOutOfRange) for an index outside
   // the mesh, Error(kInvalidInput) for an empty set or bad barycentric weights.
-  std::vector<double> distance(std::span<const Source> sources) const;
+  std::vector<double> distance(std::span<const Source> sources,
+                               QueryTiming* timing = nullptr) const;
 
   // Several source sets in one multi-right-hand-side solve: cheaper per set
   // than separate calls. Result[k] is distance(sets[k]).
-  std::vector<std::vector<double>> distanceBatch(
-      std::span<const std::vector<Source>> sets) const;
+  std::vector<std::vector<double>> distanceBatch(std::span<const std::vector<Source>> sets,
+                                                 QueryTiming* timing = nullptr) const;
 
   // Throws as distance() would for these sources; does no work otherwise.
   void checkSources(std::span<const Source> sources) const;
