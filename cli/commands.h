@@ -1,0 +1,44 @@
+// The `heatgeo` command line: each subcommand is a function from parsed
+// options to an exit status, so main() only wires CLI11 to them.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "heatgeo/heat_solver.h"
+#include "heatgeo/io.h"
+
+namespace heatgeo::cli {
+
+struct InfoArgs {
+  std::string mesh;
+  std::string format;  // empty: from the extension, then by sniffing
+};
+
+struct DistanceArgs {
+  std::string mesh;
+  std::string format;
+  std::vector<std::uint32_t> vertex_sources;
+  std::vector<std::string> point_sources;  // "F:b0,b1,b2"
+  double time_factor = 1.0;
+  std::string boundary = "average";
+  std::string out;  // empty: stdout; *.bin: float64 little-endian
+};
+
+struct GenerateArgs {
+  std::string kind;  // icosphere, torus, grid, cylinder, disk
+  int level = 4;     // icosphere level or grid/ring resolution
+  std::string out;
+};
+
+int runInfo(const InfoArgs& args);
+int runDistance(const DistanceArgs& args);
+int runGenerate(const GenerateArgs& args);
+
+// Parses "F:b0,b1,b2"; throws core::Error(kInvalidInput) naming the problem.
+core::Source parsePointSource(const std::string& text);
+core::BoundaryCondition parseBoundary(const std::string& name);
+
+}  // namespace heatgeo::cli

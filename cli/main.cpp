@@ -1,0 +1,57 @@
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
+
+#include "commands.h"
+#include "heatgeo/error.h"
+
+int main(int argc, char** argv) {
+  using namespace heatgeo::cli;
+  CLI::App app{"heatgeo: geodesic distances on triangle meshes with the heat method"};
+  app.require_subcommand(1);
+
+  InfoArgs info;
+  auto* info_cmd = app.add_subcommand("info", "Print a JSON validation report of a mesh");
+  info_cmd->add_option("mesh", info.mesh, "Mesh file (OFF, OBJ, PLY, STL, JSON, raw)")->required();
+  info_cmd->add_option("--format", info.format, "Format name; default: from the extension");
+
+  DistanceArgs dist;
+  auto* dist_cmd = app.add_subcommand("distance", "Geodesic distance from sources to every vertex");
+  dist_cmd->add_option("mesh", dist.mesh, "Mesh file")->required();
+  dist_cmd->add_option("--format", dist.format, "Format name; default: from the extension");
+  dist_cmd->add_option("--source", dist.vertex_sources, "Source vertex index (repeatable)");
+  dist_cmd->add_option("--point", dist.point_sources,
+                       "Source surface point F:b0,b1,b2 (face, barycentric; repeatable)");
+  dist_cmd->add_option("--time-factor", dist.time_factor, "m in t = m h^2")
+      ->check(CLI::PositiveNumber);
+  dist_cmd->add_option("--boundary", dist.boundary, "neumann | dirichlet | average")
+      ->check(CLI::IsMember({"neumann", "dirichlet", "average"}));
+  dist_cmd->add_option("--out", dist.out,
+                       "Output file: one distance per line ('inf' if unreachable), or float64 "
+                       "little-endian if it ends in .bin; default stdout");
+
+  GenerateArgs gen;
+  auto* gen_cmd = app.add_subcommand("generate", "Write a procedural mesh");
+  gen_cmd->add_option("kind", gen.kind, "icosphere | torus | grid | cylinder | disk")
+      ->required()
+      ->check(CLI::IsMember({"icosphere", "torus", "grid", "cylinder", "disk"}));
+  gen_cmd->add_option("--level", gen.level, "Icosphere level, or resolution of the others")
+      ->check(CLI::Range(0, 12));
+  gen_cmd->add_option("--out", gen.out, "Output file; the format follows the extension")
+      ->required();
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*info_cmd) return runInfo(info);
+    if (*dist_cmd) return runDistance(dist);
+    if (*gen_cmd) return runGenerate(gen);
+  } catch (const heatgeo::core::Error& e) {
+    std::fprintf(stderr, "heatgeo: %s: %s\n",
+                 std::string(heatgeo::core::errorCodeName(e.code())).c_str(), e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "heatgeo: %s\n", e.what());
+    return 1;
+  }
+  return 2;
+}
