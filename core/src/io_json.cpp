@@ -167,9 +167,10 @@ class Handler : public nlohmann::json_sax<nlohmann::json> {
       const std::size_t at = key_ == Key::kPositions ? items_ * 3 + item_size_
                              : key_ == Key::kIndices ? indices_.size()
                                                      : items_;
-      name += "[" + std::to_string(at) + "]";
+      name.append(1, '[').append(std::to_string(at)).append(1, ']');
     } else if (depth_ == 3) {
-      name += "[" + std::to_string(items_) + "][" + std::to_string(item_size_) + "]";
+      name.append(1, '[').append(std::to_string(items_)).append("][");
+      name.append(std::to_string(item_size_)).append(1, ']');
     }
     return name;
   }
