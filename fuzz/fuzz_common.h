@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 #include <string_view>
 
 #include "heatgeo/error.h"
@@ -63,7 +64,15 @@ inline int fuzzOne(const std::uint8_t* data, std::size_t size, MeshFormat format
   checkMesh(r);
   if (format != MeshFormat::kAuto && r.stats.format != format) broken("stats.format is wrong");
   const MeshFormat written = r.stats.format;
-  ReadResult back = readMesh(writeMesh(r.mesh, written), written);
+  std::string bytes;
+  try {
+    bytes = writeMesh(r.mesh, written);
+  } catch (const Error& e) {
+    // The one mesh a writer may refuse: coordinates beyond float32 for STL.
+    if (written == MeshFormat::kStl && e.code() == ErrorCode::kInvalidMesh) return 0;
+    throw;
+  }
+  ReadResult back = readMesh(bytes, written);
   if (back.mesh.faces.size() != r.mesh.faces.size()) broken("round trip changed the face count");
   if (written != MeshFormat::kStl &&
       (back.mesh.vertices != r.mesh.vertices || back.mesh.faces != r.mesh.faces))

@@ -194,6 +194,16 @@ ReadResult readStl(std::string_view bytes, const ReadLimits& limits) {
 }
 
 std::string writeStl(const Mesh& mesh) {
+  // STL stores float32: a coordinate beyond its range would be written as Inf
+  // and make a file no reader (ours included) accepts. Found by fuzz_stl.
+  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
+    for (double c : mesh.vertices[v]) {
+      if (!(std::abs(c) <= static_cast<double>(std::numeric_limits<float>::max())))
+        throw Error(ErrorCode::kInvalidMesh,
+                    "STL stores float32: vertex " + std::to_string(v) + " has coordinate " +
+                        std::to_string(c) + ", beyond its range");
+    }
+  }
   std::string out(80, ' ');
   out.replace(0, 20, "binary STL (heatgeo)");
   storeLE(out, static_cast<std::uint32_t>(mesh.faces.size()));
