@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Builds and runs the whole test suite, as CI does (.ci/run calls this):
+#   1. the Release build and every CTest test (unit, CGAL comparisons, server);
+#   2. the core and reader tests again under AddressSanitizer + UBSan;
+#   3. each reader's libFuzzer target for a bounded time.
+# Installs missing Debian packages first. Exits non-zero on any failure.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+jobs="${JOBS:-$(nproc)}"
+"$root/scripts/install-deps.sh"
+
+echo "== Release build"
+cmake -S "$root" -B "$root/build" -DCMAKE_BUILD_TYPE=Release -DHEATGEO_BUILD_BENCH=OFF >/dev/null
+cmake --build "$root/build" -j"$jobs"
+echo "== Release tests"
+(cd "$root/build" && ctest --output-on-failure -j"$jobs" --timeout 600)
+
+echo "== AddressSanitizer + UndefinedBehaviorSanitizer build (core and readers)"
+cmake -S "$root" -B "$root/build-asan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHEATGEO_SANITIZE=ON \
+  -DHEATGEO_BUILD_SERVER=OFF -DHEATGEO_WITH_CGAL=OFF -DHEATGEO_BUILD_BENCH=OFF >/dev/null
+cmake --build "$root/build-asan" -j"$jobs"
+echo "== Sanitizer tests"
+(cd "$root/build-asan" &&
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    ctest --output-on-failure -j"$jobs" --timeout 900)
+
+echo "== Fuzzing the readers"
+"$root/scripts/fuzz.sh" "${FUZZ_SECONDS:-20}"
