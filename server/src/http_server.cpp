@@ -11,11 +11,15 @@
 #include "heatgeo/server/http_server.h"
 
 #include <httplib.h>
-#include <pthread.h>
+#include <fcntl.h>
+#include <unistd.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <signal.h>
 #include <spdlog/spdlog.h>
 
 #include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <thread>
 
@@ -92,16 +96,25 @@ std::pair<time_t, time_t> secUsec(double seconds) {
   return {sec, usec};
 }
 
+int g_signal_pipe[2] = {-1, -1};
+
+extern "C" void onSignal(int sig) {
+  const char byte = static_cast<char>(sig);
+  [[maybe_unused]] auto n = ::write(g_signal_pipe[1], &byte, 1);  // async-signal-safe
+}
+
 }  // namespace
 
 int runServer(const Config& config) {
-  // Signals go to one waiting thread, never to a worker mid-request.
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGTERM);
-  sigaddset(&signals, SIGINT);
-  sigaddset(&signals, SIGUSR1);  // internal wake-up when listen() fails
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  // Signals go through a self-pipe to one waiting thread. (Blocking them with
+  // pthread_sigmask is not enough: libraries such as OpenBLAS start threads
+  // before main, and those would take the default action.)
+  if (::pipe2(g_signal_pipe, O_CLOEXEC) != 0) throw std::runtime_error("pipe2 failed");
+  struct sigaction sa {};
+  sa.sa_handler = onSignal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGTERM, &sa, nullptr);
+  sigaction(SIGINT, &sa, nullptr);
   signal(SIGPIPE, SIG_IGN);
 
   Service service(config);
@@ -124,6 +137,14 @@ int runServer(const Config& config) {
   // per-route limit is enforced while streaming below.
   svr.set_payload_max_length(
       std::max(config.limits.max_upload_bytes, config.limits.max_query_bytes));
+
+  // Linux: accept() only returns a connection once it has sent data, so
+  // clients that connect and stay silent never occupy a worker thread.
+  const int defer_s = std::max(1, static_cast<int>(std::ceil(config.read_timeout_s)));
+  svr.set_socket_options([defer_s](socket_t sock) {
+    httplib::default_socket_options(sock);
+    setsockopt(sock, IPPROTO_TCP, TCP_DEFER_ACCEPT, &defer_s, sizeof defer_s);
+  });
 
   auto plain = [&service](const httplib::Request& req, httplib::Response& res) {
     const auto received = Clock::now();
@@ -240,9 +261,10 @@ int runServer(const Config& config) {
   }
 
   std::thread waiter([&] {
-    int sig = 0;
-    sigwait(&signals, &sig);
-    if (sig != SIGUSR1) {
+    char sig = 0;
+    while (::read(g_signal_pipe[0], &sig, 1) < 0 && errno == EINTR) {
+    }
+    if (sig != 0) {
       spdlog::info("signal={} stopping: no new connections, finishing requests in flight",
                    sig == SIGTERM ? "SIGTERM" : "SIGINT");
     }
@@ -255,7 +277,8 @@ int runServer(const Config& config) {
                port, config.threads, config.solve_threads, config.cache_mb);
   const bool ok = svr.listen_after_bind();
   // listen_after_bind returns once the pool has finished every request.
-  pthread_kill(waiter.native_handle(), SIGUSR1);
+  const char wake = 0;  // wakes the waiter when listen() ended on its own
+  [[maybe_unused]] auto n = ::write(g_signal_pipe[1], &wake, 1);
   waiter.join();
   spdlog::info("stopped");
   return ok ? 0 : 1;

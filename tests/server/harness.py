@@ -1,0 +1,252 @@
+"""Shared helpers for the server tests: start the real heatgeo-server binary on
+a free loopback port with a temporary data directory, talk HTTP to it, make
+small meshes, and check responses against the JSON Schemas in proto/."""
+
+import gzip
+import http.client
+import json
+import math
+import os
+import pathlib
+import signal
+import socket
+import subprocess
+import tempfile
+import time
+
+import jsonschema
+import yaml
+
+SOURCE_DIR = pathlib.Path(__file__).resolve().parents[2]
+SCHEMA_DIR = SOURCE_DIR / "proto" / "schemas"
+SERVER_BIN = os.environ.get("HEATGEO_SERVER_BIN", "")
+
+
+# ---------------------------------------------------------------- schemas
+
+def _load_schemas():
+    store = {}
+    for path in SCHEMA_DIR.glob("*.json"):
+        schema = json.loads(path.read_text())
+        store[schema["$id"]] = schema
+        store[path.name] = schema
+    return store
+
+
+SCHEMAS = _load_schemas()
+
+
+def validate(instance, schema_name):
+    """Raises jsonschema.ValidationError when `instance` breaks proto/schemas/<schema_name>."""
+    schema = SCHEMAS[schema_name]
+    resolver = jsonschema.RefResolver(base_uri=schema["$id"], referrer=schema,
+                                      store={k: v for k, v in SCHEMAS.items() if "/" in k})
+    jsonschema.Draft202012Validator(schema, resolver=resolver,
+                                    format_checker=jsonschema.FormatChecker()).validate(instance)
+
+
+def openapi():
+    return yaml.safe_load((SOURCE_DIR / "proto" / "openapi.yaml").read_text())
+
+
+# ---------------------------------------------------------------- meshes
+
+def icosphere(level, radius=1.0):
+    t = (1 + 5 ** 0.5) / 2
+    verts = [(-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t),
+             (0, -1, -t), (0, 1, -t), (t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1)]
+    faces = [(0, 11, 5), (0, 5, 1), (0, 1, 7), (0, 7, 10), (0, 10, 11), (1, 5, 9), (5, 11, 4),
+             (11, 10, 2), (10, 7, 6), (7, 1, 8), (3, 9, 4), (3, 4, 2), (3, 2, 6), (3, 6, 8),
+             (3, 8, 9), (4, 9, 5), (2, 4, 11), (6, 2, 10), (8, 6, 7), (9, 8, 1)]
+    verts = [list(v) for v in verts]
+    for _ in range(level):
+        cache = {}
+
+        def mid(a, b):
+            key = (min(a, b), max(a, b))
+            if key not in cache:
+                verts.append([(verts[a][k] + verts[b][k]) / 2 for k in range(3)])
+                cache[key] = len(verts) - 1
+            return cache[key]
+
+        new = []
+        for a, b, c in faces:
+            ab, bc, ca = mid(a, b), mid(b, c), mid(c, a)
+            new += [(a, ab, ca), (b, bc, ab), (c, ca, bc), (ab, bc, ca)]
+        faces = new
+    out = []
+    for v in verts:
+        n = math.sqrt(sum(x * x for x in v))
+        out.append([radius * x / n for x in v])
+    return out, faces
+
+
+def grid(nx, ny, width=1.0, height=1.0, offset=(0.0, 0.0, 0.0)):
+    verts = [[offset[0] + width * i / nx, offset[1] + height * j / ny, offset[2]]
+             for j in range(ny + 1) for i in range(nx + 1)]
+    faces = []
+    for j in range(ny):
+        for i in range(nx):
+            a = j * (nx + 1) + i
+            b, c, d = a + 1, a + nx + 1, a + nx + 2
+            faces += [(a, b, d), (a, d, c)]
+    return verts, faces
+
+
+def concatenate(m1, m2):
+    v1, f1 = m1
+    v2, f2 = m2
+    n = len(v1)
+    return v1 + v2, f1 + [(a + n, b + n, c + n) for a, b, c in f2]
+
+
+def to_off(mesh):
+    verts, faces = mesh
+    lines = ["OFF", f"{len(verts)} {len(faces)} 0"]
+    lines += [" ".join(repr(float(x)) for x in v) for v in verts]
+    lines += [f"3 {a} {b} {c}" for a, b, c in faces]
+    return ("\n".join(lines) + "\n").encode()
+
+
+def to_obj(mesh):
+    verts, faces = mesh
+    lines = ["# written by the heatgeo server tests"]
+    lines += ["v " + " ".join(repr(float(x)) for x in v) for v in verts]
+    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]
+    return ("\n".join(lines) + "\n").encode()
+
+
+# ---------------------------------------------------------------- server
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Response:
+    def __init__(self, status, headers, body):
+        self.status = status
+        self.headers = headers  # lowercased names
+        self.raw = body
+
+    @property
+    def body(self):
+        data = self.raw
+        if self.headers.get("content-encoding") == "gzip":
+            data = gzip.decompress(data)
+        return data
+
+    def json(self):
+        return json.loads(self.body)
+
+    def __repr__(self):
+        return f"<Response {self.status} {self.raw[:300]!r}>"
+
+
+class Server:
+    """The real binary on a free loopback port. Use as a context manager."""
+
+    def __init__(self, *args, data_dir=None, env=None):
+        if not SERVER_BIN:
+            raise RuntimeError("set HEATGEO_SERVER_BIN to the heatgeo-server binary")
+        self._tmp = None
+        if data_dir is None:
+            self._tmp = tempfile.TemporaryDirectory(prefix="heatgeo-test-")
+            data_dir = self._tmp.name
+        self.data_dir = pathlib.Path(data_dir)
+        self.args = list(args)
+        self.env = env
+        self.proc = None
+        self.log_path = self.data_dir.parent / f"{self.data_dir.name}-server.log"
+
+    def start(self, timeout=15):
+        self.port = free_port()
+        self.log = open(self.log_path, "ab")
+        env = dict(os.environ)
+        env.update(self.env or {})
+        self.proc = subprocess.Popen(
+            [SERVER_BIN, "--port", str(self.port), "--data-dir", str(self.data_dir), *self.args],
+            stdout=self.log, stderr=subprocess.STDOUT, env=env)
+        deadline = time.time() + timeout
+        while time.time() < deadline:
+            if self.proc.poll() is not None:
+                raise RuntimeError(f"server exited with {self.proc.returncode}: {self.read_log()}")
+            try:
+                if self.request("GET", "/readyz").status == 200:
+                    return self
+            except OSError:
+                pass
+            time.sleep(0.05)
+        raise RuntimeError("server did not become ready: " + self.read_log())
+
+    def read_log(self):
+        try:
+            return self.log_path.read_text(errors="replace")[-4000:]
+        except OSError:
+            return ""
+
+    def stop(self, sig=signal.SIGTERM, timeout=20):
+        if self.proc is None:
+            return None
+        self.proc.send_signal(sig)
+        try:
+            rc = self.proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            rc = self.proc.wait()
+        self.proc = None
+        self.log.close()
+        return rc
+
+    def kill9(self):
+        return self.stop(signal.SIGKILL)
+
+    def __enter__(self):
+        return self.start()
+
+    def __exit__(self, *exc):
+        self.stop()
+        if self._tmp is not None:
+            self._tmp.cleanup()
+
+    @property
+    def url(self):
+        return f"http://127.0.0.1:{self.port}"
+
+    def connection(self, timeout=30):
+        return http.client.HTTPConnection("127.0.0.1", self.port, timeout=timeout)
+
+    def request(self, method, path, body=None, headers=None, timeout=30, conn=None):
+        own = conn is None
+        conn = conn or self.connection(timeout)
+        try:
+            conn.request(method, path, body=body, headers=headers or {})
+            r = conn.getresponse()
+            data = r.read()
+            return Response(r.status, {k.lower(): v for k, v in r.getheaders()}, data)
+        finally:
+            if own:
+                conn.close()
+
+    def upload(self, mesh_bytes, query="", headers=None):
+        return self.request("POST", "/v1/meshes" + query, mesh_bytes, headers or {})
+
+    def distance(self, mesh_id, payload, headers=None):
+        h = {"Content-Type": "application/json"}
+        h.update(headers or {})
+        return self.request("POST", f"/v1/meshes/{mesh_id}/distance", json.dumps(payload), h)
+
+    def metric(self, name, **labels):
+        """The value of one sample in /metrics (0 when absent)."""
+        text = self.request("GET", "/metrics").body.decode()
+        total = 0.0
+        for line in text.splitlines():
+            if line.startswith("#") or not line.startswith(name):
+                continue
+            key, _, value = line.rpartition(" ")
+            if key != name and not key.startswith(name + "{"):
+                continue
+            if all(f'{k}="{v}"' in key for k, v in labels.items()):
+                total += float(value)
+        return total
