@@ -97,6 +97,7 @@ void MeshBuilder::reserve(std::uint64_t vertices, std::uint64_t faces) {
 
 void MeshBuilder::addPolygon(const std::int64_t* indices, std::size_t n, std::uint64_t face,
                              std::uint64_t num_vertices, Where where) {
+  if (n == 3) return addTriangle(indices[0], indices[1], indices[2], face, num_vertices, where);
   scratch_.clear();
   for (std::size_t i = 0; i < n; ++i) {
     std::int64_t v = indices[i];

@@ -186,10 +186,13 @@ class MeshBuilder {
   void addPolygon(const std::int64_t* indices, std::size_t n, std::uint64_t face,
                   std::uint64_t num_vertices, Where where);
 
+  // The common case of addPolygon, without the scratch copy.
   void addTriangle(std::int64_t a, std::int64_t b, std::int64_t c, std::uint64_t face,
                    std::uint64_t num_vertices, Where where) {
-    const std::int64_t idx[3] = {a, b, c};
-    addPolygon(idx, 3, face, num_vertices, where);
+    for (std::int64_t v : {a, b, c})
+      if (v < 0 || static_cast<std::uint64_t>(v) >= num_vertices) badIndex(v, face, num_vertices, where);
+    addCheckedTriangle(static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b),
+                       static_cast<std::uint32_t>(c), where);
   }
 
   // Adds a face without range checks (the caller has checked, e.g. STL
