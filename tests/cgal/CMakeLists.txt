@@ -1,0 +1,8 @@
+# Accuracy against CGAL's exact geodesics and CGAL's own heat method.
+if(HEATGEO_WITH_CGAL)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/oracle.cmake)
+  heatgeo_add_test(test_cgal_accuracy
+    SOURCES test_accuracy.cpp
+    LIBS heatgeo_cgal_oracle
+    TIMEOUT 300)
+endif()
