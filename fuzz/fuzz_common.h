@@ -64,15 +64,15 @@ inline int fuzzOne(const std::uint8_t* data, std::size_t size, MeshFormat format
   checkMesh(r);
   if (format != MeshFormat::kAuto && r.stats.format != format) broken("stats.format is wrong");
   const MeshFormat written = r.stats.format;
-  std::string bytes;
+  std::string rewritten;
   try {
-    bytes = writeMesh(r.mesh, written);
+    rewritten = writeMesh(r.mesh, written);
   } catch (const Error& e) {
     // The one mesh a writer may refuse: coordinates beyond float32 for STL.
     if (written == MeshFormat::kStl && e.code() == ErrorCode::kInvalidMesh) return 0;
     throw;
   }
-  ReadResult back = readMesh(bytes, written);
+  ReadResult back = readMesh(rewritten, written);
   if (back.mesh.faces.size() != r.mesh.faces.size()) broken("round trip changed the face count");
   if (written != MeshFormat::kStl &&
       (back.mesh.vertices != r.mesh.vertices || back.mesh.faces != r.mesh.faces))
