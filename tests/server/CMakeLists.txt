@@ -1,0 +1,29 @@
+# Server tests (issue 4). Unit tests of heatgeo_server_lib, then the real
+# binary over HTTP: C++ against the core, Python for the API contract
+# (python3-jsonschema on real responses), durability and the README's curl
+# examples. Debian's /usr/bin/python3 has jsonschema and yaml.
+find_package(ZLIB REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+
+heatgeo_add_test(test_server_unit SOURCES test_server_unit.cpp LIBS heatgeo_server_lib ZLIB::ZLIB
+                 TIMEOUT 60)
+
+heatgeo_add_test(test_server_core_equality SOURCES test_core_equality.cpp
+                 LIBS nlohmann_json::nlohmann_json TIMEOUT 120)
+target_compile_definitions(test_server_core_equality PRIVATE
+                           HEATGEO_SERVER_BIN="$<TARGET_FILE:heatgeo-server>")
+add_dependencies(test_server_core_equality heatgeo-server)
+
+set(HEATGEO_PYTHON /usr/bin/python3)
+foreach(script test_api test_durability)
+  add_test(NAME server_${script}
+           COMMAND ${HEATGEO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/${script}.py
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(server_${script} PROPERTIES TIMEOUT 150
+                       ENVIRONMENT "HEATGEO_SERVER_BIN=$<TARGET_FILE:heatgeo-server>")
+endforeach()
+add_test(NAME server_readme_curl
+         COMMAND ${HEATGEO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/readme_curl.py
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(server_readme_curl PROPERTIES TIMEOUT 60
+                     ENVIRONMENT "HEATGEO_SERVER_BIN=$<TARGET_FILE:heatgeo-server>")
