@@ -1,0 +1,450 @@
+// bench_core: heatgeo's prepare and query costs beside CGAL's Heat_method_3
+// (Direct mode, the same t = h²) measured in the same run, and the accuracy
+// of both against CGAL's exact geodesics where the mesh is small enough.
+// One JSON object per mesh on stdout, one line each; progress on stderr.
+//
+//   bench_core [options] MESH_FILE...
+//     --gen icosphere:L | grid:N | irregular:N | torus:A:B   add a generated mesh
+//     --method auto|simplicial|supernodal     heatgeo's factorization (PrepareOptions)
+//     --ordering auto|amd|metis               heatgeo's fill-reducing ordering
+//     --queries N          single-source queries per method, median reported (default 21)
+//     --cgal-queries N     the same for CGAL (default: --queries)
+//     --batch K,K,...      batched set sizes for distanceBatch (default 16,64)
+//     --batch-reps N       repetitions of each batch, median reported (default 3)
+//     --no-cgal            skip CGAL's heat method
+//     --cgal-max-vertices N   skip CGAL's heat method above N vertices (default 2,000,000)
+//     --exact-max-vertices N  exact geodesics only up to N vertices (default 50,000:
+//                             CGAL's exact method took 183 s and 16 GB at 104k vertices)
+//     --seed N             seed for the random sources (default 1)
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "exact_geodesics.h"
+#include "heatgeo/error.h"
+#include "heatgeo/generators.h"
+#include "heatgeo/heat_solver.h"
+#include "heatgeo/io.h"
+
+namespace {
+
+using heatgeo::cgal_oracle::CgalHeatMethod;
+using heatgeo::cgal_oracle::compareDistances;
+using heatgeo::cgal_oracle::ExactGeodesics;
+using heatgeo::core::HeatSolver;
+using heatgeo::core::Mesh;
+using heatgeo::core::Source;
+using Clock = std::chrono::steady_clock;
+
+double msSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const std::size_t m = v.size() / 2;
+  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+}
+
+// Resident set size now (not the peak): the growth across a prepare is a
+// rough measure of what a method holds, comparable between the two.
+long long rssBytes() {
+  std::ifstream statm("/proc/self/statm");
+  long long pages = 0, resident = 0;
+  statm >> pages >> resident;
+  return resident * static_cast<long long>(sysconf(_SC_PAGESIZE));
+}
+
+long long peakRssBytes() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<long long>(usage.ru_maxrss) * 1024;
+}
+
+struct Options {
+  heatgeo::core::PrepareOptions prepare;
+  int queries = 21;
+  int cgal_queries = -1;
+  std::vector<int> batches{16, 64};
+  int batch_reps = 3;
+  bool cgal = true;
+  std::size_t cgal_max_vertices = 2'000'000;
+  std::size_t exact_max_vertices = 50'000;
+  unsigned seed = 1;
+  std::vector<std::string> files;
+  std::vector<std::string> generated;
+};
+
+[[noreturn]] void usage(const std::string& message) {
+  std::fprintf(stderr, "bench_core: %s\n(see the comment at the top of bench/bench_core.cpp)\n",
+               message.c_str());
+  std::exit(2);
+}
+
+Options parseOptions(int argc, char** argv) {
+  Options o;
+  auto value = [&](int& i) -> std::string {
+    if (i + 1 >= argc) usage(std::string(argv[i]) + " needs a value");
+    return argv[++i];
+  };
+  auto number = [&](int& i) -> long long {
+    const std::string v = value(i);
+    char* end = nullptr;
+    const long long n = std::strtoll(v.c_str(), &end, 10);
+    if (end == v.c_str() || *end != '\0' || n < 0) usage("bad number '" + v + "'");
+    return n;
+  };
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--gen") {
+      o.generated.push_back(value(i));
+    } else if (a == "--method") {
+      const std::string v = value(i);
+      using heatgeo::core::FactorMethod;
+      if (v == "auto") o.prepare.method = FactorMethod::kAuto;
+      else if (v == "simplicial") o.prepare.method = FactorMethod::kSimplicial;
+      else if (v == "supernodal") o.prepare.method = FactorMethod::kSupernodal;
+      else usage("unknown --method " + v);
+    } else if (a == "--ordering") {
+      const std::string v = value(i);
+      using heatgeo::core::Ordering;
+      if (v == "auto") o.prepare.ordering = Ordering::kAuto;
+      else if (v == "amd") o.prepare.ordering = Ordering::kAmd;
+      else if (v == "metis") o.prepare.ordering = Ordering::kMetis;
+      else usage("unknown --ordering " + v);
+    } else if (a == "--queries") {
+      o.queries = static_cast<int>(number(i));
+    } else if (a == "--cgal-queries") {
+      o.cgal_queries = static_cast<int>(number(i));
+    } else if (a == "--batch") {
+      o.batches.clear();
+      std::stringstream ss(value(i));
+      std::string item;
+      while (std::getline(ss, item, ',')) {
+        const int k = std::atoi(item.c_str());
+        if (k <= 0) usage("bad --batch size '" + item + "'");
+        o.batches.push_back(k);
+      }
+    } else if (a == "--batch-reps") {
+      o.batch_reps = std::max(1, static_cast<int>(number(i)));
+    } else if (a == "--no-cgal") {
+      o.cgal = false;
+    } else if (a == "--cgal-max-vertices") {
+      o.cgal_max_vertices = static_cast<std::size_t>(number(i));
+    } else if (a == "--exact-max-vertices") {
+      o.exact_max_vertices = static_cast<std::size_t>(number(i));
+    } else if (a == "--seed") {
+      o.seed = static_cast<unsigned>(number(i));
+    } else if (a == "-h" || a == "--help") {
+      usage("usage: bench_core [options] MESH_FILE...");
+    } else if (!a.empty() && a[0] == '-') {
+      usage("unknown option " + a);
+    } else {
+      o.files.push_back(a);
+    }
+  }
+  if (o.queries < 1) usage("--queries must be at least 1");
+  if (o.cgal_queries < 0) o.cgal_queries = o.queries;
+  if (o.files.empty() && o.generated.empty()) usage("no mesh given");
+  return o;
+}
+
+Mesh generate(const std::string& spec) {
+  std::vector<int> args;
+  const std::string kind = spec.substr(0, spec.find(':'));
+  std::stringstream ss(spec.find(':') == std::string::npos ? "" : spec.substr(spec.find(':') + 1));
+  std::string item;
+  while (std::getline(ss, item, ':')) args.push_back(std::atoi(item.c_str()));
+  auto arg = [&](std::size_t i) {
+    if (i >= args.size() || args[i] <= 0) usage("bad --gen " + spec);
+    return args[i];
+  };
+  if (kind == "icosphere") return heatgeo::core::icosphere(arg(0));
+  if (kind == "grid") return heatgeo::core::grid(arg(0), arg(0));
+  if (kind == "irregular") return heatgeo::core::irregularSquare(arg(0));
+  if (kind == "torus") return heatgeo::core::torus(arg(0), arg(1));
+  usage("unknown --gen kind " + kind);
+}
+
+// JSON output: a tiny writer, numbers with six significant digits,
+// non-finite numbers as null.
+class Json {
+ public:
+  void key(const char* k) {
+    if (comma_) out_ += ',';
+    out_ += '"';
+    out_ += k;
+    out_ += "\":";
+    after_key_ = true;
+  }
+  void num(double v) {
+    prefix();
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.6g", v);
+    out_ += std::isfinite(v) ? buf : "null";
+  }
+  void integer(long long v) {
+    prefix();
+    out_ += std::to_string(v);
+  }
+  void boolean(bool v) {
+    prefix();
+    out_ += v ? "true" : "false";
+  }
+  void str(const std::string& v) {
+    prefix();
+    out_ += '"';
+    for (char c : v) {
+      if (static_cast<unsigned char>(c) < 0x20) continue;
+      if (c == '"' || c == '\\') out_ += '\\';
+      out_ += c;
+    }
+    out_ += '"';
+  }
+  void null() {
+    prefix();
+    out_ += "null";
+  }
+  void open() {
+    prefix();
+    out_ += '{';
+    comma_ = false;
+  }
+  void close() {
+    out_ += '}';
+    comma_ = true;
+  }
+  const std::string& text() const { return out_; }
+
+ private:
+  // Before a value: a comma unless it follows its key or opens an object.
+  void prefix() {
+    if (!after_key_ && comma_) out_ += ',';
+    after_key_ = false;
+    comma_ = true;
+  }
+  std::string out_;
+  bool comma_ = false;
+  bool after_key_ = false;
+};
+
+void benchMesh(const std::string& name, const Mesh& mesh, double load_ms, const Options& o) {
+  const std::size_t n = mesh.numVertices();
+  std::mt19937 rng(o.seed);
+  std::uniform_int_distribution<std::uint32_t> pick(0, static_cast<std::uint32_t>(n - 1));
+  std::vector<std::uint32_t> sources(static_cast<std::size_t>(std::max(o.queries, o.cgal_queries)));
+  for (auto& s : sources) s = pick(rng);
+
+  Json j;
+  j.open();
+  j.key("mesh");
+  j.str(name);
+  j.key("vertices");
+  j.integer(static_cast<long long>(n));
+  j.key("faces");
+  j.integer(static_cast<long long>(mesh.numFaces()));
+  j.key("load_ms");
+  j.num(load_ms);
+
+  // --- heatgeo
+  std::fprintf(stderr, "[bench_core] %s: heatgeo prepare (%zu vertices)\n", name.c_str(), n);
+  const long long rss0 = rssBytes();
+  auto start = Clock::now();
+  const auto solver = HeatSolver::prepare(mesh, o.prepare);
+  const double hg_prepare = msSince(start);
+  const long long hg_rss = rssBytes() - rss0;
+  const auto& st = solver->stats();
+
+  std::vector<double> hg_first;
+  std::vector<double> times, heat_ms, field_ms, poisson_ms;
+  for (int q = -1; q < o.queries; ++q) {  // q = -1: warm-up, not counted
+    const std::uint32_t s = sources[static_cast<std::size_t>(std::max(q, 0))];
+    const std::vector<Source> set{Source::atVertex(s)};
+    heatgeo::core::QueryTiming timing;
+    start = Clock::now();
+    std::vector<double> d = solver->distance(set, &timing);
+    const double ms = msSince(start);
+    if (q < 0) {
+      hg_first = std::move(d);
+      continue;
+    }
+    times.push_back(ms);
+    heat_ms.push_back(timing.heat_ms);
+    field_ms.push_back(timing.field_ms);
+    poisson_ms.push_back(timing.poisson_ms);
+  }
+  const double hg_query = median(times);
+
+  j.key("heatgeo");
+  j.open();
+  j.key("prepare_ms");
+  j.num(hg_prepare);
+  j.key("analyze_ms");
+  j.num(st.analyze_ms);
+  j.key("factor_ms");
+  j.num(st.factor_ms);
+  j.key("supernodal");
+  j.boolean(st.supernodal);
+  j.key("metis");
+  j.boolean(st.metis);
+  j.key("time_step");
+  j.num(st.time_step);
+  j.key("bytes_held");
+  j.integer(static_cast<long long>(solver->bytesHeld()));
+  j.key("rss_growth_bytes");
+  j.integer(hg_rss);
+  j.key("queries");
+  j.integer(o.queries);
+  j.key("query_ms");
+  j.num(hg_query);
+  j.key("query_heat_ms");
+  j.num(median(heat_ms));
+  j.key("query_field_ms");
+  j.num(median(field_ms));
+  j.key("query_poisson_ms");
+  j.num(median(poisson_ms));
+  double last_batch_ms = NAN;  // per set, for the largest batch (the last given)
+  for (int k : o.batches) {
+    std::fprintf(stderr, "[bench_core] %s: heatgeo batch of %d\n", name.c_str(), k);
+    std::vector<std::vector<Source>> sets;
+    std::uniform_int_distribution<std::uint32_t> pick_batch(0, static_cast<std::uint32_t>(n - 1));
+    for (int i = 0; i < k; ++i) sets.push_back({Source::atVertex(pick_batch(rng))});
+    std::vector<double> reps;
+    for (int r = 0; r < o.batch_reps; ++r) {
+      start = Clock::now();
+      const auto result = solver->distanceBatch(sets);
+      reps.push_back(msSince(start) / k);
+    }
+    const std::string key = "batch" + std::to_string(k) + "_ms_per_set";
+    last_batch_ms = median(reps);
+    j.key(key.c_str());
+    j.num(last_batch_ms);
+  }
+  j.close();
+
+  // --- CGAL Heat_method_3, Direct mode: t = h², as heatgeo's default m = 1.
+  std::optional<double> cg_prepare, cg_query;
+  std::vector<double> cg_first;
+  j.key("cgal");
+  const bool run_cgal = o.cgal && n <= o.cgal_max_vertices;
+  if (!run_cgal) {
+    j.null();
+    j.key("cgal_skipped");
+    j.str(o.cgal ? "more than --cgal-max-vertices" : "--no-cgal");
+  } else {
+    std::fprintf(stderr, "[bench_core] %s: CGAL Heat_method_3 prepare\n", name.c_str());
+    const long long rss1 = rssBytes();
+    start = Clock::now();
+    // CGAL's constructor builds both matrices, factors both systems and
+    // solves once from vertex 0: all of that is its prepare.
+    CgalHeatMethod cgal(mesh, CgalHeatMethod::Mode::kDirect);
+    cg_prepare = msSince(start);
+    const long long cg_rss = rssBytes() - rss1;
+    std::vector<double> cg_times;
+    for (int q = -1; q < o.cgal_queries; ++q) {
+      const std::uint32_t s = sources[static_cast<std::size_t>(std::max(q, 0))];
+      start = Clock::now();
+      std::vector<double> d = cgal.distances(std::span(&s, 1));
+      const double ms = msSince(start);
+      if (q < 0) {
+        cg_first = std::move(d);
+        continue;
+      }
+      cg_times.push_back(ms);
+    }
+    cg_query = median(cg_times);
+    j.open();
+    j.key("prepare_ms");
+    j.num(*cg_prepare);
+    j.key("time_step");
+    j.num(cgal.timeStep());
+    j.key("rss_growth_bytes");
+    j.integer(cg_rss);
+    j.key("queries");
+    j.integer(o.cgal_queries);
+    j.key("query_ms");
+    j.num(*cg_query);
+    j.close();
+    j.key("ratio_prepare_cgal_over_heatgeo");
+    j.num(*cg_prepare / hg_prepare);
+    j.key("ratio_query_cgal_over_heatgeo");
+    j.num(*cg_query / hg_query);
+    if (std::isfinite(last_batch_ms)) {
+      // CGAL has no batched solve: its per-set cost is its per-query cost.
+      j.key("ratio_query_cgal_over_heatgeo_batched");
+      j.num(*cg_query / last_batch_ms);
+    }
+  }
+
+  // --- accuracy against exact geodesics, one source (the warm-up one)
+  j.key("accuracy");
+  if (n > o.exact_max_vertices) {
+    j.null();
+    j.key("accuracy_skipped");
+    j.str("more than --exact-max-vertices");
+  } else {
+    std::fprintf(stderr, "[bench_core] %s: exact geodesics\n", name.c_str());
+    start = Clock::now();
+    ExactGeodesics exact(mesh);
+    const std::vector<double> e = exact.distances(std::vector<Source>{Source::atVertex(sources[0])});
+    const double exact_ms = msSince(start);
+    j.open();
+    j.key("source");
+    j.integer(sources[0]);
+    j.key("exact_ms");
+    j.num(exact_ms);
+    j.key("heatgeo_mean_relative_error");
+    j.num(compareDistances(hg_first, e).mean_relative);
+    j.key("cgal_mean_relative_error");
+    if (cg_first.empty()) {
+      j.null();
+    } else {
+      j.num(compareDistances(cg_first, e).mean_relative);
+    }
+    j.close();
+  }
+  j.key("peak_rss_bytes");
+  j.integer(peakRssBytes());
+  j.close();
+  std::printf("%s\n", j.text().c_str());
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = parseOptions(argc, argv);
+  int failures = 0;
+  auto run = [&](const std::string& name, auto&& load) {
+    try {
+      const auto start = Clock::now();
+      const Mesh mesh = load();
+      benchMesh(name, mesh, msSince(start), o);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "[bench_core] %s: %s\n", name.c_str(), e.what());
+      ++failures;
+    }
+  };
+  for (const std::string& file : o.files) {
+    run(std::filesystem::path(file).filename().string(),
+        [&] { return heatgeo::core::readMeshFile(file).mesh; });
+  }
+  for (const std::string& spec : o.generated) {
+    run(spec, [&] { return generate(spec); });
+  }
+  return failures == 0 ? 0 : 1;
+}
