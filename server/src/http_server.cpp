@@ -133,6 +133,9 @@ int runServer(const Config& config) {
   svr.set_keep_alive_timeout(
       std::max<time_t>(1, static_cast<time_t>(std::ceil(config.keep_alive_timeout_s))));
   svr.set_keep_alive_max_count(config.keep_alive_max);
+  // Headers and body go out in separate writes: without TCP_NODELAY, Nagle
+  // plus the client's delayed ACK adds ~40 ms to small responses.
+  svr.set_tcp_nodelay(true);
   // Declared lengths over the largest limit are refused before reading; the
   // per-route limit is enforced while streaming below.
   svr.set_payload_max_length(
