@@ -332,7 +332,7 @@ class Endpoints(unittest.TestCase):
 class LimitsAndHardening(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.server = Server("--max-upload-bytes", "400000", "--cache-mb", "1",
+        cls.server = Server("--max-upload-bytes", "400000", "--cache-mb", "1", "--max-vertices", "3000",
                             "--threads", "64", "--read-timeout", "2",
                             "--keep-alive-timeout", "1").start()
 
@@ -373,6 +373,10 @@ class LimitsAndHardening(unittest.TestCase):
         self.assertEqual(q.status, 200, q)
         expect_error(self, self.server.upload(mesh, headers={"Content-Encoding": "compress"}),
                      415, "unsupported_encoding")
+
+    def test_vertex_limit(self):
+        body = expect_error(self, self.server.upload(to_off(grid(60, 60))), 413, "too_large")
+        self.assertTrue(body["error"]["message"])
 
     def test_mesh_larger_than_cache_budget(self):
         big = to_off(icosphere(4))  # 2562 vertices: its solver holds well over 1 MiB
@@ -489,6 +493,63 @@ class LimitsAndHardening(unittest.TestCase):
                 s.close()
             for c in idle:
                 c.close()
+
+
+class Overload(unittest.TestCase):
+    def test_503_with_retry_after_when_no_slot_is_free(self):
+        with Server("--solve-threads", "1", "--max-queue", "0") as server:
+            mid = server.upload(to_off(icosphere(4))).json()["id"]
+            barrier = threading.Barrier(12)
+
+            def query(k):
+                barrier.wait()
+                return server.distance(mid, {"source_sets": [[k], [k + 1], [k + 2], [k + 3]]})
+
+            with ThreadPoolExecutor(12) as pool:
+                results = list(pool.map(query, range(12)))
+            busy = [r for r in results if r.status == 503]
+            self.assertTrue(busy, "no request was refused")
+            self.assertTrue(any(r.status == 200 for r in results))
+            self.assertEqual({r.status for r in results}, {200, 503})
+            for r in busy:
+                expect_error(self, r, 503, "overloaded")
+                self.assertEqual(r.headers.get("retry-after"), "1")
+            self.assertGreaterEqual(server.metric("heatgeo_overloaded_total"), len(busy))
+
+
+class Garbage(unittest.TestCase):
+    def test_random_bytes_never_crash_or_hang(self):
+        rng = random.Random(5)
+        with Server("--max-upload-bytes", "100000") as server:
+            mid = server.upload(to_off(icosphere(1))).json()["id"]
+            seeds = [to_off(icosphere(1)), to_obj(grid(2, 2)), b'{"sources": [0, {"face": 1, "bary": [1, 2, 3]}]}',
+                     b"ply\nformat binary_little_endian 1.0\nelement vertex 3\n"]
+            for i in range(150):
+                base = bytearray(rng.choice(seeds))
+                for _ in range(rng.randint(1, 20)):
+                    pos = rng.randrange(len(base))
+                    base[pos] = rng.randrange(256)
+                if rng.random() < 0.3:
+                    base = base[:rng.randrange(len(base))]
+                if i % 2:
+                    r = server.upload(bytes(base))
+                else:
+                    r = server.request("POST", f"/v1/meshes/{mid}/distance", bytes(base),
+                                       {"Content-Type": "application/json"})
+                self.assertIn(r.status, (200, 201, 400, 413, 415, 422), r)
+                if r.status >= 400:
+                    validate(r.json(), "error.json")
+            self.assertEqual(server.request("GET", "/healthz").status, 200)
+            # Raw protocol garbage on the socket.
+            for junk in (b"\x00" * 1000, b"GET / HTTP/1.1\r\n" + b"X: " + b"a" * 20000 + b"\r\n\r\n",
+                         b"POST /v1/meshes HTTP/1.1\r\nContent-Length: -5\r\n\r\n",
+                         b"POST /v1/meshes HTTP/1.1\r\nTransfer-Encoding: chunked\r\n\r\nzz\r\n"):
+                with socket.create_connection(("127.0.0.1", server.port), timeout=10) as sock:
+                    sock.sendall(junk)
+                    sock.shutdown(socket.SHUT_WR)
+                    sock.recv(65536)
+            self.assertEqual(server.request("GET", "/healthz").status, 200)
+            self.assertEqual(server.stop(), 0)
 
 
 class Concurrency(unittest.TestCase):
