@@ -30,6 +30,19 @@ constexpr std::size_t kSupernodalThreshold = 50'000;
 // Above this many vertices METIS's nested dissection gives less fill than AMD.
 constexpr std::size_t kMetisThreshold = 200'000;
 
+// Far-field continuation. The heat solution decays like exp(-d/√t): about
+// 575 edge lengths from the sources (t = h²) it drops below 1e-250 of its
+// peak, and soon after it underflows to 0, where ∇u has no direction left.
+// A vertex is trusted while u > kTrustRatio·max(u). When some reachable
+// vertex is not, the outermost trusted vertices next to untrusted ones (the
+// frontier, close to a level set of u and so of distance) become the sources
+// of a further heat solve, weighted by their own heat values rescaled to 1:
+// by Varadhan's formula that continues exp(-d/√t) past the frontier, offsets
+// included. Faces take their direction from the latest field trusted at
+// their corners. Nothing changes where stage 0 already covers the mesh.
+constexpr double kTrustRatio = 1e-250;
+constexpr int kMaxContinuations = 64;
+
 double msSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
@@ -100,8 +113,22 @@ struct HeatSolver::Impl {
   PrepareStats stats;
   std::size_t bytes = 0;
 
+  std::vector<std::uint32_t> boundary_list;  // the vertices flagged in `boundary`
+  bool far_field = true;
+
   void solveBatch(std::span<const std::vector<Source>> sets, Eigen::MatrixXd& phi,
                   QueryTiming& timing) const;
+  // The heat step for k right-hand sides under the configured boundary
+  // condition; columns with heat on a boundary vertex use Neumann alone.
+  void heatSolve(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& u) const;
+  // Accumulates the integrated divergence of X = -∇u/|∇u| into `div`, taking
+  // each face's u from fields[max stage of its corners]; faces with an
+  // untrusted corner (stage kUntrusted) contribute nothing.
+  void accumulateDivergence(const std::vector<const double*>& fields,
+                            const std::vector<std::uint8_t>* stage, double* div) const;
+  // Extends `fields`/`stage` past the trusted region; returns the solves used.
+  int continueFarField(std::vector<Eigen::VectorXd>& extra, std::vector<const double*>& fields,
+                       std::vector<std::uint8_t>& stage) const;
 };
 
 HeatSolver::HeatSolver(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -234,6 +261,11 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   impl->stats.time_step = t;
   impl->stats.mean_edge_length = h;
   impl->stats.components = impl->components.count;
+  impl->far_field = options.far_field;
+  impl->stats.far_field = options.far_field;
+  for (std::uint32_t v = 0; v < n; ++v) {
+    if (impl->boundary[v]) impl->boundary_list.push_back(v);
+  }
   impl->stats.boundary_vertices =
       static_cast<std::size_t>(std::count(impl->boundary.begin(), impl->boundary.end(), 1));
   impl->stats.mollify_delta = lengths.mollify_delta;
@@ -245,6 +277,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   bytes += impl->face_gradient.size() * sizeof(Impl::FaceGradient);
   bytes += impl->faces.size() * sizeof(Triangle);
   bytes += n * (sizeof(std::uint32_t) + sizeof(char));
+  bytes += impl->boundary_list.size() * sizeof(std::uint32_t);
   bytes += impl->pinned.size() * sizeof(std::uint32_t);
   impl->bytes = bytes + sizeof(Impl);
   impl->stats.prepare_ms = msSince(start);
@@ -284,88 +317,186 @@ void HeatSolver::checkSources(std::span<const Source> sources) const {
   }
 }
 
+constexpr std::uint8_t kUntrusted = 255;
+
+void HeatSolver::Impl::heatSolve(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& u) const {
+  const Eigen::Index k = rhs.cols();
+  std::vector<char> on_boundary(static_cast<std::size_t>(k), 0);
+  for (Eigen::Index c = 0; c < k; ++c) {
+    for (std::uint32_t v : boundary_list) {
+      if (rhs(v, c) != 0) {
+        on_boundary[c] = 1;
+        break;
+      }
+    }
+  }
+  u.resize(rhs.rows(), k);
+  const bool use_dirichlet = heat_dirichlet && boundary_condition != BoundaryCondition::kNeumann;
+  const bool need_neumann = !use_dirichlet || boundary_condition == BoundaryCondition::kAverage ||
+                            std::any_of(on_boundary.begin(), on_boundary.end(),
+                                        [](char b) { return b != 0; });
+  if (need_neumann) heat_neumann->solve(rhs.data(), u.data(), static_cast<std::size_t>(k));
+  if (!use_dirichlet) return;
+  Eigen::MatrixXd rhs_d = rhs;
+  for (std::uint32_t v : boundary_list) rhs_d.row(v).setZero();
+  Eigen::MatrixXd ud(rhs.rows(), k);
+  heat_dirichlet->solve(rhs_d.data(), ud.data(), static_cast<std::size_t>(k));
+  for (Eigen::Index c = 0; c < k; ++c) {
+    if (on_boundary[c]) continue;  // Dirichlet would zero this heat: keep Neumann
+    if (boundary_condition == BoundaryCondition::kAverage) {
+      u.col(c) = 0.5 * (u.col(c) + ud.col(c));
+    } else {
+      u.col(c) = ud.col(c);
+    }
+  }
+}
+
+void HeatSolver::Impl::accumulateDivergence(const std::vector<const double*>& fields,
+                                            const std::vector<std::uint8_t>* stage,
+                                            double* div) const {
+  const std::size_t nf = faces.size();
+  for (std::size_t f = 0; f < nf; ++f) {
+    const Triangle& t = faces[f];
+    const double* uc = fields[0];
+    if (stage) {
+      const std::uint8_t s = std::max({(*stage)[t[0]], (*stage)[t[1]], (*stage)[t[2]]});
+      if (s == kUntrusted) continue;
+      uc = fields[s];
+    }
+    const FaceGradient& fg = face_gradient[f];
+    const double u0 = uc[t[0]], u1 = uc[t[1]], u2 = uc[t[2]];
+    double gx = fg.gx[0] * u0 + fg.gx[1] * u1 + fg.gx[2] * u2;
+    double gy = fg.gy[0] * u0 + fg.gy[1] * u1 + fg.gy[2] * u2;
+    // Scale before squaring: far from the source |∇u| can be ~1e-200 or
+    // less, where gx² + gy² underflows to 0 long before gx and gy do.
+    const double m = std::max(std::abs(gx), std::abs(gy));
+    if (!(m > 0) || !std::isfinite(m)) continue;  // flat u: no direction, X = 0
+    gx /= m;
+    gy /= m;
+    const double s = -fg.area / std::sqrt(gx * gx + gy * gy);
+    const double xx = gx * s, xy = gy * s;  // area-weighted X
+    div[t[0]] += fg.gx[0] * xx + fg.gy[0] * xy;
+    div[t[1]] += fg.gx[1] * xx + fg.gy[1] * xy;
+    div[t[2]] += fg.gx[2] * xx + fg.gy[2] * xy;
+  }
+}
+
+int HeatSolver::Impl::continueFarField(std::vector<Eigen::VectorXd>& extra,
+                                       std::vector<const double*>& fields,
+                                       std::vector<std::uint8_t>& stage) const {
+  const auto n = static_cast<Eigen::Index>(num_vertices);
+  std::vector<char> frontier(num_vertices);
+  int solves = 0;
+  for (int s = 0; s < kMaxContinuations; ++s) {
+    // The frontier: stage-s vertices sharing a face with an untrusted one.
+    std::fill(frontier.begin(), frontier.end(), 0);
+    bool any = false;
+    for (const Triangle& t : faces) {
+      const bool open = stage[t[0]] == kUntrusted || stage[t[1]] == kUntrusted ||
+                        stage[t[2]] == kUntrusted;
+      if (!open) continue;
+      for (std::uint32_t v : t) {
+        if (stage[v] == s) frontier[v] = any = true;
+      }
+    }
+    if (!any) break;
+    const double* field = fields[static_cast<std::size_t>(s)];
+    double peak = 0;
+    for (Eigen::Index v = 0; v < n; ++v) {
+      if (frontier[v]) peak = std::max(peak, field[v]);
+    }
+    if (!(peak > 0)) break;
+    Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, 1);
+    for (Eigen::Index v = 0; v < n; ++v) {
+      if (frontier[v]) rhs(v, 0) = field[v] / peak;
+    }
+    Eigen::MatrixXd w;
+    heatSolve(rhs, w);
+    ++solves;
+    const double trust = kTrustRatio * w.maxCoeff();
+    bool grew = false;
+    bool left = false;
+    for (Eigen::Index v = 0; v < n; ++v) {
+      if (stage[v] != kUntrusted) continue;
+      if (w(v, 0) > trust) {
+        stage[v] = static_cast<std::uint8_t>(s + 1);
+        grew = true;
+      } else {
+        left = true;
+      }
+    }
+    extra.emplace_back(w.col(0));
+    fields.push_back(extra.back().data());
+    if (!grew || !left) break;
+  }
+  return solves;
+}
+
 void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
                                   Eigen::MatrixXd& phi, QueryTiming& timing) const {
   const auto n = static_cast<Eigen::Index>(num_vertices);
   const auto k = static_cast<Eigen::Index>(sets.size());
-  const auto nf = static_cast<Eigen::Index>(faces.size());
 
   // (1) Heat: unit heat at each source, split over a face's corners for points.
   Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, k);
-  std::vector<char> on_boundary(static_cast<std::size_t>(k), 0);
+  std::vector<std::vector<char>> reached(static_cast<std::size_t>(k));  // per component
   for (Eigen::Index c = 0; c < k; ++c) {
+    reached[c].assign(components.count, 0);
     for (const Source& src : sets[static_cast<std::size_t>(c)]) {
       if (src.kind == Source::Kind::kVertex) {
         rhs(src.vertex, c) += 1.0;
-        on_boundary[c] |= boundary[src.vertex];
+        reached[c][components.label[src.vertex]] = 1;
       } else {
         const auto& b = src.point.bary;
         const double sum = b[0] + b[1] + b[2];
         const Triangle& f = faces[src.point.face];
-        for (int i = 0; i < 3; ++i) {
-          rhs(f[i], c) += b[i] / sum;
-          if (b[i] > 0) on_boundary[c] |= boundary[f[i]];
-        }
+        for (int i = 0; i < 3; ++i) rhs(f[i], c) += b[i] / sum;
+        reached[c][components.label[f[0]]] = 1;
       }
     }
   }
   const auto heat_start = Clock::now();
-  Eigen::MatrixXd u(n, k);
-  const bool need_neumann = boundary_condition != BoundaryCondition::kDirichlet ||
-                            std::any_of(on_boundary.begin(), on_boundary.end(),
-                                        [](char b) { return b != 0; });
-  if (need_neumann || !heat_dirichlet) heat_neumann->solve(rhs.data(), u.data(), k);
-  if (heat_dirichlet && boundary_condition != BoundaryCondition::kNeumann) {
-    Eigen::MatrixXd rhs_d = rhs;
-    for (Eigen::Index v = 0; v < n; ++v) {
-      if (boundary[v]) rhs_d.row(v).setZero();
-    }
-    Eigen::MatrixXd ud(n, k);
-    heat_dirichlet->solve(rhs_d.data(), ud.data(), k);
-    for (Eigen::Index c = 0; c < k; ++c) {
-      if (on_boundary[c]) continue;  // Dirichlet would zero this source: keep Neumann
-      if (boundary_condition == BoundaryCondition::kAverage) {
-        u.col(c) = 0.5 * (u.col(c) + ud.col(c));
-      } else {
-        u.col(c) = ud.col(c);
-      }
-    }
-  }
-
+  Eigen::MatrixXd u;
+  heatSolve(rhs, u);
   timing.heat_ms = msSince(heat_start);
 
   // (2) X = -∇u/|∇u| per face, (3) b = div X, fused: one pass over the faces.
   const auto field_start = Clock::now();
   Eigen::MatrixXd div = Eigen::MatrixXd::Zero(n, k);  // = -(paper's ∇·X), integrated
+  double continuation_ms = 0;
   for (Eigen::Index c = 0; c < k; ++c) {
-    const double* uc = u.col(c).data();
-    double* bc = div.col(c).data();
-    for (Eigen::Index f = 0; f < nf; ++f) {
-      const Triangle& t = faces[static_cast<std::size_t>(f)];
-      const FaceGradient& fg = face_gradient[static_cast<std::size_t>(f)];
-      const double u0 = uc[t[0]], u1 = uc[t[1]], u2 = uc[t[2]];
-      double gx = fg.gx[0] * u0 + fg.gx[1] * u1 + fg.gx[2] * u2;
-      double gy = fg.gy[0] * u0 + fg.gy[1] * u1 + fg.gy[2] * u2;
-      // Scale before squaring: far from the source |∇u| can be ~1e-200 or
-      // less, where gx² + gy² underflows to 0 long before gx and gy do.
-      const double m = std::max(std::abs(gx), std::abs(gy));
-      if (!(m > 0) || !std::isfinite(m)) continue;  // flat u: no direction, X = 0
-      gx /= m;
-      gy /= m;
-      const double s = -fg.area / std::sqrt(gx * gx + gy * gy);
-      const double xx = gx * s, xy = gy * s;  // area-weighted X
-      bc[t[0]] += fg.gx[0] * xx + fg.gy[0] * xy;
-      bc[t[1]] += fg.gx[1] * xx + fg.gy[1] * xy;
-      bc[t[2]] += fg.gx[2] * xx + fg.gy[2] * xy;
+    std::vector<const double*> fields{u.col(c).data()};
+    std::vector<std::uint8_t> stage;
+    bool untrusted = false;
+    if (far_field) {
+      const double trust = kTrustRatio * u.col(c).maxCoeff();
+      stage.assign(num_vertices, 0);
+      for (Eigen::Index v = 0; v < n; ++v) {
+        if (reached[c][components.label[v]] && !(u(v, c) > trust)) {
+          stage[v] = kUntrusted;
+          untrusted = true;
+        }
+      }
     }
+    if (!untrusted) {
+      accumulateDivergence(fields, nullptr, div.col(c).data());
+      continue;
+    }
+    const auto cont_start = Clock::now();
+    std::vector<Eigen::VectorXd> extra;
+    extra.reserve(kMaxContinuations);
+    timing.continuation_solves += continueFarField(extra, fields, stage);
+    continuation_ms += msSince(cont_start);
+    accumulateDivergence(fields, &stage, div.col(c).data());
   }
-  timing.field_ms = msSince(field_start);
+  timing.heat_ms += continuation_ms;
+  timing.field_ms = msSince(field_start) - continuation_ms;
 
   // (4) L φ = div with one vertex per component fixed at 0.
   const auto poisson_start = Clock::now();
   for (std::uint32_t p : pinned) div.row(p).setZero();
   phi.resize(n, k);
-  poisson->solve(div.data(), phi.data(), k);
+  poisson->solve(div.data(), phi.data(), static_cast<std::size_t>(k));
   timing.poisson_ms = msSince(poisson_start);
 }
 

@@ -1,11 +1,12 @@
 // The one entry point of the mesh readers and writers: format names, sniffing,
 // dispatch to io_<format>.cpp, and the machinery they share (io_internal.h).
+#include "heatgeo/io.h"
+
 #include <algorithm>
 #include <cctype>
 #include <fstream>
 #include <system_error>
 
-#include "heatgeo/io.h"
 #include "io_internal.h"
 
 namespace heatgeo::core {
@@ -101,7 +102,8 @@ void MeshBuilder::addPolygon(const std::int64_t* indices, std::size_t n, std::ui
   scratch_.clear();
   for (std::size_t i = 0; i < n; ++i) {
     std::int64_t v = indices[i];
-    if (v < 0 || static_cast<std::uint64_t>(v) >= num_vertices) badIndex(v, face, num_vertices, where);
+    if (v < 0 || static_cast<std::uint64_t>(v) >= num_vertices)
+      badIndex(v, face, num_vertices, where);
     auto u = static_cast<std::uint32_t>(v);
     if (scratch_.empty() || scratch_.back() != u) scratch_.push_back(u);
   }
@@ -183,9 +185,8 @@ std::string lower(std::string_view s) {
 }
 
 bool isObjKeyword(std::string_view t) {
-  static constexpr std::string_view kKeywords[] = {"v",  "vt", "vn",     "vp",     "f",
-                                                   "l",  "p",  "g",     "o",      "s",
-                                                   "mtllib", "usemtl"};
+  static constexpr std::string_view kKeywords[] = {"v", "vt", "vn", "vp", "f",      "l",
+                                                   "p", "g",  "o",  "s",  "mtllib", "usemtl"};
   return std::find(std::begin(kKeywords), std::end(kKeywords), t) != std::end(kKeywords);
 }
 
@@ -210,13 +211,20 @@ std::optional<MeshFormat> formatFromExtension(const std::filesystem::path& path)
 
 std::string_view formatName(MeshFormat format) {
   switch (format) {
-    case MeshFormat::kAuto: return "auto";
-    case MeshFormat::kOff: return "off";
-    case MeshFormat::kObj: return "obj";
-    case MeshFormat::kPly: return "ply";
-    case MeshFormat::kStl: return "stl";
-    case MeshFormat::kJson: return "json";
-    case MeshFormat::kRaw: return "raw";
+    case MeshFormat::kAuto:
+      return "auto";
+    case MeshFormat::kOff:
+      return "off";
+    case MeshFormat::kObj:
+      return "obj";
+    case MeshFormat::kPly:
+      return "ply";
+    case MeshFormat::kStl:
+      return "stl";
+    case MeshFormat::kJson:
+      return "json";
+    case MeshFormat::kRaw:
+      return "raw";
   }
   return "unknown";
 }
@@ -255,13 +263,20 @@ ReadResult readMesh(std::string_view bytes, MeshFormat format, const ReadLimits&
   }
   if (format == MeshFormat::kAuto) format = sniffFormat(bytes);
   switch (format) {
-    case MeshFormat::kOff: return detail::readOff(bytes, limits);
-    case MeshFormat::kObj: return detail::readObj(bytes, limits);
-    case MeshFormat::kPly: return detail::readPly(bytes, limits);
-    case MeshFormat::kStl: return detail::readStl(bytes, limits);
-    case MeshFormat::kJson: return detail::readJson(bytes, limits);
-    case MeshFormat::kRaw: return detail::readRaw(bytes, limits);
-    case MeshFormat::kAuto: break;
+    case MeshFormat::kOff:
+      return detail::readOff(bytes, limits);
+    case MeshFormat::kObj:
+      return detail::readObj(bytes, limits);
+    case MeshFormat::kPly:
+      return detail::readPly(bytes, limits);
+    case MeshFormat::kStl:
+      return detail::readStl(bytes, limits);
+    case MeshFormat::kJson:
+      return detail::readJson(bytes, limits);
+    case MeshFormat::kRaw:
+      return detail::readRaw(bytes, limits);
+    case MeshFormat::kAuto:
+      break;
   }
   throw Error(ErrorCode::kUnsupportedFormat, "unknown mesh format");
 }
@@ -292,13 +307,20 @@ ReadResult readMeshFile(const std::filesystem::path& path, MeshFormat format,
 
 std::string writeMesh(const Mesh& mesh, MeshFormat format) {
   switch (format) {
-    case MeshFormat::kOff: return detail::writeOff(mesh);
-    case MeshFormat::kObj: return detail::writeObj(mesh);
-    case MeshFormat::kPly: return detail::writePly(mesh);
-    case MeshFormat::kStl: return detail::writeStl(mesh);
-    case MeshFormat::kJson: return detail::writeJson(mesh);
-    case MeshFormat::kRaw: return detail::writeRaw(mesh);
-    case MeshFormat::kAuto: break;
+    case MeshFormat::kOff:
+      return detail::writeOff(mesh);
+    case MeshFormat::kObj:
+      return detail::writeObj(mesh);
+    case MeshFormat::kPly:
+      return detail::writePly(mesh);
+    case MeshFormat::kStl:
+      return detail::writeStl(mesh);
+    case MeshFormat::kJson:
+      return detail::writeJson(mesh);
+    case MeshFormat::kRaw:
+      return detail::writeRaw(mesh);
+    case MeshFormat::kAuto:
+      break;
   }
   throw Error(ErrorCode::kUnsupportedFormat, "writeMesh needs a concrete format, not auto");
 }

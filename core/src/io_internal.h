@@ -52,7 +52,9 @@ void checkDeclaredCount(std::string_view format, Where where, std::string_view w
 bool parseDouble(std::string_view token, double& out);
 bool parseInt(std::string_view token, std::int64_t& out);
 
-inline bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
+inline bool isSpace(char c) {
+  return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v';
+}
 
 // Splits the current line into whitespace-separated tokens, lazily.
 class Tokens {
@@ -91,8 +93,8 @@ class LineCursor {
     if (pos_ >= text_.size()) return false;
     const char* begin = text_.data() + pos_;
     const void* nl = std::memchr(begin, '\n', text_.size() - pos_);
-    std::size_t len = nl ? static_cast<std::size_t>(static_cast<const char*>(nl) - begin)
-                         : text_.size() - pos_;
+    std::size_t len =
+        nl ? static_cast<std::size_t>(static_cast<const char*>(nl) - begin) : text_.size() - pos_;
     line_start_ = pos_;
     pos_ += len + (nl ? 1 : 0);
     ++line_no_;
@@ -156,7 +158,8 @@ class AsciiTokens {
 class MeshBuilder {
  public:
   // Vertex indices are 32-bit, so max_vertices is clamped to what they can address.
-  MeshBuilder(std::string_view format, const ReadLimits& limits) : format_(format), limits_(limits) {
+  MeshBuilder(std::string_view format, const ReadLimits& limits)
+      : format_(format), limits_(limits) {
     limits_.max_vertices = std::min<std::uint64_t>(limits_.max_vertices, 0xFFFFFFFFu);
   }
 
@@ -190,7 +193,8 @@ class MeshBuilder {
   void addTriangle(std::int64_t a, std::int64_t b, std::int64_t c, std::uint64_t face,
                    std::uint64_t num_vertices, Where where) {
     for (std::int64_t v : {a, b, c})
-      if (v < 0 || static_cast<std::uint64_t>(v) >= num_vertices) badIndex(v, face, num_vertices, where);
+      if (v < 0 || static_cast<std::uint64_t>(v) >= num_vertices)
+        badIndex(v, face, num_vertices, where);
     addCheckedTriangle(static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b),
                        static_cast<std::uint32_t>(c), where);
   }

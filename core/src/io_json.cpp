@@ -42,7 +42,8 @@ class Handler : public nlohmann::json_sax<nlohmann::json> {
 
   bool start_object(std::size_t) override {
     if (skip_ > 0 || (depth_ == 1 && key_ == Key::kOther)) return enterSkip();
-    if (depth_ != 0) fail(ErrorCode::kInvalidInput, path() + ": expected a number or array, found an object");
+    if (depth_ != 0)
+      fail(ErrorCode::kInvalidInput, path() + ": expected a number or array, found an object");
     ++depth_;
     return true;
   }
@@ -100,8 +101,8 @@ class Handler : public nlohmann::json_sax<nlohmann::json> {
         fail(ErrorCode::kInvalidInput, "positions has " + std::to_string(items_ * 3 + item_size_) +
                                            " numbers, not a multiple of 3");
       if (key_ == Key::kIndices && item_size_ % 3 != 0)
-        fail(ErrorCode::kInvalidInput, "indices has " + std::to_string(indices_.size()) +
-                                           " numbers, not a multiple of 3");
+        fail(ErrorCode::kInvalidInput,
+             "indices has " + std::to_string(indices_.size()) + " numbers, not a multiple of 3");
       items_ = 0;
       item_size_ = 0;
       key_ = Key::kNone;
@@ -125,14 +126,18 @@ class Handler : public nlohmann::json_sax<nlohmann::json> {
   }
 
   void finish() {
-    const bool nested = seen_[static_cast<int>(Key::kVertices)] || seen_[static_cast<int>(Key::kFaces)];
-    const bool flat = seen_[static_cast<int>(Key::kPositions)] || seen_[static_cast<int>(Key::kIndices)];
+    const bool nested =
+        seen_[static_cast<int>(Key::kVertices)] || seen_[static_cast<int>(Key::kFaces)];
+    const bool flat =
+        seen_[static_cast<int>(Key::kPositions)] || seen_[static_cast<int>(Key::kIndices)];
     if (nested && flat)
       fail(ErrorCode::kInvalidInput,
            "mixes \"vertices\"/\"faces\" with \"positions\"/\"indices\"; use one pair");
-    if (nested && !(seen_[static_cast<int>(Key::kVertices)] && seen_[static_cast<int>(Key::kFaces)]))
+    if (nested &&
+        !(seen_[static_cast<int>(Key::kVertices)] && seen_[static_cast<int>(Key::kFaces)]))
       fail(ErrorCode::kInvalidInput, "needs both \"vertices\" and \"faces\"");
-    if (flat && !(seen_[static_cast<int>(Key::kPositions)] && seen_[static_cast<int>(Key::kIndices)]))
+    if (flat &&
+        !(seen_[static_cast<int>(Key::kPositions)] && seen_[static_cast<int>(Key::kIndices)]))
       fail(ErrorCode::kInvalidInput, "needs both \"positions\" and \"indices\"");
     if (!nested && !flat)
       fail(ErrorCode::kInvalidInput,
@@ -224,12 +229,12 @@ class Handler : public nlohmann::json_sax<nlohmann::json> {
 
   MeshBuilder& builder_;
   std::size_t input_size_;
-  int depth_ = 0;           // 1: in the top object, 2: in a key's array, 3: in an item
-  std::size_t skip_ = 0;    // nesting depth inside a skipped value
+  int depth_ = 0;         // 1: in the top object, 2: in a key's array, 3: in an item
+  std::size_t skip_ = 0;  // nesting depth inside a skipped value
   Key key_ = Key::kNone;
   bool seen_[6] = {};
-  std::size_t items_ = 0;     // items completed in the current array
-  std::size_t item_size_ = 0; // numbers in the current item (flat: mod 3)
+  std::size_t items_ = 0;      // items completed in the current array
+  std::size_t item_size_ = 0;  // numbers in the current item (flat: mod 3)
   double pending_[3] = {0, 0, 0};
   std::vector<std::int64_t> indices_;
   std::vector<std::size_t> polygon_sizes_;

@@ -83,9 +83,9 @@ ReadResult readObj(std::string_view bytes, const ReadLimits& limits) {
       }
       // A fourth value (w) or three more (a color) are ignored.
       if (!(std::isfinite(xyz[0]) && std::isfinite(xyz[1]) && std::isfinite(xyz[2])))
-        builder.fail(ErrorCode::kInvalidMesh, where,
-                     "vertex " + std::to_string(builder.numVertices() + 1) +
-                         " has a non-finite coordinate");
+        builder.fail(
+            ErrorCode::kInvalidMesh, where,
+            "vertex " + std::to_string(builder.numVertices() + 1) + " has a non-finite coordinate");
       builder.addVertex(xyz[0], xyz[1], xyz[2], where);
     } else if (keyword == "f") {
       polygon.clear();
@@ -98,9 +98,9 @@ ReadResult readObj(std::string_view bytes, const ReadLimits& limits) {
                        "face " + std::to_string(face) + ": " + quoted(t) +
                            " is not a vertex reference (v, v/vt, v//vn or v/vt/vn)");
         if (index == 0)
-          builder.fail(ErrorCode::kInvalidMesh, where,
-                       "face " + std::to_string(face) +
-                           " refers to vertex 0 (OBJ indices start at 1)");
+          builder.fail(
+              ErrorCode::kInvalidMesh, where,
+              "face " + std::to_string(face) + " refers to vertex 0 (OBJ indices start at 1)");
         if (index < 0) {
           // Relative to the vertices defined so far: -1 is the last one.
           if (index < -defined)

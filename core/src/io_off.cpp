@@ -28,7 +28,8 @@ ReadResult readOff(std::string_view bytes, const ReadLimits& limits) {
   LineCursor lines(bytes, '#');
   std::string_view line;
 
-  if (!lines.nextNonBlank(line)) builder.fail(ErrorCode::kInvalidInput, Where::line(1), "empty input");
+  if (!lines.nextNonBlank(line))
+    builder.fail(ErrorCode::kInvalidInput, Where::line(1), "empty input");
   Tokens header(line);
   std::string_view keyword = header.next();
   if (!isOffKeyword(keyword))
@@ -74,9 +75,9 @@ ReadResult readOff(std::string_view bytes, const ReadLimits& limits) {
 
   for (std::uint64_t i = 0; i < nv; ++i) {
     if (!lines.nextNonBlank(line))
-      builder.fail(ErrorCode::kInvalidInput, Where::line(lines.lineNo()),
-                   "truncated: vertex " + std::to_string(i) + " of " + std::to_string(nv) +
-                       " is missing");
+      builder.fail(
+          ErrorCode::kInvalidInput, Where::line(lines.lineNo()),
+          "truncated: vertex " + std::to_string(i) + " of " + std::to_string(nv) + " is missing");
     Tokens tokens(line);
     double xyz[3];
     for (double& c : xyz) {
@@ -94,9 +95,9 @@ ReadResult readOff(std::string_view bytes, const ReadLimits& limits) {
   std::vector<std::int64_t> polygon;
   for (std::uint64_t f = 0; f < nf; ++f) {
     if (!lines.nextNonBlank(line))
-      builder.fail(ErrorCode::kInvalidInput, Where::line(lines.lineNo()),
-                   "truncated: face " + std::to_string(f) + " of " + std::to_string(nf) +
-                       " is missing");
+      builder.fail(
+          ErrorCode::kInvalidInput, Where::line(lines.lineNo()),
+          "truncated: face " + std::to_string(f) + " of " + std::to_string(nf) + " is missing");
     const Where where = Where::line(lines.lineNo());
     Tokens tokens(line);
     std::string_view t = tokens.next();

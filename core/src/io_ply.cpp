@@ -20,29 +20,44 @@ enum class Type { kInt8, kUint8, kInt16, kUint16, kInt32, kUint32, kFloat32, kFl
 std::size_t sizeOf(Type t) {
   switch (t) {
     case Type::kInt8:
-    case Type::kUint8: return 1;
+    case Type::kUint8:
+      return 1;
     case Type::kInt16:
-    case Type::kUint16: return 2;
+    case Type::kUint16:
+      return 2;
     case Type::kInt32:
     case Type::kUint32:
-    case Type::kFloat32: return 4;
-    case Type::kFloat64: return 8;
+    case Type::kFloat32:
+      return 4;
+    case Type::kFloat64:
+      return 8;
   }
   return 0;
 }
 
-bool isInteger(Type t) { return t != Type::kFloat32 && t != Type::kFloat64; }
+bool isInteger(Type t) {
+  return t != Type::kFloat32 && t != Type::kFloat64;
+}
 
 bool typeFromName(std::string_view n, Type& t) {
-  if (n == "char" || n == "int8") t = Type::kInt8;
-  else if (n == "uchar" || n == "uint8") t = Type::kUint8;
-  else if (n == "short" || n == "int16") t = Type::kInt16;
-  else if (n == "ushort" || n == "uint16") t = Type::kUint16;
-  else if (n == "int" || n == "int32") t = Type::kInt32;
-  else if (n == "uint" || n == "uint32") t = Type::kUint32;
-  else if (n == "float" || n == "float32") t = Type::kFloat32;
-  else if (n == "double" || n == "float64") t = Type::kFloat64;
-  else return false;
+  if (n == "char" || n == "int8")
+    t = Type::kInt8;
+  else if (n == "uchar" || n == "uint8")
+    t = Type::kUint8;
+  else if (n == "short" || n == "int16")
+    t = Type::kInt16;
+  else if (n == "ushort" || n == "uint16")
+    t = Type::kUint16;
+  else if (n == "int" || n == "int32")
+    t = Type::kInt32;
+  else if (n == "uint" || n == "uint32")
+    t = Type::kUint32;
+  else if (n == "float" || n == "float32")
+    t = Type::kFloat32;
+  else if (n == "double" || n == "float64")
+    t = Type::kFloat64;
+  else
+    return false;
   return true;
 }
 
@@ -75,39 +90,61 @@ T loadAs(const unsigned char* p, bool big) {
 
 double loadDouble(Type t, const unsigned char* p, bool big) {
   switch (t) {
-    case Type::kInt8: return static_cast<std::int8_t>(*p);
-    case Type::kUint8: return *p;
-    case Type::kInt16: return loadAs<std::int16_t>(p, big);
-    case Type::kUint16: return loadAs<std::uint16_t>(p, big);
-    case Type::kInt32: return loadAs<std::int32_t>(p, big);
-    case Type::kUint32: return loadAs<std::uint32_t>(p, big);
-    case Type::kFloat32: return loadAs<float>(p, big);
-    case Type::kFloat64: return loadAs<double>(p, big);
+    case Type::kInt8:
+      return static_cast<std::int8_t>(*p);
+    case Type::kUint8:
+      return *p;
+    case Type::kInt16:
+      return loadAs<std::int16_t>(p, big);
+    case Type::kUint16:
+      return loadAs<std::uint16_t>(p, big);
+    case Type::kInt32:
+      return loadAs<std::int32_t>(p, big);
+    case Type::kUint32:
+      return loadAs<std::uint32_t>(p, big);
+    case Type::kFloat32:
+      return loadAs<float>(p, big);
+    case Type::kFloat64:
+      return loadAs<double>(p, big);
   }
   return 0;
 }
 
 std::int64_t loadInt(Type t, const unsigned char* p, bool big) {
   switch (t) {
-    case Type::kInt8: return static_cast<std::int8_t>(*p);
-    case Type::kUint8: return *p;
-    case Type::kInt16: return loadAs<std::int16_t>(p, big);
-    case Type::kUint16: return loadAs<std::uint16_t>(p, big);
-    case Type::kInt32: return loadAs<std::int32_t>(p, big);
-    case Type::kUint32: return loadAs<std::uint32_t>(p, big);
-    default: return 0;  // callers only pass integer types
+    case Type::kInt8:
+      return static_cast<std::int8_t>(*p);
+    case Type::kUint8:
+      return *p;
+    case Type::kInt16:
+      return loadAs<std::int16_t>(p, big);
+    case Type::kUint16:
+      return loadAs<std::uint16_t>(p, big);
+    case Type::kInt32:
+      return loadAs<std::int32_t>(p, big);
+    case Type::kUint32:
+      return loadAs<std::uint32_t>(p, big);
+    default:
+      return 0;  // callers only pass integer types
   }
 }
 
 bool inRange(Type t, std::int64_t v) {
   switch (t) {
-    case Type::kInt8: return v >= -128 && v <= 127;
-    case Type::kUint8: return v >= 0 && v <= 255;
-    case Type::kInt16: return v >= -32768 && v <= 32767;
-    case Type::kUint16: return v >= 0 && v <= 65535;
-    case Type::kInt32: return v >= INT32_MIN && v <= INT32_MAX;
-    case Type::kUint32: return v >= 0 && v <= static_cast<std::int64_t>(UINT32_MAX);
-    default: return true;
+    case Type::kInt8:
+      return v >= -128 && v <= 127;
+    case Type::kUint8:
+      return v >= 0 && v <= 255;
+    case Type::kInt16:
+      return v >= -32768 && v <= 32767;
+    case Type::kUint16:
+      return v >= 0 && v <= 65535;
+    case Type::kInt32:
+      return v >= INT32_MIN && v <= INT32_MAX;
+    case Type::kUint32:
+      return v >= 0 && v <= static_cast<std::int64_t>(UINT32_MAX);
+    default:
+      return true;
   }
 }
 
@@ -159,10 +196,14 @@ Header parseHeader(std::string_view bytes, MeshBuilder& builder) {
     if (keyword == "format") {
       std::string_view enc = tokens.next(), version = tokens.next();
       if (have_format) builder.fail(ErrorCode::kInvalidInput, where, "a second format line");
-      if (enc == "ascii") h.encoding = Encoding::kAscii;
-      else if (enc == "binary_little_endian") h.encoding = Encoding::kLittle;
-      else if (enc == "binary_big_endian") h.encoding = Encoding::kBig;
-      else builder.fail(ErrorCode::kUnsupportedFormat, where, "unknown encoding " + quoted(enc));
+      if (enc == "ascii")
+        h.encoding = Encoding::kAscii;
+      else if (enc == "binary_little_endian")
+        h.encoding = Encoding::kLittle;
+      else if (enc == "binary_big_endian")
+        h.encoding = Encoding::kBig;
+      else
+        builder.fail(ErrorCode::kUnsupportedFormat, where, "unknown encoding " + quoted(enc));
       if (version != "1.0" || !tokens.empty())
         builder.fail(ErrorCode::kUnsupportedFormat, where, "only PLY version 1.0 is supported");
       have_format = true;
@@ -239,7 +280,8 @@ Layout findLayout(const Header& h, MeshBuilder& builder) {
         const Property& p = e.properties[i];
         if (p.name != "vertex_indices" && p.name != "vertex_index") continue;
         if (l.indices >= 0)
-          builder.fail(ErrorCode::kInvalidInput, where, "two vertex index lists in the face element");
+          builder.fail(ErrorCode::kInvalidInput, where,
+                       "two vertex index lists in the face element");
         if (!p.is_list || !isInteger(p.type))
           builder.fail(ErrorCode::kInvalidInput, where,
                        "face property " + p.name + " must be a list of integers");
@@ -291,7 +333,8 @@ void readBinary(std::string_view bytes, const Header& h, const Layout& layout,
                    tz = e.properties[layout.xyz[2]].type;
         for (std::uint64_t r = 0; r < e.count; ++r, pos += min_record) {
           const unsigned char* rec = data + pos;
-          builder.addVertex(loadDouble(tx, rec + offset[0], big), loadDouble(ty, rec + offset[1], big),
+          builder.addVertex(loadDouble(tx, rec + offset[0], big),
+                            loadDouble(ty, rec + offset[1], big),
                             loadDouble(tz, rec + offset[2], big), Where::byte(pos));
         }
       } else {
@@ -312,7 +355,8 @@ void readBinary(std::string_view bytes, const Header& h, const Layout& layout,
                          "truncated in '" + e.name + "' record " + std::to_string(r));
           if (is_vertex)
             for (int a = 0; a < 3; ++a)
-              if (layout.xyz[a] == static_cast<int>(i)) xyz[a] = loadDouble(p.type, data + pos, big);
+              if (layout.xyz[a] == static_cast<int>(i))
+                xyz[a] = loadDouble(p.type, data + pos, big);
           pos += s;
           continue;
         }
@@ -322,8 +366,9 @@ void readBinary(std::string_view bytes, const Header& h, const Layout& layout,
                        "truncated in '" + e.name + "' record " + std::to_string(r));
         const std::int64_t n = loadInt(p.count_type, data + pos, big);
         if (n < 0)
-          builder.fail(ErrorCode::kInvalidInput, Where::byte(pos),
-                       "'" + e.name + "' record " + std::to_string(r) + " has a negative list length");
+          builder.fail(
+              ErrorCode::kInvalidInput, Where::byte(pos),
+              "'" + e.name + "' record " + std::to_string(r) + " has a negative list length");
         pos += cs;
         if (static_cast<std::uint64_t>(n) > (bytes.size() - pos) / is)
           builder.fail(ErrorCode::kInvalidInput, Where::byte(pos),
@@ -331,7 +376,8 @@ void readBinary(std::string_view bytes, const Header& h, const Layout& layout,
                            std::to_string(n) + " items past the end of the input");
         if (is_face && layout.indices == static_cast<int>(i)) {
           polygon.resize(static_cast<std::size_t>(n));
-          for (std::int64_t k = 0; k < n; ++k) polygon[k] = loadInt(p.type, data + pos + k * is, big);
+          for (std::int64_t k = 0; k < n; ++k)
+            polygon[k] = loadInt(p.type, data + pos + k * is, big);
           builder.addPolygon(polygon.data(), polygon.size(), r, nv, Where::byte(record_start));
         }
         pos += static_cast<std::size_t>(n) * is;
@@ -340,8 +386,9 @@ void readBinary(std::string_view bytes, const Header& h, const Layout& layout,
     }
   }
   if (pos != bytes.size())
-    builder.fail(ErrorCode::kInvalidInput, Where::byte(pos),
-                 std::to_string(bytes.size() - pos) + " bytes of trailing data after the last element");
+    builder.fail(
+        ErrorCode::kInvalidInput, Where::byte(pos),
+        std::to_string(bytes.size() - pos) + " bytes of trailing data after the last element");
 }
 
 void readAscii(std::string_view bytes, const Header& h, const Layout& layout,
@@ -371,9 +418,9 @@ void readAscii(std::string_view bytes, const Header& h, const Layout& layout,
     std::string_view t = fetch(e, r);
     double v = 0;
     if (!parseDouble(t, v))
-      builder.fail(ErrorCode::kInvalidInput, Where::line(tokens.line()),
-                   "'" + e.name + "' record " + std::to_string(r) + ": " + quoted(t) +
-                       " is not a number");
+      builder.fail(
+          ErrorCode::kInvalidInput, Where::line(tokens.line()),
+          "'" + e.name + "' record " + std::to_string(r) + ": " + quoted(t) + " is not a number");
     return v;
   };
 
@@ -406,8 +453,9 @@ void readAscii(std::string_view bytes, const Header& h, const Layout& layout,
         }
         const std::int64_t n = integer(e, r, p.count_type);
         if (n < 0)
-          builder.fail(ErrorCode::kInvalidInput, Where::line(tokens.line()),
-                       "'" + e.name + "' record " + std::to_string(r) + " has a negative list length");
+          builder.fail(
+              ErrorCode::kInvalidInput, Where::line(tokens.line()),
+              "'" + e.name + "' record " + std::to_string(r) + " has a negative list length");
         if (static_cast<std::uint64_t>(n) > tokens.remaining() / 2 + 1)
           builder.fail(ErrorCode::kInvalidInput, Where::line(tokens.line()),
                        "truncated: '" + e.name + "' record " + std::to_string(r) + " lists " +

@@ -170,8 +170,7 @@ void readAscii(std::string_view bytes, MeshBuilder& builder) {
                      "unexpected " + quoted(t) + " after endsolid");
       tokens.skipLine();
     } else if (t.empty()) {
-      builder.fail(ErrorCode::kInvalidInput, Where::line(tokens.line()),
-                   "truncated: no endsolid");
+      builder.fail(ErrorCode::kInvalidInput, Where::line(tokens.line()), "truncated: no endsolid");
     } else {
       builder.fail(ErrorCode::kInvalidInput, Where::line(tokens.line()),
                    "expected 'facet' or 'endsolid', found " + quoted(t));
@@ -199,9 +198,9 @@ std::string writeStl(const Mesh& mesh) {
   for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
     for (double c : mesh.vertices[v]) {
       if (!(std::abs(c) <= static_cast<double>(std::numeric_limits<float>::max())))
-        throw Error(ErrorCode::kInvalidMesh,
-                    "STL stores float32: vertex " + std::to_string(v) + " has coordinate " +
-                        std::to_string(c) + ", beyond its range");
+        throw Error(ErrorCode::kInvalidMesh, "STL stores float32: vertex " + std::to_string(v) +
+                                                 " has coordinate " + std::to_string(c) +
+                                                 ", beyond its range");
     }
   }
   std::string out(80, ' ');

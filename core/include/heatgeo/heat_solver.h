@@ -41,6 +41,10 @@ struct PrepareOptions {
   Ordering ordering = Ordering::kAuto;
   // Run the numeric factorizations of the heat and Poisson systems in parallel.
   bool parallel_factor = true;
+  // Far-field continuation (see heat_solver.cpp): where the heat solution
+  // underflows, continue it with further heat solves from the trusted
+  // frontier. Costs nothing on meshes where it is not needed.
+  bool far_field = true;
 };
 
 // A point on the surface: a face and barycentric weights on its three
@@ -74,6 +78,7 @@ struct PrepareStats {
   bool metis = false;
   double analyze_ms = 0;
   double factor_ms = 0;
+  bool far_field = true;
   double prepare_ms = 0;  // total, operators included
 };
 
@@ -82,6 +87,7 @@ struct QueryTiming {
   double heat_ms = 0;     // step 1: the heat solve(s)
   double field_ms = 0;    // steps 2-3: normalized gradient and its divergence
   double poisson_ms = 0;  // step 4: the Poisson solve
+  int continuation_solves = 0;  // extra heat solves of the far-field continuation
   double total_ms = 0;    // all of the above plus setup and the final shift
 };
 

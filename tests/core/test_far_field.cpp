@@ -1,0 +1,115 @@
+// Far-field continuation: where exp(-d/√t) underflows, the plain heat method
+// has no gradient direction left; the continuation must repair exactly that
+// region and leave the rest bit-identical.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "heatgeo/generators.h"
+#include "heatgeo/heat_solver.h"
+#include "test_support.h"
+
+namespace heatgeo::core {
+namespace {
+
+struct FieldRun {
+  std::vector<double> d;
+  QueryTiming timing;
+};
+
+FieldRun solve(const Mesh& mesh, std::uint32_t source, bool far_field, double m = 1.0) {
+  PrepareOptions opt;
+  opt.far_field = far_field;
+  opt.time_factor = m;
+  const auto solver = HeatSolver::prepare(mesh, opt);
+  FieldRun r;
+  const Source s = Source::atVertex(source);
+  r.d = solver->distance(std::span<const Source>(&s, 1), &r.timing);
+  return r;
+}
+
+TEST(FarField, StripOf2000To1) {
+  // 2000 × 1, cells of 0.25: the far end is 8000 edge lengths from the source,
+  // where exp(-d/h) is far below the smallest double.
+  const Mesh mesh = grid(8000, 4, 2000.0, 1.0);
+  const std::uint32_t src = 2 * 8001;  // (0, 0.5), the middle of the short side
+  std::vector<double> truth(mesh.numVertices());
+  for (std::size_t v = 0; v < truth.size(); ++v) {
+    truth[v] = test::distance3(mesh.vertices[src], mesh.vertices[v]);
+  }
+  const FieldRun plain = solve(mesh, src, false);
+  const FieldRun fixed = solve(mesh, src, true);
+  const auto e_plain = test::compare(plain.d, truth, 1.0);
+  const auto e_fixed = test::compare(fixed.d, truth, 1.0);
+  std::printf("strip: plain mean rel %.4f max abs %.1f; fixed mean rel %.5f max abs %.3f, %d "
+              "continuation solves\n",
+              e_plain.mean_relative, e_plain.max_absolute, e_fixed.mean_relative,
+              e_fixed.max_absolute, fixed.timing.continuation_solves);
+  // The plain method is shown to fail here...
+  EXPECT_GT(e_plain.mean_relative, 0.1);
+  // ...and the continuation meets the targets: mean relative error
+  // at most 1%, max absolute error at most 2% of the diameter, all finite.
+  EXPECT_LT(e_fixed.mean_relative, 0.01);
+  EXPECT_LT(e_fixed.max_absolute, 0.02 * 2000.0);
+  for (double x : fixed.d) ASSERT_TRUE(std::isfinite(x));
+  EXPECT_GT(fixed.timing.continuation_solves, 5);
+}
+
+TEST(FarField, CylinderOf2000To1) {
+  // A 12-gon prism tube of diameter 1 and length 2000: unrolled it is a flat
+  // strip of width 12 chords, so the exact distance is a straight line there.
+  const int around = 12, along = 8000;
+  const double radius = 0.5, length = 2000.0;
+  const Mesh mesh = cylinder(around, along, radius, length);
+  const std::uint32_t src = 0;
+  const double chord = 2 * radius * std::sin(3.14159265358979323846 / around);
+  std::vector<double> truth(mesh.numVertices());
+  for (int j = 0; j <= along; ++j) {
+    for (int i = 0; i < around; ++i) {
+      truth[static_cast<std::size_t>(j * around + i)] =
+          std::hypot(std::min(i, around - i) * chord, length * j / along);
+    }
+  }
+  const FieldRun plain = solve(mesh, src, false);
+  const FieldRun fixed = solve(mesh, src, true);
+  const auto e_plain = test::compare(plain.d, truth, 1.0);
+  const auto e_fixed = test::compare(fixed.d, truth, 1.0);
+  std::printf("cylinder 2000:1: plain mean rel %.4f max abs %.1f; fixed mean rel %.5f max abs "
+              "%.3f, %d continuation solves\n",
+              e_plain.mean_relative, e_plain.max_absolute, e_fixed.mean_relative,
+              e_fixed.max_absolute, fixed.timing.continuation_solves);
+  EXPECT_GT(e_plain.mean_relative, 0.1);
+  EXPECT_LT(e_fixed.mean_relative, 0.01);
+  EXPECT_LT(e_fixed.max_absolute, 0.02 * length);
+  for (double x : fixed.d) ASSERT_TRUE(std::isfinite(x));
+}
+
+TEST(FarField, NearFieldAndUnaffectedMeshesUnchanged) {
+  // On a mesh where the heat never underflows the continuation does nothing:
+  // the results are bit-identical and no extra solve runs.
+  const Mesh mesh = icosphere(4);
+  const FieldRun plain = solve(mesh, 7, false);
+  const FieldRun fixed = solve(mesh, 7, true);
+  EXPECT_EQ(fixed.timing.continuation_solves, 0);
+  EXPECT_EQ(plain.d, fixed.d);
+
+  // Where it does act, the faces that stage 0 covers keep their directions,
+  // so near the source the two fields agree to round-off of the Poisson solve
+  // (which is global): compare within the first 100 edge lengths.
+  const Mesh strip = grid(4000, 4, 1000.0, 1.0);
+  const FieldRun p = solve(strip, 0, false);
+  const FieldRun f = solve(strip, 0, true);
+  ASSERT_GT(f.timing.continuation_solves, 0);
+  double worst = 0;
+  for (std::size_t v = 0; v < strip.numVertices(); ++v) {
+    if (strip.vertices[v][0] < 25.0) worst = std::max(worst, std::abs(p.d[v] - f.d[v]));
+  }
+  // The plain solution's far-field garbage shifts the Poisson solution only by
+  // a near-constant there; the near-field shape is the same.
+  std::printf("near-field difference: %.3g\n", worst);
+  EXPECT_LT(worst, 0.05);
+}
+
+}  // namespace
+}  // namespace heatgeo::core
