@@ -51,11 +51,20 @@ bool cgalRead(MeshFormat f, const std::string& path, std::size_t& faces) {
   std::vector<std::vector<std::size_t>> polygons;
   bool ok = false;
   switch (f) {
-    case MeshFormat::kOff: ok = CGAL::IO::read_OFF(path, points, polygons); break;
-    case MeshFormat::kObj: ok = CGAL::IO::read_OBJ(path, points, polygons); break;
-    case MeshFormat::kPly: ok = CGAL::IO::read_PLY(path, points, polygons); break;
-    case MeshFormat::kStl: ok = CGAL::IO::read_STL(path, points, polygons); break;
-    default: return false;
+    case MeshFormat::kOff:
+      ok = CGAL::IO::read_OFF(path, points, polygons);
+      break;
+    case MeshFormat::kObj:
+      ok = CGAL::IO::read_OBJ(path, points, polygons);
+      break;
+    case MeshFormat::kPly:
+      ok = CGAL::IO::read_PLY(path, points, polygons);
+      break;
+    case MeshFormat::kStl:
+      ok = CGAL::IO::read_STL(path, points, polygons);
+      break;
+    default:
+      return false;
   }
   faces = polygons.size();
   return ok;
@@ -79,10 +88,12 @@ int main(int argc, char** argv) {
     {
       const std::string bytes = writeMesh(mesh, f);
       bytes_size = bytes.size();
-      std::ofstream(path, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+      std::ofstream(path, std::ios::binary)
+          .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
     }
     std::size_t faces = 0;
-    const double file_s = median(timeRuns(runs, [&] { faces = readMeshFile(path).mesh.numFaces(); }));
+    const double file_s =
+        median(timeRuns(runs, [&] { faces = readMeshFile(path).mesh.numFaces(); }));
     if (faces != mesh.numFaces()) {
       std::fprintf(stderr, "%s: read %zu faces, wrote %zu\n", name.c_str(), faces, mesh.numFaces());
       return 1;
@@ -90,14 +101,16 @@ int main(int argc, char** argv) {
     double parse_s = 0;
     {
       std::string bytes(bytes_size, '\0');
-      std::ifstream(path, std::ios::binary).read(bytes.data(), static_cast<std::streamsize>(bytes_size));
+      std::ifstream(path, std::ios::binary)
+          .read(bytes.data(), static_cast<std::streamsize>(bytes_size));
       parse_s = median(timeRuns(runs, [&] { readMesh(bytes, f); }));
     }
-    std::printf("{\"bench\":\"io_read\",\"format\":\"%s\",\"vertices\":%zu,\"faces\":%zu,"
-                "\"bytes\":%zu,\"runs\":%d,\"read_file_median_s\":%.4f,\"parse_median_s\":%.4f,"
-                "\"mb_per_s\":%.1f",
-                name.c_str(), mesh.numVertices(), mesh.numFaces(), bytes_size, runs, file_s, parse_s,
-                bytes_size / 1e6 / file_s);
+    std::printf(
+        "{\"bench\":\"io_read\",\"format\":\"%s\",\"vertices\":%zu,\"faces\":%zu,"
+        "\"bytes\":%zu,\"runs\":%d,\"read_file_median_s\":%.4f,\"parse_median_s\":%.4f,"
+        "\"mb_per_s\":%.1f",
+        name.c_str(), mesh.numVertices(), mesh.numFaces(), bytes_size, runs, file_s, parse_s,
+        bytes_size / 1e6 / file_s);
     std::size_t peer_faces = 0;
     const int peer_runs = std::max(1, runs / 2);
     std::vector<double> peer;
@@ -106,10 +119,14 @@ int main(int argc, char** argv) {
       peer = timeRuns(peer_runs, [&] { peer_ok = cgalRead(f, path, peer_faces) && peer_ok; });
     if (!peer.empty() && peer_ok) {
       const double p = median(peer);
-      std::printf(",\"peer\":\"CGAL::IO::read_%s\",\"peer_runs\":%d,\"peer_median_s\":%.4f,"
-                  "\"peer_faces\":%zu,\"speedup_vs_peer\":%.2f",
-                  name == "off" ? "OFF" : name == "obj" ? "OBJ" : name == "ply" ? "PLY" : "STL",
-                  peer_runs, p, peer_faces, p / file_s);
+      std::printf(
+          ",\"peer\":\"CGAL::IO::read_%s\",\"peer_runs\":%d,\"peer_median_s\":%.4f,"
+          "\"peer_faces\":%zu,\"speedup_vs_peer\":%.2f",
+          name == "off"   ? "OFF"
+          : name == "obj" ? "OBJ"
+          : name == "ply" ? "PLY"
+                          : "STL",
+          peer_runs, p, peer_faces, p / file_s);
     }
     std::printf("}\n");
     std::fflush(stdout);

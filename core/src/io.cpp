@@ -244,7 +244,8 @@ MeshFormat sniffFormat(std::string_view bytes) {
 
   // OFF and OBJ: the first statement after comments and blank lines (look at
   // the first 64 KiB only, so sniffing stays cheap on a huge comment block).
-  detail::LineCursor lines(text.substr(0, std::min<std::size_t>(text.size(), 64 * 1024)), '#');
+  detail::LineCursor lines(
+      text.substr(0, std::min<std::size_t>(text.size(), std::size_t{64} * 1024)), '#');
   std::string_view line;
   if (lines.nextNonBlank(line)) {
     std::string_view token = detail::Tokens(line).next();

@@ -168,7 +168,7 @@ Header parseHeader(std::string_view bytes, MeshBuilder& builder) {
   std::size_t pos = 0;
   std::uint64_t line_no = 0;
   bool have_format = false;
-  auto nextLine = [&](std::string_view& line) {
+  auto next_line = [&](std::string_view& line) {
     if (pos >= bytes.size()) return false;
     std::size_t nl = bytes.find('\n', pos);
     if (nl == std::string_view::npos) return false;  // the header ends with a newline
@@ -179,10 +179,10 @@ Header parseHeader(std::string_view bytes, MeshBuilder& builder) {
     return true;
   };
   std::string_view line;
-  if (!nextLine(line) || line != "ply")
+  if (!next_line(line) || line != "ply")
     builder.fail(ErrorCode::kInvalidInput, Where::line(1), "the first line is not 'ply'");
   for (;;) {
-    if (!nextLine(line))
+    if (!next_line(line))
       builder.fail(ErrorCode::kInvalidInput, Where::line(line_no + 1),
                    "truncated header: no end_header");
     const Where where = Where::line(line_no);

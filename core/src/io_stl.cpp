@@ -42,6 +42,8 @@ class Welder {
         if (2 * builder_.numVertices() > slots_.size()) grow();
         return v;
       }
+      // Bitwise on purpose: -0.0 and 0.0 stay apart (NaN never gets here).
+      // NOLINTNEXTLINE(bugprone-suspicious-memory-comparison)
       if (std::memcmp(&builder_.vertices()[slot - 1], &p, sizeof(Vec3)) == 0) {
         ++builder_.stats().welded_vertices;
         return slot - 1;
@@ -103,7 +105,7 @@ void readBinary(std::string_view bytes, MeshBuilder& builder) {
   for (std::uint64_t t = 0; t < n; ++t) {
     const std::size_t offset = 84 + 50 * t;
     std::uint32_t corner[3];
-    for (int k = 0; k < 3; ++k) {
+    for (std::size_t k = 0; k < 3; ++k) {
       const unsigned char* p = data + offset + 12 + 12 * k;
       const Vec3 pos{loadLE<float>(p), loadLE<float>(p + 4), loadLE<float>(p + 8)};
       if (!(std::isfinite(pos[0]) && std::isfinite(pos[1]) && std::isfinite(pos[2])))

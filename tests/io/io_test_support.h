@@ -55,8 +55,10 @@ inline void expectSameMesh(const Mesh& got, const Mesh& want) {
   ASSERT_EQ(got.vertices.size(), want.vertices.size());
   ASSERT_EQ(got.faces.size(), want.faces.size());
   for (std::size_t i = 0; i < want.vertices.size(); ++i)
-    for (int k = 0; k < 3; ++k) EXPECT_EQ(got.vertices[i][k], want.vertices[i][k]) << "vertex " << i;
-  for (std::size_t i = 0; i < want.faces.size(); ++i) EXPECT_EQ(got.faces[i], want.faces[i]) << "face " << i;
+    for (int k = 0; k < 3; ++k)
+      EXPECT_EQ(got.vertices[i][k], want.vertices[i][k]) << "vertex " << i;
+  for (std::size_t i = 0; i < want.faces.size(); ++i)
+    EXPECT_EQ(got.faces[i], want.faces[i]) << "face " << i;
 }
 
 }  // namespace heatgeo::core::testing

@@ -26,8 +26,8 @@ TEST(FuzzRegressions, StlWriterRefusesCoordinatesBeyondFloat32) {
   expectError([&] { writeMesh(r.mesh, MeshFormat::kStl); }, ErrorCode::kInvalidMesh,
               "beyond its range");
   // The exact formats still carry it.
-  for (MeshFormat f : {MeshFormat::kOff, MeshFormat::kObj, MeshFormat::kPly, MeshFormat::kJson,
-                       MeshFormat::kRaw})
+  for (MeshFormat f :
+       {MeshFormat::kOff, MeshFormat::kObj, MeshFormat::kPly, MeshFormat::kJson, MeshFormat::kRaw})
     EXPECT_EQ(readMesh(writeMesh(r.mesh, f), f).mesh.vertices, r.mesh.vertices);
 }
 

@@ -12,12 +12,11 @@ using testing::expectSameMesh;
 using testing::tetrahedron;
 
 TEST(JsonReader, ReadsNestedAndFlatShapes) {
-  expectSameMesh(
-      readMesh(R"({"vertices": [[0,0,0],[1,0,0],[0,1,0],[0,0,1]],
+  expectSameMesh(readMesh(R"({"vertices": [[0,0,0],[1,0,0],[0,1,0],[0,0,1]],
                    "faces": [[0,2,1],[0,1,3],[0,3,2],[1,2,3]]})",
-               MeshFormat::kJson)
-          .mesh,
-      tetrahedron());
+                          MeshFormat::kJson)
+                     .mesh,
+                 tetrahedron());
   expectSameMesh(readMesh(R"({"positions": [0,0,0, 1,0,0, 0,1,0, 0,0,1.0],
                               "indices": [0,2,1, 0,1,3, 0,3,2, 1,2,3]})",
                           MeshFormat::kJson)
@@ -49,7 +48,9 @@ TEST(JsonReader, PolygonsAreSplitAndShortFacesDropped) {
 
 TEST(JsonReader, RejectsBadIndicesAndValues) {
   const std::string_view verts = R"("vertices": [[0,0,0],[1,0,0],[0,1,0]])";
-  auto with = [&](std::string_view faces) { return "{" + std::string(verts) + ", " + std::string(faces) + "}"; };
+  auto with = [&](std::string_view faces) {
+    return "{" + std::string(verts) + ", " + std::string(faces) + "}";
+  };
   expectReadError(with(R"("faces": [[0,1,3]])"), MeshFormat::kJson, ErrorCode::kInvalidMesh,
                   "JSON: face 0 refers to vertex 3 but the mesh has 3 vertices");
   expectReadError(with(R"("faces": [[0,1,2],[0,-1,2]])"), MeshFormat::kJson,
@@ -62,8 +63,8 @@ TEST(JsonReader, RejectsBadIndicesAndValues) {
                   "faces[0][2] is a string");
   expectReadError(R"({"vertices": [[0,0,1e999],[1,0,0],[0,1,0]], "faces": [[0,1,2]]})",
                   MeshFormat::kJson, ErrorCode::kInvalidMesh, "non-finite");
-  expectReadError(R"({"vertices": [[0,0],[1,0,0],[0,1,0]], "faces": [[0,1,2]]})",
-                  MeshFormat::kJson, ErrorCode::kInvalidInput, "vertices[0] has 2 coordinates");
+  expectReadError(R"({"vertices": [[0,0],[1,0,0],[0,1,0]], "faces": [[0,1,2]]})", MeshFormat::kJson,
+                  ErrorCode::kInvalidInput, "vertices[0] has 2 coordinates");
   expectReadError(R"({"vertices": [0,0,0], "faces": [[0,1,2]]})", MeshFormat::kJson,
                   ErrorCode::kInvalidInput, "expected an array");
   expectReadError(R"({"positions": [0,0,0,1,0], "indices": [0,1,2]})", MeshFormat::kJson,

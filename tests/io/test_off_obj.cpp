@@ -63,9 +63,9 @@ TEST(OffReader, FanTriangulatesPolygons) {
 TEST(OffReader, DropsFacesWithFewerThanThreeDistinctVertices) {
   const std::string_view text =
       "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n1 1 0\n"
-      "3 0 0 1\n"         // repeated vertex: dropped
-      "2 0 1\n"           // a segment: dropped
-      "5 0 1 1 3 2\n"     // repeated consecutive vertex: a quad 0 1 3 2
+      "3 0 0 1\n"      // repeated vertex: dropped
+      "2 0 1\n"        // a segment: dropped
+      "5 0 1 1 3 2\n"  // repeated consecutive vertex: a quad 0 1 3 2
       "3 0 1 2\n";
   ReadResult r = readMesh(text, MeshFormat::kOff);
   EXPECT_EQ(r.stats.dropped_faces, 2u);
@@ -86,8 +86,8 @@ TEST(OffReader, RejectsOutOfRangeAndNegativeIndicesNamingTheLine) {
   // An index past 2^32 must not wrap around to a valid one.
   expectReadError("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 4294967296\n", MeshFormat::kOff,
                   ErrorCode::kInvalidMesh, "refers to vertex 4294967296");
-  expectReadError("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 99999999999999999999\n",
-                  MeshFormat::kOff, ErrorCode::kInvalidInput, "not a vertex index");
+  expectReadError("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 99999999999999999999\n", MeshFormat::kOff,
+                  ErrorCode::kInvalidInput, "not a vertex index");
 }
 
 TEST(OffReader, RejectsNonFiniteCoordinates) {
@@ -131,16 +131,14 @@ TEST(OffReader, ChecksDeclaredCountsBeforeAllocating) {
 TEST(OffReader, EnforcesReadLimits) {
   ReadLimits limits;
   limits.max_vertices = 3;
-  expectReadError(kTetOff, MeshFormat::kOff, ErrorCode::kTooLarge, "over the limit of 3",
-                  limits);
+  expectReadError(kTetOff, MeshFormat::kOff, ErrorCode::kTooLarge, "over the limit of 3", limits);
   limits = {};
   limits.max_faces = 3;
   expectReadError(kTetOff, MeshFormat::kOff, ErrorCode::kTooLarge, "faces, over the limit of 3",
                   limits);
   limits = {};
   limits.max_bytes = 10;
-  expectReadError(kTetOff, MeshFormat::kOff, ErrorCode::kTooLarge, "over the limit of 10",
-                  limits);
+  expectReadError(kTetOff, MeshFormat::kOff, ErrorCode::kTooLarge, "over the limit of 10", limits);
 }
 
 TEST(OffReader, RejectsEmptyMeshesAndOtherDimensions) {
@@ -158,8 +156,8 @@ TEST(OffReader, RejectsEmptyMeshesAndOtherDimensions) {
 TEST(ObjReader, ReadsEveryFaceFormAndIgnoresTheRest) {
   const std::string_view text =
       "# a comment\nmtllib a.mtl\no thing\ng group\n"
-      "v 0 0 0 1\n"            // w is ignored
-      "v 1 0 0 1 0.5 0\n"      // a color is ignored
+      "v 0 0 0 1\n"        // w is ignored
+      "v 1 0 0 1 0.5 0\n"  // a color is ignored
       "v 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvn 0 0 1\nusemtl red\ns off\n"
       "f 1/1 2/2 3/1\n"
       "f 1//1 3//1 4//1\n"
@@ -181,8 +179,8 @@ TEST(ObjReader, ReadsEveryFaceFormAndIgnoresTheRest) {
 }
 
 TEST(ObjReader, NegativeIndicesAreRelativeToTheVerticesSoFar) {
-  ReadResult r = readMesh("v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\nv 5 5 5\nf -4 -3 -1\n",
-                          MeshFormat::kObj);
+  ReadResult r =
+      readMesh("v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\nv 5 5 5\nf -4 -3 -1\n", MeshFormat::kObj);
   ASSERT_EQ(r.mesh.numFaces(), 2u);
   EXPECT_EQ(r.mesh.faces[0], (Triangle{0, 1, 2}));
   EXPECT_EQ(r.mesh.faces[1], (Triangle{0, 1, 3}));
@@ -204,11 +202,10 @@ TEST(ObjReader, AcceptsFacesBeforeTheirVertices) {
 }
 
 TEST(ObjReader, RejectsBadIndices) {
-  expectReadError("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", MeshFormat::kObj,
-                  ErrorCode::kInvalidMesh,
+  expectReadError("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", MeshFormat::kObj, ErrorCode::kInvalidMesh,
                   "OBJ line 4: face 0 refers to vertex 4 but the mesh has 3 vertices");
-  expectReadError("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", MeshFormat::kObj,
-                  ErrorCode::kInvalidMesh, "OBJ line 4: face 0 refers to vertex 0");
+  expectReadError("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", MeshFormat::kObj, ErrorCode::kInvalidMesh,
+                  "OBJ line 4: face 0 refers to vertex 0");
   expectReadError("v 0 0 0\nv 1 0 0\nv 0 1 0\nf -1 -2 -4\n", MeshFormat::kObj,
                   ErrorCode::kInvalidMesh, "only 3 vertices precede it");
   expectReadError("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4294967299\n", MeshFormat::kObj,
@@ -218,8 +215,8 @@ TEST(ObjReader, RejectsBadIndices) {
 TEST(ObjReader, RejectsMalformedStatements) {
   expectReadError("v 0 0 x\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", MeshFormat::kObj,
                   ErrorCode::kInvalidInput, "OBJ line 1: vertex 1: 'x' is not a number");
-  expectReadError("v 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", MeshFormat::kObj,
-                  ErrorCode::kInvalidInput, "fewer than 3 coordinates");
+  expectReadError("v 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", MeshFormat::kObj, ErrorCode::kInvalidInput,
+                  "fewer than 3 coordinates");
   expectReadError("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2/a 3\n", MeshFormat::kObj,
                   ErrorCode::kInvalidInput, "OBJ line 4: face 0: '2/a' is not a vertex reference");
   expectReadError("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3/\n", MeshFormat::kObj,
@@ -233,12 +230,12 @@ TEST(ObjReader, RejectsNonFiniteEmptyAndOverLimit) {
                   ErrorCode::kInvalidMesh, "OBJ line 2: vertex 2 has a non-finite coordinate");
   expectReadError("v 0 0 0\nv 1 0 0\nv 0 1 0\n", MeshFormat::kObj, ErrorCode::kInvalidMesh,
                   "no faces");
-  expectReadError("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 1 2\n", MeshFormat::kObj,
-                  ErrorCode::kInvalidMesh, "no faces");
+  expectReadError("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 1 2\n", MeshFormat::kObj, ErrorCode::kInvalidMesh,
+                  "no faces");
   ReadLimits limits;
   limits.max_vertices = 2;
-  expectReadError("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", MeshFormat::kObj,
-                  ErrorCode::kTooLarge, "OBJ line 3", limits);
+  expectReadError("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", MeshFormat::kObj, ErrorCode::kTooLarge,
+                  "OBJ line 3", limits);
 }
 
 }  // namespace

@@ -16,9 +16,10 @@ using testing::expectSameMesh;
 using testing::put;
 using testing::tetrahedron;
 
-std::string plyHeader(std::string_view format, std::size_t nv, std::size_t nf,
-                      std::string_view vertex_props = "property float x\nproperty float y\nproperty float z\n",
-                      std::string_view face_props = "property list uchar int vertex_indices\n") {
+std::string plyHeader(
+    std::string_view format, std::size_t nv, std::size_t nf,
+    std::string_view vertex_props = "property float x\nproperty float y\nproperty float z\n",
+    std::string_view face_props = "property list uchar int vertex_indices\n") {
   std::string h = "ply\nformat ";
   h += format;
   h += " 1.0\ncomment made by hand\nelement vertex " + std::to_string(nv) + "\n";
@@ -43,8 +44,8 @@ std::string binaryTetPly(bool big) {
 }
 
 TEST(PlyReader, ReadsAsciiAndBothBinaryEncodings) {
-  std::string ascii = plyHeader("ascii", 4, 4) +
-                      "0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+  std::string ascii =
+      plyHeader("ascii", 4, 4) + "0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
   for (const std::string& bytes : {ascii, binaryTetPly(false), binaryTetPly(true)}) {
     ReadResult r = readMesh(bytes, MeshFormat::kPly);
     expectSameMesh(r.mesh, tetrahedron());
@@ -84,7 +85,8 @@ TEST(PlyReader, SkipsExtraPropertiesListsAndElements) {
 }
 
 TEST(PlyReader, AsciiPolygonsAndDroppedFaces) {
-  std::string s = plyHeader("ascii", 4, 3) + "0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n3 0 0 1\n2 1 2\n";
+  std::string s =
+      plyHeader("ascii", 4, 3) + "0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n3 0 0 1\n2 1 2\n";
   ReadResult r = readMesh(s, MeshFormat::kPly);
   ASSERT_EQ(r.mesh.numFaces(), 2u);
   EXPECT_EQ(r.mesh.faces[1], (Triangle{0, 2, 3}));
@@ -109,7 +111,8 @@ TEST(PlyReader, RejectsTruncatedAndTrailingBinaryData) {
 }
 
 TEST(PlyReader, RejectsListsAndCountsTheInputCannotHold) {
-  std::string s = plyHeader("binary_little_endian", 3, 1, "property float x\nproperty float y\nproperty float z\n",
+  std::string s = plyHeader("binary_little_endian", 3, 1,
+                            "property float x\nproperty float y\nproperty float z\n",
                             "property list uint uint vertex_indices\n");
   for (int i = 0; i < 9; ++i) put(s, static_cast<float>(i % 4 == 0));
   put(s, std::uint32_t{0xFFFFFFF0u});
@@ -117,7 +120,8 @@ TEST(PlyReader, RejectsListsAndCountsTheInputCannotHold) {
   // A count over the limit is kTooLarge before anything is read.
   expectReadError(plyHeader("binary_little_endian", 4000000000u, 1), MeshFormat::kPly,
                   ErrorCode::kTooLarge, "over the limit");
-  std::string neg = plyHeader("binary_little_endian", 3, 1, "property float x\nproperty float y\nproperty float z\n",
+  std::string neg = plyHeader("binary_little_endian", 3, 1,
+                              "property float x\nproperty float y\nproperty float z\n",
                               "property list int int vertex_indices\n");
   for (int i = 0; i < 9; ++i) put(neg, 0.0f);
   put(neg, std::int32_t{-3});
@@ -148,9 +152,9 @@ TEST(PlyReader, RejectsMalformedHeaders) {
   expectReadError("plx\n", MeshFormat::kPly, ErrorCode::kInvalidInput, "not 'ply'");
   expectReadError("ply\nformat binary_middle_endian 1.0\nend_header\n", MeshFormat::kPly,
                   ErrorCode::kUnsupportedFormat, "PLY line 2: unknown encoding");
-  expectReadError(plyHeader("ascii", 3, 1, "property float x\nproperty float y\n") +
-                      "0 0\n1 0\n0 1\n3 0 1 2\n",
-                  MeshFormat::kPly, ErrorCode::kInvalidInput, "lacks x, y or z");
+  expectReadError(
+      plyHeader("ascii", 3, 1, "property float x\nproperty float y\n") + "0 0\n1 0\n0 1\n3 0 1 2\n",
+      MeshFormat::kPly, ErrorCode::kInvalidInput, "lacks x, y or z");
   expectReadError(plyHeader("ascii", 3, 1, "property float x\nproperty float y\nproperty float z\n",
                             "property list uchar float vertex_indices\n"),
                   MeshFormat::kPly, ErrorCode::kInvalidInput, "must be a list of integers");
@@ -158,11 +162,12 @@ TEST(PlyReader, RejectsMalformedHeaders) {
                   ErrorCode::kInvalidInput, "unknown property type");
   expectReadError(plyHeader("ascii", 3, 1) + "0 0 0\n1 0 0\n0 1 0\n300 0 1 2\n", MeshFormat::kPly,
                   ErrorCode::kInvalidInput, "not a valid integer of its type");
-  expectReadError("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-                  "property float z\nend_header\n0 0 0\n1 0 0\n0 1 0\n",
-                  MeshFormat::kPly, ErrorCode::kInvalidMesh, "no faces");
-  expectReadError(plyHeader("ascii", 3, 1) + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n5\n",
-                  MeshFormat::kPly, ErrorCode::kInvalidInput, "after the last element");
+  expectReadError(
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nend_header\n0 0 0\n1 0 0\n0 1 0\n",
+      MeshFormat::kPly, ErrorCode::kInvalidMesh, "no faces");
+  expectReadError(plyHeader("ascii", 3, 1) + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n5\n", MeshFormat::kPly,
+                  ErrorCode::kInvalidInput, "after the last element");
 }
 
 // ---- STL -------------------------------------------------------------------
@@ -279,10 +284,12 @@ TEST(StlReader, RejectsMalformedAscii) {
                   MeshFormat::kStl, ErrorCode::kInvalidInput,
                   "STL line 6: expected 'vertex', found 'endloop'");
   expectReadError("solid x\nfacet normal 0 0 0\nouter loop\nvertex 0 0 0\nvertex 1 q 0\n",
-                  MeshFormat::kStl, ErrorCode::kInvalidInput, "STL line 5: facet 0: 'q' is not a number");
-  expectReadError("solid x\nfacet normal 0 0 0\nouter loop\nvertex 0 0 0\nvertex 1 inf 0\n"
-                  "vertex 0 1 0\nendloop\nendfacet\nendsolid\n",
-                  MeshFormat::kStl, ErrorCode::kInvalidMesh, "STL line 5: facet 0 has a non-finite");
+                  MeshFormat::kStl, ErrorCode::kInvalidInput,
+                  "STL line 5: facet 0: 'q' is not a number");
+  expectReadError(
+      "solid x\nfacet normal 0 0 0\nouter loop\nvertex 0 0 0\nvertex 1 inf 0\n"
+      "vertex 0 1 0\nendloop\nendfacet\nendsolid\n",
+      MeshFormat::kStl, ErrorCode::kInvalidMesh, "STL line 5: facet 0 has a non-finite");
   expectReadError(s + "garbage\n", MeshFormat::kStl, ErrorCode::kInvalidInput, "after endsolid");
 }
 

@@ -39,8 +39,8 @@ TEST(Report, HandMadeMesh) {
 
 TEST(Report, DegenerateTestIsScaleInvariantAndCountsCoincidentCorners) {
   Mesh m;
-  m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {5, 5, 5}, {5, 5, 5}, {5, 5, 5},
-                {0, 0, 1}, {1e-7, 0, 1}, {3, 0, 1}};
+  m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0},    {5, 5, 5}, {5, 5, 5},
+                {5, 5, 5}, {0, 0, 1}, {1e-7, 0, 1}, {3, 0, 1}};
   m.faces = {{0, 1, 2}, {3, 4, 5}, {6, 7, 8}};  // good, a point, a needle of zero area
   for (double scale : {1.0, 1e-9, 1e9}) {
     Mesh s = m;
@@ -65,8 +65,7 @@ TEST(Report, IcosphereMatchesAnIndependentComputation) {
   EXPECT_EQ(r.topology.components, 1u);
   std::set<std::pair<std::uint32_t, std::uint32_t>> edges;
   for (const Triangle& f : m.faces)
-    for (int k = 0; k < 3; ++k)
-      edges.insert(std::minmax(f[k], f[(k + 1) % 3]));
+    for (int k = 0; k < 3; ++k) edges.insert(std::minmax(f[k], f[(k + 1) % 3]));
   EXPECT_EQ(edges.size(), 480u);  // E = 3F/2 on a closed mesh
   double sum = 0;
   for (auto [a, b] : edges) {

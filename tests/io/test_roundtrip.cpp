@@ -14,7 +14,7 @@
 namespace heatgeo::core {
 namespace {
 
-constexpr MeshFormat kAllFormats[] = {MeshFormat::kOff, MeshFormat::kObj, MeshFormat::kPly,
+constexpr MeshFormat kAllFormats[] = {MeshFormat::kOff, MeshFormat::kObj,  MeshFormat::kPly,
                                       MeshFormat::kStl, MeshFormat::kJson, MeshFormat::kRaw};
 
 std::vector<std::pair<std::string, Mesh>> sampleMeshes() {

@@ -48,8 +48,8 @@ TEST(Sniffing, RecognisesEveryFormat) {
 }
 
 TEST(Sniffing, UnknownContentIsUnsupported) {
-  for (std::string_view bytes : {std::string_view(""), std::string_view("hello world\n"),
-                                 std::string_view("\x89PNG\r\n")}) {
+  for (std::string_view bytes :
+       {std::string_view(""), std::string_view("hello world\n"), std::string_view("\x89PNG\r\n")}) {
     expectError([&] { sniffFormat(bytes); }, ErrorCode::kUnsupportedFormat, "no mesh format");
     expectError([&] { readMesh(bytes); }, ErrorCode::kUnsupportedFormat, "no mesh format");
   }
