@@ -71,7 +71,9 @@ ReadResult readOff(std::string_view bytes, const ReadLimits& limits) {
                      remaining, 6);
   checkDeclaredCount(kFormat, counts_where, "faces", nf, builder.limits().max_faces,
                      remaining - nv * 6, 2);
-  builder.reserve(nv, nf);
+  // Reserve what a triangle per face line would take ("3 0 1 2\n", 8 bytes):
+  // faces of 0-2 vertices pass the check above but add nothing.
+  builder.reserve(nv, std::min(nf, (remaining - nv * 6) / 8));
 
   for (std::uint64_t i = 0; i < nv; ++i) {
     if (!lines.nextNonBlank(line))

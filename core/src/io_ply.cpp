@@ -319,7 +319,13 @@ void readBinary(std::string_view bytes, const Header& h, const Layout& layout,
                        bytes.size() - pos, min_record);
     if (min_record == 0) continue;  // no properties: no data
     if (is_vertex) builder.reserve(e.count, 0);
-    if (is_face) builder.reserve(0, e.count);
+    // Empty lists pass the size check but add no triangle: reserve for
+    // records holding at least a triangle.
+    if (is_face)
+      builder.reserve(
+          0, std::min<std::uint64_t>(
+                 e.count, (bytes.size() - pos) /
+                              (min_record + 3 * sizeOf(e.properties[layout.indices].type))));
 
     if (fixed && !is_face) {
       // Fixed-size records: the size check above covers them all.
@@ -434,7 +440,8 @@ void readAscii(std::string_view bytes, const Header& h, const Layout& layout,
     checkDeclaredCount(kFormat, Where::line(tokens.line()), "'" + e.name + "' records", e.count,
                        limit, tokens.remaining() + 1, 2 * e.properties.size());
     if (is_vertex) builder.reserve(e.count, 0);
-    if (is_face) builder.reserve(0, e.count);
+    // A face record holding a triangle takes at least 8 bytes ("3 0 1 2\n").
+    if (is_face) builder.reserve(0, std::min<std::uint64_t>(e.count, tokens.remaining() / 8));
     for (std::uint64_t r = 0; r < e.count; ++r) {
       double xyz[3] = {0, 0, 0};
       std::uint64_t record_line = 0;
