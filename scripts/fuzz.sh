@@ -16,6 +16,10 @@ build="$root/build-fuzz"
 targets=(${FUZZ_TARGETS:-off obj ply stl json raw auto})
 jobs="${FUZZ_BUILD_JOBS:-2}"
 
+if ! command -v clang++ >/dev/null; then
+  echo "fuzz.sh: clang++ not found; the fuzz targets need Debian's clang and libclang-rt-14-dev" >&2
+  exit 1
+fi
 cmake -S "$root/fuzz" -B "$build" -DCMAKE_CXX_COMPILER=clang++ >/dev/null
 cmake --build "$build" -j"$jobs" --target "${targets[@]/#/fuzz_}"
 
