@@ -107,6 +107,9 @@ int runDistance(const DistanceArgs& args) {
   core::PrepareOptions options;
   options.time_factor = args.time_factor;
   options.boundary = parseBoundary(args.boundary);
+  options.laplacian = args.laplacian == "intrinsic_delaunay"
+                          ? core::LaplacianKind::kIntrinsicDelaunay
+                          : core::LaplacianKind::kCotan;
   const auto solver = core::HeatSolver::prepare(read.mesh, options);
   const std::vector<double> d = solver->distance(sources);
 

@@ -4,6 +4,7 @@ add_library(heatgeo_core
   src/topology.cpp
   src/generators.cpp
   src/operators.cpp
+  src/intrinsic.cpp
   src/cholmod_solver.cpp
   src/heat_solver.cpp
   # Readers and the validation report (issue 3):

@@ -10,6 +10,7 @@
 
 #include "cholmod_solver.h"
 #include "heatgeo/error.h"
+#include "heatgeo/intrinsic.h"
 #include "heatgeo/operators.h"
 #include "heatgeo/topology.h"
 
@@ -91,7 +92,8 @@ SparseMatrix constrain(const SparseMatrix& lower, const std::vector<char>& const
 }  // namespace
 
 struct HeatSolver::Impl {
-  std::vector<Triangle> faces;
+  std::vector<Triangle> faces;            // the input's: surface points refer to these
+  std::vector<Triangle> intrinsic_faces;  // the operators' when they differ (intrinsic Delaunay)
   std::size_t num_vertices = 0;
   Components components;
   std::vector<char> boundary;           // per vertex
@@ -116,6 +118,10 @@ struct HeatSolver::Impl {
   std::vector<std::uint32_t> boundary_list;  // the vertices flagged in `boundary`
   bool far_field = true;
 
+  // The faces the operators (and face_gradient) are built on.
+  const std::vector<Triangle>& operatorFaces() const {
+    return intrinsic_faces.empty() ? faces : intrinsic_faces;
+  }
   void solveBatch(std::span<const std::vector<Source>> sets, Eigen::MatrixXd& phi,
                   QueryTiming& timing) const;
   // The heat step for k right-hand sides under the configured boundary
@@ -150,22 +156,40 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   const bool has_boundary = std::any_of(impl->boundary.begin(), impl->boundary.end(),
                                         [](char b) { return b != 0; });
 
-  const EdgeLengths lengths = edgeLengths(mesh);
+  EdgeLengths lengths = edgeLengths(mesh);
   const double h = lengths.mean_edge_length;
   if (!(h > 0)) throw Error(ErrorCode::kInvalidMesh, "mesh has zero mean edge length");
   const double t = options.time_factor * h * h;
 
-  const SparseMatrix laplacian = cotanLaplacian(mesh, lengths);
-  const Eigen::VectorXd mass = lumpedMass(mesh, lengths);
+  // The triangulation the operators live on: the input's, or its intrinsic
+  // Delaunay triangulation over the same vertices (so results still come out
+  // at the input's vertices, in its order).
+  Mesh intrinsic_mesh;
+  const Mesh* op_mesh = &mesh;
+  if (options.laplacian == LaplacianKind::kIntrinsicDelaunay) {
+    const auto idt_start = Clock::now();
+    IntrinsicTriangulation idt = intrinsicDelaunay(mesh, lengths);
+    impl->stats.flips = idt.flips;
+    impl->stats.non_delaunay_edges = idt.non_delaunay_edges;
+    lengths = std::move(idt.lengths);
+    intrinsic_mesh.vertices = mesh.vertices;
+    intrinsic_mesh.faces = std::move(idt.faces);
+    op_mesh = &intrinsic_mesh;
+    impl->stats.intrinsic_ms = msSince(idt_start);
+  }
+  impl->stats.laplacian = options.laplacian;
+
+  const SparseMatrix laplacian = cotanLaplacian(*op_mesh, lengths);
+  const Eigen::VectorXd mass = lumpedMass(*op_mesh, lengths);
   {
     const Eigen::VectorXd areas = faceAreas(lengths);
-    const RowSparseMatrix grad = gradientOperator(mesh, lengths);
-    impl->face_gradient.resize(mesh.faces.size());
-    for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    const RowSparseMatrix grad = gradientOperator(*op_mesh, lengths);
+    impl->face_gradient.resize(op_mesh->faces.size());
+    for (std::size_t f = 0; f < op_mesh->faces.size(); ++f) {
       Impl::FaceGradient& fg = impl->face_gradient[f];
       fg.area = areas[static_cast<Eigen::Index>(f)];
       for (int i = 0; i < 3; ++i) {
-        const auto col = static_cast<int>(mesh.faces[f][i]);
+        const auto col = static_cast<int>(op_mesh->faces[f][i]);
         fg.gx[i] = grad.coeff(static_cast<Eigen::Index>(2 * f), col);
         fg.gy[i] = grad.coeff(static_cast<Eigen::Index>(2 * f + 1), col);
       }
@@ -183,6 +207,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
     }
     for (std::size_t v = 0; v < n; ++v) isolated[v] = !referenced[v];
   }
+  if (op_mesh != &mesh) impl->intrinsic_faces = op_mesh->faces;
   SparseMatrix heat = lower * t;
   for (int col = 0; col < heat.outerSize(); ++col) {
     for (SparseMatrix::InnerIterator it(heat, col); it; ++it) {
@@ -275,7 +300,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   std::size_t bytes = impl->heat_neumann->bytes() + impl->poisson->bytes();
   if (impl->heat_dirichlet) bytes += impl->heat_dirichlet->bytes();
   bytes += impl->face_gradient.size() * sizeof(Impl::FaceGradient);
-  bytes += impl->faces.size() * sizeof(Triangle);
+  bytes += (impl->faces.size() + impl->intrinsic_faces.size()) * sizeof(Triangle);
   bytes += n * (sizeof(std::uint32_t) + sizeof(char));
   bytes += impl->boundary_list.size() * sizeof(std::uint32_t);
   bytes += impl->pinned.size() * sizeof(std::uint32_t);
@@ -354,9 +379,10 @@ void HeatSolver::Impl::heatSolve(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& u)
 void HeatSolver::Impl::accumulateDivergence(const std::vector<const double*>& fields,
                                             const std::vector<std::uint8_t>* stage,
                                             double* div) const {
-  const std::size_t nf = faces.size();
+  const std::vector<Triangle>& op_faces = operatorFaces();
+  const std::size_t nf = op_faces.size();
   for (std::size_t f = 0; f < nf; ++f) {
-    const Triangle& t = faces[f];
+    const Triangle& t = op_faces[f];
     const double* uc = fields[0];
     if (stage) {
       const std::uint8_t s = std::max({(*stage)[t[0]], (*stage)[t[1]], (*stage)[t[2]]});
@@ -391,7 +417,7 @@ int HeatSolver::Impl::continueFarField(std::vector<Eigen::VectorXd>& extra,
     // The frontier: stage-s vertices sharing a face with an untrusted one.
     std::fill(frontier.begin(), frontier.end(), 0);
     bool any = false;
-    for (const Triangle& t : faces) {
+    for (const Triangle& t : operatorFaces()) {
       const bool open = stage[t[0]] == kUntrusted || stage[t[1]] == kUntrusted ||
                         stage[t[2]] == kUntrusted;
       if (!open) continue;

@@ -32,11 +32,17 @@ enum class BoundaryCondition {
 };
 
 enum class FactorMethod { kAuto, kSimplicial, kSupernodal };
+
+enum class LaplacianKind {
+  kCotan,              // the input triangulation's cotan Laplacian
+  kIntrinsicDelaunay,  // the cotan Laplacian of its intrinsic Delaunay triangulation (intrinsic.h)
+};
 enum class Ordering { kAuto, kAmd, kMetis };
 
 struct PrepareOptions {
   double time_factor = 1.0;  // m in t = m h², h the mean edge length; must be > 0
   BoundaryCondition boundary = BoundaryCondition::kAverage;
+  LaplacianKind laplacian = LaplacianKind::kCotan;
   FactorMethod method = FactorMethod::kAuto;  // kAuto: chosen by size (see heat_solver.cpp)
   Ordering ordering = Ordering::kAuto;
   // Run the numeric factorizations of the heat and Poisson systems in parallel.
@@ -74,6 +80,10 @@ struct PrepareStats {
   std::size_t components = 0;
   std::size_t boundary_vertices = 0;
   double mollify_delta = 0;        // length added to every edge (see operators.h)
+  LaplacianKind laplacian = LaplacianKind::kCotan;
+  std::size_t flips = 0;               // intrinsic Delaunay edge flips
+  std::size_t non_delaunay_edges = 0;  // left after flipping (see intrinsic.h)
+  double intrinsic_ms = 0;             // time spent flipping
   bool supernodal = false;
   bool metis = false;
   double analyze_ms = 0;
