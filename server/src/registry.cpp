@@ -122,8 +122,14 @@ std::optional<StoredMeta> Registry::find(const std::string& id) {
   return meta;
 }
 
-std::vector<StoredMeta> Registry::list() const {
+std::vector<StoredMeta> Registry::list() {
+  // Rescan: with a data directory shared by several replicas, others add and
+  // remove meshes; the directory, not this process's memory, is the truth.
+  auto metas = store_.list();
   std::lock_guard lock(mutex_);
+  index_.clear();
+  for (auto& m : metas) index_[m.id] = std::move(m);
+  if (metrics_ != nullptr) metrics_->setMeshesStored(index_.size());
   std::vector<StoredMeta> out;
   out.reserve(index_.size());
   for (const auto& [id, meta] : index_) out.push_back(meta);
@@ -164,6 +170,11 @@ SolverCache::Lookup Registry::solver(const std::string& id, Clock::time_point de
         return prepareTimed(mesh, meta->options, "reload", deadline, nullptr);
       },
       deadline);
+  {
+    // Deleted while it was being prepared: do not keep it in memory.
+    std::lock_guard lock(mutex_);
+    if (index_.count(id) == 0 && lookup.loaded) cache_.erase(id);
+  }
   return lookup;
 }
 

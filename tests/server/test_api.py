@@ -498,12 +498,14 @@ class LimitsAndHardening(unittest.TestCase):
 class Overload(unittest.TestCase):
     def test_503_with_retry_after_when_no_slot_is_free(self):
         with Server("--solve-threads", "1", "--max-queue", "0") as server:
-            mid = server.upload(to_off(icosphere(4))).json()["id"]
+            # Each query is a 16-field batch on 10k vertices: long enough
+            # that the 12 simultaneous ones overlap.
+            mid = server.upload(to_off(icosphere(5))).json()["id"]
             barrier = threading.Barrier(12)
 
             def query(k):
                 barrier.wait()
-                return server.distance(mid, {"source_sets": [[k], [k + 1], [k + 2], [k + 3]]})
+                return server.distance(mid, {"source_sets": [[k + j] for j in range(16)]})
 
             with ThreadPoolExecutor(12) as pool:
                 results = list(pool.map(query, range(12)))

@@ -44,7 +44,7 @@ class Registry {
                        const nlohmann::json& report, Clock::time_point deadline);
 
   std::optional<StoredMeta> find(const std::string& id);
-  std::vector<StoredMeta> list() const;
+  std::vector<StoredMeta> list();
   // Removes from memory and disk; false when unknown.
   bool remove(const std::string& id);
 
