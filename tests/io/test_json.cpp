@@ -36,6 +36,13 @@ TEST(JsonReader, KeyOrderAndUnknownKeysDoNotMatter) {
   EXPECT_EQ(r.stats.format, MeshFormat::kJson);
 }
 
+TEST(JsonReader, AcceptsAByteOrderMark) {
+  const std::string_view bytes =
+      "\xEF\xBB\xBF{\"positions\": [0,0,0, 1,0,0, 0,1,0], \"indices\": [0,1,2]}";
+  EXPECT_EQ(sniffFormat(bytes), MeshFormat::kJson);
+  EXPECT_EQ(readMesh(bytes).mesh.numFaces(), 1u);
+}
+
 TEST(JsonReader, PolygonsAreSplitAndShortFacesDropped) {
   ReadResult r = readMesh(
       R"({"vertices": [[0,0,0],[1,0,0],[1,1,0],[0,1,0]], "faces": [[0,1,2,3],[0,1],[2,2,3]]})",
@@ -49,7 +56,9 @@ TEST(JsonReader, PolygonsAreSplitAndShortFacesDropped) {
 TEST(JsonReader, RejectsBadIndicesAndValues) {
   const std::string_view verts = R"("vertices": [[0,0,0],[1,0,0],[0,1,0]])";
   auto with = [&](std::string_view faces) {
-    return "{" + std::string(verts) + ", " + std::string(faces) + "}";
+    std::string json = "{";
+    json.append(verts).append(", ").append(faces).append("}");
+    return json;
   };
   expectReadError(with(R"("faces": [[0,1,3]])"), MeshFormat::kJson, ErrorCode::kInvalidMesh,
                   "JSON: face 0 refers to vertex 3 but the mesh has 3 vertices");

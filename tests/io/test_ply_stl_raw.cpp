@@ -94,6 +94,17 @@ TEST(PlyReader, AsciiPolygonsAndDroppedFaces) {
   EXPECT_EQ(r.stats.dropped_faces, 2u);
 }
 
+TEST(PlyReader, FacesMayPrecedeVerticesAndHeadersMayUseCrlf) {
+  ReadResult r = readMesh(
+      "ply\r\nformat ascii 1.0\r\nelement face 1\r\nproperty list uchar int vertex_indices\r\n"
+      "element vertex 3\r\nproperty float x\r\nproperty float y\r\nproperty float z\r\n"
+      "end_header\r\n3 2 1 0\r\n0 0 0\r\n1 0 0\r\n0 1 0\r\n",
+      MeshFormat::kPly);
+  ASSERT_EQ(r.mesh.numVertices(), 3u);
+  EXPECT_EQ(r.mesh.vertices[1], (Vec3{1, 0, 0}));
+  EXPECT_EQ(r.mesh.faces[0], (Triangle{2, 1, 0}));
+}
+
 TEST(PlyReader, RejectsTruncatedAndTrailingBinaryData) {
   std::string tet = binaryTetPly(false);
   expectReadError(std::string_view(tet).substr(0, tet.size() - 3), MeshFormat::kPly,
