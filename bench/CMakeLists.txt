@@ -2,3 +2,4 @@
 include(${CMAKE_CURRENT_SOURCE_DIR}/core.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/io.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/server.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/accuracy.cmake OPTIONAL)

@@ -159,6 +159,10 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   EdgeLengths lengths = edgeLengths(mesh);
   const double h = lengths.mean_edge_length;
   if (!(h > 0)) throw Error(ErrorCode::kInvalidMesh, "mesh has zero mean edge length");
+  // t follows the input's mean edge length whatever the Laplacian, so that a
+  // time factor means the same smoothing for both (CGAL's intrinsic mode uses
+  // the flipped edges' mean instead: bench_accuracy showed neither choice
+  // better across meshes).
   const double t = options.time_factor * h * h;
 
   // The triangulation the operators live on: the input's, or its intrinsic
@@ -171,6 +175,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
     IntrinsicTriangulation idt = intrinsicDelaunay(mesh, lengths);
     impl->stats.flips = idt.flips;
     impl->stats.non_delaunay_edges = idt.non_delaunay_edges;
+
     lengths = std::move(idt.lengths);
     intrinsic_mesh.vertices = mesh.vertices;
     intrinsic_mesh.faces = std::move(idt.faces);

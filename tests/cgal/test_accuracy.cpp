@@ -27,6 +27,8 @@ using heatgeo::cgal_oracle::compareDistances;
 using heatgeo::cgal_oracle::ErrorStats;
 using heatgeo::cgal_oracle::ExactGeodesics;
 using heatgeo::core::HeatSolver;
+using heatgeo::core::LaplacianKind;
+using heatgeo::core::PrepareOptions;
 using heatgeo::core::Mesh;
 using heatgeo::core::Source;
 
@@ -78,10 +80,11 @@ std::ostream& operator<<(std::ostream& os, const MeshCase& c) { return os << c.f
 const MeshCase kCases[] = {
     {"elephant.off", 0.028, 0.065,
      "closed, fairly regular: vertex 2.32% / 2.32%, point sets up to 5.4%", nullptr},
-    {"cow.off", 0.055, 0.08,
-     "closed, 3077 obtuse corners (negative cotan weights): CGAL Direct 4.6%, CGAL iDT 2.0%",
-     "heatgeo 12% (29% from vertex 968): M + tL is no M-matrix here, u turns negative far from "
-     "the source and -grad u / |grad u| flips; CGAL normalizes |u| and stays at 4.6%"},
+    {"cow.off", 0.023, 0.08,
+     "closed, 3077 obtuse corners (negative cotan weights): heatgeo 1.91% with the default "
+     "intrinsic Delaunay Laplacian (cotan 3.7% thanks to the far-field trust test, which treats "
+     "u <= 0 as untrusted), CGAL Direct 4.6%, CGAL iDT 2.0%",
+     nullptr},
     {"fandisk.off", 0.015, 0.03,
      "CAD model, sharp creases, long thin triangles: 1.26% / 1.26%, point sets up to 2.2%",
      nullptr},
@@ -97,9 +100,10 @@ const MeshCase kCases[] = {
      "8 vertices: t = h² smooths over the whole cube, the method cannot resolve it: "
      "9.7% / 9.7%, a point source inside a face up to 49%",
      nullptr},
-    {"sphere966.off", 0.019, 0.08,
-     "smooth and regular: 1.56% / 1.56%; point sources up to 6.8% (the smoothed cone tip "
-     "costs more when the source sits between vertices)",
+    {"sphere966.off", 0.024, 0.08,
+     "smooth and regular: intrinsic Delaunay (336 flips) 1.96% here / CGAL iDT 1.94%, cotan "
+     "1.56% / CGAL Direct 1.56% (over other sources bench_accuracy finds iDT the better one); "
+     "point sources up to 6.8% (the smoothed cone tip costs more between vertices)",
      nullptr},
 };
 
@@ -111,7 +115,12 @@ class ExactComparison : public ::testing::TestWithParam<MeshCase> {};
 TEST_P(ExactComparison, VertexSourcesMatchExactGeodesics) {
   const MeshCase& c = GetParam();
   const Mesh mesh = loadMesh(c.file);
+  // heatgeo's default (intrinsic Delaunay) is held against CGAL's intrinsic
+  // Delaunay mode, and heatgeo's cotan Laplacian against CGAL's Direct mode.
   const auto solver = HeatSolver::prepare(mesh);
+  PrepareOptions cotan_options;
+  cotan_options.laplacian = LaplacianKind::kCotan;
+  const auto cotan = HeatSolver::prepare(mesh, cotan_options);
   CgalHeatMethod cgal(mesh, CgalHeatMethod::Mode::kDirect);
   CgalHeatMethod cgal_idt(mesh, CgalHeatMethod::Mode::kIntrinsicDelaunay);
   ExactGeodesics exact(mesh);
@@ -121,12 +130,13 @@ TEST_P(ExactComparison, VertexSourcesMatchExactGeodesics) {
   const double t = cgal.timeStep();
   ASSERT_NEAR(solver->stats().time_step, t, 1e-12 * t) << "heatgeo and CGAL time steps differ";
 
-  double hg_sum = 0, cg_sum = 0, idt_sum = 0, hg_l1 = 0;
+  double hg_sum = 0, cg_sum = 0, idt_sum = 0, hg_l1 = 0, cot_sum = 0;
   const auto sources = spreadVertices(mesh.numVertices(), 3);
   for (std::uint32_t s : sources) {
     const std::vector<Source> set{Source::atVertex(s)};
     const std::vector<double> e = exact.distances(set);
     const std::vector<double> d = solver->distance(set);
+    const std::vector<double> dc = cotan->distance(set);
     const std::vector<double> g = cgal.distances(std::span(&s, 1));
     const std::vector<double> gi = cgal_idt.distances(std::span(&s, 1));
 
@@ -139,26 +149,30 @@ TEST_P(ExactComparison, VertexSourcesMatchExactGeodesics) {
     const ErrorStats gs = compareDistances(g, e);
     const ErrorStats is = compareDistances(gi, e);
     hg_sum += hs.mean_relative;
+    cot_sum += compareDistances(dc, e).mean_relative;
     hg_l1 += hs.l1_relative;
     cg_sum += gs.mean_relative;
     idt_sum += is.mean_relative;
   }
   const double n = static_cast<double>(sources.size());
-  const double hg = hg_sum / n, cg = cg_sum / n, idt = idt_sum / n;
-  std::printf("[accuracy] %-24s V=%-6zu t=%.4g  mean rel. error: heatgeo %.4f (L1 %.4f)  "
-              "CGAL direct %.4f  CGAL iDT %.4f\n",
-              c.file, mesh.numVertices(), t, hg, hg_l1 / n, cg, idt);
+  const double hg = hg_sum / n, cg = cg_sum / n, idt = idt_sum / n, cot = cot_sum / n;
+  std::printf("[accuracy] %-24s V=%-6zu t=%.4g  mean rel. error: heatgeo %.4f (L1 %.4f, "
+              "cotan %.4f)  CGAL direct %.4f  CGAL iDT %.4f\n",
+              c.file, mesh.numVertices(), t, hg, hg_l1 / n, cot, cg, idt);
   RecordProperty("heatgeo_mean_relative_error", std::to_string(hg));
   RecordProperty("cgal_direct_mean_relative_error", std::to_string(cg));
   RecordProperty("cgal_idt_mean_relative_error", std::to_string(idt));
-  const bool ok = hg <= c.tolerance && hg <= cg + kSlackVsCgal;
+  const bool ok = hg <= c.tolerance && hg <= idt + kSlackVsCgal && cot <= cg + kSlackVsCgal;
   if (c.known_issue != nullptr) {
     std::printf("[accuracy] %-24s KNOWN ISSUE %s: %s\n", c.file,
                 ok ? "no longer reproduces, remove the marker" : "still there", c.known_issue);
     return;
   }
   EXPECT_LE(hg, c.tolerance) << c.why;
-  EXPECT_LE(hg, cg + kSlackVsCgal) << "heatgeo is worse than CGAL's heat method at the same t";
+  EXPECT_LE(hg, idt + kSlackVsCgal)
+      << "heatgeo (intrinsic Delaunay) is worse than CGAL's intrinsic Delaunay mode at the same t";
+  EXPECT_LE(cot, cg + kSlackVsCgal)
+      << "heatgeo (cotan) is worse than CGAL's Direct mode at the same t";
 }
 
 // Surface-point sources (inside a face, on an edge) and a multi-vertex

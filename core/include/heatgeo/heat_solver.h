@@ -42,7 +42,10 @@ enum class Ordering { kAuto, kAmd, kMetis };
 struct PrepareOptions {
   double time_factor = 1.0;  // m in t = m h², h the mean edge length; must be > 0
   BoundaryCondition boundary = BoundaryCondition::kAverage;
-  LaplacianKind laplacian = LaplacianKind::kCotan;
+  // Intrinsic Delaunay by default: it matches cotan on Delaunay meshes (no
+  // flips) and is far closer to exact on meshes with obtuse triangles
+  // (bench_accuracy; README, "Accuracy").
+  LaplacianKind laplacian = LaplacianKind::kIntrinsicDelaunay;
   FactorMethod method = FactorMethod::kAuto;  // kAuto: chosen by size (see heat_solver.cpp)
   Ordering ordering = Ordering::kAuto;
   // Run the numeric factorizations of the heat and Poisson systems in parallel.

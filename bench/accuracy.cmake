@@ -1,0 +1,5 @@
+# Accuracy benchmark (issue 5): heatgeo's variants and CGAL's heat method
+# against exact geodesics.
+include(${CMAKE_SOURCE_DIR}/tests/cgal/oracle.cmake)
+add_executable(bench_accuracy ${CMAKE_CURRENT_LIST_DIR}/bench_accuracy.cpp)
+target_link_libraries(bench_accuracy PRIVATE heatgeo_core heatgeo_cgal_oracle)
