@@ -6,6 +6,6 @@
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/scripts/install-deps.sh"
-cmake -S "$root" -B "$root/build" -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake -S "$root" -B "$root/build" -DCMAKE_BUILD_TYPE=Release -DHEATGEO_BUILD_SERVER=ON >/dev/null
 cmake --build "$root/build" -j"$(nproc)" --target heatgeo-server heatgeo
 exec "$root/build/server/heatgeo-server" "$@"

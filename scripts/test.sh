@@ -10,7 +10,8 @@ jobs="${JOBS:-$(nproc)}"
 "$root/scripts/install-deps.sh"
 
 echo "== Release build"
-cmake -S "$root" -B "$root/build" -DCMAKE_BUILD_TYPE=Release -DHEATGEO_BUILD_BENCH=OFF >/dev/null
+cmake -S "$root" -B "$root/build" -DCMAKE_BUILD_TYPE=Release -DHEATGEO_BUILD_TESTS=ON \
+  -DHEATGEO_BUILD_SERVER=ON -DHEATGEO_WITH_CGAL=ON -DHEATGEO_BUILD_BENCH=OFF >/dev/null
 cmake --build "$root/build" -j"$jobs"
 echo "== Release tests"
 (cd "$root/build" && ctest --output-on-failure -j"$jobs" --timeout 600)
