@@ -15,6 +15,11 @@
 
 namespace heatgeo::core {
 
+// kRaw is the web frontend's typed arrays behind a 24-byte little-endian
+// header of six uint32: magic "HGEO", version 1, position type (1 = float32,
+// 2 = float64), index type (1 = uint32), vertex count nv, face count nf; then
+// nv·3 positions and nf·3 0-based indices. The size must be exactly
+// 24 + 3·nv·sizeof(position) + 12·nf. (README "Mesh formats" has the rest.)
 enum class MeshFormat { kAuto, kOff, kObj, kPly, kStl, kJson, kRaw };
 
 // "off", "obj", "ply", "stl", "json", "raw" (case-insensitive); nullopt otherwise.
@@ -56,7 +61,11 @@ ReadResult readMesh(std::string_view bytes, MeshFormat format = MeshFormat::kAut
 ReadResult readMeshFile(const std::filesystem::path& path, MeshFormat format = MeshFormat::kAuto,
                         const ReadLimits& limits = {});
 
-// Serializes a mesh (for tests, round trips and the CLI's convert).
+// Serializes a mesh (for tests, round trips and the CLI's convert). OFF, OBJ
+// and JSON print the shortest decimal that round-trips each double, PLY is
+// binary little-endian with double positions, raw uses float64: all exact.
+// STL is binary float32 (lossy); a coordinate beyond float32's range throws
+// Error(kInvalidMesh). kAuto throws Error(kUnsupportedFormat).
 std::string writeMesh(const Mesh& mesh, MeshFormat format);
 
 }  // namespace heatgeo::core
