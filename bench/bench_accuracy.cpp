@@ -2,7 +2,8 @@
 // geodesics, mesh by mesh (issue 5). For every mesh and a few spread source
 // vertices it compares, against CGAL's exact Surface_mesh_shortest_path (or
 // the analytic distance where one exists):
-//   heatgeo default, heatgeo cotan, heatgeo intrinsic Delaunay,
+//   heatgeo default (intrinsic Delaunay + far-field continuation), heatgeo
+//   cotan (+ continuation), the plain heat method (cotan, no continuation),
 //   CGAL Heat_method_3 Direct and Intrinsic Delaunay (same t = h²).
 // Reported per variant: mean relative error, the 99th percentile and max of
 // the absolute error divided by the mesh's geodesic diameter (estimated as the
@@ -166,12 +167,12 @@ int main(int argc, char** argv) {
       std::size_t flips = 0;
     };
     std::vector<Variant> variants;
-    PrepareOptions def;
+    PrepareOptions def;  // intrinsic Delaunay with the far-field continuation
     auto hg_default = HeatSolver::prepare(mesh, def);
-    PrepareOptions idt_opt;
-    idt_opt.laplacian = LaplacianKind::kIntrinsicDelaunay;
-    auto hg_idt = HeatSolver::prepare(mesh, idt_opt);
-    PrepareOptions plain_opt;
+    PrepareOptions cotan_opt;
+    cotan_opt.laplacian = LaplacianKind::kCotan;
+    auto hg_cotan = HeatSolver::prepare(mesh, cotan_opt);
+    PrepareOptions plain_opt = cotan_opt;  // the plain method of the paper
     plain_opt.far_field = false;
     auto hg_plain = HeatSolver::prepare(mesh, plain_opt);
     auto single = [](const std::shared_ptr<const HeatSolver>& solver) {
@@ -180,9 +181,9 @@ int main(int argc, char** argv) {
         return solver->distance(std::span<const Source>(&src, 1));
       };
     };
-    variants.push_back({"heatgeo default", single(hg_default), 0});
-    variants.push_back({"heatgeo cotan, no far-field fix", single(hg_plain), 0});
-    variants.push_back({"heatgeo intrinsic Delaunay", single(hg_idt), hg_idt->stats().flips});
+    variants.push_back({"heatgeo default", single(hg_default), hg_default->stats().flips});
+    variants.push_back({"heatgeo cotan", single(hg_cotan), 0});
+    variants.push_back({"plain heat method", single(hg_plain), 0});
     std::optional<CgalHeatMethod> cgal_direct, cgal_idt;
     try {
       cgal_direct.emplace(mesh, CgalHeatMethod::Mode::kDirect);

@@ -1,0 +1,58 @@
+#!/usr/bin/env python3
+"""Markdown tables from bench_accuracy's JSON lines (stdin or a file)."""
+import json
+import sys
+
+VARIANTS = [
+    ("heatgeo default", "heatgeo default (iDT)"),
+    ("heatgeo cotan", "heatgeo cotan"),
+    ("plain heat method", "plain heat method"),
+    ("CGAL direct", "CGAL direct"),
+    ("CGAL intrinsic Delaunay", "CGAL iDT"),
+]
+
+
+def pct(x):
+    if x is None:
+        return "n/a"
+    if x > 10:
+        return ">1000%"
+    return f"{100 * x:.2f}%"
+
+
+def main():
+    src = open(sys.argv[1]) if len(sys.argv) > 1 else sys.stdin
+    rows = {}
+    order = []
+    for line in src:
+        line = line.strip()
+        if not line:
+            continue
+        r = json.loads(line)
+        key = r["mesh"]
+        if key not in rows:
+            rows[key] = {"vertices": r["vertices"], "truth": r["truth"]}
+            order.append(key)
+        rows[key][r["variant"]] = r
+    shown = [(v, label) for v, label in VARIANTS if label]
+    print("Mean relative error (and max absolute error / diameter):\n")
+    print("| mesh | vertices | truth | iDT flips | " + " | ".join(l for _, l in shown) + " |")
+    print("|---|---:|---|---:|" + "---:|" * len(shown))
+    for key in order:
+        row = rows[key]
+        flips = row.get("heatgeo default", {}).get("flips", "")
+        cells = []
+        for v, _ in shown:
+            r = row.get(v)
+            if r is None:
+                cells.append("failed")
+                continue
+            cell = f"{pct(r['mean_rel'])} ({pct(r['max_abs_over_diam'])})"
+            if r["nonfinite"]:
+                cell += f", {r['nonfinite']} non-finite"
+            cells.append(cell)
+        print(f"| {key} | {row['vertices']} | {row['truth']} | {flips} | " + " | ".join(cells) + " |")
+
+
+if __name__ == "__main__":
+    main()
