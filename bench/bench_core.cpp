@@ -7,6 +7,7 @@
 //     --gen icosphere:L | grid:N | irregular:N | torus:A:B   add a generated mesh
 //     --method auto|simplicial|supernodal     heatgeo's factorization (PrepareOptions)
 //     --ordering auto|amd|metis               heatgeo's fill-reducing ordering
+//     --laplacian idt|cotan                   heatgeo's Laplacian (default: the engine's, iDT)
 //     --queries N          single-source queries per method, median reported (default 21)
 //     --cgal-queries N     the same for CGAL (default: --queries)
 //     --batch K,K,...      batched set sizes for distanceBatch (default 16,64)
@@ -126,6 +127,12 @@ Options parseOptions(int argc, char** argv) {
       else if (v == "amd") o.prepare.ordering = Ordering::kAmd;
       else if (v == "metis") o.prepare.ordering = Ordering::kMetis;
       else usage("unknown --ordering " + v);
+    } else if (a == "--laplacian") {
+      const std::string v = value(i);
+      using heatgeo::core::LaplacianKind;
+      if (v == "idt") o.prepare.laplacian = LaplacianKind::kIntrinsicDelaunay;
+      else if (v == "cotan") o.prepare.laplacian = LaplacianKind::kCotan;
+      else usage("unknown --laplacian " + v);
     } else if (a == "--queries") {
       o.queries = static_cast<int>(number(i));
     } else if (a == "--cgal-queries") {
@@ -270,7 +277,7 @@ void benchMesh(const std::string& name, const Mesh& mesh, double load_ms, const 
   const auto& st = solver->stats();
 
   std::vector<double> hg_first;
-  std::vector<double> times, heat_ms, field_ms, poisson_ms;
+  std::vector<double> times, heat_ms, field_ms, poisson_ms, continuation;
   for (int q = -1; q < o.queries; ++q) {  // q = -1: warm-up, not counted
     const std::uint32_t s = sources[static_cast<std::size_t>(std::max(q, 0))];
     const std::vector<Source> set{Source::atVertex(s)};
@@ -286,6 +293,7 @@ void benchMesh(const std::string& name, const Mesh& mesh, double load_ms, const 
     heat_ms.push_back(timing.heat_ms);
     field_ms.push_back(timing.field_ms);
     poisson_ms.push_back(timing.poisson_ms);
+    continuation.push_back(timing.continuation_solves);
   }
   const double hg_query = median(times);
 
@@ -297,6 +305,12 @@ void benchMesh(const std::string& name, const Mesh& mesh, double load_ms, const 
   j.num(st.analyze_ms);
   j.key("factor_ms");
   j.num(st.factor_ms);
+  j.key("laplacian");
+  j.str(st.laplacian == heatgeo::core::LaplacianKind::kIntrinsicDelaunay ? "idt" : "cotan");
+  j.key("flips");
+  j.integer(static_cast<long long>(st.flips));
+  j.key("intrinsic_ms");
+  j.num(st.intrinsic_ms);
   j.key("supernodal");
   j.boolean(st.supernodal);
   j.key("metis");
@@ -317,6 +331,8 @@ void benchMesh(const std::string& name, const Mesh& mesh, double load_ms, const 
   j.num(median(field_ms));
   j.key("query_poisson_ms");
   j.num(median(poisson_ms));
+  j.key("query_continuation_solves");
+  j.num(median(continuation));
   double last_batch_ms = NAN;  // per set, for the largest batch (the last given)
   for (int k : o.batches) {
     std::fprintf(stderr, "[bench_core] %s: heatgeo batch of %d\n", name.c_str(), k);

@@ -7,10 +7,13 @@
 #
 # Environment:
 #   MAX_VERTICES=1700000      skip meshes above this size
-#   CGAL_MAX_VERTICES=2000000 no CGAL Heat_method_3 above this size (flagged in the table)
+#   CGAL_MAX_VERTICES=800000  no CGAL Heat_method_3 above this size (flagged in the table):
+#                             at 1.66M vertices its constructor (Eigen SimplicialLDLT) had
+#                             not finished after 16 minutes and 8.3 GB on this 2-core box
 #   EXACT_MAX_VERTICES=50000  no exact geodesics above this size (time and memory grow ~n^2)
 #   QUERIES=21                single-source queries per method (median reported)
-#   VARIANTS=1                also time simplicial/supernodal x AMD/METIS (0 to skip)
+#   VARIANTS=1                also time simplicial/supernodal x AMD/METIS, and the cotan
+#                             Laplacian, on meshes from 40k vertices (0 to skip)
 #   JOBS=2                    build parallelism
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -18,7 +21,7 @@ repo="$(dirname "$here")"
 build="$repo/build-bench"
 out="$here/out"
 MAX_VERTICES="${MAX_VERTICES:-1700000}"
-CGAL_MAX_VERTICES="${CGAL_MAX_VERTICES:-2000000}"
+CGAL_MAX_VERTICES="${CGAL_MAX_VERTICES:-800000}"
 EXACT_MAX_VERTICES="${EXACT_MAX_VERTICES:-50000}"
 QUERIES="${QUERIES:-21}"
 VARIANTS="${VARIANTS:-1}"
@@ -66,6 +69,11 @@ if [[ "$VARIANTS" == 1 ]]; then
           echo "bench_core failed on $m ($method, $ordering)" >&2
       done
     done
+    echo "== $(basename "$m") cotan" >&2
+    "$build/bench/bench_core" "$m" --no-cgal --exact-max-vertices 0 --queries "$QUERIES" \
+      --batch 16 --batch-reps 1 --laplacian cotan |
+      sed 's/^{/{"method":"auto","ordering":"auto",/' >>"$out/core-variants.jsonl" ||
+      echo "bench_core failed on $m (cotan)" >&2
   done
 fi
 

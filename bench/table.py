@@ -35,12 +35,18 @@ def factor_kind(h):
     return ("supernodal" if h["supernodal"] else "simplicial") + "/" + ("METIS" if h["metis"] else "AMD")
 
 
+def idt_cell(h):
+    if h.get("laplacian", "cotan") != "idt":
+        return "cotan"
+    return f"{fmt(h['flips'])} ({fmt(h['intrinsic_ms'])})"
+
+
 def main_table(rows):
     out = [
-        "| mesh | vertices | load ms | heatgeo prepare ms (factor) | held MB | query ms | batch 16 ms/set"
+        "| mesh | vertices | load ms | heatgeo prepare ms (factor) | iDT flips (ms) | held MB | query ms | batch 16 ms/set"
         " | batch 64 ms/set | CGAL prepare ms | CGAL query ms | prepare CGAL/heatgeo"
         " | query CGAL/heatgeo (batched) | error heatgeo / CGAL |",
-        "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---|",
+        "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
     ]
     for r in sorted(rows, key=lambda r: r["vertices"]):
         h = r["heatgeo"]
@@ -61,24 +67,27 @@ def main_table(rows):
             err = f"{pct(a['heatgeo_mean_relative_error'])} / {pct(a['cgal_mean_relative_error'])}"
         out.append("| " + " | ".join([
             r["mesh"], fmt(r["vertices"]), fmt(r["load_ms"]),
-            f"{fmt(h['prepare_ms'])} ({factor_kind(h)})", fmt(h["bytes_held"] / 2**20),
+            f"{fmt(h['prepare_ms'])} ({factor_kind(h)})", idt_cell(h), fmt(h["bytes_held"] / 2**20),
             fmt(h["query_ms"]), fmt(h.get("batch16_ms_per_set")), fmt(h.get("batch64_ms_per_set")),
             *cgal_cols, err]) + " |")
     return "\n".join(out)
 
 
 def variants_table(rows):
-    combos = [("simplicial", "amd"), ("simplicial", "metis"), ("supernodal", "amd"), ("supernodal", "metis")]
+    combos = [("simplicial", "amd", "idt"), ("simplicial", "metis", "idt"),
+              ("supernodal", "amd", "idt"), ("supernodal", "metis", "idt"), ("auto", "auto", "cotan")]
     by_mesh = {}
     for r in rows:
-        by_mesh.setdefault((r["vertices"], r["mesh"]), {})[(r["method"], r["ordering"])] = r
-    head = "| mesh | vertices | " + " | ".join(f"{m}/{o.upper()} prepare ms (query ms)" for m, o in combos) + " |"
-    out = [head, "|---|---:|" + "---:|" * len(combos)]
+        key = (r["method"], r["ordering"], r["heatgeo"].get("laplacian", "cotan"))
+        by_mesh.setdefault((r["vertices"], r["mesh"]), {})[key] = r
+    names = [f"{m}/{o.upper()}" if l == "idt" else "cotan, auto" for m, o, l in combos]
+    out = ["| mesh | vertices | " + " | ".join(names) + " |", "|---|---:|" + "---:|" * len(combos)]
     for (n, mesh), v in sorted(by_mesh.items()):
         cells = []
         for combo in combos:
             r = v.get(combo)
-            cells.append("–" if r is None else f"{fmt(r['heatgeo']['prepare_ms'])} ({fmt(r['heatgeo']['query_ms'])})")
+            cells.append("–" if r is None else
+                         f"{fmt(r['heatgeo']['prepare_ms'])} ({fmt(r['heatgeo']['query_ms'])})")
         out.append(f"| {mesh} | {fmt(n)} | " + " | ".join(cells) + " |")
     return "\n".join(out)
 
