@@ -42,6 +42,9 @@ constexpr std::size_t kMetisThreshold = 200'000;
 // included. Faces take their direction from the latest field trusted at
 // their corners. Nothing changes where stage 0 already covers the mesh.
 constexpr double kTrustRatio = 1e-250;
+// Above this many vertices the Neumann and Dirichlet heat solves of a query
+// run on two threads (below it a thread costs more than it saves).
+constexpr Eigen::Index kParallelSolveMin = 20'000;
 constexpr int kMaxContinuations = 64;
 
 double msSince(Clock::time_point start) {
@@ -365,12 +368,31 @@ void HeatSolver::Impl::heatSolve(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& u)
   const bool need_neumann = !use_dirichlet || boundary_condition == BoundaryCondition::kAverage ||
                             std::any_of(on_boundary.begin(), on_boundary.end(),
                                         [](char b) { return b != 0; });
-  if (need_neumann) heat_neumann->solve(rhs.data(), u.data(), static_cast<std::size_t>(k));
-  if (!use_dirichlet) return;
+  if (!use_dirichlet) {
+    heat_neumann->solve(rhs.data(), u.data(), static_cast<std::size_t>(k));
+    return;
+  }
   Eigen::MatrixXd rhs_d = rhs;
   for (std::uint32_t v : boundary_list) rhs_d.row(v).setZero();
   Eigen::MatrixXd ud(rhs.rows(), k);
-  heat_dirichlet->solve(rhs_d.data(), ud.data(), static_cast<std::size_t>(k));
+  // The two heat solves are independent: on large meshes run them side by
+  // side (each is memory-bound on its own factor).
+  if (need_neumann && rhs.rows() >= kParallelSolveMin) {
+    std::exception_ptr failure;
+    std::thread neumann([&] {
+      try {
+        heat_neumann->solve(rhs.data(), u.data(), static_cast<std::size_t>(k));
+      } catch (...) {
+        failure = std::current_exception();
+      }
+    });
+    heat_dirichlet->solve(rhs_d.data(), ud.data(), static_cast<std::size_t>(k));
+    neumann.join();
+    if (failure) std::rethrow_exception(failure);
+  } else {
+    if (need_neumann) heat_neumann->solve(rhs.data(), u.data(), static_cast<std::size_t>(k));
+    heat_dirichlet->solve(rhs_d.data(), ud.data(), static_cast<std::size_t>(k));
+  }
   for (Eigen::Index c = 0; c < k; ++c) {
     if (on_boundary[c]) continue;  // Dirichlet would zero this heat: keep Neumann
     if (boundary_condition == BoundaryCondition::kAverage) {
