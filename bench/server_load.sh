@@ -54,6 +54,12 @@ for level in $levels; do
   url="http://127.0.0.1:$port/v1/meshes/$id/distance"
   for mode in json binary; do
     for c in $conns; do
+      # Let solves queued by the previous run (wrk leaves them behind) finish.
+      for _ in $(seq 600); do
+        busy=$(curl -sf "http://127.0.0.1:$port/metrics" | awk '/^heatgeo_http_requests_in_flight /{print $2}')
+        [[ "${busy%.*}" -le 1 ]] && break
+        sleep 0.1
+      done
       threads=$(( c < 2 ? 1 : 2 ))
       line=$(HEATGEO_VERTICES=$vertices HEATGEO_BINARY=$([[ $mode == binary ]] && echo 1 || echo 0) \
         wrk -t "$threads" -c "$c" -d "${duration}s" --timeout 30s -s "$here/server_load.lua" "$url" \

@@ -206,6 +206,13 @@ HttpResponse Service::exceptionResponse(std::exception_ptr ep, const HttpRequest
 }
 
 HttpResponse Service::handle(HttpRequest& req, Clock::time_point received) {
+  struct InFlight {
+    Metrics& m;
+    explicit InFlight(Metrics& metrics) : m(metrics) { m.setInFlight(+1); }
+    ~InFlight() { m.setInFlight(-1); }
+    InFlight(const InFlight&) = delete;
+    InFlight& operator=(const InFlight&) = delete;
+  } in_flight(metrics_);
   const RouteMatch match = matchRoute(req.method, req.path);
   HttpResponse res;
   try {
