@@ -1,3 +1,4 @@
+find_package(BLAS REQUIRED)  # the dense kernels of our supernodal solve
 add_library(heatgeo_core
   src/error.cpp
   src/mesh.cpp
@@ -18,4 +19,4 @@ add_library(heatgeo_core
   src/report.cpp
 )
 target_include_directories(heatgeo_core PUBLIC include PRIVATE src)
-target_link_libraries(heatgeo_core PUBLIC Eigen3::Eigen PRIVATE CHOLMOD::CHOLMOD Threads::Threads ${CMAKE_DL_LIBS})
+target_link_libraries(heatgeo_core PUBLIC Eigen3::Eigen PRIVATE CHOLMOD::CHOLMOD BLAS::BLAS Threads::Threads ${CMAKE_DL_LIBS})

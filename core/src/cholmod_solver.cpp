@@ -4,11 +4,28 @@
 
 #include <dlfcn.h>
 
+#include <algorithm>
 #include <cstring>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include "heatgeo/error.h"
+
+// Fortran BLAS (32-bit integers, as Debian's libblas.so.3 and CHOLMOD use).
+extern "C" {
+void dgemm_(const char* transa, const char* transb, const int* m, const int* n, const int* k,
+            const double* alpha, const double* a, const int* lda, const double* b, const int* ldb,
+            const double* beta, double* c, const int* ldc);
+void dgemv_(const char* trans, const int* m, const int* n, const double* alpha, const double* a,
+            const int* lda, const double* x, const int* incx, const double* beta, double* y,
+            const int* incy);
+void dtrsv_(const char* uplo, const char* trans, const char* diag, const int* n, const double* a,
+            const int* lda, double* x, const int* incx);
+void dtrsm_(const char* side, const char* uplo, const char* transa, const char* diag, const int* m,
+            const int* n, const double* alpha, const double* a, const int* lda, double* b,
+            const int* ldb);
+}
 
 namespace heatgeo::core::detail {
 namespace {
@@ -53,6 +70,11 @@ std::string statusText(int status) {
       return "CHOLMOD status " + std::to_string(status);
   }
 }
+
+// Supernodes with at least this many entries go to BLAS for single
+// right-hand sides; smaller ones (most of a surface mesh's) run plain loops,
+// cheaper than a BLAS call's overhead.
+constexpr int kBlasBlock = 2048;
 
 std::size_t factorBytes(const cholmod_factor* f) {
   const std::size_t n = f->n;
@@ -147,6 +169,21 @@ CholeskyFactor::~CholeskyFactor() {
 
 void CholeskyFactor::solve(const double* b, double* x, std::size_t ncols) const {
   if (ncols == 0) return;
+  if (state_->factor->is_super) {
+    // A single dense right-hand side is as fast through CHOLMOD (measured:
+    // within noise, ours a little slower); sparse ones and batches are
+    // faster through ours.
+    bool use_ours = ncols > 1;
+    if (!use_ours) {
+      const std::size_t nonzeros = static_cast<std::size_t>(
+          std::count_if(b, b + n_, [](double v) { return v != 0; }));
+      use_ours = nonzeros * 8 < n_;
+    }
+    if (use_ours) {
+      solveSupernodal(b, x, ncols);
+      return;
+    }
+  }
   cholmod_common c{};
   cholmod_start(&c);
   c.print = 0;
@@ -169,6 +206,158 @@ void CholeskyFactor::solve(const double* b, double* x, std::size_t ncols) const 
   std::memcpy(x, sol->x, n_ * ncols * sizeof(double));
   cholmod_free_dense(&sol, &c);
   cholmod_finish(&c);
+}
+
+// Our own solve on CHOLMOD's supernodal LL' factor, for two reasons.
+// (1) The forward solve skips every supernode whose part of the right-hand
+//     side is still zero when it is reached: a heat query's right-hand side
+//     has a few nonzeros, so only the supernodes on their elimination-tree
+//     paths to the root are touched, and the forward half of the heat solve
+//     (a full pass over a factor of hundreds of MB on large meshes) all but
+//     disappears. (2) No workspace is allocated per supernode and single
+//     right-hand sides use plain loops rather than BLAS-2 calls, whose
+//     per-call overhead dominates on the many small supernodes of a surface
+//     mesh. Several right-hand sides use BLAS-3 (dtrsm, dgemm) per supernode.
+// Layout (CHOLMOD's supernodal factor): supernode s holds columns
+// [super[s], super[s+1]) as a dense column-major block of nsrow rows (the
+// first nscol of which are those columns), nsrow = pi[s+1] - pi[s], values
+// at x[px[s]], row indices at s[pi[s]].
+void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t ncols) const {
+  const cholmod_factor* f = state_->factor;
+  const auto n = static_cast<std::ptrdiff_t>(n_);
+  const int* perm = static_cast<const int*>(f->Perm);
+  const int* super = static_cast<const int*>(f->super);
+  const int* pi = static_cast<const int*>(f->pi);
+  const int* px = static_cast<const int*>(f->px);
+  const int* ls = static_cast<const int*>(f->s);
+  const double* lx = static_cast<const double*>(f->x);
+  const auto nsuper = static_cast<std::ptrdiff_t>(f->nsuper);
+  const auto k = static_cast<std::ptrdiff_t>(ncols);
+
+  // y = P b, column by column (ld n).
+  std::vector<double> y(static_cast<std::size_t>(n * k));
+  for (std::ptrdiff_t c = 0; c < k; ++c) {
+    const double* bc = b + c * n;
+    double* yc = y.data() + c * n;
+    for (std::ptrdiff_t i = 0; i < n; ++i) yc[i] = bc[perm ? perm[i] : i];
+  }
+  std::vector<double> work(std::max<std::size_t>(1, f->maxesize) * ncols);
+  const int ldy = static_cast<int>(n);
+  const double one = 1.0, zero = 0.0, minus_one = -1.0;
+
+  // Forward: L y = P b.
+  for (std::ptrdiff_t sn = 0; sn < nsuper; ++sn) {
+    const int k1 = super[sn], k2 = super[sn + 1];
+    const int nscol = k2 - k1, nsrow = pi[sn + 1] - pi[sn], m = nsrow - nscol;
+    const double* block = lx + px[sn];
+    const int* rows = ls + pi[sn];
+    bool nonzero = false;
+    for (std::ptrdiff_t c = 0; c < k && !nonzero; ++c) {
+      const double* yc = y.data() + c * n + k1;
+      for (int j = 0; j < nscol; ++j) {
+        if (yc[j] != 0) {
+          nonzero = true;
+          break;
+        }
+      }
+    }
+    if (!nonzero) continue;  // nothing flows out of this supernode
+    if (k == 1 && nscol * nsrow >= kBlasBlock) {
+      double* yd = y.data() + k1;
+      const int inc = 1;
+      dtrsv_("L", "N", "N", &nscol, block, &nsrow, yd, &inc);
+      if (m == 0) continue;
+      dgemv_("N", &m, &nscol, &one, block + nscol, &nsrow, yd, &inc, &zero, work.data(), &inc);
+      for (int i = 0; i < m; ++i) y[static_cast<std::size_t>(rows[nscol + i])] -= work[i];
+      continue;
+    }
+    if (k == 1) {
+      double* yd = y.data() + k1;
+      for (int j = 0; j < nscol; ++j) {  // the diagonal triangle
+        const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow;
+        const double yj = yd[j] / col[j];
+        yd[j] = yj;
+        for (int i = j + 1; i < nscol; ++i) yd[i] -= col[i] * yj;
+      }
+      if (m == 0) continue;
+      double* w = work.data();  // the rows below, gathered once
+      std::fill(w, w + m, 0.0);
+      for (int j = 0; j < nscol; ++j) {
+        const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow + nscol;
+        const double yj = yd[j];
+        for (int i = 0; i < m; ++i) w[i] += col[i] * yj;
+      }
+      for (int i = 0; i < m; ++i) y[static_cast<std::size_t>(rows[nscol + i])] -= w[i];
+      continue;
+    }
+    double* yd = y.data() + k1;
+    const int kk = static_cast<int>(k);
+    dtrsm_("L", "L", "N", "N", &nscol, &kk, &one, block, &nsrow, yd, &ldy);
+    if (m == 0) continue;
+    dgemm_("N", "N", &m, &kk, &nscol, &one, block + nscol, &nsrow, yd, &ldy, &zero, work.data(), &m);
+    for (std::ptrdiff_t c = 0; c < k; ++c) {
+      double* yc = y.data() + c * n;
+      const double* wc = work.data() + c * m;
+      for (int i = 0; i < m; ++i) yc[rows[nscol + i]] -= wc[i];
+    }
+  }
+
+  // Backward: L' z = y, in place.
+  for (std::ptrdiff_t sn = nsuper - 1; sn >= 0; --sn) {
+    const int k1 = super[sn], k2 = super[sn + 1];
+    const int nscol = k2 - k1, nsrow = pi[sn + 1] - pi[sn], m = nsrow - nscol;
+    const double* block = lx + px[sn];
+    const int* rows = ls + pi[sn];
+    if (k == 1 && nscol * nsrow >= kBlasBlock) {
+      double* yd = y.data() + k1;
+      const int inc = 1;
+      if (m > 0) {
+        for (int i = 0; i < m; ++i) work[i] = y[static_cast<std::size_t>(rows[nscol + i])];
+        dgemv_("T", &m, &nscol, &minus_one, block + nscol, &nsrow, work.data(), &inc, &one, yd, &inc);
+      }
+      dtrsv_("L", "T", "N", &nscol, block, &nsrow, yd, &inc);
+      continue;
+    }
+    if (k == 1) {
+      double* yd = y.data() + k1;
+      if (m > 0) {
+        double* w = work.data();
+        for (int i = 0; i < m; ++i) w[i] = y[static_cast<std::size_t>(rows[nscol + i])];
+        for (int j = 0; j < nscol; ++j) {
+          const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow + nscol;
+          double sum = 0;
+          for (int i = 0; i < m; ++i) sum += col[i] * w[i];
+          yd[j] -= sum;
+        }
+      }
+      for (int j = nscol - 1; j >= 0; --j) {  // the diagonal triangle, transposed
+        const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow;
+        double sum = yd[j];
+        for (int i = j + 1; i < nscol; ++i) sum -= col[i] * yd[i];
+        yd[j] = sum / col[j];
+      }
+      continue;
+    }
+    double* yd = y.data() + k1;
+    const int kk = static_cast<int>(k);
+    if (m > 0) {
+      for (std::ptrdiff_t c = 0; c < k; ++c) {
+        const double* yc = y.data() + c * n;
+        double* wc = work.data() + c * m;
+        for (int i = 0; i < m; ++i) wc[i] = yc[rows[nscol + i]];
+      }
+      dgemm_("T", "N", &nscol, &kk, &m, &minus_one, block + nscol, &nsrow, work.data(), &m, &one,
+             yd, &ldy);
+    }
+    dtrsm_("L", "L", "T", "N", &nscol, &kk, &one, block, &nsrow, yd, &ldy);
+  }
+
+  // x = P' z.
+  for (std::ptrdiff_t c = 0; c < k; ++c) {
+    const double* yc = y.data() + c * n;
+    double* xc = x + c * n;
+    for (std::ptrdiff_t i = 0; i < n; ++i) xc[perm ? perm[i] : i] = yc[i];
+  }
 }
 
 }  // namespace heatgeo::core::detail

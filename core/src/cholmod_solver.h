@@ -47,7 +47,8 @@ class CholeskyFactor {
   CholeskyFactor& operator=(const CholeskyFactor&) = delete;
 
   // Solves A X = B for `ncols` right-hand sides stored column-major with
-  // leading dimension n (B and X may alias). Const and safe to call from
+  // leading dimension n (B and X may alias). Cheaper when B is sparse (see
+  // solveSupernodal in cholmod_solver.cpp). Const and safe to call from
   // many threads at once: every call works in its own CHOLMOD workspace, and
   // CHOLMOD only reads the factor during a solve.
   void solve(const double* b, double* x, std::size_t ncols) const;
@@ -59,6 +60,8 @@ class CholeskyFactor {
   struct State;
 
  private:
+  void solveSupernodal(const double* b, double* x, std::size_t ncols) const;
+
   std::size_t n_ = 0;
   std::size_t bytes_ = 0;
   std::unique_ptr<State> state_;

@@ -28,8 +28,10 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // above it the supernodal factor (dense BLAS blocks) factors far faster and
 // solves batches better. Measured in bench/ (see README, "Benchmarks").
 constexpr std::size_t kSupernodalThreshold = 50'000;
-// Above this many vertices METIS's nested dissection gives less fill than AMD.
-constexpr std::size_t kMetisThreshold = 200'000;
+// From this many vertices METIS's nested dissection pays for its slower
+// analysis: measured at 40k vertices, 20% less fill and a numeric
+// factorization 2x faster than AMD's; at 164k, 26% less fill.
+constexpr std::size_t kMetisThreshold = 30'000;
 
 // Far-field continuation. The heat solution decays like exp(-d/√t): about
 // 575 edge lengths from the sources (t = h²) it drops below 1e-250 of its

@@ -204,6 +204,38 @@ TEST(HeatSolver, FactorMethodsAndOrderingsAgree) {
   }
 }
 
+TEST(HeatSolver, SupernodalSolvesMatchSimplicialForBatchesAndSparseRightHandSides) {
+  // The supernodal path runs heatgeo's own triangular solves (sparse forward
+  // pass, BLAS-3 for batches); CHOLMOD's simplicial solve is the reference.
+  const Mesh mesh = concatenate(disk(20), icosphere(3));
+  PrepareOptions simplicial, supernodal;
+  simplicial.method = FactorMethod::kSimplicial;
+  supernodal.method = FactorMethod::kSupernodal;
+  supernodal.ordering = Ordering::kMetis;
+  const auto ref = HeatSolver::prepare(mesh, simplicial);
+  const auto sup = HeatSolver::prepare(mesh, supernodal);
+  ASSERT_TRUE(sup->stats().supernodal);
+  const std::vector<std::vector<Source>> sets = {
+      {Source::atVertex(0)},
+      {Source::atVertex(30), Source::atVertex(static_cast<std::uint32_t>(mesh.numVertices() - 1))},
+      {Source::atPoint(100, {0.2, 0.3, 0.5})},
+      {Source::atVertex(400), Source::atPoint(7, {1, 1, 1})}};
+  const auto batch = sup->distanceBatch(sets);
+  for (std::size_t k = 0; k < sets.size(); ++k) {
+    const auto expect = ref->distance(sets[k]);
+    const auto single = sup->distance(sets[k]);
+    for (std::size_t v = 0; v < expect.size(); ++v) {
+      if (std::isinf(expect[v])) {
+        EXPECT_EQ(single[v], expect[v]);
+        EXPECT_EQ(batch[k][v], expect[v]);
+        continue;
+      }
+      EXPECT_NEAR(single[v], expect[v], 1e-9) << "set " << k << " vertex " << v;
+      EXPECT_NEAR(batch[k][v], expect[v], 1e-9) << "set " << k << " vertex " << v;
+    }
+  }
+}
+
 TEST(HeatSolver, TimeFactorChangesSmoothing) {
   const Mesh mesh = icosphere(4);
   PrepareOptions small, large;
