@@ -37,6 +37,7 @@ trap cleanup EXIT
 
 results="$work/results.jsonl"
 : >"$results"
+: >"$work/paired.jsonl"
 for level in $levels; do
   mesh="$work/ico$level.raw"
   core_json=$("$core" "$level" "$mesh" 30)
@@ -68,13 +69,38 @@ for level in $levels; do
       echo "level $level $mode c=$c: $line" >&2
     done
   done
+  # Paired check, robust to a busy machine: per request, the end-to-end time
+  # seen by a keep-alive client beside the core's solve time inside that same
+  # request (timing.solve_ms, X-Heatgeo-Solve-Ms).
+  $py - "$port" "$id" "$vertices" "$level" >>"$work/paired.jsonl" <<'PY'
+import http.client, json, statistics, sys, time
+port, mid, n, level = int(sys.argv[1]), sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
+conn = http.client.HTTPConnection("127.0.0.1", port, timeout=120)
+for mode in ("json", "binary"):
+    total, solve = [], []
+    for i in range(21):
+        h = {"Content-Type": "application/json"}
+        if mode == "binary":
+            h["Accept"] = "application/octet-stream"
+        t0 = time.perf_counter()
+        conn.request("POST", f"/v1/meshes/{mid}/distance", json.dumps({"sources": [(i * 7919) % n]}), h)
+        r = conn.getresponse()
+        body = r.read()
+        t = (time.perf_counter() - t0) * 1e3
+        s = float(r.getheader("X-Heatgeo-Solve-Ms")) if mode == "binary" else json.loads(body)["timing"]["solve_ms"]
+        if i:  # the first request warms the connection
+            total.append(t); solve.append(s)
+    print(json.dumps({"level": level, "vertices": n, "mode": mode, "p50_total_ms": statistics.median(total),
+                      "p50_solve_ms": statistics.median(solve)}))
+PY
   kill "$pid"; wait "$pid" || true; pid=""
 done
 
-$py - "$results" "$out/server_load.json" <<'PY'
+$py - "$results" "$out/server_load.json" "$work/paired.jsonl" <<'PY'
 import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
-json.dump(rows, open(sys.argv[2], "w"), indent=2)
+paired = [json.loads(l) for l in open(sys.argv[3])]
+json.dump({"wrk": rows, "paired": paired}, open(sys.argv[2], "w"), indent=2)
 print("| vertices | upload→ready s | core prepare ms | core query p50 ms | mode | conns | p50 ms | p99 ms | req/s | errors |")
 print("|---|---|---|---|---|---|---|---|---|---|")
 for r in rows:
@@ -90,6 +116,14 @@ for r in targets:
     ok &= verdict == "PASS"
     print(f"target {r['mode']:6s} {r['core']['vertices']} vertices: p50 {r['wrk']['p50_ms']:.2f} ms "
           f"<= {limit:.2f} ms (core {core:.2f} ms): {verdict}")
+print("paired (same requests, one keep-alive client): end-to-end p50 vs the core's solve p50 inside them")
+for p in paired:
+    limit = 1.5 * p["p50_solve_ms"] + 10 if p["mode"] == "json" else 1.2 * p["p50_solve_ms"] + 3
+    verdict = "PASS" if p["p50_total_ms"] <= limit else "FAIL"
+    if 50_000 <= p["vertices"] <= 200_000:
+        ok &= verdict == "PASS"
+    print(f"paired {p['mode']:6s} {p['vertices']} vertices: p50 {p['p50_total_ms']:.2f} ms <= {limit:.2f} ms "
+          f"(solve {p['p50_solve_ms']:.2f} ms): {verdict}")
 errors = sum(r["wrk"]["errors"] for r in rows)
 print(f"errors: {errors}")
 sys.exit(0 if ok and errors == 0 else 1)

@@ -56,14 +56,12 @@ HttpRequest convert(const httplib::Request& req) {
   return r;
 }
 
-void write(const HttpResponse& from, httplib::Response& to) {
+// Moves the body: a 164k-vertex JSON field is ~3 MB, not worth copying.
+void write(HttpResponse&& from, httplib::Response& to) {
   to.status = from.status;
   for (const auto& [name, value] : from.headers) to.set_header(name, value);
-  if (from.content_type.empty()) {
-    to.body = from.body;
-  } else {
-    to.set_content(from.body, from.content_type);
-  }
+  if (!from.content_type.empty()) to.set_header("Content-Type", from.content_type);
+  to.body = std::move(from.body);
 }
 
 // Maps a status httplib produced on its own (bad request line, URI too long,
@@ -168,7 +166,7 @@ int runServer(const Config& config) {
       // No route takes a body here (404, 405): answer without reading it.
       HttpResponse out = service.handle(r, received);
       if (has_body) out.setHeader("Connection", "close");
-      return write(out, res);
+      return write(std::move(out), res);
     }
     if (!has_body) {
       // HTTP/1.1: no Content-Length and not chunked means an empty body
@@ -180,7 +178,7 @@ int runServer(const Config& config) {
       HttpResponse out = Service::errorResponse(e);
       out.setHeader("Connection", "close");  // the rest of the body is never read
       service.finish(r, out, matchRoute(r.method, r.path).path_template, received);
-      write(out, res);
+      write(std::move(out), res);
     };
     const std::string encoding = lowerCopy(req.get_header_value("Content-Encoding"));
     if (!encoding.empty() && encoding != "identity" && encoding != "gzip" &&
@@ -238,7 +236,7 @@ int runServer(const Config& config) {
     HttpRequest r = convert(req);
     HttpResponse out = Service::errorResponse(fromLibraryStatus(res.status));
     service.finish(r, out, "unmatched", received);
-    write(out, res);
+    write(std::move(out), res);
     return httplib::Server::HandlerResponse::Handled;
   }));
   svr.set_exception_handler(
@@ -248,7 +246,7 @@ int runServer(const Config& config) {
         HttpResponse out = service.exceptionResponse(ep, r);
         service.finish(r, out, matchRoute(r.method, r.path).path_template, received);
         res.headers.clear();
-        write(out, res);
+        write(std::move(out), res);
       });
 
   int port = config.port;
