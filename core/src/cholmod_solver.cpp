@@ -183,6 +183,13 @@ void CholeskyFactor::solve(const double* b, double* x, std::size_t ncols) const 
       solveSupernodal(b, x, ncols);
       return;
     }
+  } else if (ncols == 1 && state_->factor->is_ll) {
+    const std::size_t nonzeros =
+        static_cast<std::size_t>(std::count_if(b, b + n_, [](double v) { return v != 0; }));
+    if (nonzeros * 8 < n_) {
+      solveSimplicialSparse(b, x);
+      return;
+    }
   }
   cholmod_common c{};
   cholmod_start(&c);
@@ -205,6 +212,53 @@ void CholeskyFactor::solve(const double* b, double* x, std::size_t ncols) const 
   }
   std::memcpy(x, sol->x, n_ * ncols * sizeof(double));
   cholmod_free_dense(&sol, &c);
+  cholmod_finish(&c);
+}
+
+// A simplicial LL' factor with a sparse right-hand side: the column-oriented
+// forward solve skips every column whose entry is still zero, so only the
+// elimination-tree paths of the nonzeros are visited. Column j of L holds
+// nz[j] entries from p[j], the diagonal first.
+void CholeskyFactor::solveSimplicialSparse(const double* b, double* x) const {
+  const cholmod_factor* f = state_->factor;
+  const auto n = static_cast<std::ptrdiff_t>(n_);
+  const int* perm = static_cast<const int*>(f->Perm);
+  const int* lp = static_cast<const int*>(f->p);
+  const int* li = static_cast<const int*>(f->i);
+  const int* lnz = static_cast<const int*>(f->nz);
+  const double* lx = static_cast<const double*>(f->x);
+  std::vector<double> y(static_cast<std::size_t>(n));
+  for (std::ptrdiff_t i = 0; i < n; ++i) y[i] = b[perm ? perm[i] : i];
+  for (std::ptrdiff_t j = 0; j < n; ++j) {
+    if (y[j] == 0) continue;
+    const int p = lp[j], end = lp[j] + lnz[j];
+    const double yj = y[j] / lx[p];
+    y[j] = yj;
+    for (int q = p + 1; q < end; ++q) y[li[q]] -= lx[q] * yj;
+  }
+  // The backward solve is dense: CHOLMOD's (which unrolls chains of columns)
+  // does it, then x = P' z.
+  cholmod_common c{};
+  cholmod_start(&c);
+  c.print = 0;
+  c.error_handler = nullptr;
+  cholmod_dense rhs{};
+  rhs.nrow = n_;
+  rhs.ncol = 1;
+  rhs.nzmax = n_;
+  rhs.d = n_;
+  rhs.x = y.data();
+  rhs.xtype = CHOLMOD_REAL;
+  rhs.dtype = CHOLMOD_DOUBLE;
+  cholmod_dense* z = cholmod_solve(CHOLMOD_Lt, state_->factor, &rhs, &c);
+  if (z == nullptr) {
+    const int status = c.status;
+    cholmod_finish(&c);
+    throw Error(ErrorCode::kSolverFailure, "triangular solve failed: " + statusText(status));
+  }
+  const double* zx = static_cast<const double*>(z->x);
+  for (std::ptrdiff_t i = 0; i < n; ++i) x[perm ? perm[i] : i] = zx[i];
+  cholmod_free_dense(&z, &c);
   cholmod_finish(&c);
 }
 
