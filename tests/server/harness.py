@@ -209,6 +209,8 @@ class Server:
         self.stop()
         if self._tmp is not None:
             self._tmp.cleanup()
+        if exc[0] is None and not os.environ.get("HEATGEO_KEEP_LOGS"):
+            self.log_path.unlink(missing_ok=True)  # kept when the block failed
 
     @property
     def url(self):
