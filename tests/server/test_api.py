@@ -60,6 +60,27 @@ class Endpoints(unittest.TestCase):
         for path in ("/v1/meshes", "/v1/meshes/{id}", "/v1/meshes/{id}/distance", "/healthz",
                      "/readyz", "/metrics", "/v1/openapi.yaml"):
             self.assertIn(path, served["paths"])
+        # Every $ref resolves: a component in the document or a schema file.
+        from harness import SOURCE_DIR, SCHEMAS
+
+        def walk(node):
+            if isinstance(node, dict):
+                for k, v in node.items():
+                    if k == "$ref":
+                        if v.startswith("#/"):
+                            target = served
+                            for part in v[2:].split("/"):
+                                target = target[part]
+                        else:
+                            self.assertTrue((SOURCE_DIR / "proto" / v).is_file(), v)
+                            self.assertIn(v.split("/")[-1], SCHEMAS)
+                    else:
+                        walk(v)
+            elif isinstance(node, list):
+                for v in node:
+                    walk(v)
+
+        walk(served)
 
     def test_upload_response(self):
         body = self.sphere
