@@ -183,11 +183,11 @@ void CholeskyFactor::solve(const double* b, double* x, std::size_t ncols) const 
       solveSupernodal(b, x, ncols);
       return;
     }
-  } else if (ncols == 1 && state_->factor->is_ll) {
-    const std::size_t nonzeros =
-        static_cast<std::size_t>(std::count_if(b, b + n_, [](double v) { return v != 0; }));
-    if (nonzeros * 8 < n_) {
-      solveSimplicialSparse(b, x);
+  } else if (state_->factor->is_ll) {
+    const std::size_t nonzeros = static_cast<std::size_t>(
+        std::count_if(b, b + n_ * ncols, [](double v) { return v != 0; }));
+    if (nonzeros * 8 < n_ * ncols) {
+      solveSimplicialSparse(b, x, ncols);
       return;
     }
   }
@@ -215,11 +215,11 @@ void CholeskyFactor::solve(const double* b, double* x, std::size_t ncols) const 
   cholmod_finish(&c);
 }
 
-// A simplicial LL' factor with a sparse right-hand side: the column-oriented
+// A simplicial LL' factor with sparse right-hand sides: the column-oriented
 // forward solve skips every column whose entry is still zero, so only the
 // elimination-tree paths of the nonzeros are visited. Column j of L holds
 // nz[j] entries from p[j], the diagonal first.
-void CholeskyFactor::solveSimplicialSparse(const double* b, double* x) const {
+void CholeskyFactor::solveSimplicialSparse(const double* b, double* x, std::size_t ncols) const {
   const cholmod_factor* f = state_->factor;
   const auto n = static_cast<std::ptrdiff_t>(n_);
   const int* perm = static_cast<const int*>(f->Perm);
@@ -227,14 +227,18 @@ void CholeskyFactor::solveSimplicialSparse(const double* b, double* x) const {
   const int* li = static_cast<const int*>(f->i);
   const int* lnz = static_cast<const int*>(f->nz);
   const double* lx = static_cast<const double*>(f->x);
-  std::vector<double> y(static_cast<std::size_t>(n));
-  for (std::ptrdiff_t i = 0; i < n; ++i) y[i] = b[perm ? perm[i] : i];
-  for (std::ptrdiff_t j = 0; j < n; ++j) {
-    if (y[j] == 0) continue;
-    const int p = lp[j], end = lp[j] + lnz[j];
-    const double yj = y[j] / lx[p];
-    y[j] = yj;
-    for (int q = p + 1; q < end; ++q) y[li[q]] -= lx[q] * yj;
+  std::vector<double> y(static_cast<std::size_t>(n) * ncols);
+  for (std::size_t c = 0; c < ncols; ++c) {
+    const double* bc = b + c * n_;
+    double* yc = y.data() + c * n_;
+    for (std::ptrdiff_t i = 0; i < n; ++i) yc[i] = bc[perm ? perm[i] : i];
+    for (std::ptrdiff_t j = 0; j < n; ++j) {
+      if (yc[j] == 0) continue;
+      const int p = lp[j], end = lp[j] + lnz[j];
+      const double yj = yc[j] / lx[p];
+      yc[j] = yj;
+      for (int q = p + 1; q < end; ++q) yc[li[q]] -= lx[q] * yj;
+    }
   }
   // The backward solve is dense: CHOLMOD's (which unrolls chains of columns)
   // does it, then x = P' z.
@@ -244,8 +248,8 @@ void CholeskyFactor::solveSimplicialSparse(const double* b, double* x) const {
   c.error_handler = nullptr;
   cholmod_dense rhs{};
   rhs.nrow = n_;
-  rhs.ncol = 1;
-  rhs.nzmax = n_;
+  rhs.ncol = ncols;
+  rhs.nzmax = n_ * ncols;
   rhs.d = n_;
   rhs.x = y.data();
   rhs.xtype = CHOLMOD_REAL;
@@ -256,8 +260,11 @@ void CholeskyFactor::solveSimplicialSparse(const double* b, double* x) const {
     cholmod_finish(&c);
     throw Error(ErrorCode::kSolverFailure, "triangular solve failed: " + statusText(status));
   }
-  const double* zx = static_cast<const double*>(z->x);
-  for (std::ptrdiff_t i = 0; i < n; ++i) x[perm ? perm[i] : i] = zx[i];
+  for (std::size_t c = 0; c < ncols; ++c) {
+    const double* zc = static_cast<const double*>(z->x) + c * n_;
+    double* xc = x + c * n_;
+    for (std::ptrdiff_t i = 0; i < n; ++i) xc[perm ? perm[i] : i] = zc[i];
+  }
   cholmod_free_dense(&z, &c);
   cholmod_finish(&c);
 }

@@ -61,7 +61,7 @@ class CholeskyFactor {
 
  private:
   void solveSupernodal(const double* b, double* x, std::size_t ncols) const;
-  void solveSimplicialSparse(const double* b, double* x) const;
+  void solveSimplicialSparse(const double* b, double* x, std::size_t ncols) const;
 
   std::size_t n_ = 0;
   std::size_t bytes_ = 0;
