@@ -36,7 +36,8 @@ int main(int argc, char** argv) {
   const double prepare_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 
   std::mt19937 rng(1);
-  std::uniform_int_distribution<std::uint32_t> pick(0, static_cast<std::uint32_t>(mesh.numVertices() - 1));
+  std::uniform_int_distribution<std::uint32_t> pick(
+      0, static_cast<std::uint32_t>(mesh.numVertices() - 1));
   std::vector<double> ms;
   double sink = 0;
   for (int i = 0; i < queries; ++i) {

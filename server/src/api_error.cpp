@@ -31,7 +31,9 @@ int httpStatus(core::ErrorCode code) {
 ApiError badRequest(const std::string& message) {
   return ApiError(400, core::errorCodeName(core::ErrorCode::kInvalidInput), message);
 }
-ApiError notFound(const std::string& message) { return ApiError(404, codes::kNotFound, message); }
+ApiError notFound(const std::string& message) {
+  return ApiError(404, codes::kNotFound, message);
+}
 ApiError overloaded(const std::string& message) {
   return ApiError(503, codes::kOverloaded, message).withRetryAfter(1);
 }

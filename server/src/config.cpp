@@ -26,45 +26,75 @@ std::optional<Config> parseConfig(int argc, char** argv, int& exit_code) {
   std::string cors;
   app.add_option("--host", c.host, "Bind address")->envname("HEATGEO_HOST")->capture_default_str();
   app.add_option("--port", c.port, "TCP port (0: any free port, printed at startup)")
-      ->envname("HEATGEO_PORT")->check(CLI::Range(0, 65535))->capture_default_str();
+      ->envname("HEATGEO_PORT")
+      ->check(CLI::Range(0, 65535))
+      ->capture_default_str();
   app.add_option("--data-dir", c.data_dir, "Directory holding the stored meshes")
-      ->envname("HEATGEO_DATA_DIR")->capture_default_str();
+      ->envname("HEATGEO_DATA_DIR")
+      ->capture_default_str();
   app.add_option("--cache-mb", c.cache_mb, "Memory budget of prepared solvers, MiB")
-      ->envname("HEATGEO_CACHE_MB")->check(CLI::PositiveNumber)->capture_default_str();
+      ->envname("HEATGEO_CACHE_MB")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--threads", c.threads, "HTTP worker threads (concurrent connections)")
-      ->envname("HEATGEO_THREADS")->check(CLI::Range(2, 4096))->capture_default_str();
+      ->envname("HEATGEO_THREADS")
+      ->check(CLI::Range(2, 4096))
+      ->capture_default_str();
   app.add_option("--solve-threads", c.solve_threads,
                  "Solves and preparations at once (0: hardware threads)")
-      ->envname("HEATGEO_SOLVE_THREADS")->capture_default_str();
+      ->envname("HEATGEO_SOLVE_THREADS")
+      ->capture_default_str();
   app.add_option("--max-queue", c.max_queue, "Requests waiting for a solve slot before 503")
-      ->envname("HEATGEO_MAX_QUEUE")->capture_default_str();
+      ->envname("HEATGEO_MAX_QUEUE")
+      ->capture_default_str();
   app.add_option("--max-upload-bytes", c.limits.max_upload_bytes,
                  "Largest mesh body, bytes after Content-Encoding is decoded")
-      ->envname("HEATGEO_MAX_UPLOAD_BYTES")->check(CLI::PositiveNumber)->capture_default_str();
+      ->envname("HEATGEO_MAX_UPLOAD_BYTES")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--max-query-bytes", c.limits.max_query_bytes, "Largest query body, bytes")
-      ->envname("HEATGEO_MAX_QUERY_BYTES")->check(CLI::PositiveNumber)->capture_default_str();
+      ->envname("HEATGEO_MAX_QUERY_BYTES")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--max-vertices", c.limits.max_vertices, "Most vertices in an uploaded mesh")
-      ->envname("HEATGEO_MAX_VERTICES")->check(CLI::PositiveNumber)->capture_default_str();
+      ->envname("HEATGEO_MAX_VERTICES")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--max-sources", c.limits.max_sources, "Most sources (or targets) per set")
-      ->envname("HEATGEO_MAX_SOURCES")->check(CLI::PositiveNumber)->capture_default_str();
+      ->envname("HEATGEO_MAX_SOURCES")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--max-batch", c.limits.max_batch, "Most source sets per query")
-      ->envname("HEATGEO_MAX_BATCH")->check(CLI::PositiveNumber)->capture_default_str();
+      ->envname("HEATGEO_MAX_BATCH")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--request-timeout", c.limits.request_timeout_s,
                  "Seconds a request may wait for a solve slot or a preparation")
-      ->envname("HEATGEO_REQUEST_TIMEOUT")->check(CLI::PositiveNumber)->capture_default_str();
+      ->envname("HEATGEO_REQUEST_TIMEOUT")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--read-timeout", c.read_timeout_s, "Seconds a socket read may stall")
-      ->envname("HEATGEO_READ_TIMEOUT")->check(CLI::PositiveNumber)->capture_default_str();
+      ->envname("HEATGEO_READ_TIMEOUT")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--write-timeout", c.write_timeout_s, "Seconds a socket write may stall")
-      ->envname("HEATGEO_WRITE_TIMEOUT")->check(CLI::PositiveNumber)->capture_default_str();
+      ->envname("HEATGEO_WRITE_TIMEOUT")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--keep-alive-timeout", c.keep_alive_timeout_s,
                  "Seconds an idle keep-alive connection is kept")
-      ->envname("HEATGEO_KEEP_ALIVE_TIMEOUT")->check(CLI::PositiveNumber)->capture_default_str();
+      ->envname("HEATGEO_KEEP_ALIVE_TIMEOUT")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--keep-alive-max", c.keep_alive_max, "Requests per keep-alive connection")
-      ->envname("HEATGEO_KEEP_ALIVE_MAX")->check(CLI::PositiveNumber)->capture_default_str();
+      ->envname("HEATGEO_KEEP_ALIVE_MAX")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--cors-origins", cors, "Allowed CORS origins, comma-separated ('*': any)")
       ->envname("HEATGEO_CORS_ORIGINS");
   app.add_option("--log-level", c.log_level, "trace, debug, info, warn, error")
-      ->envname("HEATGEO_LOG_LEVEL")->capture_default_str();
+      ->envname("HEATGEO_LOG_LEVEL")
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

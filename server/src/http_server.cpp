@@ -10,13 +10,13 @@
 //    and a worker pool sized for open connections, apart from the CPU slots.
 #include "heatgeo/server/http_server.h"
 
-#include <httplib.h>
 #include <fcntl.h>
-#include <unistd.h>
+#include <httplib.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <signal.h>
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <cctype>
 #include <cerrno>
@@ -80,8 +80,7 @@ ApiError fromLibraryStatus(int status) {
       return notFound("no such endpoint");
     default:
       if (status >= 500) {
-        return ApiError(status, core::errorCodeName(core::ErrorCode::kInternal),
-                        "internal error");
+        return ApiError(status, core::errorCodeName(core::ErrorCode::kInternal), "internal error");
       }
       return ApiError(status, core::errorCodeName(core::ErrorCode::kInvalidInput),
                       "malformed request");
@@ -93,6 +92,14 @@ std::pair<time_t, time_t> secUsec(double seconds) {
   const auto usec = static_cast<time_t>((seconds - static_cast<double>(sec)) * 1e6);
   return {sec, usec};
 }
+
+// cpp-httplib 0.11.4 listens with a backlog of 5: a burst of connections
+// overflows it (drops, SYN cookies, resets). Its listening socket is a
+// protected member, so a subclass can raise the backlog after binding.
+class Server : public httplib::Server {
+ public:
+  void raiseBacklog(int backlog) { ::listen(svr_sock_, backlog); }
+};
 
 int g_signal_pipe[2] = {-1, -1};
 
@@ -116,7 +123,7 @@ int runServer(const Config& config) {
   signal(SIGPIPE, SIG_IGN);
 
   Service service(config);
-  httplib::Server svr;
+  Server svr;
 
   const std::size_t pool = config.threads;
   svr.new_task_queue = [pool] { return new httplib::ThreadPool(pool); };
@@ -183,9 +190,9 @@ int runServer(const Config& config) {
     const std::string encoding = lowerCopy(req.get_header_value("Content-Encoding"));
     if (!encoding.empty() && encoding != "identity" && encoding != "gzip" &&
         encoding != "deflate" && encoding != "br") {
-      return refuse(ApiError(415, codes::kUnsupportedEncoding,
-                             "Content-Encoding '" + encoding +
-                                 "' is not supported (identity, gzip, deflate, br)"));
+      return refuse(ApiError(
+          415, codes::kUnsupportedEncoding,
+          "Content-Encoding '" + encoding + "' is not supported (identity, gzip, deflate, br)"));
     }
     const std::string length = req.get_header_value("Content-Length");
     if (!length.empty() && encoding.empty()) {
@@ -207,9 +214,9 @@ int runServer(const Config& config) {
       return true;
     });
     if (over) {
-      return refuse(ApiError(413, core::errorCodeName(core::ErrorCode::kTooLarge),
-                             "the body exceeds the limit of " + std::to_string(limit) +
-                                 " bytes (after decoding)"));
+      return refuse(ApiError(
+          413, core::errorCodeName(core::ErrorCode::kTooLarge),
+          "the body exceeds the limit of " + std::to_string(limit) + " bytes (after decoding)"));
     }
     if (!ok) {
       return refuse(ApiError(400, core::errorCodeName(core::ErrorCode::kInvalidInput),
@@ -229,16 +236,16 @@ int runServer(const Config& config) {
 
   svr.set_error_handler(httplib::Server::HandlerWithResponse(
       [&service](const httplib::Request& req, httplib::Response& res) {
-    if (!res.body.empty() || res.has_header("X-Request-Id")) {
-      return httplib::Server::HandlerResponse::Unhandled;  // one of ours
-    }
-    const auto received = Clock::now();
-    HttpRequest r = convert(req);
-    HttpResponse out = Service::errorResponse(fromLibraryStatus(res.status));
-    service.finish(r, out, "unmatched", received);
-    write(std::move(out), res);
-    return httplib::Server::HandlerResponse::Handled;
-  }));
+        if (!res.body.empty() || res.has_header("X-Request-Id")) {
+          return httplib::Server::HandlerResponse::Unhandled;  // one of ours
+        }
+        const auto received = Clock::now();
+        HttpRequest r = convert(req);
+        HttpResponse out = Service::errorResponse(fromLibraryStatus(res.status));
+        service.finish(r, out, "unmatched", received);
+        write(std::move(out), res);
+        return httplib::Server::HandlerResponse::Handled;
+      }));
   svr.set_exception_handler(
       [&service](const httplib::Request& req, httplib::Response& res, std::exception_ptr ep) {
         const auto received = Clock::now();
@@ -260,6 +267,8 @@ int runServer(const Config& config) {
     spdlog::critical("cannot bind {}:{}", config.host, config.port);
     return 1;
   }
+
+  svr.raiseBacklog(SOMAXCONN);
 
   std::thread waiter([&] {
     char sig = 0;

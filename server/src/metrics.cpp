@@ -6,9 +6,8 @@ namespace heatgeo::server {
 
 namespace {
 const prometheus::Histogram::BucketBoundaries& latencyBuckets() {
-  static const prometheus::Histogram::BucketBoundaries b{0.0005, 0.001, 0.0025, 0.005, 0.01,
-                                                         0.025,  0.05,  0.1,    0.25,  0.5,
-                                                         1,      2.5,   5,      10,    30};
+  static const prometheus::Histogram::BucketBoundaries b{
+      0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10, 30};
   return b;
 }
 const prometheus::Histogram::BucketBoundaries& prepareBuckets() {
@@ -82,9 +81,15 @@ void Metrics::observeRequest(std::string_view route, std::string_view method, in
   latency_.Add(labels, latencyBuckets()).Observe(seconds);
 }
 
-void Metrics::cacheHit() { cache_hits_.Increment(); }
-void Metrics::cacheMiss() { cache_misses_.Increment(); }
-void Metrics::cacheEviction() { cache_evictions_.Increment(); }
+void Metrics::cacheHit() {
+  cache_hits_.Increment();
+}
+void Metrics::cacheMiss() {
+  cache_misses_.Increment();
+}
+void Metrics::cacheEviction() {
+  cache_evictions_.Increment();
+}
 void Metrics::setCacheState(std::uint64_t bytes, std::size_t entries) {
   cache_bytes_.Set(static_cast<double>(bytes));
   cache_entries_.Set(static_cast<double>(entries));
@@ -92,9 +97,15 @@ void Metrics::setCacheState(std::uint64_t bytes, std::size_t entries) {
 void Metrics::observePrepare(std::string_view reason, double seconds) {
   prepare_.Add({{"reason", std::string(reason)}}, prepareBuckets()).Observe(seconds);
 }
-void Metrics::setMeshesStored(std::size_t n) { meshes_stored_.Set(static_cast<double>(n)); }
-void Metrics::overloaded() { overloaded_.Increment(); }
-void Metrics::setInFlight(std::int64_t delta) { in_flight_.Increment(static_cast<double>(delta)); }
+void Metrics::setMeshesStored(std::size_t n) {
+  meshes_stored_.Set(static_cast<double>(n));
+}
+void Metrics::overloaded() {
+  overloaded_.Increment();
+}
+void Metrics::setInFlight(std::int64_t delta) {
+  in_flight_.Increment(static_cast<double>(delta));
+}
 
 std::string Metrics::serialize() const {
   return prometheus::TextSerializer().Serialize(registry_->Collect());

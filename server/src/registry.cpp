@@ -18,8 +18,7 @@ std::size_t Registry::loadIndex(std::vector<std::string>* skipped) {
 }
 
 SolverPtr Registry::prepareTimed(const core::Mesh& mesh, const MeshOptions& options,
-                                 std::string_view reason, Clock::time_point deadline,
-                                 double* ms) {
+                                 std::string_view reason, Clock::time_point deadline, double* ms) {
   if (!cpu_.acquire(deadline)) {
     if (metrics_ != nullptr) metrics_->overloaded();
     throw overloaded("too many solves and preparations in progress");

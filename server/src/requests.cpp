@@ -82,7 +82,8 @@ core::Source parseSource(const json& j, const std::string& where) {
   }
   std::array<double, 3> bary{};
   for (std::size_t k = 0; k < 3; ++k) {
-    if (!b[k].is_number()) throw badRequest(where + ".bary[" + std::to_string(k) + "]: not a number");
+    if (!b[k].is_number())
+      throw badRequest(where + ".bary[" + std::to_string(k) + "]: not a number");
     bary[k] = b[k].get<double>();
     if (!std::isfinite(bary[k]) || bary[k] < 0) {
       throw badRequest(where + ".bary[" + std::to_string(k) +
@@ -197,7 +198,8 @@ DistanceRequest parseDistanceRequest(const HttpRequest& req, const Limits& limit
   }
   const bool has_sources = body.contains("sources");
   const bool has_sets = body.contains("source_sets");
-  if (has_sources == has_sets) throw badRequest("give exactly one of \"sources\" and \"source_sets\"");
+  if (has_sources == has_sets)
+    throw badRequest("give exactly one of \"sources\" and \"source_sets\"");
   if (has_sources) {
     out.sets.push_back(parseSourceList(body["sources"], "sources", limits.max_sources));
   } else {

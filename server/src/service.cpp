@@ -224,18 +224,16 @@ HttpResponse Service::handle(HttpRequest& req, Clock::time_point received) {
   return res;
 }
 
-HttpResponse Service::route(HttpRequest& req, const RouteMatch& match,
-                            Clock::time_point received) {
+HttpResponse Service::route(HttpRequest& req, const RouteMatch& match, Clock::time_point received) {
   if (req.method == "OPTIONS" && !match.allowed.empty()) return preflight(req, match);
   if (match.allowed.empty()) throw notFound("no such endpoint: " + req.path);
   if (match.route == nullptr) {
     std::string allow;
     for (const auto& m : match.allowed) allow += (allow.empty() ? "" : ", ") + m;
-    HttpResponse res = errorResponse(ApiError(405, codes::kMethodNotAllowed,
-                                              req.method + " is not allowed here; allowed: " +
-                                                  allow));
-    res.setHeader("Allow", allow + (allow.find("GET") != std::string::npos ? ", HEAD" : "") +
-                               ", OPTIONS");
+    HttpResponse res = errorResponse(ApiError(
+        405, codes::kMethodNotAllowed, req.method + " is not allowed here; allowed: " + allow));
+    res.setHeader("Allow",
+                  allow + (allow.find("GET") != std::string::npos ? ", HEAD" : "") + ", OPTIONS");
     return res;
   }
   req.path_params = match.params;
@@ -507,7 +505,9 @@ HttpResponse Service::distance(const DistanceRequest& req, Clock::time_point rec
   return res;
 }
 
-HttpResponse Service::healthz() const { return jsonResponse(200, {{"status", "alive"}}); }
+HttpResponse Service::healthz() const {
+  return jsonResponse(200, {{"status", "alive"}});
+}
 
 HttpResponse Service::readyz() const {
   if (draining_) {

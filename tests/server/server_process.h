@@ -64,7 +64,8 @@ inline HttpReply httpRequest(int port, const std::string& method, const std::str
   }
   std::string raw;
   char buf[65536];
-  for (ssize_t n; (n = ::recv(fd, buf, sizeof buf, 0)) > 0;) raw.append(buf, static_cast<std::size_t>(n));
+  for (ssize_t n; (n = ::recv(fd, buf, sizeof buf, 0)) > 0;)
+    raw.append(buf, static_cast<std::size_t>(n));
   ::close(fd);
   HttpReply reply;
   const auto head_end = raw.find("\r\n\r\n");
@@ -90,8 +91,9 @@ class ServerProcess {
     char tmpl[] = "/tmp/heatgeo-gtest-XXXXXX";
     data_dir_ = ::mkdtemp(tmpl);
     port_ = freePort();
-    std::vector<std::string> args{HEATGEO_SERVER_BIN, "--port", std::to_string(port_),
-                                  "--data-dir", data_dir_, "--log-level", "warn"};
+    std::vector<std::string> args{
+        HEATGEO_SERVER_BIN, "--port", std::to_string(port_), "--data-dir", data_dir_,
+        "--log-level",      "warn"};
     args.insert(args.end(), extra.begin(), extra.end());
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());

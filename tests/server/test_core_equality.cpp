@@ -40,8 +40,9 @@ void expectSame(const std::vector<double>& got, const std::vector<double>& want)
 }
 
 std::string uploadRaw(ServerProcess& server, const core::Mesh& mesh, const std::string& query) {
-  const auto r = server.request("POST", "/v1/meshes" + query, core::writeMesh(mesh, core::MeshFormat::kRaw),
-                                {{"Content-Type", "application/octet-stream"}});
+  const auto r =
+      server.request("POST", "/v1/meshes" + query, core::writeMesh(mesh, core::MeshFormat::kRaw),
+                     {{"Content-Type", "application/octet-stream"}});
   EXPECT_EQ(r.status, 201) << r.body;
   return json::parse(r.body).at("id").get<std::string>();
 }
@@ -73,8 +74,7 @@ TEST(ServerCoreEquality, DistancesMatchHeatSolver) {
     const std::vector<core::Source> sources{core::Source::atVertex(3),
                                             core::Source::atPoint(7, {0.2, 0.3, 0.5})};
     const auto want = solver->distance(sources);
-    const std::string body =
-        R"({"sources": [3, {"face": 7, "bary": [0.2, 0.3, 0.5]}]})";
+    const std::string body = R"({"sources": [3, {"face": 7, "bary": [0.2, 0.3, 0.5]}]})";
 
     auto r = server.request("POST", path, body, {{"Content-Type", "application/json"}});
     ASSERT_EQ(r.status, 200) << r.body;
@@ -102,9 +102,8 @@ TEST(ServerCoreEquality, DistancesMatchHeatSolver) {
                     solver->evaluate(want, core::SurfacePoint{1, {1.0 / 6, 2.0 / 6, 3.0 / 6}})});
 
     // Batches equal distanceBatch.
-    const std::vector<std::vector<core::Source>> sets{{core::Source::atVertex(0)},
-                                                      {core::Source::atVertex(1),
-                                                       core::Source::atVertex(9)}};
+    const std::vector<std::vector<core::Source>> sets{
+        {core::Source::atVertex(0)}, {core::Source::atVertex(1), core::Source::atVertex(9)}};
     const auto batch = solver->distanceBatch(sets);
     r = server.request("POST", path, R"({"source_sets": [[0], [1, 9]]})");
     ASSERT_EQ(r.status, 200) << r.body;

@@ -41,8 +41,8 @@ struct TempDir {
 
 TEST(JsonOut, ShortestRoundTripAndNullForNonFinite) {
   std::string s;
-  const std::vector<double> v{0.0, 0.1, 1.0 / 3, 1e-300, 12345.678, kInf, -kInf,
-                              std::numeric_limits<double>::quiet_NaN()};
+  const std::vector<double> v{0.0,       0.1,  1.0 / 3, 1e-300,
+                              12345.678, kInf, -kInf,   std::numeric_limits<double>::quiet_NaN()};
   appendNumberArray(s, v);
   const json j = json::parse(s);
   ASSERT_EQ(j.size(), v.size());
@@ -185,11 +185,12 @@ TEST(ErrorMapping, CoreCodesToStatuses) {
   EXPECT_EQ(mapped.error.status(), 500);
   EXPECT_EQ(std::string(mapped.error.what()).find("secret"), std::string::npos);
   EXPECT_EQ(mapped.internal_detail, "secret /etc/path");
-  mapped = toApiError(
-      std::make_exception_ptr(core::Error(core::ErrorCode::kIo, "disk /var/x failed")));
+  mapped =
+      toApiError(std::make_exception_ptr(core::Error(core::ErrorCode::kIo, "disk /var/x failed")));
   EXPECT_EQ(mapped.error.status(), 500);
   EXPECT_EQ(std::string(mapped.error.what()).find("/var/x"), std::string::npos);
-  mapped = toApiError(std::make_exception_ptr(core::Error(core::ErrorCode::kInvalidMesh, "face 3")));
+  mapped =
+      toApiError(std::make_exception_ptr(core::Error(core::ErrorCode::kInvalidMesh, "face 3")));
   EXPECT_EQ(mapped.error.status(), 422);
   EXPECT_EQ(mapped.error.code(), "invalid_mesh");
   EXPECT_STREQ(mapped.error.what(), "face 3");
@@ -205,7 +206,10 @@ TEST(SolverCache, LruEvictionAndSingleFlight) {
   cache.insert("a", a);
   cache.insert("b", b);
   // Touch a so that b is the least recently used.
-  EXPECT_TRUE(cache.get("a", [] { return SolverPtr(); }, deadline).hit);
+  EXPECT_TRUE(cache
+                  .get(
+                      "a", [] { return SolverPtr(); }, deadline)
+                  .hit);
   cache.insert("c", c);
   EXPECT_EQ(cache.state("b"), SolverCache::State::kAbsent);
   EXPECT_EQ(cache.state("a"), SolverCache::State::kCached);
@@ -234,7 +238,8 @@ TEST(SolverCache, LruEvictionAndSingleFlight) {
   EXPECT_EQ(loaded_here.load(), 1);
 
   // A failed load reaches every waiter and is retried next time.
-  EXPECT_THROW(cache.get("z", []() -> SolverPtr { throw std::runtime_error("x"); }, deadline),
+  EXPECT_THROW(cache.get(
+                   "z", []() -> SolverPtr { throw std::runtime_error("x"); }, deadline),
                std::runtime_error);
   EXPECT_EQ(cache.state("z"), SolverCache::State::kAbsent);
 }

@@ -15,9 +15,9 @@ struct Limits {
   std::uint64_t max_upload_bytes = std::uint64_t{256} << 20;  // mesh bodies, after decoding
   std::uint64_t max_query_bytes = std::uint64_t{16} << 20;    // JSON query bodies
   std::uint64_t max_vertices = 5'000'000;
-  std::size_t max_sources = 10'000;   // per source set, and for targets
-  std::size_t max_batch = 64;         // source sets per query
-  double request_timeout_s = 30.0;    // waiting for a solve slot or a preparation
+  std::size_t max_sources = 10'000;  // per source set, and for targets
+  std::size_t max_batch = 64;        // source sets per query
+  double request_timeout_s = 30.0;   // waiting for a solve slot or a preparation
 };
 
 struct Config {

@@ -15,10 +15,10 @@ struct HttpRequest {
   std::string method;
   std::string path;
   std::string request_id;
-  std::string remote;  // peer address, for logs
-  std::map<std::string, std::string> path_params;      // e.g. {"id", "..."}
+  std::string remote;                              // peer address, for logs
+  std::map<std::string, std::string> path_params;  // e.g. {"id", "..."}
   std::multimap<std::string, std::string> query;
-  std::map<std::string, std::string> headers;          // names lowercased
+  std::map<std::string, std::string> headers;  // names lowercased
   std::string body;
 
   std::optional<std::string> header(const std::string& lower_name) const {

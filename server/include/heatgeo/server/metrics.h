@@ -3,17 +3,17 @@
 // statuses only: never mesh IDs or raw paths, so cardinality stays bounded.
 #pragma once
 
-#include <cstdint>
-#include <memory>
-#include <mutex>
-#include <string>
-#include <string_view>
-
 #include <prometheus/counter.h>
 #include <prometheus/family.h>
 #include <prometheus/gauge.h>
 #include <prometheus/histogram.h>
 #include <prometheus/registry.h>
+
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <string_view>
 
 namespace heatgeo::server {
 
@@ -23,8 +23,7 @@ class Metrics {
 
   // One finished HTTP request. `route` is a template such as
   // "/v1/meshes/{id}/distance", or "unmatched".
-  void observeRequest(std::string_view route, std::string_view method, int status,
-                      double seconds);
+  void observeRequest(std::string_view route, std::string_view method, int status, double seconds);
   void cacheHit();
   void cacheMiss();
   void cacheEviction();

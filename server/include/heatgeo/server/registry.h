@@ -6,11 +6,10 @@
 #include <future>
 #include <map>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "heatgeo/mesh.h"
 #include "heatgeo/server/mesh_id.h"

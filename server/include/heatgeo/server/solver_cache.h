@@ -31,9 +31,9 @@ class SolverCache {
 
   struct Lookup {
     SolverPtr solver;
-    bool hit = false;      // found prepared, no wait
-    bool loaded = false;   // this call ran the loader
-    double wait_ms = 0;    // time spent loading or waiting for another load
+    bool hit = false;     // found prepared, no wait
+    bool loaded = false;  // this call ran the loader
+    double wait_ms = 0;   // time spent loading or waiting for another load
   };
 
   enum class State { kAbsent, kLoading, kCached };

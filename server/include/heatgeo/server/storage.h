@@ -14,11 +14,10 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "heatgeo/server/mesh_id.h"
 
@@ -27,7 +26,7 @@ namespace heatgeo::server {
 struct StoredMeta {
   std::string id;
   MeshOptions options;
-  nlohmann::json report;  // the validation report as the API returns it
+  nlohmann::json report;         // the validation report as the API returns it
   std::uint64_t mesh_bytes = 0;  // size of the .mesh file
   std::size_t vertices = 0;
   std::size_t faces = 0;
