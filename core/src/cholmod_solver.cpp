@@ -158,6 +158,15 @@ CholeskyFactor::CholeskyFactor(const CholeskySymbolic& symbolic, const SparseMat
     cholmod_finish(&c);
     throw Error(ErrorCode::kSolverFailure, "Cholesky factorization failed: " + why);
   }
+  if (symbolic.config().supernodal && symbolic.config().simplicial_solves) {
+    // to LL', simplicial, packed, monotonic: values are copied, not recomputed.
+    if (!cholmod_change_factor(CHOLMOD_REAL, 1, 0, 1, 1, state_->factor, &c)) {
+      const std::string why = statusText(c.status);
+      cholmod_free_factor(&state_->factor, &c);
+      cholmod_finish(&c);
+      throw Error(ErrorCode::kSolverFailure, "factor conversion failed: " + why);
+    }
+  }
   cholmod_free_work(&c);
   bytes_ = factorBytes(state_->factor);
 }

@@ -12,8 +12,12 @@
 namespace heatgeo::core::detail {
 
 struct CholeskyConfig {
-  bool supernodal = false;
+  bool supernodal = false;  // supernodal numeric factorization (dense BLAS-3 blocks)
   bool metis = false;
+  // After a supernodal factorization, convert the factor to simplicial LL'
+  // for the solves (a copy): supernodal factors fast, simplicial solves single
+  // right-hand sides fast on small meshes.
+  bool simplicial_solves = false;
 };
 
 // The fill-reducing ordering and elimination structure of a sparsity pattern.

@@ -29,9 +29,10 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // solves batches better. Measured in bench/ (see README, "Benchmarks").
 constexpr std::size_t kSupernodalThreshold = 50'000;
 // From this many vertices METIS's nested dissection pays for its slower
-// analysis: measured at 40k vertices, 20% less fill and a numeric
-// factorization 2x faster than AMD's; at 164k, 26% less fill.
-constexpr std::size_t kMetisThreshold = 30'000;
+// analysis: at 164k vertices it leaves 26% less fill than AMD (smaller
+// factors, faster queries) for a similar prepare time; at 44k its analysis
+// alone (0.3-1.4 s) costs more than AMD's whole factorization (0.3 s).
+constexpr std::size_t kMetisThreshold = 100'000;
 
 // Far-field continuation. The heat solution decays like exp(-d/√t): about
 // 575 edge lengths from the sources (t = h²) it drops below 1e-250 of its
@@ -253,8 +254,12 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   }
 
   CholeskyConfig config;
-  config.supernodal = options.method == FactorMethod::kAuto ? n >= kSupernodalThreshold
-                                                            : options.method == FactorMethod::kSupernodal;
+  // kAuto: always a supernodal factorization (several times faster than
+  // CHOLMOD's simplicial one: 44k vertices, 69% of the prepare time went to
+  // the simplicial factorization), kept supernodal for the solves from
+  // kSupernodalThreshold vertices and converted to simplicial below it.
+  config.supernodal = options.method != FactorMethod::kSimplicial;
+  config.simplicial_solves = options.method == FactorMethod::kAuto && n < kSupernodalThreshold;
   config.metis =
       options.ordering == Ordering::kAuto ? n >= kMetisThreshold : options.ordering == Ordering::kMetis;
 
@@ -304,7 +309,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   impl->stats.boundary_vertices =
       static_cast<std::size_t>(std::count(impl->boundary.begin(), impl->boundary.end(), 1));
   impl->stats.mollify_delta = lengths.mollify_delta;
-  impl->stats.supernodal = config.supernodal;
+  impl->stats.supernodal = config.supernodal && !config.simplicial_solves;
   impl->stats.metis = config.metis;
 
   std::size_t bytes = impl->heat_neumann->bytes() + impl->poisson->bytes();
