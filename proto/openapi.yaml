@@ -63,6 +63,15 @@ paths:
         - name: boundary
           in: query
           schema: {type: string, enum: [neumann, dirichlet, average], default: average}
+        - name: laplacian
+          in: query
+          description: >-
+            The triangulation the operators are built on: the input's own
+            (cotan), or its intrinsic Delaunay triangulation (edge flips on
+            intrinsic lengths; identical on Delaunay meshes, far more accurate
+            on meshes with obtuse triangles). Results are at the input's
+            vertices either way.
+          schema: {type: string, enum: [cotan, intrinsic_delaunay], default: intrinsic_delaunay}
       requestBody:
         required: true
         content:

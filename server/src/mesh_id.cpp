@@ -36,7 +36,22 @@ core::PrepareOptions MeshOptions::prepareOptions() const {
   core::PrepareOptions p;
   p.time_factor = time_factor;
   p.boundary = boundary;
+  p.laplacian = laplacian;
   return p;
+}
+
+std::string_view laplacianName(core::LaplacianKind k) {
+  return k == core::LaplacianKind::kCotan ? "cotan" : "intrinsic_delaunay";
+}
+
+bool parseLaplacian(std::string_view name, core::LaplacianKind& out) {
+  for (auto k : {core::LaplacianKind::kCotan, core::LaplacianKind::kIntrinsicDelaunay}) {
+    if (name == laplacianName(k)) {
+      out = k;
+      return true;
+    }
+  }
+  return false;
 }
 
 std::string_view boundaryName(core::BoundaryCondition b) {
@@ -104,6 +119,8 @@ std::string meshId(std::string_view canonical_bytes, const MeshOptions& options)
   suffix.append(tf, res.ptr);
   suffix += ";boundary=";
   suffix += boundaryName(options.boundary);
+  suffix += ";laplacian=";
+  suffix += laplacianName(options.laplacian);
 
   unsigned char digest[EVP_MAX_MD_SIZE];
   unsigned int len = 0;

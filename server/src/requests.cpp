@@ -131,7 +131,7 @@ std::optional<core::MeshFormat> formatFromContentType(std::string_view content_t
 }
 
 UploadRequest parseUploadRequest(const HttpRequest& req) {
-  rejectUnknownQuery(req, {"format", "time_factor", "boundary"});
+  rejectUnknownQuery(req, {"format", "time_factor", "boundary", "laplacian"});
   UploadRequest out;
   out.body = req.body;
   if (auto name = queryValue(req, "format")) {
@@ -163,6 +163,11 @@ UploadRequest parseUploadRequest(const HttpRequest& req) {
   if (auto b = queryValue(req, "boundary")) {
     if (!parseBoundary(*b, out.options.boundary)) {
       throw badRequest("boundary must be neumann, dirichlet or average, got '" + *b + "'");
+    }
+  }
+  if (auto l = queryValue(req, "laplacian")) {
+    if (!parseLaplacian(*l, out.options.laplacian)) {
+      throw badRequest("laplacian must be cotan or intrinsic_delaunay, got '" + *l + "'");
     }
   }
   if (req.body.empty()) throw badRequest("the request body is empty: send the mesh file");

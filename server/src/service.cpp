@@ -47,7 +47,9 @@ json reportJson(const core::MeshReport& r) {
 }
 
 json optionsJson(const MeshOptions& o) {
-  return {{"time_factor", o.time_factor}, {"boundary", boundaryName(o.boundary)}};
+  return {{"time_factor", o.time_factor},
+          {"boundary", boundaryName(o.boundary)},
+          {"laplacian", laplacianName(o.laplacian)}};
 }
 
 HttpResponse jsonResponse(int status, const json& body) {

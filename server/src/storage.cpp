@@ -68,7 +68,9 @@ nlohmann::json StoredMeta::toJson() const {
   return {{"version", 1},
           {"id", id},
           {"options",
-           {{"time_factor", options.time_factor}, {"boundary", boundaryName(options.boundary)}}},
+           {{"time_factor", options.time_factor},
+            {"boundary", boundaryName(options.boundary)},
+            {"laplacian", laplacianName(options.laplacian)}}},
           {"report", report},
           {"mesh_bytes", mesh_bytes},
           {"vertices", vertices},
@@ -83,6 +85,11 @@ StoredMeta StoredMeta::fromJson(const nlohmann::json& j) {
   m.options.time_factor = j.at("options").at("time_factor").get<double>();
   if (!parseBoundary(j.at("options").at("boundary").get<std::string>(), m.options.boundary)) {
     throw std::runtime_error("unknown boundary");
+  }
+  // Metadata written before the option existed: those meshes used cotan.
+  const std::string laplacian = j.at("options").value("laplacian", std::string("cotan"));
+  if (!parseLaplacian(laplacian, m.options.laplacian)) {
+    throw std::runtime_error("unknown laplacian");
   }
   m.report = j.at("report");
   m.mesh_bytes = j.at("mesh_bytes").get<std::uint64_t>();

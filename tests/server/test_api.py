@@ -92,7 +92,8 @@ class Endpoints(unittest.TestCase):
         self.assertEqual(body["report"]["topology"]["components"], 1)
         self.assertEqual(body["report"]["topology"]["boundary_edges"], 0)
         self.assertGreater(body["bytes_held"], 0)
-        self.assertEqual(body["options"], {"time_factor": 1.0, "boundary": "average"})
+        self.assertEqual(body["options"], {"time_factor": 1.0, "boundary": "average",
+                                           "laplacian": "intrinsic_delaunay"})
 
     def test_same_mesh_same_id_without_preparing(self):
         before = self.server.metric("heatgeo_prepare_duration_seconds_count", reason="upload")
@@ -112,9 +113,16 @@ class Endpoints(unittest.TestCase):
         other = self.server.upload(SPHERE_OFF, "?time_factor=2&boundary=neumann")
         self.assertEqual(other.status, 201, other)
         self.assertNotEqual(other.json()["id"], self.sphere["id"])
-        self.assertEqual(other.json()["options"], {"time_factor": 2.0, "boundary": "neumann"})
+        self.assertEqual(other.json()["options"], {"time_factor": 2.0, "boundary": "neumann",
+                                                   "laplacian": "intrinsic_delaunay"})
         self.assertEqual(self.server.metric("heatgeo_prepare_duration_seconds_count",
                                             reason="upload"), before + 1)
+        # So is the other Laplacian.
+        cotan = self.server.upload(SPHERE_OFF, "?laplacian=cotan")
+        self.assertEqual(cotan.status, 201, cotan)
+        validate(cotan.json(), "upload_response.json")
+        self.assertNotIn(cotan.json()["id"], (self.sphere["id"], other.json()["id"]))
+        self.assertEqual(cotan.json()["options"]["laplacian"], "cotan")
 
     def test_format_selection(self):
         mesh = icosphere(1)
@@ -137,6 +145,7 @@ class Endpoints(unittest.TestCase):
         expect_error(self, self.server.upload(SPHERE_OFF, "?time_factor=-1"), 400, "invalid_input")
         expect_error(self, self.server.upload(SPHERE_OFF, "?time_factor=abc"), 400, "invalid_input")
         expect_error(self, self.server.upload(SPHERE_OFF, "?boundary=robin"), 400, "invalid_input")
+        expect_error(self, self.server.upload(SPHERE_OFF, "?laplacian=robust"), 400, "invalid_input")
         expect_error(self, self.server.upload(SPHERE_OFF, "?colour=red"), 400, "invalid_input")
         expect_error(self, self.server.upload(b""), 400, "invalid_input")
 

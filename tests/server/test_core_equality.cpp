@@ -61,9 +61,12 @@ TEST(ServerCoreEquality, DistancesMatchHeatSolver) {
   core::PrepareOptions neumann;
   neumann.boundary = core::BoundaryCondition::kNeumann;
   neumann.time_factor = 2.5;
+  core::PrepareOptions cotan;
+  cotan.laplacian = core::LaplacianKind::kCotan;
   const std::vector<Case> cases{{&torus, "", {}},
                                 {&square, "", {}},
                                 {&square, "?boundary=neumann&time_factor=2.5", neumann},
+                                {&square, "?laplacian=cotan", cotan},
                                 {&parts, "?format=raw", {}}};
   for (const auto& c : cases) {
     SCOPED_TRACE(c.query);

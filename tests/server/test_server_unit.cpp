@@ -161,9 +161,12 @@ TEST(Requests, UploadFormatAndOptions) {
   EXPECT_EQ(parseUploadRequest(req).format, core::MeshFormat::kPly);
   req.query.emplace("time_factor", "0.5");
   req.query.emplace("boundary", "dirichlet");
+  EXPECT_EQ(parseUploadRequest(req).options.laplacian, core::LaplacianKind::kIntrinsicDelaunay);
+  req.query.emplace("laplacian", "cotan");
   const auto u = parseUploadRequest(req);
   EXPECT_EQ(u.options.time_factor, 0.5);
   EXPECT_EQ(u.options.boundary, core::BoundaryCondition::kDirichlet);
+  EXPECT_EQ(u.options.laplacian, core::LaplacianKind::kCotan);
   req.headers["content-type"] = "image/png";
   req.query.clear();
   EXPECT_EQ(statusOf([&] { parseUploadRequest(req); }), 415);

@@ -17,6 +17,7 @@ namespace heatgeo::server {
 struct MeshOptions {
   double time_factor = 1.0;
   core::BoundaryCondition boundary = core::BoundaryCondition::kAverage;
+  core::LaplacianKind laplacian = core::LaplacianKind::kIntrinsicDelaunay;
 
   core::PrepareOptions prepareOptions() const;
 };
@@ -24,6 +25,8 @@ struct MeshOptions {
 std::string_view boundaryName(core::BoundaryCondition b);  // "neumann", "dirichlet", "average"
 // Parses a boundary name (case-sensitive); false when unknown.
 bool parseBoundary(std::string_view name, core::BoundaryCondition& out);
+std::string_view laplacianName(core::LaplacianKind k);  // "cotan", "intrinsic_delaunay"
+bool parseLaplacian(std::string_view name, core::LaplacianKind& out);
 
 // The canonical binary form of a mesh (also what storage writes):
 //   "HGMESH01" | u64 V | u64 F | V × 3 f64 | F × 3 u32, all little-endian,
