@@ -71,6 +71,46 @@ std::string statusText(int status) {
   }
 }
 
+// Solves `sys` (CHOLMOD_A, CHOLMOD_Lt, ...) for n × ncols right-hand sides
+// (column-major, leading dimension n) into `out`, in a workspace of its own.
+// CHOLMOD takes the factor by non-const pointer but only reads it here.
+void cholmodSolve(int sys, cholmod_factor* factor, const double* b, double* out, std::size_t n,
+                  std::size_t ncols) {
+  cholmod_common c{};
+  cholmod_start(&c);
+  c.print = 0;
+  c.error_handler = nullptr;
+  cholmod_dense rhs{};
+  rhs.nrow = n;
+  rhs.ncol = ncols;
+  rhs.nzmax = n * ncols;
+  rhs.d = n;
+  rhs.x = const_cast<double*>(b);  // read only
+  rhs.xtype = CHOLMOD_REAL;
+  rhs.dtype = CHOLMOD_DOUBLE;
+  cholmod_dense* sol = cholmod_solve(sys, factor, &rhs, &c);
+  if (sol == nullptr) {
+    const int status = c.status;
+    cholmod_finish(&c);
+    throw Error(ErrorCode::kSolverFailure, "triangular solve failed: " + statusText(status));
+  }
+  std::memcpy(out, sol->x, n * ncols * sizeof(double));
+  cholmod_free_dense(&sol, &c);
+  cholmod_finish(&c);
+}
+
+// y = P b and x = P' y, column by column; a null `perm` is the identity.
+void permute(const double* b, double* y, const int* perm, std::size_t n, std::size_t ncols) {
+  for (std::size_t c = 0; c < ncols; ++c) {
+    for (std::size_t i = 0; i < n; ++i) y[c * n + i] = b[c * n + (perm ? perm[i] : i)];
+  }
+}
+void unpermute(const double* y, double* x, const int* perm, std::size_t n, std::size_t ncols) {
+  for (std::size_t c = 0; c < ncols; ++c) {
+    for (std::size_t i = 0; i < n; ++i) x[c * n + (perm ? perm[i] : i)] = y[c * n + i];
+  }
+}
+
 // Supernodes with at least this many entries go to BLAS for single
 // right-hand sides; smaller ones (most of a surface mesh's) run plain loops,
 // cheaper than a BLAS call's overhead.
@@ -200,28 +240,7 @@ void CholeskyFactor::solve(const double* b, double* x, std::size_t ncols) const 
       return;
     }
   }
-  cholmod_common c{};
-  cholmod_start(&c);
-  c.print = 0;
-  c.error_handler = nullptr;
-  cholmod_dense rhs{};
-  rhs.nrow = n_;
-  rhs.ncol = ncols;
-  rhs.nzmax = n_ * ncols;
-  rhs.d = n_;
-  rhs.x = const_cast<double*>(b);  // read only
-  rhs.xtype = CHOLMOD_REAL;
-  rhs.dtype = CHOLMOD_DOUBLE;
-  // CHOLMOD takes the factor by non-const pointer but only reads it here.
-  cholmod_dense* sol = cholmod_solve(CHOLMOD_A, state_->factor, &rhs, &c);
-  if (sol == nullptr) {
-    const int status = c.status;
-    cholmod_finish(&c);
-    throw Error(ErrorCode::kSolverFailure, "triangular solve failed: " + statusText(status));
-  }
-  std::memcpy(x, sol->x, n_ * ncols * sizeof(double));
-  cholmod_free_dense(&sol, &c);
-  cholmod_finish(&c);
+  cholmodSolve(CHOLMOD_A, state_->factor, b, x, n_, ncols);
 }
 
 // A simplicial LL' factor with sparse right-hand sides: the column-oriented
@@ -237,10 +256,9 @@ void CholeskyFactor::solveSimplicialSparse(const double* b, double* x, std::size
   const int* lnz = static_cast<const int*>(f->nz);
   const double* lx = static_cast<const double*>(f->x);
   std::vector<double> y(static_cast<std::size_t>(n) * ncols);
+  permute(b, y.data(), perm, n_, ncols);
   for (std::size_t c = 0; c < ncols; ++c) {
-    const double* bc = b + c * n_;
     double* yc = y.data() + c * n_;
-    for (std::ptrdiff_t i = 0; i < n; ++i) yc[i] = bc[perm ? perm[i] : i];
     for (std::ptrdiff_t j = 0; j < n; ++j) {
       if (yc[j] == 0) continue;
       const int p = lp[j], end = lp[j] + lnz[j];
@@ -251,31 +269,9 @@ void CholeskyFactor::solveSimplicialSparse(const double* b, double* x, std::size
   }
   // The backward solve is dense: CHOLMOD's (which unrolls chains of columns)
   // does it, then x = P' z.
-  cholmod_common c{};
-  cholmod_start(&c);
-  c.print = 0;
-  c.error_handler = nullptr;
-  cholmod_dense rhs{};
-  rhs.nrow = n_;
-  rhs.ncol = ncols;
-  rhs.nzmax = n_ * ncols;
-  rhs.d = n_;
-  rhs.x = y.data();
-  rhs.xtype = CHOLMOD_REAL;
-  rhs.dtype = CHOLMOD_DOUBLE;
-  cholmod_dense* z = cholmod_solve(CHOLMOD_Lt, state_->factor, &rhs, &c);
-  if (z == nullptr) {
-    const int status = c.status;
-    cholmod_finish(&c);
-    throw Error(ErrorCode::kSolverFailure, "triangular solve failed: " + statusText(status));
-  }
-  for (std::size_t c = 0; c < ncols; ++c) {
-    const double* zc = static_cast<const double*>(z->x) + c * n_;
-    double* xc = x + c * n_;
-    for (std::ptrdiff_t i = 0; i < n; ++i) xc[perm ? perm[i] : i] = zc[i];
-  }
-  cholmod_free_dense(&z, &c);
-  cholmod_finish(&c);
+  std::vector<double> z(y.size());
+  cholmodSolve(CHOLMOD_Lt, state_->factor, y.data(), z.data(), n_, ncols);
+  unpermute(z.data(), x, perm, n_, ncols);
 }
 
 // Our own solve on CHOLMOD's supernodal LL' factor, for two reasons.
@@ -306,11 +302,7 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
 
   // y = P b, column by column (ld n).
   std::vector<double> y(static_cast<std::size_t>(n * k));
-  for (std::ptrdiff_t c = 0; c < k; ++c) {
-    const double* bc = b + c * n;
-    double* yc = y.data() + c * n;
-    for (std::ptrdiff_t i = 0; i < n; ++i) yc[i] = bc[perm ? perm[i] : i];
-  }
+  permute(b, y.data(), perm, n_, ncols);
   std::vector<double> work(std::max<std::size_t>(1, f->maxesize) * ncols);
   const int ldy = static_cast<int>(n);
   const double one = 1.0, zero = 0.0, minus_one = -1.0;
@@ -422,12 +414,7 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
     dtrsm_("L", "L", "T", "N", &nscol, &kk, &one, block, &nsrow, yd, &ldy);
   }
 
-  // x = P' z.
-  for (std::ptrdiff_t c = 0; c < k; ++c) {
-    const double* yc = y.data() + c * n;
-    double* xc = x + c * n;
-    for (std::ptrdiff_t i = 0; i < n; ++i) xc[perm ? perm[i] : i] = yc[i];
-  }
+  unpermute(y.data(), x, perm, n_, ncols);  // x = P' z
 }
 
 }  // namespace heatgeo::core::detail

@@ -20,6 +20,25 @@ Vec3 midpoint(const Vec3& a, const Vec3& b) {
   return {0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), 0.5 * (a[2] + b[2])};
 }
 
+// Triangulates the cells of an (nx+1) × (ny+1) vertex lattice (row-major),
+// splitting each cell along the diagonal that `split_ac(i, j)` picks.
+template <class SplitAc>
+void triangulateLattice(Mesh& m, int nx, int ny, SplitAc split_ac) {
+  auto id = [&](int i, int j) { return static_cast<std::uint32_t>(j * (nx + 1) + i); };
+  for (int j = 0; j < ny; ++j) {
+    for (int i = 0; i < nx; ++i) {
+      const std::uint32_t a = id(i, j), b = id(i + 1, j), c = id(i + 1, j + 1), d = id(i, j + 1);
+      if (split_ac(i, j)) {
+        m.faces.push_back({a, b, c});
+        m.faces.push_back({a, c, d});
+      } else {
+        m.faces.push_back({a, b, d});
+        m.faces.push_back({b, c, d});
+      }
+    }
+  }
+}
+
 void requirePositive(int value, const char* what) {
   if (value <= 0) throw Error(ErrorCode::kInvalidInput, std::string(what) + " must be positive");
 }
@@ -83,19 +102,7 @@ Mesh grid(int nx, int ny, double width, double height) {
       m.vertices.push_back({width * i / nx, height * j / ny, 0.0});
     }
   }
-  auto id = [&](int i, int j) { return static_cast<std::uint32_t>(j * (nx + 1) + i); };
-  for (int j = 0; j < ny; ++j) {
-    for (int i = 0; i < nx; ++i) {
-      const std::uint32_t a = id(i, j), b = id(i + 1, j), c = id(i + 1, j + 1), d = id(i, j + 1);
-      if ((i + j) % 2 == 0) {
-        m.faces.push_back({a, b, c});
-        m.faces.push_back({a, c, d});
-      } else {
-        m.faces.push_back({a, b, d});
-        m.faces.push_back({b, c, d});
-      }
-    }
-  }
+  triangulateLattice(m, nx, ny, [](int i, int j) { return (i + j) % 2 == 0; });
   return m;
 }
 
@@ -115,19 +122,7 @@ Mesh irregularSquare(int n, double size, double jitter, std::uint32_t seed) {
       m.vertices.push_back({x, y, 0.0});
     }
   }
-  auto id = [&](int i, int j) { return static_cast<std::uint32_t>(j * (n + 1) + i); };
-  for (int j = 0; j < n; ++j) {
-    for (int i = 0; i < n; ++i) {
-      const std::uint32_t a = id(i, j), b = id(i + 1, j), c = id(i + 1, j + 1), d = id(i, j + 1);
-      if (coin(rng)) {
-        m.faces.push_back({a, b, c});
-        m.faces.push_back({a, c, d});
-      } else {
-        m.faces.push_back({a, b, d});
-        m.faces.push_back({b, c, d});
-      }
-    }
-  }
+  triangulateLattice(m, n, n, [&](int, int) { return coin(rng); });
   return m;
 }
 

@@ -56,16 +56,7 @@ double msSince(Clock::time_point start) {
 
 // Vertices on an edge with exactly one incident face.
 std::vector<char> boundaryVertices(const Mesh& mesh) {
-  std::vector<std::uint64_t> keys;
-  keys.reserve(mesh.faces.size() * 3);
-  for (const Triangle& t : mesh.faces) {
-    for (int k = 0; k < 3; ++k) {
-      std::uint32_t a = t[k], b = t[(k + 1) % 3];
-      if (a > b) std::swap(a, b);
-      keys.push_back((std::uint64_t{a} << 32) | b);
-    }
-  }
-  std::sort(keys.begin(), keys.end());
+  const std::vector<std::uint64_t> keys = sortedEdgeKeys(mesh.faces);
   std::vector<char> boundary(mesh.vertices.size(), 0);
   for (std::size_t i = 0; i < keys.size();) {
     std::size_t j = i + 1;

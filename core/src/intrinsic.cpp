@@ -55,14 +55,6 @@ Halfedges build(const std::vector<Triangle>& faces, const EdgeLengths& lengths) 
   return he;
 }
 
-double triangleArea(double a, double b, double c) {
-  if (a < b) std::swap(a, b);
-  if (b < c) std::swap(b, c);
-  if (a < b) std::swap(a, b);
-  const double p = (a + (b + c)) * (c - (a - b)) * (c + (a - b)) * (a + (b - c));
-  return p > 0 ? 0.25 * std::sqrt(p) : 0.0;
-}
-
 // Cotangent of the angle opposite halfedge h in its face.
 double cotOpposite(const Halfedges& he, std::size_t h) {
   const std::size_t h1 = Halfedges::next(h), h2 = Halfedges::next(h1);

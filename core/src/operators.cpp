@@ -1,5 +1,7 @@
 #include "heatgeo/operators.h"
 
+#include "heatgeo/topology.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -11,9 +13,9 @@ double dist(const Vec3& a, const Vec3& b) {
   return std::sqrt(dx * dx + dy * dy + dz * dz);
 }
 
-// Kahan, "Miscalculating Area and Angles of a Needle-like Triangle": stable
-// for needles, where the textbook Heron formula cancels catastrophically.
-double kahanArea(double a, double b, double c) {
+}  // namespace
+
+double triangleArea(double a, double b, double c) {
   if (a < b) std::swap(a, b);
   if (b < c) std::swap(b, c);
   if (a < b) std::swap(a, b);
@@ -21,19 +23,8 @@ double kahanArea(double a, double b, double c) {
   return p > 0 ? 0.25 * std::sqrt(p) : 0.0;
 }
 
-}  // namespace
-
 double meanEdgeLength(const Mesh& mesh) {
-  std::vector<std::uint64_t> keys;
-  keys.reserve(mesh.faces.size() * 3);
-  for (const Triangle& t : mesh.faces) {
-    for (int k = 0; k < 3; ++k) {
-      std::uint32_t a = t[k], b = t[(k + 1) % 3];
-      if (a > b) std::swap(a, b);
-      keys.push_back((std::uint64_t{a} << 32) | b);
-    }
-  }
-  std::sort(keys.begin(), keys.end());
+  std::vector<std::uint64_t> keys = sortedEdgeKeys(mesh.faces);
   keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
   if (keys.empty()) return 0;
   double sum = 0;
@@ -73,7 +64,7 @@ Eigen::VectorXd faceAreas(const EdgeLengths& lengths) {
   Eigen::VectorXd areas(static_cast<Eigen::Index>(lengths.lengths.size()));
   for (std::size_t f = 0; f < lengths.lengths.size(); ++f) {
     const auto& l = lengths.lengths[f];
-    areas[static_cast<Eigen::Index>(f)] = kahanArea(l[0], l[1], l[2]);
+    areas[static_cast<Eigen::Index>(f)] = triangleArea(l[0], l[1], l[2]);
   }
   return areas;
 }
@@ -86,7 +77,7 @@ SparseMatrix cotanLaplacian(const Mesh& mesh, const EdgeLengths& lengths) {
   for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
     const Triangle& t = mesh.faces[f];
     const auto& l = lengths.lengths[f];
-    const double area = kahanArea(l[0], l[1], l[2]);
+    const double area = triangleArea(l[0], l[1], l[2]);
     // After mollification every face has positive area; the guard only keeps
     // a broken invariant from turning into NaN.
     if (!(area > 0)) continue;
@@ -112,7 +103,7 @@ Eigen::VectorXd lumpedMass(const Mesh& mesh, const EdgeLengths& lengths) {
   Eigen::VectorXd mass = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(mesh.vertices.size()));
   for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
     const auto& l = lengths.lengths[f];
-    const double third = kahanArea(l[0], l[1], l[2]) / 3.0;
+    const double third = triangleArea(l[0], l[1], l[2]) / 3.0;
     for (std::uint32_t v : mesh.faces[f]) mass[v] += third;
   }
   return mass;
@@ -125,7 +116,7 @@ RowSparseMatrix gradientOperator(const Mesh& mesh, const EdgeLengths& lengths) {
   for (Eigen::Index f = 0; f < faces; ++f) {
     const Triangle& t = mesh.faces[static_cast<std::size_t>(f)];
     const auto& l = lengths.lengths[static_cast<std::size_t>(f)];
-    const double area = kahanArea(l[0], l[1], l[2]);
+    const double area = triangleArea(l[0], l[1], l[2]);
     // Corner 0 at the origin, corner 1 at (l2, 0), corner 2 at (x, y), y > 0.
     const double l0 = l[0], l1 = l[1], l2 = l[2];
     double px[3] = {0, l2, 0}, py[3] = {0, 0, 0};

@@ -37,6 +37,20 @@ struct EdgeRecord {
 
 }  // namespace
 
+std::vector<std::uint64_t> sortedEdgeKeys(const std::vector<Triangle>& faces) {
+  std::vector<std::uint64_t> keys;
+  keys.reserve(faces.size() * 3);
+  for (const Triangle& t : faces) {
+    for (int k = 0; k < 3; ++k) {
+      std::uint32_t a = t[k], b = t[(k + 1) % 3];
+      if (a > b) std::swap(a, b);
+      keys.push_back((std::uint64_t{a} << 32) | b);
+    }
+  }
+  std::sort(keys.begin(), keys.end());
+  return keys;
+}
+
 Components connectedComponents(std::size_t num_vertices, const std::vector<Triangle>& faces) {
   UnionFind uf(num_vertices);
   for (const Triangle& t : faces) {

@@ -55,6 +55,12 @@ SparseMatrix cotanLaplacian(const Mesh& mesh, const EdgeLengths& lengths);
 // Lumped (barycentric) mass: a third of each incident face's area.
 Eigen::VectorXd lumpedMass(const Mesh& mesh, const EdgeLengths& lengths);
 
+// The area of a triangle with side lengths a, b, c (Kahan, "Miscalculating
+// Area and Angles of a Needle-like Triangle": stable for needles, where the
+// textbook Heron formula cancels catastrophically); 0 if the sides violate
+// the triangle inequality.
+double triangleArea(double a, double b, double c);
+
 // Face areas from the intrinsic lengths (Kahan's stable Heron formula).
 Eigen::VectorXd faceAreas(const EdgeLengths& lengths);
 

@@ -19,6 +19,10 @@ struct Components {
 // are connected). Union-find, O(F α(V)).
 Components connectedComponents(std::size_t num_vertices, const std::vector<Triangle>& faces);
 
+// One key (min << 32 | max) per edge of every face, sorted: an edge shared
+// by k faces appears k times.
+std::vector<std::uint64_t> sortedEdgeKeys(const std::vector<Triangle>& faces);
+
 struct TopologyReport {
   std::size_t components = 0;           // over all vertices, unreferenced ones included
   std::size_t unreferenced_vertices = 0;
