@@ -56,8 +56,8 @@ for m in "${meshes[@]}"; do
     echo "bench_core failed on $m" >&2
 done
 
-: >"$out/core-variants.jsonl"
 if [[ "$VARIANTS" == 1 ]]; then
+  : >"$out/core-variants.jsonl"
   for m in "${meshes[@]}"; do
     [[ "$(vertices_of "$m")" -ge 40000 ]] || continue
     for method in simplicial supernodal; do
@@ -77,5 +77,7 @@ if [[ "$VARIANTS" == 1 ]]; then
   done
 fi
 
+# The commit measured, for the README.
+git -C "$repo" rev-parse --short HEAD >"$out/commit"
 /usr/bin/python3 "$here/table.py" "$out/core.jsonl" "$out/core-variants.jsonl" >"$out/core.md"
 cat "$out/core.md"
