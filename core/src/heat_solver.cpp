@@ -45,6 +45,8 @@ constexpr std::size_t kMetisThreshold = 100'000;
 // included. Faces take their direction from the latest field trusted at
 // their corners. Nothing changes where stage 0 already covers the mesh.
 constexpr double kTrustRatio = 1e-250;
+// The most source sets solved together (see distanceBatch).
+constexpr std::size_t kBatchChunk = 16;
 // Above this many vertices the Neumann and Dirichlet heat solves of a query
 // run on two threads (below it a thread costs more than it saves).
 constexpr Eigen::Index kParallelSolveMin = 20'000;
@@ -93,8 +95,8 @@ struct HeatSolver::Impl {
   std::vector<Triangle> intrinsic_faces;  // the operators' when they differ (intrinsic Delaunay)
   std::size_t num_vertices = 0;
   Components components;
-  std::vector<char> boundary;           // per vertex
-  std::vector<std::uint32_t> pinned;    // one vertex per component, fixed to 0 in the Poisson solve
+  std::vector<char> boundary;         // per vertex
+  std::vector<std::uint32_t> pinned;  // one vertex per component, fixed to 0 in the Poisson solve
   // The gradient operator of operators.h in face-corner form: for each face,
   // the 2D gradient of each corner's hat function, and the face's area. A
   // query reads it once per source set in one fused pass (gradient,
@@ -150,8 +152,8 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   impl->num_vertices = n;
   impl->components = connectedComponents(n, mesh.faces);
   impl->boundary = boundaryVertices(mesh);
-  const bool has_boundary = std::any_of(impl->boundary.begin(), impl->boundary.end(),
-                                        [](char b) { return b != 0; });
+  const bool has_boundary =
+      std::any_of(impl->boundary.begin(), impl->boundary.end(), [](char b) { return b != 0; });
 
   EdgeLengths lengths = edgeLengths(mesh);
   const double h = lengths.mean_edge_length;
@@ -235,8 +237,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   }
   const SparseMatrix poisson = constrain(lower, fixed);
 
-  const bool want_dirichlet =
-      has_boundary && options.boundary != BoundaryCondition::kNeumann;
+  const bool want_dirichlet = has_boundary && options.boundary != BoundaryCondition::kNeumann;
   SparseMatrix heat_dirichlet;
   if (want_dirichlet) {
     std::vector<char> clamp = isolated;
@@ -251,8 +252,8 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   // kSupernodalThreshold vertices and converted to simplicial below it.
   config.supernodal = options.method != FactorMethod::kSimplicial;
   config.simplicial_solves = options.method == FactorMethod::kAuto && n < kSupernodalThreshold;
-  config.metis =
-      options.ordering == Ordering::kAuto ? n >= kMetisThreshold : options.ordering == Ordering::kMetis;
+  config.metis = options.ordering == Ordering::kAuto ? n >= kMetisThreshold
+                                                     : options.ordering == Ordering::kMetis;
 
   const auto analyze_start = Clock::now();
   const CholeskySymbolic symbolic(lower, config);
@@ -328,16 +329,16 @@ void HeatSolver::checkSources(std::span<const Source> sources) const {
       continue;
     }
     if (src.point.face >= impl_->faces.size()) {
-      throw Error(ErrorCode::kOutOfRange, "source " + std::to_string(s) + ": face " +
-                                              std::to_string(src.point.face) + " is out of range (" +
-                                              std::to_string(impl_->faces.size()) + " faces)");
+      throw Error(ErrorCode::kOutOfRange,
+                  "source " + std::to_string(s) + ": face " + std::to_string(src.point.face) +
+                      " is out of range (" + std::to_string(impl_->faces.size()) + " faces)");
     }
     double sum = 0;
     for (double b : src.point.bary) {
       if (!std::isfinite(b) || b < 0) {
-        throw Error(ErrorCode::kInvalidInput,
-                    "source " + std::to_string(s) +
-                        ": barycentric weights must be finite and nonnegative");
+        throw Error(
+            ErrorCode::kInvalidInput,
+            "source " + std::to_string(s) + ": barycentric weights must be finite and nonnegative");
       }
       sum += b;
     }
@@ -363,9 +364,9 @@ void HeatSolver::Impl::heatSolve(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& u)
   }
   u.resize(rhs.rows(), k);
   const bool use_dirichlet = heat_dirichlet && boundary_condition != BoundaryCondition::kNeumann;
-  const bool need_neumann = !use_dirichlet || boundary_condition == BoundaryCondition::kAverage ||
-                            std::any_of(on_boundary.begin(), on_boundary.end(),
-                                        [](char b) { return b != 0; });
+  const bool need_neumann =
+      !use_dirichlet || boundary_condition == BoundaryCondition::kAverage ||
+      std::any_of(on_boundary.begin(), on_boundary.end(), [](char b) { return b != 0; });
   if (!use_dirichlet) {
     heat_neumann->solve(rhs.data(), u.data(), static_cast<std::size_t>(k));
     return;
@@ -443,8 +444,8 @@ int HeatSolver::Impl::continueFarField(std::vector<Eigen::VectorXd>& extra,
     std::fill(frontier.begin(), frontier.end(), 0);
     bool any = false;
     for (const Triangle& t : operatorFaces()) {
-      const bool open = stage[t[0]] == kUntrusted || stage[t[1]] == kUntrusted ||
-                        stage[t[2]] == kUntrusted;
+      const bool open =
+          stage[t[0]] == kUntrusted || stage[t[1]] == kUntrusted || stage[t[2]] == kUntrusted;
       if (!open) continue;
       for (std::uint32_t v : t) {
         if (stage[v] == s) frontier[v] = any = true;
@@ -483,8 +484,8 @@ int HeatSolver::Impl::continueFarField(std::vector<Eigen::VectorXd>& extra,
   return solves;
 }
 
-void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
-                                  Eigen::MatrixXd& phi, QueryTiming& timing) const {
+void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eigen::MatrixXd& phi,
+                                  QueryTiming& timing) const {
   const auto n = static_cast<Eigen::Index>(num_vertices);
   const auto k = static_cast<Eigen::Index>(sets.size());
 
@@ -557,51 +558,61 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
   for (const auto& set : sets) checkSources(set);
   std::vector<std::vector<double>> out(sets.size());
   if (sets.empty()) return out;
-  Eigen::MatrixXd phi;
   QueryTiming local;
-  impl_->solveBatch(sets, phi, local);
-
   const Components& comps = impl_->components;
   std::vector<double> shift(comps.count);
   std::vector<std::uint32_t> count(comps.count);
-  for (std::size_t c = 0; c < sets.size(); ++c) {
-    const double* col = phi.col(static_cast<Eigen::Index>(c)).data();
-    std::fill(shift.begin(), shift.end(), 0.0);
-    std::fill(count.begin(), count.end(), 0u);
-    // Shift each component so that its sources sit at 0 (the mean over its
-    // sources: with several, the heat method's φ is only approximately equal
-    // at all of them).
-    for (const Source& src : sets[c]) {
-      std::uint32_t v;
-      double value;
-      if (src.kind == Source::Kind::kVertex) {
-        v = src.vertex;
-        value = col[v];
-      } else {
-        const Triangle& f = impl_->faces[src.point.face];
-        const auto& b = src.point.bary;
-        const double sum = b[0] + b[1] + b[2];
-        v = f[0];
-        value = (b[0] * col[f[0]] + b[1] * col[f[1]] + b[2] * col[f[2]]) / sum;
+  // Large batches run in chunks: each chunk holds five n × chunk work
+  // matrices, which for 64 sets on a 1.66M-vertex mesh would be 4 GB at
+  // once; 16 columns keep the BLAS-3 gains at a quarter of the memory.
+  Eigen::MatrixXd phi;
+  for (std::size_t first = 0; first < sets.size(); first += kBatchChunk) {
+    const std::size_t chunk = std::min(kBatchChunk, sets.size() - first);
+    QueryTiming part;
+    impl_->solveBatch(sets.subspan(first, chunk), phi, part);
+    local.heat_ms += part.heat_ms;
+    local.field_ms += part.field_ms;
+    local.poisson_ms += part.poisson_ms;
+    local.continuation_solves += part.continuation_solves;
+    for (std::size_t c = first; c < first + chunk; ++c) {
+      const double* col = phi.col(static_cast<Eigen::Index>(c - first)).data();
+      std::fill(shift.begin(), shift.end(), 0.0);
+      std::fill(count.begin(), count.end(), 0u);
+      // Shift each component so that its sources sit at 0 (the mean over its
+      // sources: with several, the heat method's φ is only approximately equal
+      // at all of them).
+      for (const Source& src : sets[c]) {
+        std::uint32_t v;
+        double value;
+        if (src.kind == Source::Kind::kVertex) {
+          v = src.vertex;
+          value = col[v];
+        } else {
+          const Triangle& f = impl_->faces[src.point.face];
+          const auto& b = src.point.bary;
+          const double sum = b[0] + b[1] + b[2];
+          v = f[0];
+          value = (b[0] * col[f[0]] + b[1] * col[f[1]] + b[2] * col[f[2]]) / sum;
+        }
+        shift[comps.label[v]] += value;
+        ++count[comps.label[v]];
       }
-      shift[comps.label[v]] += value;
-      ++count[comps.label[v]];
-    }
-    std::vector<double>& d = out[c];
-    d.resize(impl_->num_vertices);
-    for (std::size_t v = 0; v < impl_->num_vertices; ++v) {
-      const std::uint32_t label = comps.label[v];
-      if (count[label] == 0) {
-        d[v] = kInf;
-        continue;
+      std::vector<double>& d = out[c];
+      d.resize(impl_->num_vertices);
+      for (std::size_t v = 0; v < impl_->num_vertices; ++v) {
+        const std::uint32_t label = comps.label[v];
+        if (count[label] == 0) {
+          d[v] = kInf;
+          continue;
+        }
+        const double value = col[v] - shift[label] / count[label];
+        if (!std::isfinite(value)) {
+          throw Error(ErrorCode::kSolverFailure,
+                      "non-finite distance at vertex " + std::to_string(v));
+        }
+        // Discretization error can leave values just below the sources' level.
+        d[v] = std::max(value, 0.0);
       }
-      const double value = col[v] - shift[label] / count[label];
-      if (!std::isfinite(value)) {
-        throw Error(ErrorCode::kSolverFailure,
-                    "non-finite distance at vertex " + std::to_string(v));
-      }
-      // Discretization error can leave values just below the sources' level.
-      d[v] = std::max(value, 0.0);
     }
   }
   local.total_ms = msSince(start);
@@ -632,9 +643,17 @@ double HeatSolver::evaluate(std::span<const double> field, const SurfacePoint& p
   return value / sum;
 }
 
-std::size_t HeatSolver::numVertices() const { return impl_->num_vertices; }
-std::size_t HeatSolver::numFaces() const { return impl_->faces.size(); }
-std::size_t HeatSolver::bytesHeld() const { return impl_->bytes; }
-const PrepareStats& HeatSolver::stats() const { return impl_->stats; }
+std::size_t HeatSolver::numVertices() const {
+  return impl_->num_vertices;
+}
+std::size_t HeatSolver::numFaces() const {
+  return impl_->faces.size();
+}
+std::size_t HeatSolver::bytesHeld() const {
+  return impl_->bytes;
+}
+const PrepareStats& HeatSolver::stats() const {
+  return impl_->stats;
+}
 
 }  // namespace heatgeo::core

@@ -159,6 +159,30 @@ TEST(HeatSolver, BatchEqualsSingles) {
   }
 }
 
+TEST(HeatSolver, BatchesLargerThanOneChunkEqualSingles) {
+  // Batches are solved 16 sets at a time; 37 sets span three chunks.
+  const Mesh mesh = concatenate(torus(24, 12), disk(8));
+  const auto solver = HeatSolver::prepare(mesh);
+  std::vector<std::vector<Source>> sets;
+  for (std::uint32_t i = 0; i < 37; ++i) {
+    sets.push_back({Source::atVertex((i * 53) % static_cast<std::uint32_t>(mesh.numVertices()))});
+  }
+  QueryTiming timing;
+  const auto batch = solver->distanceBatch(sets, &timing);
+  ASSERT_EQ(batch.size(), sets.size());
+  EXPECT_GT(timing.total_ms, 0);
+  for (std::size_t k = 0; k < sets.size(); ++k) {
+    const auto single = solver->distance(sets[k]);
+    for (std::size_t v = 0; v < single.size(); ++v) {
+      if (std::isinf(single[v])) {
+        EXPECT_EQ(batch[k][v], single[v]);
+      } else {
+        EXPECT_NEAR(batch[k][v], single[v], 1e-10) << "set " << k;
+      }
+    }
+  }
+}
+
 TEST(HeatSolver, ConcurrentQueriesMatchSequential) {
   const Mesh mesh = icosphere(4);
   const auto solver = HeatSolver::prepare(mesh);
