@@ -27,6 +27,9 @@ QUERIES="${QUERIES:-21}"
 VARIANTS="${VARIANTS:-1}"
 JOBS="${JOBS:-2}"
 
+mkdir -p "$out"
+# The commit measured (the tree as built now), for the README.
+git -C "$repo" rev-parse --short HEAD >"$out/commit"
 cmake -S "$repo" -B "$build" -DCMAKE_BUILD_TYPE=Release -DHEATGEO_BUILD_TESTS=OFF \
   -DHEATGEO_BUILD_SERVER=OFF -DHEATGEO_BUILD_BENCH=ON -DHEATGEO_WITH_CGAL=ON >/dev/null
 cmake --build "$build" -j"$JOBS" --target bench_core bench_subdivide
@@ -77,7 +80,5 @@ if [[ "$VARIANTS" == 1 ]]; then
   done
 fi
 
-# The commit measured, for the README.
-git -C "$repo" rev-parse --short HEAD >"$out/commit"
 /usr/bin/python3 "$here/table.py" "$out/core.jsonl" "$out/core-variants.jsonl" >"$out/core.md"
 cat "$out/core.md"
