@@ -1,5 +1,7 @@
 #include "heatgeo/heat_solver.h"
 
+#include <malloc.h>
+
 #include <Eigen/Core>
 #include <algorithm>
 #include <chrono>
@@ -29,10 +31,11 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // solves batches better. Measured in bench/ (see README, "Benchmarks").
 constexpr std::size_t kSupernodalThreshold = 50'000;
 // From this many vertices METIS's nested dissection pays for its slower
-// analysis: at 164k vertices it leaves 26% less fill than AMD (smaller
-// factors, faster queries) for a similar prepare time; at 44k its analysis
-// alone (0.3-1.4 s) costs more than AMD's whole factorization (0.3 s).
-constexpr std::size_t kMetisThreshold = 100'000;
+// analysis. Measured (bench/, supernodal): from 104k to 711k vertices AMD
+// prepares 1.27-1.47x faster with queries about as fast (its factors are 20-35%
+// larger, still under a GB at 711k); at 1.66M METIS prepares faster (42.6 s
+// against 51.7 s) and holds 2.3 GB instead of 3.4.
+constexpr std::size_t kMetisThreshold = 1'000'000;
 
 // Far-field continuation. The heat solution decays like exp(-d/√t): about
 // 575 edge lengths from the sources (t = h²) it drops below 1e-250 of its
@@ -45,6 +48,8 @@ constexpr std::size_t kMetisThreshold = 100'000;
 // included. Faces take their direction from the latest field trusted at
 // their corners. Nothing changes where stage 0 already covers the mesh.
 constexpr double kTrustRatio = 1e-250;
+// From this many vertices prepare() returns freed memory to the system.
+constexpr std::size_t kTrimMin = 100'000;
 // The most source sets solved together (see distanceBatch).
 constexpr std::size_t kBatchChunk = 16;
 // Above this many vertices the Neumann and Dirichlet heat solves of a query
@@ -312,6 +317,10 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   bytes += impl->boundary_list.size() * sizeof(std::uint32_t);
   bytes += impl->pinned.size() * sizeof(std::uint32_t);
   impl->bytes = bytes + sizeof(Impl);
+  // Give the preparation's freed temporaries (matrices, flip structures,
+  // CHOLMOD workspace) back to the system, so that the process's resident
+  // memory tracks bytesHeld(), which the server's cache budgets by.
+  if (n >= kTrimMin) malloc_trim(0);
   impl->stats.prepare_ms = msSince(start);
   return std::shared_ptr<const HeatSolver>(new HeatSolver(std::move(impl)));
 }

@@ -7,6 +7,11 @@
 //   (3) b = ∇·X                    per vertex
 //   (4) L φ = -b                   Poisson; φ shifted so the sources are 0
 //
+// With several sources in one component φ is only approximately equal at
+// all of them; the shift subtracts their mean, so each source is within the
+// discretization error of 0 (a fraction of an edge length), and values just
+// below 0 are clamped to 0. A single source is exactly 0.
+//
 // prepare() factors both systems with CHOLMOD; a query is then triangular
 // solves plus O(F) sparse products. A prepared HeatSolver is immutable: every
 // query method is const and safe to call from many threads at once (each call
