@@ -30,7 +30,7 @@ echo "== Sanitizer tests"
 asan_tests=$(sed -n 's/.*tests passed, 0 tests failed out of \([0-9]*\).*/\1/p' "$log")
 
 echo "== Fuzzing the readers"
-"$root/scripts/fuzz.sh" "${FUZZ_SECONDS:-20}" | tee "$log"
+"$root/scripts/fuzz.sh" "${FUZZ_SECONDS:-30}" | tee "$log"
 fuzz_targets=$(grep -c '^== fuzz_' "$log")
 
 # One closing line for the whole suite: CTest tests of both builds plus the
