@@ -30,12 +30,12 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // above it the supernodal factor (dense BLAS blocks) factors far faster and
 // solves batches better. Measured in bench/ (see README, "Benchmarks").
 constexpr std::size_t kSupernodalThreshold = 50'000;
-// From this many vertices METIS's nested dissection pays for its slower
-// analysis. Measured (bench/, supernodal): from 104k to 711k vertices AMD
-// prepares 1.27-1.47x faster with queries about as fast (its factors are 20-35%
-// larger, still under a GB at 711k); at 1.66M METIS prepares faster (42.6 s
-// against 51.7 s) and holds 2.3 GB instead of 3.4.
-constexpr std::size_t kMetisThreshold = 1'000'000;
+// From this many vertices METIS's nested dissection is worth its slower
+// analysis. Measured (bench/, supernodal, same day): at 178k-711k vertices
+// METIS's factors are 20-35% smaller (856 MB against 1081 MB held at 711k)
+// and queries 10-30% faster, for a prepare 1.3-1.8x slower (still 2.2x
+// faster than CGAL's at 711k); at 1.66M METIS also prepares faster.
+constexpr std::size_t kMetisThreshold = 100'000;
 
 // Far-field continuation. The heat solution decays like exp(-d/√t): about
 // 575 edge lengths from the sources (t = h²) it drops below 1e-250 of its
