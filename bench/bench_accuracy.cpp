@@ -117,11 +117,13 @@ int main(int argc, char** argv) {
       } else if (g.rfind("strip:", 0) == 0) {
         // A 2000:1 strip, N cells along its width.
         const int n = std::atoi(g.c_str() + 6);
-        cases.push_back({"strip2000x1-" + std::to_string(n), grid(2000 * n, n, 2000.0, 1.0), planar});
+        cases.push_back(
+            {"strip2000x1-" + std::to_string(n), grid(2000 * n, n, 2000.0, 1.0), planar});
       } else if (g.rfind("torus:", 0) == 0) {
         int a1 = 64, b1 = 32;
         std::sscanf(g.c_str() + 6, "%d:%d", &a1, &b1);
-        cases.push_back({"torus" + std::to_string(a1) + "x" + std::to_string(b1), torus(a1, b1), {}});
+        cases.push_back(
+            {"torus" + std::to_string(a1) + "x" + std::to_string(b1), torus(a1, b1), {}});
       } else {
         std::fprintf(stderr, "unknown generator %s\n", g.c_str());
         return 2;
@@ -136,14 +138,16 @@ int main(int argc, char** argv) {
   const std::size_t base_count = cases.size();
   for (std::size_t c = 0; c < base_count; ++c) {
     if (cases[c].analytic) continue;
-    cases.push_back({cases[c].name + "+slivers", addSlivers(cases[c].mesh, sliver_fraction, 7), {}});
+    cases.push_back(
+        {cases[c].name + "+slivers", addSlivers(cases[c].mesh, sliver_fraction, 7), {}});
   }
 
   for (const Case& c : cases) {
     const Mesh& mesh = c.mesh;
     const std::size_t n = mesh.numVertices();
     if (!c.analytic && n > exact_max) {
-      std::fprintf(stderr, "%s: %zu vertices, over --exact-max-vertices: skipped\n", c.name.c_str(), n);
+      std::fprintf(stderr, "%s: %zu vertices, over --exact-max-vertices: skipped\n", c.name.c_str(),
+                   n);
       continue;
     }
     std::vector<std::uint32_t> sources;
@@ -187,17 +191,21 @@ int main(int argc, char** argv) {
     std::optional<CgalHeatMethod> cgal_direct, cgal_idt;
     try {
       cgal_direct.emplace(mesh, CgalHeatMethod::Mode::kDirect);
-      variants.push_back({"CGAL direct", [&](std::uint32_t s) {
+      variants.push_back({"CGAL direct",
+                          [&](std::uint32_t s) {
                             return cgal_direct->distances(std::span<const std::uint32_t>(&s, 1));
-                          }, 0});
+                          },
+                          0});
     } catch (const std::exception& e) {
       std::fprintf(stderr, "%s: CGAL direct failed: %s\n", c.name.c_str(), e.what());
     }
     try {
       cgal_idt.emplace(mesh, CgalHeatMethod::Mode::kIntrinsicDelaunay);
-      variants.push_back({"CGAL intrinsic Delaunay", [&](std::uint32_t s) {
+      variants.push_back({"CGAL intrinsic Delaunay",
+                          [&](std::uint32_t s) {
                             return cgal_idt->distances(std::span<const std::uint32_t>(&s, 1));
-                          }, 0});
+                          },
+                          0});
     } catch (const std::exception& e) {
       std::fprintf(stderr, "%s: CGAL iDT failed: %s\n", c.name.c_str(), e.what());
     }

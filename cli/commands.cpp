@@ -115,7 +115,8 @@ int runDistance(const DistanceArgs& args) {
 
   const bool binary = args.out.size() >= 4 && args.out.ends_with(".bin");
   if (binary) {
-    static_assert(std::endian::native == std::endian::little, "float64 output assumes little-endian");
+    static_assert(std::endian::native == std::endian::little,
+                  "float64 output assumes little-endian");
     std::ofstream out(args.out, std::ios::binary);
     out.write(reinterpret_cast<const char*>(d.data()),
               static_cast<std::streamsize>(d.size() * sizeof(double)));
@@ -159,7 +160,8 @@ int runGenerate(const GenerateArgs& args) {
     mesh = core::disk(2 << std::min(n, 9));
   }
   const auto format = core::formatFromExtension(args.out);
-  if (!format) throw Error(ErrorCode::kUnsupportedFormat, "unknown extension of '" + args.out + "'");
+  if (!format)
+    throw Error(ErrorCode::kUnsupportedFormat, "unknown extension of '" + args.out + "'");
   const std::string bytes = core::writeMesh(mesh, *format);
   std::ofstream out(args.out, std::ios::binary);
   out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));

@@ -1,7 +1,6 @@
 #include "cholmod_solver.h"
 
 #include <cholmod.h>
-
 #include <dlfcn.h>
 
 #include <algorithm>
@@ -224,8 +223,8 @@ void CholeskyFactor::solve(const double* b, double* x, std::size_t ncols) const 
     // faster through ours.
     bool use_ours = ncols > 1;
     if (!use_ours) {
-      const std::size_t nonzeros = static_cast<std::size_t>(
-          std::count_if(b, b + n_, [](double v) { return v != 0; }));
+      const std::size_t nonzeros =
+          static_cast<std::size_t>(std::count_if(b, b + n_, [](double v) { return v != 0; }));
       use_ours = nonzeros * 8 < n_;
     }
     if (use_ours) {
@@ -233,8 +232,8 @@ void CholeskyFactor::solve(const double* b, double* x, std::size_t ncols) const 
       return;
     }
   } else if (state_->factor->is_ll) {
-    const std::size_t nonzeros = static_cast<std::size_t>(
-        std::count_if(b, b + n_ * ncols, [](double v) { return v != 0; }));
+    const std::size_t nonzeros =
+        static_cast<std::size_t>(std::count_if(b, b + n_ * ncols, [](double v) { return v != 0; }));
     if (nonzeros * 8 < n_ * ncols) {
       solveSimplicialSparse(b, x, ncols);
       return;
@@ -356,7 +355,8 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
     const int kk = static_cast<int>(k);
     dtrsm_("L", "L", "N", "N", &nscol, &kk, &one, block, &nsrow, yd, &ldy);
     if (m == 0) continue;
-    dgemm_("N", "N", &m, &kk, &nscol, &one, block + nscol, &nsrow, yd, &ldy, &zero, work.data(), &m);
+    dgemm_("N", "N", &m, &kk, &nscol, &one, block + nscol, &nsrow, yd, &ldy, &zero, work.data(),
+           &m);
     for (std::ptrdiff_t c = 0; c < k; ++c) {
       double* yc = y.data() + c * n;
       const double* wc = work.data() + c * m;
@@ -375,7 +375,8 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
       const int inc = 1;
       if (m > 0) {
         for (int i = 0; i < m; ++i) work[i] = y[static_cast<std::size_t>(rows[nscol + i])];
-        dgemv_("T", &m, &nscol, &minus_one, block + nscol, &nsrow, work.data(), &inc, &one, yd, &inc);
+        dgemv_("T", &m, &nscol, &minus_one, block + nscol, &nsrow, work.data(), &inc, &one, yd,
+               &inc);
       }
       dtrsv_("L", "T", "N", &nscol, block, &nsrow, yd, &inc);
       continue;

@@ -73,11 +73,11 @@ Mesh icosphere(int level, double radius) {
   if (level < 0) throw Error(ErrorCode::kInvalidInput, "icosphere level must be >= 0");
   const double p = (1.0 + std::sqrt(5.0)) / 2.0;
   Mesh m;
-  m.vertices = {{-1, p, 0}, {1, p, 0}, {-1, -p, 0}, {1, -p, 0}, {0, -1, p}, {0, 1, p},
-                {0, -1, -p}, {0, 1, -p}, {p, 0, -1}, {p, 0, 1}, {-p, 0, -1}, {-p, 0, 1}};
-  m.faces = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+  m.vertices = {{-1, p, 0},  {1, p, 0},  {-1, -p, 0}, {1, -p, 0}, {0, -1, p},  {0, 1, p},
+                {0, -1, -p}, {0, 1, -p}, {p, 0, -1},  {p, 0, 1},  {-p, 0, -1}, {-p, 0, 1}};
+  m.faces = {{0, 11, 5},  {0, 5, 1},  {0, 1, 7},  {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
              {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
-             {3, 8, 9},  {4, 9, 5},  {2, 4, 11},  {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
+             {3, 8, 9},   {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
   auto project = [&](Mesh& mesh) {
     for (Vec3& v : mesh.vertices) {
       const double len = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
@@ -127,7 +127,8 @@ Mesh irregularSquare(int n, double size, double jitter, std::uint32_t seed) {
 }
 
 Mesh cylinder(int around, int along, double radius, double length) {
-  if (around < 3) throw Error(ErrorCode::kInvalidInput, "cylinder needs at least 3 vertices around");
+  if (around < 3)
+    throw Error(ErrorCode::kInvalidInput, "cylinder needs at least 3 vertices around");
   requirePositive(along, "cylinder along");
   Mesh m;
   for (int j = 0; j <= along; ++j) {
@@ -213,7 +214,8 @@ Mesh concatenate(const Mesh& a, const Mesh& b) {
   Mesh m = a;
   const auto offset = static_cast<std::uint32_t>(a.vertices.size());
   m.vertices.insert(m.vertices.end(), b.vertices.begin(), b.vertices.end());
-  for (const Triangle& t : b.faces) m.faces.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+  for (const Triangle& t : b.faces)
+    m.faces.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
   return m;
 }
 

@@ -1,9 +1,9 @@
 #include "heatgeo/operators.h"
 
-#include "heatgeo/topology.h"
-
 #include <algorithm>
 #include <cmath>
+
+#include "heatgeo/topology.h"
 
 namespace heatgeo::core {
 namespace {

@@ -42,10 +42,11 @@ TEST(FarField, StripOf2000To1) {
   const FieldRun fixed = solve(mesh, src, true);
   const auto e_plain = test::compare(plain.d, truth, 1.0);
   const auto e_fixed = test::compare(fixed.d, truth, 1.0);
-  std::printf("strip: plain mean rel %.4f max abs %.1f; fixed mean rel %.5f max abs %.3f, %d "
-              "continuation solves\n",
-              e_plain.mean_relative, e_plain.max_absolute, e_fixed.mean_relative,
-              e_fixed.max_absolute, fixed.timing.continuation_solves);
+  std::printf(
+      "strip: plain mean rel %.4f max abs %.1f; fixed mean rel %.5f max abs %.3f, %d "
+      "continuation solves\n",
+      e_plain.mean_relative, e_plain.max_absolute, e_fixed.mean_relative, e_fixed.max_absolute,
+      fixed.timing.continuation_solves);
   // The plain method is shown to fail here...
   EXPECT_GT(e_plain.mean_relative, 0.1);
   // ...and the continuation meets the targets: mean relative error
@@ -75,10 +76,11 @@ TEST(FarField, CylinderOf2000To1) {
   const FieldRun fixed = solve(mesh, src, true);
   const auto e_plain = test::compare(plain.d, truth, 1.0);
   const auto e_fixed = test::compare(fixed.d, truth, 1.0);
-  std::printf("cylinder 2000:1: plain mean rel %.4f max abs %.1f; fixed mean rel %.5f max abs "
-              "%.3f, %d continuation solves\n",
-              e_plain.mean_relative, e_plain.max_absolute, e_fixed.mean_relative,
-              e_fixed.max_absolute, fixed.timing.continuation_solves);
+  std::printf(
+      "cylinder 2000:1: plain mean rel %.4f max abs %.1f; fixed mean rel %.5f max abs "
+      "%.3f, %d continuation solves\n",
+      e_plain.mean_relative, e_plain.max_absolute, e_fixed.mean_relative, e_fixed.max_absolute,
+      fixed.timing.continuation_solves);
   EXPECT_GT(e_plain.mean_relative, 0.1);
   EXPECT_LT(e_fixed.mean_relative, 0.01);
   EXPECT_LT(e_fixed.max_absolute, 0.02 * length);

@@ -62,8 +62,8 @@ TEST(HeatAccuracy, IrregularPlaneMatchesEuclidean) {
   const ErrorStats e = compare(d, truth, 3.0 / 60);
   std::printf("irregular square: mean relative %.4f, max abs %.4f\n", e.mean_relative,
               e.max_absolute);
-  EXPECT_LT(e.mean_relative, 0.03);   // measured ~1%: jitter 0.3 makes obtuse faces
-  EXPECT_LT(e.max_absolute, 0.03);    // a few percent of the diameter √2/2
+  EXPECT_LT(e.mean_relative, 0.03);  // measured ~1%: jitter 0.3 makes obtuse faces
+  EXPECT_LT(e.max_absolute, 0.03);   // a few percent of the diameter √2/2
 }
 
 TEST(HeatAccuracy, CylinderMatchesUnrolledPrism) {

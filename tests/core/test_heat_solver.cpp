@@ -44,7 +44,8 @@ TEST(HeatSolver, ApproximatelySymmetric) {
   const Mesh mesh = icosphere(4);
   const auto solver = HeatSolver::prepare(mesh);
   std::mt19937 rng(5);
-  std::uniform_int_distribution<std::uint32_t> pick(0, static_cast<std::uint32_t>(mesh.numVertices() - 1));
+  std::uniform_int_distribution<std::uint32_t> pick(
+      0, static_cast<std::uint32_t>(mesh.numVertices() - 1));
   for (int trial = 0; trial < 5; ++trial) {
     const std::uint32_t a = pick(rng), b = pick(rng);
     const double ab = from(*solver, {Source::atVertex(a)})[b];
@@ -58,7 +59,8 @@ TEST(HeatSolver, TriangleInequality) {
   const Mesh mesh = irregularSquare(30, 1.0, 0.3, 2);
   const auto solver = HeatSolver::prepare(mesh);
   std::mt19937 rng(9);
-  std::uniform_int_distribution<std::uint32_t> pick(0, static_cast<std::uint32_t>(mesh.numVertices() - 1));
+  std::uniform_int_distribution<std::uint32_t> pick(
+      0, static_cast<std::uint32_t>(mesh.numVertices() - 1));
   for (int trial = 0; trial < 10; ++trial) {
     const std::uint32_t a = pick(rng), b = pick(rng);
     const auto da = from(*solver, {Source::atVertex(a)});
@@ -91,12 +93,14 @@ TEST(HeatSolver, UnreachableComponentsAreInfinite) {
   const auto alone = from(*HeatSolver::prepare(icosphere(2), same_t), {Source::atVertex(0)});
   for (std::size_t v = 0; v < sphere_n; ++v) EXPECT_NEAR(d[v], alone[v], 1e-9);
   // Sources in two components: both finite, the lone vertex still unreachable.
-  const auto both = from(*solver, {Source::atVertex(0), Source::atVertex(static_cast<std::uint32_t>(sphere_n))});
+  const auto both =
+      from(*solver, {Source::atVertex(0), Source::atVertex(static_cast<std::uint32_t>(sphere_n))});
   EXPECT_TRUE(std::isfinite(both[sphere_n + 5]));
   EXPECT_EQ(both[sphere_n], 0.0);
   EXPECT_EQ(both.back(), INFINITY);
   // A source at the lone vertex: 0 there, unreachable elsewhere.
-  const auto lone = from(*solver, {Source::atVertex(static_cast<std::uint32_t>(mesh.numVertices() - 1))});
+  const auto lone =
+      from(*solver, {Source::atVertex(static_cast<std::uint32_t>(mesh.numVertices() - 1))});
   EXPECT_EQ(lone.back(), 0.0);
   EXPECT_EQ(lone[0], INFINITY);
 }
@@ -302,8 +306,8 @@ TEST(HeatSolver, BytesHeldCoversTheFactors) {
   const auto solver = HeatSolver::prepare(mesh);
   // At least the gradient operator's values (6 per face) and two factors of
   // at least n nonzeros each.
-  EXPECT_GT(solver->bytesHeld(), mesh.numFaces() * 6 * sizeof(double) +
-                                     2 * mesh.numVertices() * sizeof(double));
+  EXPECT_GT(solver->bytesHeld(),
+            mesh.numFaces() * 6 * sizeof(double) + 2 * mesh.numVertices() * sizeof(double));
   EXPECT_LT(solver->bytesHeld(), std::size_t{1} << 30);
 }
 

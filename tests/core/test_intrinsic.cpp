@@ -88,10 +88,11 @@ TEST(Intrinsic, SliverMeshCloserToExact) {
   const auto e_cot = test::compare(distances(mesh, LaplacianKind::kCotan, 0), truth, 0.05);
   const auto e_idt =
       test::compare(distances(mesh, LaplacianKind::kIntrinsicDelaunay, 0, &stats), truth, 0.05);
-  std::printf("slivers: cotan mean rel %.4f max %.4f; intrinsic Delaunay mean rel %.4f max %.4f "
-              "(%zu flips)\n",
-              e_cot.mean_relative, e_cot.max_absolute, e_idt.mean_relative, e_idt.max_absolute,
-              stats.flips);
+  std::printf(
+      "slivers: cotan mean rel %.4f max %.4f; intrinsic Delaunay mean rel %.4f max %.4f "
+      "(%zu flips)\n",
+      e_cot.mean_relative, e_cot.max_absolute, e_idt.mean_relative, e_idt.max_absolute,
+      stats.flips);
   EXPECT_LT(e_idt.mean_relative, e_cot.mean_relative);
   EXPECT_GT(stats.flips, 0u);
 }
@@ -99,7 +100,7 @@ TEST(Intrinsic, SliverMeshCloserToExact) {
 TEST(Intrinsic, TerminatesOnDegenerateInput) {
   Mesh mesh = addSlivers(grid(10, 10), 0.9, 2);
   const auto n = static_cast<std::uint32_t>(mesh.vertices.size());
-  mesh.vertices.push_back({0.05, 0.0, 0.0});  // on the edge (0, 1): a zero-area face
+  mesh.vertices.push_back({0.05, 0.0, 0.0});   // on the edge (0, 1): a zero-area face
   mesh.vertices.push_back(mesh.vertices[12]);  // coincides with vertex 12
   mesh.faces.push_back({0, n, 1});
   mesh.faces.push_back({12, n + 1, 13});

@@ -83,9 +83,9 @@ TEST(Operators, DegenerateFacesStayFinite) {
   mesh.vertices.push_back({0.5, 0.5, 0.0});    // n: collinear with 0 and a far vertex
   mesh.vertices.push_back({0.25, 0.0, 0.0});   // n+1: coincides with vertex 1
   mesh.vertices.push_back({0.5, 1e-13, 0.0});  // n+2: needle
-  mesh.faces.push_back({0, n, 24});          // (0,0), (0.5,0.5), (1,1): collinear
-  mesh.faces.push_back({1, n + 1, 6});       // coincident corners
-  mesh.faces.push_back({0, 4, n + 2});       // needle along the bottom edge
+  mesh.faces.push_back({0, n, 24});            // (0,0), (0.5,0.5), (1,1): collinear
+  mesh.faces.push_back({1, n + 1, 6});         // coincident corners
+  mesh.faces.push_back({0, 4, n + 2});         // needle along the bottom edge
   const EdgeLengths lengths = edgeLengths(mesh);
   EXPECT_GT(lengths.mollify_delta, 0);
   const SparseMatrix laplacian = cotanLaplacian(mesh, lengths);

@@ -9,7 +9,9 @@
 
 namespace heatgeo::test {
 
-inline double norm(const core::Vec3& a) { return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]); }
+inline double norm(const core::Vec3& a) {
+  return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+}
 
 inline double distance3(const core::Vec3& a, const core::Vec3& b) {
   return norm({a[0] - b[0], a[1] - b[1], a[2] - b[2]});

@@ -83,11 +83,11 @@ struct Source {
 };
 
 struct PrepareStats {
-  double time_step = 0;          // t actually used
-  double mean_edge_length = 0;   // h
+  double time_step = 0;         // t actually used
+  double mean_edge_length = 0;  // h
   std::size_t components = 0;
   std::size_t boundary_vertices = 0;
-  double mollify_delta = 0;        // length added to every edge (see operators.h)
+  double mollify_delta = 0;  // length added to every edge (see operators.h)
   LaplacianKind laplacian = LaplacianKind::kCotan;
   std::size_t flips = 0;               // intrinsic Delaunay edge flips
   std::size_t non_delaunay_edges = 0;  // left after flipping (see intrinsic.h)
@@ -102,11 +102,11 @@ struct PrepareStats {
 
 // Where a query's time went, in milliseconds of wall time.
 struct QueryTiming {
-  double heat_ms = 0;     // step 1: the heat solve(s)
-  double field_ms = 0;    // steps 2-3: normalized gradient and its divergence
-  double poisson_ms = 0;  // step 4: the Poisson solve
+  double heat_ms = 0;           // step 1: the heat solve(s)
+  double field_ms = 0;          // steps 2-3: normalized gradient and its divergence
+  double poisson_ms = 0;        // step 4: the Poisson solve
   int continuation_solves = 0;  // extra heat solves of the far-field continuation
-  double total_ms = 0;    // all of the above plus setup and the final shift
+  double total_ms = 0;          // all of the above plus setup and the final shift
 };
 
 class HeatSolver {

@@ -15,8 +15,8 @@ struct MeshReport {
   std::size_t vertices = 0;
   std::size_t faces = 0;
   std::size_t welded_vertices = 0;
-  std::size_t dropped_faces = 0;      // fewer than 3 distinct vertices, dropped on read
-  std::size_t degenerate_faces = 0;   // zero (or numerically zero) area, kept
+  std::size_t dropped_faces = 0;     // fewer than 3 distinct vertices, dropped on read
+  std::size_t degenerate_faces = 0;  // zero (or numerically zero) area, kept
   std::size_t polygons_triangulated = 0;
   TopologyReport topology;
   Vec3 bbox_min{0, 0, 0};

@@ -24,13 +24,13 @@ Components connectedComponents(std::size_t num_vertices, const std::vector<Trian
 std::vector<std::uint64_t> sortedEdgeKeys(const std::vector<Triangle>& faces);
 
 struct TopologyReport {
-  std::size_t components = 0;           // over all vertices, unreferenced ones included
+  std::size_t components = 0;  // over all vertices, unreferenced ones included
   std::size_t unreferenced_vertices = 0;
-  std::size_t boundary_edges = 0;       // edges with exactly one incident face
-  std::size_t boundary_loops = 0;       // closed chains of boundary edges
-  std::size_t nonmanifold_edges = 0;    // edges with three or more incident faces
-  std::size_t nonmanifold_vertices = 0; // vertices whose face fan is not one disk or half-disk
-  std::size_t duplicate_faces = 0;      // faces with the same vertex set as an earlier one
+  std::size_t boundary_edges = 0;        // edges with exactly one incident face
+  std::size_t boundary_loops = 0;        // closed chains of boundary edges
+  std::size_t nonmanifold_edges = 0;     // edges with three or more incident faces
+  std::size_t nonmanifold_vertices = 0;  // vertices whose face fan is not one disk or half-disk
+  std::size_t duplicate_faces = 0;       // faces with the same vertex set as an earlier one
 };
 
 TopologyReport analyzeTopology(const Mesh& mesh);
