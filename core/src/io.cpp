@@ -12,6 +12,14 @@
 namespace heatgeo::core {
 namespace detail {
 
+std::string quoted(std::string_view token) {
+  std::string out = "'";
+  out.append(token.substr(0, 32));
+  if (token.size() > 32) out += "...";
+  out += "'";
+  return out;
+}
+
 std::string locate(std::string_view format, Where where, std::string_view message) {
   std::string out(format);
   switch (where.kind) {

@@ -47,6 +47,9 @@ void checkDeclaredCount(std::string_view format, Where where, std::string_view w
                         std::uint64_t declared, std::uint64_t limit, std::uint64_t remaining,
                         std::uint64_t min_record_bytes);
 
+// A token for an error message, in quotes, cut after 32 characters.
+std::string quoted(std::string_view token);
+
 // from_chars wrappers. A leading '+' is accepted (from_chars rejects it).
 // Return false on anything but a complete, in-range number.
 bool parseDouble(std::string_view token, double& out);

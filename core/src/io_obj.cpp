@@ -17,14 +17,6 @@ namespace {
 
 constexpr std::string_view kFormat = "OBJ";
 
-std::string quoted(std::string_view token) {
-  std::string out = "'";
-  out.append(token.substr(0, 32));
-  if (token.size() > 32) out += "...";
-  out += "'";
-  return out;
-}
-
 bool isKeyword(std::string_view t) {
   for (char c : t) {
     if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_'))

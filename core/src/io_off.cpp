@@ -13,14 +13,6 @@ namespace {
 
 constexpr std::string_view kFormat = "OFF";
 
-std::string quoted(std::string_view token) {
-  std::string out = "'";
-  out.append(token.substr(0, 32));
-  if (token.size() > 32) out += "...";
-  out += "'";
-  return out;
-}
-
 }  // namespace
 
 ReadResult readOff(std::string_view bytes, const ReadLimits& limits) {

@@ -7,6 +7,7 @@
 // Our own parser: Debian packages no PLY reader (happly, tinyply, rply and
 // miniply are not in Debian 12), and we need bounded, located errors.
 #include <string>
+#include <type_traits>
 
 #include "io_internal.h"
 
@@ -88,45 +89,32 @@ T loadAs(const unsigned char* p, bool big) {
   return v;
 }
 
-double loadDouble(Type t, const unsigned char* p, bool big) {
+// A scalar of PLY type `t` at `p`, converted to R (double for coordinates,
+// int64 for list counts and indices: every PLY integer type fits).
+template <class R>
+R load(Type t, const unsigned char* p, bool big) {
   switch (t) {
     case Type::kInt8:
-      return static_cast<std::int8_t>(*p);
+      return static_cast<R>(static_cast<std::int8_t>(*p));
     case Type::kUint8:
-      return *p;
+      return static_cast<R>(*p);
     case Type::kInt16:
-      return loadAs<std::int16_t>(p, big);
+      return static_cast<R>(loadAs<std::int16_t>(p, big));
     case Type::kUint16:
-      return loadAs<std::uint16_t>(p, big);
+      return static_cast<R>(loadAs<std::uint16_t>(p, big));
     case Type::kInt32:
-      return loadAs<std::int32_t>(p, big);
+      return static_cast<R>(loadAs<std::int32_t>(p, big));
     case Type::kUint32:
-      return loadAs<std::uint32_t>(p, big);
+      return static_cast<R>(loadAs<std::uint32_t>(p, big));
     case Type::kFloat32:
-      return loadAs<float>(p, big);
     case Type::kFloat64:
-      return loadAs<double>(p, big);
+      // Counts and indices are integer types (checked in the header), and a
+      // float-to-integer conversion out of range would be undefined.
+      if constexpr (std::is_integral_v<R>) return R{};
+      return t == Type::kFloat32 ? static_cast<R>(loadAs<float>(p, big))
+                                 : static_cast<R>(loadAs<double>(p, big));
   }
-  return 0;
-}
-
-std::int64_t loadInt(Type t, const unsigned char* p, bool big) {
-  switch (t) {
-    case Type::kInt8:
-      return static_cast<std::int8_t>(*p);
-    case Type::kUint8:
-      return *p;
-    case Type::kInt16:
-      return loadAs<std::int16_t>(p, big);
-    case Type::kUint16:
-      return loadAs<std::uint16_t>(p, big);
-    case Type::kInt32:
-      return loadAs<std::int32_t>(p, big);
-    case Type::kUint32:
-      return loadAs<std::uint32_t>(p, big);
-    default:
-      return 0;  // callers only pass integer types
-  }
+  return R{};
 }
 
 bool inRange(Type t, std::int64_t v) {
@@ -146,14 +134,6 @@ bool inRange(Type t, std::int64_t v) {
     default:
       return true;
   }
-}
-
-std::string quoted(std::string_view token) {
-  std::string out = "'";
-  out.append(token.substr(0, 32));
-  if (token.size() > 32) out += "...";
-  out += "'";
-  return out;
 }
 
 struct Header {
@@ -339,9 +319,9 @@ void readBinary(std::string_view bytes, const Header& h, const Layout& layout,
                    tz = e.properties[layout.xyz[2]].type;
         for (std::uint64_t r = 0; r < e.count; ++r, pos += min_record) {
           const unsigned char* rec = data + pos;
-          builder.addVertex(loadDouble(tx, rec + offset[0], big),
-                            loadDouble(ty, rec + offset[1], big),
-                            loadDouble(tz, rec + offset[2], big), Where::byte(pos));
+          builder.addVertex(load<double>(tx, rec + offset[0], big),
+                            load<double>(ty, rec + offset[1], big),
+                            load<double>(tz, rec + offset[2], big), Where::byte(pos));
         }
       } else {
         pos += e.count * min_record;
@@ -362,7 +342,7 @@ void readBinary(std::string_view bytes, const Header& h, const Layout& layout,
           if (is_vertex)
             for (int a = 0; a < 3; ++a)
               if (layout.xyz[a] == static_cast<int>(i))
-                xyz[a] = loadDouble(p.type, data + pos, big);
+                xyz[a] = load<double>(p.type, data + pos, big);
           pos += s;
           continue;
         }
@@ -370,7 +350,7 @@ void readBinary(std::string_view bytes, const Header& h, const Layout& layout,
         if (bytes.size() - pos < cs)
           builder.fail(ErrorCode::kInvalidInput, Where::byte(pos),
                        "truncated in '" + e.name + "' record " + std::to_string(r));
-        const std::int64_t n = loadInt(p.count_type, data + pos, big);
+        const std::int64_t n = load<std::int64_t>(p.count_type, data + pos, big);
         if (n < 0)
           builder.fail(
               ErrorCode::kInvalidInput, Where::byte(pos),
@@ -383,7 +363,7 @@ void readBinary(std::string_view bytes, const Header& h, const Layout& layout,
         if (is_face && layout.indices == static_cast<int>(i)) {
           polygon.resize(static_cast<std::size_t>(n));
           for (std::int64_t k = 0; k < n; ++k)
-            polygon[k] = loadInt(p.type, data + pos + k * is, big);
+            polygon[k] = load<std::int64_t>(p.type, data + pos + k * is, big);
           builder.addPolygon(polygon.data(), polygon.size(), r, nv, Where::byte(record_start));
         }
         pos += static_cast<std::size_t>(n) * is;

@@ -14,14 +14,6 @@ namespace {
 
 constexpr std::string_view kFormat = "STL";
 
-std::string quoted(std::string_view token) {
-  std::string out = "'";
-  out.append(token.substr(0, 32));
-  if (token.size() > 32) out += "...";
-  out += "'";
-  return out;
-}
-
 // Open-addressing map from a position's bit pattern to its vertex index.
 class Welder {
  public:
