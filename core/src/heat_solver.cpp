@@ -100,7 +100,6 @@ struct HeatSolver::Impl {
   std::vector<Triangle> intrinsic_faces;  // the operators' when they differ (intrinsic Delaunay)
   std::size_t num_vertices = 0;
   Components components;
-  std::vector<char> boundary;         // per vertex
   std::vector<std::uint32_t> pinned;  // one vertex per component, fixed to 0 in the Poisson solve
   // The gradient operator of operators.h in face-corner form: for each face,
   // the 2D gradient of each corner's hat function, and the face's area. A
@@ -119,7 +118,7 @@ struct HeatSolver::Impl {
   PrepareStats stats;
   std::size_t bytes = 0;
 
-  std::vector<std::uint32_t> boundary_list;  // the vertices flagged in `boundary`
+  std::vector<std::uint32_t> boundary_list;  // vertices on an edge with one face
   bool far_field = true;
 
   // The faces the operators (and face_gradient) are built on.
@@ -156,9 +155,11 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   impl->faces = mesh.faces;
   impl->num_vertices = n;
   impl->components = connectedComponents(n, mesh.faces);
-  impl->boundary = boundaryVertices(mesh);
-  const bool has_boundary =
-      std::any_of(impl->boundary.begin(), impl->boundary.end(), [](char b) { return b != 0; });
+  const std::vector<char> boundary = boundaryVertices(mesh);
+  for (std::uint32_t v = 0; v < n; ++v) {
+    if (boundary[v]) impl->boundary_list.push_back(v);
+  }
+  const bool has_boundary = !impl->boundary_list.empty();
 
   EdgeLengths lengths = edgeLengths(mesh);
   const double h = lengths.mean_edge_length;
@@ -246,7 +247,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   SparseMatrix heat_dirichlet;
   if (want_dirichlet) {
     std::vector<char> clamp = isolated;
-    for (std::size_t v = 0; v < n; ++v) clamp[v] = clamp[v] || impl->boundary[v];
+    for (std::size_t v = 0; v < n; ++v) clamp[v] = clamp[v] || boundary[v];
     heat_dirichlet = constrain(heat, clamp);
   }
 
@@ -300,11 +301,8 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   impl->stats.components = impl->components.count;
   impl->far_field = options.far_field;
   impl->stats.far_field = options.far_field;
-  for (std::uint32_t v = 0; v < n; ++v) {
-    if (impl->boundary[v]) impl->boundary_list.push_back(v);
-  }
   impl->stats.boundary_vertices =
-      static_cast<std::size_t>(std::count(impl->boundary.begin(), impl->boundary.end(), 1));
+      impl->boundary_list.size();
   impl->stats.mollify_delta = lengths.mollify_delta;
   impl->stats.supernodal = config.supernodal && !config.simplicial_solves;
   impl->stats.metis = config.metis;
@@ -313,7 +311,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   if (impl->heat_dirichlet) bytes += impl->heat_dirichlet->bytes();
   bytes += impl->face_gradient.size() * sizeof(Impl::FaceGradient);
   bytes += (impl->faces.size() + impl->intrinsic_faces.size()) * sizeof(Triangle);
-  bytes += n * (sizeof(std::uint32_t) + sizeof(char));
+  bytes += n * sizeof(std::uint32_t);  // component labels
   bytes += impl->boundary_list.size() * sizeof(std::uint32_t);
   bytes += impl->pinned.size() * sizeof(std::uint32_t);
   impl->bytes = bytes + sizeof(Impl);

@@ -159,15 +159,6 @@ IntrinsicTriangulation intrinsicDelaunay(const Mesh& mesh, const EdgeLengths& le
       out.lengths.lengths[f][(k + 2) % 3] = he.length[3 * f + k];
     }
   }
-  double edge_sum = 0;
-  std::size_t edge_count = 0;
-  for (std::size_t h = 0; h < nh; ++h) {
-    if (he.twin[h] < 0 || static_cast<std::size_t>(he.twin[h]) > h) {
-      edge_sum += he.length[h];
-      ++edge_count;
-    }
-  }
-  out.intrinsic_mean_edge_length = edge_count ? edge_sum / static_cast<double>(edge_count) : 0;
   for (std::size_t h = 0; h < nh; ++h) {
     if (he.twin[h] >= 0 && static_cast<std::size_t>(he.twin[h]) > h &&
         cotOpposite(he, h) + cotOpposite(he, static_cast<std::size_t>(he.twin[h])) <

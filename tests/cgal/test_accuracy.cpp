@@ -28,8 +28,8 @@ using heatgeo::cgal_oracle::ErrorStats;
 using heatgeo::cgal_oracle::ExactGeodesics;
 using heatgeo::core::HeatSolver;
 using heatgeo::core::LaplacianKind;
-using heatgeo::core::PrepareOptions;
 using heatgeo::core::Mesh;
+using heatgeo::core::PrepareOptions;
 using heatgeo::core::Source;
 
 // heatgeo may be a little worse than CGAL on a mesh and still be right: the
@@ -64,13 +64,11 @@ struct MeshCase {
   // The same bound for the point and multi-source sets (set by set).
   double point_tolerance;
   const char* why;
-  // A known engine defect that makes the heatgeo-side checks fail on this
-  // mesh: they are then reported, not failed, until it is fixed (and the
-  // run says so when they pass again, so the marker can go).
-  const char* known_issue;
 };
 
-std::ostream& operator<<(std::ostream& os, const MeshCase& c) { return os << c.file; }
+std::ostream& operator<<(std::ostream& os, const MeshCase& c) {
+  return os << c.file;
+}
 
 // Tolerances: each about 20% above the error measured at m = 1 (CGAL's own
 // time step) on three spread sources, so that a real regression fails and
@@ -79,32 +77,26 @@ std::ostream& operator<<(std::ostream& os, const MeshCase& c) { return os << c.f
 // run prints the current numbers.
 const MeshCase kCases[] = {
     {"elephant.off", 0.028, 0.065,
-     "closed, fairly regular: vertex 2.32% / 2.32%, point sets up to 5.4%", nullptr},
+     "closed, fairly regular: vertex 2.32% / 2.32%, point sets up to 5.4%"},
     {"cow.off", 0.023, 0.08,
      "closed, 3077 obtuse corners (negative cotan weights): heatgeo 1.91% with the default "
      "intrinsic Delaunay Laplacian (cotan 3.7% thanks to the far-field trust test, which treats "
-     "u <= 0 as untrusted), CGAL Direct 4.6%, CGAL iDT 2.0%",
-     nullptr},
+     "u <= 0 as untrusted), CGAL Direct 4.6%, CGAL iDT 2.0%"},
     {"fandisk.off", 0.015, 0.03,
-     "CAD model, sharp creases, long thin triangles: 1.26% / 1.26%, point sets up to 2.2%",
-     nullptr},
+     "CAD model, sharp creases, long thin triangles: 1.26% / 1.26%, point sets up to 2.2%"},
     {"blobby_3cc.off", 0.028, 0.07,
      "three components with boundary, compared on the source's component: 2.36% / 2.14% "
-     "(averaged Neumann/Dirichlet heat vs CGAL's Neumann), point sets up to 5.8%",
-     nullptr},
+     "(averaged Neumann/Dirichlet heat vs CGAL's Neumann), point sets up to 5.8%"},
     {"elephant-with-holes.off", 0.042, 0.08,
      "1353 boundary edges, where the boundary condition matters most: 3.55% / 3.46%, point "
-     "sets up to 6.9%",
-     nullptr},
+     "sets up to 6.9%"},
     {"cube_quad.off", 0.12, 0.6,
      "8 vertices: t = h² smooths over the whole cube, the method cannot resolve it: "
-     "9.7% / 9.7%, a point source inside a face up to 49%",
-     nullptr},
+     "9.7% / 9.7%, a point source inside a face up to 49%"},
     {"sphere966.off", 0.024, 0.08,
      "smooth and regular: intrinsic Delaunay (336 flips) 1.96% here / CGAL iDT 1.94%, cotan "
      "1.56% / CGAL Direct 1.56% (over other sources bench_accuracy finds iDT the better one); "
-     "point sources up to 6.8% (the smoothed cone tip costs more between vertices)",
-     nullptr},
+     "point sources up to 6.8% (the smoothed cone tip costs more between vertices)"},
 };
 
 class ExactComparison : public ::testing::TestWithParam<MeshCase> {};
@@ -156,18 +148,13 @@ TEST_P(ExactComparison, VertexSourcesMatchExactGeodesics) {
   }
   const double n = static_cast<double>(sources.size());
   const double hg = hg_sum / n, cg = cg_sum / n, idt = idt_sum / n, cot = cot_sum / n;
-  std::printf("[accuracy] %-24s V=%-6zu t=%.4g  mean rel. error: heatgeo %.4f (L1 %.4f, "
-              "cotan %.4f)  CGAL direct %.4f  CGAL iDT %.4f\n",
-              c.file, mesh.numVertices(), t, hg, hg_l1 / n, cot, cg, idt);
+  std::printf(
+      "[accuracy] %-24s V=%-6zu t=%.4g  mean rel. error: heatgeo %.4f (L1 %.4f, "
+      "cotan %.4f)  CGAL direct %.4f  CGAL iDT %.4f\n",
+      c.file, mesh.numVertices(), t, hg, hg_l1 / n, cot, cg, idt);
   RecordProperty("heatgeo_mean_relative_error", std::to_string(hg));
   RecordProperty("cgal_direct_mean_relative_error", std::to_string(cg));
   RecordProperty("cgal_idt_mean_relative_error", std::to_string(idt));
-  const bool ok = hg <= c.tolerance && hg <= idt + kSlackVsCgal && cot <= cg + kSlackVsCgal;
-  if (c.known_issue != nullptr) {
-    std::printf("[accuracy] %-24s KNOWN ISSUE %s: %s\n", c.file,
-                ok ? "no longer reproduces, remove the marker" : "still there", c.known_issue);
-    return;
-  }
   EXPECT_LE(hg, c.tolerance) << c.why;
   EXPECT_LE(hg, idt + kSlackVsCgal)
       << "heatgeo (intrinsic Delaunay) is worse than CGAL's intrinsic Delaunay mode at the same t";
@@ -201,9 +188,7 @@ TEST_P(ExactComparison, PointAndMultiSourcesMatchExactGeodesics) {
     EXPECT_EQ(s.mismatched_infinite, 0u) << "set " << k;
     // Error near a point source is no larger than near a vertex, so the
     // per-mesh bound holds set by set, with a little room for the coarse cube.
-    if (c.known_issue == nullptr) {
-      EXPECT_LE(s.mean_relative, c.point_tolerance) << "set " << k << ": " << c.why;
-    }
+    EXPECT_LE(s.mean_relative, c.point_tolerance) << "set " << k << ": " << c.why;
     std::printf("[accuracy] %-24s source set %zu: heatgeo mean rel. error %.4f\n", c.file, k,
                 s.mean_relative);
     sum += s.mean_relative;

@@ -24,7 +24,6 @@ struct IntrinsicTriangulation {
   std::vector<Triangle> faces;
   EdgeLengths lengths;  // lengths[f][k]: the edge opposite corner k of faces[f]
   std::size_t flips = 0;
-  double intrinsic_mean_edge_length = 0;  // over the flipped triangulation's edges
   // Interior edges still not Delaunay when the flip budget ran out (0 unless
   // the input is pathological) or whose flip was refused (it would have made
   // a face with a repeated vertex).
