@@ -34,7 +34,13 @@ struct GenerateArgs {
   std::string out;
 };
 
+struct KeygenArgs {
+  std::string name;           // the client (namespace) the key belongs to
+  std::string role = "read";  // read | write | admin
+};
+
 int runInfo(const InfoArgs& args);
+int runKeygen(const KeygenArgs& args);
 int runDistance(const DistanceArgs& args);
 int runGenerate(const GenerateArgs& args);
 

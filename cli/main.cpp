@@ -42,11 +42,20 @@ int main(int argc, char** argv) {
   gen_cmd->add_option("--out", gen.out, "Output file; the format follows the extension")
       ->required();
 
+  KeygenArgs keygen;
+  auto* keygen_cmd = app.add_subcommand(
+      "keygen", "Print a new API key and its line for heatgeo-server's --api-keys file");
+  keygen_cmd->add_option("name", keygen.name, "Client name (its namespace)")->required();
+  keygen_cmd->add_option("--role", keygen.role, "read | write | admin")
+      ->check(CLI::IsMember({"read", "write", "admin"}))
+      ->capture_default_str();
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (*info_cmd) return runInfo(info);
     if (*dist_cmd) return runDistance(dist);
     if (*gen_cmd) return runGenerate(gen);
+    if (*keygen_cmd) return runKeygen(keygen);
   } catch (const heatgeo::core::Error& e) {
     std::fprintf(stderr, "heatgeo: %s: %s\n",
                  std::string(heatgeo::core::errorCodeName(e.code())).c_str(), e.what());
