@@ -13,11 +13,35 @@ info:
     more are gzip-compressed when the client sends `Accept-Encoding: gzip`.
     Request bodies may be sent with `Content-Encoding: gzip`, `deflate` or `br`;
     limits apply to the decoded size.
+
+    **Clients and keys.** Without `--api-keys` the server has one implicit
+    local user and no authentication (the security requirement below then
+    does not apply). With `--api-keys FILE`, every `/v1/meshes` request needs
+    `Authorization: Bearer <key>`: a missing or unknown key is **401**
+    (`unauthorized`, with `WWW-Authenticate: Bearer`), a key whose role does
+    not allow the operation is **403** (`forbidden`). Roles: `read` queries
+    and reads its client's meshes, `write` also uploads and deletes them,
+    `admin` may also list every client's meshes (`GET /v1/meshes?all=true`).
+    Each client (key-file name) has its own namespace: a mesh belongs to the
+    client that uploaded it, IDs include the owner, and another client's mesh
+    ID answers exactly like an ID that never existed (**404**, same body) on
+    every endpoint, before the body is looked at. Per-client limits from the
+    key file: over `max_meshes`, `max_stored_bytes` or `max_vertices` is
+    **413** `quota_exceeded`; over `requests_per_second` is **429**
+    `rate_limited`; over `max_concurrent_prepares` or `max_inflight_queries`
+    is **429** `concurrency_limit`; both 429s carry `Retry-After`. The
+    operations endpoints (`/healthz`, `/readyz`, `/metrics`,
+    `/v1/openapi.yaml`) and CORS preflights need no key.
   license:
     name: MIT
 jsonSchemaDialect: https://json-schema.org/draft/2020-12/schema
 servers:
   - url: http://127.0.0.1:8080
+  - url: https://127.0.0.1:8080
+    description: with --tls-cert and --tls-key
+security:
+  - {}
+  - apiKey: []
 tags:
   - name: meshes
   - name: queries
@@ -27,13 +51,22 @@ paths:
     get:
       tags: [meshes]
       operationId: listMeshes
-      summary: Every stored mesh and its cache state.
+      summary: The caller's stored meshes and their cache state.
+      parameters:
+        - name: all
+          in: query
+          description: Every client's meshes, each with its `owner` (admin keys only).
+          schema: {type: boolean, default: false}
       responses:
         '200':
           description: The stored meshes.
           content:
             application/json:
               schema: {$ref: 'schemas/mesh_list.json'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
     post:
       tags: [meshes]
       operationId: uploadMesh
@@ -101,9 +134,12 @@ paths:
             application/json:
               schema: {$ref: 'schemas/upload_response.json'}
         '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '413': {$ref: '#/components/responses/TooLarge'}
         '415': {$ref: '#/components/responses/Unsupported'}
         '422': {$ref: '#/components/responses/Unprocessable'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
         '503': {$ref: '#/components/responses/Overloaded'}
   /v1/meshes/{id}:
     parameters:
@@ -118,14 +154,23 @@ paths:
           content:
             application/json:
               schema: {$ref: 'schemas/mesh.json'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
     delete:
       tags: [meshes]
       operationId: deleteMesh
-      summary: Remove a mesh from disk and memory.
+      summary: Remove the caller's mesh.
+      description: |
+        Drops the caller's reference. The stored mesh and its prepared solver
+        are shared by every client that uploaded the same content and go with
+        the last reference: another client's mesh is never affected.
       responses:
         '204': {description: Removed.}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /v1/meshes/{id}/distance:
     parameters:
       - $ref: '#/components/parameters/MeshId'
@@ -165,15 +210,18 @@ paths:
             application/octet-stream:
               schema: {type: string, format: binary}
         '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
         '413': {$ref: '#/components/responses/TooLarge'}
         '415': {$ref: '#/components/responses/Unsupported'}
         '422': {$ref: '#/components/responses/Unprocessable'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
         '503': {$ref: '#/components/responses/Overloaded'}
   /healthz:
     get:
       tags: [operations]
       operationId: healthz
+      security: []
       summary: The process is alive.
       responses:
         '200':
@@ -185,6 +233,7 @@ paths:
     get:
       tags: [operations]
       operationId: readyz
+      security: []
       summary: Ready to serve (index loaded, not shutting down).
       responses:
         '200':
@@ -197,6 +246,7 @@ paths:
     get:
       tags: [operations]
       operationId: metrics
+      security: []
       summary: Prometheus text exposition.
       responses:
         '200':
@@ -208,6 +258,7 @@ paths:
     get:
       tags: [operations]
       operationId: openapi
+      security: []
       summary: This document.
       responses:
         '200':
@@ -216,6 +267,14 @@ paths:
             application/yaml:
               schema: {type: string}
 components:
+  securitySchemes:
+    apiKey:
+      type: http
+      scheme: bearer
+      description: |
+        A key from `heatgeo keygen NAME --role read|write|admin` (`hg_` and 43
+        URL-safe characters, 256 random bits). The server stores only its
+        SHA-256 in the `--api-keys` file and compares in constant time.
   parameters:
     MeshId:
       name: id
@@ -229,12 +288,17 @@ components:
         application/json:
           schema: {$ref: 'schemas/error.json'}
     NotFound:
-      description: Unknown mesh or endpoint (not_found).
+      description: >-
+        Unknown mesh or endpoint (not_found). Another client's mesh ID gets
+        this same response, byte for byte.
       content:
         application/json:
           schema: {$ref: 'schemas/error.json'}
     TooLarge:
-      description: Body, mesh, source count or prepared size over a limit (too_large).
+      description: >-
+        Body, mesh, source count or prepared size over a limit (too_large); a
+        client's storage quota, named in the message: max_meshes,
+        max_stored_bytes or max_vertices (quota_exceeded).
       content:
         application/json:
           schema: {$ref: 'schemas/error.json'}
@@ -250,6 +314,31 @@ components:
           schema: {$ref: 'schemas/error.json'}
     Overloaded:
       description: No capacity within the request deadline, or shutting down (overloaded, unavailable). Retry-After says when to retry.
+      headers:
+        Retry-After: {schema: {type: integer}}
+      content:
+        application/json:
+          schema: {$ref: 'schemas/error.json'}
+    Unauthorized:
+      description: No API key, or not a valid one (unauthorized).
+      headers:
+        WWW-Authenticate:
+          schema: {type: string}
+          description: '`Bearer realm="heatgeo"`, with `error="invalid_token"` for a wrong key.'
+      content:
+        application/json:
+          schema: {$ref: 'schemas/error.json'}
+    Forbidden:
+      description: The key's role does not allow this operation (forbidden).
+      content:
+        application/json:
+          schema: {$ref: 'schemas/error.json'}
+    TooManyRequests:
+      description: >-
+        Over the client's request rate (rate_limited: requests_per_second) or
+        its concurrent uploads or queries (concurrency_limit:
+        max_concurrent_prepares, max_inflight_queries); the message names the
+        limit. Retry-After says when to retry.
       headers:
         Retry-After: {schema: {type: integer}}
       content:

@@ -12,6 +12,7 @@ find_package(ZLIB REQUIRED)
 
 add_library(heatgeo_server_lib
   src/api_error.cpp
+  src/auth.cpp
   src/config.cpp
   src/codec.cpp
   src/json_out.cpp
@@ -19,6 +20,9 @@ add_library(heatgeo_server_lib
   src/storage.cpp
   src/solver_cache.cpp
   src/registry.cpp
+  src/namespaces.cpp
+  src/quota.cpp
+  src/fairness.cpp
   src/metrics.cpp
   src/requests.cpp
   src/service.cpp

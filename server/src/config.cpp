@@ -1,6 +1,7 @@
 #include "heatgeo/server/config.h"
 
 #include <CLI/CLI.hpp>
+#include <cstdio>
 #include <thread>
 
 namespace heatgeo::server {
@@ -95,6 +96,27 @@ std::optional<Config> parseConfig(int argc, char** argv, int& exit_code) {
   app.add_option("--log-level", c.log_level, "trace, debug, info, warn, error")
       ->envname("HEATGEO_LOG_LEVEL")
       ->capture_default_str();
+  app.add_option("--api-keys", c.api_keys_file,
+                 "JSON key file: clients, key hashes, roles, limits (re-read on SIGHUP); "
+                 "unset: no authentication")
+      ->envname("HEATGEO_API_KEYS");
+  app.add_option("--tls-cert", c.tls_cert, "PEM certificate (chain): serve HTTPS")
+      ->envname("HEATGEO_TLS_CERT");
+  app.add_option("--tls-key", c.tls_key, "PEM private key of --tls-cert")
+      ->envname("HEATGEO_TLS_KEY");
+  app.add_option("--prepare-threads", c.prepare_threads,
+                 "Preparations at once, on their own threads (0: half the solve threads)")
+      ->envname("HEATGEO_PREPARE_THREADS")
+      ->capture_default_str();
+  app.add_option("--max-prepare-queue", c.max_prepare_queue,
+                 "Preparations waiting for a thread before 503")
+      ->envname("HEATGEO_MAX_PREPARE_QUEUE")
+      ->capture_default_str();
+  app.add_option("--prepare-nice", c.prepare_nice,
+                 "Nice value added to the preparation threads (0..19)")
+      ->envname("HEATGEO_PREPARE_NICE")
+      ->check(CLI::Range(0, 19))
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -103,6 +125,12 @@ std::optional<Config> parseConfig(int argc, char** argv, int& exit_code) {
   }
   c.cors_origins = splitList(cors);
   if (c.solve_threads == 0) c.solve_threads = std::max(1u, std::thread::hardware_concurrency());
+  if (c.prepare_threads == 0) c.prepare_threads = std::max<std::size_t>(1, c.solve_threads / 2);
+  if (c.tls_cert.empty() != c.tls_key.empty()) {
+    std::fprintf(stderr, "--tls-cert and --tls-key go together\n");
+    exit_code = 2;
+    return std::nullopt;
+  }
   exit_code = 0;
   return c;
 }

@@ -96,9 +96,12 @@ std::pair<time_t, time_t> secUsec(double seconds) {
 // cpp-httplib 0.11.4 listens with a backlog of 5: a burst of connections
 // overflows it (drops, SYN cookies, resets). Its listening socket is a
 // protected member, so a subclass can raise the backlog after binding.
-class Server : public httplib::Server {
+// Base is httplib::Server, or httplib::SSLServer for --tls-cert/--tls-key.
+template <class Base>
+class Server : public Base {
  public:
-  void raiseBacklog(int backlog) { ::listen(svr_sock_, backlog); }
+  using Base::Base;
+  void raiseBacklog(int backlog) { ::listen(this->svr_sock_, backlog); }
 };
 
 int g_signal_pipe[2] = {-1, -1};
@@ -107,6 +110,9 @@ extern "C" void onSignal(int sig) {
   const char byte = static_cast<char>(sig);
   [[maybe_unused]] auto n = ::write(g_signal_pipe[1], &byte, 1);  // async-signal-safe
 }
+
+template <class Base>
+int serve(const Config& config, Service& service, Server<Base>& svr);
 
 }  // namespace
 
@@ -120,11 +126,27 @@ int runServer(const Config& config) {
   sigemptyset(&sa.sa_mask);
   sigaction(SIGTERM, &sa, nullptr);
   sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGHUP, &sa, nullptr);
   signal(SIGPIPE, SIG_IGN);
 
   Service service(config);
-  Server svr;
+  if (!config.tls_cert.empty()) {
+    Server<httplib::SSLServer> svr(config.tls_cert.c_str(), config.tls_key.c_str());
+    if (!svr.is_valid()) {
+      spdlog::critical("cannot load the TLS certificate {} or key {}", config.tls_cert,
+                       config.tls_key);
+      return 1;
+    }
+    return serve(config, service, svr);
+  }
+  Server<httplib::Server> svr;
+  return serve(config, service, svr);
+}
 
+namespace {
+
+template <class Base>
+int serve(const Config& config, Service& service, Server<Base>& svr) {
   const std::size_t pool = config.threads;
   svr.new_task_queue = [pool] { return new httplib::ThreadPool(pool); };
   {
@@ -272,7 +294,15 @@ int runServer(const Config& config) {
 
   std::thread waiter([&] {
     char sig = 0;
-    while (::read(g_signal_pipe[0], &sig, 1) < 0 && errno == EINTR) {
+    while (true) {
+      const auto n = ::read(g_signal_pipe[0], &sig, 1);
+      if (n < 0 && errno == EINTR) continue;
+      if (n == 1 && sig == SIGHUP) {
+        // The key table is swapped whole; requests in flight keep theirs.
+        service.reloadKeys();
+        continue;
+      }
+      break;
     }
     if (sig != 0) {
       spdlog::info("signal={} stopping: no new connections, finishing requests in flight",
@@ -283,8 +313,12 @@ int runServer(const Config& config) {
   });
 
   service.setReady(true);
-  spdlog::info("listening on http://{}:{} threads={} solve_threads={} cache_mb={}", config.host,
-               port, config.threads, config.solve_threads, config.cache_mb);
+  spdlog::info(
+      "listening on {}://{}:{} threads={} solve_threads={} prepare_threads={} "
+      "cache_mb={} auth={}",
+      config.tls_cert.empty() ? "http" : "https", config.host, port, config.threads,
+      config.solve_threads, config.prepare_threads, config.cache_mb,
+      service.authEnabled() ? "on" : "off");
   const bool ok = svr.listen_after_bind();
   // listen_after_bind returns once the pool has finished every request.
   const char wake = 0;  // wakes the waiter when listen() ended on its own
@@ -294,4 +328,5 @@ int runServer(const Config& config) {
   return ok ? 0 : 1;
 }
 
+}  // namespace
 }  // namespace heatgeo::server

@@ -6,8 +6,8 @@
 
 namespace heatgeo::server {
 
-Registry::Registry(MeshStore& store, SolverCache& cache, Slots& cpu, Metrics* metrics)
-    : store_(store), cache_(cache), cpu_(cpu), metrics_(metrics) {}
+Registry::Registry(MeshStore& store, SolverCache& cache, PrepareRunner runner, Metrics* metrics)
+    : store_(store), cache_(cache), metrics_(metrics), runner_(std::move(runner)) {}
 
 std::size_t Registry::loadIndex(std::vector<std::string>* skipped) {
   auto metas = store_.list(skipped);
@@ -19,14 +19,14 @@ std::size_t Registry::loadIndex(std::vector<std::string>* skipped) {
 
 SolverPtr Registry::prepareTimed(const core::Mesh& mesh, const MeshOptions& options,
                                  std::string_view reason, Clock::time_point deadline, double* ms) {
-  if (!cpu_.acquire(deadline)) {
-    if (metrics_ != nullptr) metrics_->overloaded();
-    throw overloaded("too many solves and preparations in progress");
-  }
-  Slots::Guard guard(cpu_);
-  const auto t0 = Clock::now();
-  auto solver = core::HeatSolver::prepare(mesh, options.prepareOptions());
-  const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  SolverPtr solver;
+  double seconds = 0;
+  auto work = [&] {
+    const auto t0 = Clock::now();
+    solver = core::HeatSolver::prepare(mesh, options.prepareOptions());
+    seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  };
+  runner_(work, deadline);
   if (metrics_ != nullptr) metrics_->observePrepare(reason, seconds);
   if (ms != nullptr) *ms = seconds * 1e3;
   return solver;
@@ -35,8 +35,12 @@ SolverPtr Registry::prepareTimed(const core::Mesh& mesh, const MeshOptions& opti
 UploadOutcome Registry::upload(const core::Mesh& mesh, const MeshOptions& options,
                                const nlohmann::json& report, Clock::time_point deadline) {
   const std::string canonical = canonicalMeshBytes(mesh);
-  const std::string id = meshId(canonical, options);
+  return upload(mesh, canonical, meshId(canonical, options), options, report, deadline);
+}
 
+UploadOutcome Registry::upload(const core::Mesh& mesh, const std::string& canonical,
+                               const std::string& id, const MeshOptions& options,
+                               const nlohmann::json& report, Clock::time_point deadline) {
   std::shared_future<UploadOutcome> pending;
   std::promise<UploadOutcome> promise;
   {

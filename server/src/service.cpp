@@ -6,6 +6,7 @@
 #include <cmath>
 #include <random>
 #include <regex>
+#include <thread>
 
 #include "heatgeo/error.h"
 #include "heatgeo/io.h"
@@ -162,17 +163,73 @@ std::string requestIdFor(const std::optional<std::string>& client_value) {
   return buf;
 }
 
+namespace {
+
+Config normalized(Config c) {
+  if (c.solve_threads == 0) c.solve_threads = std::max(1u, std::thread::hardware_concurrency());
+  if (c.prepare_threads == 0) c.prepare_threads = std::max<std::size_t>(1, c.solve_threads / 2);
+  return c;
+}
+
+// Server-wide defaults for authenticated clients; the key file's "defaults"
+// and "limits" override them (README, "Clients, keys and quotas").
+ClientLimits builtinLimits(const Config& c) {
+  ClientLimits d;
+  d.max_meshes = 1000;
+  d.max_stored_bytes = std::uint64_t{8} << 30;
+  d.max_vertices = 0;  // the server's --max-vertices
+  d.requests_per_second = 100;
+  d.burst = 200;
+  d.max_concurrent_prepares = 1;
+  // No client may hold more than half of the query slots: another client's
+  // query then finds a free slot instead of waiting behind a long batch.
+  d.max_inflight_queries = std::max<std::size_t>(1, c.solve_threads / 2);
+  return d;
+}
+
+}  // namespace
+
 Service::Service(Config config)
-    : config_(std::move(config)),
+    : config_(normalized(std::move(config))),
       store_(config_.data_dir),
       cpu_(config_.solve_threads, config_.max_queue),
+      prepare_pool_(config_.prepare_threads, config_.max_prepare_queue, config_.prepare_nice),
       cache_(config_.cacheBytes(), &metrics_),
-      registry_(store_, cache_, cpu_, &metrics_) {
+      registry_(
+          store_, cache_,
+          [this](const std::function<void()>& work, Clock::time_point deadline) {
+            prepare_pool_.run(currentClient(), work, deadline);
+          },
+          &metrics_),
+      namespaces_(config_.data_dir, registry_) {
+  if (!config_.api_keys_file.empty()) {
+    auth_ = std::make_unique<Authenticator>(config_.api_keys_file, builtinLimits(config_));
+    const auto table = auth_->table();
+    spdlog::info("authentication on: key_file={} keys={} clients={}", config_.api_keys_file,
+                 table->keys(), table->clients());
+  }
   const auto cleaned = store_.cleanTemporaries(std::chrono::seconds(600));
   std::vector<std::string> skipped;
   const std::size_t n = registry_.loadIndex(&skipped);
   for (const auto& s : skipped) spdlog::warn("skipped stored mesh: {}", s);
-  spdlog::info("data_dir={} meshes={} temporaries_removed={}", store_.root().string(), n, cleaned);
+  const std::size_t adopted = namespaces_.adoptUnheld();
+  spdlog::info("data_dir={} meshes={} temporaries_removed={} adopted_by_local={}",
+               store_.root().string(), n, cleaned, adopted);
+}
+
+bool Service::reloadKeys() {
+  if (!auth_) {
+    spdlog::warn("SIGHUP: authentication is off, nothing to reload");
+    return false;
+  }
+  std::string error;
+  if (!auth_->reload(&error)) {
+    spdlog::error("SIGHUP: key file not reloaded, keeping the previous keys: {}", error);
+    return false;
+  }
+  const auto table = auth_->table();
+  spdlog::info("SIGHUP: key file reloaded: keys={} clients={}", table->keys(), table->clients());
+  return true;
 }
 
 Clock::time_point Service::deadlineFrom(Clock::time_point start) const {
@@ -193,6 +250,7 @@ HttpResponse Service::errorResponse(const ApiError& e) {
   res.status = e.status();
   res.body = errorBody(e.code(), e.what());
   if (e.retryAfter() > 0) res.setHeader("Retry-After", std::to_string(e.retryAfter()));
+  for (const auto& [name, value] : e.headers()) res.setHeader(name, value);
   return res;
 }
 
@@ -239,30 +297,100 @@ HttpResponse Service::route(HttpRequest& req, const RouteMatch& match, Clock::ti
     return res;
   }
   req.path_params = match.params;
-  if (auto it = req.path_params.find("id"); it != req.path_params.end()) {
-    if (!isValidMeshId(it->second)) throw notFound("no mesh with id " + it->second);
+  const RouteId rid = match.route->id;
+  if (rid == RouteId::kHealthz) return healthz();
+  if (rid == RouteId::kReadyz) return readyz();
+  if (rid == RouteId::kMetrics) return metricsText();
+  if (rid == RouteId::kOpenApi) return openapi();
+
+  // Authentication, the rate, then the role, then ownership, and only then
+  // the body: a foreign mesh ID must not be told apart from an unknown one by
+  // any status that depends on the ID.
+  bool list_all = false;
+  if (rid == RouteId::kListMeshes) {
+    for (auto [it, end] = req.query.equal_range("all"); it != end; ++it) {
+      if (it->second == "true" || it->second == "1") {
+        list_all = true;
+      } else if (it->second != "false" && it->second != "0") {
+        list_all = true;  // checked below, after authentication
+      }
+    }
   }
-  switch (match.route->id) {
-    case RouteId::kHealthz:
-      return healthz();
-    case RouteId::kReadyz:
-      return readyz();
-    case RouteId::kMetrics:
-      return metricsText();
-    case RouteId::kOpenApi:
-      return openapi();
+  const Principal who = authorize(req, rid, list_all);
+  ClientScope scope(who.name);
+  if (rid == RouteId::kListMeshes) {
+    for (auto [it, end] = req.query.equal_range("all"); it != end; ++it) {
+      if (it->second != "true" && it->second != "1" && it->second != "false" && it->second != "0") {
+        throw badRequest("all: expected true or false, got '" + it->second + "'");
+      }
+    }
+  }
+  switch (rid) {
     case RouteId::kListMeshes:
-      return listMeshes();
+      return listMeshes(who, list_all);
     case RouteId::kUpload:
-      return upload(parseUploadRequest(req));
+      return upload(parseUploadRequest(req), who);
     case RouteId::kGetMesh:
-      return getMesh(req.path_params.at("id"));
+      return getMesh(req.path_params.at("id"), who);
     case RouteId::kDeleteMesh:
-      return deleteMesh(req.path_params.at("id"));
-    case RouteId::kDistance:
-      return distance(parseDistanceRequest(req, config_.limits), received);
+      return deleteMesh(req.path_params.at("id"), who);
+    case RouteId::kDistance: {
+      const MeshRef ref = resolveOwn(req.path_params.at("id"), who);
+      return distanceOn(ref, parseDistanceRequest(req, config_.limits), received, who);
+    }
+    default:
+      break;
   }
   throw std::logic_error("unhandled route");
+}
+
+Principal Service::authorize(const HttpRequest& req, RouteId route, bool list_all) {
+  if (!auth_) return Principal::local();
+  const auto header = req.header("authorization");
+  if (!header) {
+    throw ApiError(401, codes::kUnauthorized,
+                   "an API key is required: send Authorization: Bearer <key>")
+        .withHeader("WWW-Authenticate", "Bearer realm=\"heatgeo\"");
+  }
+  const auto token = bearerToken(*header);
+  std::optional<Principal> who;
+  if (token) who = auth_->table()->authenticate(*token);
+  if (!who) {
+    throw ApiError(401, codes::kUnauthorized, "the API key is not valid")
+        .withHeader("WWW-Authenticate", "Bearer realm=\"heatgeo\", error=\"invalid_token\"");
+  }
+  if (auto wait = rate_.take(who->name, who->limits.requests_per_second, who->limits.burst)) {
+    char rate[32];
+    std::snprintf(rate, sizeof rate, "%g", who->limits.requests_per_second);
+    throw ApiError(429, codes::kRateLimited,
+                   std::string("over this client's rate limit of ") + rate +
+                       " requests per second (requests_per_second)")
+        .withRetryAfter(std::max(1, static_cast<int>(std::ceil(*wait))));
+  }
+  Role needed = Role::kRead;
+  std::string_view action = "query meshes";
+  if (route == RouteId::kUpload) {
+    needed = Role::kWrite;
+    action = "upload meshes";
+  } else if (route == RouteId::kDeleteMesh) {
+    needed = Role::kWrite;
+    action = "delete meshes";
+  } else if (route == RouteId::kListMeshes && list_all) {
+    needed = Role::kAdmin;
+    action = "list every client's meshes";
+  }
+  if (who->role < needed) {
+    throw ApiError(403, codes::kForbidden,
+                   "a key with role '" + std::string(roleName(who->role)) + "' may not " +
+                       std::string(action) + " (needs '" + std::string(roleName(needed)) + "')");
+  }
+  return *who;
+}
+
+MeshRef Service::resolveOwn(const std::string& id, const Principal& who) const {
+  auto ref = namespaces_.resolve(who.name, id);
+  if (!ref) throw notFound("no mesh with id " + id);
+  return *ref;
 }
 
 HttpResponse Service::preflight(const HttpRequest& req, const RouteMatch& match) const {
@@ -278,7 +406,8 @@ HttpResponse Service::preflight(const HttpRequest& req, const RouteMatch& match)
   if (origin && originAllowed(*origin) && req.header("access-control-request-method")) {
     res.setHeader("Access-Control-Allow-Methods", allow);
     res.setHeader("Access-Control-Allow-Headers",
-                  "Content-Type, Accept, Accept-Encoding, Content-Encoding, X-Request-Id");
+                  "Authorization, Content-Type, Accept, Accept-Encoding, Content-Encoding, "
+                  "X-Request-Id");
     res.setHeader("Access-Control-Max-Age", "600");
   }
   return res;
@@ -300,8 +429,8 @@ void Service::finish(const HttpRequest& req, HttpResponse& res, std::string_view
     res.setHeader("Access-Control-Allow-Origin", any ? "*" : *origin);
     if (!any) res.setHeader("Vary", "Origin");
     res.setHeader("Access-Control-Expose-Headers",
-                  "X-Request-Id, Retry-After, Location, X-Heatgeo-Count, X-Heatgeo-Fields, "
-                  "X-Heatgeo-Max-Distance");
+                  "X-Request-Id, Retry-After, Location, WWW-Authenticate, X-Heatgeo-Count, "
+                  "X-Heatgeo-Fields, X-Heatgeo-Max-Distance");
   }
   if (res.body.size() >= 1024 && !res.header("Content-Encoding") && req.method != "HEAD") {
     if (auto ae = req.header("accept-encoding"); ae && acceptsGzip(*ae)) {
@@ -323,26 +452,71 @@ void Service::finish(const HttpRequest& req, HttpResponse& res, std::string_view
 
 // ---- handlers ----
 
-HttpResponse Service::upload(const UploadRequest& req) {
+HttpResponse Service::upload(const UploadRequest& req, const Principal& who) {
   const auto start = Clock::now();
-  core::ReadLimits limits;
-  limits.max_bytes = config_.limits.max_upload_bytes;
-  limits.max_vertices = config_.limits.max_vertices;
-  limits.max_faces = std::min<std::uint64_t>(limits.max_faces, 4 * config_.limits.max_vertices);
-  auto parsed = core::readMesh(req.body, req.format, limits);
-  const json report = reportJson(core::makeReport(parsed.mesh, parsed.stats));
-  auto out = registry_.upload(parsed.mesh, req.options, report, deadlineFrom(start));
-  json body{{"id", out.meta.id},
+  const auto deadline = deadlineFrom(start);
+  const ClientLimits& quota = who.limits;
+  if (!prepares_.tryEnter(who.name, quota.max_concurrent_prepares)) {
+    throw ApiError(429, codes::kConcurrencyLimit,
+                   "this client already has " + std::to_string(quota.max_concurrent_prepares) +
+                       " upload(s) in progress (max_concurrent_prepares)")
+        .withRetryAfter(1);
+  }
+  ClientCounters::Guard in_progress(prepares_, who.name);
+  NamespacedUpload out;
+  // Parsing, hashing and preparing all run in the prepare pool: a client
+  // uploading large meshes spends pool time at low priority, not the CPU
+  // that other clients' queries need.
+  prepare_pool_.run(
+      who.name,
+      [&] {
+        core::ReadLimits limits;
+        limits.max_bytes = config_.limits.max_upload_bytes;
+        limits.max_vertices = config_.limits.max_vertices;
+        limits.max_faces =
+            std::min<std::uint64_t>(limits.max_faces, 4 * config_.limits.max_vertices);
+        auto parsed = core::readMesh(req.body, req.format, limits);
+        const std::size_t nv = parsed.mesh.numVertices();
+        if (quota.max_vertices != 0 && nv > quota.max_vertices) {
+          throw ApiError(413, codes::kQuotaExceeded,
+                         "the mesh has " + std::to_string(nv) + " vertices, over this client's " +
+                             "limit of " + std::to_string(quota.max_vertices) +
+                             " vertices per mesh (max_vertices)");
+        }
+        const json report = reportJson(core::makeReport(parsed.mesh, parsed.stats));
+        auto admit = [&](std::uint64_t stored_bytes) {
+          if (quota.max_meshes == 0 && quota.max_stored_bytes == 0) return;
+          const auto used = namespaces_.usage(who.name);
+          if (quota.max_meshes != 0 && used.meshes + 1 > quota.max_meshes) {
+            throw ApiError(413, codes::kQuotaExceeded,
+                           "this client holds " + std::to_string(used.meshes) +
+                               " meshes, its limit (max_meshes); delete some first");
+          }
+          if (quota.max_stored_bytes != 0 &&
+              used.stored_bytes + stored_bytes > quota.max_stored_bytes) {
+            throw ApiError(413, codes::kQuotaExceeded,
+                           "storing this mesh (" + std::to_string(stored_bytes) +
+                               " bytes) would take this client to " +
+                               std::to_string(used.stored_bytes + stored_bytes) +
+                               " bytes, over its limit of " +
+                               std::to_string(quota.max_stored_bytes) + " (max_stored_bytes)");
+          }
+        };
+        out = namespaces_.upload(who.name, parsed.mesh, req.options, report, deadline, admit);
+      },
+      deadline);
+  const StoredMeta& meta = out.content.meta;
+  json body{{"id", out.ref.id},
             {"created", out.created},
-            {"options", optionsJson(out.meta.options)},
-            {"vertices", out.meta.vertices},
-            {"faces", out.meta.faces},
-            {"report", out.meta.report},
-            {"stored_bytes", out.meta.mesh_bytes},
-            {"bytes_held", out.bytes_held},
-            {"prepare_ms", out.prepare_ms}};
+            {"options", optionsJson(meta.options)},
+            {"vertices", meta.vertices},
+            {"faces", meta.faces},
+            {"report", meta.report},
+            {"stored_bytes", meta.mesh_bytes},
+            {"bytes_held", out.content.bytes_held},
+            {"prepare_ms", out.content.prepare_ms}};
   HttpResponse res = jsonResponse(out.created ? 201 : 200, body);
-  res.setHeader("Location", "/v1/meshes/" + out.meta.id);
+  res.setHeader("Location", "/v1/meshes/" + out.ref.id);
   return res;
 }
 
@@ -357,15 +531,19 @@ json cacheJson(SolverCache& cache, const std::string& id) {
 }
 }  // namespace
 
-HttpResponse Service::listMeshes() {
+HttpResponse Service::listMeshes(const Principal& who, bool all) {
   json items = json::array();
-  for (const auto& m : registry_.list()) {
-    items.push_back({{"id", m.id},
-                     {"vertices", m.vertices},
-                     {"faces", m.faces},
-                     {"options", optionsJson(m.options)},
-                     {"created_at", m.created_at},
-                     {"cache", cacheJson(cache_, m.id)}});
+  for (const auto& r : all ? namespaces_.listAll() : namespaces_.list(who.name)) {
+    const auto meta = registry_.find(r.content_id);
+    if (!meta) continue;  // removed meanwhile
+    json item{{"id", r.id},
+              {"vertices", meta->vertices},
+              {"faces", meta->faces},
+              {"options", optionsJson(meta->options)},
+              {"created_at", r.created_at},
+              {"cache", cacheJson(cache_, r.content_id)}};
+    if (all) item["owner"] = r.owner;
+    items.push_back(std::move(item));
   }
   const auto count = items.size();
   return jsonResponse(200, {{"meshes", std::move(items)},
@@ -376,30 +554,51 @@ HttpResponse Service::listMeshes() {
                               {"entries", cache_.entries()}}}});
 }
 
-HttpResponse Service::getMesh(const std::string& id) {
-  auto meta = registry_.find(id);
+HttpResponse Service::getMesh(const std::string& id, const Principal& who) {
+  const MeshRef ref = resolveOwn(id, who);
+  auto meta = registry_.find(ref.content_id);
   if (!meta) throw notFound("no mesh with id " + id);
-  return jsonResponse(200, {{"id", meta->id},
+  return jsonResponse(200, {{"id", ref.id},
                             {"vertices", meta->vertices},
                             {"faces", meta->faces},
                             {"options", optionsJson(meta->options)},
                             {"report", meta->report},
                             {"stored_bytes", meta->mesh_bytes},
-                            {"created_at", meta->created_at},
-                            {"cache", cacheJson(cache_, id)}});
+                            {"created_at", ref.created_at},
+                            {"cache", cacheJson(cache_, ref.content_id)}});
 }
 
-HttpResponse Service::deleteMesh(const std::string& id) {
-  if (!registry_.remove(id)) throw notFound("no mesh with id " + id);
+HttpResponse Service::deleteMesh(const std::string& id, const Principal& who) {
+  if (!namespaces_.remove(who.name, id)) throw notFound("no mesh with id " + id);
   HttpResponse res;
   res.status = 204;
   res.content_type.clear();
   return res;
 }
 
-HttpResponse Service::distance(const DistanceRequest& req, Clock::time_point received) {
+HttpResponse Service::distance(const DistanceRequest& req, Clock::time_point received,
+                               const Principal& who) {
+  return distanceOn(resolveOwn(req.mesh_id, who), req, received, who);
+}
+
+HttpResponse Service::distanceOn(const MeshRef& ref, const DistanceRequest& req,
+                                 Clock::time_point received, const Principal& who) {
   const auto deadline = deadlineFrom(received);
-  const auto lookup = registry_.solver(req.mesh_id, deadline);
+  const std::size_t inflight = who.limits.max_inflight_queries;
+  if (!queries_.tryEnter(who.name, inflight)) {
+    throw ApiError(429, codes::kConcurrencyLimit,
+                   "this client already has " + std::to_string(inflight) +
+                       " queries in progress (max_inflight_queries)")
+        .withRetryAfter(1);
+  }
+  ClientCounters::Guard in_progress(queries_, who.name);
+  SolverCache::Lookup lookup;
+  try {
+    lookup = registry_.solver(ref.content_id, deadline);
+  } catch (const ApiError& e) {
+    if (e.status() == 404) throw notFound("no mesh with id " + ref.id);
+    throw;
+  }
   const core::HeatSolver& solver = *lookup.solver;
   for (const auto& set : req.sets) solver.checkSources(set);
   for (std::size_t i = 0; i < req.targets.size(); ++i) {
@@ -418,14 +617,14 @@ HttpResponse Service::distance(const DistanceRequest& req, Clock::time_point rec
   }
 
   const auto queued = Clock::now();
-  if (!cpu_.acquire(deadline)) {
+  if (!cpu_.acquire(who.name, deadline)) {
     metrics_.overloaded();
     throw overloaded("too many queries in progress");
   }
   std::vector<std::vector<double>> fields;
   const auto solve_start = Clock::now();
   {
-    Slots::Guard guard(cpu_);
+    FairSlots::Guard guard(cpu_);
     if (req.batched) {
       fields = solver.distanceBatch(req.sets);
     } else {
@@ -472,7 +671,7 @@ HttpResponse Service::distance(const DistanceRequest& req, Clock::time_point rec
   std::string& out = res.body;
   out.reserve(64 + fields.size() * (count * 20 + 64));
   out += "{\"id\":";
-  appendString(out, req.mesh_id);
+  appendString(out, ref.id);
   out += ",\"vertices\":" + std::to_string(solver.numVertices());
   out += ",\"count\":" + std::to_string(count);
   auto appendField = [&out](const std::vector<double>& f) {

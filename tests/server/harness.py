@@ -10,6 +10,7 @@ import os
 import pathlib
 import signal
 import socket
+import ssl
 import subprocess
 import tempfile
 import time
@@ -147,7 +148,7 @@ class Response:
 class Server:
     """The real binary on a free loopback port. Use as a context manager."""
 
-    def __init__(self, *args, data_dir=None, env=None):
+    def __init__(self, *args, data_dir=None, env=None, tls_ca=None):
         if not SERVER_BIN:
             raise RuntimeError("set HEATGEO_SERVER_BIN to the heatgeo-server binary")
         self._tmp = None
@@ -157,6 +158,9 @@ class Server:
         self.data_dir = pathlib.Path(data_dir)
         self.args = list(args)
         self.env = env
+        # With tls_ca (a PEM file), the server is spoken to over HTTPS,
+        # verifying its certificate against that file.
+        self.tls_ca = tls_ca
         self.proc = None
         self.log_path = self.data_dir.parent / f"{self.data_dir.name}-server.log"
 
@@ -214,9 +218,13 @@ class Server:
 
     @property
     def url(self):
-        return f"http://127.0.0.1:{self.port}"
+        return f"{'https' if self.tls_ca else 'http'}://127.0.0.1:{self.port}"
 
     def connection(self, timeout=30):
+        if self.tls_ca:
+            context = ssl.create_default_context(cafile=self.tls_ca)
+            return http.client.HTTPSConnection("127.0.0.1", self.port, timeout=timeout,
+                                               context=context)
         return http.client.HTTPConnection("127.0.0.1", self.port, timeout=timeout)
 
     def request(self, method, path, body=None, headers=None, timeout=30, conn=None):

@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include "heatgeo/error.h"
 
@@ -21,6 +23,12 @@ inline constexpr std::string_view kMethodNotAllowed = "method_not_allowed";
 inline constexpr std::string_view kUnsupportedEncoding = "unsupported_encoding";
 inline constexpr std::string_view kOverloaded = "overloaded";
 inline constexpr std::string_view kUnavailable = "unavailable";
+// Issue 8: keys, roles, quotas, rates.
+inline constexpr std::string_view kUnauthorized = "unauthorized";
+inline constexpr std::string_view kForbidden = "forbidden";
+inline constexpr std::string_view kQuotaExceeded = "quota_exceeded";
+inline constexpr std::string_view kRateLimited = "rate_limited";
+inline constexpr std::string_view kConcurrencyLimit = "concurrency_limit";
 }  // namespace codes
 
 class ApiError : public std::runtime_error {
@@ -35,11 +43,20 @@ class ApiError : public std::runtime_error {
     retry_after_ = seconds;
     return *this;
   }
+  // Further response headers (e.g. WWW-Authenticate on 401).
+  const std::vector<std::pair<std::string, std::string>>& headers() const noexcept {
+    return headers_;
+  }
+  ApiError& withHeader(std::string name, std::string value) {
+    headers_.emplace_back(std::move(name), std::move(value));
+    return *this;
+  }
 
  private:
   int status_;
   std::string code_;
   int retry_after_ = 0;
+  std::vector<std::pair<std::string, std::string>> headers_;
 };
 
 // The HTTP status of a core error code.

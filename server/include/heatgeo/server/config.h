@@ -41,6 +41,15 @@ struct Config {
   // Origins allowed by CORS; "*" allows any. Empty: no CORS headers.
   std::vector<std::string> cors_origins;
   std::string log_level = "info";
+  // Issue 8: clients, keys and fairness (README, "Clients, keys and quotas").
+  std::string api_keys_file;  // empty: authentication off (one local user)
+  std::string tls_cert;       // PEM; with tls_key: serve HTTPS
+  std::string tls_key;
+  // Preparations run on their own threads, at a lower CPU priority, so that
+  // queries never wait behind them; 0 = max(1, solve_threads / 2).
+  std::size_t prepare_threads = 0;
+  std::size_t max_prepare_queue = 64;
+  int prepare_nice = 10;
 
   std::uint64_t cacheBytes() const { return std::uint64_t{cache_mb} << 20; }
 };

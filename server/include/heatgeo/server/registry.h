@@ -3,6 +3,7 @@
 // uploads of one mesh prepare it once. No HTTP here.
 #pragma once
 
+#include <functional>
 #include <future>
 #include <map>
 #include <mutex>
@@ -29,7 +30,13 @@ struct UploadOutcome {
 
 class Registry {
  public:
-  Registry(MeshStore& store, SolverCache& cache, Slots& cpu, Metrics* metrics);
+  // Where preparations run (the service's prepare pool, fairness.h): `work`
+  // prepares the solver; the runner returns once it has run, or throws
+  // (ApiError 503 when no thread is free by the deadline).
+  using PrepareRunner =
+      std::function<void(const std::function<void()>& work, Clock::time_point deadline)>;
+
+  Registry(MeshStore& store, SolverCache& cache, PrepareRunner runner, Metrics* metrics);
 
   // Reads the metadata of every stored mesh; returns how many.
   std::size_t loadIndex(std::vector<std::string>* skipped = nullptr);
@@ -41,6 +48,10 @@ class Registry {
   // budget (nothing is stored then), core::Error from preparation.
   UploadOutcome upload(const core::Mesh& mesh, const MeshOptions& options,
                        const nlohmann::json& report, Clock::time_point deadline);
+  // The same, with canonicalMeshBytes(mesh) and its meshId already computed.
+  UploadOutcome upload(const core::Mesh& mesh, const std::string& canonical, const std::string& id,
+                       const MeshOptions& options, const nlohmann::json& report,
+                       Clock::time_point deadline);
 
   std::optional<StoredMeta> find(const std::string& id);
   std::vector<StoredMeta> list();
@@ -59,8 +70,8 @@ class Registry {
 
   MeshStore& store_;
   SolverCache& cache_;
-  Slots& cpu_;
   Metrics* metrics_;
+  PrepareRunner runner_;
   mutable std::mutex mutex_;
   std::map<std::string, StoredMeta> index_;
   std::map<std::string, std::shared_future<UploadOutcome>> uploading_;

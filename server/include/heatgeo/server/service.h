@@ -14,9 +14,13 @@
 #include <vector>
 
 #include "heatgeo/server/api_error.h"
+#include "heatgeo/server/auth.h"
 #include "heatgeo/server/config.h"
+#include "heatgeo/server/fairness.h"
 #include "heatgeo/server/http_types.h"
 #include "heatgeo/server/metrics.h"
+#include "heatgeo/server/namespaces.h"
+#include "heatgeo/server/quota.h"
 #include "heatgeo/server/registry.h"
 #include "heatgeo/server/requests.h"
 #include "heatgeo/server/solver_cache.h"
@@ -58,8 +62,14 @@ std::string requestIdFor(const std::optional<std::string>& client_value);
 
 class Service {
  public:
-  // Opens (creating) the data directory and loads the index of stored meshes.
+  // Opens (creating) the data directory and loads the index of stored meshes;
+  // loads the key file when one is configured (throws when it cannot).
   explicit Service(Config config);
+
+  // Re-reads the key file (SIGHUP); on failure logs and keeps the old keys.
+  // False when it failed or authentication is off.
+  bool reloadKeys();
+  bool authEnabled() const { return auth_ != nullptr; }
 
   // Routes and handles a request whose body has been read, and finishes the
   // response (see finish). Never throws.
@@ -84,12 +94,14 @@ class Service {
   Metrics& metrics() { return metrics_; }
   Registry& registry() { return registry_; }
 
-  // Handlers, public for unit tests.
-  HttpResponse upload(const UploadRequest& req);
-  HttpResponse listMeshes();
-  HttpResponse getMesh(const std::string& id);
-  HttpResponse deleteMesh(const std::string& id);
-  HttpResponse distance(const DistanceRequest& req, Clock::time_point received);
+  // Handlers, public for unit tests. `who` is the authenticated client; its
+  // name is the namespace (local(): the auth-off single user).
+  HttpResponse upload(const UploadRequest& req, const Principal& who = Principal::local());
+  HttpResponse listMeshes(const Principal& who = Principal::local(), bool all = false);
+  HttpResponse getMesh(const std::string& id, const Principal& who = Principal::local());
+  HttpResponse deleteMesh(const std::string& id, const Principal& who = Principal::local());
+  HttpResponse distance(const DistanceRequest& req, Clock::time_point received,
+                        const Principal& who = Principal::local());
   HttpResponse healthz() const;
   HttpResponse readyz() const;
   HttpResponse metricsText() const;
@@ -100,13 +112,25 @@ class Service {
   HttpResponse preflight(const HttpRequest& req, const RouteMatch& match) const;
   bool originAllowed(const std::string& origin) const;
   Clock::time_point deadlineFrom(Clock::time_point start) const;
+  // Who is calling, and whether they may call this route (401, 403, 429).
+  Principal authorize(const HttpRequest& req, RouteId route, bool list_all);
+  // The caller's mesh, or the same 404 as for an ID that never existed.
+  MeshRef resolveOwn(const std::string& id, const Principal& who) const;
+  HttpResponse distanceOn(const MeshRef& ref, const DistanceRequest& req,
+                          Clock::time_point received, const Principal& who);
 
   Config config_;
   Metrics metrics_;
   MeshStore store_;
-  Slots cpu_;
+  FairSlots cpu_;  // query slots, handed out round-robin per client
+  PreparePool prepare_pool_;
   SolverCache cache_;
   Registry registry_;
+  Namespaces namespaces_;
+  std::unique_ptr<Authenticator> auth_;  // null: authentication off
+  RateLimiter rate_;
+  ClientCounters prepares_;  // uploads in progress per client
+  ClientCounters queries_;   // distance queries in progress per client
   std::atomic<bool> ready_{false};
   std::atomic<bool> draining_{false};
 };
