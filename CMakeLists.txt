@@ -28,6 +28,9 @@ find_package(Threads REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(cli)
+# The web viewer's built files; the server serves them from here when it
+# runs from the build tree.
+set(HEATGEO_WEB_DIST ${CMAKE_BINARY_DIR}/web/dist)
 if(HEATGEO_BUILD_SERVER AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/server/CMakeLists.txt)
   add_subdirectory(server)
 endif()

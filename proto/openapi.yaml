@@ -46,6 +46,7 @@ tags:
   - name: meshes
   - name: queries
   - name: operations
+  - name: viewer
 paths:
   /v1/meshes:
     get:
@@ -217,6 +218,34 @@ paths:
         '422': {$ref: '#/components/responses/Unprocessable'}
         '429': {$ref: '#/components/responses/TooManyRequests'}
         '503': {$ref: '#/components/responses/Overloaded'}
+  /v1/meshes/{id}/geometry:
+    parameters:
+      - $ref: '#/components/parameters/MeshId'
+    get:
+      tags: [meshes]
+      operationId: getGeometry
+      summary: The stored mesh's vertices and triangles, for display.
+      description: |
+        The raw buffer framing of uploads (README, "Raw buffer framing") with
+        float32 positions: `HGEO`, then uint32 version 1, position type 1
+        (float32), index type 1 (uint32), vertex count nv, face count nf, all
+        little-endian; then nv × 3 float32 x y z and nf × 3 uint32 corners.
+        The length is exactly 24 + 12·nv + 12·nf bytes. The faces are the
+        triangles as stored (polygons of the uploaded file fan-triangulated,
+        in file order), so face i is the `face` of surface points in
+        `/distance`. The body is itself a valid upload (format `raw`). An ID
+        names fixed content, so the response may be cached indefinitely.
+      responses:
+        '200':
+          description: The geometry.
+          headers:
+            Cache-Control: {schema: {type: string}, description: 'private, max-age=31536000, immutable'}
+          content:
+            application/octet-stream:
+              schema: {type: string, format: binary}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
   /healthz:
     get:
       tags: [operations]
@@ -254,6 +283,30 @@ paths:
           content:
             text/plain:
               schema: {type: string}
+  /:
+    get:
+      tags: [viewer]
+      operationId: viewer
+      summary: The web viewer (static files from --web-root).
+      security: []
+      description: |
+        Any GET or HEAD path that no API route matches is a file under the
+        web root (`/` and folders mean `index.html`). Paths with `..`, `.`,
+        empty segments, backslashes or NUL, and symlinks leading outside the
+        root, name nothing (404). Files carry `ETag` and `Cache-Control:
+        no-cache`; `If-None-Match` with the current ETag gets 304. When no
+        viewer is installed, `/` is a 404 saying so.
+      responses:
+        '200':
+          description: The file, with a Content-Type from its extension.
+          headers:
+            ETag: {schema: {type: string}}
+            Cache-Control: {schema: {type: string}, description: no-cache}
+          content:
+            text/html:
+              schema: {type: string}
+        '304': {description: Not modified (If-None-Match matched the ETag).}
+        '404': {$ref: '#/components/responses/NotFound'}
   /v1/openapi.yaml:
     get:
       tags: [operations]

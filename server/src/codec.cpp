@@ -67,4 +67,33 @@ void appendFloat32Le(std::string& out, std::span<const double> values) {
   }
 }
 
+namespace {
+void appendU32Le(char*& p, std::uint32_t v) {
+  if constexpr (std::endian::native == std::endian::big) v = __builtin_bswap32(v);
+  std::memcpy(p, &v, 4);
+  p += 4;
+}
+}  // namespace
+
+std::string encodeRawFloat32(const core::Mesh& mesh) {
+  const std::size_t nv = mesh.numVertices();
+  const std::size_t nf = mesh.numFaces();
+  std::string out(24 + 12 * nv + 12 * nf, '\0');
+  char* p = out.data();
+  std::memcpy(p, "HGEO", 4);
+  p += 4;
+  appendU32Le(p, 1);  // version
+  appendU32Le(p, 1);  // float32 positions
+  appendU32Le(p, 1);  // uint32 indices
+  appendU32Le(p, static_cast<std::uint32_t>(nv));
+  appendU32Le(p, static_cast<std::uint32_t>(nf));
+  for (const auto& v : mesh.vertices) {
+    for (double x : v) appendU32Le(p, std::bit_cast<std::uint32_t>(static_cast<float>(x)));
+  }
+  for (const auto& f : mesh.faces) {
+    for (std::uint32_t i : f) appendU32Le(p, i);
+  }
+  return out;
+}
+
 }  // namespace heatgeo::server

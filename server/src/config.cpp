@@ -93,6 +93,10 @@ std::optional<Config> parseConfig(int argc, char** argv, int& exit_code) {
       ->capture_default_str();
   app.add_option("--cors-origins", cors, "Allowed CORS origins, comma-separated ('*': any)")
       ->envname("HEATGEO_CORS_ORIGINS");
+  app.add_option("--web-root", c.web_root,
+                 "Folder of the web viewer served at / (default: <exe>/../share/heatgeo/web, "
+                 "else the build tree's)")
+      ->envname("HEATGEO_WEB_ROOT");
   app.add_option("--log-level", c.log_level, "trace, debug, info, warn, error")
       ->envname("HEATGEO_LOG_LEVEL")
       ->capture_default_str();

@@ -119,6 +119,7 @@ const std::vector<RouteSpec>& routeTable() {
       {RouteId::kGetMesh, "GET", "/v1/meshes/{id}"},
       {RouteId::kDeleteMesh, "DELETE", "/v1/meshes/{id}"},
       {RouteId::kDistance, "POST", "/v1/meshes/{id}/distance"},
+      {RouteId::kGeometry, "GET", "/v1/meshes/{id}/geometry"},
   };
   return table;
 }
@@ -201,7 +202,8 @@ Service::Service(Config config)
             prepare_pool_.run(currentClient(), work, deadline);
           },
           &metrics_),
-      namespaces_(config_.data_dir, registry_) {
+      namespaces_(config_.data_dir, registry_),
+      web_(config_.web_root.empty() ? defaultWebRoot() : std::filesystem::path(config_.web_root)) {
   if (!config_.api_keys_file.empty()) {
     auth_ = std::make_unique<Authenticator>(config_.api_keys_file, builtinLimits(config_));
     const auto table = auth_->table();
@@ -215,6 +217,12 @@ Service::Service(Config config)
   const std::size_t adopted = namespaces_.adoptUnheld();
   spdlog::info("data_dir={} meshes={} temporaries_removed={} adopted_by_local={}",
                store_.root().string(), n, cleaned, adopted);
+  if (web_.root().empty()) {
+    spdlog::warn("web_root={} not found: the viewer at / is off",
+                 config_.web_root.empty() ? "(default)" : config_.web_root);
+  } else {
+    spdlog::info("web_root={}", web_.root().string());
+  }
 }
 
 bool Service::reloadKeys() {
@@ -286,7 +294,10 @@ HttpResponse Service::handle(HttpRequest& req, Clock::time_point received) {
 
 HttpResponse Service::route(HttpRequest& req, const RouteMatch& match, Clock::time_point received) {
   if (req.method == "OPTIONS" && !match.allowed.empty()) return preflight(req, match);
-  if (match.allowed.empty()) throw notFound("no such endpoint: " + req.path);
+  if (match.allowed.empty()) {
+    if (req.method == "GET" || req.method == "HEAD") return staticFile(req);
+    throw notFound("no such endpoint: " + req.path);
+  }
   if (match.route == nullptr) {
     std::string allow;
     for (const auto& m : match.allowed) allow += (allow.empty() ? "" : ", ") + m;
@@ -338,6 +349,8 @@ HttpResponse Service::route(HttpRequest& req, const RouteMatch& match, Clock::ti
       const MeshRef ref = resolveOwn(req.path_params.at("id"), who);
       return distanceOn(ref, parseDistanceRequest(req, config_.limits), received, who);
     }
+    case RouteId::kGeometry:
+      return geometry(req.path_params.at("id"), who);
     default:
       break;
   }
@@ -391,6 +404,15 @@ MeshRef Service::resolveOwn(const std::string& id, const Principal& who) const {
   auto ref = namespaces_.resolve(who.name, id);
   if (!ref) throw notFound("no mesh with id " + id);
   return *ref;
+}
+
+HttpResponse Service::staticFile(const HttpRequest& req) const {
+  if (auto file = web_.serve(req.path, req.header("if-none-match"))) return std::move(*file);
+  if (web_.root().empty() && (req.path == "/" || req.path == "/index.html")) {
+    throw notFound(
+        "the web viewer is not installed here: build the heatgeo_web target or pass --web-root");
+  }
+  throw notFound("no such endpoint: " + req.path);
 }
 
 HttpResponse Service::preflight(const HttpRequest& req, const RouteMatch& match) const {
@@ -703,6 +725,24 @@ HttpResponse Service::distanceOn(const MeshRef& ref, const DistanceRequest& req,
   out += ",\"total_ms\":";
   appendNumber(out, msBetween(received, Clock::now()));
   out += "}}\n";
+  return res;
+}
+
+HttpResponse Service::geometry(const std::string& id, const Principal& who) {
+  const MeshRef ref = resolveOwn(id, who);
+  std::string bytes;
+  try {
+    bytes = store_.readMesh(ref.content_id);
+  } catch (const core::Error&) {
+    if (!namespaces_.resolve(who.name, id)) throw notFound("no mesh with id " + id);  // deleted
+    throw;
+  }
+  HttpResponse res;
+  res.content_type = "application/octet-stream";
+  res.body = encodeRawFloat32(meshFromCanonicalBytes(bytes));
+  // An ID names fixed content (owner and content hash), so the browser may
+  // keep it; private, since with authentication it is one client's.
+  res.setHeader("Cache-Control", "private, max-age=31536000, immutable");
   return res;
 }
 

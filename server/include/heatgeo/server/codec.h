@@ -5,6 +5,8 @@
 #include <string>
 #include <string_view>
 
+#include "heatgeo/mesh.h"
+
 namespace heatgeo::server {
 
 // True when an Accept-Encoding header value admits gzip (q > 0).
@@ -16,5 +18,11 @@ std::string gzipCompress(std::string_view data);
 
 // Appends `values` as IEEE-754 float32, little-endian (+inf stays +inf).
 void appendFloat32Le(std::string& out, std::span<const double> values);
+
+// The mesh in the raw upload framing (README, "Raw buffer framing") with
+// float32 positions: what a browser puts straight into typed arrays, and a
+// valid upload body itself. Faces are the mesh's triangles in its own order,
+// so face i here is face i of every surface point the API takes.
+std::string encodeRawFloat32(const core::Mesh& mesh);
 
 }  // namespace heatgeo::server

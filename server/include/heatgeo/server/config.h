@@ -40,6 +40,9 @@ struct Config {
   std::size_t keep_alive_max = 100;
   // Origins allowed by CORS; "*" allows any. Empty: no CORS headers.
   std::vector<std::string> cors_origins;
+  // The web viewer's files, served at /. Empty: defaultWebRoot() (installed
+  // next to the executable, else the build tree's).
+  std::string web_root;
   std::string log_level = "info";
   // Issue 8: clients, keys and fairness (README, "Clients, keys and quotas").
   std::string api_keys_file;  // empty: authentication off (one local user)

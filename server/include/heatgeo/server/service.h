@@ -24,6 +24,7 @@
 #include "heatgeo/server/registry.h"
 #include "heatgeo/server/requests.h"
 #include "heatgeo/server/solver_cache.h"
+#include "heatgeo/server/static_files.h"
 #include "heatgeo/server/storage.h"
 
 namespace heatgeo::server {
@@ -38,6 +39,7 @@ enum class RouteId {
   kGetMesh,
   kDeleteMesh,
   kDistance,
+  kGeometry,
 };
 
 struct RouteSpec {
@@ -102,6 +104,7 @@ class Service {
   HttpResponse deleteMesh(const std::string& id, const Principal& who = Principal::local());
   HttpResponse distance(const DistanceRequest& req, Clock::time_point received,
                         const Principal& who = Principal::local());
+  HttpResponse geometry(const std::string& id, const Principal& who = Principal::local());
   HttpResponse healthz() const;
   HttpResponse readyz() const;
   HttpResponse metricsText() const;
@@ -109,6 +112,8 @@ class Service {
 
  private:
   HttpResponse route(HttpRequest& req, const RouteMatch& match, Clock::time_point received);
+  // GET/HEAD of a path no route matches: a file of the web viewer, or 404.
+  HttpResponse staticFile(const HttpRequest& req) const;
   HttpResponse preflight(const HttpRequest& req, const RouteMatch& match) const;
   bool originAllowed(const std::string& origin) const;
   Clock::time_point deadlineFrom(Clock::time_point start) const;
@@ -131,6 +136,7 @@ class Service {
   RateLimiter rate_;
   ClientCounters prepares_;  // uploads in progress per client
   ClientCounters queries_;   // distance queries in progress per client
+  StaticFiles web_;
   std::atomic<bool> ready_{false};
   std::atomic<bool> draining_{false};
 };
