@@ -38,6 +38,8 @@ def main():
             assert expected in out, f"README example output lacks {expected!r}"
         size = os.path.getsize(os.path.join(work, "distances.f32"))
         assert size == 4 * len(mesh[0]), size
+        size = os.path.getsize(os.path.join(work, "geometry.raw"))
+        assert size == 24 + 12 * len(mesh[0]) + 12 * len(mesh[1]), size
         # The last example deleted the mesh.
         listed = server.request("GET", "/v1/meshes").json()
         assert listed["count"] == 0, listed

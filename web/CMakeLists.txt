@@ -1,0 +1,31 @@
+# The web viewer (issue 7): static files plus three.js, copied into
+# ${HEATGEO_WEB_DIST} by build.mjs, no bundler. npm ci installs the pinned
+# packages of package-lock.json into the build tree (web/deps/node_modules),
+# so the source tree stays clean and several build folders do not collide.
+find_program(HEATGEO_NODE node REQUIRED)
+find_program(HEATGEO_NPM npm REQUIRED)
+
+set(deps ${CMAKE_CURRENT_BINARY_DIR}/deps)
+file(MAKE_DIRECTORY ${deps})
+set(HEATGEO_NODE_MODULES ${deps}/node_modules CACHE INTERNAL "the viewer's installed npm packages")
+add_custom_command(
+  OUTPUT ${deps}/npm-ci.stamp
+  COMMAND ${CMAKE_COMMAND} -E copy ${CMAKE_CURRENT_SOURCE_DIR}/package.json
+          ${CMAKE_CURRENT_SOURCE_DIR}/package-lock.json ${deps}
+  COMMAND ${HEATGEO_NPM} ci --no-audit --no-fund --loglevel=error
+  COMMAND ${CMAKE_COMMAND} -E touch ${deps}/npm-ci.stamp
+  WORKING_DIRECTORY ${deps}
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/package.json ${CMAKE_CURRENT_SOURCE_DIR}/package-lock.json
+  COMMENT "npm ci (web viewer packages, pinned by web/package-lock.json)")
+
+file(GLOB web_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*)
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/dist.stamp
+  COMMAND ${HEATGEO_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/build.mjs --modules ${deps}/node_modules
+          --out ${HEATGEO_WEB_DIST}
+  COMMAND ${CMAKE_COMMAND} -E touch ${CMAKE_CURRENT_BINARY_DIR}/dist.stamp
+  DEPENDS ${deps}/npm-ci.stamp ${CMAKE_CURRENT_SOURCE_DIR}/build.mjs ${web_sources}
+  COMMENT "Building the web viewer into ${HEATGEO_WEB_DIST}")
+add_custom_target(heatgeo_web ALL DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/dist.stamp)
+
+install(DIRECTORY ${HEATGEO_WEB_DIST}/ DESTINATION share/heatgeo/web)

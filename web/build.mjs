@@ -1,0 +1,31 @@
+// Builds the viewer: copies src/ and the three.js ES modules it imports into
+// --out. No bundler: the page loads native ES modules through an import map,
+// so the only build step is choosing which files of the pinned packages ship.
+import { cpSync, mkdirSync, rmSync } from 'node:fs';
+import { dirname, join } from 'node:path';
+import { fileURLToPath } from 'node:url';
+
+const here = dirname(fileURLToPath(import.meta.url));
+const args = process.argv.slice(2);
+const arg = (name, fallback) => {
+  const i = args.indexOf(name);
+  return i >= 0 ? args[i + 1] : fallback;
+};
+const modules = arg('--modules', join(here, 'node_modules'));
+const out = arg('--out', join(here, 'dist'));
+
+const vendored = [
+  ['three/build/three.module.js', 'vendor/three/three.module.js'],
+  ['three/build/three.core.js', 'vendor/three/three.core.js'],
+  ['three/examples/jsm/controls/OrbitControls.js', 'vendor/three/OrbitControls.js'],
+  ['three/LICENSE', 'vendor/three/LICENSE'],
+];
+
+rmSync(out, { recursive: true, force: true });
+mkdirSync(out, { recursive: true });
+cpSync(join(here, 'src'), out, { recursive: true });
+for (const [from, to] of vendored) {
+  mkdirSync(dirname(join(out, to)), { recursive: true });
+  cpSync(join(modules, from), join(out, to));
+}
+console.log(`web viewer built in ${out}`);
