@@ -19,6 +19,8 @@ const vendored = [
   ['three/build/three.core.js', 'vendor/three/three.core.js'],
   ['three/examples/jsm/controls/OrbitControls.js', 'vendor/three/OrbitControls.js'],
   ['three/LICENSE', 'vendor/three/LICENSE'],
+  ['three-mesh-bvh/build/index.module.js', 'vendor/three-mesh-bvh/index.module.js'],
+  ['three-mesh-bvh/LICENSE', 'vendor/three-mesh-bvh/LICENSE'],
 ];
 
 rmSync(out, { recursive: true, force: true });

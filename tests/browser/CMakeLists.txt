@@ -4,12 +4,13 @@
 # server on a free port with a temporary data directory.
 set(browser_env
   "HEATGEO_SERVER_BIN=$<TARGET_FILE:heatgeo-server>"
+  "HEATGEO_CLI_BIN=$<TARGET_FILE:heatgeo>"
   "NODE_PATH=${HEATGEO_NODE_MODULES}"
   # The README's picture (docs/viewer.png is a copy of it).
   "HEATGEO_SCREENSHOT=${CMAKE_CURRENT_BINARY_DIR}/viewer.png"
   "HEATGEO_BUILD_DIR=${CMAKE_BINARY_DIR}"
   "HEATGEO_WEB_DIST=${HEATGEO_WEB_DIST}")
-foreach(name viewer cors install)
+foreach(name viewer cors auth install)
   add_test(NAME browser_${name}
            COMMAND ${HEATGEO_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/${name}.test.js
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})

@@ -11,6 +11,20 @@ export class ApiError extends Error {
   }
 }
 
+// The API key, when the server runs with --api-keys: sent as
+// "Authorization: Bearer KEY" on every call. Kept in sessionStorage (this tab
+// only, gone when it closes) rather than localStorage.
+let apiKey = sessionStorage.getItem('heatgeo.apiKey') || '';
+export function setApiKey(key) {
+  apiKey = key.trim();
+  if (apiKey) sessionStorage.setItem('heatgeo.apiKey', apiKey);
+  else sessionStorage.removeItem('heatgeo.apiKey');
+}
+export const hasApiKey = () => apiKey !== '';
+function withKey(headers = {}) {
+  return apiKey ? { ...headers, Authorization: `Bearer ${apiKey}` } : headers;
+}
+
 async function errorFrom(response) {
   let code = 'http_' + response.status;
   let message = response.statusText || 'HTTP ' + response.status;
@@ -26,7 +40,7 @@ async function errorFrom(response) {
 async function call(path, init = {}) {
   let response;
   try {
-    response = await fetch(path, init);
+    response = await fetch(path, { ...init, headers: withKey(init.headers) });
   } catch (e) {
     if (e.name === 'AbortError') throw e;
     throw new ApiError(0, 'unreachable', 'no response from the server');
@@ -54,6 +68,7 @@ export function uploadMesh(file, { onProgress, onSent } = {}) {
     const xhr = new XMLHttpRequest();
     xhr.open('POST', 'v1/meshes' + query);
     xhr.responseType = 'text';
+    if (apiKey) xhr.setRequestHeader('Authorization', `Bearer ${apiKey}`);
     xhr.upload.onprogress = (e) => onProgress?.(e.loaded, e.lengthComputable ? e.total : file.size);
     xhr.upload.onload = () => onSent?.();
     xhr.onerror = () => reject(new ApiError(0, 'unreachable', 'the upload was cut off'));

@@ -3,6 +3,7 @@
 // API calls are in api.js.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
+import { acceleratedRaycast, computeBoundsTree, disposeBoundsTree } from 'three-mesh-bvh';
 import * as api from './api.js';
 
 const $ = (id) => document.getElementById(id);
@@ -12,6 +13,7 @@ const ui = {
   info: $('mesh-info'), sourceCount: $('source-count'), clear: $('clear'), solveInfo: $('solve-info'),
   spacing: $('spacing'), spacingValue: $('spacing-value'), isolines: $('isolines'),
   legendMax: $('legend-max'), hover: $('hover-distance'), tooltip: $('tooltip'), empty: $('empty'),
+  keySection: $('key-section'), keyForm: $('key-form'), key: $('api-key'),
   error: $('error'), errorText: document.querySelector('#error .error-text'), dropzone: $('dropzone'),
 };
 
@@ -24,6 +26,11 @@ const kFriendly = {
   too_large: 'The mesh is too large for this server',
   out_of_range: 'The request referred to something outside the mesh',
   not_found: 'Not found on the server',
+  unauthorized: 'This server needs an API key',
+  forbidden: 'This API key may not do that',
+  quota_exceeded: "Over this client's quota",
+  rate_limited: 'Too many requests from this client',
+  concurrency_limit: 'Too many requests from this client at once',
   overloaded: 'The server is busy',
   unavailable: 'The server is not ready',
   solver_failure: 'The server could not prepare this mesh',
@@ -36,11 +43,26 @@ function describe(err, action) {
         'Is it running?';
     }
     const head = kFriendly[err.code] ?? `${action} failed (HTTP ${err.status})`;
-    const retry = err.code === 'overloaded' || err.code === 'unavailable' ? ' Try again in a moment.' : '';
-    return `${head}: ${err.message}.${retry}`;
+    const retry = ['overloaded', 'unavailable', 'rate_limited', 'concurrency_limit'].includes(err.code)
+      ? ' Try again in a moment.' : '';
+    if (err.status === 401) askForKey();
+    const hint = err.status === 401 ? (api.hasApiKey() ? ' Check the key under "API key".' : ' Enter one under "API key".') : '';
+    return `${head}: ${err.message}.${retry}${hint}`;
   }
   return `${action} failed: ${err?.message ?? err}`;
 }
+
+function askForKey() {
+  ui.keySection.hidden = false;
+  ui.key.focus();
+}
+ui.keyForm.addEventListener('submit', (e) => {
+  e.preventDefault();
+  api.setApiKey(ui.key.value);
+  ui.key.value = '';
+  clearError();
+  refreshList();
+});
 
 function showError(text) {
   ui.errorText.textContent = text;
@@ -202,6 +224,7 @@ ui.isolines.addEventListener('change', updateSpacing);
 function showMesh(id, positions, indices, meta) {
   if (state.mesh) {
     scene.remove(state.mesh);
+    disposeBoundsTree.call(state.mesh.geometry);
     state.mesh.geometry.dispose();
   }
   const geometry = new THREE.BufferGeometry();
@@ -210,7 +233,12 @@ function showMesh(id, positions, indices, meta) {
   geometry.setAttribute('distance', new THREE.BufferAttribute(new Float32Array(positions.length / 3).fill(-1), 1));
   geometry.computeVertexNormals();
   geometry.computeBoundingSphere();
+  // A BVH for picking: three's own ray cast tests every triangle (seconds a
+  // hover on a million faces). Indirect, so the index buffer keeps the
+  // server's face order and faceIndex stays the server's face.
+  computeBoundsTree.call(geometry, { indirect: true });
   const mesh = new THREE.Mesh(geometry, material);
+  mesh.raycast = acceleratedRaycast;
   scene.add(mesh);
   Object.assign(state, { id, mesh, positions, indices, field: null, sources: [] });
   material.uniforms.hasField.value = false;
@@ -371,6 +399,7 @@ window.addEventListener('drop', (e) => {
 // ---------------------------------------------------------------- picking
 
 const raycaster = new THREE.Raycaster();
+raycaster.firstHitOnly = true;  // the BVH stops at the nearest hit
 const triangle = new THREE.Triangle();
 const bary = new THREE.Vector3();
 
@@ -505,6 +534,7 @@ ui.canvas.addEventListener('pointerleave', () => {
 // ---------------------------------------------------------------- start
 
 window.heatgeoViewer = { camera, controls, state, scene };
+if (api.hasApiKey()) ui.keySection.hidden = false;
 updateSpacing();
 resize();
 refreshList();
