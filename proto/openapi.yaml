@@ -295,7 +295,8 @@ paths:
         empty segments, backslashes or NUL, and symlinks leading outside the
         root, name nothing (404). Files carry `ETag` and `Cache-Control:
         no-cache`; `If-None-Match` with the current ETag gets 304. When no
-        viewer is installed, `/` is a 404 saying so.
+        viewer is installed, `/` is a 404 saying so. No API key is needed
+        for these files (the page asks for one when the API answers 401).
       responses:
         '200':
           description: The file, with a Content-Type from its extension.
