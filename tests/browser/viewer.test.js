@@ -11,6 +11,7 @@ const path = require('node:path');
 const { decodePng, icosphere, launchBrowser, run, startServer, toOff } = require('./harness.js');
 
 const kMaxVertices = 5000;  // the server's limit: level 4 (2562) fits, level 5 (10242) does not
+const kMaxUploadBytes = 2000000;  // level 5 (0.6 MB) is under it, level 6 (4 MB) over
 const kBackground = [244, 245, 247];  // the page's clear colour
 
 const sub = (a, b) => a.map((x, i) => x - b[i]);
@@ -49,7 +50,8 @@ run('browser_viewer', async (cleanup) => {
   fs.writeFileSync(spherePath, toOff(sphere));
 
   // No --web-root: the server must find the build tree's viewer by itself.
-  const server = await startServer(['--max-vertices', String(kMaxVertices)]);
+  const server = await startServer(['--max-vertices', String(kMaxVertices),
+    '--max-upload-bytes', String(kMaxUploadBytes)]);
   cleanup(() => server.stop());
   const browser = await launchBrowser();
   cleanup(() => browser.close());
@@ -128,6 +130,8 @@ run('browser_viewer', async (cleanup) => {
   assert.ok(Math.hypot(...clicked) > 0.99 && Math.hypot(...clicked) <= 1 + 1e-6);
 
   await page.waitForSelector('body[data-field-version="1"]');
+  // Drawn in the first frame after the response arrived.
+  assert.equal(await page.evaluate(() => document.body.dataset.fieldFrames), '1');
   const field1 = decodePng(await canvas.screenshot());
   const coloured = colourStats(before, field1);
   assert.ok(coloured.coloured > 0.6, `the field colours the sphere: ${JSON.stringify(coloured)}`);
@@ -206,6 +210,28 @@ run('browser_viewer', async (cleanup) => {
   assert.match(message, /too large for this server/);
   assert.match(message, new RegExp(String(kMaxVertices)));
   await page.click('#error .dismiss');
+
+  // ---- a body over the upload limit: refused before it is read
+  const huge = Buffer.from(toOff(icosphere(6)));
+  assert.ok(huge.length > kMaxUploadBytes);
+  await page.setInputFiles('#file', { name: 'huge.off', mimeType: 'application/octet-stream', buffer: huge });
+  await page.waitForSelector('#error:not([hidden])');
+  message = await page.textContent('#error .error-text');
+  assert.match(message, /too large for this server|over the server's upload limit/);
+  assert.match(message, new RegExp(String(kMaxUploadBytes) + '|--max-upload-bytes'));
+  await page.click('#error .dismiss');
+
+  // ---- a file dropped on the page is uploaded too
+  const small = icosphere(2);
+  const dropped = await page.evaluateHandle((text) => {
+    const dt = new DataTransfer();
+    dt.items.add(new File([text], 'dropped.off'));
+    return dt;
+  }, toOff(small));
+  await page.dispatchEvent('#view', 'drop', { dataTransfer: dropped });
+  await page.waitForFunction((n) => window.heatgeoViewer.state.positions?.length === 3 * n, small.vertices.length);
+  await page.waitForSelector('#status[data-state="ready"]');
+  assert.match(await page.textContent('#mesh-info'), /162/);
 
   // ---- a fresh page picks the stored mesh from the list
   await page.reload();

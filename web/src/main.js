@@ -166,6 +166,7 @@ const material = new THREE.ShaderMaterial({
 });
 
 let frameRequested = false;
+let framesDrawn = 0;  // frames rendered so far (the tests check a field takes one)
 let onNextFrame = [];
 function requestRender() {
   if (frameRequested) return;
@@ -173,6 +174,7 @@ function requestRender() {
   requestAnimationFrame(() => {
     frameRequested = false;
     renderer.render(scene, camera);
+    framesDrawn++;
     const callbacks = onNextFrame;
     onNextFrame = [];
     for (const cb of callbacks) cb();
@@ -452,9 +454,11 @@ async function solve() {
     material.uniforms.hasField.value = true;
     material.uniforms.maxDistance.value = max;
     ui.legendMax.textContent = fmt(max);
+    const arrivedAt = framesDrawn;
     onNextFrame.push(() => {
       state.fieldVersion++;
       document.body.dataset.fieldVersion = String(state.fieldVersion);
+      document.body.dataset.fieldFrames = String(framesDrawn - arrivedAt);
     });
     requestRender();
     ui.solveInfo.textContent = `Solved in ${solveMs.toFixed(1)} ms on the server, ` +
