@@ -13,6 +13,7 @@
 //     --batch K,K,...      batched set sizes for distanceBatch (default 16,64)
 //     --batch-reps N       repetitions of each batch, median reported (default 3)
 //     --no-cgal            skip CGAL's heat method
+//     --serial-solve       heatgeo's triangular solves on one thread (PrepareOptions)
 //     --cgal-max-vertices N   skip CGAL's heat method above N vertices (default 2,000,000)
 //     --exact-max-vertices N  exact geodesics only up to N vertices (default 50,000:
 //                             CGAL's exact method took 183 s and 16 GB at 104k vertices)
@@ -150,6 +151,8 @@ Options parseOptions(int argc, char** argv) {
       o.batch_reps = std::max(1, static_cast<int>(number(i)));
     } else if (a == "--no-cgal") {
       o.cgal = false;
+    } else if (a == "--serial-solve") {
+      o.prepare.parallel_solve = false;
     } else if (a == "--cgal-max-vertices") {
       o.cgal_max_vertices = static_cast<std::size_t>(number(i));
     } else if (a == "--exact-max-vertices") {

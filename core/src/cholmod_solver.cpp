@@ -4,9 +4,14 @@
 #include <dlfcn.h>
 
 #include <algorithm>
+#include <array>
 #include <cstring>
+#include <functional>
 #include <mutex>
+#include <optional>
 #include <string>
+#include <thread>
+#include <utility>
 #include <vector>
 
 #include "heatgeo/error.h"
@@ -114,6 +119,16 @@ void unpermute(const double* y, double* x, const int* perm, std::size_t n, std::
 // right-hand sides; smaller ones (most of a surface mesh's) run plain loops,
 // cheaper than a BLAS call's overhead.
 constexpr int kBlasBlock = 2048;
+// The same for several right-hand sides (dtrsm and dgemm amortize a call
+// over the columns, so they pay from smaller supernodes on).
+constexpr int kBlasBlockBatch = 256;
+
+// A solve goes parallel (two threads) from this many factor entries (8 bytes
+// each), and only when the longer thread's share plus the serial top of the
+// tree is at most this fraction of the whole. Below it, starting a thread
+// costs more than it saves.
+constexpr double kParallelSolveEntries = 2.0e6;
+constexpr double kParallelSolveMaxSpan = 0.75;
 
 std::size_t factorBytes(const cholmod_factor* f) {
   const std::size_t n = f->n;
@@ -149,6 +164,24 @@ void useSingleThreadedBlas() {
 
 }  // namespace
 
+// How a supernodal solve is split over two threads. The supernodes are in
+// postorder (CHOLMOD postorders the tree), so every subtree is a contiguous
+// range of supernodes, and of columns. Each thread takes a set of disjoint
+// subtrees; `top` holds the rest, all of them ancestors of those subtrees.
+// Forward, the two threads solve their subtrees at once (the second in a
+// buffer of its own, since both update rows of common ancestors, summed
+// afterwards), then `top` runs in order. Backward, `top` runs first, then
+// each thread solves its subtrees, reading only rows of ancestors (final by
+// then) and writing only its own columns.
+struct SolveSchedule {
+  std::array<std::vector<std::pair<int, int>>, 2> ranges;  // [first, last] supernodes, ascending
+  std::vector<int> top;                                    // ascending
+};
+
+namespace {
+std::optional<SolveSchedule> buildSchedule(const cholmod_factor* f);
+}  // namespace
+
 struct CholeskySymbolic::State {
   cholmod_common common{};
   cholmod_factor* factor = nullptr;
@@ -157,6 +190,7 @@ struct CholeskySymbolic::State {
 struct CholeskyFactor::State {
   cholmod_common common{};
   cholmod_factor* factor = nullptr;
+  std::optional<SolveSchedule> schedule;  // two-thread supernodal solves, if worth it
 };
 
 CholeskySymbolic::CholeskySymbolic(const SparseMatrix& lower, const CholeskyConfig& config)
@@ -208,6 +242,10 @@ CholeskyFactor::CholeskyFactor(const CholeskySymbolic& symbolic, const SparseMat
   }
   cholmod_free_work(&c);
   bytes_ = factorBytes(state_->factor);
+  if (state_->factor->is_super && symbolic.config().parallel_solves &&
+      std::thread::hardware_concurrency() >= 2) {
+    state_->schedule = buildSchedule(state_->factor);
+  }
 }
 
 CholeskyFactor::~CholeskyFactor() {
@@ -215,13 +253,18 @@ CholeskyFactor::~CholeskyFactor() {
   cholmod_finish(&state_->common);
 }
 
+bool CholeskyFactor::parallel() const {
+  return state_->schedule.has_value();
+}
+
 void CholeskyFactor::solve(const double* b, double* x, std::size_t ncols) const {
   if (ncols == 0) return;
   if (state_->factor->is_super) {
-    // A single dense right-hand side is as fast through CHOLMOD (measured:
-    // within noise, ours a little slower); sparse ones and batches are
+    // A single dense right-hand side is as fast through CHOLMOD as through
+    // our serial solve (measured: within noise, ours a little slower);
+    // sparse ones, batches, and any solve large enough for two threads are
     // faster through ours.
-    bool use_ours = ncols > 1;
+    bool use_ours = ncols > 1 || state_->schedule.has_value();
     if (!use_ours) {
       const std::size_t nonzeros =
           static_cast<std::size_t>(std::count_if(b, b + n_, [](double v) { return v != 0; }));
@@ -273,7 +316,7 @@ void CholeskyFactor::solveSimplicialSparse(const double* b, double* x, std::size
   unpermute(z.data(), x, perm, n_, ncols);
 }
 
-// Our own solve on CHOLMOD's supernodal LL' factor, for two reasons.
+// Our own solve on CHOLMOD's supernodal LL' factor, for three reasons.
 // (1) The forward solve skips every supernode whose part of the right-hand
 //     side is still zero when it is reached: a heat query's right-hand side
 //     has a few nonzeros, so only the supernodes on their elimination-tree
@@ -283,138 +326,305 @@ void CholeskyFactor::solveSimplicialSparse(const double* b, double* x, std::size
 //     right-hand sides use plain loops rather than BLAS-2 calls, whose
 //     per-call overhead dominates on the many small supernodes of a surface
 //     mesh. Several right-hand sides use BLAS-3 (dtrsm, dgemm) per supernode.
+//     (3) Disjoint subtrees of the elimination tree are independent, so the
+//     solve runs on two threads (see buildSchedule): a triangular solve reads
+//     each factor entry once, and one core alone does not saturate memory.
 // Layout (CHOLMOD's supernodal factor): supernode s holds columns
 // [super[s], super[s+1]) as a dense column-major block of nsrow rows (the
 // first nscol of which are those columns), nsrow = pi[s+1] - pi[s], values
 // at x[px[s]], row indices at s[pi[s]].
-void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t ncols) const {
-  const cholmod_factor* f = state_->factor;
-  const auto n = static_cast<std::ptrdiff_t>(n_);
-  const int* perm = static_cast<const int*>(f->Perm);
-  const int* super = static_cast<const int*>(f->super);
-  const int* pi = static_cast<const int*>(f->pi);
-  const int* px = static_cast<const int*>(f->px);
-  const int* ls = static_cast<const int*>(f->s);
-  const double* lx = static_cast<const double*>(f->x);
-  const auto nsuper = static_cast<std::ptrdiff_t>(f->nsuper);
-  const auto k = static_cast<std::ptrdiff_t>(ncols);
+namespace {
 
-  // y = P b, column by column (ld n).
-  std::vector<double> y(static_cast<std::size_t>(n * k));
-  permute(b, y.data(), perm, n_, ncols);
-  std::vector<double> work(std::max<std::size_t>(1, f->maxesize) * ncols);
-  const int ldy = static_cast<int>(n);
-  const double one = 1.0, zero = 0.0, minus_one = -1.0;
+struct SupernodalView {
+  const int* super;
+  const int* pi;
+  const int* px;
+  const int* ls;
+  const double* lx;
+  std::ptrdiff_t n;
+  std::ptrdiff_t k;  // right-hand sides, leading dimension n
 
-  // Forward: L y = P b.
-  for (std::ptrdiff_t sn = 0; sn < nsuper; ++sn) {
+  explicit SupernodalView(const cholmod_factor* f, std::size_t ncols)
+      : super(static_cast<const int*>(f->super)),
+        pi(static_cast<const int*>(f->pi)),
+        px(static_cast<const int*>(f->px)),
+        ls(static_cast<const int*>(f->s)),
+        lx(static_cast<const double*>(f->x)),
+        n(static_cast<std::ptrdiff_t>(f->n)),
+        k(static_cast<std::ptrdiff_t>(ncols)) {}
+
+  // One supernode of L y = b. `work` holds maxesize × k doubles.
+  void forward(std::ptrdiff_t sn, double* y, double* work) const {
     const int k1 = super[sn], k2 = super[sn + 1];
     const int nscol = k2 - k1, nsrow = pi[sn + 1] - pi[sn], m = nsrow - nscol;
     const double* block = lx + px[sn];
     const int* rows = ls + pi[sn];
+    if (nscol * nsrow < (k == 1 ? kBlasBlock : kBlasBlockBatch)) {
+      // Small supernodes (most of a surface mesh's): plain loops, one
+      // right-hand side at a time, cheaper than a BLAS call's overhead.
+      for (std::ptrdiff_t c = 0; c < k; ++c)
+        forwardSmall(nscol, m, block, rows, y + c * n, k1, work);
+      return;
+    }
     bool nonzero = false;
     for (std::ptrdiff_t c = 0; c < k && !nonzero; ++c) {
-      const double* yc = y.data() + c * n + k1;
-      for (int j = 0; j < nscol; ++j) {
-        if (yc[j] != 0) {
-          nonzero = true;
-          break;
-        }
-      }
+      const double* yc = y + c * n + k1;
+      nonzero = std::any_of(yc, yc + nscol, [](double v) { return v != 0; });
     }
-    if (!nonzero) continue;  // nothing flows out of this supernode
-    if (k == 1 && nscol * nsrow >= kBlasBlock) {
-      double* yd = y.data() + k1;
+    if (!nonzero) return;  // nothing flows out of this supernode
+    const double one = 1.0, zero = 0.0;
+    double* yd = y + k1;
+    if (k == 1) {
       const int inc = 1;
       dtrsv_("L", "N", "N", &nscol, block, &nsrow, yd, &inc);
-      if (m == 0) continue;
-      dgemv_("N", &m, &nscol, &one, block + nscol, &nsrow, yd, &inc, &zero, work.data(), &inc);
-      for (int i = 0; i < m; ++i) y[static_cast<std::size_t>(rows[nscol + i])] -= work[i];
-      continue;
+      if (m == 0) return;
+      dgemv_("N", &m, &nscol, &one, block + nscol, &nsrow, yd, &inc, &zero, work, &inc);
+      for (int i = 0; i < m; ++i) y[rows[nscol + i]] -= work[i];
+      return;
     }
-    if (k == 1) {
-      double* yd = y.data() + k1;
-      for (int j = 0; j < nscol; ++j) {  // the diagonal triangle
-        const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow;
-        const double yj = yd[j] / col[j];
-        yd[j] = yj;
-        for (int i = j + 1; i < nscol; ++i) yd[i] -= col[i] * yj;
-      }
-      if (m == 0) continue;
-      double* w = work.data();  // the rows below, gathered once
-      std::fill(w, w + m, 0.0);
-      for (int j = 0; j < nscol; ++j) {
-        const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow + nscol;
-        const double yj = yd[j];
-        for (int i = 0; i < m; ++i) w[i] += col[i] * yj;
-      }
-      for (int i = 0; i < m; ++i) y[static_cast<std::size_t>(rows[nscol + i])] -= w[i];
-      continue;
-    }
-    double* yd = y.data() + k1;
-    const int kk = static_cast<int>(k);
+    const int kk = static_cast<int>(k), ldy = static_cast<int>(n);
     dtrsm_("L", "L", "N", "N", &nscol, &kk, &one, block, &nsrow, yd, &ldy);
-    if (m == 0) continue;
-    dgemm_("N", "N", &m, &kk, &nscol, &one, block + nscol, &nsrow, yd, &ldy, &zero, work.data(),
-           &m);
+    if (m == 0) return;
+    dgemm_("N", "N", &m, &kk, &nscol, &one, block + nscol, &nsrow, yd, &ldy, &zero, work, &m);
     for (std::ptrdiff_t c = 0; c < k; ++c) {
-      double* yc = y.data() + c * n;
-      const double* wc = work.data() + c * m;
+      double* yc = y + c * n;
+      const double* wc = work + c * m;
       for (int i = 0; i < m; ++i) yc[rows[nscol + i]] -= wc[i];
     }
   }
 
-  // Backward: L' z = y, in place.
-  for (std::ptrdiff_t sn = nsuper - 1; sn >= 0; --sn) {
+  // One supernode of L' z = y, in place.
+  void backward(std::ptrdiff_t sn, double* y, double* work) const {
     const int k1 = super[sn], k2 = super[sn + 1];
     const int nscol = k2 - k1, nsrow = pi[sn + 1] - pi[sn], m = nsrow - nscol;
     const double* block = lx + px[sn];
     const int* rows = ls + pi[sn];
-    if (k == 1 && nscol * nsrow >= kBlasBlock) {
-      double* yd = y.data() + k1;
+    if (nscol * nsrow < (k == 1 ? kBlasBlock : kBlasBlockBatch)) {
+      for (std::ptrdiff_t c = 0; c < k; ++c)
+        backwardSmall(nscol, m, block, rows, y + c * n, k1, work);
+      return;
+    }
+    const double one = 1.0, minus_one = -1.0;
+    double* yd = y + k1;
+    if (k == 1) {
       const int inc = 1;
       if (m > 0) {
-        for (int i = 0; i < m; ++i) work[i] = y[static_cast<std::size_t>(rows[nscol + i])];
-        dgemv_("T", &m, &nscol, &minus_one, block + nscol, &nsrow, work.data(), &inc, &one, yd,
-               &inc);
+        for (int i = 0; i < m; ++i) work[i] = y[rows[nscol + i]];
+        dgemv_("T", &m, &nscol, &minus_one, block + nscol, &nsrow, work, &inc, &one, yd, &inc);
       }
       dtrsv_("L", "T", "N", &nscol, block, &nsrow, yd, &inc);
-      continue;
+      return;
     }
-    if (k == 1) {
-      double* yd = y.data() + k1;
-      if (m > 0) {
-        double* w = work.data();
-        for (int i = 0; i < m; ++i) w[i] = y[static_cast<std::size_t>(rows[nscol + i])];
-        for (int j = 0; j < nscol; ++j) {
-          const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow + nscol;
-          double sum = 0;
-          for (int i = 0; i < m; ++i) sum += col[i] * w[i];
-          yd[j] -= sum;
-        }
-      }
-      for (int j = nscol - 1; j >= 0; --j) {  // the diagonal triangle, transposed
-        const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow;
-        double sum = yd[j];
-        for (int i = j + 1; i < nscol; ++i) sum -= col[i] * yd[i];
-        yd[j] = sum / col[j];
-      }
-      continue;
-    }
-    double* yd = y.data() + k1;
-    const int kk = static_cast<int>(k);
+    const int kk = static_cast<int>(k), ldy = static_cast<int>(n);
     if (m > 0) {
       for (std::ptrdiff_t c = 0; c < k; ++c) {
-        const double* yc = y.data() + c * n;
-        double* wc = work.data() + c * m;
+        const double* yc = y + c * n;
+        double* wc = work + c * m;
         for (int i = 0; i < m; ++i) wc[i] = yc[rows[nscol + i]];
       }
-      dgemm_("T", "N", &nscol, &kk, &m, &minus_one, block + nscol, &nsrow, work.data(), &m, &one,
-             yd, &ldy);
+      dgemm_("T", "N", &nscol, &kk, &m, &minus_one, block + nscol, &nsrow, work, &m, &one, yd,
+             &ldy);
     }
     dtrsm_("L", "L", "T", "N", &nscol, &kk, &one, block, &nsrow, yd, &ldy);
   }
 
+ private:
+  // One right-hand side yc through a small supernode: columns k1.. of it,
+  // nscol of them, and m rows below.
+  static void forwardSmall(int nscol, int m, const double* block, const int* rows, double* yc,
+                           int k1, double* work) {
+    const int nsrow = nscol + m;
+    double* yd = yc + k1;
+    if (std::all_of(yd, yd + nscol, [](double v) { return v == 0; })) return;
+    for (int j = 0; j < nscol; ++j) {  // the diagonal triangle
+      const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow;
+      const double yj = yd[j] / col[j];
+      yd[j] = yj;
+      for (int i = j + 1; i < nscol; ++i) yd[i] -= col[i] * yj;
+    }
+    if (m == 0) return;
+    std::fill(work, work + m, 0.0);  // the rows below, gathered once
+    for (int j = 0; j < nscol; ++j) {
+      const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow + nscol;
+      const double yj = yd[j];
+      for (int i = 0; i < m; ++i) work[i] += col[i] * yj;
+    }
+    for (int i = 0; i < m; ++i) yc[rows[nscol + i]] -= work[i];
+  }
+
+  static void backwardSmall(int nscol, int m, const double* block, const int* rows, double* yc,
+                            int k1, double* work) {
+    const int nsrow = nscol + m;
+    double* yd = yc + k1;
+    if (m > 0) {
+      for (int i = 0; i < m; ++i) work[i] = yc[rows[nscol + i]];
+      for (int j = 0; j < nscol; ++j) {
+        const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow + nscol;
+        double sum = 0;
+        for (int i = 0; i < m; ++i) sum += col[i] * work[i];
+        yd[j] -= sum;
+      }
+    }
+    for (int j = nscol - 1; j >= 0; --j) {  // the diagonal triangle, transposed
+      const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow;
+      double sum = yd[j];
+      for (int i = j + 1; i < nscol; ++i) sum -= col[i] * yd[i];
+      yd[j] = sum / col[j];
+    }
+  }
+};
+
+}  // namespace
+
+namespace {
+
+// Subtrees of the elimination tree are split off from the top while that
+// shortens the longer thread's share of the work (entries read); the best
+// split found is kept. Returns an empty schedule when the factor is too
+// small for a second thread to pay for itself, or the split is poor.
+std::optional<SolveSchedule> buildSchedule(const cholmod_factor* f) {
+  const auto nsuper = static_cast<int>(f->nsuper);
+  const int* super = static_cast<const int*>(f->super);
+  const int* pi = static_cast<const int*>(f->pi);
+  const int* ls = static_cast<const int*>(f->s);
+  std::vector<int> owner(f->n);
+  for (int sn = 0; sn < nsuper; ++sn) {
+    for (int j = super[sn]; j < super[sn + 1]; ++j) owner[static_cast<std::size_t>(j)] = sn;
+  }
+  std::vector<int> parent(static_cast<std::size_t>(nsuper), -1), first(parent.size()),
+      count(parent.size(), 1);
+  std::vector<double> work(parent.size()), subtree(parent.size());
+  std::vector<std::vector<int>> children(parent.size());
+  std::vector<int> roots;
+  double total = 0;
+  for (int sn = 0; sn < nsuper; ++sn) {
+    const int nscol = super[sn + 1] - super[sn], nsrow = pi[sn + 1] - pi[sn];
+    work[static_cast<std::size_t>(sn)] = static_cast<double>(nscol) * nsrow;
+    total += work[static_cast<std::size_t>(sn)];
+    first[static_cast<std::size_t>(sn)] = sn;
+    if (nsrow > nscol) parent[static_cast<std::size_t>(sn)] = owner[ls[pi[sn] + nscol]];
+  }
+  if (total < kParallelSolveEntries) return std::nullopt;
+  for (int sn = 0; sn < nsuper; ++sn) {
+    const auto s = static_cast<std::size_t>(sn);
+    subtree[s] += work[s];
+    const int p = parent[s];
+    if (p < 0) {
+      roots.push_back(sn);
+      continue;
+    }
+    if (p <= sn) return std::nullopt;  // not postordered: no contiguous subtrees
+    const auto ps = static_cast<std::size_t>(p);
+    subtree[ps] += subtree[s];
+    first[ps] = std::min(first[ps], first[s]);
+    count[ps] += count[s];
+    children[ps].push_back(sn);
+  }
+  for (int sn = 0; sn < nsuper; ++sn) {  // every subtree is [first, root]
+    const auto s = static_cast<std::size_t>(sn);
+    if (count[s] != sn - first[s] + 1) return std::nullopt;
+  }
+
+  std::vector<int> tasks = roots, top;
+  double top_work = 0;
+  double best = total;
+  SolveSchedule best_schedule;
+  for (int step = 0; step < 256 && !tasks.empty(); ++step) {
+    // Longest-processing-time assignment of the current subtrees.
+    std::sort(tasks.begin(), tasks.end(), [&](int a, int b) {
+      return subtree[static_cast<std::size_t>(a)] > subtree[static_cast<std::size_t>(b)];
+    });
+    std::array<double, 2> load{0, 0};
+    SolveSchedule schedule;
+    for (int t : tasks) {
+      const int side = load[0] <= load[1] ? 0 : 1;
+      load[static_cast<std::size_t>(side)] += subtree[static_cast<std::size_t>(t)];
+      schedule.ranges[static_cast<std::size_t>(side)].emplace_back(
+          first[static_cast<std::size_t>(t)], t);
+    }
+    const double span = std::max(load[0], load[1]) + top_work;
+    if (span < best) {
+      best = span;
+      schedule.top = top;
+      best_schedule = std::move(schedule);
+    }
+    // Split the largest subtree: its root joins the top.
+    const int t = tasks.front();
+    tasks.erase(tasks.begin());
+    top.push_back(t);
+    top_work += work[static_cast<std::size_t>(t)];
+    for (int c : children[static_cast<std::size_t>(t)]) tasks.push_back(c);
+    if (top_work > 0.25 * total) break;
+  }
+  if (best > kParallelSolveMaxSpan * total) return std::nullopt;
+  for (auto& r : best_schedule.ranges) std::sort(r.begin(), r.end());
+  std::sort(best_schedule.top.begin(), best_schedule.top.end());
+  return best_schedule;
+}
+
+}  // namespace
+
+void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t ncols) const {
+  const cholmod_factor* f = state_->factor;
+  const SupernodalView view(f, ncols);
+  const auto n = static_cast<std::ptrdiff_t>(n_);
+  const auto k = static_cast<std::ptrdiff_t>(ncols);
+  const int* perm = static_cast<const int*>(f->Perm);
+  const auto nsuper = static_cast<std::ptrdiff_t>(f->nsuper);
+  const std::size_t work_size = std::max<std::size_t>(1, f->maxesize) * ncols;
+
+  // y = P b, column by column (ld n).
+  std::vector<double> y(static_cast<std::size_t>(n * k));
+  permute(b, y.data(), perm, n_, ncols);
+  std::vector<double> work(work_size);
+  const SolveSchedule* schedule = state_->schedule ? &*state_->schedule : nullptr;
+  if (schedule == nullptr) {
+    for (std::ptrdiff_t sn = 0; sn < nsuper; ++sn) view.forward(sn, y.data(), work.data());
+    for (std::ptrdiff_t sn = nsuper - 1; sn >= 0; --sn) view.backward(sn, y.data(), work.data());
+    unpermute(y.data(), x, perm, n_, ncols);  // x = P' z
+    return;
+  }
+
+  // Forward: the second thread's columns move to a buffer of its own.
+  const int* super = view.super;
+  std::vector<double> y1(y.size(), 0.0), work1(work_size);
+  for (const auto& [lo, hi] : schedule->ranges[1]) {
+    for (std::ptrdiff_t c = 0; c < k; ++c) {
+      double* from = y.data() + c * n;
+      double* to = y1.data() + c * n;
+      std::copy(from + super[lo], from + super[hi + 1], to + super[lo]);
+      std::fill(from + super[lo], from + super[hi + 1], 0.0);
+    }
+  }
+  auto forwardRanges = [&view](const std::vector<std::pair<int, int>>& ranges, double* yy,
+                               double* w) {
+    for (const auto& [lo, hi] : ranges) {
+      for (int sn = lo; sn <= hi; ++sn) view.forward(sn, yy, w);
+    }
+  };
+  {
+    std::thread second(forwardRanges, std::cref(schedule->ranges[1]), y1.data(), work1.data());
+    forwardRanges(schedule->ranges[0], y.data(), work.data());
+    second.join();
+  }
+  for (std::size_t i = 0; i < y.size(); ++i) y[i] += y1[i];
+  for (int sn : schedule->top) view.forward(sn, y.data(), work.data());
+
+  // Backward: the top first, then both threads on the shared vector.
+  for (auto it = schedule->top.rbegin(); it != schedule->top.rend(); ++it) {
+    view.backward(*it, y.data(), work.data());
+  }
+  auto backwardRanges = [&view](const std::vector<std::pair<int, int>>& ranges, double* yy,
+                                double* w) {
+    for (auto it = ranges.rbegin(); it != ranges.rend(); ++it) {
+      for (int sn = it->second; sn >= it->first; --sn) view.backward(sn, yy, w);
+    }
+  };
+  {
+    std::thread second(backwardRanges, std::cref(schedule->ranges[1]), y.data(), work1.data());
+    backwardRanges(schedule->ranges[0], y.data(), work.data());
+    second.join();
+  }
   unpermute(y.data(), x, perm, n_, ncols);  // x = P' z
 }
 

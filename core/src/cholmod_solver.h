@@ -18,6 +18,9 @@ struct CholeskyConfig {
   // for the solves (a copy): supernodal factors fast, simplicial solves single
   // right-hand sides fast on small meshes.
   bool simplicial_solves = false;
+  // Supernodal solves on two threads when the factor is large enough (see
+  // buildSchedule in cholmod_solver.cpp).
+  bool parallel_solves = true;
 };
 
 // The fill-reducing ordering and elimination structure of a sparsity pattern.
@@ -60,6 +63,8 @@ class CholeskyFactor {
   std::size_t rows() const { return n_; }
   // Bytes held by the factor's arrays.
   std::size_t bytes() const { return bytes_; }
+  // Whether solves run on two threads (see buildSchedule).
+  bool parallel() const;
 
   struct State;
 

@@ -4,8 +4,10 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <string>
 #include <thread>
@@ -52,8 +54,9 @@ constexpr double kTrustRatio = 1e-250;
 constexpr std::size_t kTrimMin = 100'000;
 // The most source sets solved together (see distanceBatch).
 constexpr std::size_t kBatchChunk = 16;
-// Above this many vertices the Neumann and Dirichlet heat solves of a query
-// run on two threads (below it a thread costs more than it saves).
+// Above this many vertices the Neumann and Dirichlet heat solves of a query,
+// and its field step, run on two threads (below it a thread costs more than
+// it saves).
 constexpr Eigen::Index kParallelSolveMin = 20'000;
 constexpr int kMaxContinuations = 64;
 
@@ -120,6 +123,7 @@ struct HeatSolver::Impl {
 
   std::vector<std::uint32_t> boundary_list;  // vertices on an edge with one face
   bool far_field = true;
+  bool parallel_solve = true;  // two threads for large solves and field steps
 
   // The faces the operators (and face_gradient) are built on.
   const std::vector<Triangle>& operatorFaces() const {
@@ -132,9 +136,14 @@ struct HeatSolver::Impl {
   void heatSolve(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& u) const;
   // Accumulates the integrated divergence of X = -∇u/|∇u| into `div`, taking
   // each face's u from fields[max stage of its corners]; faces with an
-  // untrusted corner (stage kUntrusted) contribute nothing.
+  // untrusted corner (stage kUntrusted) contribute nothing. Faces
+  // [face_begin, face_end) only.
   void accumulateDivergence(const std::vector<const double*>& fields,
-                            const std::vector<std::uint8_t>* stage, double* div) const;
+                            const std::vector<std::uint8_t>* stage, double* div,
+                            std::size_t face_begin, std::size_t face_end) const;
+  // The same for several columns of u trusted everywhere, in one pass.
+  void accumulateDivergenceFused(const Eigen::MatrixXd& u, std::span<const Eigen::Index> cols,
+                                 Eigen::MatrixXd& div) const;
   // Extends `fields`/`stage` past the trusted region; returns the solves used.
   int continueFarField(std::vector<Eigen::VectorXd>& extra, std::vector<const double*>& fields,
                        std::vector<std::uint8_t>& stage) const;
@@ -258,6 +267,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   // kSupernodalThreshold vertices and converted to simplicial below it.
   config.supernodal = options.method != FactorMethod::kSimplicial;
   config.simplicial_solves = options.method == FactorMethod::kAuto && n < kSupernodalThreshold;
+  config.parallel_solves = options.parallel_solve;
   config.metis = options.ordering == Ordering::kAuto ? n >= kMetisThreshold
                                                      : options.ordering == Ordering::kMetis;
 
@@ -300,12 +310,13 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   impl->stats.mean_edge_length = h;
   impl->stats.components = impl->components.count;
   impl->far_field = options.far_field;
+  impl->parallel_solve = options.parallel_solve;
   impl->stats.far_field = options.far_field;
-  impl->stats.boundary_vertices =
-      impl->boundary_list.size();
+  impl->stats.boundary_vertices = impl->boundary_list.size();
   impl->stats.mollify_delta = lengths.mollify_delta;
   impl->stats.supernodal = config.supernodal && !config.simplicial_solves;
   impl->stats.metis = config.metis;
+  impl->stats.parallel_solve = impl->poisson->parallel();
 
   std::size_t bytes = impl->heat_neumann->bytes() + impl->poisson->bytes();
   if (impl->heat_dirichlet) bytes += impl->heat_dirichlet->bytes();
@@ -357,6 +368,24 @@ void HeatSolver::checkSources(std::span<const Source> sources) const {
 }
 
 constexpr std::uint8_t kUntrusted = 255;
+
+// -area · ∇u/|∇u| for one face's gradient (gx, gy), into (xx, xy); false
+// where u is flat or not finite there (no direction: X = 0). Far from the
+// source |∇u| can be ~1e-200 or less, where gx² + gy² underflows to 0 long
+// before gx and gy do: such gradients are scaled before squaring (only
+// those: a division is among the costliest steps of a query's field pass).
+inline bool areaWeightedDirection(double gx, double gy, double area, double& xx, double& xy) {
+  const double m = std::max(std::abs(gx), std::abs(gy));
+  if (!(m > 0) || !std::isfinite(m)) return false;
+  if (m < 1e-140 || m > 1e140) {
+    gx /= m;  // not * (1 / m): 1 / m overflows for subnormal m
+    gy /= m;
+  }
+  const double s = -area / std::sqrt(gx * gx + gy * gy);
+  xx = gx * s;
+  xy = gy * s;
+  return true;
+}
 
 void HeatSolver::Impl::heatSolve(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& u) const {
   const Eigen::Index k = rhs.cols();
@@ -410,11 +439,10 @@ void HeatSolver::Impl::heatSolve(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& u)
 }
 
 void HeatSolver::Impl::accumulateDivergence(const std::vector<const double*>& fields,
-                                            const std::vector<std::uint8_t>* stage,
-                                            double* div) const {
+                                            const std::vector<std::uint8_t>* stage, double* div,
+                                            std::size_t face_begin, std::size_t face_end) const {
   const std::vector<Triangle>& op_faces = operatorFaces();
-  const std::size_t nf = op_faces.size();
-  for (std::size_t f = 0; f < nf; ++f) {
+  for (std::size_t f = face_begin; f < face_end; ++f) {
     const Triangle& t = op_faces[f];
     const double* uc = fields[0];
     if (stage) {
@@ -426,18 +454,49 @@ void HeatSolver::Impl::accumulateDivergence(const std::vector<const double*>& fi
     const double u0 = uc[t[0]], u1 = uc[t[1]], u2 = uc[t[2]];
     double gx = fg.gx[0] * u0 + fg.gx[1] * u1 + fg.gx[2] * u2;
     double gy = fg.gy[0] * u0 + fg.gy[1] * u1 + fg.gy[2] * u2;
-    // Scale before squaring: far from the source |∇u| can be ~1e-200 or
-    // less, where gx² + gy² underflows to 0 long before gx and gy do.
-    const double m = std::max(std::abs(gx), std::abs(gy));
-    if (!(m > 0) || !std::isfinite(m)) continue;  // flat u: no direction, X = 0
-    gx /= m;
-    gy /= m;
-    const double s = -fg.area / std::sqrt(gx * gx + gy * gy);
-    const double xx = gx * s, xy = gy * s;  // area-weighted X
+    double xx, xy;  // area-weighted X
+    if (!areaWeightedDirection(gx, gy, fg.area, xx, xy)) continue;
     div[t[0]] += fg.gx[0] * xx + fg.gy[0] * xy;
     div[t[1]] += fg.gx[1] * xx + fg.gy[1] * xy;
     div[t[2]] += fg.gx[2] * xx + fg.gy[2] * xy;
   }
+}
+
+void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
+                                                 std::span<const Eigen::Index> cols,
+                                                 Eigen::MatrixXd& div) const {
+  // Vertex-major copies (one column of ut per vertex): a face's three
+  // corners then read and write contiguous runs of kc values, and the face
+  // data is read once for all columns. The arithmetic per column is that of
+  // accumulateDivergence, in the same order, so results are identical.
+  const auto kc = static_cast<Eigen::Index>(cols.size());
+  const auto n = static_cast<Eigen::Index>(num_vertices);
+  Eigen::MatrixXd ut(kc, n);
+  for (Eigen::Index j = 0; j < kc; ++j)
+    ut.row(j) = u.col(cols[static_cast<std::size_t>(j)]).transpose();
+  Eigen::MatrixXd dt = Eigen::MatrixXd::Zero(kc, n);
+  const std::vector<Triangle>& op_faces = operatorFaces();
+  for (std::size_t f = 0; f < op_faces.size(); ++f) {
+    const Triangle& t = op_faces[f];
+    const FaceGradient& fg = face_gradient[f];
+    const double* u0 = ut.col(t[0]).data();
+    const double* u1 = ut.col(t[1]).data();
+    const double* u2 = ut.col(t[2]).data();
+    double* d0 = dt.col(t[0]).data();
+    double* d1 = dt.col(t[1]).data();
+    double* d2 = dt.col(t[2]).data();
+    for (Eigen::Index j = 0; j < kc; ++j) {
+      const double gx = fg.gx[0] * u0[j] + fg.gx[1] * u1[j] + fg.gx[2] * u2[j];
+      const double gy = fg.gy[0] * u0[j] + fg.gy[1] * u1[j] + fg.gy[2] * u2[j];
+      double xx, xy;
+      if (!areaWeightedDirection(gx, gy, fg.area, xx, xy)) continue;
+      d0[j] += fg.gx[0] * xx + fg.gy[0] * xy;
+      d1[j] += fg.gx[1] * xx + fg.gy[1] * xy;
+      d2[j] += fg.gx[2] * xx + fg.gy[2] * xy;
+    }
+  }
+  for (Eigen::Index j = 0; j < kc; ++j)
+    div.col(cols[static_cast<std::size_t>(j)]) += dt.row(j).transpose();
 }
 
 int HeatSolver::Impl::continueFarField(std::vector<Eigen::VectorXd>& extra,
@@ -520,36 +579,82 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
   timing.heat_ms = msSince(heat_start);
 
   // (2) X = -∇u/|∇u| per face, (3) b = div X, fused: one pass over the faces.
+  // On large meshes it runs on two threads: a batch splits its columns, a
+  // single field splits the faces (the second half summed into a buffer of
+  // its own, since faces share vertices).
   const auto field_start = Clock::now();
   Eigen::MatrixXd div = Eigen::MatrixXd::Zero(n, k);  // = -(paper's ∇·X), integrated
-  double continuation_ms = 0;
-  for (Eigen::Index c = 0; c < k; ++c) {
-    std::vector<const double*> fields{u.col(c).data()};
-    std::vector<std::uint8_t> stage;
-    bool untrusted = false;
-    if (far_field) {
-      const double trust = kTrustRatio * u.col(c).maxCoeff();
-      stage.assign(num_vertices, 0);
-      for (Eigen::Index v = 0; v < n; ++v) {
-        if (reached[c][components.label[v]] && !(u(v, c) > trust)) {
-          stage[v] = kUntrusted;
-          untrusted = true;
+  const bool two_threads = parallel_solve && n >= kParallelSolveMin;
+  std::array<double, 2> continuation_ms{0, 0};
+  std::array<int, 2> continuation_solves{0, 0};
+  // Columns whose heat is trusted everywhere (no far-field continuation)
+  // share one pass over the faces (accumulateDivergenceFused); the others
+  // take their own, with their continuation fields.
+  auto fieldsOf = [&](Eigen::Index c_begin, Eigen::Index c_end, int slot) {
+    std::vector<Eigen::Index> plain;
+    for (Eigen::Index c = c_begin; c < c_end; ++c) {
+      std::vector<const double*> fields{u.col(c).data()};
+      std::vector<std::uint8_t> stage;
+      bool untrusted = false;
+      if (far_field) {
+        const double trust = kTrustRatio * u.col(c).maxCoeff();
+        stage.assign(num_vertices, 0);
+        for (Eigen::Index v = 0; v < n; ++v) {
+          if (reached[c][components.label[v]] && !(u(v, c) > trust)) {
+            stage[v] = kUntrusted;
+            untrusted = true;
+          }
         }
       }
+      if (!untrusted) {
+        plain.push_back(c);
+        continue;
+      }
+      const auto cont_start = Clock::now();
+      std::vector<Eigen::VectorXd> extra;
+      extra.reserve(kMaxContinuations);
+      continuation_solves[slot] += continueFarField(extra, fields, stage);
+      continuation_ms[slot] += msSince(cont_start);
+      accumulateDivergence(fields, &stage, div.col(c).data(), 0, operatorFaces().size());
     }
-    if (!untrusted) {
-      accumulateDivergence(fields, nullptr, div.col(c).data());
-      continue;
+    if (plain.size() > 1) {
+      accumulateDivergenceFused(u, plain, div);
+    } else if (plain.size() == 1) {
+      const Eigen::Index c = plain[0];
+      const std::vector<const double*> fields{u.col(c).data()};
+      const std::size_t nf = operatorFaces().size();
+      if (!two_threads || k > 1) {
+        accumulateDivergence(fields, nullptr, div.col(c).data(), 0, nf);
+        return;
+      }
+      std::vector<double> second_half(num_vertices, 0.0);
+      std::thread second(
+          [&] { accumulateDivergence(fields, nullptr, second_half.data(), nf / 2, nf); });
+      accumulateDivergence(fields, nullptr, div.col(c).data(), 0, nf / 2);
+      second.join();
+      div.col(c) += Eigen::Map<const Eigen::VectorXd>(second_half.data(), n);
     }
-    const auto cont_start = Clock::now();
-    std::vector<Eigen::VectorXd> extra;
-    extra.reserve(kMaxContinuations);
-    timing.continuation_solves += continueFarField(extra, fields, stage);
-    continuation_ms += msSince(cont_start);
-    accumulateDivergence(fields, &stage, div.col(c).data());
+  };
+  if (two_threads && k > 1) {
+    std::exception_ptr failure;
+    std::thread second([&] {
+      try {
+        fieldsOf(k / 2, k, 1);
+      } catch (...) {
+        failure = std::current_exception();
+      }
+    });
+    fieldsOf(0, k / 2, 0);
+    second.join();
+    if (failure) std::rethrow_exception(failure);
+  } else {
+    fieldsOf(0, k, 0);
   }
-  timing.heat_ms += continuation_ms;
-  timing.field_ms = msSince(field_start) - continuation_ms;
+  timing.continuation_solves += continuation_solves[0] + continuation_solves[1];
+  // Wall time: continuation solves count as heat, not as field work.
+  const double cont_wall = std::max(continuation_ms[0], continuation_ms[1]);
+  timing.heat_ms += cont_wall;
+  timing.field_ms = msSince(field_start) - cont_wall;
 
   // (4) L φ = div with one vertex per component fixed at 0.
   const auto poisson_start = Clock::now();

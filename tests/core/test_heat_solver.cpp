@@ -264,6 +264,40 @@ TEST(HeatSolver, SupernodalSolvesMatchSimplicialForBatchesAndSparseRightHandSide
   }
 }
 
+TEST(HeatSolver, TwoThreadSolvesMatchSerialOnes) {
+  // Large enough for the two-thread supernodal solve (subtrees of the
+  // elimination tree on two threads), with two components so that the tree
+  // is a forest; single queries, point sources and a batch.
+  const Mesh mesh = concatenate(icosphere(6), disk(40));
+  PrepareOptions serial, parallel;
+  serial.method = parallel.method = FactorMethod::kSupernodal;
+  serial.ordering = parallel.ordering = Ordering::kMetis;
+  serial.parallel_solve = false;
+  const auto ref = HeatSolver::prepare(mesh, serial);
+  const auto par = HeatSolver::prepare(mesh, parallel);
+  ASSERT_FALSE(ref->stats().parallel_solve);
+  ASSERT_TRUE(par->stats().parallel_solve);
+  const auto last = static_cast<std::uint32_t>(mesh.numVertices() - 1);
+  const std::vector<std::vector<Source>> sets = {{Source::atVertex(0)},
+                                                 {Source::atVertex(last)},
+                                                 {Source::atPoint(1000, {0.2, 0.3, 0.5})},
+                                                 {Source::atVertex(5), Source::atVertex(last)}};
+  const auto batch = par->distanceBatch(sets);
+  for (std::size_t k = 0; k < sets.size(); ++k) {
+    const auto expect = ref->distance(sets[k]);
+    const auto single = par->distance(sets[k]);
+    for (std::size_t v = 0; v < expect.size(); ++v) {
+      if (std::isinf(expect[v])) {
+        EXPECT_EQ(single[v], expect[v]);
+        EXPECT_EQ(batch[k][v], expect[v]);
+        continue;
+      }
+      EXPECT_NEAR(single[v], expect[v], 1e-9) << "set " << k << " vertex " << v;
+      EXPECT_NEAR(batch[k][v], expect[v], 1e-9) << "set " << k << " vertex " << v;
+    }
+  }
+}
+
 TEST(HeatSolver, TimeFactorChangesSmoothing) {
   const Mesh mesh = icosphere(4);
   PrepareOptions small, large;

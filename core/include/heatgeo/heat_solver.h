@@ -55,6 +55,9 @@ struct PrepareOptions {
   Ordering ordering = Ordering::kAuto;
   // Run the numeric factorizations of the heat and Poisson systems in parallel.
   bool parallel_factor = true;
+  // Large supernodal solves split the elimination tree over two threads
+  // (results equal to the serial solve up to round-off).
+  bool parallel_solve = true;
   // Far-field continuation (see heat_solver.cpp): where the heat solution
   // underflows, continue it with further heat solves from the trusted
   // frontier. Costs nothing on meshes where it is not needed.
@@ -94,6 +97,7 @@ struct PrepareStats {
   double intrinsic_ms = 0;             // time spent flipping
   bool supernodal = false;
   bool metis = false;
+  bool parallel_solve = false;  // the Poisson solve runs on two threads
   double analyze_ms = 0;
   double factor_ms = 0;
   bool far_field = true;
