@@ -20,3 +20,16 @@ m="$out/meshes"
   --gen sphere:5 --gen torus:96:48 --gen strip:4 ${EXTRA:-} >"$out/accuracy.jsonl"
 /usr/bin/python3 "$here/accuracy_table.py" "$out/accuracy.jsonl" >"$out/accuracy.md"
 cat "$out/accuracy.md"
+
+# Large meshes (LARGE=1; about 10 minutes and 8 GB here): a ~2.6M-vertex
+# icosphere against great circles, and fandisk subdivided to 1.66M vertices
+# against CGAL's exact distances on the original surface, near and far from
+# the source. heatgeo only: CGAL's heat method does not finish at these sizes
+# in reasonable time (see bench/run.sh).
+if [[ "${LARGE:-0}" == 1 ]]; then
+  "$build/bench/bench_accuracy" --heatgeo-only --no-slivers --subdivided "$m/fandisk.off:4" \
+    --gen sphere:9 >"$out/accuracy-large.jsonl"
+  /usr/bin/python3 "$here/accuracy_table.py" --regions "$out/accuracy-large.jsonl" \
+    >"$out/accuracy-large.md"
+  cat "$out/accuracy-large.md"
+fi

@@ -20,8 +20,28 @@ def pct(x):
     return f"{100 * x:.2f}%"
 
 
+def regions(src):
+    """One row per (mesh, variant): all compared vertices, near and far."""
+    print("| mesh | vertices | truth | compared | variant | mean rel. | max abs / diam. "
+          "| near: mean rel. | near: max / diam. | far: mean rel. | far: max / diam. | non-finite |")
+    print("|---|---:|---|---:|---|---:|---:|---:|---:|---:|---:|---:|")
+    for line in src:
+        line = line.strip()
+        if not line:
+            continue
+        r = json.loads(line)
+        print(f"| {r['mesh']} | {r['vertices']} | {r['truth']} | {r['compared']} | {r['variant']} "
+              f"| {pct(r['mean_rel'])} | {pct(r['max_abs_over_diam'])} "
+              f"| {pct(r['near_mean_rel'])} | {pct(r['near_max_abs_over_diam'])} "
+              f"| {pct(r['far_mean_rel'])} | {pct(r['far_max_abs_over_diam'])} | {r['nonfinite']} |")
+
+
 def main():
-    src = open(sys.argv[1]) if len(sys.argv) > 1 else sys.stdin
+    args = sys.argv[1:]
+    if args and args[0] == "--regions":
+        regions(open(args[1]) if len(args) > 1 else sys.stdin)
+        return
+    src = open(args[0]) if args else sys.stdin
     rows = {}
     order = []
     for line in src:

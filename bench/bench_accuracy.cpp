@@ -10,8 +10,16 @@
 // largest exact distance from the sources), and the count of non-finite
 // values on reachable vertices. One JSON object per (mesh, variant) on stdout.
 //
-//   bench_accuracy [--sources N] [--slivers F] MESH_FILE... [--gen NAME ...]
+//   bench_accuracy [--sources N] [--slivers F] [--no-slivers] [--cgal-max-vertices N]
+//                  [--heatgeo-only] MESH_FILE... [--gen NAME ...] [--subdivided FILE:L ...]
 //   generated: sphere:L (icosphere, great circles), torus:A:B, strip:N (N×N/2000 ... )
+//   --subdivided FILE:L  FILE subdivided 1-to-4 L times (flat midpoints, so the
+//       surface, and with it every exact distance, is the original's): the
+//       truth is CGAL's exact distance on the original at the original vertices
+//       (the first vertices of the fine mesh), which makes exact checks possible
+//       at sizes where the exact method on the fine mesh would not finish.
+// Besides all compared vertices, each line reports the near region (truth at
+// most 20% of the diameter) and the far region (at least 60%) on their own.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -37,6 +45,8 @@ struct Case {
   Mesh mesh;
   // Analytic distance from vertex s to every vertex, when one exists.
   std::function<std::vector<double>(const Mesh&, std::uint32_t)> analytic;
+  // --subdivided: the original mesh, exact distances taken on it.
+  std::optional<Mesh> coarse;
 };
 
 struct Acc {
@@ -45,18 +55,45 @@ struct Acc {
   double diameter = 0;
 };
 
-void accumulate(Acc& acc, const std::vector<double>& d, const std::vector<double>& exact) {
-  for (std::size_t v = 0; v < exact.size(); ++v) {
-    if (!std::isfinite(exact[v])) continue;
-    acc.diameter = std::max(acc.diameter, exact[v]);
-    if (!std::isfinite(d[v])) {
-      ++acc.nonfinite;
-      continue;
-    }
-    const double err = std::abs(d[v] - exact[v]);
-    acc.abs.push_back(err);
-    if (exact[v] > 0) acc.rel.push_back(err / exact[v]);
+struct Regions {
+  Acc all, near, far;
+};
+
+void add(Acc& acc, double d, double e) {
+  if (!std::isfinite(d)) {
+    ++acc.nonfinite;
+    return;
   }
+  const double err = std::abs(d - e);
+  acc.abs.push_back(err);
+  if (e > 0) acc.rel.push_back(err / e);
+}
+
+// `exact` may be shorter than `d` (--subdivided: truth at the original
+// vertices only); NaN or +inf truth is not compared.
+void accumulate(Regions& acc, const std::vector<double>& d, const std::vector<double>& exact) {
+  double diameter = 0;
+  for (double e : exact) {
+    if (std::isfinite(e)) diameter = std::max(diameter, e);
+  }
+  for (Acc* a : {&acc.all, &acc.near, &acc.far}) a->diameter = std::max(a->diameter, diameter);
+  for (std::size_t v = 0; v < exact.size(); ++v) {
+    const double e = exact[v];
+    if (!std::isfinite(e)) continue;
+    add(acc.all, d[v], e);
+    if (e <= 0.2 * diameter) add(acc.near, d[v], e);
+    if (e >= 0.6 * diameter) add(acc.far, d[v], e);
+  }
+}
+
+double mean(const std::vector<double>& v) {
+  double sum = 0;
+  for (double x : v) sum += x;
+  return v.empty() ? NAN : sum / static_cast<double>(v.size());
+}
+
+double maxOf(const std::vector<double>& v) {
+  return v.empty() ? NAN : *std::max_element(v.begin(), v.end());
 }
 
 double percentile(std::vector<double> v, double p) {
@@ -99,7 +136,10 @@ std::string json(double x) {
 int main(int argc, char** argv) {
   int num_sources = 3;
   double sliver_fraction = 0.5;
+  bool slivers = true;
+  bool heatgeo_only = false;
   std::size_t exact_max = 60000;
+  std::size_t cgal_max = 800000;  // CGAL's heat method above this is too slow here
   std::vector<Case> cases;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -107,125 +147,149 @@ int main(int argc, char** argv) {
       num_sources = std::atoi(argv[++i]);
     } else if (a == "--slivers" && i + 1 < argc) {
       sliver_fraction = std::atof(argv[++i]);
+    } else if (a == "--no-slivers") {
+      slivers = false;
+    } else if (a == "--heatgeo-only") {
+      heatgeo_only = true;
     } else if (a == "--exact-max-vertices" && i + 1 < argc) {
       exact_max = std::strtoull(argv[++i], nullptr, 10);
+    } else if (a == "--cgal-max-vertices" && i + 1 < argc) {
+      cgal_max = std::strtoull(argv[++i], nullptr, 10);
+    } else if (a == "--subdivided" && i + 1 < argc) {
+      const std::string spec = argv[++i];
+      const auto colon = spec.find_last_of(':');
+      const std::string file = spec.substr(0, colon);
+      const int levels = colon == std::string::npos ? 1 : std::atoi(spec.c_str() + colon + 1);
+      Mesh coarse = readMeshFile(file).mesh;
+      Mesh fine = coarse;
+      for (int l = 0; l < levels; ++l) fine = subdivide(fine);
+      const std::string name =
+          file.substr(file.find_last_of('/') + 1) + "/s" + std::to_string(levels);
+      cases.push_back({name, std::move(fine), {}, std::move(coarse)});
     } else if (a == "--gen" && i + 1 < argc) {
       const std::string g = argv[++i];
       if (g.rfind("sphere:", 0) == 0) {
         const int level = std::atoi(g.c_str() + 7);
-        cases.push_back({"icosphere" + std::to_string(level), icosphere(level), greatCircles});
+        cases.push_back({"icosphere" + std::to_string(level), icosphere(level), greatCircles, {}});
       } else if (g.rfind("strip:", 0) == 0) {
         // A 2000:1 strip, N cells along its width.
         const int n = std::atoi(g.c_str() + 6);
         cases.push_back(
-            {"strip2000x1-" + std::to_string(n), grid(2000 * n, n, 2000.0, 1.0), planar});
+            {"strip2000x1-" + std::to_string(n), grid(2000 * n, n, 2000.0, 1.0), planar, {}});
       } else if (g.rfind("torus:", 0) == 0) {
         int a1 = 64, b1 = 32;
         std::sscanf(g.c_str() + 6, "%d:%d", &a1, &b1);
         cases.push_back(
-            {"torus" + std::to_string(a1) + "x" + std::to_string(b1), torus(a1, b1), {}});
+            {"torus" + std::to_string(a1) + "x" + std::to_string(b1), torus(a1, b1), {}, {}});
       } else {
         std::fprintf(stderr, "unknown generator %s\n", g.c_str());
         return 2;
       }
     } else {
       const std::string name = a.substr(a.find_last_of('/') + 1);
-      cases.push_back({name, readMeshFile(a).mesh, {}});
+      cases.push_back({name, readMeshFile(a).mesh, {}, {}});
     }
   }
-  // Sliver-heavy versions of every file and torus (not of the analytic cases,
-  // whose truth would no longer hold exactly for the inserted vertices).
+  // Sliver-heavy versions of every file and torus (not of the analytic or
+  // subdivided cases, whose truth would no longer hold for the new vertices).
   const std::size_t base_count = cases.size();
-  for (std::size_t c = 0; c < base_count; ++c) {
-    if (cases[c].analytic) continue;
+  for (std::size_t c = 0; c < base_count && slivers; ++c) {
+    if (cases[c].analytic || cases[c].coarse) continue;
     cases.push_back(
-        {cases[c].name + "+slivers", addSlivers(cases[c].mesh, sliver_fraction, 7), {}});
+        {cases[c].name + "+slivers", addSlivers(cases[c].mesh, sliver_fraction, 7), {}, {}});
   }
 
   for (const Case& c : cases) {
     const Mesh& mesh = c.mesh;
     const std::size_t n = mesh.numVertices();
-    if (!c.analytic && n > exact_max) {
+    // Where the truth is computed, and on how many (leading) vertices.
+    const Mesh& truth_mesh = c.coarse ? *c.coarse : mesh;
+    const std::size_t truth_n = truth_mesh.numVertices();
+    if (!c.analytic && truth_n > exact_max) {
       std::fprintf(stderr, "%s: %zu vertices, over --exact-max-vertices: skipped\n", c.name.c_str(),
-                   n);
+                   truth_n);
       continue;
     }
-    std::vector<std::uint32_t> sources;
+    std::vector<std::uint32_t> sources;  // spread over the vertices with truth
     for (int s = 0; s < num_sources; ++s) {
-      sources.push_back(static_cast<std::uint32_t>((n - 1) * (2 * s + 1) / (2 * num_sources)));
+      sources.push_back(static_cast<std::uint32_t>((truth_n - 1) * (2 * s + 1) / (2 * num_sources)));
     }
     std::vector<std::vector<double>> exact;
-    std::optional<ExactGeodesics> oracle;
-    if (!c.analytic) oracle.emplace(mesh);
-    for (std::uint32_t s : sources) {
-      if (c.analytic) {
-        exact.push_back(c.analytic(mesh, s));
-      } else {
-        const Source src = Source::atVertex(s);
-        exact.push_back(oracle->distances(std::span<const Source>(&src, 1)));
+    {
+      std::optional<ExactGeodesics> oracle;
+      if (!c.analytic) oracle.emplace(truth_mesh);
+      for (std::uint32_t s : sources) {
+        if (c.analytic) {
+          exact.push_back(c.analytic(mesh, s));
+        } else {
+          const Source src = Source::atVertex(s);
+          exact.push_back(oracle->distances(std::span<const Source>(&src, 1)));
+        }
       }
     }
+    // Each variant is prepared, run from every source and released before
+    // the next one, so that the largest meshes fit in memory.
     struct Variant {
       std::string name;
-      std::function<std::vector<double>(std::uint32_t)> run;
-      std::size_t flips = 0;
+      std::function<std::function<std::vector<double>(std::uint32_t)>(std::size_t&)> make;
     };
     std::vector<Variant> variants;
-    PrepareOptions def;  // intrinsic Delaunay with the far-field continuation
-    auto hg_default = HeatSolver::prepare(mesh, def);
-    PrepareOptions cotan_opt;
-    cotan_opt.laplacian = LaplacianKind::kCotan;
-    auto hg_cotan = HeatSolver::prepare(mesh, cotan_opt);
-    PrepareOptions plain_opt = cotan_opt;  // the plain method of the paper
-    plain_opt.far_field = false;
-    auto hg_plain = HeatSolver::prepare(mesh, plain_opt);
-    auto single = [](const std::shared_ptr<const HeatSolver>& solver) {
-      return [solver](std::uint32_t s) {
-        const Source src = Source::atVertex(s);
-        return solver->distance(std::span<const Source>(&src, 1));
+    auto heatgeo = [&mesh](PrepareOptions opt) {
+      return [&mesh, opt](std::size_t& flips) -> std::function<std::vector<double>(std::uint32_t)> {
+        std::shared_ptr<const HeatSolver> solver = HeatSolver::prepare(mesh, opt);
+        flips = solver->stats().flips;
+        return [solver](std::uint32_t s) {
+          const Source src = Source::atVertex(s);
+          return solver->distance(std::span<const Source>(&src, 1));
+        };
       };
     };
-    variants.push_back({"heatgeo default", single(hg_default), hg_default->stats().flips});
-    variants.push_back({"heatgeo cotan", single(hg_cotan), 0});
-    variants.push_back({"plain heat method", single(hg_plain), 0});
-    std::optional<CgalHeatMethod> cgal_direct, cgal_idt;
-    try {
-      cgal_direct.emplace(mesh, CgalHeatMethod::Mode::kDirect);
-      variants.push_back({"CGAL direct",
-                          [&](std::uint32_t s) {
-                            return cgal_direct->distances(std::span<const std::uint32_t>(&s, 1));
-                          },
-                          0});
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "%s: CGAL direct failed: %s\n", c.name.c_str(), e.what());
-    }
-    try {
-      cgal_idt.emplace(mesh, CgalHeatMethod::Mode::kIntrinsicDelaunay);
-      variants.push_back({"CGAL intrinsic Delaunay",
-                          [&](std::uint32_t s) {
-                            return cgal_idt->distances(std::span<const std::uint32_t>(&s, 1));
-                          },
-                          0});
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "%s: CGAL iDT failed: %s\n", c.name.c_str(), e.what());
+    PrepareOptions def;  // intrinsic Delaunay with the far-field continuation
+    PrepareOptions cotan_opt;
+    cotan_opt.laplacian = LaplacianKind::kCotan;
+    PrepareOptions plain_opt = cotan_opt;  // the plain method of the paper
+    plain_opt.far_field = false;
+    variants.push_back({"heatgeo default", heatgeo(def)});
+    variants.push_back({"heatgeo cotan", heatgeo(cotan_opt)});
+    variants.push_back({"plain heat method", heatgeo(plain_opt)});
+    auto cgal = [&mesh](CgalHeatMethod::Mode mode) {
+      return [&mesh, mode](std::size_t&) -> std::function<std::vector<double>(std::uint32_t)> {
+        auto method = std::make_shared<CgalHeatMethod>(mesh, mode);
+        return [method](std::uint32_t s) {
+          return method->distances(std::span<const std::uint32_t>(&s, 1));
+        };
+      };
+    };
+    if (!heatgeo_only && n <= cgal_max) {
+      variants.push_back({"CGAL direct", cgal(CgalHeatMethod::Mode::kDirect)});
+      variants.push_back({"CGAL intrinsic Delaunay", cgal(CgalHeatMethod::Mode::kIntrinsicDelaunay)});
     }
     for (const Variant& var : variants) {
-      Acc acc;
-      for (std::size_t k = 0; k < sources.size(); ++k) {
-        accumulate(acc, var.run(sources[k]), exact[k]);
+      std::size_t flips = 0;
+      std::function<std::vector<double>(std::uint32_t)> run;
+      try {
+        run = var.make(flips);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "%s: %s failed: %s\n", c.name.c_str(), var.name.c_str(), e.what());
+        continue;
       }
-      double mean = 0;
-      for (double r : acc.rel) mean += r;
-      mean /= static_cast<double>(std::max<std::size_t>(1, acc.rel.size()));
-      const double max_abs =
-          acc.abs.empty() ? NAN : *std::max_element(acc.abs.begin(), acc.abs.end());
+      Regions acc;
+      for (std::size_t k = 0; k < sources.size(); ++k) accumulate(acc, run(sources[k]), exact[k]);
+      run = nullptr;  // releases the prepared method
+      const double diam = acc.all.diameter;
       std::printf(
           "{\"mesh\":\"%s\",\"vertices\":%zu,\"variant\":\"%s\",\"truth\":\"%s\","
-          "\"mean_rel\":%s,\"p99_abs_over_diam\":%s,\"max_abs_over_diam\":%s,"
-          "\"nonfinite\":%zu,\"flips\":%zu}\n",
-          c.name.c_str(), n, var.name.c_str(), c.analytic ? "analytic" : "exact",
-          json(mean).c_str(), json(percentile(acc.abs, 0.99) / acc.diameter).c_str(),
-          json(max_abs / acc.diameter).c_str(), acc.nonfinite, var.flips);
+          "\"compared\":%zu,\"mean_rel\":%s,\"p99_abs_over_diam\":%s,\"max_abs_over_diam\":%s,"
+          "\"nonfinite\":%zu,\"flips\":%zu,"
+          "\"near_mean_rel\":%s,\"near_max_abs_over_diam\":%s,"
+          "\"far_mean_rel\":%s,\"far_max_abs_over_diam\":%s}\n",
+          c.name.c_str(), n, var.name.c_str(),
+          c.analytic ? "analytic" : (c.coarse ? "exact on the original" : "exact"),
+          acc.all.abs.size() + acc.all.nonfinite, json(mean(acc.all.rel)).c_str(),
+          json(percentile(acc.all.abs, 0.99) / diam).c_str(),
+          json(maxOf(acc.all.abs) / diam).c_str(), acc.all.nonfinite, flips,
+          json(mean(acc.near.rel)).c_str(), json(maxOf(acc.near.abs) / diam).c_str(),
+          json(mean(acc.far.rel)).c_str(), json(maxOf(acc.far.abs) / diam).c_str());
       std::fflush(stdout);
     }
   }

@@ -127,7 +127,7 @@ constexpr int kBlasBlockBatch = 256;
 // each), and only when the longer thread's share plus the serial top of the
 // tree is at most this fraction of the whole. Below it, starting a thread
 // costs more than it saves.
-constexpr double kParallelSolveEntries = 2.0e6;
+constexpr double kParallelSolveEntries = 5.0e5;
 constexpr double kParallelSolveMaxSpan = 0.75;
 
 std::size_t factorBytes(const cholmod_factor* f) {

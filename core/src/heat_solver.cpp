@@ -28,10 +28,12 @@ using detail::CholeskySymbolic;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// Below this many vertices a simplicial factor answers single queries faster;
-// above it the supernodal factor (dense BLAS blocks) factors far faster and
-// solves batches better. Measured in bench/ (see README, "Benchmarks").
-constexpr std::size_t kSupernodalThreshold = 50'000;
+// Below this many vertices a simplicial factor answers single queries as
+// fast; above it the supernodal factor, whose solves run on two threads
+// (cholmod_solver.cpp), answers them faster (26k vertices: 3.0-3.4 ms against
+// 4.9-8.1; 44k: 6.2 against 8.7, on a loaded machine), holds 15-20% fewer
+// bytes and solves batches better. Measured with bench_core.
+constexpr std::size_t kSupernodalThreshold = 20'000;
 // From this many vertices METIS's nested dissection is worth its slower
 // analysis. Measured (bench/, supernodal, same day): at 178k-711k vertices
 // METIS's factors are 20-35% smaller (856 MB against 1081 MB held at 711k)
