@@ -120,7 +120,8 @@ void unpermute(const double* y, double* x, const int* perm, std::size_t n, std::
 // cheaper than a BLAS call's overhead.
 constexpr int kBlasBlock = 2048;
 // The same for several right-hand sides (dtrsm and dgemm amortize a call
-// over the columns, so they pay from smaller supernodes on).
+// over the columns, so they pay from smaller supernodes on; below it our
+// loops run over each row's k contiguous values).
 constexpr int kBlasBlockBatch = 256;
 
 // A solve goes parallel (two threads) from this many factor entries (8 bytes
@@ -341,8 +342,7 @@ struct SupernodalView {
   const int* px;
   const int* ls;
   const double* lx;
-  std::ptrdiff_t n;
-  std::ptrdiff_t k;  // right-hand sides, leading dimension n
+  std::ptrdiff_t k;  // right-hand sides, interleaved: row r of all of them at y[r * k]
 
   explicit SupernodalView(const cholmod_factor* f, std::size_t ncols)
       : super(static_cast<const int*>(f->super)),
@@ -350,7 +350,6 @@ struct SupernodalView {
         px(static_cast<const int*>(f->px)),
         ls(static_cast<const int*>(f->s)),
         lx(static_cast<const double*>(f->x)),
-        n(static_cast<std::ptrdiff_t>(f->n)),
         k(static_cast<std::ptrdiff_t>(ncols)) {}
 
   // One supernode of L y = b. `work` holds maxesize × k doubles.
@@ -359,37 +358,67 @@ struct SupernodalView {
     const int nscol = k2 - k1, nsrow = pi[sn + 1] - pi[sn], m = nsrow - nscol;
     const double* block = lx + px[sn];
     const int* rows = ls + pi[sn];
-    if (nscol * nsrow < (k == 1 ? kBlasBlock : kBlasBlockBatch)) {
-      // Small supernodes (most of a surface mesh's): plain loops, one
-      // right-hand side at a time, cheaper than a BLAS call's overhead.
-      for (std::ptrdiff_t c = 0; c < k; ++c)
-        forwardSmall(nscol, m, block, rows, y + c * n, k1, work);
-      return;
+    double* yd = y + k1 * k;  // nscol rows of k values
+    if (std::all_of(yd, yd + nscol * k, [](double v) { return v == 0; })) {
+      return;  // nothing flows out of this supernode
     }
-    bool nonzero = false;
-    for (std::ptrdiff_t c = 0; c < k && !nonzero; ++c) {
-      const double* yc = y + c * n + k1;
-      nonzero = std::any_of(yc, yc + nscol, [](double v) { return v != 0; });
-    }
-    if (!nonzero) return;  // nothing flows out of this supernode
     const double one = 1.0, zero = 0.0;
-    double* yd = y + k1;
     if (k == 1) {
-      const int inc = 1;
-      dtrsv_("L", "N", "N", &nscol, block, &nsrow, yd, &inc);
+      if (nscol * nsrow >= kBlasBlock) {
+        const int inc = 1;
+        dtrsv_("L", "N", "N", &nscol, block, &nsrow, yd, &inc);
+        if (m == 0) return;
+        dgemv_("N", &m, &nscol, &one, block + nscol, &nsrow, yd, &inc, &zero, work, &inc);
+        for (int i = 0; i < m; ++i) y[rows[nscol + i]] -= work[i];
+        return;
+      }
+      for (int j = 0; j < nscol; ++j) {  // the diagonal triangle
+        const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow;
+        const double yj = yd[j] / col[j];
+        yd[j] = yj;
+        for (int i = j + 1; i < nscol; ++i) yd[i] -= col[i] * yj;
+      }
       if (m == 0) return;
-      dgemv_("N", &m, &nscol, &one, block + nscol, &nsrow, yd, &inc, &zero, work, &inc);
+      std::fill(work, work + m, 0.0);  // the rows below, gathered once
+      for (int j = 0; j < nscol; ++j) {
+        const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow + nscol;
+        const double yj = yd[j];
+        for (int i = 0; i < m; ++i) work[i] += col[i] * yj;
+      }
       for (int i = 0; i < m; ++i) y[rows[nscol + i]] -= work[i];
       return;
     }
-    const int kk = static_cast<int>(k), ldy = static_cast<int>(n);
-    dtrsm_("L", "L", "N", "N", &nscol, &kk, &one, block, &nsrow, yd, &ldy);
-    if (m == 0) return;
-    dgemm_("N", "N", &m, &kk, &nscol, &one, block + nscol, &nsrow, yd, &ldy, &zero, work, &m);
-    for (std::ptrdiff_t c = 0; c < k; ++c) {
-      double* yc = y + c * n;
-      const double* wc = work + c * m;
-      for (int i = 0; i < m; ++i) yc[rows[nscol + i]] -= wc[i];
+    if (nscol * nsrow >= kBlasBlockBatch) {
+      // In BLAS terms the k right-hand sides of a row are a column of a
+      // k × n matrix: solve Y_d L_d' = B_d, then W = Y_d L_off'.
+      const int kk = static_cast<int>(k);
+      dtrsm_("R", "L", "T", "N", &kk, &nscol, &one, block, &nsrow, yd, &kk);
+      if (m == 0) return;
+      dgemm_("N", "T", &kk, &m, &nscol, &one, yd, &kk, block + nscol, &nsrow, &zero, work, &kk);
+      for (int i = 0; i < m; ++i) {
+        double* yr = y + rows[nscol + i] * k;
+        const double* w = work + i * k;
+        for (std::ptrdiff_t c = 0; c < k; ++c) yr[c] -= w[c];
+      }
+      return;
+    }
+    // Small supernodes: loops over the k contiguous values of a row
+    // (vectorized), cheaper than a BLAS call's overhead.
+    for (int j = 0; j < nscol; ++j) {
+      const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow;
+      double* yj = yd + j * k;
+      const double d = col[j];
+      for (std::ptrdiff_t c = 0; c < k; ++c) yj[c] /= d;
+      for (int i = j + 1; i < nscol; ++i) {
+        const double l = col[i];
+        double* yi = yd + i * k;
+        for (std::ptrdiff_t c = 0; c < k; ++c) yi[c] -= l * yj[c];
+      }
+      for (int i = 0; i < m; ++i) {
+        const double l = col[nscol + i];
+        double* yr = y + rows[nscol + i] * k;
+        for (std::ptrdiff_t c = 0; c < k; ++c) yr[c] -= l * yj[c];
+      }
     }
   }
 
@@ -399,77 +428,68 @@ struct SupernodalView {
     const int nscol = k2 - k1, nsrow = pi[sn + 1] - pi[sn], m = nsrow - nscol;
     const double* block = lx + px[sn];
     const int* rows = ls + pi[sn];
-    if (nscol * nsrow < (k == 1 ? kBlasBlock : kBlasBlockBatch)) {
-      for (std::ptrdiff_t c = 0; c < k; ++c)
-        backwardSmall(nscol, m, block, rows, y + c * n, k1, work);
-      return;
-    }
     const double one = 1.0, minus_one = -1.0;
-    double* yd = y + k1;
+    double* yd = y + k1 * k;
     if (k == 1) {
-      const int inc = 1;
+      if (nscol * nsrow >= kBlasBlock) {
+        const int inc = 1;
+        if (m > 0) {
+          for (int i = 0; i < m; ++i) work[i] = y[rows[nscol + i]];
+          dgemv_("T", &m, &nscol, &minus_one, block + nscol, &nsrow, work, &inc, &one, yd, &inc);
+        }
+        dtrsv_("L", "T", "N", &nscol, block, &nsrow, yd, &inc);
+        return;
+      }
       if (m > 0) {
         for (int i = 0; i < m; ++i) work[i] = y[rows[nscol + i]];
-        dgemv_("T", &m, &nscol, &minus_one, block + nscol, &nsrow, work, &inc, &one, yd, &inc);
+        for (int j = 0; j < nscol; ++j) {
+          const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow + nscol;
+          double sum = 0;
+          for (int i = 0; i < m; ++i) sum += col[i] * work[i];
+          yd[j] -= sum;
+        }
       }
-      dtrsv_("L", "T", "N", &nscol, block, &nsrow, yd, &inc);
+      for (int j = nscol - 1; j >= 0; --j) {  // the diagonal triangle, transposed
+        const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow;
+        double sum = yd[j];
+        for (int i = j + 1; i < nscol; ++i) sum -= col[i] * yd[i];
+        yd[j] = sum / col[j];
+      }
       return;
     }
-    const int kk = static_cast<int>(k), ldy = static_cast<int>(n);
-    if (m > 0) {
-      for (std::ptrdiff_t c = 0; c < k; ++c) {
-        const double* yc = y + c * n;
-        double* wc = work + c * m;
-        for (int i = 0; i < m; ++i) wc[i] = yc[rows[nscol + i]];
+    if (nscol * nsrow >= kBlasBlockBatch) {
+      // Z_d = (Y_d - Y_off L_off) L_d^-1, rows as columns of a k × n matrix.
+      const int kk = static_cast<int>(k);
+      if (m > 0) {
+        for (int i = 0; i < m; ++i) {
+          const double* yr = y + rows[nscol + i] * k;
+          std::copy(yr, yr + k, work + i * k);
+        }
+        dgemm_("N", "N", &kk, &nscol, &m, &minus_one, work, &kk, block + nscol, &nsrow, &one, yd,
+               &kk);
       }
-      dgemm_("T", "N", &nscol, &kk, &m, &minus_one, block + nscol, &nsrow, work, &m, &one, yd,
-             &ldy);
+      dtrsm_("R", "L", "N", "N", &kk, &nscol, &one, block, &nsrow, yd, &kk);
+      return;
     }
-    dtrsm_("L", "L", "T", "N", &nscol, &kk, &one, block, &nsrow, yd, &ldy);
-  }
-
- private:
-  // One right-hand side yc through a small supernode: columns k1.. of it,
-  // nscol of them, and m rows below.
-  static void forwardSmall(int nscol, int m, const double* block, const int* rows, double* yc,
-                           int k1, double* work) {
-    const int nsrow = nscol + m;
-    double* yd = yc + k1;
-    if (std::all_of(yd, yd + nscol, [](double v) { return v == 0; })) return;
-    for (int j = 0; j < nscol; ++j) {  // the diagonal triangle
-      const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow;
-      const double yj = yd[j] / col[j];
-      yd[j] = yj;
-      for (int i = j + 1; i < nscol; ++i) yd[i] -= col[i] * yj;
-    }
-    if (m == 0) return;
-    std::fill(work, work + m, 0.0);  // the rows below, gathered once
     for (int j = 0; j < nscol; ++j) {
       const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow + nscol;
-      const double yj = yd[j];
-      for (int i = 0; i < m; ++i) work[i] += col[i] * yj;
-    }
-    for (int i = 0; i < m; ++i) yc[rows[nscol + i]] -= work[i];
-  }
-
-  static void backwardSmall(int nscol, int m, const double* block, const int* rows, double* yc,
-                            int k1, double* work) {
-    const int nsrow = nscol + m;
-    double* yd = yc + k1;
-    if (m > 0) {
-      for (int i = 0; i < m; ++i) work[i] = yc[rows[nscol + i]];
-      for (int j = 0; j < nscol; ++j) {
-        const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow + nscol;
-        double sum = 0;
-        for (int i = 0; i < m; ++i) sum += col[i] * work[i];
-        yd[j] -= sum;
+      double* yj = yd + j * k;
+      for (int i = 0; i < m; ++i) {
+        const double l = col[i];
+        const double* yr = y + rows[nscol + i] * k;
+        for (std::ptrdiff_t c = 0; c < k; ++c) yj[c] -= l * yr[c];
       }
     }
     for (int j = nscol - 1; j >= 0; --j) {  // the diagonal triangle, transposed
       const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow;
-      double sum = yd[j];
-      for (int i = j + 1; i < nscol; ++i) sum -= col[i] * yd[i];
-      yd[j] = sum / col[j];
+      double* yj = yd + j * k;
+      for (int i = j + 1; i < nscol; ++i) {
+        const double l = col[i];
+        const double* yi = yd + i * k;
+        for (std::ptrdiff_t c = 0; c < k; ++c) yj[c] -= l * yi[c];
+      }
+      const double d = col[j];
+      for (std::ptrdiff_t c = 0; c < k; ++c) yj[c] /= d;
     }
   }
 };
@@ -573,28 +593,37 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   const auto nsuper = static_cast<std::ptrdiff_t>(f->nsuper);
   const std::size_t work_size = std::max<std::size_t>(1, f->maxesize) * ncols;
 
-  // y = P b, column by column (ld n).
+  // y = P b, interleaved: the k values of row i at y[i k .. i k + k). Each
+  // factor entry then meets k contiguous values (for one right-hand side
+  // this is the plain layout).
   std::vector<double> y(static_cast<std::size_t>(n * k));
-  permute(b, y.data(), perm, n_, ncols);
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
+    const std::ptrdiff_t from = perm ? perm[i] : i;
+    for (std::ptrdiff_t c = 0; c < k; ++c) y[i * k + c] = b[c * n + from];
+  }
+  auto unpermuteInto = [&] {  // x = P' z
+    for (std::ptrdiff_t i = 0; i < n; ++i) {
+      const std::ptrdiff_t to = perm ? perm[i] : i;
+      for (std::ptrdiff_t c = 0; c < k; ++c) x[c * n + to] = y[i * k + c];
+    }
+  };
   std::vector<double> work(work_size);
   const SolveSchedule* schedule = state_->schedule ? &*state_->schedule : nullptr;
   if (schedule == nullptr) {
     for (std::ptrdiff_t sn = 0; sn < nsuper; ++sn) view.forward(sn, y.data(), work.data());
     for (std::ptrdiff_t sn = nsuper - 1; sn >= 0; --sn) view.backward(sn, y.data(), work.data());
-    unpermute(y.data(), x, perm, n_, ncols);  // x = P' z
+    unpermuteInto();
     return;
   }
 
-  // Forward: the second thread's columns move to a buffer of its own.
+  // Forward: the second thread's rows move to a buffer of its own.
   const int* super = view.super;
   std::vector<double> y1(y.size(), 0.0), work1(work_size);
   for (const auto& [lo, hi] : schedule->ranges[1]) {
-    for (std::ptrdiff_t c = 0; c < k; ++c) {
-      double* from = y.data() + c * n;
-      double* to = y1.data() + c * n;
-      std::copy(from + super[lo], from + super[hi + 1], to + super[lo]);
-      std::fill(from + super[lo], from + super[hi + 1], 0.0);
-    }
+    double* from = y.data() + super[lo] * k;
+    double* end = y.data() + super[hi + 1] * k;
+    std::copy(from, end, y1.data() + super[lo] * k);
+    std::fill(from, end, 0.0);
   }
   auto forwardRanges = [&view](const std::vector<std::pair<int, int>>& ranges, double* yy,
                                double* w) {
@@ -625,7 +654,7 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
     backwardRanges(schedule->ranges[0], y.data(), work.data());
     second.join();
   }
-  unpermute(y.data(), x, perm, n_, ncols);  // x = P' z
+  unpermuteInto();
 }
 
 }  // namespace heatgeo::core::detail
