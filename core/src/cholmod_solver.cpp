@@ -194,19 +194,39 @@ struct CholeskyFactor::State {
   std::optional<SolveSchedule> schedule;  // two-thread supernodal solves, if worth it
 };
 
-CholeskySymbolic::CholeskySymbolic(const SparseMatrix& lower, const CholeskyConfig& config)
+CholeskySymbolic::CholeskySymbolic(const SparseMatrix& lower, const CholeskyConfig& config,
+                                   const std::vector<int>* ordering)
     : config_(config), state_(std::make_unique<State>()) {
   useSingleThreadedBlas();
-  cholmod_start(&state_->common);
-  configure(state_->common, config);
+  cholmod_common& c = state_->common;
+  cholmod_start(&c);
+  configure(c, config);
   cholmod_sparse a = viewLower(lower);
-  state_->factor = cholmod_analyze(&a, &state_->common);
-  if (state_->factor == nullptr || state_->common.status < CHOLMOD_OK) {
-    const std::string why = statusText(state_->common.status);
-    if (state_->factor) cholmod_free_factor(&state_->factor, &state_->common);
-    cholmod_finish(&state_->common);
+  if (ordering != nullptr) {
+    if (ordering->size() != a.nrow) {
+      cholmod_finish(&c);
+      throw Error(ErrorCode::kSolverFailure, "ordering does not match the matrix size");
+    }
+    c.method[0].ordering = CHOLMOD_GIVEN;
+    state_->factor = cholmod_analyze_p(&a, const_cast<int*>(ordering->data()), nullptr, 0, &c);
+  } else {
+    state_->factor = cholmod_analyze(&a, &c);
+  }
+  if (state_->factor == nullptr || c.status < CHOLMOD_OK) {
+    const std::string why = statusText(c.status);
+    if (state_->factor) cholmod_free_factor(&state_->factor, &c);
+    cholmod_finish(&c);
     throw Error(ErrorCode::kSolverFailure, "symbolic analysis failed: " + why);
   }
+}
+
+std::vector<int> fillReducingOrdering(const SparseMatrix& lower, const CholeskyConfig& config) {
+  // CHOLMOD's own analysis, kept only for its permutation, so that the
+  // ordering is exactly the one an analysis of this pattern would choose.
+  CholeskySymbolic symbolic(lower, config);
+  const cholmod_factor* f = symbolic.state().factor;
+  const int* perm = static_cast<const int*>(f->Perm);
+  return std::vector<int>(perm, perm + f->n);
 }
 
 CholeskySymbolic::~CholeskySymbolic() {

@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <memory>
+#include <vector>
 
 #include "heatgeo/operators.h"
 
@@ -27,8 +28,11 @@ struct CholeskyConfig {
 class CholeskySymbolic {
  public:
   // `lower` holds the lower triangle (diagonal included) in compressed
-  // column form; only its pattern is used.
-  CholeskySymbolic(const SparseMatrix& lower, const CholeskyConfig& config);
+  // column form; only its pattern is used. With `ordering` (from
+  // fillReducingOrdering, possibly of a similar pattern) only the symbolic
+  // factorization runs; without it the configured ordering is computed too.
+  CholeskySymbolic(const SparseMatrix& lower, const CholeskyConfig& config,
+                   const std::vector<int>* ordering = nullptr);
   ~CholeskySymbolic();
   CholeskySymbolic(const CholeskySymbolic&) = delete;
   CholeskySymbolic& operator=(const CholeskySymbolic&) = delete;
@@ -41,6 +45,12 @@ class CholeskySymbolic {
   CholeskyConfig config_;
   std::unique_ptr<State> state_;
 };
+
+// The fill-reducing permutation the configured ordering (AMD or METIS)
+// chooses for the pattern of `lower`, as CholeskySymbolic would use it. The
+// expensive part of an analysis: computed on its own, it can run while the
+// matrix itself is still being assembled.
+std::vector<int> fillReducingOrdering(const SparseMatrix& lower, const CholeskyConfig& config);
 
 // A numeric Cholesky factorization A = P'LL'P of a symmetric positive
 // definite matrix whose lower triangle has the symbolic's pattern (or a

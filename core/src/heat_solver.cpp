@@ -151,6 +151,28 @@ struct HeatSolver::Impl {
                        std::vector<std::uint8_t>& stage) const;
 };
 
+namespace {
+
+// The lower triangle (diagonal included) of the pattern of any operator on
+// `mesh`'s edges, values 1: enough for a fill-reducing ordering.
+SparseMatrix edgePattern(const Mesh& mesh) {
+  const auto n = static_cast<int>(mesh.vertices.size());
+  std::vector<Eigen::Triplet<double, int>> entries;
+  entries.reserve(mesh.vertices.size() + 3 * mesh.faces.size());
+  for (int v = 0; v < n; ++v) entries.emplace_back(v, v, 1.0);
+  for (const Triangle& f : mesh.faces) {
+    for (int k = 0; k < 3; ++k) {
+      const auto a = static_cast<int>(f[k]), b = static_cast<int>(f[(k + 1) % 3]);
+      if (a != b) entries.emplace_back(std::max(a, b), std::min(a, b), 1.0);
+    }
+  }
+  SparseMatrix pattern(n, n);
+  pattern.setFromTriplets(entries.begin(), entries.end(), [](double x, double) { return x; });
+  return pattern;
+}
+
+}  // namespace
+
 HeatSolver::HeatSolver(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 HeatSolver::~HeatSolver() = default;
 
@@ -171,6 +193,17 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
     if (boundary[v]) impl->boundary_list.push_back(v);
   }
   const bool has_boundary = !impl->boundary_list.empty();
+
+  CholeskyConfig config;
+  // kAuto: always a supernodal factorization (several times faster than
+  // CHOLMOD's simplicial one: 44k vertices, 69% of the prepare time went to
+  // the simplicial factorization), kept supernodal for the solves from
+  // kSupernodalThreshold vertices and converted to simplicial below it.
+  config.supernodal = options.method != FactorMethod::kSimplicial;
+  config.simplicial_solves = options.method == FactorMethod::kAuto && n < kSupernodalThreshold;
+  config.parallel_solves = options.parallel_solve;
+  config.metis = options.ordering == Ordering::kAuto ? n >= kMetisThreshold
+                                                     : options.ordering == Ordering::kMetis;
 
   EdgeLengths lengths = edgeLengths(mesh);
   const double h = lengths.mean_edge_length;
@@ -199,6 +232,25 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
     impl->stats.intrinsic_ms = msSince(idt_start);
   }
   impl->stats.laplacian = options.laplacian;
+
+  // The fill-reducing ordering (the costliest part of the analysis: METIS
+  // took half of the prepare time from 100k vertices) needs only the
+  // pattern, so it runs on a second thread while the operators are built
+  // here. The pattern must be the operators' own: an ordering of the input's
+  // edges, before the flips, left 1.3-3.4x larger factors (measured: 26k
+  // vertices, 106 MB against 31 MB held).
+  std::vector<int> ordering;
+  std::exception_ptr ordering_failure;
+  std::jthread ordering_thread;
+  if (options.parallel_factor) {
+    ordering_thread = std::jthread([&] {
+      try {
+        ordering = detail::fillReducingOrdering(edgePattern(*op_mesh), config);
+      } catch (...) {
+        ordering_failure = std::current_exception();
+      }
+    });
+  }
 
   const SparseMatrix laplacian = cotanLaplacian(*op_mesh, lengths);
   const Eigen::VectorXd mass = lumpedMass(*op_mesh, lengths);
@@ -262,19 +314,10 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
     heat_dirichlet = constrain(heat, clamp);
   }
 
-  CholeskyConfig config;
-  // kAuto: always a supernodal factorization (several times faster than
-  // CHOLMOD's simplicial one: 44k vertices, 69% of the prepare time went to
-  // the simplicial factorization), kept supernodal for the solves from
-  // kSupernodalThreshold vertices and converted to simplicial below it.
-  config.supernodal = options.method != FactorMethod::kSimplicial;
-  config.simplicial_solves = options.method == FactorMethod::kAuto && n < kSupernodalThreshold;
-  config.parallel_solves = options.parallel_solve;
-  config.metis = options.ordering == Ordering::kAuto ? n >= kMetisThreshold
-                                                     : options.ordering == Ordering::kMetis;
-
   const auto analyze_start = Clock::now();
-  const CholeskySymbolic symbolic(lower, config);
+  if (ordering_thread.joinable()) ordering_thread.join();
+  if (ordering_failure) std::rethrow_exception(ordering_failure);
+  const CholeskySymbolic symbolic(lower, config, ordering.empty() ? nullptr : &ordering);
   impl->stats.analyze_ms = msSince(analyze_start);
 
   const auto factor_start = Clock::now();
