@@ -12,7 +12,9 @@ info:
     `{"error": {"code", "message"}}` (schemas/error.json). Responses of 1 KiB or
     more are gzip-compressed when the client sends `Accept-Encoding: gzip`.
     Request bodies may be sent with `Content-Encoding: gzip`, `deflate` or `br`;
-    limits apply to the decoded size.
+    limits apply to the decoded size. A replica started with `--replica-name`
+    adds `X-Heatgeo-Replica: <name>` to every response, which tells which
+    replica behind a balancer answered.
 
     **Clients and keys.** Without `--api-keys` the server has one implicit
     local user and no authentication (the security requirement below then
@@ -86,6 +88,14 @@ paths:
         with this ID was already stored (or a concurrent upload of it finished
         first): nothing was prepared again, `created` is false and the report
         is the first upload's.
+
+        Behind a balancer (`--balancer-url`), the receiving replica stores the
+        mesh and calls `POST /v1/meshes/{id}/prepare` through the balancer, so
+        that the mesh's owner prepares it; the answer comes once that call
+        returns (`placement: owner`, `prepared_by` names the owner), for
+        already stored meshes too. If the call fails the mesh is prepared
+        here (`placement: fallback`); if the owner refuses it (413, 422) the
+        mesh is removed again and that error is the answer.
       parameters:
         - name: format
           in: query
@@ -246,6 +256,35 @@ paths:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
         '429': {$ref: '#/components/responses/TooManyRequests'}
+  /v1/meshes/{id}/prepare:
+    parameters:
+      - $ref: '#/components/parameters/MeshId'
+    post:
+      tags: [meshes]
+      operationId: prepareMesh
+      summary: Prepare a stored mesh on this replica and keep it in memory.
+      description: |
+        Idempotent: a mesh already prepared here answers at once with
+        `cache: hit`; concurrent calls wait for one preparation. No body.
+        Uploads call it through the balancer (README, "Replicas"), whose hash
+        on the ID in the path delivers it to the mesh's owner; it is never
+        forwarded further. 413 when the prepared solver exceeds the whole
+        cache budget (it is then not kept). With `--api-keys` it needs a key
+        of role `read` or above and resolves the ID in that client's
+        namespace, like `/distance`; uploads pass the client's own
+        Authorization header on.
+      responses:
+        '200':
+          description: Prepared and held here.
+          content:
+            application/json:
+              schema: {$ref: 'schemas/prepare_response.json'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '413': {$ref: '#/components/responses/TooLarge'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
+        '503': {$ref: '#/components/responses/Overloaded'}
   /healthz:
     get:
       tags: [operations]

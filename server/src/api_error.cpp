@@ -34,6 +34,13 @@ ApiError badRequest(const std::string& message) {
 ApiError notFound(const std::string& message) {
   return ApiError(404, codes::kNotFound, message);
 }
+ApiError tooLargeForCache(std::size_t bytes, std::uint64_t budget) {
+  return ApiError(413, core::errorCodeName(core::ErrorCode::kTooLarge),
+                  "the prepared mesh needs " + std::to_string(bytes) +
+                      " bytes, more than the whole cache budget of " + std::to_string(budget) +
+                      " bytes (--cache-mb)");
+}
+
 ApiError overloaded(const std::string& message) {
   return ApiError(503, codes::kOverloaded, message).withRetryAfter(1);
 }

@@ -21,6 +21,29 @@ std::vector<std::string> splitList(const std::string& text) {
   return out;
 }
 
+std::optional<HttpEndpoint> parseHttpUrl(const std::string& url) {
+  constexpr std::string_view kScheme = "http://";
+  if (url.rfind(kScheme, 0) != 0) return std::nullopt;
+  std::string rest = url.substr(kScheme.size());
+  if (!rest.empty() && rest.back() == '/') rest.pop_back();
+  if (rest.empty() || rest.find_first_of("/?#@ ") != std::string::npos) return std::nullopt;
+  HttpEndpoint out;
+  const auto colon = rest.rfind(':');
+  if (colon == std::string::npos) {
+    out.host = rest;
+    return out;
+  }
+  out.host = rest.substr(0, colon);
+  const std::string port = rest.substr(colon + 1);
+  if (out.host.empty() || port.empty() || port.size() > 5 ||
+      port.find_first_not_of("0123456789") != std::string::npos) {
+    return std::nullopt;
+  }
+  out.port = std::stoi(port);
+  if (out.port < 1 || out.port > 65535) return std::nullopt;
+  return out;
+}
+
 std::optional<Config> parseConfig(int argc, char** argv, int& exit_code) {
   Config c;
   CLI::App app{"heatgeo-server: geodesic distances on triangle meshes over HTTP"};
@@ -120,6 +143,31 @@ std::optional<Config> parseConfig(int argc, char** argv, int& exit_code) {
                  "Nice value added to the preparation threads (0..19)")
       ->envname("HEATGEO_PREPARE_NICE")
       ->check(CLI::Range(0, 19))
+      ->capture_default_str();
+  app.add_option("--replica-name", c.replica_name,
+                 "This replica's name, sent as X-Heatgeo-Replica ([A-Za-z0-9._-], at most 64)")
+      ->envname("HEATGEO_REPLICA_NAME")
+      ->check(
+          [](const std::string& v) -> std::string {
+            const bool ok = !v.empty() && v.size() <= 64 &&
+                            v.find_first_not_of(
+                                "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
+                                "0123456789._-") == std::string::npos;
+            return ok ? "" : "a replica name is 1 to 64 of [A-Za-z0-9._-]";
+          },
+          "NAME");
+  app.add_option("--balancer-url", c.balancer_url,
+                 "http://host:port of the balancer: uploads have their owner prepare them there")
+      ->envname("HEATGEO_BALANCER_URL")
+      ->check(
+          [](const std::string& v) -> std::string {
+            return parseHttpUrl(v) ? "" : "expected http://host[:port]";
+          },
+          "URL");
+  app.add_option("--balancer-timeout", c.balancer_timeout_s,
+                 "Seconds an upload waits for its owner to prepare it before preparing it here")
+      ->envname("HEATGEO_BALANCER_TIMEOUT")
+      ->check(CLI::PositiveNumber)
       ->capture_default_str();
   try {
     app.parse(argc, argv);

@@ -54,7 +54,7 @@ Metrics::Metrics()
                          .Add({})),
       prepare_(prometheus::BuildHistogram()
                    .Name("heatgeo_prepare_duration_seconds")
-                   .Help("Solver preparation time, by reason (upload or reload)")
+                   .Help("Solver preparation time, by reason (upload, reload, prepare, fallback)")
                    .Register(*registry_)),
       meshes_stored_(prometheus::BuildGauge()
                          .Name("heatgeo_meshes_stored")
@@ -70,7 +70,11 @@ Metrics::Metrics()
                      .Name("heatgeo_http_requests_in_flight")
                      .Help("HTTP requests being handled")
                      .Register(*registry_)
-                     .Add({})) {}
+                     .Add({})),
+      placements_(prometheus::BuildCounter()
+                      .Name("heatgeo_upload_placements_total")
+                      .Help("Uploads by where their solver was prepared (local, owner, fallback)")
+                      .Register(*registry_)) {}
 
 void Metrics::observeRequest(std::string_view route, std::string_view method, int status,
                              double seconds) {
@@ -99,6 +103,9 @@ void Metrics::observePrepare(std::string_view reason, double seconds) {
 }
 void Metrics::setMeshesStored(std::size_t n) {
   meshes_stored_.Set(static_cast<double>(n));
+}
+void Metrics::observePlacement(std::string_view via) {
+  placements_.Add({{"via", std::string(via)}}).Increment();
 }
 void Metrics::overloaded() {
   overloaded_.Increment();

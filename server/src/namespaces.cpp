@@ -258,7 +258,7 @@ Namespaces::Usage Namespaces::usage(const std::string& owner) const {
 NamespacedUpload Namespaces::upload(const std::string& owner, const core::Mesh& mesh,
                                     const MeshOptions& options, const nlohmann::json& report,
                                     Clock::time_point deadline,
-                                    const std::function<void(std::uint64_t)>& admit) {
+                                    const std::function<void(std::uint64_t)>& admit, bool prepare) {
   const std::string canonical = canonicalMeshBytes(mesh);
   const std::string cid = meshId(canonical, options);
   const std::string id = apiId(owner, cid);
@@ -282,7 +282,12 @@ NamespacedUpload Namespaces::upload(const std::string& owner, const core::Mesh& 
   }
   NamespacedUpload out;
   try {
-    out.content = registry_.upload(mesh, canonical, cid, options, report, deadline);
+    if (prepare) {
+      out.content = registry_.upload(mesh, canonical, cid, options, report, deadline);
+    } else {
+      auto stored = registry_.store(mesh, canonical, cid, options, report);
+      out.content = {std::move(stored.meta), stored.created, 0, 0};
+    }
   } catch (...) {
     StripeLock lock(root_, cid);
     dropHolder(cid, pending);

@@ -41,6 +41,9 @@ UploadOutcome Registry::upload(const core::Mesh& mesh, const MeshOptions& option
 UploadOutcome Registry::upload(const core::Mesh& mesh, const std::string& canonical,
                                const std::string& id, const MeshOptions& options,
                                const nlohmann::json& report, Clock::time_point deadline) {
+  // find() checks the shared directory, so a mesh deleted by another replica
+  // is stored again rather than reported as already there.
+  if (auto existing = find(id)) return {*existing, false, cache_.bytesOf(id).value_or(0), 0};
   std::shared_future<UploadOutcome> pending;
   std::promise<UploadOutcome> promise;
   {
@@ -74,10 +77,7 @@ UploadOutcome Registry::upload(const core::Mesh& mesh, const std::string& canoni
       auto solver = prepareTimed(mesh, options, "upload", deadline, &out.prepare_ms);
       out.bytes_held = solver->bytesHeld();
       if (out.bytes_held > cache_.budget()) {
-        throw ApiError(413, core::errorCodeName(core::ErrorCode::kTooLarge),
-                       "the prepared mesh needs " + std::to_string(out.bytes_held) +
-                           " bytes, more than the whole cache budget of " +
-                           std::to_string(cache_.budget()) + " bytes (--cache-mb)");
+        throw tooLargeForCache(out.bytes_held, cache_.budget());
       }
       StoredMeta meta;
       meta.id = id;
@@ -87,10 +87,20 @@ UploadOutcome Registry::upload(const core::Mesh& mesh, const std::string& canoni
       meta.vertices = mesh.numVertices();
       meta.faces = mesh.numFaces();
       meta.created_at = utcNow();
-      store_.put(meta, canonical);  // durable before the upload is acknowledged
+      // In the cache before it is committed, so a query arriving right after
+      // the commit finds it instead of preparing it a second time.
       cache_.insert(id, std::move(solver));
+      try {
+        out.created = store_.put(meta, canonical);  // durable before the upload is acknowledged
+      } catch (...) {
+        cache_.erase(id);
+        throw;
+      }
+      if (!out.created) {
+        // Another replica committed the same ID a moment earlier: its metadata is the truth.
+        if (auto theirs = store_.getMeta(id)) meta = std::move(*theirs);
+      }
       out.meta = std::move(meta);
-      out.created = true;
     }
     {
       std::lock_guard lock(mutex_);
@@ -110,10 +120,56 @@ UploadOutcome Registry::upload(const core::Mesh& mesh, const std::string& canoni
   }
 }
 
-std::optional<StoredMeta> Registry::find(const std::string& id) {
+StoreOutcome Registry::store(const core::Mesh& mesh, const MeshOptions& options,
+                             const nlohmann::json& report) {
+  const std::string canonical = canonicalMeshBytes(mesh);
+  return store(mesh, canonical, meshId(canonical, options), options, report);
+}
+
+StoreOutcome Registry::store(const core::Mesh& mesh, const std::string& canonical,
+                             const std::string& id, const MeshOptions& options,
+                             const nlohmann::json& report) {
+  if (auto existing = find(id)) return {*existing, false};
+  StoredMeta meta;
+  meta.id = id;
+  meta.options = options;
+  meta.report = report;
+  meta.mesh_bytes = canonical.size();
+  meta.vertices = mesh.numVertices();
+  meta.faces = mesh.numFaces();
+  meta.created_at = utcNow();
+  const bool created = store_.put(meta, canonical);
+  if (!created) {
+    if (auto theirs = store_.getMeta(id)) meta = std::move(*theirs);
+  }
+  std::lock_guard lock(mutex_);
+  index_[id] = meta;
+  if (metrics_ != nullptr) metrics_->setMeshesStored(index_.size());
+  return {std::move(meta), created};
+}
+
+void Registry::forget(const std::string& id) {
   {
     std::lock_guard lock(mutex_);
-    if (auto it = index_.find(id); it != index_.end()) return it->second;
+    index_.erase(id);
+    if (metrics_ != nullptr) metrics_->setMeshesStored(index_.size());
+  }
+  cache_.erase(id);
+}
+
+std::optional<StoredMeta> Registry::find(const std::string& id) {
+  std::optional<StoredMeta> known;
+  {
+    std::lock_guard lock(mutex_);
+    if (auto it = index_.find(id); it != index_.end()) known = it->second;
+  }
+  if (known) {
+    // The shared directory, not this process's memory, is the truth: another
+    // replica may have deleted the mesh. One stat() per lookup (see README,
+    // "Replicas") makes that visible to the next request.
+    if (store_.isCommitted(id)) return known;
+    forget(id);
+    return std::nullopt;
   }
   // Not known here: another replica sharing the directory may have stored it.
   auto meta = store_.getMeta(id);
@@ -129,13 +185,22 @@ std::vector<StoredMeta> Registry::list() {
   // Rescan: with a data directory shared by several replicas, others add and
   // remove meshes; the directory, not this process's memory, is the truth.
   auto metas = store_.list();
-  std::lock_guard lock(mutex_);
-  index_.clear();
-  for (auto& m : metas) index_[m.id] = std::move(m);
-  if (metrics_ != nullptr) metrics_->setMeshesStored(index_.size());
+  std::vector<std::string> vanished;
   std::vector<StoredMeta> out;
-  out.reserve(index_.size());
-  for (const auto& [id, meta] : index_) out.push_back(meta);
+  {
+    std::lock_guard lock(mutex_);
+    std::map<std::string, StoredMeta> fresh;
+    for (auto& m : metas) fresh.emplace(m.id, std::move(m));
+    for (const auto& [id, meta] : index_) {
+      if (fresh.count(id) == 0) vanished.push_back(id);
+    }
+    index_ = std::move(fresh);
+    if (metrics_ != nullptr) metrics_->setMeshesStored(index_.size());
+    out.reserve(index_.size());
+    for (const auto& [id, meta] : index_) out.push_back(meta);
+  }
+  // Deleted elsewhere: release their memory now rather than at eviction.
+  for (const auto& id : vanished) cache_.erase(id);
   return out;
 }
 
@@ -151,7 +216,8 @@ bool Registry::remove(const std::string& id) {
   return known || on_disk;
 }
 
-SolverCache::Lookup Registry::solver(const std::string& id, Clock::time_point deadline) {
+SolverCache::Lookup Registry::solver(const std::string& id, Clock::time_point deadline,
+                                     std::string_view reason) {
   auto meta = find(id);
   if (!meta) throw notFound("no mesh with id " + id);
   auto lookup = cache_.get(
@@ -170,7 +236,7 @@ SolverCache::Lookup Registry::solver(const std::string& id, Clock::time_point de
           throw core::Error(core::ErrorCode::kIo, "stored mesh " + id + " fails its checksum");
         }
         const core::Mesh mesh = meshFromCanonicalBytes(bytes);
-        return prepareTimed(mesh, meta->options, "reload", deadline, nullptr);
+        return prepareTimed(mesh, meta->options, reason, deadline, nullptr);
       },
       deadline);
   {

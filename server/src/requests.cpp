@@ -134,6 +134,7 @@ UploadRequest parseUploadRequest(const HttpRequest& req) {
   rejectUnknownQuery(req, {"format", "time_factor", "boundary", "laplacian"});
   UploadRequest out;
   out.body = req.body;
+  out.authorization = req.header("authorization").value_or("");
   if (auto name = queryValue(req, "format")) {
     if (lower(*name) == "auto") {
       out.format = core::MeshFormat::kAuto;

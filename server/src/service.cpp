@@ -120,6 +120,7 @@ const std::vector<RouteSpec>& routeTable() {
       {RouteId::kDeleteMesh, "DELETE", "/v1/meshes/{id}"},
       {RouteId::kDistance, "POST", "/v1/meshes/{id}/distance"},
       {RouteId::kGeometry, "GET", "/v1/meshes/{id}/geometry"},
+      {RouteId::kPrepare, "POST", "/v1/meshes/{id}/prepare"},
   };
   return table;
 }
@@ -209,6 +210,11 @@ Service::Service(Config config)
     const auto table = auth_->table();
     spdlog::info("authentication on: key_file={} keys={} clients={}", config_.api_keys_file,
                  table->keys(), table->clients());
+  }
+  if (!config_.balancer_url.empty()) {
+    const auto endpoint = parseHttpUrl(config_.balancer_url);
+    if (!endpoint) throw std::invalid_argument("bad --balancer-url " + config_.balancer_url);
+    placement_ = makeBalancerPlacement(*endpoint, config_.balancer_timeout_s);
   }
   const auto cleaned = store_.cleanTemporaries(std::chrono::seconds(600));
   std::vector<std::string> skipped;
@@ -351,6 +357,8 @@ HttpResponse Service::route(HttpRequest& req, const RouteMatch& match, Clock::ti
     }
     case RouteId::kGeometry:
       return geometry(req.path_params.at("id"), who);
+    case RouteId::kPrepare:
+      return prepare(req.path_params.at("id"), received, who);
     default:
       break;
   }
@@ -445,6 +453,7 @@ bool Service::originAllowed(const std::string& origin) const {
 void Service::finish(const HttpRequest& req, HttpResponse& res, std::string_view route_template,
                      Clock::time_point received) {
   res.setHeader("X-Request-Id", req.request_id);
+  if (!config_.replica_name.empty()) res.setHeader("X-Heatgeo-Replica", config_.replica_name);
   if (auto origin = req.header("origin"); origin && originAllowed(*origin)) {
     const bool any = std::find(config_.cors_origins.begin(), config_.cors_origins.end(), "*") !=
                      config_.cors_origins.end();
@@ -452,7 +461,7 @@ void Service::finish(const HttpRequest& req, HttpResponse& res, std::string_view
     if (!any) res.setHeader("Vary", "Origin");
     res.setHeader("Access-Control-Expose-Headers",
                   "X-Request-Id, Retry-After, Location, WWW-Authenticate, X-Heatgeo-Count, "
-                  "X-Heatgeo-Fields, X-Heatgeo-Max-Distance");
+                  "X-Heatgeo-Fields, X-Heatgeo-Max-Distance, X-Heatgeo-Replica");
   }
   if (res.body.size() >= 1024 && !res.header("Content-Encoding") && req.method != "HEAD") {
     if (auto ae = req.header("accept-encoding"); ae && acceptsGzip(*ae)) {
@@ -524,9 +533,25 @@ HttpResponse Service::upload(const UploadRequest& req, const Principal& who) {
                                std::to_string(quota.max_stored_bytes) + " (max_stored_bytes)");
           }
         };
-        out = namespaces_.upload(who.name, parsed.mesh, req.options, report, deadline, admit);
+        // Behind a balancer the owner prepares it (placeUpload, below): here
+        // it is only stored.
+        out = namespaces_.upload(who.name, parsed.mesh, req.options, report, deadline, admit,
+                                 /*prepare=*/!placement_);
       },
       deadline);
+  // Outside the prepare pool: the owner may be this very replica, whose
+  // prepare endpoint then needs a pool thread of its own.
+  if (placement_) return placeUpload(out, who, req.authorization, start);
+  // content.created: this upload stored the blob, and so prepared it.
+  if (out.content.created) metrics_.observePlacement("local");
+  return uploadResponse(out, out.content.bytes_held, out.content.prepare_ms,
+                        out.content.created ? "local" : "none",
+                        out.content.created ? replicaName() : json());
+}
+
+HttpResponse Service::uploadResponse(const NamespacedUpload& out, std::size_t bytes_held,
+                                     double prepare_ms, std::string_view placement,
+                                     const json& prepared_by) const {
   const StoredMeta& meta = out.content.meta;
   json body{{"id", out.ref.id},
             {"created", out.created},
@@ -535,8 +560,10 @@ HttpResponse Service::upload(const UploadRequest& req, const Principal& who) {
             {"faces", meta.faces},
             {"report", meta.report},
             {"stored_bytes", meta.mesh_bytes},
-            {"bytes_held", out.content.bytes_held},
-            {"prepare_ms", out.content.prepare_ms}};
+            {"bytes_held", bytes_held},
+            {"prepare_ms", prepare_ms},
+            {"placement", placement},
+            {"prepared_by", prepared_by}};
   HttpResponse res = jsonResponse(out.created ? 201 : 200, body);
   res.setHeader("Location", "/v1/meshes/" + out.ref.id);
   return res;
@@ -770,6 +797,77 @@ HttpResponse Service::openapi() {
   res.content_type = "application/yaml";
   res.body = std::string(kOpenApiYaml);
   return res;
+}
+
+// ---- replicas (README, "Replicas") ----
+
+json Service::replicaName() const {
+  return config_.replica_name.empty() ? json() : json(config_.replica_name);
+}
+
+HttpResponse Service::placeUpload(const NamespacedUpload& out, const Principal& who,
+                                  const std::string& authorization, Clock::time_point start) {
+  // Stored first, so that the owner (any replica) can read it from the shared
+  // directory; acknowledged only once it is prepared, on the owner or here.
+  // The call carries the client's own Authorization: the owner resolves the
+  // ID in the same namespace, with the same key.
+  const RemotePrepare remote = placement_->prepare(out.ref.id, authorization);
+  switch (remote.outcome) {
+    case RemotePrepare::Outcome::kPrepared: {
+      metrics_.observePlacement("owner");
+      const json& b = remote.body;
+      return uploadResponse(out, b["bytes_held"].get<std::size_t>(), b["prepare_ms"].get<double>(),
+                            "owner", b.contains("replica") ? b["replica"] : json());
+    }
+    case RemotePrepare::Outcome::kRefused:
+      // The owner cannot prepare this mesh (too large for the cache budget,
+      // a failed factorization): an upload that is refused keeps nothing.
+      if (out.created) namespaces_.remove(who.name, out.ref.id);
+      return jsonResponse(remote.status, remote.body);
+    case RemotePrepare::Outcome::kFailed:
+      break;
+  }
+  spdlog::warn("mesh={} placement=fallback reason=\"{}\": preparing on this replica", out.ref.id,
+               sanitizeForLog(remote.detail));
+  metrics_.observePlacement("fallback");
+  SolverCache::Lookup lookup;
+  try {
+    lookup = registry_.solver(out.ref.content_id, deadlineFrom(start), "fallback");
+  } catch (const core::Error& e) {
+    // A mesh that cannot be prepared is not kept. Anything else (503, I/O)
+    // leaves it stored: another upload of it may already be acknowledged.
+    const bool unusable =
+        e.code() == core::ErrorCode::kSolverFailure || e.code() == core::ErrorCode::kInvalidMesh;
+    if (out.created && unusable) namespaces_.remove(who.name, out.ref.id);
+    throw;
+  }
+  const std::size_t bytes = lookup.solver->bytesHeld();
+  if (bytes > cache_.budget()) {
+    if (out.created) namespaces_.remove(who.name, out.ref.id);
+    throw tooLargeForCache(bytes, cache_.budget());
+  }
+  return uploadResponse(out, bytes, lookup.wait_ms, "fallback", replicaName());
+}
+
+HttpResponse Service::prepare(const std::string& id, Clock::time_point received,
+                              const Principal& who) {
+  // Never forwards: whoever the balancer sends this to prepares, so a
+  // misrouted call costs one preparation, not a loop.
+  const MeshRef ref = resolveOwn(id, who);
+  SolverCache::Lookup lookup;
+  try {
+    lookup = registry_.solver(ref.content_id, deadlineFrom(received), "prepare");
+  } catch (const ApiError& e) {
+    if (e.status() == 404) throw notFound("no mesh with id " + id);  // deleted meanwhile
+    throw;
+  }
+  const std::size_t bytes = lookup.solver->bytesHeld();
+  if (bytes > cache_.budget()) throw tooLargeForCache(bytes, cache_.budget());
+  return jsonResponse(200, {{"id", ref.id},
+                            {"cache", lookup.hit ? "hit" : "miss"},
+                            {"bytes_held", bytes},
+                            {"prepare_ms", lookup.wait_ms},
+                            {"replica", replicaName()}});
 }
 
 }  // namespace heatgeo::server

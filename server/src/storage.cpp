@@ -110,7 +110,7 @@ MeshStore::MeshStore(fs::path root)
   }
 }
 
-void MeshStore::writeAtomically(const fs::path& target, std::string_view bytes) {
+std::string MeshStore::writeTemporary(const fs::path& target, std::string_view bytes) {
   const fs::path tmp = tmp_ / (target.filename().string() + "." + uniqueSuffix());
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
   if (fd < 0) ioFail("cannot create", tmp);
@@ -133,6 +133,11 @@ void MeshStore::writeAtomically(const fs::path& target, std::string_view bytes) 
     ioFail("cannot fsync", tmp, err);
   }
   ::close(fd);
+  return tmp.string();
+}
+
+void MeshStore::writeAtomically(const fs::path& target, std::string_view bytes) {
+  const std::string tmp = writeTemporary(target, bytes);
   // tmp/ and meshes/ are on the same file system (both under root), so
   // rename is atomic: readers see the old state or the whole new file.
   if (::rename(tmp.c_str(), target.c_str()) != 0) {
@@ -142,12 +147,24 @@ void MeshStore::writeAtomically(const fs::path& target, std::string_view bytes) 
   }
 }
 
-void MeshStore::put(const StoredMeta& meta, std::string_view canonical_bytes) {
+bool MeshStore::put(const StoredMeta& meta, std::string_view canonical_bytes) {
+  // Several replicas may store the same ID at once. The .mesh bytes are the
+  // same for all of them, so the last rename wins harmlessly.
   writeAtomically(meshes_ / (meta.id + ".mesh"), canonical_bytes);
   // The .mesh rename must be durable before the .json can commit it.
   fsyncPath(meshes_);
-  writeAtomically(meshes_ / (meta.id + ".json"), meta.toJson().dump(2) + "\n");
+  // The .json differs between writers (created_at), and exactly one of them
+  // must be told it created the mesh: link() creates the name only if it is
+  // absent, atomically, also on NFS, where O_EXCL on a final name is not
+  // reliable. A rename would silently replace another replica's commit.
+  const fs::path json = meshes_ / (meta.id + ".json");
+  const std::string tmp = writeTemporary(json, meta.toJson().dump(2) + "\n");
+  const bool created = ::link(tmp.c_str(), json.c_str()) == 0;
+  const int err = errno;
+  ::unlink(tmp.c_str());
+  if (!created && err != EEXIST) ioFail("cannot link into", json, err);
   fsyncPath(meshes_);
+  return created;
 }
 
 std::vector<StoredMeta> MeshStore::list(std::vector<std::string>* skipped) const {
@@ -171,11 +188,21 @@ std::vector<StoredMeta> MeshStore::list(std::vector<std::string>* skipped) const
   return out;
 }
 
+bool MeshStore::isCommitted(const std::string& id) const {
+  if (!isValidMeshId(id)) return false;
+  struct stat st {};
+  return ::stat((meshes_ / (id + ".json")).c_str(), &st) == 0;
+}
+
 std::optional<StoredMeta> MeshStore::getMeta(const std::string& id) const {
   if (!isValidMeshId(id)) return std::nullopt;
   const fs::path p = meshes_ / (id + ".json");
   std::error_code ec;
   if (!fs::exists(p, ec)) return std::nullopt;
+  // A delete racing an upload of the same ID on another replica can leave a
+  // .json whose .mesh is gone; such a mesh is not visible (list() skips it
+  // too), and the next upload of it restores the .mesh.
+  if (!fs::exists(meshes_ / (id + ".mesh"), ec)) return std::nullopt;
   try {
     auto meta = StoredMeta::fromJson(nlohmann::json::parse(readWhole(p)));
     if (meta.id != id) return std::nullopt;

@@ -148,7 +148,7 @@ class Response:
 class Server:
     """The real binary on a free loopback port. Use as a context manager."""
 
-    def __init__(self, *args, data_dir=None, env=None, tls_ca=None):
+    def __init__(self, *args, data_dir=None, env=None, tls_ca=None, port=None):
         if not SERVER_BIN:
             raise RuntimeError("set HEATGEO_SERVER_BIN to the heatgeo-server binary")
         self._tmp = None
@@ -162,10 +162,11 @@ class Server:
         # verifying its certificate against that file.
         self.tls_ca = tls_ca
         self.proc = None
+        self.fixed_port = port  # None: a free port on every start
         self.log_path = self.data_dir.parent / f"{self.data_dir.name}-server.log"
 
     def start(self, timeout=15):
-        self.port = free_port()
+        self.port = self.fixed_port or free_port()
         self.log = open(self.log_path, "ab")
         env = dict(os.environ)
         env.update(self.env or {})

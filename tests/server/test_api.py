@@ -94,6 +94,25 @@ class Endpoints(unittest.TestCase):
         self.assertGreater(body["bytes_held"], 0)
         self.assertEqual(body["options"], {"time_factor": 1.0, "boundary": "average",
                                            "laplacian": "intrinsic_delaunay"})
+        # No --balancer-url: prepared here; no --replica-name: no name, no header.
+        self.assertEqual((body["placement"], body["prepared_by"]), ("local", None))
+        self.assertNotIn("x-heatgeo-replica", self.server.request("GET", "/healthz").headers)
+
+    def test_prepare_endpoint(self):
+        mid = self.sphere["id"]
+        r = self.server.request("POST", f"/v1/meshes/{mid}/prepare")
+        self.assertEqual(r.status, 200, r)
+        validate(r.json(), "prepare_response.json")
+        self.assertEqual(r.json()["id"], mid)
+        self.assertEqual(r.json()["cache"], "hit")  # prepared at upload: nothing to do
+        self.assertEqual(r.json()["bytes_held"], self.sphere["bytes_held"])
+        self.assertIsNone(r.json()["replica"])
+        expect_error(self, self.server.request("POST", "/v1/meshes/" + "ab" * 32 + "/prepare"),
+                     404, "not_found")
+        expect_error(self, self.server.request("POST", "/v1/meshes/nothex/prepare"), 404, "not_found")
+        r = self.server.request("GET", f"/v1/meshes/{mid}/prepare")
+        expect_error(self, r, 405, "method_not_allowed")
+        self.assertIn("POST", r.headers["allow"])
 
     def test_same_mesh_same_id_without_preparing(self):
         before = self.server.metric("heatgeo_prepare_duration_seconds_count", reason="upload")
@@ -103,6 +122,7 @@ class Endpoints(unittest.TestCase):
         self.assertEqual(again.json()["id"], self.sphere["id"])
         self.assertFalse(again.json()["created"])
         self.assertEqual(again.json()["prepare_ms"], 0)
+        self.assertEqual((again.json()["placement"], again.json()["prepared_by"]), ("none", None))
         # The same mesh as OBJ is the same canonical mesh: same ID.
         obj = self.server.upload(to_obj(SPHERE), headers={"Content-Type": "model/obj"})
         self.assertEqual(obj.status, 200, obj)

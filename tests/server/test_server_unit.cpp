@@ -271,7 +271,15 @@ TEST(Storage, CommitMarkerAndRemoval) {
   meta.vertices = m.numVertices();
   meta.faces = m.numFaces();
   meta.created_at = utcNow();
-  store.put(meta, bytes);
+  EXPECT_FALSE(store.isCommitted(meta.id));
+  EXPECT_TRUE(store.put(meta, bytes));
+  EXPECT_TRUE(store.isCommitted(meta.id));
+  // A second writer of the same ID (another replica) is told it did not
+  // create it, and the first writer's metadata stays.
+  StoredMeta later = meta;
+  later.created_at = "2000-01-01T00:00:00Z";
+  EXPECT_FALSE(MeshStore(dir.path).put(later, bytes));
+  EXPECT_EQ(store.getMeta(meta.id)->created_at, meta.created_at);
   auto listed = store.list();
   ASSERT_EQ(listed.size(), 1u);
   EXPECT_EQ(listed[0].id, meta.id);
@@ -287,9 +295,33 @@ TEST(Storage, CommitMarkerAndRemoval) {
   std::vector<std::string> skipped;
   EXPECT_EQ(store.list(&skipped).size(), 1u);
   EXPECT_EQ(skipped.size(), 1u);
+  // A .json whose .mesh a concurrent delete removed is not visible, and
+  // storing the mesh again restores it.
+  fs::remove(dir.path / "meshes" / (meta.id + ".mesh"));
+  EXPECT_FALSE(store.getMeta(meta.id));
+  EXPECT_TRUE(store.list().empty());
+  EXPECT_FALSE(store.put(meta, bytes));
+  EXPECT_EQ(store.readMesh(meta.id), bytes);
   EXPECT_TRUE(store.remove(meta.id));
   EXPECT_FALSE(store.remove(meta.id));
+  EXPECT_FALSE(store.isCommitted(meta.id));
   EXPECT_TRUE(store.list().empty());
+}
+
+TEST(Config, BalancerUrl) {
+  const auto plain = parseHttpUrl("http://balancer:8080");
+  ASSERT_TRUE(plain);
+  EXPECT_EQ(plain->host, "balancer");
+  EXPECT_EQ(plain->port, 8080);
+  const auto slash = parseHttpUrl("http://10.0.0.7/");
+  ASSERT_TRUE(slash);
+  EXPECT_EQ(slash->host, "10.0.0.7");
+  EXPECT_EQ(slash->port, 80);
+  for (const char* bad :
+       {"", "http://", "https://lb:443", "lb:80", "http://lb:0", "http://lb:65536", "http://lb:80x",
+        "http://lb/v1", "http://user@lb", "http://:80"}) {
+    EXPECT_FALSE(parseHttpUrl(bad)) << bad;
+  }
 }
 
 TEST(ServiceHandlers, UploadAndDistanceWithoutSockets) {

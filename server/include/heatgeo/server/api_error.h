@@ -4,6 +4,8 @@
 // toApiError() is the one place mapping core codes and exceptions to statuses.
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <exception>
 #include <stdexcept>
 #include <string>
@@ -65,6 +67,8 @@ int httpStatus(core::ErrorCode code);
 ApiError badRequest(const std::string& message);  // 400 invalid_input
 ApiError notFound(const std::string& message);    // 404 not_found
 ApiError overloaded(const std::string& message);  // 503 overloaded, Retry-After: 1
+// 413 too_large: a prepared solver of `bytes` exceeds the whole cache budget.
+ApiError tooLargeForCache(std::size_t bytes, std::uint64_t budget);
 
 // Maps any exception to what the client sees. For 5xx the message is a
 // generic text: the caller logs `internal_detail` (the real what()) once with

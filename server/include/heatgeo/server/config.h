@@ -53,6 +53,14 @@ struct Config {
   std::size_t prepare_threads = 0;
   std::size_t max_prepare_queue = 64;
   int prepare_nice = 10;
+  // Several replicas behind a balancer (README, "Replicas"). replica_name is
+  // sent as X-Heatgeo-Replica on every response (empty: no header).
+  // balancer_url ("http://host:port", empty: none) is where an upload asks
+  // for POST /v1/meshes/{id}/prepare, so that the balancer's hash sends it to
+  // the mesh's owner; balancer_timeout_s bounds that call.
+  std::string replica_name;
+  std::string balancer_url;
+  double balancer_timeout_s = 300.0;
 
   std::uint64_t cacheBytes() const { return std::uint64_t{cache_mb} << 20; }
 };
@@ -60,6 +68,14 @@ struct Config {
 // Parses flags and HEATGEO_* variables. Returns nullopt after printing help
 // or an error (the exit code is then in `exit_code`).
 std::optional<Config> parseConfig(int argc, char** argv, int& exit_code);
+
+struct HttpEndpoint {
+  std::string host;
+  int port = 80;
+};
+// "http://host[:port][/]" → host and port; nullopt for anything else (https,
+// a path, a bad port).
+std::optional<HttpEndpoint> parseHttpUrl(const std::string& url);
 
 // Splits "a, b,c" into {"a", "b", "c"}.
 std::vector<std::string> splitList(const std::string& text);

@@ -28,9 +28,15 @@ class Metrics {
   void cacheMiss();
   void cacheEviction();
   void setCacheState(std::uint64_t bytes, std::size_t entries);
-  // reason: "upload" (first preparation) or "reload" (after eviction or restart).
+  // reason: "upload" (first preparation), "reload" (a query after eviction,
+  // restart, or on a replica that does not own the mesh), "prepare" (POST
+  // /v1/meshes/{id}/prepare) or "fallback" (an upload whose owner was unreachable).
   void observePrepare(std::string_view reason, double seconds);
   void setMeshesStored(std::size_t n);
+  // Where an upload's solver was prepared: "local" (no balancer configured),
+  // "owner" (through the balancer, on the mesh's owner), "fallback" (the
+  // balancer call failed, prepared here).
+  void observePlacement(std::string_view via);
   void overloaded();
   void setInFlight(std::int64_t delta);
 
@@ -50,6 +56,7 @@ class Metrics {
   prometheus::Gauge& meshes_stored_;
   prometheus::Counter& overloaded_;
   prometheus::Gauge& in_flight_;
+  prometheus::Family<prometheus::Counter>& placements_;
 };
 
 }  // namespace heatgeo::server

@@ -74,11 +74,13 @@ class Namespaces {
   // Stores (or finds) the blob, then the owner's reference. When the owner
   // does not hold this mesh yet, `admit(stored_bytes)` runs first and may
   // throw (quotas). Throws what Registry::upload throws; nothing is left held
-  // on failure.
+  // on failure. prepare = false stores without preparing (Registry::store:
+  // behind a balancer the mesh's owner replica prepares it).
   NamespacedUpload upload(const std::string& owner, const core::Mesh& mesh,
                           const MeshOptions& options, const nlohmann::json& report,
                           Clock::time_point deadline,
-                          const std::function<void(std::uint64_t)>& admit = {});
+                          const std::function<void(std::uint64_t)>& admit = {},
+                          bool prepare = true);
 
   // Drops the owner's reference; the blob and the prepared solver go with the
   // last one. False when the owner has no such mesh.

@@ -28,6 +28,11 @@ struct UploadOutcome {
   double prepare_ms = 0;       // this upload's preparation; 0 when not created
 };
 
+struct StoreOutcome {
+  StoredMeta meta;
+  bool created = false;  // false: already stored (by this or another replica)
+};
+
 class Registry {
  public:
   // Where preparations run (the service's prepare pool, fairness.h): `work`
@@ -53,18 +58,35 @@ class Registry {
                        const MeshOptions& options, const nlohmann::json& report,
                        Clock::time_point deadline);
 
+  // Stores `mesh` durably without preparing it: for uploads whose solver is
+  // prepared by the mesh's owner replica (Service::uploadViaBalancer).
+  // Concurrent stores of one ID, here or on other replicas, commit it once.
+  StoreOutcome store(const core::Mesh& mesh, const MeshOptions& options,
+                     const nlohmann::json& report);
+  // The same, with canonicalMeshBytes(mesh) and its meshId already computed.
+  StoreOutcome store(const core::Mesh& mesh, const std::string& canonical, const std::string& id,
+                     const MeshOptions& options, const nlohmann::json& report);
+
+  // The stored metadata, checked against the data directory on every call:
+  // a mesh stored by another replica is found, one deleted by another
+  // replica is dropped from memory (index and cache) and reported absent.
   std::optional<StoredMeta> find(const std::string& id);
   std::vector<StoredMeta> list();
   // Removes from memory and disk; false when unknown.
   bool remove(const std::string& id);
 
-  // The prepared solver, preparing it from disk when it is not in memory.
+  // The prepared solver, preparing it from disk when it is not in memory
+  // (`reason` labels that preparation in the metrics: "reload" for queries,
+  // "prepare" for POST /v1/meshes/{id}/prepare).
   // Throws ApiError 404 when the mesh is unknown, 503 at the deadline.
-  SolverCache::Lookup solver(const std::string& id, Clock::time_point deadline);
+  SolverCache::Lookup solver(const std::string& id, Clock::time_point deadline,
+                             std::string_view reason = "reload");
 
   SolverCache& cache() { return cache_; }
 
  private:
+  // Drops a mesh deleted by another replica from the index and the cache.
+  void forget(const std::string& id);
   SolverPtr prepareTimed(const core::Mesh& mesh, const MeshOptions& options,
                          std::string_view reason, Clock::time_point deadline, double* ms);
 

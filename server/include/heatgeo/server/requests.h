@@ -20,6 +20,9 @@ struct UploadRequest {
   std::string_view body;  // the mesh file, decoded (views HttpRequest::body)
   core::MeshFormat format = core::MeshFormat::kAuto;  // kAuto: sniff
   MeshOptions options;
+  // The client's Authorization header, passed on when the mesh's owner is
+  // asked to prepare it through the balancer (README, "Replicas").
+  std::string authorization;
 };
 
 // Format from the `format` query parameter, else Content-Type, else sniffing;

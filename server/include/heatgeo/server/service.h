@@ -20,6 +20,7 @@
 #include "heatgeo/server/http_types.h"
 #include "heatgeo/server/metrics.h"
 #include "heatgeo/server/namespaces.h"
+#include "heatgeo/server/placement.h"
 #include "heatgeo/server/quota.h"
 #include "heatgeo/server/registry.h"
 #include "heatgeo/server/requests.h"
@@ -40,6 +41,7 @@ enum class RouteId {
   kDeleteMesh,
   kDistance,
   kGeometry,
+  kPrepare,
 };
 
 struct RouteSpec {
@@ -109,6 +111,12 @@ class Service {
   HttpResponse readyz() const;
   HttpResponse metricsText() const;
   static HttpResponse openapi();
+  HttpResponse prepare(const std::string& id, Clock::time_point received,
+                       const Principal& who = Principal::local());
+
+  // Replaces how uploads are placed (tests inject a fake; the constructor
+  // makes the balancer client when --balancer-url is set).
+  void setPlacement(std::unique_ptr<Placement> placement) { placement_ = std::move(placement); }
 
  private:
   HttpResponse route(HttpRequest& req, const RouteMatch& match, Clock::time_point received);
@@ -123,6 +131,14 @@ class Service {
   MeshRef resolveOwn(const std::string& id, const Principal& who) const;
   HttpResponse distanceOn(const MeshRef& ref, const DistanceRequest& req,
                           Clock::time_point received, const Principal& who);
+  nlohmann::json replicaName() const;  // --replica-name, or null
+  // Behind a balancer (README, "Replicas"): asks the mesh's owner to prepare
+  // a stored upload, or prepares it here when that call fails.
+  HttpResponse placeUpload(const NamespacedUpload& out, const Principal& who,
+                           const std::string& authorization, Clock::time_point start);
+  HttpResponse uploadResponse(const NamespacedUpload& out, std::size_t bytes_held,
+                              double prepare_ms, std::string_view placement,
+                              const nlohmann::json& prepared_by) const;
 
   Config config_;
   Metrics metrics_;
@@ -137,6 +153,7 @@ class Service {
   ClientCounters prepares_;  // uploads in progress per client
   ClientCounters queries_;   // distance queries in progress per client
   StaticFiles web_;
+  std::unique_ptr<Placement> placement_;  // null: uploads are prepared where they arrive
   std::atomic<bool> ready_{false};
   std::atomic<bool> draining_{false};
 };

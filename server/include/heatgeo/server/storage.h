@@ -9,7 +9,8 @@
 // mesh is visible only once its .json exists, which happens after its .mesh is
 // durable, so a crash at any point never exposes a partial mesh. Names are
 // content hashes and renames are atomic, so several replicas can share one
-// directory: two writers of the same ID write identical bytes.
+// directory: two writers of the same ID write identical .mesh bytes, and the
+// .json is committed with link(), so exactly one of them creates it.
 #pragma once
 
 #include <cstdint>
@@ -41,12 +42,18 @@ class MeshStore {
   // Creates the directories when missing; throws core::Error(kIo) when it cannot.
   explicit MeshStore(std::filesystem::path root);
 
-  // Writes mesh and metadata durably (see above). Returns once both are on disk.
-  void put(const StoredMeta& meta, std::string_view canonical_bytes);
+  // Writes mesh and metadata durably (see above). Returns once both are on
+  // disk: true when this call committed the mesh, false when another writer
+  // (this process or another replica) had committed the same ID first, in
+  // which case the stored metadata is the other writer's.
+  bool put(const StoredMeta& meta, std::string_view canonical_bytes);
   // The metadata of every committed mesh (malformed entries are skipped and
   // reported in `skipped`).
   std::vector<StoredMeta> list(std::vector<std::string>* skipped = nullptr) const;
   std::optional<StoredMeta> getMeta(const std::string& id) const;
+  // Whether the commit marker (.json) exists: one stat(), cheap enough to run
+  // on every query so that a delete by another replica is seen at once.
+  bool isCommitted(const std::string& id) const;
   // The canonical bytes; throws core::Error(kIo) when missing or unreadable.
   std::string readMesh(const std::string& id) const;
   // Removes the mesh; false when it was not there.
@@ -57,6 +64,8 @@ class MeshStore {
   const std::filesystem::path& root() const { return root_; }
 
  private:
+  // Writes and fsyncs a new file in tmp/; returns its path.
+  std::string writeTemporary(const std::filesystem::path& target, std::string_view bytes);
   void writeAtomically(const std::filesystem::path& target, std::string_view bytes);
   std::filesystem::path root_;
   std::filesystem::path meshes_;
