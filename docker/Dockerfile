@@ -1,8 +1,9 @@
-# heatgeo on Debian 12, in three stages (README, "Docker and Kubernetes"):
+# heatgeo on Debian 12, in three stages (README, "Replicas: nginx, Docker and Kubernetes"):
 #   build     the README's own commands: scripts/install-deps.sh, then cmake
+#             (the server and the web viewer; npm ci fetches the viewer's pinned packages)
 #   balancer  Debian's nginx with docker/nginx.conf, as a non-root user
-#   runtime   (the default target) heatgeo-server on debian:12-slim with only
-#             the shared libraries it links, as a non-root user
+#   runtime   (the default target) heatgeo-server and the viewer on
+#             debian:12-slim with only the shared libraries it links, non-root
 # Build from the repository root:
 #   docker build -f docker/Dockerfile -t heatgeo-server .
 #   docker build -f docker/Dockerfile --target balancer -t heatgeo-balancer .
@@ -15,7 +16,7 @@ COPY scripts/install-deps.sh scripts/
 RUN scripts/install-deps.sh
 COPY . .
 RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DHEATGEO_BUILD_TESTS=OFF -DHEATGEO_BUILD_BENCH=OFF -DHEATGEO_WITH_CGAL=OFF
-RUN cmake --build build -j2 --target heatgeo-server
+RUN cmake --build build -j2 --target heatgeo-server heatgeo_web
 
 FROM debian:12-slim AS balancer
 RUN apt-get update \
@@ -41,6 +42,8 @@ RUN apt-get update \
  && useradd --system --uid 10001 --user-group --home-dir /var/lib/heatgeo --create-home heatgeo \
  && install -d -o heatgeo -g heatgeo /var/lib/heatgeo/data
 COPY --from=build /src/build/server/heatgeo-server /usr/local/bin/heatgeo-server
+# The web viewer, where the server looks for it: <exe>/../share/heatgeo/web.
+COPY --from=build /src/build/web/dist /usr/local/share/heatgeo/web
 USER heatgeo
 # Listen on every interface inside the container; data on the shared volume.
 ENV HEATGEO_HOST=0.0.0.0 \

@@ -1,5 +1,6 @@
-// The only translation unit that includes httplib.h. It moves bytes between
-// cpp-httplib 0.11.4 and Service, and closes that version's gaps itself:
+// The only translation unit that serves with httplib.h (placement.cpp uses
+// its client, to the balancer). It moves bytes between cpp-httplib 0.11.4
+// and Service, and closes that version's gaps itself:
 //  - body limits hold for chunked bodies and bodies without Content-Length
 //    (counted while streaming through the ContentReader, aborted when over);
 //  - compressed bodies are decoded by httplib chunk by chunk, and the same

@@ -204,6 +204,16 @@ std::vector<StoredMeta> Registry::list() {
   return out;
 }
 
+std::size_t Registry::dropDeleted() {
+  std::size_t dropped = 0;
+  for (const auto& id : cache_.cachedIds()) {
+    if (store_.isCommitted(id)) continue;
+    forget(id);
+    ++dropped;
+  }
+  return dropped;
+}
+
 bool Registry::remove(const std::string& id) {
   bool known = false;
   {

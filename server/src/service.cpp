@@ -408,9 +408,14 @@ Principal Service::authorize(const HttpRequest& req, RouteId route, bool list_al
   return *who;
 }
 
-MeshRef Service::resolveOwn(const std::string& id, const Principal& who) const {
+MeshRef Service::resolveOwn(const std::string& id, const Principal& who) {
   auto ref = namespaces_.resolve(who.name, id);
-  if (!ref) throw notFound("no mesh with id " + id);
+  if (!ref) {
+    // Perhaps deleted through another replica sharing the directory: if so,
+    // release its solver here now rather than at eviction (README, "Replicas").
+    registry_.dropDeleted();
+    throw notFound("no mesh with id " + id);
+  }
   return *ref;
 }
 
@@ -581,6 +586,7 @@ json cacheJson(SolverCache& cache, const std::string& id) {
 }  // namespace
 
 HttpResponse Service::listMeshes(const Principal& who, bool all) {
+  registry_.dropDeleted();  // the listing is what other replicas left
   json items = json::array();
   for (const auto& r : all ? namespaces_.listAll() : namespaces_.list(who.name)) {
     const auto meta = registry_.find(r.content_id);

@@ -122,6 +122,14 @@ std::uint64_t SolverCache::bytesHeld() const {
   return bytes_;
 }
 
+std::vector<std::string> SolverCache::cachedIds() const {
+  std::lock_guard lock(mutex_);
+  std::vector<std::string> out;
+  out.reserve(lru_.size());
+  for (const auto& e : lru_) out.push_back(e.id);
+  return out;
+}
+
 std::size_t SolverCache::entries() const {
   std::lock_guard lock(mutex_);
   return lru_.size();

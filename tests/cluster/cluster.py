@@ -54,6 +54,7 @@ class Nginx:
         self.conf.write_text(render_nginx_conf(listen_port, replica_ports))
         self.log_path = self.prefix / "nginx.log"
         self.proc = None
+        self.tls_ca = None  # plain HTTP (the harness's client asks)
 
     def command(self, *extra):
         return [NGINX_BIN, "-p", str(self.prefix) + "/", "-c", str(self.conf), "-e", "stderr", *extra]

@@ -4,10 +4,15 @@ Checks against a single server run in the same test, which is the truth:
 same IDs, same distances. Run under CTest (label `cluster`), or:
   HEATGEO_SERVER_BIN=build/server/heatgeo-server /usr/bin/python3 tests/cluster/test_cluster.py"""
 
+import hashlib
 import json
+import secrets
+import tempfile
 import threading
 import time
 import unittest
+
+import pathlib
 
 from cluster import Cluster
 from harness import Server, concatenate, grid, icosphere, to_obj, to_off, validate
@@ -191,6 +196,50 @@ class ClusterTest(unittest.TestCase):
         r = self.nginx.upload(to_off(MESHES[0]))
         self.assertEqual((r.status, r.json()["id"], r.json()["prepared_by"]), (201, mid, owner_name))
 
+
+class ClusterWithKeys(unittest.TestCase):
+    """--api-keys: the prepare call through nginx carries the uploading
+    client's key, so the owner resolves the ID in that client's namespace."""
+
+    def test_owner_prepares_in_the_clients_namespace(self):
+        keys = {n: "hg_" + secrets.token_urlsafe(32) for n in ("alice", "bob")}
+        clients = [{"name": n, "key_sha256": hashlib.sha256(k.encode()).hexdigest(), "role": "write"}
+                   for n, k in keys.items()]
+        mesh = icosphere(3)
+        with Server() as single:  # auth off: the ID is the content ID
+            content_id = single.upload(to_off(mesh)).json()["id"]
+            want = single.distance(content_id, {"sources": [5]}).json()["distances"]
+        with tempfile.TemporaryDirectory(prefix="heatgeo-keys-") as d:
+            keyfile = pathlib.Path(d) / "keys.json"
+            keyfile.write_text(json.dumps({"clients": clients, "defaults": {"requests_per_second": 0}}))
+            with Cluster(3, ("--api-keys", str(keyfile))) as cluster:
+                self.check_namespaces(cluster, keys, mesh, content_id, want)
+
+    def check_namespaces(self, cluster, keys, mesh, content_id, want):
+        nginx = cluster.nginx
+        self.assertEqual(nginx.upload(to_off(mesh)).status, 401)
+        for name, key in keys.items():
+            auth = {"Authorization": f"Bearer {key}"}
+            r = nginx.upload(to_off(mesh), headers=auth)
+            self.assertEqual(r.status, 201, r)
+            doc = r.json()
+            validate(doc, "upload_response.json")
+            # README "Clients, keys and quotas": SHA-256 of the owner and the content ID.
+            self.assertEqual(doc["id"], hashlib.sha256(
+                f"heatgeo-owner\n{name}\n{content_id}".encode()).hexdigest())
+            self.assertEqual(doc["placement"], "owner")
+            q = nginx.distance(doc["id"], {"sources": [5]}, headers=auth)
+            self.assertEqual(q.status, 200, q)
+            self.assertEqual((q.json()["cache"], q.headers["x-heatgeo-replica"]),
+                             ("hit", doc["prepared_by"]))
+            self.assertEqual(q.json()["distances"], want)
+            self.assertEqual(nginx.request("POST", f"/v1/meshes/{doc['id']}/prepare").status, 401)
+            other = {"Authorization": f"Bearer {keys['bob' if name == 'alice' else 'alice']}"}
+            self.assertEqual(nginx.request("POST", f"/v1/meshes/{doc['id']}/prepare",
+                                           headers=other).status, 404)
+        fallbacks = sum(r.metric("heatgeo_upload_placements_total", via="fallback")
+                        for r in cluster.replicas)
+        self.assertEqual(fallbacks, 0)
 
 if __name__ == "__main__":
     unittest.main(verbosity=2)

@@ -1,5 +1,5 @@
 """What can be checked of docker/ without a Docker engine or a Kubernetes
-cluster (README, "Docker and Kubernetes"): nginx -t on docker/nginx.conf,
+cluster (README, "Replicas: nginx, Docker and Kubernetes"): nginx -t on docker/nginx.conf,
 compose.yaml and the manifests parse as YAML and agree with each other, with
 nginx.conf and with the server's real flags, the Dockerfile's build steps are
 the README's commands, and its slim runtime installs every package that the

@@ -72,6 +72,10 @@ class Registry {
   // replica is dropped from memory (index and cache) and reported absent.
   std::optional<StoredMeta> find(const std::string& id);
   std::vector<StoredMeta> list();
+  // Drops every cached solver whose mesh is no longer in the data directory
+  // (deleted through another replica): one stat() per cached mesh. Returns
+  // how many were dropped.
+  std::size_t dropDeleted();
   // Removes from memory and disk; false when unknown.
   bool remove(const std::string& id);
 

@@ -128,7 +128,7 @@ class Service {
   // Who is calling, and whether they may call this route (401, 403, 429).
   Principal authorize(const HttpRequest& req, RouteId route, bool list_all);
   // The caller's mesh, or the same 404 as for an ID that never existed.
-  MeshRef resolveOwn(const std::string& id, const Principal& who) const;
+  MeshRef resolveOwn(const std::string& id, const Principal& who);
   HttpResponse distanceOn(const MeshRef& ref, const DistanceRequest& req,
                           Clock::time_point received, const Principal& who);
   nlohmann::json replicaName() const;  // --replica-name, or null

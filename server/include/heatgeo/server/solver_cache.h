@@ -15,6 +15,7 @@
 #include <optional>
 #include <string>
 #include <unordered_map>
+#include <vector>
 
 #include "heatgeo/heat_solver.h"
 
@@ -52,6 +53,7 @@ class SolverCache {
   State state(const std::string& id) const;
   std::optional<std::size_t> bytesOf(const std::string& id) const;
   std::uint64_t bytesHeld() const;
+  std::vector<std::string> cachedIds() const;  // most recently used first
   std::size_t entries() const;
   std::uint64_t budget() const { return budget_; }
 
