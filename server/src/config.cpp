@@ -169,6 +169,11 @@ std::optional<Config> parseConfig(int argc, char** argv, int& exit_code) {
       ->envname("HEATGEO_BALANCER_TIMEOUT")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  app.add_option("--batch-nice", c.batch_nice,
+                 "Nice value added to the threads of batched queries (0..19)")
+      ->envname("HEATGEO_BATCH_NICE")
+      ->check(CLI::Range(0, 19))
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -68,8 +68,9 @@ std::size_t FairSlots::waiting() const {
   return queue_.size();
 }
 
-PreparePool::PreparePool(std::size_t threads, std::size_t max_queued, int nice)
-    : max_queued_(max_queued) {
+PreparePool::PreparePool(std::size_t threads, std::size_t max_queued, int nice,
+                         std::string full_message)
+    : max_queued_(max_queued), full_message_(std::move(full_message)) {
   threads = std::max<std::size_t>(1, threads);
   workers_.reserve(threads);
   for (std::size_t i = 0; i < threads; ++i) workers_.emplace_back([this, nice] { loop(nice); });
@@ -126,9 +127,9 @@ void PreparePool::run(const std::string& key, const std::function<void()>& work,
   job.work = &work;
   std::unique_lock lock(mutex_);
   if (stopping_) throw ApiError(503, codes::kUnavailable, "shutting down").withRetryAfter(1);
-  if (queue_.size() >= max_queued_) {
-    throw overloaded("too many preparations waiting (--max-prepare-queue)");
-  }
+  // Idle workers take queued jobs at once: those do not count as waiting.
+  const std::size_t idle = workers_.size() - std::min(workers_.size(), running_ + queue_.size());
+  if (idle == 0 && queue_.size() >= max_queued_) throw overloaded(full_message_);
   queue_.push(key, &job);
   work_cv_.notify_one();
   if (!job.cv.wait_until(lock, deadline, [&] { return job.started; })) {

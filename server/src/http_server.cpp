@@ -105,6 +105,9 @@ class Server : public Base {
   void raiseBacklog(int backlog) { ::listen(this->svr_sock_, backlog); }
 };
 
+// The most body bytes read and dropped to answer a refused request.
+constexpr std::uint64_t kDrainBytes = 1 << 20;
+
 int g_signal_pipe[2] = {-1, -1};
 
 extern "C" void onSignal(int sig) {
@@ -197,6 +200,19 @@ int serve(const Config& config, Service& service, Server<Base>& svr) {
       HttpResponse out = service.handle(r, received);
       if (has_body) out.setHeader("Connection", "close");
       return write(std::move(out), res);
+    }
+    // A key, rate or role refusal (or an upload over the client's
+    // concurrent uploads) costs no body: it is never read.
+    if (auto refused = service.admit(r, received)) {
+      // Small bodies are drained so the connection stays usable (and the
+      // client is not reset while still sending); larger ones are not read.
+      std::uint64_t drained = 0;
+      const bool all_read = !has_body || reader([&](const char*, size_t n) {
+        drained += n;
+        return drained <= kDrainBytes;
+      });
+      if (!all_read) refused->setHeader("Connection", "close");
+      return write(std::move(*refused), res);
     }
     if (!has_body) {
       // HTTP/1.1: no Content-Length and not chunked means an empty body

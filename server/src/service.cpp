@@ -195,6 +195,8 @@ Service::Service(Config config)
     : config_(normalized(std::move(config))),
       store_(config_.data_dir),
       cpu_(config_.solve_threads, config_.max_queue),
+      batch_pool_(config_.solve_threads, config_.max_queue, config_.batch_nice,
+                  "too many queries in progress"),
       prepare_pool_(config_.prepare_threads, config_.max_prepare_queue, config_.prepare_nice),
       cache_(config_.cacheBytes(), &metrics_),
       registry_(
@@ -323,25 +325,21 @@ HttpResponse Service::route(HttpRequest& req, const RouteMatch& match, Clock::ti
   // Authentication, the rate, then the role, then ownership, and only then
   // the body: a foreign mesh ID must not be told apart from an unknown one by
   // any status that depends on the ID.
+  // ?all= other than false/0 asks for every client's meshes (admin only); a
+  // value that is not a boolean is 400, once the caller may ask at all.
   bool list_all = false;
+  std::optional<std::string> bad_all;
   if (rid == RouteId::kListMeshes) {
     for (auto [it, end] = req.query.equal_range("all"); it != end; ++it) {
-      if (it->second == "true" || it->second == "1") {
-        list_all = true;
-      } else if (it->second != "false" && it->second != "0") {
-        list_all = true;  // checked below, after authentication
-      }
+      const std::string& v = it->second;
+      if (v == "false" || v == "0") continue;
+      list_all = true;
+      if (v != "true" && v != "1") bad_all = v;
     }
   }
   const Principal who = authorize(req, rid, list_all);
   ClientScope scope(who.name);
-  if (rid == RouteId::kListMeshes) {
-    for (auto [it, end] = req.query.equal_range("all"); it != end; ++it) {
-      if (it->second != "true" && it->second != "1" && it->second != "false" && it->second != "0") {
-        throw badRequest("all: expected true or false, got '" + it->second + "'");
-      }
-    }
-  }
+  if (bad_all) throw badRequest("all: expected true or false, got '" + *bad_all + "'");
   switch (rid) {
     case RouteId::kListMeshes:
       return listMeshes(who, list_all);
@@ -365,8 +363,34 @@ HttpResponse Service::route(HttpRequest& req, const RouteMatch& match, Clock::ti
   throw std::logic_error("unhandled route");
 }
 
+std::optional<HttpResponse> Service::admit(HttpRequest& req, Clock::time_point received) {
+  if (!auth_) return std::nullopt;
+  const RouteMatch match = matchRoute(req.method, req.path);
+  if (match.route == nullptr) return std::nullopt;
+  const RouteId rid = match.route->id;
+  if (rid != RouteId::kUpload && rid != RouteId::kDistance) return std::nullopt;
+  HttpResponse res;
+  try {
+    auto who = std::make_shared<const Principal>(authorize(req, rid, false));
+    const std::size_t limit = who->limits.max_concurrent_prepares;
+    if (rid == RouteId::kUpload && limit != 0 && prepares_.current(who->name) >= limit) {
+      throw ApiError(429, codes::kConcurrencyLimit,
+                     "this client already has " + std::to_string(limit) +
+                         " upload(s) in progress (max_concurrent_prepares)")
+          .withRetryAfter(1);
+    }
+    req.principal = std::move(who);
+    return std::nullopt;
+  } catch (...) {
+    res = exceptionResponse(std::current_exception(), req);
+  }
+  finish(req, res, match.path_template, received);
+  return res;
+}
+
 Principal Service::authorize(const HttpRequest& req, RouteId route, bool list_all) {
   if (!auth_) return Principal::local();
+  if (req.principal) return requireRole(*req.principal, route, list_all);
   const auto header = req.header("authorization");
   if (!header) {
     throw ApiError(401, codes::kUnauthorized,
@@ -388,6 +412,10 @@ Principal Service::authorize(const HttpRequest& req, RouteId route, bool list_al
                        " requests per second (requests_per_second)")
         .withRetryAfter(std::max(1, static_cast<int>(std::ceil(*wait))));
   }
+  return requireRole(*who, route, list_all);
+}
+
+Principal Service::requireRole(const Principal& who, RouteId route, bool list_all) {
   Role needed = Role::kRead;
   std::string_view action = "query meshes";
   if (route == RouteId::kUpload) {
@@ -400,12 +428,12 @@ Principal Service::authorize(const HttpRequest& req, RouteId route, bool list_al
     needed = Role::kAdmin;
     action = "list every client's meshes";
   }
-  if (who->role < needed) {
+  if (who.role < needed) {
     throw ApiError(403, codes::kForbidden,
-                   "a key with role '" + std::string(roleName(who->role)) + "' may not " +
+                   "a key with role '" + std::string(roleName(who.role)) + "' may not " +
                        std::string(action) + " (needs '" + std::string(roleName(needed)) + "')");
   }
-  return *who;
+  return who;
 }
 
 MeshRef Service::resolveOwn(const std::string& id, const Principal& who) {
@@ -672,21 +700,29 @@ HttpResponse Service::distanceOn(const MeshRef& ref, const DistanceRequest& req,
   }
 
   const auto queued = Clock::now();
-  if (!cpu_.acquire(who.name, deadline)) {
-    metrics_.overloaded();
-    throw overloaded("too many queries in progress");
-  }
   std::vector<std::vector<double>> fields;
-  const auto solve_start = Clock::now();
-  {
-    FairSlots::Guard guard(cpu_);
+  Clock::time_point solve_start;
+  Clock::time_point solve_end;
+  auto solve = [&] {
+    solve_start = Clock::now();
     if (req.batched) {
       fields = solver.distanceBatch(req.sets);
     } else {
       fields.push_back(solver.distance(req.sets.front()));
     }
+    solve_end = Clock::now();
+  };
+  if (req.sets.size() > 1) {
+    // Bulk work: its own threads, at a lower priority than single queries.
+    batch_pool_.run(who.name, solve, deadline);
+  } else {
+    if (!cpu_.acquire(who.name, deadline)) {
+      metrics_.overloaded();
+      throw overloaded("too many queries in progress");
+    }
+    FairSlots::Guard guard(cpu_);
+    solve();
   }
-  const auto solve_end = Clock::now();
   if (req.has_targets) {
     for (auto& field : fields) {
       std::vector<double> at;

@@ -138,6 +138,24 @@ class Isolation(unittest.TestCase):
         r = self.server.request("OPTIONS", "/v1/meshes")
         self.assertEqual(r.status, 204)
 
+    def test_refusals_do_not_read_the_body(self):
+        import socket
+        # 100 MB declared, 64 KiB sent: the 401 comes without the rest.
+        with socket.create_connection(("127.0.0.1", self.server.port), timeout=10) as sock:
+            sock.sendall(b"POST /v1/meshes HTTP/1.1\r\nHost: x\r\nContent-Length: 100000000\r\n\r\n")
+            sock.sendall(b"0" * 65536)
+            head = sock.recv(4096)
+            self.assertTrue(head.startswith(b"HTTP/1.1 401"), head[:200])
+            self.assertIn(b"Connection: close", head)
+        # A small refused body is drained: the connection stays usable.
+        conn = self.server.connection()
+        r1 = self.server.request("POST", "/v1/meshes", to_off(SPHERE), bearer(self.keys["alice_r"]),
+                                 conn=conn)
+        expect_error(self, r1, 403, "forbidden")
+        r2 = self.server.request("GET", "/v1/meshes", None, bearer(self.keys["alice_r"]), conn=conn)
+        self.assertEqual(r2.status, 200)
+        conn.close()
+
     def test_roles(self):
         r = self.upload("alice_r", SPHERE)
         body = expect_error(self, r, 403, "forbidden")
@@ -191,6 +209,7 @@ class Isolation(unittest.TestCase):
         query = b'{"sources": [0]}'
         probes = [
             ("GET", "/v1/meshes/{}", None, {}),
+            ("HEAD", "/v1/meshes/{}", None, {}),
             ("POST", "/v1/meshes/{}/distance", query, {"Content-Type": "application/json"}),
             ("POST", "/v1/meshes/{}/distance", query, {"Accept": "application/octet-stream"}),
             # Bodies that would be 400, 413 or 422 on an own mesh: ownership is
@@ -212,7 +231,9 @@ class Isolation(unittest.TestCase):
                             expect_error(self, rf, 403, "forbidden")
                             self.assertEqual(rf.body, ru.body)
                             continue
-                        expect_error(self, rf, 404, "not_found")
+                        self.assertEqual((rf.status, ru.status), (404, 404))
+                        if method != "HEAD":
+                            expect_error(self, rf, 404, "not_found")
                         # Byte for byte what an ID that never existed gets.
                         self.assertEqual(rf.body, ru.body.replace(unknown.encode(), foreign.encode()))
                         hf = {k: v for k, v in rf.headers.items() if k not in ignored}
@@ -251,6 +272,31 @@ class Isolation(unittest.TestCase):
         self.assertFalse(blob.exists())
         self.assertFalse((self.server.data_dir / "meshes" / f"{cid_shared}.json").exists())
         self.assertEqual(self.req("alice_w", "DELETE", f"/v1/meshes/{own_only}").status, 204)
+
+
+class Contract(unittest.TestCase):
+    def test_openapi_documents_the_scheme_and_the_new_errors(self):
+        from harness import openapi
+        doc = openapi()
+        self.assertEqual(doc["components"]["securitySchemes"]["apiKey"],
+                         {**doc["components"]["securitySchemes"]["apiKey"],
+                          "type": "http", "scheme": "bearer"})
+        self.assertIn({"apiKey": []}, doc["security"])
+        for path, ops in doc["paths"].items():
+            for method, op in ops.items():
+                if method == "parameters":
+                    continue
+                if path.startswith("/v1/meshes"):
+                    self.assertIn("401", op["responses"], (path, method))
+                    self.assertIn("429", op["responses"], (path, method))
+                    if method == "delete" or path == "/v1/meshes":
+                        self.assertIn("403", op["responses"], (path, method))
+                else:
+                    self.assertEqual(op.get("security"), [], (path, method))
+        for name in ("Unauthorized", "Forbidden", "TooManyRequests"):
+            self.assertIn(name, doc["components"]["responses"])
+        self.assertIn("WWW-Authenticate", doc["components"]["responses"]["Unauthorized"]["headers"])
+        self.assertIn("Retry-After", doc["components"]["responses"]["TooManyRequests"]["headers"])
 
 
 class OwnershipAcrossRestart(unittest.TestCase):

@@ -61,6 +61,9 @@ struct Config {
   std::string replica_name;
   std::string balancer_url;
   double balancer_timeout_s = 300.0;
+  // Batched queries (more than one source set) run on solve_threads threads
+  // of their own at this nice, apart from the single queries' slots.
+  int batch_nice = 5;
 
   std::uint64_t cacheBytes() const { return std::uint64_t{cache_mb} << 20; }
 };

@@ -4,11 +4,12 @@
 // out round-robin over the clients that wait, so a client with many queued
 // requests delays another client by at most one turn, not by its whole queue.
 //
-// PreparePool: preparations (factorizations, seconds of CPU on large meshes)
-// run on a few dedicated threads of their own, at a lower CPU priority
-// (nice), with the same per-client round-robin queue. Queries therefore never
-// wait behind a preparation for a slot, and when both compete for cores the
-// kernel gives the query threads most of the CPU.
+// PreparePool: bulk work on dedicated threads at a lower CPU priority (nice),
+// with the same per-client round-robin queue. The service has two: uploads
+// and preparations (seconds of CPU on large meshes) at nice +10, and batched
+// queries at +5. Single queries, the interactive work, never wait behind
+// bulk work for a slot, and when they compete for cores the kernel gives the
+// interactive threads most of the CPU.
 #pragma once
 
 #include <algorithm>
@@ -131,8 +132,10 @@ class FairSlots {
 class PreparePool {
  public:
   using Clock = std::chrono::steady_clock;
-  // `threads` workers at `nice` (added to the process's; 0 keeps it).
-  PreparePool(std::size_t threads, std::size_t max_queued, int nice);
+  // `threads` workers at `nice` (added to the process's; 0 keeps it). More
+  // than `max_queued` jobs waiting for a busy pool is 503 with `full_message`.
+  PreparePool(std::size_t threads, std::size_t max_queued, int nice,
+              std::string full_message = "too many preparations waiting (--max-prepare-queue)");
   ~PreparePool();
   PreparePool(const PreparePool&) = delete;
   PreparePool& operator=(const PreparePool&) = delete;
@@ -158,6 +161,7 @@ class PreparePool {
   void loop(int nice);
 
   const std::size_t max_queued_;
+  const std::string full_message_;
   mutable std::mutex mutex_;
   std::condition_variable work_cv_;
   FairQueue<Job*> queue_;

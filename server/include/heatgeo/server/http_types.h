@@ -4,12 +4,15 @@
 #pragma once
 
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 namespace heatgeo::server {
+
+struct Principal;  // auth.h
 
 struct HttpRequest {
   std::string method;
@@ -20,6 +23,9 @@ struct HttpRequest {
   std::multimap<std::string, std::string> query;
   std::map<std::string, std::string> headers;  // names lowercased
   std::string body;
+  // Set by Service::admit when the caller was authenticated before its body
+  // was read; null otherwise.
+  std::shared_ptr<const Principal> principal;
 
   std::optional<std::string> header(const std::string& lower_name) const {
     auto it = headers.find(lower_name);

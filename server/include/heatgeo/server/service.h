@@ -79,6 +79,12 @@ class Service {
   // response (see finish). Never throws.
   HttpResponse handle(HttpRequest& req, Clock::time_point received);
 
+  // Before a body is read: authenticates the caller, charges its rate and
+  // checks its role (and, for uploads, its concurrent uploads), so that a
+  // refused request costs no body. Returns the finished refusal, or nullopt
+  // (the principal is then kept in `req` for handle()).
+  std::optional<HttpResponse> admit(HttpRequest& req, Clock::time_point received);
+
   // The largest body this method and path accept (0: none expected).
   std::uint64_t bodyLimit(std::string_view method, std::string_view path) const;
 
@@ -126,7 +132,9 @@ class Service {
   bool originAllowed(const std::string& origin) const;
   Clock::time_point deadlineFrom(Clock::time_point start) const;
   // Who is calling, and whether they may call this route (401, 403, 429).
+  // (Once authenticated before the body was read, only the role is checked.)
   Principal authorize(const HttpRequest& req, RouteId route, bool list_all);
+  static Principal requireRole(const Principal& who, RouteId route, bool list_all);
   // The caller's mesh, or the same 404 as for an ID that never existed.
   MeshRef resolveOwn(const std::string& id, const Principal& who);
   HttpResponse distanceOn(const MeshRef& ref, const DistanceRequest& req,
@@ -143,8 +151,9 @@ class Service {
   Config config_;
   Metrics metrics_;
   MeshStore store_;
-  FairSlots cpu_;  // query slots, handed out round-robin per client
-  PreparePool prepare_pool_;
+  FairSlots cpu_;             // single-query slots, handed out round-robin per client
+  PreparePool batch_pool_;    // batched queries
+  PreparePool prepare_pool_;  // uploads and preparations
   SolverCache cache_;
   Registry registry_;
   Namespaces namespaces_;
