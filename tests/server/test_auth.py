@@ -210,6 +210,7 @@ class Isolation(unittest.TestCase):
         probes = [
             ("GET", "/v1/meshes/{}", None, {}),
             ("HEAD", "/v1/meshes/{}", None, {}),
+            ("GET", "/v1/meshes/{}/geometry", None, {}),
             ("POST", "/v1/meshes/{}/distance", query, {"Content-Type": "application/json"}),
             ("POST", "/v1/meshes/{}/distance", query, {"Accept": "application/octet-stream"}),
             # Bodies that would be 400, 413 or 422 on an own mesh: ownership is
