@@ -186,19 +186,22 @@ class Dockerfile(unittest.TestCase):
                                        capture_output=True, text=True)
             self.assertEqual(owner.returncode, 0, lib)
             needed.add(owner.stdout.split(":")[0])
-        # What the listed packages bring along (installed dependencies, recursively).
+        # What the listed packages bring along (installed dependencies, recursively),
+        # from one dpkg-query over every installed package.
+        table = subprocess.run(["dpkg-query", "-W", "-f=${Package}\t${Depends},${Pre-Depends}\n"],
+                               capture_output=True, text=True, check=True).stdout
+        depends = dict(line.split("\t", 1) for line in table.splitlines() if "\t" in line)
         closure, todo = set(), list(listed)
         while todo:
             pkg = todo.pop()
             if pkg in closure:
                 continue
+            self.assertIn(pkg, depends, f"{pkg} is not installed here")
             closure.add(pkg)
-            deps = subprocess.run(["dpkg-query", "-W", "-f=${Depends},${Pre-Depends}", pkg],
-                                  capture_output=True, text=True).stdout
-            for alternative in filter(None, (d.strip() for d in deps.split(","))):
+            for alternative in filter(None, (d.strip() for d in depends[pkg].split(","))):
                 for choice in alternative.split("|"):
                     name = choice.split()[0].split(":")[0]
-                    if subprocess.run(["dpkg-query", "-W", name], capture_output=True).returncode == 0:
+                    if name in depends:
                         todo.append(name)
                         break
         # libc6, libgcc-s1 and libstdc++6 are in debian:12-slim itself.
