@@ -98,11 +98,15 @@ def flood(args):
     for t in threads:
         t.daemon = True
         t.start()
-    stop.wait()
-    # Report without waiting for requests in flight (an upload may be queued
-    # for a long time); they are not counted.
-    with lock:
-        print(json.dumps(counts), flush=True)
+    # The counts go to a file twice a second: the driver reads the last one
+    # after killing this process, whatever state it is in then.
+    while not stop.wait(0.5):
+        with lock:
+            text = json.dumps(counts)
+        tmp = args.counts_file + ".tmp"
+        with open(tmp, "w") as f:
+            f.write(text)
+        os.replace(tmp, args.counts_file)
     os._exit(0)
 
 
@@ -150,6 +154,7 @@ def main():
     ap.add_argument("--big-id")
     ap.add_argument("--big-vertices", type=int)
     ap.add_argument("--seconds", type=float)
+    ap.add_argument("--counts-file")
     args = ap.parse_args()
     if args.flood:
         return flood(args)
@@ -201,8 +206,7 @@ def main():
              f"127.0.0.1:{server.port}", "--key", keys["flood"], "--big-mesh", str(big),
              "--big-id", b["id"], "--big-vertices", str(b["vertices"]), "--seconds", "3600",
              "--uploaders", str(args.uploaders), "--queriers", str(args.queriers),
-             "--retry-ms", str(args.retry_ms)],
-            stdout=subprocess.PIPE, text=True)
+             "--retry-ms", str(args.retry_ms), "--counts-file", str(wd / "counts.json")])
         flooder.send_signal(signal.SIGSTOP)
         idle, flooded = [], []
         st_idle, st_flood = {}, {}
@@ -229,13 +233,11 @@ def main():
                 flooder.send_signal(signal.SIGSTOP)
         finally:
             flooder.send_signal(signal.SIGCONT)
-            flooder.terminate()
-            try:
-                out, _ = flooder.communicate(timeout=30)
-            except subprocess.TimeoutExpired:
-                flooder.kill()
-                out, _ = flooder.communicate()
-        result["flooder_counts"] = json.loads(out) if out.strip() else "no report"
+            time.sleep(1)  # one more report, with the last window counted
+            flooder.kill()
+            flooder.wait()
+        counts = wd / "counts.json"
+        result["flooder_counts"] = json.loads(counts.read_text()) if counts.exists() else "no report"
         result["prepares"] = server.metric("heatgeo_prepare_duration_seconds_count")
         result["drain_seconds"] = drain_s
     result["loadavg_after"] = os.getloadavg()
