@@ -221,12 +221,22 @@ CholeskySymbolic::CholeskySymbolic(const SparseMatrix& lower, const CholeskyConf
 }
 
 std::vector<int> fillReducingOrdering(const SparseMatrix& lower, const CholeskyConfig& config) {
-  // CHOLMOD's own analysis, kept only for its permutation, so that the
-  // ordering is exactly the one an analysis of this pattern would choose.
-  CholeskySymbolic symbolic(lower, config);
-  const cholmod_factor* f = symbolic.state().factor;
-  const int* perm = static_cast<const int*>(f->Perm);
-  return std::vector<int>(perm, perm + f->n);
+  // The ordering alone (what cholmod_analyze computes first), without the
+  // symbolic factorization: that part runs later on the real pattern, and
+  // holding two symbolic factors at once would raise the prepare's peak.
+  cholmod_common c{};
+  cholmod_start(&c);
+  configure(c, config);
+  cholmod_sparse a = viewLower(lower);
+  std::vector<int> perm(a.nrow);
+  const int ok = config.metis ? cholmod_metis(&a, nullptr, 0, 1, perm.data(), &c)
+                              : cholmod_amd(&a, nullptr, 0, perm.data(), &c);
+  const int status = c.status;
+  cholmod_finish(&c);
+  if (!ok || status < CHOLMOD_OK) {
+    throw Error(ErrorCode::kSolverFailure, "fill-reducing ordering failed: " + statusText(status));
+  }
+  return perm;
 }
 
 CholeskySymbolic::~CholeskySymbolic() {
