@@ -6,6 +6,24 @@
 
 namespace heatgeo::server {
 
+namespace {
+
+// The metadata of a mesh about to be stored for the first time.
+StoredMeta newMeta(const std::string& id, const core::Mesh& mesh, const std::string& canonical,
+                   const MeshOptions& options, const nlohmann::json& report) {
+  StoredMeta meta;
+  meta.id = id;
+  meta.options = options;
+  meta.report = report;
+  meta.mesh_bytes = canonical.size();
+  meta.vertices = mesh.numVertices();
+  meta.faces = mesh.numFaces();
+  meta.created_at = utcNow();
+  return meta;
+}
+
+}  // namespace
+
 Registry::Registry(MeshStore& store, SolverCache& cache, PrepareRunner runner, Metrics* metrics)
     : store_(store), cache_(cache), metrics_(metrics), runner_(std::move(runner)) {}
 
@@ -79,14 +97,7 @@ UploadOutcome Registry::upload(const core::Mesh& mesh, const std::string& canoni
       if (out.bytes_held > cache_.budget()) {
         throw tooLargeForCache(out.bytes_held, cache_.budget());
       }
-      StoredMeta meta;
-      meta.id = id;
-      meta.options = options;
-      meta.report = report;
-      meta.mesh_bytes = canonical.size();
-      meta.vertices = mesh.numVertices();
-      meta.faces = mesh.numFaces();
-      meta.created_at = utcNow();
+      StoredMeta meta = newMeta(id, mesh, canonical, options, report);
       // In the cache before it is committed, so a query arriving right after
       // the commit finds it instead of preparing it a second time.
       cache_.insert(id, std::move(solver));
@@ -130,14 +141,7 @@ StoreOutcome Registry::store(const core::Mesh& mesh, const std::string& canonica
                              const std::string& id, const MeshOptions& options,
                              const nlohmann::json& report) {
   if (auto existing = find(id)) return {*existing, false};
-  StoredMeta meta;
-  meta.id = id;
-  meta.options = options;
-  meta.report = report;
-  meta.mesh_bytes = canonical.size();
-  meta.vertices = mesh.numVertices();
-  meta.faces = mesh.numFaces();
-  meta.created_at = utcNow();
+  StoredMeta meta = newMeta(id, mesh, canonical, options, report);
   const bool created = store_.put(meta, canonical);
   if (!created) {
     if (auto theirs = store_.getMeta(id)) meta = std::move(*theirs);

@@ -19,6 +19,26 @@ std::vector<double> from(const HeatSolver& solver, std::vector<Source> sources) 
   return solver.distance(sources);
 }
 
+// `solver`'s single and batched fields equal `ref`'s single ones to 1e-9
+// (+inf exactly) for every set.
+void expectSameFields(const HeatSolver& ref, const HeatSolver& solver,
+                      const std::vector<std::vector<Source>>& sets) {
+  const auto batch = solver.distanceBatch(sets);
+  for (std::size_t k = 0; k < sets.size(); ++k) {
+    const auto expect = ref.distance(sets[k]);
+    const auto single = solver.distance(sets[k]);
+    for (std::size_t v = 0; v < expect.size(); ++v) {
+      if (std::isinf(expect[v])) {
+        EXPECT_EQ(single[v], expect[v]);
+        EXPECT_EQ(batch[k][v], expect[v]);
+        continue;
+      }
+      EXPECT_NEAR(single[v], expect[v], 1e-9) << "set " << k << " vertex " << v;
+      EXPECT_NEAR(batch[k][v], expect[v], 1e-9) << "set " << k << " vertex " << v;
+    }
+  }
+}
+
 void expectNoNaN(const std::vector<double>& d) {
   for (double x : d) ASSERT_FALSE(std::isnan(x));
 }
@@ -248,20 +268,7 @@ TEST(HeatSolver, SupernodalSolvesMatchSimplicialForBatchesAndSparseRightHandSide
       {Source::atVertex(30), Source::atVertex(static_cast<std::uint32_t>(mesh.numVertices() - 1))},
       {Source::atPoint(100, {0.2, 0.3, 0.5})},
       {Source::atVertex(400), Source::atPoint(7, {1, 1, 1})}};
-  const auto batch = sup->distanceBatch(sets);
-  for (std::size_t k = 0; k < sets.size(); ++k) {
-    const auto expect = ref->distance(sets[k]);
-    const auto single = sup->distance(sets[k]);
-    for (std::size_t v = 0; v < expect.size(); ++v) {
-      if (std::isinf(expect[v])) {
-        EXPECT_EQ(single[v], expect[v]);
-        EXPECT_EQ(batch[k][v], expect[v]);
-        continue;
-      }
-      EXPECT_NEAR(single[v], expect[v], 1e-9) << "set " << k << " vertex " << v;
-      EXPECT_NEAR(batch[k][v], expect[v], 1e-9) << "set " << k << " vertex " << v;
-    }
-  }
+  expectSameFields(*ref, *sup, sets);
 }
 
 TEST(HeatSolver, TwoThreadSolvesMatchSerialOnes) {
@@ -282,20 +289,7 @@ TEST(HeatSolver, TwoThreadSolvesMatchSerialOnes) {
                                                  {Source::atVertex(last)},
                                                  {Source::atPoint(1000, {0.2, 0.3, 0.5})},
                                                  {Source::atVertex(5), Source::atVertex(last)}};
-  const auto batch = par->distanceBatch(sets);
-  for (std::size_t k = 0; k < sets.size(); ++k) {
-    const auto expect = ref->distance(sets[k]);
-    const auto single = par->distance(sets[k]);
-    for (std::size_t v = 0; v < expect.size(); ++v) {
-      if (std::isinf(expect[v])) {
-        EXPECT_EQ(single[v], expect[v]);
-        EXPECT_EQ(batch[k][v], expect[v]);
-        continue;
-      }
-      EXPECT_NEAR(single[v], expect[v], 1e-9) << "set " << k << " vertex " << v;
-      EXPECT_NEAR(batch[k][v], expect[v], 1e-9) << "set " << k << " vertex " << v;
-    }
-  }
+  expectSameFields(*ref, *par, sets);
 }
 
 TEST(HeatSolver, TimeFactorChangesSmoothing) {
