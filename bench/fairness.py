@@ -50,48 +50,48 @@ def flood(args):
         with lock:
             counts[f"{kind} {status}"] = counts.get(f"{kind} {status}", 0) + 1
 
-    def uploader(k):
+    def flood(kind, next_request):
+        """Sends next_request()'s (method, path, body, headers) until stopped,
+        backing off after a 429 or a closed connection."""
         conn = http.client.HTTPConnection(host, int(port), timeout=120)
-        n = 0
         while not stop.is_set():
-            n += 1
-            # A new time_factor is a new mesh ID: parsed, hashed and prepared anew.
-            tf = 1 + (k * 100000 + n) * 1e-7
             try:
-                conn.request("POST", f"/v1/meshes?time_factor={tf!r}", big,
-                             {"Authorization": f"Bearer {args.key}"})
+                conn.request(*next_request())
                 r = conn.getresponse()
                 r.read()
-                count("upload", r.status)
+                count(kind, r.status)
                 if r.status == 429:
                     time.sleep(args.retry_ms / 1e3)
             except (OSError, http.client.HTTPException):
                 # A refused upload over 1 MiB is not read: the server closes.
-                count("upload", "closed")
+                count(kind, "closed")
                 time.sleep(args.retry_ms / 1e3)
                 conn.close()
                 conn = http.client.HTTPConnection(host, int(port), timeout=120)
 
+    def uploader(k):
+        n = 0
+
+        def next_upload():
+            nonlocal n
+            n += 1
+            # A new time_factor is a new mesh ID: parsed, hashed and prepared anew.
+            tf = 1 + (k * 100000 + n) * 1e-7
+            return ("POST", f"/v1/meshes?time_factor={tf!r}", big,
+                    {"Authorization": f"Bearer {args.key}"})
+
+        flood("upload", next_upload)
+
     def querier(k):
         rng = random.Random(k)
-        conn = http.client.HTTPConnection(host, int(port), timeout=120)
-        while not stop.is_set():
+
+        def next_batch():
             body = json.dumps({"source_sets": [[rng.randrange(args.big_vertices)] for _ in range(64)],
                                "targets": [rng.randrange(args.big_vertices) for _ in range(16)]})
-            try:
-                conn.request("POST", f"/v1/meshes/{args.big_id}/distance", body,
-                             {"Authorization": f"Bearer {args.key}",
-                              "Content-Type": "application/json"})
-                r = conn.getresponse()
-                r.read()
-                count("batch", r.status)
-                if r.status == 429:
-                    time.sleep(args.retry_ms / 1e3)
-            except (OSError, http.client.HTTPException):
-                count("batch", "closed")
-                time.sleep(args.retry_ms / 1e3)
-                conn.close()
-                conn = http.client.HTTPConnection(host, int(port), timeout=120)
+            return ("POST", f"/v1/meshes/{args.big_id}/distance", body,
+                    {"Authorization": f"Bearer {args.key}", "Content-Type": "application/json"})
+
+        flood("batch", next_batch)
 
     threads = [threading.Thread(target=uploader, args=(k,)) for k in range(args.uploaders)]
     threads += [threading.Thread(target=querier, args=(k,)) for k in range(args.queriers)]

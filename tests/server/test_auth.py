@@ -459,16 +459,9 @@ class Quotas(unittest.TestCase):
 
             # Concurrency: one query and one upload in progress at a time.
             mid = up("busy", icosphere(5)).json()["id"]
-            barrier = threading.Barrier(8)
-
-            def query(k):
-                barrier.wait()
-                return s.request("POST", f"/v1/meshes/{mid}/distance",
-                                 json.dumps({"source_sets": [[k + j] for j in range(16)]}),
-                                 bearer(keys["busy"]))
-
-            with ThreadPoolExecutor(8) as pool:
-                results = list(pool.map(query, range(8)))
+            results = all_at_once(8, lambda k: s.request(
+                "POST", f"/v1/meshes/{mid}/distance",
+                json.dumps({"source_sets": [[k + j] for j in range(16)]}), bearer(keys["busy"])))
             self.assertEqual({r.status for r in results}, {200, 429}, results)
             for r in results:
                 if r.status == 429:
@@ -476,19 +469,25 @@ class Quotas(unittest.TestCase):
                     self.assertIn("max_inflight_queries", body["error"]["message"])
                     self.assertEqual(r.headers.get("retry-after"), "1")
             uploads = [to_off(icosphere(4, radius=1.0 + k)) for k in range(4)]
-            barrier = threading.Barrier(4)
-
-            def upload(k):
-                barrier.wait()
-                return s.request("POST", "/v1/meshes", uploads[k], bearer(keys["busy"]))
-
-            with ThreadPoolExecutor(4) as pool:
-                results = list(pool.map(upload, range(4)))
+            results = all_at_once(
+                4, lambda k: s.request("POST", "/v1/meshes", uploads[k], bearer(keys["busy"])))
             self.assertEqual({r.status for r in results}, {201, 429}, results)
             for r in results:
                 if r.status == 429:
                     body = expect_error(self, r, 429, "concurrency_limit")
                     self.assertIn("max_concurrent_prepares", body["error"]["message"])
+
+
+def all_at_once(n, send):
+    """send(0..n-1) from n threads released together by a barrier; the results in order."""
+    barrier = threading.Barrier(n)
+
+    def run(k):
+        barrier.wait()
+        return send(k)
+
+    with ThreadPoolExecutor(n) as pool:
+        return list(pool.map(run, range(n)))
 
 
 def make_certificate(directory):
