@@ -25,6 +25,7 @@ endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(CHOLMOD REQUIRED)
+find_package(METIS REQUIRED)
 find_package(Threads REQUIRED)
 
 add_subdirectory(core)

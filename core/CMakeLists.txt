@@ -19,4 +19,4 @@ add_library(heatgeo_core
   src/report.cpp
 )
 target_include_directories(heatgeo_core PUBLIC include PRIVATE src)
-target_link_libraries(heatgeo_core PUBLIC Eigen3::Eigen PRIVATE CHOLMOD::CHOLMOD BLAS::BLAS Threads::Threads ${CMAKE_DL_LIBS})
+target_link_libraries(heatgeo_core PUBLIC Eigen3::Eigen PRIVATE CHOLMOD::CHOLMOD METIS::METIS BLAS::BLAS Threads::Threads ${CMAKE_DL_LIBS})

@@ -2,6 +2,7 @@
 
 #include <cholmod.h>
 #include <dlfcn.h>
+#include <metis.h>
 
 #include <algorithm>
 #include <array>
@@ -151,14 +152,24 @@ std::size_t factorBytes(const cholmod_factor* f) {
 // than without. So BLAS runs single-threaded in this process; parallelism
 // comes from our threads. The symbol is looked up at run time, since the BLAS
 // behind libblas.so.3 is whichever the system's alternatives select.
-void useSingleThreadedBlas() {
+//
+// Debian's CHOLMOD is also built with OpenMP: its supernodal factorization
+// opens a parallel region of num_threads(4) to assemble each large enough
+// supernode, whose threads then spin-wait on the very cores the other
+// factorization runs on. No OpenMP region is ours, so nesting depth 0 turns
+// them all into plain loops (measured: two 11k-vertex factorizations side by
+// side, 34 ms with the regions, 27 ms without).
+void useSingleThreadedLibraries() {
   static std::once_flag once;
   std::call_once(once, [] {
     for (const char* name : {"openblas_set_num_threads", "goto_set_num_threads"}) {
       if (void* sym = dlsym(RTLD_DEFAULT, name)) {
         reinterpret_cast<void (*)(int)>(sym)(1);
-        return;
+        break;
       }
+    }
+    if (void* sym = dlsym(RTLD_DEFAULT, "omp_set_max_active_levels")) {
+      reinterpret_cast<void (*)(int)>(sym)(0);
     }
   });
 }
@@ -197,7 +208,7 @@ struct CholeskyFactor::State {
 CholeskySymbolic::CholeskySymbolic(const SparseMatrix& lower, const CholeskyConfig& config,
                                    const std::vector<int>* ordering)
     : config_(config), state_(std::make_unique<State>()) {
-  useSingleThreadedBlas();
+  useSingleThreadedLibraries();
   cholmod_common& c = state_->common;
   cholmod_start(&c);
   configure(c, config);
@@ -220,17 +231,147 @@ CholeskySymbolic::CholeskySymbolic(const SparseMatrix& lower, const CholeskyConf
   }
 }
 
+namespace {
+
+static_assert(sizeof(idx_t) == sizeof(int), "Debian's METIS is built with 32-bit indices");
+
+// An undirected graph in METIS's compressed form (no self loops).
+struct Graph {
+  std::vector<idx_t> xadj{0};
+  std::vector<idx_t> adjncy;
+  idx_t size() const { return static_cast<idx_t>(xadj.size()) - 1; }
+};
+
+Graph graphOfLower(const SparseMatrix& lower) {
+  const auto n = static_cast<std::size_t>(lower.cols());
+  std::vector<idx_t> degree(n + 1, 0);
+  for (Eigen::Index j = 0; j < lower.outerSize(); ++j) {
+    for (SparseMatrix::InnerIterator it(lower, j); it; ++it) {
+      if (it.row() > j) {
+        ++degree[static_cast<std::size_t>(it.row()) + 1];
+        ++degree[static_cast<std::size_t>(j) + 1];
+      }
+    }
+  }
+  Graph g;
+  g.xadj.resize(n + 1);
+  for (std::size_t v = 0; v < n; ++v) degree[v + 1] += degree[v];
+  std::copy(degree.begin(), degree.end(), g.xadj.begin());
+  g.adjncy.resize(static_cast<std::size_t>(degree[n]));
+  for (Eigen::Index j = 0; j < lower.outerSize(); ++j) {
+    for (SparseMatrix::InnerIterator it(lower, j); it; ++it) {
+      if (it.row() > j) {
+        g.adjncy[static_cast<std::size_t>(degree[static_cast<std::size_t>(it.row())]++)] =
+            static_cast<idx_t>(j);
+        g.adjncy[static_cast<std::size_t>(degree[static_cast<std::size_t>(j)]++)] =
+            static_cast<idx_t>(it.row());
+      }
+    }
+  }
+  return g;
+}
+
+// The vertices of `g` with part[v] == which, as a graph of their own;
+// `global` receives each new vertex's index in g.
+Graph subgraph(const Graph& g, const std::vector<idx_t>& part, idx_t which,
+               std::vector<idx_t>& global) {
+  std::vector<idx_t> local(static_cast<std::size_t>(g.size()), -1);
+  global.clear();
+  for (idx_t v = 0; v < g.size(); ++v) {
+    if (part[static_cast<std::size_t>(v)] == which) {
+      local[static_cast<std::size_t>(v)] = static_cast<idx_t>(global.size());
+      global.push_back(v);
+    }
+  }
+  Graph s;
+  s.xadj.reserve(global.size() + 1);
+  for (idx_t v : global) {
+    for (idx_t e = g.xadj[static_cast<std::size_t>(v)]; e < g.xadj[static_cast<std::size_t>(v) + 1];
+         ++e) {
+      const idx_t w = local[static_cast<std::size_t>(g.adjncy[static_cast<std::size_t>(e)])];
+      if (w >= 0) s.adjncy.push_back(w);
+    }
+    s.xadj.push_back(static_cast<idx_t>(s.adjncy.size()));
+  }
+  return s;
+}
+
+// METIS's nested dissection; perm[k] is the vertex eliminated k-th (CHOLMOD's
+// convention too). False if METIS fails.
+bool nodeNd(Graph& g, std::vector<idx_t>& perm) {
+  idx_t n = g.size();
+  perm.resize(static_cast<std::size_t>(n));
+  if (n == 0) return true;
+  std::vector<idx_t> iperm(static_cast<std::size_t>(n));
+  idx_t options[METIS_NOPTIONS];
+  METIS_SetDefaultOptions(options);
+  options[METIS_OPTION_NUMBERING] = 0;
+  return METIS_NodeND(&n, g.xadj.data(), g.adjncy.data(), nullptr, options, perm.data(),
+                      iperm.data()) == METIS_OK;
+}
+
+// From this many vertices the first level of the dissection is done here and
+// its two halves are ordered on two threads. METIS_NodeND is serial: at 711k
+// vertices it took 3.8 s, against 2.5 s split this way (the separator itself
+// 0.27 s), with factors of the same size (31.2M entries against 31.4M).
+constexpr idx_t kSplitDissectionMin = 50'000;
+
+// Nested dissection ordering of the pattern of `lower`, or empty if METIS
+// fails (the caller falls back to AMD).
+std::vector<int> metisOrdering(const SparseMatrix& lower) {
+  Graph g = graphOfLower(lower);
+  std::vector<idx_t> perm;
+  if (g.size() < kSplitDissectionMin || std::thread::hardware_concurrency() < 2) {
+    if (!nodeNd(g, perm)) return {};
+    return {perm.begin(), perm.end()};
+  }
+  idx_t n = g.size();
+  idx_t separator_size = 0;
+  std::vector<idx_t> part(static_cast<std::size_t>(n));
+  idx_t options[METIS_NOPTIONS];
+  METIS_SetDefaultOptions(options);
+  options[METIS_OPTION_NUMBERING] = 0;
+  if (METIS_ComputeVertexSeparator(&n, g.xadj.data(), g.adjncy.data(), nullptr, options,
+                                   &separator_size, part.data()) != METIS_OK) {
+    return {};
+  }
+  std::array<std::vector<idx_t>, 2> global;
+  std::array<Graph, 2> halves{subgraph(g, part, 0, global[0]), subgraph(g, part, 1, global[1])};
+  g = Graph{};  // the halves are all the ordering needs from here
+  std::array<std::vector<idx_t>, 2> local;
+  bool ok1 = false;
+  std::thread second([&] { ok1 = nodeNd(halves[1], local[1]); });
+  const bool ok0 = nodeNd(halves[0], local[0]);
+  second.join();
+  if (!ok0 || !ok1) return {};
+  // Each half first, then the separator that couples them.
+  std::vector<int> out;
+  out.reserve(static_cast<std::size_t>(n));
+  for (int h = 0; h < 2; ++h) {
+    for (idx_t v : local[h]) out.push_back(global[h][static_cast<std::size_t>(v)]);
+  }
+  for (idx_t v = 0; v < n; ++v) {
+    if (part[static_cast<std::size_t>(v)] == 2) out.push_back(v);
+  }
+  return out;
+}
+
+}  // namespace
+
 std::vector<int> fillReducingOrdering(const SparseMatrix& lower, const CholeskyConfig& config) {
   // The ordering alone (what cholmod_analyze computes first), without the
   // symbolic factorization: that part runs later on the real pattern, and
   // holding two symbolic factors at once would raise the prepare's peak.
+  if (config.metis) {
+    std::vector<int> perm = metisOrdering(lower);
+    if (perm.size() == static_cast<std::size_t>(lower.rows())) return perm;
+  }
   cholmod_common c{};
   cholmod_start(&c);
   configure(c, config);
   cholmod_sparse a = viewLower(lower);
   std::vector<int> perm(a.nrow);
-  const int ok = config.metis ? cholmod_metis(&a, nullptr, 0, 1, perm.data(), &c)
-                              : cholmod_amd(&a, nullptr, 0, perm.data(), &c);
+  const int ok = cholmod_amd(&a, nullptr, 0, perm.data(), &c);
   const int status = c.status;
   cholmod_finish(&c);
   if (!ok || status < CHOLMOD_OK) {

@@ -292,6 +292,27 @@ TEST(HeatSolver, TwoThreadSolvesMatchSerialOnes) {
   expectSameFields(*ref, *par, sets);
 }
 
+TEST(HeatSolver, SplitNestedDissectionMatchesAmd) {
+  // From 50k vertices the METIS ordering computes the first separator itself
+  // and orders the two halves on two threads (metisOrdering in
+  // cholmod_solver.cpp). Two components, so that one half or the separator
+  // can be a whole component. AMD's ordering is the reference: any valid
+  // ordering gives the same factorization up to round-off.
+  const Mesh mesh = concatenate(icosphere(6), disk(60));
+  ASSERT_GE(mesh.numVertices(), 50'000u);
+  PrepareOptions amd, metis;
+  amd.ordering = Ordering::kAmd;
+  metis.ordering = Ordering::kMetis;
+  const auto ref = HeatSolver::prepare(mesh, amd);
+  const auto nd = HeatSolver::prepare(mesh, metis);
+  ASSERT_TRUE(nd->stats().metis);
+  const auto last = static_cast<std::uint32_t>(mesh.numVertices() - 1);
+  expectSameFields(*ref, *nd,
+                   {{Source::atVertex(0)},
+                    {Source::atVertex(last)},
+                    {Source::atVertex(17), Source::atPoint(900, {0.2, 0.3, 0.5})}});
+}
+
 TEST(HeatSolver, TimeFactorChangesSmoothing) {
   const Mesh mesh = icosphere(4);
   PrepareOptions small, large;
