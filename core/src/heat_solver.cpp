@@ -110,11 +110,6 @@ struct HeatSolver::Impl {
   // the 2D gradient of each corner's hat function, and the face's area. A
   // query reads it once per source set in one fused pass (gradient,
   // normalization, divergence), instead of two sparse products.
-  struct FaceGradient {
-    double gx[3];
-    double gy[3];
-    double area;
-  };
   std::vector<FaceGradient> face_gradient;
   std::unique_ptr<CholeskyFactor> heat_neumann;
   std::unique_ptr<CholeskyFactor> heat_dirichlet;  // only on meshes with boundary, when asked
@@ -156,18 +151,28 @@ namespace {
 // The lower triangle (diagonal included) of the pattern of any operator on
 // `mesh`'s edges, values 1: enough for a fill-reducing ordering.
 SparseMatrix edgePattern(const Mesh& mesh) {
-  const auto n = static_cast<int>(mesh.vertices.size());
-  std::vector<Eigen::Triplet<double, int>> entries;
-  entries.reserve(mesh.vertices.size() + 3 * mesh.faces.size());
-  for (int v = 0; v < n; ++v) entries.emplace_back(v, v, 1.0);
-  for (const Triangle& f : mesh.faces) {
-    for (int k = 0; k < 3; ++k) {
-      const auto a = static_cast<int>(f[k]), b = static_cast<int>(f[(k + 1) % 3]);
-      if (a != b) entries.emplace_back(std::max(a, b), std::min(a, b), 1.0);
+  // Sorted edge keys (min << 32 | max) are the strict lower triangle in
+  // column order already: column a holds its diagonal, then each b > a.
+  std::vector<std::uint64_t> keys = sortedEdgeKeys(mesh.faces);
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  keys.erase(std::remove_if(keys.begin(), keys.end(),
+                            [](std::uint64_t k) { return (k >> 32) == (k & 0xffffffffu); }),
+             keys.end());
+  const std::size_t n = mesh.vertices.size();
+  SparseMatrix pattern(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
+  pattern.resizeNonZeros(static_cast<Eigen::Index>(n + keys.size()));
+  int* outer = pattern.outerIndexPtr();
+  int* inner = pattern.innerIndexPtr();
+  std::fill(pattern.valuePtr(), pattern.valuePtr() + n + keys.size(), 1.0);
+  std::size_t e = 0, slot = 0;
+  for (std::size_t c = 0; c < n; ++c) {
+    outer[c] = static_cast<int>(slot);
+    inner[slot++] = static_cast<int>(c);
+    for (; e < keys.size() && (keys[e] >> 32) == c; ++e) {
+      inner[slot++] = static_cast<int>(keys[e] & 0xffffffffu);
     }
   }
-  SparseMatrix pattern(n, n);
-  pattern.setFromTriplets(entries.begin(), entries.end(), [](double x, double) { return x; });
+  outer[n] = static_cast<int>(slot);
   return pattern;
 }
 
@@ -254,20 +259,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
 
   const SparseMatrix laplacian = cotanLaplacian(*op_mesh, lengths);
   const Eigen::VectorXd mass = lumpedMass(*op_mesh, lengths);
-  {
-    const Eigen::VectorXd areas = faceAreas(lengths);
-    const RowSparseMatrix grad = gradientOperator(*op_mesh, lengths);
-    impl->face_gradient.resize(op_mesh->faces.size());
-    for (std::size_t f = 0; f < op_mesh->faces.size(); ++f) {
-      Impl::FaceGradient& fg = impl->face_gradient[f];
-      fg.area = areas[static_cast<Eigen::Index>(f)];
-      for (int i = 0; i < 3; ++i) {
-        const auto col = static_cast<int>(op_mesh->faces[f][i]);
-        fg.gx[i] = grad.coeff(static_cast<Eigen::Index>(2 * f), col);
-        fg.gy[i] = grad.coeff(static_cast<Eigen::Index>(2 * f + 1), col);
-      }
-    }
-  }
+  impl->face_gradient = faceGradients(lengths);
 
   // Lower triangles of the three systems, all on the pattern of L (which
   // stores every diagonal entry).
@@ -365,7 +357,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
 
   std::size_t bytes = impl->heat_neumann->bytes() + impl->poisson->bytes();
   if (impl->heat_dirichlet) bytes += impl->heat_dirichlet->bytes();
-  bytes += impl->face_gradient.size() * sizeof(Impl::FaceGradient);
+  bytes += impl->face_gradient.size() * sizeof(FaceGradient);
   bytes += (impl->faces.size() + impl->intrinsic_faces.size()) * sizeof(Triangle);
   bytes += n * sizeof(std::uint32_t);  // component labels
   bytes += impl->boundary_list.size() * sizeof(std::uint32_t);

@@ -70,10 +70,18 @@ Eigen::VectorXd faceAreas(const EdgeLengths& lengths) {
 }
 
 SparseMatrix cotanLaplacian(const Mesh& mesh, const EdgeLengths& lengths) {
-  const auto n = static_cast<Eigen::Index>(mesh.vertices.size());
-  std::vector<Eigen::Triplet<double, int>> triplets;
-  triplets.reserve(mesh.faces.size() * 12 + mesh.vertices.size());
-  for (Eigen::Index v = 0; v < n; ++v) triplets.emplace_back(v, v, 0.0);
+  // Assembled straight into compressed columns (Eigen's setFromTriplets on
+  // 12 triplets per face cost as much as all the rest of the operators): the
+  // faces' half-weights keyed by edge, sorted and summed per edge, then each
+  // edge written once into both of its columns.
+  const std::size_t n = mesh.vertices.size();
+  struct HalfWeight {
+    std::uint64_t key;  // min << 32 | max
+    double w;           // cot/2 of the angle facing the edge in one face
+  };
+  std::vector<HalfWeight> half;
+  half.reserve(mesh.faces.size() * 3);
+  std::vector<int> count(n + 1, 0);
   for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
     const Triangle& t = mesh.faces[f];
     const auto& l = lengths.lengths[f];
@@ -82,20 +90,72 @@ SparseMatrix cotanLaplacian(const Mesh& mesh, const EdgeLengths& lengths) {
     // a broken invariant from turning into NaN.
     if (!(area > 0)) continue;
     for (int k = 0; k < 3; ++k) {
-      // The angle at corner k faces edge k, which joins corners i and j.
+      // The angle at corner k faces edge k, which joins corners k+1 and k+2.
       const double a = l[(k + 1) % 3], b = l[(k + 2) % 3], c = l[k];
-      const double w = 0.5 * (a * a + b * b - c * c) / (4.0 * area);  // cot/2
-      const auto i = static_cast<int>(t[(k + 1) % 3]);
-      const auto j = static_cast<int>(t[(k + 2) % 3]);
-      triplets.emplace_back(i, j, -w);
-      triplets.emplace_back(j, i, -w);
-      triplets.emplace_back(i, i, w);
-      triplets.emplace_back(j, j, w);
+      std::uint32_t i = t[(k + 1) % 3], j = t[(k + 2) % 3];
+      if (i == j) continue;
+      if (i > j) std::swap(i, j);
+      half.push_back({(std::uint64_t{i} << 32) | j, 0.5 * (a * a + b * b - c * c) / (4.0 * area)});
+      ++count[i + 1];
     }
   }
-  SparseMatrix laplacian(n, n);
-  laplacian.setFromTriplets(triplets.begin(), triplets.end());
-  laplacian.makeCompressed();
+  // Counting sort on the smaller endpoint, then each vertex's few entries by
+  // the larger one; equal keys end up adjacent and are summed.
+  for (std::size_t v = 0; v < n; ++v) count[v + 1] += count[v];
+  std::vector<HalfWeight> sorted(half.size());
+  {
+    std::vector<int> next(count.begin(), count.end() - 1);
+    for (const HalfWeight& h : half) sorted[static_cast<std::size_t>(next[h.key >> 32]++)] = h;
+  }
+  half = {};
+  const auto by_key = [](const HalfWeight& x, const HalfWeight& y) { return x.key < y.key; };
+  for (std::size_t v = 0; v < n; ++v) {
+    std::sort(sorted.begin() + count[v], sorted.begin() + count[v + 1], by_key);
+  }
+  std::size_t edges = 0;
+  for (std::size_t e = 0; e < sorted.size(); ++e) {
+    if (edges > 0 && sorted[edges - 1].key == sorted[e].key) {
+      sorted[edges - 1].w += sorted[e].w;
+    } else {
+      sorted[edges++] = sorted[e];
+    }
+  }
+  sorted.resize(edges);
+
+  // Column c holds: rows a < c (edges (a, c), met in increasing a), the
+  // diagonal, then rows b > c (edges (c, b), already in increasing b).
+  std::vector<int> above(n, 0), below(n, 0);
+  for (const HalfWeight& e : sorted) {
+    ++above[e.key & 0xffffffffu];
+    ++below[e.key >> 32];
+  }
+  SparseMatrix laplacian(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
+  laplacian.resizeNonZeros(static_cast<Eigen::Index>(n + 2 * edges));
+  int* outer = laplacian.outerIndexPtr();
+  int* inner = laplacian.innerIndexPtr();
+  double* value = laplacian.valuePtr();
+  outer[0] = 0;
+  for (std::size_t c = 0; c < n; ++c) outer[c + 1] = outer[c] + above[c] + 1 + below[c];
+  std::vector<int> upper_next(outer, outer + n);  // next free slot above the diagonal
+  std::vector<int> lower_next(n);
+  for (std::size_t c = 0; c < n; ++c) {
+    const int d = outer[c] + above[c];
+    inner[d] = static_cast<int>(c);
+    value[d] = 0;
+    lower_next[c] = d + 1;
+  }
+  for (const HalfWeight& e : sorted) {
+    const auto a = static_cast<std::size_t>(e.key >> 32),
+               b = static_cast<std::size_t>(e.key & 0xffffffffu);
+    const int in_b = upper_next[b]++;  // row a of column b
+    inner[in_b] = static_cast<int>(a);
+    value[in_b] = -e.w;
+    const int in_a = lower_next[a]++;  // row b of column a
+    inner[in_a] = static_cast<int>(b);
+    value[in_a] = -e.w;
+    value[outer[a] + above[a]] += e.w;
+    value[outer[b] + above[b]] += e.w;
+  }
   return laplacian;
 }
 
@@ -109,13 +169,10 @@ Eigen::VectorXd lumpedMass(const Mesh& mesh, const EdgeLengths& lengths) {
   return mass;
 }
 
-RowSparseMatrix gradientOperator(const Mesh& mesh, const EdgeLengths& lengths) {
-  const auto faces = static_cast<Eigen::Index>(mesh.faces.size());
-  RowSparseMatrix grad(2 * faces, static_cast<Eigen::Index>(mesh.vertices.size()));
-  grad.reserve(Eigen::VectorXi::Constant(2 * faces, 3));
-  for (Eigen::Index f = 0; f < faces; ++f) {
-    const Triangle& t = mesh.faces[static_cast<std::size_t>(f)];
-    const auto& l = lengths.lengths[static_cast<std::size_t>(f)];
+std::vector<FaceGradient> faceGradients(const EdgeLengths& lengths) {
+  std::vector<FaceGradient> out(lengths.lengths.size());
+  for (std::size_t f = 0; f < out.size(); ++f) {
+    const auto& l = lengths.lengths[f];
     const double area = triangleArea(l[0], l[1], l[2]);
     // Corner 0 at the origin, corner 1 at (l2, 0), corner 2 at (x, y), y > 0.
     const double l0 = l[0], l1 = l[1], l2 = l[2];
@@ -126,11 +183,28 @@ RowSparseMatrix gradientOperator(const Mesh& mesh, const EdgeLengths& lengths) {
     }
     // ∇φ_i = rot90(p_k - p_j) / (2A) for corners (i, j, k) counterclockwise.
     const double inv2a = area > 0 ? 1.0 / (2 * area) : 0.0;
+    FaceGradient& g = out[f];
+    g.area = area;
     for (int i = 0; i < 3; ++i) {
       const int j = (i + 1) % 3, k = (i + 2) % 3;
-      const double ex = px[k] - px[j], ey = py[k] - py[j];
-      grad.insert(2 * f, t[i]) = -ey * inv2a;
-      grad.insert(2 * f + 1, t[i]) = ex * inv2a;
+      g.gx[i] = -(py[k] - py[j]) * inv2a;
+      g.gy[i] = (px[k] - px[j]) * inv2a;
+    }
+  }
+  return out;
+}
+
+RowSparseMatrix gradientOperator(const Mesh& mesh, const EdgeLengths& lengths) {
+  const auto faces = static_cast<Eigen::Index>(mesh.faces.size());
+  RowSparseMatrix grad(2 * faces, static_cast<Eigen::Index>(mesh.vertices.size()));
+  grad.reserve(Eigen::VectorXi::Constant(2 * faces, 3));
+  const std::vector<FaceGradient> corners = faceGradients(lengths);
+  for (Eigen::Index f = 0; f < faces; ++f) {
+    const Triangle& t = mesh.faces[static_cast<std::size_t>(f)];
+    const FaceGradient& g = corners[static_cast<std::size_t>(f)];
+    for (int i = 0; i < 3; ++i) {
+      grad.coeffRef(2 * f, t[i]) += g.gx[i];
+      grad.coeffRef(2 * f + 1, t[i]) += g.gy[i];
     }
   }
   grad.makeCompressed();

@@ -64,6 +64,16 @@ double triangleArea(double a, double b, double c);
 // Face areas from the intrinsic lengths (Kahan's stable Heron formula).
 Eigen::VectorXd faceAreas(const EdgeLengths& lengths);
 
+// The gradient of each corner's hat function on each face, in the face's
+// own orthonormal 2D frame (as gradientOperator below), and the face's area:
+// the gradient in face-corner form, which a query reads in one pass.
+struct FaceGradient {
+  double gx[3];
+  double gy[3];
+  double area;
+};
+std::vector<FaceGradient> faceGradients(const EdgeLengths& lengths);
+
 // Per-face gradient of a piecewise-linear function, in each face's own
 // orthonormal 2D frame (corner 0 at the origin, corner 1 on the +x axis,
 // corner 2 at y > 0): rows 2f and 2f+1 are the x and y components of the
