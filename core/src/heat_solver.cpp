@@ -55,7 +55,7 @@ constexpr double kTrustRatio = 1e-250;
 // From this many vertices prepare() returns freed memory to the system.
 constexpr std::size_t kTrimMin = 100'000;
 // The most source sets solved together (see distanceBatch).
-constexpr std::size_t kBatchChunk = 16;
+constexpr std::size_t kBatchChunk = 8;
 // Above this many vertices the Neumann and Dirichlet heat solves of a query,
 // and its field step, run on two threads (below it a thread costs more than
 // it saves).
@@ -141,9 +141,20 @@ struct HeatSolver::Impl {
   // The same for several columns of u trusted everywhere, in one pass.
   void accumulateDivergenceFused(const Eigen::MatrixXd& u, std::span<const Eigen::Index> cols,
                                  Eigen::MatrixXd& div) const;
-  // Extends `fields`/`stage` past the trusted region; returns the solves used.
-  int continueFarField(std::vector<Eigen::VectorXd>& extra, std::vector<const double*>& fields,
-                       std::vector<std::uint8_t>& stage) const;
+  // One source set's far-field continuation: its heat fields (the first is
+  // its column of u, the others continuation solves held in `extra`) and
+  // each vertex's stage, the index of the field trusted there.
+  struct FarField {
+    Eigen::Index column = 0;
+    std::vector<Eigen::VectorXd> extra;
+    std::vector<const double*> fields;
+    std::vector<std::uint8_t> stage;
+  };
+  // Extends every set's fields and stages past its trusted region. Each step
+  // solves the frontier heat of all sets still open as one multi-column heat
+  // solve, so a batch pays for its continuations at batched cost. Returns the
+  // number of steps (solves) taken.
+  int continueFarField(std::span<FarField> sets) const;
 };
 
 namespace {
@@ -536,53 +547,70 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
     div.col(cols[static_cast<std::size_t>(j)]) += dt.row(j).transpose();
 }
 
-int HeatSolver::Impl::continueFarField(std::vector<Eigen::VectorXd>& extra,
-                                       std::vector<const double*>& fields,
-                                       std::vector<std::uint8_t>& stage) const {
+int HeatSolver::Impl::continueFarField(std::span<FarField> sets) const {
   const auto n = static_cast<Eigen::Index>(num_vertices);
   std::vector<char> frontier(num_vertices);
+  std::vector<std::size_t> open(sets.size());
+  for (std::size_t j = 0; j < sets.size(); ++j) {
+    open[j] = j;
+    sets[j].extra.reserve(kMaxContinuations);  // `fields` points into it
+  }
   int solves = 0;
-  for (int s = 0; s < kMaxContinuations; ++s) {
-    // The frontier: stage-s vertices sharing a face with an untrusted one.
-    std::fill(frontier.begin(), frontier.end(), 0);
-    bool any = false;
-    for (const Triangle& t : operatorFaces()) {
-      const bool open =
-          stage[t[0]] == kUntrusted || stage[t[1]] == kUntrusted || stage[t[2]] == kUntrusted;
-      if (!open) continue;
-      for (std::uint32_t v : t) {
-        if (stage[v] == s) frontier[v] = any = true;
+  for (int s = 0; s < kMaxContinuations && !open.empty(); ++s) {
+    // Per set: the frontier, stage-s vertices sharing a face with an
+    // untrusted one, carries its heat (scaled to peak 1) into the next solve.
+    Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, static_cast<Eigen::Index>(open.size()));
+    std::vector<std::size_t> solved;
+    for (std::size_t j : open) {
+      FarField& ff = sets[j];
+      std::fill(frontier.begin(), frontier.end(), 0);
+      bool any = false;
+      for (const Triangle& t : operatorFaces()) {
+        const bool untrusted = ff.stage[t[0]] == kUntrusted || ff.stage[t[1]] == kUntrusted ||
+                               ff.stage[t[2]] == kUntrusted;
+        if (!untrusted) continue;
+        for (std::uint32_t v : t) {
+          if (ff.stage[v] == s) frontier[v] = any = true;
+        }
       }
+      if (!any) continue;
+      const double* field = ff.fields[static_cast<std::size_t>(s)];
+      double peak = 0;
+      for (Eigen::Index v = 0; v < n; ++v) {
+        if (frontier[v]) peak = std::max(peak, field[v]);
+      }
+      if (!(peak > 0)) continue;
+      const auto col = static_cast<Eigen::Index>(solved.size());
+      for (Eigen::Index v = 0; v < n; ++v) {
+        if (frontier[v]) rhs(v, col) = field[v] / peak;
+      }
+      solved.push_back(j);
     }
-    if (!any) break;
-    const double* field = fields[static_cast<std::size_t>(s)];
-    double peak = 0;
-    for (Eigen::Index v = 0; v < n; ++v) {
-      if (frontier[v]) peak = std::max(peak, field[v]);
-    }
-    if (!(peak > 0)) break;
-    Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, 1);
-    for (Eigen::Index v = 0; v < n; ++v) {
-      if (frontier[v]) rhs(v, 0) = field[v] / peak;
-    }
+    if (solved.empty()) break;
+    rhs.conservativeResize(n, static_cast<Eigen::Index>(solved.size()));
     Eigen::MatrixXd w;
     heatSolve(rhs, w);
     ++solves;
-    const double trust = kTrustRatio * w.maxCoeff();
-    bool grew = false;
-    bool left = false;
-    for (Eigen::Index v = 0; v < n; ++v) {
-      if (stage[v] != kUntrusted) continue;
-      if (w(v, 0) > trust) {
-        stage[v] = static_cast<std::uint8_t>(s + 1);
-        grew = true;
-      } else {
-        left = true;
+    open.clear();
+    for (std::size_t i = 0; i < solved.size(); ++i) {
+      FarField& ff = sets[solved[i]];
+      const auto col = static_cast<Eigen::Index>(i);
+      const double trust = kTrustRatio * w.col(col).maxCoeff();
+      bool grew = false;
+      bool left = false;
+      for (Eigen::Index v = 0; v < n; ++v) {
+        if (ff.stage[v] != kUntrusted) continue;
+        if (w(v, col) > trust) {
+          ff.stage[v] = static_cast<std::uint8_t>(s + 1);
+          grew = true;
+        } else {
+          left = true;
+        }
       }
+      ff.extra.emplace_back(w.col(col));
+      ff.fields.push_back(ff.extra.back().data());
+      if (grew && left) open.push_back(solved[i]);
     }
-    extra.emplace_back(w.col(0));
-    fields.push_back(extra.back().data());
-    if (!grew || !left) break;
   }
   return solves;
 }
@@ -622,76 +650,80 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
   const auto field_start = Clock::now();
   Eigen::MatrixXd div = Eigen::MatrixXd::Zero(n, k);  // = -(paper's ∇·X), integrated
   const bool two_threads = parallel_solve && n >= kParallelSolveMin;
-  std::array<double, 2> continuation_ms{0, 0};
-  std::array<int, 2> continuation_solves{0, 0};
-  // Columns whose heat is trusted everywhere (no far-field continuation)
-  // share one pass over the faces (accumulateDivergenceFused); the others
-  // take their own, with their continuation fields.
-  auto fieldsOf = [&](Eigen::Index c_begin, Eigen::Index c_end, int slot) {
-    std::vector<Eigen::Index> plain;
-    for (Eigen::Index c = c_begin; c < c_end; ++c) {
-      std::vector<const double*> fields{u.col(c).data()};
-      std::vector<std::uint8_t> stage;
-      bool untrusted = false;
-      if (far_field) {
-        const double trust = kTrustRatio * u.col(c).maxCoeff();
-        stage.assign(num_vertices, 0);
-        for (Eigen::Index v = 0; v < n; ++v) {
-          if (reached[c][components.label[v]] && !(u(v, c) > trust)) {
-            stage[v] = kUntrusted;
-            untrusted = true;
-          }
+  // Sets whose heat is trusted everywhere share one pass over the faces
+  // (accumulateDivergenceFused); the others first get their far-field
+  // continuation, all of them together, then a pass each.
+  std::vector<Eigen::Index> plain;
+  std::vector<FarField> far;
+  for (Eigen::Index c = 0; c < k; ++c) {
+    std::vector<std::uint8_t> stage;
+    bool untrusted = false;
+    if (far_field) {
+      const double trust = kTrustRatio * u.col(c).maxCoeff();
+      stage.assign(num_vertices, 0);
+      for (Eigen::Index v = 0; v < n; ++v) {
+        if (reached[c][components.label[v]] && !(u(v, c) > trust)) {
+          stage[v] = kUntrusted;
+          untrusted = true;
         }
       }
-      if (!untrusted) {
-        plain.push_back(c);
-        continue;
-      }
-      const auto cont_start = Clock::now();
-      std::vector<Eigen::VectorXd> extra;
-      extra.reserve(kMaxContinuations);
-      continuation_solves[slot] += continueFarField(extra, fields, stage);
-      continuation_ms[slot] += msSince(cont_start);
-      accumulateDivergence(fields, &stage, div.col(c).data(), 0, operatorFaces().size());
     }
-    if (plain.size() > 1) {
-      accumulateDivergenceFused(u, plain, div);
-    } else if (plain.size() == 1) {
-      const Eigen::Index c = plain[0];
-      const std::vector<const double*> fields{u.col(c).data()};
-      const std::size_t nf = operatorFaces().size();
-      if (!two_threads || k > 1) {
-        accumulateDivergence(fields, nullptr, div.col(c).data(), 0, nf);
-        return;
-      }
-      std::vector<double> second_half(num_vertices, 0.0);
-      std::thread second(
-          [&] { accumulateDivergence(fields, nullptr, second_half.data(), nf / 2, nf); });
-      accumulateDivergence(fields, nullptr, div.col(c).data(), 0, nf / 2);
-      second.join();
-      div.col(c) += Eigen::Map<const Eigen::VectorXd>(second_half.data(), n);
+    if (untrusted) {
+      far.push_back({c, {}, {u.col(c).data()}, std::move(stage)});
+    } else {
+      plain.push_back(c);
+    }
+  }
+  double continuation_ms = 0;
+  if (!far.empty()) {
+    const auto cont_start = Clock::now();
+    timing.continuation_solves += continueFarField(far);
+    continuation_ms = msSince(cont_start);
+  }
+  const std::size_t nf = operatorFaces().size();
+  auto fieldsOf = [&](std::span<const Eigen::Index> plain_cols,
+                      std::span<const FarField> far_sets) {
+    for (const FarField& ff : far_sets) {
+      accumulateDivergence(ff.fields, &ff.stage, div.col(ff.column).data(), 0, nf);
+    }
+    if (plain_cols.size() > 1) {
+      accumulateDivergenceFused(u, plain_cols, div);
+    } else if (plain_cols.size() == 1) {
+      const std::vector<const double*> fields{u.col(plain_cols[0]).data()};
+      accumulateDivergence(fields, nullptr, div.col(plain_cols[0]).data(), 0, nf);
     }
   };
-  if (two_threads && k > 1) {
+  if (two_threads && k == 1) {
+    const std::vector<const double*> plain_fields{u.col(0).data()};
+    const auto& fields = far.empty() ? plain_fields : far[0].fields;
+    const std::vector<std::uint8_t>* stage = far.empty() ? nullptr : &far[0].stage;
+    std::vector<double> second_half(num_vertices, 0.0);
+    std::thread second(
+        [&] { accumulateDivergence(fields, stage, second_half.data(), nf / 2, nf); });
+    accumulateDivergence(fields, stage, div.col(0).data(), 0, nf / 2);
+    second.join();
+    div.col(0) += Eigen::Map<const Eigen::VectorXd>(second_half.data(), n);
+  } else if (two_threads && k > 1) {
+    // Each thread takes half of the plain columns and half of the others.
+    const std::span<const Eigen::Index> p(plain);
+    const std::span<const FarField> q(far);
     std::exception_ptr failure;
     std::thread second([&] {
       try {
-        fieldsOf(k / 2, k, 1);
+        fieldsOf(p.subspan(p.size() / 2), q.subspan(q.size() / 2));
       } catch (...) {
         failure = std::current_exception();
       }
     });
-    fieldsOf(0, k / 2, 0);
+    fieldsOf(p.first(p.size() / 2), q.first(q.size() / 2));
     second.join();
     if (failure) std::rethrow_exception(failure);
   } else {
-    fieldsOf(0, k, 0);
+    fieldsOf(plain, far);
   }
-  timing.continuation_solves += continuation_solves[0] + continuation_solves[1];
   // Wall time: continuation solves count as heat, not as field work.
-  const double cont_wall = std::max(continuation_ms[0], continuation_ms[1]);
-  timing.heat_ms += cont_wall;
-  timing.field_ms = msSince(field_start) - cont_wall;
+  timing.heat_ms += continuation_ms;
+  timing.field_ms = msSince(field_start) - continuation_ms;
 
   // (4) L φ = div with one vertex per component fixed at 0.
   const auto poisson_start = Clock::now();
@@ -713,7 +745,10 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
   std::vector<std::uint32_t> count(comps.count);
   // Large batches run in chunks: each chunk holds five n × chunk work
   // matrices, which for 64 sets on a 1.66M-vertex mesh would be 4 GB at
-  // once; 16 columns keep the BLAS-3 gains at a quarter of the memory.
+  // once. 8 columns keep the BLAS-3 gains, and the chunk's work matrices
+  // stay closer to the caches: per set at k = 16, 104k vertices, chunks of
+  // 8 took 9.4 ms against 12.1 ms for one chunk of 16 (the field step alone
+  // 30 against 64 ms), 178k 16.3 against 24.2 ms.
   Eigen::MatrixXd phi;
   for (std::size_t first = 0; first < sets.size(); first += kBatchChunk) {
     const std::size_t chunk = std::min(kBatchChunk, sets.size() - first);

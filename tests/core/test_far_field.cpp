@@ -87,6 +87,41 @@ TEST(FarField, CylinderOf2000To1) {
   for (double x : fixed.d) ASSERT_TRUE(std::isfinite(x));
 }
 
+TEST(FarField, BatchedContinuationsMatchSingles) {
+  // A batch runs the continuation steps of all its sets together, one
+  // multi-column heat solve per step: each set's result must be its single
+  // query's, and the batch must take as many steps as its longest set alone.
+  // A 500:1 strip (every source there needs continuations) beside a sphere
+  // (whose sources need none), so that a batch mixes both kinds of sets.
+  const Mesh strip = grid(2000, 4, 500.0, 1.0);
+  const Mesh mesh = concatenate(strip, icosphere(2));
+  const auto sphere = static_cast<std::uint32_t>(strip.numVertices() + 5);
+  const std::vector<std::vector<Source>> sets = {{Source::atVertex(2 * 2001)},
+                                                 {Source::atVertex(sphere)},
+                                                 {Source::atVertex(2 * 2001 + 1000)},
+                                                 {Source::atVertex(2000), Source::atVertex(sphere)},
+                                                 {Source::atPoint(3000, {0.2, 0.3, 0.5})}};
+  const auto solver = HeatSolver::prepare(mesh);
+  QueryTiming batch_timing;
+  const auto batch = solver->distanceBatch(sets, &batch_timing);
+  int longest = 0;
+  for (std::size_t k = 0; k < sets.size(); ++k) {
+    QueryTiming timing;
+    const auto single = solver->distance(sets[k], &timing);
+    longest = std::max(longest, timing.continuation_solves);
+    for (std::size_t v = 0; v < single.size(); ++v) {
+      if (std::isinf(single[v])) {
+        EXPECT_EQ(batch[k][v], single[v]);
+      } else {
+        EXPECT_NEAR(batch[k][v], single[v], 1e-9 * (1 + single[v]))
+            << "set " << k << " vertex " << v;
+      }
+    }
+  }
+  EXPECT_GT(longest, 1);
+  EXPECT_EQ(batch_timing.continuation_solves, longest);
+}
+
 TEST(FarField, NearFieldAndUnaffectedMeshesUnchanged) {
   // On a mesh where the heat never underflows the continuation does nothing:
   // the results are bit-identical and no extra solve runs.

@@ -184,7 +184,7 @@ TEST(HeatSolver, BatchEqualsSingles) {
 }
 
 TEST(HeatSolver, BatchesLargerThanOneChunkEqualSingles) {
-  // Batches are solved 16 sets at a time; 37 sets span three chunks.
+  // Batches are solved 8 sets at a time; 37 sets span five chunks.
   const Mesh mesh = concatenate(torus(24, 12), disk(8));
   const auto solver = HeatSolver::prepare(mesh);
   std::vector<std::vector<Source>> sets;
