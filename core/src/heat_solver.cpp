@@ -1,6 +1,9 @@
 #include "heatgeo/heat_solver.h"
 
 #include <malloc.h>
+#if defined(__SSE2__)
+#include <xmmintrin.h>
+#endif
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -61,6 +64,31 @@ constexpr std::size_t kBatchChunk = 8;
 // it saves).
 constexpr Eigen::Index kParallelSolveMin = 20'000;
 constexpr int kMaxContinuations = 64;
+
+// Flush-to-zero and denormals-are-zero for the duration of a query, on
+// this thread and the threads it starts (which inherit the floating-point
+// environment). Far from the sources the heat solution decays through the
+// subnormal range, where every multiply-add costs tens to hundreds of cycles:
+// measured at 414k vertices, a batch of 16 took 651 ms with subnormals and
+// 493-557 ms without. Subnormals lie far below the trust threshold
+// (kTrustRatio times the peak), so no trusted value changes; the far field
+// comes from the continuation either way.
+class FlushSubnormals {
+ public:
+#if defined(__SSE2__)
+  FlushSubnormals() : saved_(_mm_getcsr()) {
+    _mm_setcsr(saved_ | kFlushToZero | kDenormalsAreZero);
+  }
+  ~FlushSubnormals() {
+    _mm_setcsr(saved_);
+  }
+
+ private:
+  static constexpr unsigned kFlushToZero = 0x8000;
+  static constexpr unsigned kDenormalsAreZero = 0x0040;
+  unsigned saved_;
+#endif
+};
 
 double msSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
@@ -736,6 +764,7 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
 std::vector<std::vector<double>> HeatSolver::distanceBatch(
     std::span<const std::vector<Source>> sets, QueryTiming* timing) const {
   const auto start = Clock::now();
+  const FlushSubnormals flush;
   for (const auto& set : sets) checkSources(set);
   std::vector<std::vector<double>> out(sets.size());
   if (sets.empty()) return out;
