@@ -131,7 +131,10 @@ SparseMatrix constrain(const SparseMatrix& lower, const std::vector<char>& const
 struct HeatSolver::Impl {
   std::vector<Triangle> faces;            // the input's: surface points refer to these
   std::vector<Triangle> intrinsic_faces;  // the operators' when they differ (intrinsic Delaunay)
-  std::size_t num_vertices = 0;
+  std::size_t num_vertices = 0;           // the input's: results cover these
+  // The operators' vertices: the input's [0, num_vertices), then those a
+  // refinement inserted. Every work vector of a query has this length.
+  std::size_t num_operator_vertices = 0;
   Components components;
   std::vector<std::uint32_t> pinned;  // one vertex per component, fixed to 0 in the Poisson solve
   // The gradient operator of operators.h in face-corner form: for each face,
@@ -252,30 +255,80 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   EdgeLengths lengths = edgeLengths(mesh);
   const double h = lengths.mean_edge_length;
   if (!(h > 0)) throw Error(ErrorCode::kInvalidMesh, "mesh has zero mean edge length");
-  // t follows the input's mean edge length whatever the Laplacian, so that a
+  // t follows the input's mean edge length for cotan and flips, so that a
   // time factor means the same smoothing for both (CGAL's intrinsic mode uses
   // the flipped edges' mean instead: bench_accuracy showed neither choice
-  // better across meshes).
-  const double t = options.time_factor * h * h;
+  // better across meshes). A size-bounded refinement takes its own (below).
+  double t = options.time_factor * h * h;
 
   // The triangulation the operators live on: the input's, or its intrinsic
   // Delaunay triangulation over the same vertices (so results still come out
-  // at the input's vertices, in its order).
+  // at the input's vertices, in its order), possibly refined with vertices
+  // n..n_op-1 appended (computed on, never reported).
   Mesh intrinsic_mesh;
   const Mesh* op_mesh = &mesh;
-  if (options.laplacian == LaplacianKind::kIntrinsicDelaunay) {
+  std::vector<char> boundary_op = boundary;  // boundary vertices of the operators' triangulation
+  if (options.laplacian != LaplacianKind::kCotan) {
     const auto idt_start = Clock::now();
-    IntrinsicTriangulation idt = intrinsicDelaunay(mesh, lengths);
+    IntrinsicTriangulation idt;
+    if (options.laplacian == LaplacianKind::kIntrinsicDelaunayRefined) {
+      RefineOptions refine;
+      refine.min_angle_degrees = options.refine_min_angle;
+      refine.budget = options.refine_budget;
+      refine.max_circumradius = options.refine_size;
+      // Chew's algorithm cannot reach angles above 30° in general (it
+      // would stop only at the budget); a size bound under the size floor
+      // (RefineOptions::min_circumradius) would refine everything.
+      if (!(refine.min_angle_degrees >= 0 && refine.min_angle_degrees <= 30) ||
+          !(refine.budget >= 0 && refine.budget <= 100) ||
+          !(refine.max_circumradius == 0 ||
+            (refine.max_circumradius >= 0.1 && refine.max_circumradius <= 1e6))) {
+        throw Error(ErrorCode::kInvalidInput,
+                    "refinement needs an angle bound in [0, 30] degrees, a budget in [0, 100] and "
+                    "a size bound of 0 or in [0.1, 1e6]");
+      }
+      idt = intrinsicDelaunayRefined(mesh, lengths, refine);
+      impl->stats.refine_ms = idt.refine_ms;
+    } else {
+      idt = intrinsicDelaunay(mesh, lengths);
+    }
     impl->stats.flips = idt.flips;
     impl->stats.non_delaunay_edges = idt.non_delaunay_edges;
+    impl->stats.inserted_vertices = idt.inserted;
+    impl->stats.refine_left_faces =
+        idt.left_small_cone + idt.left_small + idt.left_trace + idt.left_budget;
 
+    if (options.laplacian == LaplacianKind::kIntrinsicDelaunayRefined && options.refine_size > 0) {
+      // The mean over face sides (an interior edge counts twice, a
+      // boundary edge once): close to the mean over edges, and cheap.
+      double sum = 0;
+      for (const auto& l : idt.lengths.lengths) sum += l[0] + l[1] + l[2];
+      const double h_refined = sum / (3.0 * static_cast<double>(idt.lengths.lengths.size()));
+      if (h_refined > 0) t = options.time_factor * h_refined * h_refined;
+    }
     lengths = std::move(idt.lengths);
+    // The operators need only the vertex count: they are built from the
+    // intrinsic lengths, and inserted vertices have no position in space.
     intrinsic_mesh.vertices = mesh.vertices;
+    intrinsic_mesh.vertices.resize(idt.num_vertices, Vec3{0, 0, 0});
     intrinsic_mesh.faces = std::move(idt.faces);
     op_mesh = &intrinsic_mesh;
+    boundary_op.resize(idt.num_vertices, 0);
+    for (std::uint32_t v : idt.inserted_on_boundary) {
+      boundary_op[v] = 1;
+      impl->boundary_list.push_back(v);
+    }
     impl->stats.intrinsic_ms = msSince(idt_start);
   }
   impl->stats.laplacian = options.laplacian;
+  // From here on every per-vertex quantity covers the operators' vertices.
+  const std::size_t n_op = op_mesh->vertices.size();
+  impl->num_operator_vertices = n_op;
+  if (n_op != n) impl->components = connectedComponents(n_op, op_mesh->faces);
+  // The factors' size follows the operators' vertex count.
+  config.simplicial_solves = options.method == FactorMethod::kAuto && n_op < kSupernodalThreshold;
+  config.metis = options.ordering == Ordering::kAuto ? n_op >= kMetisThreshold
+                                                     : options.ordering == Ordering::kMetis;
 
   // The fill-reducing ordering (the costliest part of the analysis: METIS
   // took half of the prepare time from 100k vertices) needs only the
@@ -303,13 +356,13 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   // Lower triangles of the three systems, all on the pattern of L (which
   // stores every diagonal entry).
   const SparseMatrix lower = laplacian.triangularView<Eigen::Lower>();
-  std::vector<char> isolated(n, 0);
+  std::vector<char> isolated(n_op, 0);
   {
-    std::vector<char> referenced(n, 0);
-    for (const Triangle& f : mesh.faces) {
+    std::vector<char> referenced(n_op, 0);
+    for (const Triangle& f : op_mesh->faces) {
       for (std::uint32_t v : f) referenced[v] = 1;
     }
-    for (std::size_t v = 0; v < n; ++v) isolated[v] = !referenced[v];
+    for (std::size_t v = 0; v < n_op; ++v) isolated[v] = !referenced[v];
   }
   if (op_mesh != &mesh) impl->intrinsic_faces = op_mesh->faces;
   SparseMatrix heat = lower * t;
@@ -328,7 +381,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   // removes anyway.
   std::vector<char> fixed = isolated;
   impl->pinned.assign(impl->components.count, UINT32_MAX);
-  for (std::uint32_t v = 0; v < n; ++v) {
+  for (std::uint32_t v = 0; v < n_op; ++v) {
     std::uint32_t& p = impl->pinned[impl->components.label[v]];
     if (p == UINT32_MAX) {
       p = v;
@@ -341,7 +394,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   SparseMatrix heat_dirichlet;
   if (want_dirichlet) {
     std::vector<char> clamp = isolated;
-    for (std::size_t v = 0; v < n; ++v) clamp[v] = clamp[v] || boundary[v];
+    for (std::size_t v = 0; v < n_op; ++v) clamp[v] = clamp[v] || boundary_op[v];
     heat_dirichlet = constrain(heat, clamp);
   }
 
@@ -398,14 +451,14 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   if (impl->heat_dirichlet) bytes += impl->heat_dirichlet->bytes();
   bytes += impl->face_gradient.size() * sizeof(FaceGradient);
   bytes += (impl->faces.size() + impl->intrinsic_faces.size()) * sizeof(Triangle);
-  bytes += n * sizeof(std::uint32_t);  // component labels
+  bytes += n_op * sizeof(std::uint32_t);  // component labels
   bytes += impl->boundary_list.size() * sizeof(std::uint32_t);
   bytes += impl->pinned.size() * sizeof(std::uint32_t);
   impl->bytes = bytes + sizeof(Impl);
   // Give the preparation's freed temporaries (matrices, flip structures,
   // CHOLMOD workspace) back to the system, so that the process's resident
   // memory tracks bytesHeld(), which the server's cache budgets by.
-  if (n >= kTrimMin) malloc_trim(0);
+  if (n_op >= kTrimMin) malloc_trim(0);
   impl->stats.prepare_ms = msSince(start);
   return std::shared_ptr<const HeatSolver>(new HeatSolver(std::move(impl)));
 }
@@ -546,7 +599,7 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
   // data is read once for all columns. The arithmetic per column is that of
   // accumulateDivergence, in the same order, so results are identical.
   const auto kc = static_cast<Eigen::Index>(cols.size());
-  const auto n = static_cast<Eigen::Index>(num_vertices);
+  const auto n = static_cast<Eigen::Index>(num_operator_vertices);
   Eigen::MatrixXd ut(kc, n);
   for (Eigen::Index j = 0; j < kc; ++j)
     ut.row(j) = u.col(cols[static_cast<std::size_t>(j)]).transpose();
@@ -576,8 +629,8 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
 }
 
 int HeatSolver::Impl::continueFarField(std::span<FarField> sets) const {
-  const auto n = static_cast<Eigen::Index>(num_vertices);
-  std::vector<char> frontier(num_vertices);
+  const auto n = static_cast<Eigen::Index>(num_operator_vertices);
+  std::vector<char> frontier(num_operator_vertices);
   std::vector<std::size_t> open(sets.size());
   for (std::size_t j = 0; j < sets.size(); ++j) {
     open[j] = j;
@@ -645,7 +698,7 @@ int HeatSolver::Impl::continueFarField(std::span<FarField> sets) const {
 
 void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eigen::MatrixXd& phi,
                                   QueryTiming& timing) const {
-  const auto n = static_cast<Eigen::Index>(num_vertices);
+  const auto n = static_cast<Eigen::Index>(num_operator_vertices);
   const auto k = static_cast<Eigen::Index>(sets.size());
 
   // (1) Heat: unit heat at each source, split over a face's corners for points.
@@ -688,7 +741,7 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
     bool untrusted = false;
     if (far_field) {
       const double trust = kTrustRatio * u.col(c).maxCoeff();
-      stage.assign(num_vertices, 0);
+      stage.assign(num_operator_vertices, 0);
       for (Eigen::Index v = 0; v < n; ++v) {
         if (reached[c][components.label[v]] && !(u(v, c) > trust)) {
           stage[v] = kUntrusted;
@@ -725,7 +778,7 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
     const std::vector<const double*> plain_fields{u.col(0).data()};
     const auto& fields = far.empty() ? plain_fields : far[0].fields;
     const std::vector<std::uint8_t>* stage = far.empty() ? nullptr : &far[0].stage;
-    std::vector<double> second_half(num_vertices, 0.0);
+    std::vector<double> second_half(num_operator_vertices, 0.0);
     std::thread second(
         [&] { accumulateDivergence(fields, stage, second_half.data(), nf / 2, nf); });
     accumulateDivergence(fields, stage, div.col(0).data(), 0, nf / 2);

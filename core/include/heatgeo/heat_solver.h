@@ -41,6 +41,10 @@ enum class FactorMethod { kAuto, kSimplicial, kSupernodal };
 enum class LaplacianKind {
   kCotan,              // the input triangulation's cotan Laplacian
   kIntrinsicDelaunay,  // the cotan Laplacian of its intrinsic Delaunay triangulation (intrinsic.h)
+  // ... refined by inserting vertices intrinsically until no angle is below
+  // PrepareOptions::refine_min_angle (intrinsicDelaunayRefined); results are
+  // still reported at the input's vertices only.
+  kIntrinsicDelaunayRefined,
 };
 enum class Ordering { kAuto, kAmd, kMetis };
 
@@ -62,6 +66,16 @@ struct PrepareOptions {
   // underflows, continue it with further heat solves from the trusted
   // frontier. Costs nothing on meshes where it is not needed.
   bool far_field = true;
+  // kIntrinsicDelaunayRefined only (RefineOptions in intrinsic.h): faces
+  // with an angle below refine_min_angle degrees or a circumradius above
+  // refine_size × h are refined, inserting at most refine_budget × (input
+  // vertices) vertices. With a size bound (refine_size > 0) t is taken from
+  // the refined triangulation's mean edge length instead of the input's: a
+  // finer mesh is only more accurate with a proportionally smaller t
+  // (bench_accuracy; README, "Accuracy").
+  double refine_min_angle = 25.0;
+  double refine_size = 0.5;
+  double refine_budget = 4.0;
 };
 
 // A point on the surface: a face and barycentric weights on its three
@@ -94,7 +108,12 @@ struct PrepareStats {
   LaplacianKind laplacian = LaplacianKind::kCotan;
   std::size_t flips = 0;               // intrinsic Delaunay edge flips
   std::size_t non_delaunay_edges = 0;  // left after flipping (see intrinsic.h)
-  double intrinsic_ms = 0;             // time spent flipping
+  double intrinsic_ms = 0;             // time spent flipping (and refining)
+  // Refinement (kIntrinsicDelaunayRefined): vertices inserted, faces left
+  // below the angle bound by its guards, and its share of intrinsic_ms.
+  std::size_t inserted_vertices = 0;
+  std::size_t refine_left_faces = 0;
+  double refine_ms = 0;
   bool supernodal = false;
   bool metis = false;
   bool parallel_solve = false;  // the Poisson solve runs on two threads
@@ -144,9 +163,12 @@ class HeatSolver {
   // interpolation; +inf if any corner is +inf).
   double evaluate(std::span<const double> field, const SurfacePoint& point) const;
 
+  // The input's vertex count: results cover these (a refined triangulation
+  // solves on more, internally).
   std::size_t numVertices() const;
   std::size_t numFaces() const;
-  // Bytes held by factors, operators and the mesh copy: what a cache budgets.
+  // Bytes held by factors, operators and the mesh copy (inserted vertices
+  // included): what a cache budgets.
   std::size_t bytesHeld() const;
   const PrepareStats& stats() const;
 

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "heatgeo/mesh.h"
@@ -19,8 +20,9 @@
 namespace heatgeo::core {
 
 struct IntrinsicTriangulation {
-  // Faces over the input's vertices (a face may repeat no vertex; faces may
-  // share more than one edge, as intrinsic triangulations can).
+  // Faces over the input's vertices, then any inserted ones (a face may
+  // repeat no vertex; faces may share more than one edge, as intrinsic
+  // triangulations can).
   std::vector<Triangle> faces;
   EdgeLengths lengths;  // lengths[f][k]: the edge opposite corner k of faces[f]
   std::size_t flips = 0;
@@ -28,6 +30,36 @@ struct IntrinsicTriangulation {
   // the input is pathological) or whose flip was refused (it would have made
   // a face with a repeated vertex).
   std::size_t non_delaunay_edges = 0;
+
+  // Refinement (intrinsicDelaunayRefined) only. Vertices are the input's
+  // [0, n) followed by the inserted ones [n, num_vertices).
+  std::size_t num_vertices = 0;
+  std::size_t inserted = 0;
+  std::vector<std::uint32_t> inserted_on_boundary;  // inserted vertices that split a boundary edge
+  // Faces still below the angle bound at the end, and why they were left.
+  std::size_t left_small_cone = 0;  // a corner at a vertex of total angle < 60°
+  std::size_t left_small = 0;       // circumradius, or the boundary edge it would
+                                    // split, under the size floor
+  std::size_t left_trace = 0;       // the circumcenter lies past a nonmanifold or
+                                    // inconsistently oriented edge, or the trace failed
+  std::size_t left_budget = 0;      // the inserted-vertex budget ran out
+  double refine_ms = 0;             // time spent refining, after the flips
+};
+
+struct RefineOptions {
+  // Faces with a smallest angle below this are refined. Chew's second
+  // algorithm terminates for bounds up to about 26.5° without small input
+  // angles (Shewchuk 2002); geometry-central's default is 25°.
+  double min_angle_degrees = 25.0;
+  // At most budget × (input vertices) + 16 vertices are inserted.
+  double budget = 1.0;
+  // Faces whose circumradius is below this × h are left as they are (h the
+  // input's mean edge length): a floor on the new edges' lengths.
+  double min_circumradius = 0.02;
+  // Faces whose circumradius is above this × h are refined too, whatever
+  // their angles (0: no size bound): a finer intrinsic mesh, on which a
+  // smaller time step is accurate.
+  double max_circumradius = 0;
 };
 
 // Flips from the input's mollified lengths (operators.h). Boundary edges,
@@ -36,6 +68,25 @@ struct IntrinsicTriangulation {
 // 50 × (number of edges) + 1000, and an edge counts as non-Delaunay only when
 // its cotangent sum is below -1e-12 (so round-off cannot cycle).
 IntrinsicTriangulation intrinsicDelaunay(const Mesh& mesh, const EdgeLengths& lengths);
+
+// intrinsicDelaunay, then intrinsic Delaunay refinement (Chew's second
+// algorithm, intrinsically: Sharp, Soliman, Crane 2019, Sec. 5.2): while a
+// face has an angle below the bound, its circumcenter is found by tracing a
+// straight line across the unfolded triangulation from the face's centroid
+// and inserted as a new vertex (into the face or edge it lands in), then
+// edges are flipped back to Delaunay. A trace that reaches a boundary edge
+// splits that edge at its midpoint instead. The input's vertices stay
+// vertices (with their indices), so a function on the refined triangulation
+// is read back at them directly. Never splits or crosses nonmanifold or
+// inconsistently oriented edges. Terminates on every input: the insertions
+// are capped by the budget and the flips as in intrinsicDelaunay, and a face
+// is skipped (counted in left_*) rather than refined wherever the guards
+// say (see RefineOptions and IntrinsicTriangulation).
+IntrinsicTriangulation intrinsicDelaunayRefined(const Mesh& mesh, const EdgeLengths& lengths,
+                                                const RefineOptions& options = {});
+
+// The smallest corner angle of each face, in radians (for tests).
+std::vector<double> minimumAngles(const EdgeLengths& lengths);
 
 // Sum of the cotangents opposite each interior edge of `faces` (for tests):
 // one value per interior edge, each ≥ 0 on a Delaunay triangulation.
