@@ -107,9 +107,12 @@ int runDistance(const DistanceArgs& args) {
   core::PrepareOptions options;
   options.time_factor = args.time_factor;
   options.boundary = parseBoundary(args.boundary);
-  options.laplacian = args.laplacian == "intrinsic_delaunay"
-                          ? core::LaplacianKind::kIntrinsicDelaunay
-                          : core::LaplacianKind::kCotan;
+  options.laplacian = core::LaplacianKind::kCotan;
+  if (args.laplacian == "intrinsic_delaunay") {
+    options.laplacian = core::LaplacianKind::kIntrinsicDelaunay;
+  } else if (args.laplacian == "intrinsic_delaunay_refined") {
+    options.laplacian = core::LaplacianKind::kIntrinsicDelaunayRefined;
+  }
   const auto solver = core::HeatSolver::prepare(read.mesh, options);
   const std::vector<double> d = solver->distance(sources);
 

@@ -113,9 +113,13 @@ paths:
             The triangulation the operators are built on: the input's own
             (cotan), or its intrinsic Delaunay triangulation (edge flips on
             intrinsic lengths; identical on Delaunay meshes, far more accurate
-            on meshes with obtuse triangles). Results are at the input's
-            vertices either way.
-          schema: {type: string, enum: [cotan, intrinsic_delaunay], default: intrinsic_delaunay}
+            on meshes with obtuse triangles), or that triangulation refined
+            with intrinsic vertices until no angle is below 25° and no
+            circumradius above half the mean edge length
+            (intrinsic_delaunay_refined: the most accurate, at about 2-4x the
+            vertices, so slower to prepare and query). Results are at the
+            input's vertices in every case.
+          schema: {type: string, enum: [cotan, intrinsic_delaunay, intrinsic_delaunay_refined], default: intrinsic_delaunay}
       requestBody:
         required: true
         content:

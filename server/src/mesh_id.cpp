@@ -41,11 +41,20 @@ core::PrepareOptions MeshOptions::prepareOptions() const {
 }
 
 std::string_view laplacianName(core::LaplacianKind k) {
-  return k == core::LaplacianKind::kCotan ? "cotan" : "intrinsic_delaunay";
+  switch (k) {
+    case core::LaplacianKind::kCotan:
+      return "cotan";
+    case core::LaplacianKind::kIntrinsicDelaunay:
+      return "intrinsic_delaunay";
+    case core::LaplacianKind::kIntrinsicDelaunayRefined:
+      return "intrinsic_delaunay_refined";
+  }
+  return "intrinsic_delaunay";
 }
 
 bool parseLaplacian(std::string_view name, core::LaplacianKind& out) {
-  for (auto k : {core::LaplacianKind::kCotan, core::LaplacianKind::kIntrinsicDelaunay}) {
+  for (auto k : {core::LaplacianKind::kCotan, core::LaplacianKind::kIntrinsicDelaunay,
+                 core::LaplacianKind::kIntrinsicDelaunayRefined}) {
     if (name == laplacianName(k)) {
       out = k;
       return true;

@@ -168,7 +168,9 @@ UploadRequest parseUploadRequest(const HttpRequest& req) {
   }
   if (auto l = queryValue(req, "laplacian")) {
     if (!parseLaplacian(*l, out.options.laplacian)) {
-      throw badRequest("laplacian must be cotan or intrinsic_delaunay, got '" + *l + "'");
+      throw badRequest(
+          "laplacian must be cotan, intrinsic_delaunay or intrinsic_delaunay_refined, got '" + *l +
+          "'");
     }
   }
   if (req.body.empty()) throw badRequest("the request body is empty: send the mesh file");

@@ -143,6 +143,13 @@ class Endpoints(unittest.TestCase):
         validate(cotan.json(), "upload_response.json")
         self.assertNotIn(cotan.json()["id"], (self.sphere["id"], other.json()["id"]))
         self.assertEqual(cotan.json()["options"]["laplacian"], "cotan")
+        refined = self.server.upload(SPHERE_OFF, "?laplacian=intrinsic_delaunay_refined")
+        self.assertEqual(refined.status, 201, refined)
+        validate(refined.json(), "upload_response.json")
+        self.assertNotIn(refined.json()["id"], (self.sphere["id"], other.json()["id"],
+                                                cotan.json()["id"]))
+        self.assertEqual(refined.json()["options"]["laplacian"], "intrinsic_delaunay_refined")
+        self.assertEqual(refined.json()["vertices"], self.sphere["vertices"])
 
     def test_format_selection(self):
         mesh = icosphere(1)

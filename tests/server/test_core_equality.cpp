@@ -63,10 +63,16 @@ TEST(ServerCoreEquality, DistancesMatchHeatSolver) {
   neumann.time_factor = 2.5;
   core::PrepareOptions cotan;
   cotan.laplacian = core::LaplacianKind::kCotan;
+  // Refinement inserts vertices here (slivers): the server must still answer
+  // at the input's vertices only, as the core does.
+  const core::Mesh slivers = core::addSlivers(core::irregularSquare(14), 0.5, 3);
+  core::PrepareOptions refined;
+  refined.laplacian = core::LaplacianKind::kIntrinsicDelaunayRefined;
   const std::vector<Case> cases{{&torus, "", {}},
                                 {&square, "", {}},
                                 {&square, "?boundary=neumann&time_factor=2.5", neumann},
                                 {&square, "?laplacian=cotan", cotan},
+                                {&slivers, "?laplacian=intrinsic_delaunay_refined", refined},
                                 {&parts, "?format=raw", {}}};
   for (const auto& c : cases) {
     SCOPED_TRACE(c.query);

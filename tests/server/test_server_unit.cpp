@@ -167,6 +167,10 @@ TEST(Requests, UploadFormatAndOptions) {
   EXPECT_EQ(u.options.time_factor, 0.5);
   EXPECT_EQ(u.options.boundary, core::BoundaryCondition::kDirichlet);
   EXPECT_EQ(u.options.laplacian, core::LaplacianKind::kCotan);
+  req.query.erase("laplacian");
+  req.query.emplace("laplacian", "intrinsic_delaunay_refined");
+  EXPECT_EQ(parseUploadRequest(req).options.laplacian,
+            core::LaplacianKind::kIntrinsicDelaunayRefined);
   req.headers["content-type"] = "image/png";
   req.query.clear();
   EXPECT_EQ(statusOf([&] { parseUploadRequest(req); }), 415);

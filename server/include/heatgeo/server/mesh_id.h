@@ -25,7 +25,10 @@ struct MeshOptions {
 std::string_view boundaryName(core::BoundaryCondition b);  // "neumann", "dirichlet", "average"
 // Parses a boundary name (case-sensitive); false when unknown.
 bool parseBoundary(std::string_view name, core::BoundaryCondition& out);
-std::string_view laplacianName(core::LaplacianKind k);  // "cotan", "intrinsic_delaunay"
+// "cotan", "intrinsic_delaunay", "intrinsic_delaunay_refined" (the name is
+// part of the mesh ID: the refinement's bounds are those of PrepareOptions'
+// defaults, so changing them needs a new name).
+std::string_view laplacianName(core::LaplacianKind k);
 bool parseLaplacian(std::string_view name, core::LaplacianKind& out);
 
 // The canonical binary form of a mesh (also what storage writes):
