@@ -5,6 +5,7 @@ import sys
 
 VARIANTS = [
     ("heatgeo default", "heatgeo default (iDT)"),
+    ("heatgeo refined", "heatgeo refined"),
     ("heatgeo cotan", "heatgeo cotan"),
     ("plain heat method", "plain heat method"),
     ("CGAL direct", "CGAL direct"),
@@ -56,11 +57,13 @@ def main():
         rows[key][r["variant"]] = r
     shown = [(v, label) for v, label in VARIANTS if label]
     print("Mean relative error (and max absolute error / diameter):\n")
-    print("| mesh | vertices | truth | iDT flips | " + " | ".join(l for _, l in shown) + " |")
-    print("|---|---:|---|---:|" + "---:|" * len(shown))
+    print("| mesh | vertices | truth | iDT flips | refined: inserted | "
+          + " | ".join(l for _, l in shown) + " |")
+    print("|---|---:|---|---:|---:|" + "---:|" * len(shown))
     for key in order:
         row = rows[key]
         flips = row.get("heatgeo default", {}).get("flips", "")
+        inserted = row.get("heatgeo refined", {}).get("inserted", "")
         cells = []
         for v, _ in shown:
             r = row.get(v)
@@ -71,7 +74,8 @@ def main():
             if r["nonfinite"]:
                 cell += f", {r['nonfinite']} non-finite"
             cells.append(cell)
-        print(f"| {key} | {row['vertices']} | {row['truth']} | {flips} | " + " | ".join(cells) + " |")
+        print(f"| {key} | {row['vertices']} | {row['truth']} | {flips} | {inserted} | "
+              + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":

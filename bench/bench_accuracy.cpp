@@ -3,7 +3,8 @@
 // vertices it compares, against CGAL's exact Surface_mesh_shortest_path (or
 // the analytic distance where one exists):
 //   heatgeo default (intrinsic Delaunay + far-field continuation), heatgeo
-//   cotan (+ continuation), the plain heat method (cotan, no continuation),
+//   refined (intrinsic Delaunay refinement, + continuation), heatgeo cotan
+//   (+ continuation), the plain heat method (cotan, no continuation),
 //   CGAL Heat_method_3 Direct and Intrinsic Delaunay (same t = h²).
 // Reported per variant: mean relative error, the 99th percentile and max of
 // the absolute error divided by the mesh's geodesic diameter (estimated as the
@@ -212,7 +213,8 @@ int main(int argc, char** argv) {
     }
     std::vector<std::uint32_t> sources;  // spread over the vertices with truth
     for (int s = 0; s < num_sources; ++s) {
-      sources.push_back(static_cast<std::uint32_t>((truth_n - 1) * (2 * s + 1) / (2 * num_sources)));
+      sources.push_back(
+          static_cast<std::uint32_t>((truth_n - 1) * (2 * s + 1) / (2 * num_sources)));
     }
     std::vector<std::vector<double>> exact;
     {
@@ -231,29 +233,37 @@ int main(int argc, char** argv) {
     // the next one, so that the largest meshes fit in memory.
     struct Variant {
       std::string name;
-      std::function<std::function<std::vector<double>(std::uint32_t)>(std::size_t&)> make;
+      std::function<std::function<std::vector<double>(std::uint32_t)>(PrepareStats&)> make;
     };
     std::vector<Variant> variants;
     auto heatgeo = [&mesh](PrepareOptions opt) {
-      return [&mesh, opt](std::size_t& flips) -> std::function<std::vector<double>(std::uint32_t)> {
-        std::shared_ptr<const HeatSolver> solver = HeatSolver::prepare(mesh, opt);
-        flips = solver->stats().flips;
-        return [solver](std::uint32_t s) {
-          const Source src = Source::atVertex(s);
-          return solver->distance(std::span<const Source>(&src, 1));
-        };
-      };
+      return
+          [&mesh, opt](PrepareStats& stats) -> std::function<std::vector<double>(std::uint32_t)> {
+            std::shared_ptr<const HeatSolver> solver = HeatSolver::prepare(mesh, opt);
+            stats = solver->stats();
+            return [solver](std::uint32_t s) {
+              const Source src = Source::atVertex(s);
+              return solver->distance(std::span<const Source>(&src, 1));
+            };
+          };
     };
-    PrepareOptions def;  // intrinsic Delaunay with the far-field continuation
+    PrepareOptions def;          // intrinsic Delaunay with the far-field continuation
+    PrepareOptions refined_opt;  // intrinsic Delaunay refinement, its default bounds
+    refined_opt.laplacian = LaplacianKind::kIntrinsicDelaunayRefined;
+    // Bounds to try (REFINE_ANGLE degrees, REFINE_SIZE × h, REFINE_BUDGET × n).
+    if (const char* a = std::getenv("REFINE_ANGLE")) refined_opt.refine_min_angle = std::atof(a);
+    if (const char* z = std::getenv("REFINE_SIZE")) refined_opt.refine_size = std::atof(z);
+    if (const char* b = std::getenv("REFINE_BUDGET")) refined_opt.refine_budget = std::atof(b);
     PrepareOptions cotan_opt;
     cotan_opt.laplacian = LaplacianKind::kCotan;
     PrepareOptions plain_opt = cotan_opt;  // the plain method of the paper
     plain_opt.far_field = false;
     variants.push_back({"heatgeo default", heatgeo(def)});
+    variants.push_back({"heatgeo refined", heatgeo(refined_opt)});
     variants.push_back({"heatgeo cotan", heatgeo(cotan_opt)});
     variants.push_back({"plain heat method", heatgeo(plain_opt)});
     auto cgal = [&mesh](CgalHeatMethod::Mode mode) {
-      return [&mesh, mode](std::size_t&) -> std::function<std::vector<double>(std::uint32_t)> {
+      return [&mesh, mode](PrepareStats&) -> std::function<std::vector<double>(std::uint32_t)> {
         auto method = std::make_shared<CgalHeatMethod>(mesh, mode);
         return [method](std::uint32_t s) {
           return method->distances(std::span<const std::uint32_t>(&s, 1));
@@ -262,13 +272,14 @@ int main(int argc, char** argv) {
     };
     if (!heatgeo_only && n <= cgal_max) {
       variants.push_back({"CGAL direct", cgal(CgalHeatMethod::Mode::kDirect)});
-      variants.push_back({"CGAL intrinsic Delaunay", cgal(CgalHeatMethod::Mode::kIntrinsicDelaunay)});
+      variants.push_back(
+          {"CGAL intrinsic Delaunay", cgal(CgalHeatMethod::Mode::kIntrinsicDelaunay)});
     }
     for (const Variant& var : variants) {
-      std::size_t flips = 0;
+      PrepareStats stats;
       std::function<std::vector<double>(std::uint32_t)> run;
       try {
-        run = var.make(flips);
+        run = var.make(stats);
       } catch (const std::exception& e) {
         std::fprintf(stderr, "%s: %s failed: %s\n", c.name.c_str(), var.name.c_str(), e.what());
         continue;
@@ -280,16 +291,17 @@ int main(int argc, char** argv) {
       std::printf(
           "{\"mesh\":\"%s\",\"vertices\":%zu,\"variant\":\"%s\",\"truth\":\"%s\","
           "\"compared\":%zu,\"mean_rel\":%s,\"p99_abs_over_diam\":%s,\"max_abs_over_diam\":%s,"
-          "\"nonfinite\":%zu,\"flips\":%zu,"
+          "\"nonfinite\":%zu,\"flips\":%zu,\"inserted\":%zu,\"prepare_ms\":%s,"
           "\"near_mean_rel\":%s,\"near_max_abs_over_diam\":%s,"
           "\"far_mean_rel\":%s,\"far_max_abs_over_diam\":%s}\n",
           c.name.c_str(), n, var.name.c_str(),
           c.analytic ? "analytic" : (c.coarse ? "exact on the original" : "exact"),
           acc.all.abs.size() + acc.all.nonfinite, json(mean(acc.all.rel)).c_str(),
           json(percentile(acc.all.abs, 0.99) / diam).c_str(),
-          json(maxOf(acc.all.abs) / diam).c_str(), acc.all.nonfinite, flips,
-          json(mean(acc.near.rel)).c_str(), json(maxOf(acc.near.abs) / diam).c_str(),
-          json(mean(acc.far.rel)).c_str(), json(maxOf(acc.far.abs) / diam).c_str());
+          json(maxOf(acc.all.abs) / diam).c_str(), acc.all.nonfinite, stats.flips,
+          stats.inserted_vertices, json(stats.prepare_ms).c_str(), json(mean(acc.near.rel)).c_str(),
+          json(maxOf(acc.near.abs) / diam).c_str(), json(mean(acc.far.rel)).c_str(),
+          json(maxOf(acc.far.abs) / diam).c_str());
       std::fflush(stdout);
     }
   }

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "exact_geodesics.h"
+#include "heatgeo/generators.h"
 #include "heatgeo/heat_solver.h"
 #include "heatgeo/io.h"
 #include "heatgeo/mesh.h"
@@ -237,6 +238,68 @@ TEST(Components, InfinityExactlyOnComponentsWithoutSource) {
     EXPECT_GT(inf, 0u);
     for (const Source& s : set) EXPECT_EQ(d[s.vertex], 0.0);  // one source per component
     EXPECT_LE(compareDistances(d, e).mean_relative, 0.035);
+  }
+}
+
+// Intrinsic Delaunay refinement against exact geodesics on sliver-heavy
+// versions of two real meshes (bench_accuracy's "+slivers": half the faces
+// split at a random point just inside an edge), one closed, one with
+// boundary and three components. The refined solver must be clearly closer
+// to exact than the flips alone and than CGAL's intrinsic Delaunay mode.
+// Bounds about 20% above the measured values (printed), as above.
+TEST(Refinement, SliverMeshesCloserToExactThanFlips) {
+  struct Case {
+    const char* file;
+    double bound;        // on the refined solver's mean relative error
+    double point_bound;  // on its error from a surface point
+  };
+  // Measured (mean relative error, three spread vertex sources):
+  // elephant+slivers refined 1.12%, flips 2.01%, CGAL iDT 1.82%, point
+  // source refined 2.5% (flips 2.8%); blobby_3cc+slivers refined 1.15%,
+  // flips 1.56%, CGAL iDT 1.42%, point source refined 7.0% (flips 6.9%: a
+  // point between vertices of a coarse component, see kCases).
+  for (const Case& c : {Case{"elephant.off", 0.0135, 0.03}, Case{"blobby_3cc.off", 0.014, 0.085}}) {
+    SCOPED_TRACE(c.file);
+    const Mesh mesh = heatgeo::core::addSlivers(loadMesh(c.file), 0.5, 7);
+    PrepareOptions refined_options;
+    refined_options.laplacian = LaplacianKind::kIntrinsicDelaunayRefined;
+    const auto refined = HeatSolver::prepare(mesh, refined_options);
+    const auto flips = HeatSolver::prepare(mesh);  // the default: intrinsic Delaunay flips
+    CgalHeatMethod cgal_idt(mesh, CgalHeatMethod::Mode::kIntrinsicDelaunay);
+    ExactGeodesics exact(mesh);
+    double ref_sum = 0, flip_sum = 0, cgal_sum = 0;
+    const auto sources = spreadVertices(mesh.numVertices(), 3);
+    for (std::uint32_t s : sources) {
+      const std::vector<Source> set{Source::atVertex(s)};
+      const std::vector<double> e = exact.distances(set);
+      const std::vector<double> d = refined->distance(set);
+      ASSERT_EQ(d.size(), mesh.numVertices());
+      EXPECT_EQ(d[s], 0.0);
+      const ErrorStats rs = compareDistances(d, e);
+      EXPECT_EQ(rs.mismatched_infinite, 0u);
+      EXPECT_EQ(rs.nan, 0u);
+      ref_sum += rs.mean_relative;
+      flip_sum += compareDistances(flips->distance(set), e).mean_relative;
+      cgal_sum += compareDistances(cgal_idt.distances(std::span(&s, 1)), e).mean_relative;
+    }
+    const double n = static_cast<double>(sources.size());
+    const double ref = ref_sum / n, flip = flip_sum / n, cgal = cgal_sum / n;
+    // A surface point inside a face: against the exact distance from it.
+    const std::vector<Source> point{Source::atPoint(11, {0.2, 0.3, 0.5})};
+    const std::vector<double> point_exact = exact.distances(point);
+    const double point_err = compareDistances(refined->distance(point), point_exact).mean_relative;
+    const double point_flips = compareDistances(flips->distance(point), point_exact).mean_relative;
+    std::printf(
+        "[refinement] %s+slivers V=%zu inserted %zu: mean rel. error refined %.4f, flips %.4f, "
+        "CGAL iDT %.4f; point source refined %.4f, flips %.4f\n",
+        c.file, mesh.numVertices(), refined->stats().inserted_vertices, ref, flip, cgal, point_err,
+        point_flips);
+    EXPECT_GT(refined->stats().inserted_vertices, 0u);
+    EXPECT_LE(ref, c.bound);
+    EXPECT_LT(ref, 0.85 * flip) << "refinement should be clearly closer to exact than flips";
+    EXPECT_LT(ref, cgal) << "refinement should beat CGAL's intrinsic Delaunay mode here";
+    EXPECT_LE(point_err, c.point_bound);
+    EXPECT_LE(point_err, point_flips + kSlackVsCgal);
   }
 }
 
