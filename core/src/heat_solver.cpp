@@ -37,6 +37,10 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // 4.9-8.1; 44k: 6.2 against 8.7, on a loaded machine), holds 15-20% fewer
 // bytes and solves batches better. Measured with bench_core.
 constexpr std::size_t kSupernodalThreshold = 20'000;
+// Below this many vertices the simplicial factorization itself is the
+// faster one (11k vertices, both systems: 12-17 ms against 22-26 ms for
+// supernodal factorizations converted to simplicial; at 26k it is 3x slower).
+constexpr std::size_t kSimplicialFactorMax = 15'000;
 // From this many vertices METIS's nested dissection is worth its slower
 // analysis. Measured (bench/, supernodal, same day): at 178k-711k vertices
 // METIS's factors are 20-35% smaller (856 MB against 1081 MB held at 711k)
@@ -242,11 +246,13 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   const bool has_boundary = !impl->boundary_list.empty();
 
   CholeskyConfig config;
-  // kAuto: always a supernodal factorization (several times faster than
-  // CHOLMOD's simplicial one: 44k vertices, 69% of the prepare time went to
-  // the simplicial factorization), kept supernodal for the solves from
-  // kSupernodalThreshold vertices and converted to simplicial below it.
-  config.supernodal = options.method != FactorMethod::kSimplicial;
+  // kAuto: a supernodal factorization (several times faster than CHOLMOD's
+  // simplicial one on all but small meshes: 44k vertices, 69% of the prepare
+  // time went to the simplicial factorization), kept supernodal for the
+  // solves from kSupernodalThreshold vertices and converted to simplicial
+  // below it; below kSimplicialFactorMax, simplicial throughout.
+  config.supernodal = options.method == FactorMethod::kSupernodal ||
+                      (options.method == FactorMethod::kAuto && n >= kSimplicialFactorMax);
   config.simplicial_solves = options.method == FactorMethod::kAuto && n < kSupernodalThreshold;
   config.parallel_solves = options.parallel_solve;
   config.metis = options.ordering == Ordering::kAuto ? n >= kMetisThreshold
