@@ -332,6 +332,8 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   impl->num_operator_vertices = n_op;
   if (n_op != n) impl->components = connectedComponents(n_op, op_mesh->faces);
   // The factors' size follows the operators' vertex count.
+  config.supernodal = options.method == FactorMethod::kSupernodal ||
+                      (options.method == FactorMethod::kAuto && n_op >= kSimplicialFactorMax);
   config.simplicial_solves = options.method == FactorMethod::kAuto && n_op < kSupernodalThreshold;
   config.metis = options.ordering == Ordering::kAuto ? n_op >= kMetisThreshold
                                                      : options.ordering == Ordering::kMetis;
