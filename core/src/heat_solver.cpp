@@ -829,65 +829,99 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
   for (const auto& set : sets) checkSources(set);
   std::vector<std::vector<double>> out(sets.size());
   if (sets.empty()) return out;
-  QueryTiming local;
   const Components& comps = impl_->components;
-  std::vector<double> shift(comps.count);
-  std::vector<std::uint32_t> count(comps.count);
   // Large batches run in chunks: each chunk holds five n × chunk work
   // matrices, which for 64 sets on a 1.66M-vertex mesh would be 4 GB at
   // once. 8 columns keep the BLAS-3 gains, and the chunk's work matrices
   // stay closer to the caches: per set at k = 16, 104k vertices, chunks of
   // 8 took 9.4 ms against 12.1 ms for one chunk of 16 (the field step alone
   // 30 against 64 ms), 178k 16.3 against 24.2 ms.
-  Eigen::MatrixXd phi;
-  for (std::size_t first = 0; first < sets.size(); first += kBatchChunk) {
-    const std::size_t chunk = std::min(kBatchChunk, sets.size() - first);
-    QueryTiming part;
-    impl_->solveBatch(sets.subspan(first, chunk), phi, part);
-    local.heat_ms += part.heat_ms;
-    local.field_ms += part.field_ms;
-    local.poisson_ms += part.poisson_ms;
-    local.continuation_solves += part.continuation_solves;
-    for (std::size_t c = first; c < first + chunk; ++c) {
-      const double* col = phi.col(static_cast<Eigen::Index>(c - first)).data();
-      std::fill(shift.begin(), shift.end(), 0.0);
-      std::fill(count.begin(), count.end(), 0u);
-      // Shift each component so that its sources sit at 0 (the mean over its
-      // sources: with several, the heat method's φ is only approximately equal
-      // at all of them).
-      for (const Source& src : sets[c]) {
-        std::uint32_t v;
-        double value;
-        if (src.kind == Source::Kind::kVertex) {
-          v = src.vertex;
-          value = col[v];
-        } else {
-          const Triangle& f = impl_->faces[src.point.face];
-          const auto& b = src.point.bary;
-          const double sum = b[0] + b[1] + b[2];
-          v = f[0];
-          value = (b[0] * col[f[0]] + b[1] * col[f[1]] + b[2] * col[f[2]]) / sum;
+  auto solveChunks = [&](std::size_t first_chunk, std::size_t stride, QueryTiming& timing_out) {
+    Eigen::MatrixXd phi;
+    std::vector<double> shift(comps.count);
+    std::vector<std::uint32_t> count(comps.count);
+    for (std::size_t first = first_chunk * kBatchChunk; first < sets.size();
+         first += stride * kBatchChunk) {
+      const std::size_t chunk = std::min(kBatchChunk, sets.size() - first);
+      QueryTiming part;
+      impl_->solveBatch(sets.subspan(first, chunk), phi, part);
+      timing_out.heat_ms += part.heat_ms;
+      timing_out.field_ms += part.field_ms;
+      timing_out.poisson_ms += part.poisson_ms;
+      timing_out.continuation_solves += part.continuation_solves;
+      for (std::size_t c = first; c < first + chunk; ++c) {
+        const double* col = phi.col(static_cast<Eigen::Index>(c - first)).data();
+        std::fill(shift.begin(), shift.end(), 0.0);
+        std::fill(count.begin(), count.end(), 0u);
+        // Shift each component so that its sources sit at 0 (the mean over its
+        // sources: with several, the heat method's φ is only approximately equal
+        // at all of them).
+        for (const Source& src : sets[c]) {
+          std::uint32_t v;
+          double value;
+          if (src.kind == Source::Kind::kVertex) {
+            v = src.vertex;
+            value = col[v];
+          } else {
+            const Triangle& f = impl_->faces[src.point.face];
+            const auto& b = src.point.bary;
+            const double sum = b[0] + b[1] + b[2];
+            v = f[0];
+            value = (b[0] * col[f[0]] + b[1] * col[f[1]] + b[2] * col[f[2]]) / sum;
+          }
+          shift[comps.label[v]] += value;
+          ++count[comps.label[v]];
         }
-        shift[comps.label[v]] += value;
-        ++count[comps.label[v]];
-      }
-      std::vector<double>& d = out[c];
-      d.resize(impl_->num_vertices);
-      for (std::size_t v = 0; v < impl_->num_vertices; ++v) {
-        const std::uint32_t label = comps.label[v];
-        if (count[label] == 0) {
-          d[v] = kInf;
-          continue;
+        std::vector<double>& d = out[c];
+        d.resize(impl_->num_vertices);
+        for (std::size_t v = 0; v < impl_->num_vertices; ++v) {
+          const std::uint32_t label = comps.label[v];
+          if (count[label] == 0) {
+            d[v] = kInf;
+            continue;
+          }
+          const double value = col[v] - shift[label] / count[label];
+          if (!std::isfinite(value)) {
+            throw Error(ErrorCode::kSolverFailure,
+                        "non-finite distance at vertex " + std::to_string(v));
+          }
+          // Discretization error can leave values just below the sources' level.
+          d[v] = std::max(value, 0.0);
         }
-        const double value = col[v] - shift[label] / count[label];
-        if (!std::isfinite(value)) {
-          throw Error(ErrorCode::kSolverFailure,
-                      "non-finite distance at vertex " + std::to_string(v));
-        }
-        // Discretization error can leave values just below the sources' level.
-        d[v] = std::max(value, 0.0);
       }
     }
+  };
+  // Below kParallelSolveMin a chunk runs on one thread (its solves and field
+  // step are too small to split), so two chunks run side by side instead.
+  QueryTiming local;
+  if (impl_->parallel_solve && sets.size() > kBatchChunk &&
+      static_cast<Eigen::Index>(impl_->num_operator_vertices) < kParallelSolveMin) {
+    QueryTiming second_timing;
+    std::exception_ptr failure;
+    std::thread second([&] {
+      try {
+        solveChunks(1, 2, second_timing);
+      } catch (...) {
+        failure = std::current_exception();
+      }
+    });
+    std::exception_ptr first_failure;
+    try {
+      solveChunks(0, 2, local);
+    } catch (...) {
+      first_failure = std::current_exception();  // rethrown once the second thread is joined
+    }
+    second.join();
+    if (first_failure) std::rethrow_exception(first_failure);
+    if (failure) std::rethrow_exception(failure);
+    // Each thread's phases ran one after another: the longer thread's sums
+    // are the wall time.
+    local.heat_ms = std::max(local.heat_ms, second_timing.heat_ms);
+    local.field_ms = std::max(local.field_ms, second_timing.field_ms);
+    local.poisson_ms = std::max(local.poisson_ms, second_timing.poisson_ms);
+    local.continuation_solves += second_timing.continuation_solves;
+  } else {
+    solveChunks(0, 1, local);
   }
   local.total_ms = msSince(start);
   if (timing) *timing = local;
