@@ -7,7 +7,7 @@
 //     --gen icosphere:L | grid:N | irregular:N | torus:A:B   add a generated mesh
 //     --method auto|simplicial|supernodal     heatgeo's factorization (PrepareOptions)
 //     --ordering auto|amd|metis               heatgeo's fill-reducing ordering
-//     --laplacian idt|cotan                   heatgeo's Laplacian (default: the engine's, iDT)
+//     --laplacian idt|cotan|refined|auto      heatgeo's Laplacian (default: the engine's, auto)
 //     --queries N          single-source queries per method, median reported (default 21)
 //     --cgal-queries N     the same for CGAL (default: --queries)
 //     --batch K,K,...      batched set sizes for distanceBatch (default 16,64)
@@ -133,6 +133,8 @@ Options parseOptions(int argc, char** argv) {
       using heatgeo::core::LaplacianKind;
       if (v == "idt") o.prepare.laplacian = LaplacianKind::kIntrinsicDelaunay;
       else if (v == "cotan") o.prepare.laplacian = LaplacianKind::kCotan;
+      else if (v == "refined") o.prepare.laplacian = LaplacianKind::kIntrinsicDelaunayRefined;
+      else if (v == "auto") o.prepare.laplacian = LaplacianKind::kAuto;
       else usage("unknown --laplacian " + v);
     } else if (a == "--queries") {
       o.queries = static_cast<int>(number(i));
@@ -309,9 +311,16 @@ void benchMesh(const std::string& name, const Mesh& mesh, double load_ms, const 
   j.key("factor_ms");
   j.num(st.factor_ms);
   j.key("laplacian");
-  j.str(st.laplacian == heatgeo::core::LaplacianKind::kIntrinsicDelaunay ? "idt" : "cotan");
+  using heatgeo::core::LaplacianKind;
+  j.str(st.laplacian == LaplacianKind::kIntrinsicDelaunay          ? "idt"
+        : st.laplacian == LaplacianKind::kIntrinsicDelaunayRefined ? "refined"
+                                                                   : "cotan");
   j.key("flips");
   j.integer(static_cast<long long>(st.flips));
+  j.key("inserted_vertices");
+  j.integer(static_cast<long long>(st.inserted_vertices));
+  j.key("refine_ms");
+  j.num(st.refine_ms);
   j.key("intrinsic_ms");
   j.num(st.intrinsic_ms);
   j.key("supernodal");

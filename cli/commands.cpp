@@ -112,6 +112,8 @@ int runDistance(const DistanceArgs& args) {
     options.laplacian = core::LaplacianKind::kIntrinsicDelaunay;
   } else if (args.laplacian == "intrinsic_delaunay_refined") {
     options.laplacian = core::LaplacianKind::kIntrinsicDelaunayRefined;
+  } else if (args.laplacian == "auto") {
+    options.laplacian = core::LaplacianKind::kAuto;
   }
   const auto solver = core::HeatSolver::prepare(read.mesh, options);
   const std::vector<double> d = solver->distance(sources);

@@ -24,7 +24,7 @@ struct DistanceArgs {
   std::vector<std::string> point_sources;  // "F:b0,b1,b2"
   double time_factor = 1.0;
   std::string boundary = "average";
-  std::string laplacian = "intrinsic_delaunay";
+  std::string laplacian = "auto";
   std::string out;  // empty: stdout; *.bin: float64 little-endian
 };
 

@@ -117,9 +117,12 @@ paths:
             with intrinsic vertices until no angle is below 25° and no
             circumradius above half the mean edge length
             (intrinsic_delaunay_refined: the most accurate, at about 2-4x the
-            vertices, so slower to prepare and query). Results are at the
-            input's vertices in every case.
-          schema: {type: string, enum: [cotan, intrinsic_delaunay, intrinsic_delaunay_refined], default: intrinsic_delaunay}
+            vertices, so slower to prepare and query), or auto (the
+            default): refined where more than 10% of the flipped faces have
+            an angle under 25° (sliver-heavy and very obtuse meshes), else
+            intrinsic_delaunay. Results are at the input's vertices in every
+            case.
+          schema: {type: string, enum: [auto, cotan, intrinsic_delaunay, intrinsic_delaunay_refined], default: auto}
       requestBody:
         required: true
         content:

@@ -274,14 +274,24 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   Mesh intrinsic_mesh;
   const Mesh* op_mesh = &mesh;
   std::vector<char> boundary_op = boundary;  // boundary vertices of the operators' triangulation
+  impl->stats.laplacian = options.laplacian;
   if (options.laplacian != LaplacianKind::kCotan) {
     const auto idt_start = Clock::now();
     IntrinsicTriangulation idt;
-    if (options.laplacian == LaplacianKind::kIntrinsicDelaunayRefined) {
+    const bool may_refine = options.laplacian == LaplacianKind::kIntrinsicDelaunayRefined ||
+                            options.laplacian == LaplacianKind::kAuto;
+    if (may_refine) {
       RefineOptions refine;
       refine.min_angle_degrees = options.refine_min_angle;
       refine.budget = options.refine_budget;
       refine.max_circumradius = options.refine_size;
+      if (options.laplacian == LaplacianKind::kAuto) {
+        if (!(options.refine_auto_fraction >= 0 && options.refine_auto_fraction <= 1)) {
+          throw Error(ErrorCode::kInvalidInput, "refine_auto_fraction must be in [0, 1]");
+        }
+        // 0 would mean "always" to RefineOptions; here it means "any bad face".
+        refine.min_bad_fraction = std::max(options.refine_auto_fraction, 1e-300);
+      }
       // Chew's algorithm cannot reach angles above 30° in general (it
       // would stop only at the budget); a size bound under the size floor
       // (RefineOptions::min_circumradius) would refine everything.
@@ -295,6 +305,8 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
       }
       idt = intrinsicDelaunayRefined(mesh, lengths, refine);
       impl->stats.refine_ms = idt.refine_ms;
+      impl->stats.laplacian = idt.refined ? LaplacianKind::kIntrinsicDelaunayRefined
+                                          : LaplacianKind::kIntrinsicDelaunay;
     } else {
       idt = intrinsicDelaunay(mesh, lengths);
     }
@@ -304,7 +316,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
     impl->stats.refine_left_faces =
         idt.left_small_cone + idt.left_small + idt.left_trace + idt.left_budget;
 
-    if (options.laplacian == LaplacianKind::kIntrinsicDelaunayRefined && options.refine_size > 0) {
+    if (idt.refined && options.refine_size > 0) {
       // The mean over face sides (an interior edge counts twice, a
       // boundary edge once): close to the mean over edges, and cheap.
       double sum = 0;
@@ -326,7 +338,6 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
     }
     impl->stats.intrinsic_ms = msSince(idt_start);
   }
-  impl->stats.laplacian = options.laplacian;
   // From here on every per-vertex quantity covers the operators' vertices.
   const std::size_t n_op = op_mesh->vertices.size();
   impl->num_operator_vertices = n_op;

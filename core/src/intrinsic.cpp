@@ -716,11 +716,32 @@ IntrinsicTriangulation intrinsicDelaunayRefined(const Mesh& mesh, const EdgeLeng
   std::size_t flips = 0;
   Halfedges he = flipped(mesh, lengths, flips);
   const auto start = std::chrono::steady_clock::now();
+  // The share of faces under the angle bound, without trigonometry: the
+  // smallest angle is opposite the shortest side a, and θ < bound exactly
+  // when cos θ = (b² + c² - a²) / 2bc > cos(bound).
+  const double cos_bound = std::cos(options.min_angle_degrees * kPi / 180.0);
+  std::size_t bad = 0;
+  for (std::size_t f = 0; f < he.numFaces(); ++f) {
+    std::array<double, 3> l{he.length[3 * f], he.length[3 * f + 1], he.length[3 * f + 2]};
+    std::sort(l.begin(), l.end());
+    bad += l[1] * l[1] + l[2] * l[2] - l[0] * l[0] > 2 * l[1] * l[2] * cos_bound;
+  }
+  const double bad_fraction =
+      he.numFaces() ? static_cast<double>(bad) / static_cast<double>(he.numFaces()) : 0.0;
+  if (options.min_bad_fraction > 0 && !(bad_fraction > options.min_bad_fraction)) {
+    IntrinsicTriangulation out = output(he, lengths);
+    out.flips = flips;
+    out.num_vertices = mesh.vertices.size();
+    out.bad_fraction = bad_fraction;
+    return out;
+  }
   IntrinsicTriangulation refined;
   Refiner refiner(he, mesh.vertices.size(), options, lengths.mean_edge_length, flips);
   refiner.run(refined);
   IntrinsicTriangulation out = output(he, lengths);
   out.flips = flips;
+  out.refined = true;
+  out.bad_fraction = bad_fraction;
   out.num_vertices = refined.num_vertices;
   out.inserted = refined.inserted;
   out.inserted_on_boundary = std::move(refined.inserted_on_boundary);

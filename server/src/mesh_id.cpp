@@ -48,13 +48,15 @@ std::string_view laplacianName(core::LaplacianKind k) {
       return "intrinsic_delaunay";
     case core::LaplacianKind::kIntrinsicDelaunayRefined:
       return "intrinsic_delaunay_refined";
+    case core::LaplacianKind::kAuto:
+      return "auto";
   }
   return "intrinsic_delaunay";
 }
 
 bool parseLaplacian(std::string_view name, core::LaplacianKind& out) {
   for (auto k : {core::LaplacianKind::kCotan, core::LaplacianKind::kIntrinsicDelaunay,
-                 core::LaplacianKind::kIntrinsicDelaunayRefined}) {
+                 core::LaplacianKind::kIntrinsicDelaunayRefined, core::LaplacianKind::kAuto}) {
     if (name == laplacianName(k)) {
       out = k;
       return true;

@@ -169,8 +169,8 @@ UploadRequest parseUploadRequest(const HttpRequest& req) {
   if (auto l = queryValue(req, "laplacian")) {
     if (!parseLaplacian(*l, out.options.laplacian)) {
       throw badRequest(
-          "laplacian must be cotan, intrinsic_delaunay or intrinsic_delaunay_refined, got '" + *l +
-          "'");
+          "laplacian must be auto, cotan, intrinsic_delaunay or intrinsic_delaunay_refined, got '" +
+          *l + "'");
     }
   }
   if (req.body.empty()) throw badRequest("the request body is empty: send the mesh file");

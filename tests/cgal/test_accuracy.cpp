@@ -108,9 +108,13 @@ class ExactComparison : public ::testing::TestWithParam<MeshCase> {};
 TEST_P(ExactComparison, VertexSourcesMatchExactGeodesics) {
   const MeshCase& c = GetParam();
   const Mesh mesh = loadMesh(c.file);
-  // heatgeo's default (intrinsic Delaunay) is held against CGAL's intrinsic
-  // Delaunay mode, and heatgeo's cotan Laplacian against CGAL's Direct mode.
-  const auto solver = HeatSolver::prepare(mesh);
+  // heatgeo's intrinsic Delaunay flips are held against CGAL's intrinsic
+  // Delaunay mode, and heatgeo's cotan Laplacian against CGAL's Direct mode,
+  // at the same t. (The default, kAuto, refines cow and sphere966, with its
+  // own t; Refinement.* and bench_accuracy hold that against exact.)
+  PrepareOptions idt_options;
+  idt_options.laplacian = LaplacianKind::kIntrinsicDelaunay;
+  const auto solver = HeatSolver::prepare(mesh, idt_options);
   PrepareOptions cotan_options;
   cotan_options.laplacian = LaplacianKind::kCotan;
   const auto cotan = HeatSolver::prepare(mesh, cotan_options);
@@ -264,7 +268,9 @@ TEST(Refinement, SliverMeshesCloserToExactThanFlips) {
     PrepareOptions refined_options;
     refined_options.laplacian = LaplacianKind::kIntrinsicDelaunayRefined;
     const auto refined = HeatSolver::prepare(mesh, refined_options);
-    const auto flips = HeatSolver::prepare(mesh);  // the default: intrinsic Delaunay flips
+    PrepareOptions flip_options;
+    flip_options.laplacian = LaplacianKind::kIntrinsicDelaunay;
+    const auto flips = HeatSolver::prepare(mesh, flip_options);
     CgalHeatMethod cgal_idt(mesh, CgalHeatMethod::Mode::kIntrinsicDelaunay);
     ExactGeodesics exact(mesh);
     double ref_sum = 0, flip_sum = 0, cgal_sum = 0;

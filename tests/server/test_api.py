@@ -93,7 +93,7 @@ class Endpoints(unittest.TestCase):
         self.assertEqual(body["report"]["topology"]["boundary_edges"], 0)
         self.assertGreater(body["bytes_held"], 0)
         self.assertEqual(body["options"], {"time_factor": 1.0, "boundary": "average",
-                                           "laplacian": "intrinsic_delaunay"})
+                                           "laplacian": "auto"})
         # No --balancer-url: prepared here; no --replica-name: no name, no header.
         self.assertEqual((body["placement"], body["prepared_by"]), ("local", None))
         self.assertNotIn("x-heatgeo-replica", self.server.request("GET", "/healthz").headers)
@@ -134,7 +134,7 @@ class Endpoints(unittest.TestCase):
         self.assertEqual(other.status, 201, other)
         self.assertNotEqual(other.json()["id"], self.sphere["id"])
         self.assertEqual(other.json()["options"], {"time_factor": 2.0, "boundary": "neumann",
-                                                   "laplacian": "intrinsic_delaunay"})
+                                                   "laplacian": "auto"})
         self.assertEqual(self.server.metric("heatgeo_prepare_duration_seconds_count",
                                             reason="upload"), before + 1)
         # So is the other Laplacian.

@@ -41,7 +41,7 @@ def bearer(key):
     return {"Authorization": f"Bearer {key}"}
 
 
-def content_id(mesh, time_factor="1", boundary="average", laplacian="intrinsic_delaunay"):
+def content_id(mesh, time_factor="1", boundary="average", laplacian="auto"):
     """The server's content ID, from README "IDs and storage": SHA-256 of the
     canonical binary form followed by the options."""
     verts, faces = mesh

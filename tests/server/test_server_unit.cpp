@@ -161,7 +161,7 @@ TEST(Requests, UploadFormatAndOptions) {
   EXPECT_EQ(parseUploadRequest(req).format, core::MeshFormat::kPly);
   req.query.emplace("time_factor", "0.5");
   req.query.emplace("boundary", "dirichlet");
-  EXPECT_EQ(parseUploadRequest(req).options.laplacian, core::LaplacianKind::kIntrinsicDelaunay);
+  EXPECT_EQ(parseUploadRequest(req).options.laplacian, core::LaplacianKind::kAuto);
   req.query.emplace("laplacian", "cotan");
   const auto u = parseUploadRequest(req);
   EXPECT_EQ(u.options.time_factor, 0.5);

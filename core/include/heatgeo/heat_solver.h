@@ -45,16 +45,23 @@ enum class LaplacianKind {
   // PrepareOptions::refine_min_angle (intrinsicDelaunayRefined); results are
   // still reported at the input's vertices only.
   kIntrinsicDelaunayRefined,
+  // kIntrinsicDelaunayRefined where more than refine_auto_fraction of the
+  // flipped faces have an angle under refine_min_angle, else
+  // kIntrinsicDelaunay: refinement where it pays (sliver-heavy and obtuse
+  // meshes), the flips' cost on Delaunay-quality ones (README, "Accuracy").
+  kAuto,
 };
 enum class Ordering { kAuto, kAmd, kMetis };
 
 struct PrepareOptions {
   double time_factor = 1.0;  // m in t = m h², h the mean edge length; must be > 0
   BoundaryCondition boundary = BoundaryCondition::kAverage;
-  // Intrinsic Delaunay by default: it matches cotan on Delaunay meshes (no
-  // flips) and is far closer to exact on meshes with obtuse triangles
-  // (bench_accuracy; README, "Accuracy").
-  LaplacianKind laplacian = LaplacianKind::kIntrinsicDelaunay;
+  // kAuto by default: intrinsic Delaunay flips match cotan on Delaunay
+  // meshes (no flips) and are far closer to exact on meshes with obtuse
+  // triangles; refinement on top beats CGAL's intrinsic mode on every
+  // sliver-heavy benchmark mesh, at 2-3x the vertices, so only where many
+  // faces are bad (bench_accuracy; README, "Accuracy").
+  LaplacianKind laplacian = LaplacianKind::kAuto;
   FactorMethod method = FactorMethod::kAuto;  // kAuto: chosen by size (see heat_solver.cpp)
   Ordering ordering = Ordering::kAuto;
   // Run the numeric factorizations of the heat and Poisson systems in parallel.
@@ -76,6 +83,10 @@ struct PrepareOptions {
   double refine_min_angle = 25.0;
   double refine_size = 0.5;
   double refine_budget = 4.0;
+  // kAuto: the share of bad faces (after the flips) above which it refines.
+  // Benchmark meshes after flipping: Delaunay-quality ones 0-0.1% of faces
+  // under 25° (torus96x48 8%), cow 22%, sphere966 29%, sliver-heavy 33-39%.
+  double refine_auto_fraction = 0.1;
 };
 
 // A point on the surface: a face and barycentric weights on its three
@@ -104,11 +115,11 @@ struct PrepareStats {
   double mean_edge_length = 0;  // h
   std::size_t components = 0;
   std::size_t boundary_vertices = 0;
-  double mollify_delta = 0;  // length added to every edge (see operators.h)
-  LaplacianKind laplacian = LaplacianKind::kCotan;
-  std::size_t flips = 0;               // intrinsic Delaunay edge flips
-  std::size_t non_delaunay_edges = 0;  // left after flipping (see intrinsic.h)
-  double intrinsic_ms = 0;             // time spent flipping (and refining)
+  double mollify_delta = 0;                         // length added to every edge (see operators.h)
+  LaplacianKind laplacian = LaplacianKind::kCotan;  // the one used (kAuto resolved)
+  std::size_t flips = 0;                            // intrinsic Delaunay edge flips
+  std::size_t non_delaunay_edges = 0;               // left after flipping (see intrinsic.h)
+  double intrinsic_ms = 0;                          // time spent flipping (and refining)
   // Refinement (kIntrinsicDelaunayRefined): vertices inserted, faces left
   // below the angle bound by its guards, and its share of intrinsic_ms.
   std::size_t inserted_vertices = 0;

@@ -33,6 +33,8 @@ struct IntrinsicTriangulation {
 
   // Refinement (intrinsicDelaunayRefined) only. Vertices are the input's
   // [0, n) followed by the inserted ones [n, num_vertices).
+  bool refined = false;     // false: min_bad_fraction kept the flips' triangulation
+  double bad_fraction = 0;  // faces under the angle bound after the flips
   std::size_t num_vertices = 0;
   std::size_t inserted = 0;
   std::vector<std::uint32_t> inserted_on_boundary;  // inserted vertices that split a boundary edge
@@ -60,6 +62,10 @@ struct RefineOptions {
   // their angles (0: no size bound): a finer intrinsic mesh, on which a
   // smaller time step is accurate.
   double max_circumradius = 0;
+  // Refine only if more than this fraction of the flipped triangulation's
+  // faces have an angle below the bound (0: always). Delaunay-quality meshes
+  // then keep the flips' triangulation, and their cost.
+  double min_bad_fraction = 0;
 };
 
 // Flips from the input's mollified lengths (operators.h). Boundary edges,

@@ -17,7 +17,7 @@ namespace heatgeo::server {
 struct MeshOptions {
   double time_factor = 1.0;
   core::BoundaryCondition boundary = core::BoundaryCondition::kAverage;
-  core::LaplacianKind laplacian = core::LaplacianKind::kIntrinsicDelaunay;
+  core::LaplacianKind laplacian = core::LaplacianKind::kAuto;
 
   core::PrepareOptions prepareOptions() const;
 };
@@ -25,7 +25,7 @@ struct MeshOptions {
 std::string_view boundaryName(core::BoundaryCondition b);  // "neumann", "dirichlet", "average"
 // Parses a boundary name (case-sensitive); false when unknown.
 bool parseBoundary(std::string_view name, core::BoundaryCondition& out);
-// "cotan", "intrinsic_delaunay", "intrinsic_delaunay_refined" (the name is
+// "cotan", "intrinsic_delaunay", "intrinsic_delaunay_refined", "auto" (the name is
 // part of the mesh ID: the refinement's bounds are those of PrepareOptions'
 // defaults, so changing them needs a new name).
 std::string_view laplacianName(core::LaplacianKind k);
