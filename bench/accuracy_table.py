@@ -4,8 +4,9 @@ import json
 import sys
 
 VARIANTS = [
-    ("heatgeo default", "heatgeo default (iDT)"),
+    ("heatgeo default", "heatgeo default (auto)"),
     ("heatgeo refined", "heatgeo refined"),
+    ("heatgeo iDT flips", "heatgeo iDT flips"),
     ("heatgeo cotan", "heatgeo cotan"),
     ("plain heat method", "plain heat method"),
     ("CGAL direct", "CGAL direct"),
@@ -57,13 +58,14 @@ def main():
         rows[key][r["variant"]] = r
     shown = [(v, label) for v, label in VARIANTS if label]
     print("Mean relative error (and max absolute error / diameter):\n")
-    print("| mesh | vertices | truth | iDT flips | refined: inserted | "
+    print("| mesh | vertices | truth | flips | inserted | auto | "
           + " | ".join(l for _, l in shown) + " |")
-    print("|---|---:|---|---:|---:|" + "---:|" * len(shown))
+    print("|---|---:|---|---:|---:|---|" + "---:|" * len(shown))
     for key in order:
         row = rows[key]
-        flips = row.get("heatgeo default", {}).get("flips", "")
+        flips = row.get("heatgeo iDT flips", {}).get("flips", "")
         inserted = row.get("heatgeo refined", {}).get("inserted", "")
+        auto = "refined" if row.get("heatgeo default", {}).get("refined") else "flips"
         cells = []
         for v, _ in shown:
             r = row.get(v)
@@ -74,7 +76,7 @@ def main():
             if r["nonfinite"]:
                 cell += f", {r['nonfinite']} non-finite"
             cells.append(cell)
-        print(f"| {key} | {row['vertices']} | {row['truth']} | {flips} | {inserted} | "
+        print(f"| {key} | {row['vertices']} | {row['truth']} | {flips} | {inserted} | {auto} | "
               + " | ".join(cells) + " |")
 
 

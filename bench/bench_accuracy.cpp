@@ -2,8 +2,9 @@
 // geodesics, mesh by mesh (issue 5). For every mesh and a few spread source
 // vertices it compares, against CGAL's exact Surface_mesh_shortest_path (or
 // the analytic distance where one exists):
-//   heatgeo default (intrinsic Delaunay + far-field continuation), heatgeo
-//   refined (intrinsic Delaunay refinement, + continuation), heatgeo cotan
+//   heatgeo default (auto: intrinsic Delaunay, refined where many faces are
+//   bad; far-field continuation), heatgeo refined (intrinsic Delaunay
+//   refinement, + continuation), heatgeo iDT flips, heatgeo cotan
 //   (+ continuation), the plain heat method (cotan, no continuation),
 //   CGAL Heat_method_3 Direct and Intrinsic Delaunay (same t = h²).
 // Reported per variant: mean relative error, the 99th percentile and max of
@@ -247,7 +248,9 @@ int main(int argc, char** argv) {
             };
           };
     };
-    PrepareOptions def;          // intrinsic Delaunay with the far-field continuation
+    PrepareOptions def;  // auto (flips, refined where many faces are bad), far-field continuation
+    PrepareOptions flips_opt;
+    flips_opt.laplacian = LaplacianKind::kIntrinsicDelaunay;
     PrepareOptions refined_opt;  // intrinsic Delaunay refinement, its default bounds
     refined_opt.laplacian = LaplacianKind::kIntrinsicDelaunayRefined;
     // Bounds to try (REFINE_ANGLE degrees, REFINE_SIZE × h, REFINE_BUDGET × n).
@@ -260,6 +263,7 @@ int main(int argc, char** argv) {
     plain_opt.far_field = false;
     variants.push_back({"heatgeo default", heatgeo(def)});
     variants.push_back({"heatgeo refined", heatgeo(refined_opt)});
+    variants.push_back({"heatgeo iDT flips", heatgeo(flips_opt)});
     variants.push_back({"heatgeo cotan", heatgeo(cotan_opt)});
     variants.push_back({"plain heat method", heatgeo(plain_opt)});
     auto cgal = [&mesh](CgalHeatMethod::Mode mode) {
@@ -291,7 +295,7 @@ int main(int argc, char** argv) {
       std::printf(
           "{\"mesh\":\"%s\",\"vertices\":%zu,\"variant\":\"%s\",\"truth\":\"%s\","
           "\"compared\":%zu,\"mean_rel\":%s,\"p99_abs_over_diam\":%s,\"max_abs_over_diam\":%s,"
-          "\"nonfinite\":%zu,\"flips\":%zu,\"inserted\":%zu,\"prepare_ms\":%s,"
+          "\"nonfinite\":%zu,\"flips\":%zu,\"inserted\":%zu,\"refined\":%s,\"prepare_ms\":%s,"
           "\"near_mean_rel\":%s,\"near_max_abs_over_diam\":%s,"
           "\"far_mean_rel\":%s,\"far_max_abs_over_diam\":%s}\n",
           c.name.c_str(), n, var.name.c_str(),
@@ -299,7 +303,9 @@ int main(int argc, char** argv) {
           acc.all.abs.size() + acc.all.nonfinite, json(mean(acc.all.rel)).c_str(),
           json(percentile(acc.all.abs, 0.99) / diam).c_str(),
           json(maxOf(acc.all.abs) / diam).c_str(), acc.all.nonfinite, stats.flips,
-          stats.inserted_vertices, json(stats.prepare_ms).c_str(), json(mean(acc.near.rel)).c_str(),
+          stats.inserted_vertices,
+          stats.laplacian == LaplacianKind::kIntrinsicDelaunayRefined ? "true" : "false",
+          json(stats.prepare_ms).c_str(), json(mean(acc.near.rel)).c_str(),
           json(maxOf(acc.near.abs) / diam).c_str(), json(mean(acc.far.rel)).c_str(),
           json(maxOf(acc.far.abs) / diam).c_str());
       std::fflush(stdout);

@@ -273,6 +273,26 @@ TEST(RefinedSolver, GoodMeshCloseToUnrefined) {
   for (std::size_t v = 0; v < a.size(); ++v) EXPECT_NEAR(a[v], b[v], 0.03);
 }
 
+// The default, kAuto: the flips alone where few faces are bad (no cost on
+// Delaunay-quality meshes), the refinement where many are; either way
+// bit-identical to asking for that Laplacian.
+TEST(RefinedSolver, AutoPicksByTheShareOfBadFaces) {
+  PrepareOptions def;
+  ASSERT_EQ(def.laplacian, LaplacianKind::kAuto);
+  const Mesh good = icosphere(3);  // no angle under 25°
+  const auto a = HeatSolver::prepare(good);
+  EXPECT_EQ(a->stats().laplacian, LaplacianKind::kIntrinsicDelaunay);
+  EXPECT_EQ(a->stats().inserted_vertices, 0u);
+  EXPECT_EQ(from(*a, Source::atVertex(5)),
+            from(*prepareWith(good, LaplacianKind::kIntrinsicDelaunay), Source::atVertex(5)));
+  const Mesh bad = addSlivers(icosphere(3), 0.5, 9);  // a third of the faces under 25°
+  const auto b = HeatSolver::prepare(bad);
+  EXPECT_EQ(b->stats().laplacian, LaplacianKind::kIntrinsicDelaunayRefined);
+  EXPECT_GT(b->stats().inserted_vertices, 0u);
+  EXPECT_EQ(from(*b, Source::atVertex(5)),
+            from(*prepareWith(bad, LaplacianKind::kIntrinsicDelaunayRefined), Source::atVertex(5)));
+}
+
 // Degenerate input: refinement terminates, and every reachable input vertex
 // gets a finite distance.
 void expectFiniteAndTerminates(const Mesh& mesh, std::uint32_t source, std::size_t components) {
