@@ -213,16 +213,24 @@ CholeskySymbolic::CholeskySymbolic(const SparseMatrix& lower, const CholeskyConf
   cholmod_start(&c);
   configure(c, config);
   cholmod_sparse a = viewLower(lower);
-  if (ordering != nullptr) {
-    if (ordering->size() != a.nrow) {
+  // Always our ordering (see fillReducingOrdering): CHOLMOD's own METIS call
+  // would bypass the lock that keeps METIS deterministic.
+  std::vector<int> computed;
+  if (ordering == nullptr) {
+    try {
+      computed = fillReducingOrdering(lower, config);
+    } catch (...) {
       cholmod_finish(&c);
-      throw Error(ErrorCode::kSolverFailure, "ordering does not match the matrix size");
+      throw;
     }
-    c.method[0].ordering = CHOLMOD_GIVEN;
-    state_->factor = cholmod_analyze_p(&a, const_cast<int*>(ordering->data()), nullptr, 0, &c);
-  } else {
-    state_->factor = cholmod_analyze(&a, &c);
+    ordering = &computed;
   }
+  if (ordering->size() != a.nrow) {
+    cholmod_finish(&c);
+    throw Error(ErrorCode::kSolverFailure, "ordering does not match the matrix size");
+  }
+  c.method[0].ordering = CHOLMOD_GIVEN;
+  state_->factor = cholmod_analyze_p(&a, const_cast<int*>(ordering->data()), nullptr, 0, &c);
   if (state_->factor == nullptr || c.status < CHOLMOD_OK) {
     const std::string why = statusText(c.status);
     if (state_->factor) cholmod_free_factor(&state_->factor, &c);
@@ -271,34 +279,19 @@ Graph graphOfLower(const SparseMatrix& lower) {
   return g;
 }
 
-// The vertices of `g` with part[v] == which, as a graph of their own;
-// `global` receives each new vertex's index in g.
-Graph subgraph(const Graph& g, const std::vector<idx_t>& part, idx_t which,
-               std::vector<idx_t>& global) {
-  std::vector<idx_t> local(static_cast<std::size_t>(g.size()), -1);
-  global.clear();
-  for (idx_t v = 0; v < g.size(); ++v) {
-    if (part[static_cast<std::size_t>(v)] == which) {
-      local[static_cast<std::size_t>(v)] = static_cast<idx_t>(global.size());
-      global.push_back(v);
-    }
-  }
-  Graph s;
-  s.xadj.reserve(global.size() + 1);
-  for (idx_t v : global) {
-    for (idx_t e = g.xadj[static_cast<std::size_t>(v)]; e < g.xadj[static_cast<std::size_t>(v) + 1];
-         ++e) {
-      const idx_t w = local[static_cast<std::size_t>(g.adjncy[static_cast<std::size_t>(e)])];
-      if (w >= 0) s.adjncy.push_back(w);
-    }
-    s.xadj.push_back(static_cast<idx_t>(s.adjncy.size()));
-  }
-  return s;
-}
-
 // METIS's nested dissection; perm[k] is the vertex eliminated k-th (CHOLMOD's
 // convention too). False if METIS fails.
+//
+// METIS keeps its random number generator's state in globals: two calls at
+// once (the two halves of a dissection on two threads, or two meshes
+// prepared at once) draw from one sequence in whatever order the threads
+// interleave, and produce different orderings run to run (a data race, and
+// factors whose size varied by 0.3% between identical runs). So every METIS
+// call in the process runs under one lock, and each, seeding itself on
+// entry, is deterministic. Ordering the two halves of the first separator
+// on two threads had taken 711k vertices from 3.8 s to 2.5 s; it is not done.
 bool nodeNd(Graph& g, std::vector<idx_t>& perm) {
+  static std::mutex metis_mutex;
   idx_t n = g.size();
   perm.resize(static_cast<std::size_t>(n));
   if (n == 0) return true;
@@ -306,54 +299,18 @@ bool nodeNd(Graph& g, std::vector<idx_t>& perm) {
   idx_t options[METIS_NOPTIONS];
   METIS_SetDefaultOptions(options);
   options[METIS_OPTION_NUMBERING] = 0;
+  const std::lock_guard lock(metis_mutex);
   return METIS_NodeND(&n, g.xadj.data(), g.adjncy.data(), nullptr, options, perm.data(),
                       iperm.data()) == METIS_OK;
 }
-
-// From this many vertices the first level of the dissection is done here and
-// its two halves are ordered on two threads. METIS_NodeND is serial: at 711k
-// vertices it took 3.8 s, against 2.5 s split this way (the separator itself
-// 0.27 s), with factors of the same size (31.2M entries against 31.4M).
-constexpr idx_t kSplitDissectionMin = 50'000;
 
 // Nested dissection ordering of the pattern of `lower`, or empty if METIS
 // fails (the caller falls back to AMD).
 std::vector<int> metisOrdering(const SparseMatrix& lower) {
   Graph g = graphOfLower(lower);
   std::vector<idx_t> perm;
-  if (g.size() < kSplitDissectionMin || std::thread::hardware_concurrency() < 2) {
-    if (!nodeNd(g, perm)) return {};
-    return {perm.begin(), perm.end()};
-  }
-  idx_t n = g.size();
-  idx_t separator_size = 0;
-  std::vector<idx_t> part(static_cast<std::size_t>(n));
-  idx_t options[METIS_NOPTIONS];
-  METIS_SetDefaultOptions(options);
-  options[METIS_OPTION_NUMBERING] = 0;
-  if (METIS_ComputeVertexSeparator(&n, g.xadj.data(), g.adjncy.data(), nullptr, options,
-                                   &separator_size, part.data()) != METIS_OK) {
-    return {};
-  }
-  std::array<std::vector<idx_t>, 2> global;
-  std::array<Graph, 2> halves{subgraph(g, part, 0, global[0]), subgraph(g, part, 1, global[1])};
-  g = Graph{};  // the halves are all the ordering needs from here
-  std::array<std::vector<idx_t>, 2> local;
-  bool ok1 = false;
-  std::thread second([&] { ok1 = nodeNd(halves[1], local[1]); });
-  const bool ok0 = nodeNd(halves[0], local[0]);
-  second.join();
-  if (!ok0 || !ok1) return {};
-  // Each half first, then the separator that couples them.
-  std::vector<int> out;
-  out.reserve(static_cast<std::size_t>(n));
-  for (int h = 0; h < 2; ++h) {
-    for (idx_t v : local[h]) out.push_back(global[h][static_cast<std::size_t>(v)]);
-  }
-  for (idx_t v = 0; v < n; ++v) {
-    if (part[static_cast<std::size_t>(v)] == 2) out.push_back(v);
-  }
-  return out;
+  if (!nodeNd(g, perm)) return {};
+  return {perm.begin(), perm.end()};
 }
 
 }  // namespace

@@ -292,25 +292,29 @@ TEST(HeatSolver, TwoThreadSolvesMatchSerialOnes) {
   expectSameFields(*ref, *par, sets);
 }
 
-TEST(HeatSolver, SplitNestedDissectionMatchesAmd) {
-  // From 50k vertices the METIS ordering computes the first separator itself
-  // and orders the two halves on two threads (metisOrdering in
-  // cholmod_solver.cpp). Two components, so that one half or the separator
-  // can be a whole component. AMD's ordering is the reference: any valid
-  // ordering gives the same factorization up to round-off.
-  const Mesh mesh = concatenate(icosphere(6), disk(60));
-  ASSERT_GE(mesh.numVertices(), 50'000u);
-  PrepareOptions amd, metis;
-  amd.ordering = Ordering::kAmd;
-  metis.ordering = Ordering::kMetis;
-  const auto ref = HeatSolver::prepare(mesh, amd);
-  const auto nd = HeatSolver::prepare(mesh, metis);
-  ASSERT_TRUE(nd->stats().metis);
-  const auto last = static_cast<std::uint32_t>(mesh.numVertices() - 1);
-  expectSameFields(*ref, *nd,
-                   {{Source::atVertex(0)},
-                    {Source::atVertex(last)},
-                    {Source::atVertex(17), Source::atPoint(900, {0.2, 0.3, 0.5})}});
+TEST(HeatSolver, ConcurrentMetisPreparesAreDeterministic) {
+  // METIS keeps its random state in globals: two orderings computed at once
+  // used to interleave their draws and give different factors run to run.
+  // Two prepares on two threads at once (each also running its ordering on
+  // a thread of its own) must give exactly the sequential one's factor and
+  // distances.
+  const Mesh mesh = concatenate(icosphere(5), disk(30));
+  PrepareOptions opt;
+  opt.ordering = Ordering::kMetis;
+  const auto ref = HeatSolver::prepare(mesh, opt);
+  const std::vector<Source> sources = {Source::atVertex(3), Source::atPoint(100, {0.2, 0.3, 0.5})};
+  const auto expect = ref->distance(sources);
+  for (int round = 0; round < 3; ++round) {
+    std::shared_ptr<const HeatSolver> a, b;
+    std::thread other([&] { a = HeatSolver::prepare(mesh, opt); });
+    b = HeatSolver::prepare(mesh, opt);
+    other.join();
+    for (const auto& solver : {a, b}) {
+      ASSERT_TRUE(solver->stats().metis);
+      EXPECT_EQ(solver->bytesHeld(), ref->bytesHeld());
+      EXPECT_EQ(solver->distance(sources), expect);
+    }
+  }
 }
 
 TEST(HeatSolver, TimeFactorChangesSmoothing) {
