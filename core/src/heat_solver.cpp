@@ -42,11 +42,13 @@ constexpr std::size_t kSupernodalThreshold = 20'000;
 // supernodal factorizations converted to simplicial; at 26k it is 3x slower).
 constexpr std::size_t kSimplicialFactorMax = 15'000;
 // From this many vertices METIS's nested dissection is worth its slower
-// analysis. Measured (bench/, supernodal, same day): at 178k-711k vertices
-// METIS's factors are 20-35% smaller (856 MB against 1081 MB held at 711k)
-// and queries 10-30% faster, for a prepare 1.3-1.8x slower (still 2.2x
-// faster than CGAL's at 711k); at 1.66M METIS also prepares faster.
-constexpr std::size_t kMetisThreshold = 100'000;
+// analysis. Measured (bench_core, same day): at 104k-178k vertices METIS's
+// factors are 17-22% smaller and queries 10-30% faster, but it prepares
+// 1.6-1.9x slower (178k: 1.46-1.52 s against 0.79-0.83 s with AMD, where
+// CGAL took 2.2-3.0 s), METIS being serial (see cholmod_solver.cpp). From
+// 414k up the smaller factors weigh more (856 MB against 1081 MB held at
+// 711k) and METIS still prepares 2.2x faster than CGAL.
+constexpr std::size_t kMetisThreshold = 300'000;
 
 // Far-field continuation. The heat solution decays like exp(-d/√t): about
 // 575 edge lengths from the sources (t = h²) it drops below 1e-250 of its
