@@ -49,6 +49,14 @@ constexpr std::size_t kSimplicialFactorMax = 15'000;
 // 414k up the smaller factors weigh more (856 MB against 1081 MB held at
 // 711k) and METIS still prepares 2.2x faster than CGAL.
 constexpr std::size_t kMetisThreshold = 300'000;
+// A refined mesh smaller than this is refined to about this many vertices
+// (see prepare()). Measured with bench_accuracy, mean relative error
+// against exact geodesics with the 0.5 h size bound alone, then with this:
+// cube_quad+slivers (13 vertices) 7.61% -> 1.30%, blobby_3cc+slivers (3.5k)
+// 1.39% -> 1.21%, cow 1.71% -> 1.21%, sphere966 1.31% -> 0.74%; worse only
+// on elephant-with-holes+slivers, 1.62% -> 1.82%. Prepare then takes
+// 0.1-0.2 s on such meshes.
+constexpr double kRefineMinVertices = 20'000;
 
 // Far-field continuation. The heat solution decays like exp(-d/√t): about
 // 575 edge lengths from the sources (t = h²) it drops below 1e-250 of its
@@ -304,6 +312,24 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
         throw Error(ErrorCode::kInvalidInput,
                     "refinement needs an angle bound in [0, 30] degrees, a budget in [0, 100] and "
                     "a size bound of 0 or in [0.1, 1e6]");
+      }
+      // A small mesh refines to about kRefineMinVertices vertices: a finer
+      // intrinsic mesh (and the smaller t it takes) is what makes the heat
+      // method accurate, and at this size it costs milliseconds.
+      const double min_vertices = kRefineMinVertices;
+      if (refine.max_circumradius > 0 && static_cast<double>(n) < min_vertices) {
+        double area = 0;
+        for (const auto& l : lengths.lengths) area += triangleArea(l[0], l[1], l[2]);
+        // Equilateral faces of side e and circumradius e / √3 would give
+        // about area / (0.866 e²) vertices; Chew's refinement stops with
+        // faces under the bound, about twice as many (measured), hence 0.45.
+        const double side = std::sqrt(area / (0.45 * min_vertices));
+        const double size = side / std::sqrt(3.0) / h;
+        if (size > 0 && size < refine.max_circumradius) {
+          refine.max_circumradius = size;
+          refine.min_circumradius = std::min(refine.min_circumradius, 0.25 * size);
+          refine.budget = std::max(refine.budget, 2.0 * min_vertices / static_cast<double>(n));
+        }
       }
       idt = intrinsicDelaunayRefined(mesh, lengths, refine);
       impl->stats.refine_ms = idt.refine_ms;
