@@ -10,6 +10,8 @@
 //     --laplacian idt|cotan|refined|auto      heatgeo's Laplacian (default: the engine's, auto)
 //     --queries N          single-source queries per method, median reported (default 21)
 //     --cgal-queries N     the same for CGAL (default: --queries)
+//     --prepare-reps N     prepares per method, median reported (default 1; the
+//                          first, cold one is also the one whose memory is reported)
 //     --batch K,K,...      batched set sizes for distanceBatch (default 16,64)
 //     --batch-reps N       repetitions of each batch, median reported (default 3)
 //     --no-cgal            skip CGAL's heat method
@@ -29,6 +31,7 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <optional>
 #include <random>
 #include <sstream>
@@ -83,6 +86,7 @@ struct Options {
   int cgal_queries = -1;
   std::vector<int> batches{16, 64};
   int batch_reps = 3;
+  int prepare_reps = 1;
   bool cgal = true;
   std::size_t cgal_max_vertices = 2'000'000;
   std::size_t exact_max_vertices = 50'000;
@@ -117,27 +121,42 @@ Options parseOptions(int argc, char** argv) {
     } else if (a == "--method") {
       const std::string v = value(i);
       using heatgeo::core::FactorMethod;
-      if (v == "auto") o.prepare.method = FactorMethod::kAuto;
-      else if (v == "simplicial") o.prepare.method = FactorMethod::kSimplicial;
-      else if (v == "supernodal") o.prepare.method = FactorMethod::kSupernodal;
-      else usage("unknown --method " + v);
+      if (v == "auto")
+        o.prepare.method = FactorMethod::kAuto;
+      else if (v == "simplicial")
+        o.prepare.method = FactorMethod::kSimplicial;
+      else if (v == "supernodal")
+        o.prepare.method = FactorMethod::kSupernodal;
+      else
+        usage("unknown --method " + v);
     } else if (a == "--ordering") {
       const std::string v = value(i);
       using heatgeo::core::Ordering;
-      if (v == "auto") o.prepare.ordering = Ordering::kAuto;
-      else if (v == "amd") o.prepare.ordering = Ordering::kAmd;
-      else if (v == "metis") o.prepare.ordering = Ordering::kMetis;
-      else usage("unknown --ordering " + v);
+      if (v == "auto")
+        o.prepare.ordering = Ordering::kAuto;
+      else if (v == "amd")
+        o.prepare.ordering = Ordering::kAmd;
+      else if (v == "metis")
+        o.prepare.ordering = Ordering::kMetis;
+      else
+        usage("unknown --ordering " + v);
     } else if (a == "--laplacian") {
       const std::string v = value(i);
       using heatgeo::core::LaplacianKind;
-      if (v == "idt") o.prepare.laplacian = LaplacianKind::kIntrinsicDelaunay;
-      else if (v == "cotan") o.prepare.laplacian = LaplacianKind::kCotan;
-      else if (v == "refined") o.prepare.laplacian = LaplacianKind::kIntrinsicDelaunayRefined;
-      else if (v == "auto") o.prepare.laplacian = LaplacianKind::kAuto;
-      else usage("unknown --laplacian " + v);
+      if (v == "idt")
+        o.prepare.laplacian = LaplacianKind::kIntrinsicDelaunay;
+      else if (v == "cotan")
+        o.prepare.laplacian = LaplacianKind::kCotan;
+      else if (v == "refined")
+        o.prepare.laplacian = LaplacianKind::kIntrinsicDelaunayRefined;
+      else if (v == "auto")
+        o.prepare.laplacian = LaplacianKind::kAuto;
+      else
+        usage("unknown --laplacian " + v);
     } else if (a == "--queries") {
       o.queries = static_cast<int>(number(i));
+    } else if (a == "--prepare-reps") {
+      o.prepare_reps = std::max(1, static_cast<int>(number(i)));
     } else if (a == "--cgal-queries") {
       o.cgal_queries = static_cast<int>(number(i));
     } else if (a == "--batch") {
@@ -277,8 +296,14 @@ void benchMesh(const std::string& name, const Mesh& mesh, double load_ms, const 
   const long long rss0 = rssBytes();
   auto start = Clock::now();
   const auto solver = HeatSolver::prepare(mesh, o.prepare);
-  const double hg_prepare = msSince(start);
+  std::vector<double> hg_prepares{msSince(start)};
   const long long hg_rss = rssBytes() - rss0;
+  for (int r = 1; r < o.prepare_reps; ++r) {
+    start = Clock::now();
+    const auto again = HeatSolver::prepare(mesh, o.prepare);
+    hg_prepares.push_back(msSince(start));
+  }
+  const double hg_prepare = median(hg_prepares);
   const auto& st = solver->stats();
 
   std::vector<double> hg_first;
@@ -306,6 +331,8 @@ void benchMesh(const std::string& name, const Mesh& mesh, double load_ms, const 
   j.open();
   j.key("prepare_ms");
   j.num(hg_prepare);
+  j.key("prepare_reps");
+  j.integer(static_cast<long long>(hg_prepares.size()));
   j.key("analyze_ms");
   j.num(st.analyze_ms);
   j.key("factor_ms");
@@ -380,8 +407,14 @@ void benchMesh(const std::string& name, const Mesh& mesh, double load_ms, const 
     // CGAL's constructor builds both matrices, factors both systems and
     // solves once from vertex 0: all of that is its prepare.
     CgalHeatMethod cgal(mesh, CgalHeatMethod::Mode::kDirect);
-    cg_prepare = msSince(start);
+    std::vector<double> cg_prepares{msSince(start)};
     const long long cg_rss = rssBytes() - rss1;
+    for (int r = 1; r < o.prepare_reps; ++r) {
+      start = Clock::now();
+      auto again = std::make_unique<CgalHeatMethod>(mesh, CgalHeatMethod::Mode::kDirect);
+      cg_prepares.push_back(msSince(start));
+    }
+    cg_prepare = median(cg_prepares);
     std::vector<double> cg_times;
     for (int q = -1; q < o.cgal_queries; ++q) {
       const std::uint32_t s = sources[static_cast<std::size_t>(std::max(q, 0))];
@@ -428,7 +461,8 @@ void benchMesh(const std::string& name, const Mesh& mesh, double load_ms, const 
     std::fprintf(stderr, "[bench_core] %s: exact geodesics\n", name.c_str());
     start = Clock::now();
     ExactGeodesics exact(mesh);
-    const std::vector<double> e = exact.distances(std::vector<Source>{Source::atVertex(sources[0])});
+    const std::vector<double> e =
+        exact.distances(std::vector<Source>{Source::atVertex(sources[0])});
     const double exact_ms = msSince(start);
     j.open();
     j.key("source");

@@ -25,6 +25,8 @@ CGAL_MAX_VERTICES="${CGAL_MAX_VERTICES:-800000}"
 EXACT_MAX_VERTICES="${EXACT_MAX_VERTICES:-50000}"
 QUERIES="${QUERIES:-21}"
 VARIANTS="${VARIANTS:-1}"
+PREPARE_REPS="${PREPARE_REPS:-5}"
+PREPARE_REPS_MAX_VERTICES="${PREPARE_REPS_MAX_VERTICES:-200000}"
 JOBS="${JOBS:-2}"
 
 mkdir -p "$out"
@@ -54,8 +56,12 @@ done < <(for f in "$out"/meshes/*-s[1-4].ply; do echo "$(vertices_of "$f") $f"; 
 : >"$out/core.jsonl"
 for m in "${meshes[@]}"; do
   echo "== $(basename "$m")" >&2
+  # Prepare times are medians of PREPARE_REPS runs per method up to
+  # PREPARE_REPS_MAX_VERTICES vertices (small meshes vary most run to run).
+  reps=1
+  (($(vertices_of "$m") <= PREPARE_REPS_MAX_VERTICES)) && reps="$PREPARE_REPS"
   "$build/bench/bench_core" "$m" --queries "$QUERIES" --cgal-max-vertices "$CGAL_MAX_VERTICES" \
-    --exact-max-vertices "$EXACT_MAX_VERTICES" >>"$out/core.jsonl" ||
+    --exact-max-vertices "$EXACT_MAX_VERTICES" --prepare-reps "$reps" >>"$out/core.jsonl" ||
     echo "bench_core failed on $m" >&2
 done
 
