@@ -258,10 +258,11 @@ TEST(Refinement, SliverMeshesCloserToExactThanFlips) {
     double point_bound;  // on its error from a surface point
   };
   // Measured (mean relative error, three spread vertex sources):
-  // elephant+slivers refined 1.12%, flips 2.01%, CGAL iDT 1.82%, point
-  // source refined 2.5% (flips 2.8%); blobby_3cc+slivers refined 1.15%,
-  // flips 1.56%, CGAL iDT 1.42%, point source refined 7.0% (flips 6.9%: a
-  // point between vertices of a coarse component, see kCases).
+  // elephant+slivers refined 1.06%, flips 2.01%, CGAL iDT 1.82%, point
+  // source refined 2.3% (flips 2.8%); blobby_3cc+slivers refined 1.09%,
+  // flips 1.56%, CGAL iDT 1.42%, point source refined 6.6% (flips 6.9%: a
+  // point between vertices of a coarse component, see kCases). (Before
+  // small meshes were refined to about 20k vertices: 1.12% and 1.15%.)
   for (const Case& c : {Case{"elephant.off", 0.0135, 0.03}, Case{"blobby_3cc.off", 0.014, 0.085}}) {
     SCOPED_TRACE(c.file);
     const Mesh mesh = heatgeo::core::addSlivers(loadMesh(c.file), 0.5, 7);
