@@ -78,6 +78,13 @@ def main():
             cells.append(cell)
         print(f"| {key} | {row['vertices']} | {row['truth']} | {flips} | {inserted} | {auto} | "
               + " | ".join(cells) + " |")
+    print("\n99th percentile of the absolute error / diameter:\n")
+    print("| mesh | " + " | ".join(l for _, l in shown) + " |")
+    print("|---|" + "---:|" * len(shown))
+    for key in order:
+        row = rows[key]
+        cells = [pct(row[v]["p99_abs_over_diam"]) if v in row else "failed" for v, _ in shown]
+        print(f"| {key} | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":
