@@ -98,12 +98,7 @@ TEST(Intrinsic, SliverMeshCloserToExact) {
 }
 
 TEST(Intrinsic, TerminatesOnDegenerateInput) {
-  Mesh mesh = addSlivers(grid(10, 10), 0.9, 2);
-  const auto n = static_cast<std::uint32_t>(mesh.vertices.size());
-  mesh.vertices.push_back({0.05, 0.0, 0.0});   // on the edge (0, 1): a zero-area face
-  mesh.vertices.push_back(mesh.vertices[12]);  // coincides with vertex 12
-  mesh.faces.push_back({0, n, 1});
-  mesh.faces.push_back({12, n + 1, 13});
+  const Mesh mesh = test::degenerateSliverGrid();
   PrepareStats stats;
   const auto d = distances(mesh, LaplacianKind::kIntrinsicDelaunay, 60, &stats);
   for (double x : d) ASSERT_TRUE(std::isfinite(x));

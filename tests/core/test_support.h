@@ -5,9 +5,23 @@
 #include <numeric>
 #include <vector>
 
+#include "heatgeo/generators.h"
 #include "heatgeo/mesh.h"
 
 namespace heatgeo::test {
+
+// A sliver-heavy 10 × 10 grid with a zero-area face (a vertex on an edge)
+// and a face with two coincident corners: degenerate input every
+// triangulation step must survive.
+inline core::Mesh degenerateSliverGrid() {
+  core::Mesh mesh = core::addSlivers(core::grid(10, 10), 0.9, 2);
+  const auto n = static_cast<std::uint32_t>(mesh.vertices.size());
+  mesh.vertices.push_back({0.05, 0.0, 0.0});   // on the edge (0, 1): a zero-area face
+  mesh.vertices.push_back(mesh.vertices[12]);  // coincides with vertex 12
+  mesh.faces.push_back({0, n, 1});
+  mesh.faces.push_back({12, n + 1, 13});
+  return mesh;
+}
 
 inline double norm(const core::Vec3& a) {
   return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
