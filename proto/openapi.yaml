@@ -115,8 +115,9 @@ paths:
             intrinsic lengths; identical on Delaunay meshes, far more accurate
             on meshes with obtuse triangles), or that triangulation refined
             with intrinsic vertices until no angle is below 25° and no
-            circumradius above half the mean edge length
-            (intrinsic_delaunay_refined: the most accurate, at about 2-4x the
+            circumradius above half the mean edge length, and a mesh of under
+            20k vertices to about 20k (intrinsic_delaunay_refined: the most
+            accurate against exact distances on the mesh, at about 2-4x the
             vertices, so slower to prepare and query), or auto (the
             default): refined where more than 10% of the flipped faces have
             an angle under 25° (sliver-heavy and very obtuse meshes), else
