@@ -76,7 +76,9 @@ struct PrepareOptions {
   // kIntrinsicDelaunayRefined only (RefineOptions in intrinsic.h): faces
   // with an angle below refine_min_angle degrees or a circumradius above
   // refine_size × h are refined, inserting at most refine_budget × (input
-  // vertices) vertices. With a size bound (refine_size > 0) t is taken from
+  // vertices) vertices; a mesh of under 20k vertices is refined further, to
+  // about 20k (kRefineMinVertices in heat_solver.cpp), with the budget and
+  // size floor raised to match. With a size bound (refine_size > 0) t is taken from
   // the refined triangulation's mean edge length instead of the input's: a
   // finer mesh is only more accurate with a proportionally smaller t
   // (bench_accuracy; README, "Accuracy").
