@@ -318,8 +318,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
       // method accurate, and at this size it costs milliseconds.
       const double min_vertices = kRefineMinVertices;
       if (refine.max_circumradius > 0 && static_cast<double>(n) < min_vertices) {
-        double area = 0;
-        for (const auto& l : lengths.lengths) area += triangleArea(l[0], l[1], l[2]);
+        const double area = faceAreas(lengths).sum();
         // Equilateral faces of side e and circumradius e / √3 would give
         // about area / (0.866 e²) vertices; Chew's refinement stops with
         // faces under the bound, about twice as many (measured), hence 0.45.

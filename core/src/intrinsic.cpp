@@ -9,6 +9,8 @@
 #include <queue>
 #include <utility>
 
+#include "heatgeo/topology.h"
+
 namespace heatgeo::core {
 namespace {
 
@@ -42,38 +44,23 @@ Halfedges build(const std::vector<Triangle>& faces, const EdgeLengths& lengths) 
     std::uint32_t a, b;
     std::uint32_t h;
   };
-  // Halfedges grouped by their smaller endpoint (a counting sort: linear,
-  // where one std::sort of all keys was most of the flips' own time), then
-  // each vertex's few keys sorted in place.
   std::uint32_t nv = 0;
-  for (const Triangle& t : faces) nv = std::max({nv, t[0] + 1, t[1] + 1, t[2] + 1});
-  std::vector<std::uint32_t> start(std::size_t{nv} + 1, 0);
+  std::vector<Key> unsorted;
+  unsorted.reserve(nh);
   for (std::size_t f = 0; f < faces.size(); ++f) {
     for (int k = 0; k < 3; ++k) {
       const std::size_t h = 3 * f + k;
       he.tail[h] = faces[f][k];
       he.length[h] = lengths.lengths[f][(k + 2) % 3];
-      ++start[std::min(faces[f][k], faces[f][(k + 1) % 3]) + std::size_t{1}];
+      const std::uint32_t a = faces[f][k], b = faces[f][(k + 1) % 3];
+      unsorted.push_back({std::min(a, b), std::max(a, b), static_cast<std::uint32_t>(h)});
+      nv = std::max(nv, std::max(a, b) + 1);
     }
   }
-  for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
-  std::vector<Key> keys(nh);
-  {
-    std::vector<std::uint32_t> next(start.begin(), start.end() - 1);
-    for (std::size_t f = 0; f < faces.size(); ++f) {
-      for (int k = 0; k < 3; ++k) {
-        const std::uint32_t a = faces[f][k], b = faces[f][(k + 1) % 3];
-        keys[next[std::min(a, b)]++] = {std::min(a, b), std::max(a, b),
-                                        static_cast<std::uint32_t>(3 * f + k)};
-      }
-    }
-  }
-  const auto by_key = [](const Key& x, const Key& y) {
-    return x.b != y.b ? x.b < y.b : x.h < y.h;  // within one bucket a is equal
-  };
-  for (std::size_t v = 0; v < nv; ++v) {
-    std::sort(keys.begin() + start[v], keys.begin() + start[v + 1], by_key);
-  }
+  // Halfedges grouped by their smaller endpoint, then by the larger and the slot.
+  const std::vector<Key> keys = bucketSorted(
+      unsorted, nv, [](const Key& k) { return std::size_t{k.a}; },
+      [](const Key& x, const Key& y) { return x.b != y.b ? x.b < y.b : x.h < y.h; });
   for (std::size_t i = 0; i < keys.size();) {
     std::size_t j = i + 1;
     while (j < keys.size() && keys[j].a == keys[i].a && keys[j].b == keys[i].b) ++j;

@@ -81,7 +81,6 @@ SparseMatrix cotanLaplacian(const Mesh& mesh, const EdgeLengths& lengths) {
   };
   std::vector<HalfWeight> half;
   half.reserve(mesh.faces.size() * 3);
-  std::vector<int> count(n + 1, 0);
   for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
     const Triangle& t = mesh.faces[f];
     const auto& l = lengths.lengths[f];
@@ -96,22 +95,14 @@ SparseMatrix cotanLaplacian(const Mesh& mesh, const EdgeLengths& lengths) {
       if (i == j) continue;
       if (i > j) std::swap(i, j);
       half.push_back({(std::uint64_t{i} << 32) | j, 0.5 * (a * a + b * b - c * c) / (4.0 * area)});
-      ++count[i + 1];
     }
   }
-  // Counting sort on the smaller endpoint, then each vertex's few entries by
-  // the larger one; equal keys end up adjacent and are summed.
-  for (std::size_t v = 0; v < n; ++v) count[v + 1] += count[v];
-  std::vector<HalfWeight> sorted(half.size());
-  {
-    std::vector<int> next(count.begin(), count.end() - 1);
-    for (const HalfWeight& h : half) sorted[static_cast<std::size_t>(next[h.key >> 32]++)] = h;
-  }
+  // Sorted by edge (the smaller endpoint's bucket, then the larger): equal
+  // keys end up adjacent and are summed.
+  std::vector<HalfWeight> sorted = bucketSorted(
+      half, n, [](const HalfWeight& h) { return static_cast<std::size_t>(h.key >> 32); },
+      [](const HalfWeight& x, const HalfWeight& y) { return x.key < y.key; });
   half = {};
-  const auto by_key = [](const HalfWeight& x, const HalfWeight& y) { return x.key < y.key; };
-  for (std::size_t v = 0; v < n; ++v) {
-    std::sort(sorted.begin() + count[v], sorted.begin() + count[v + 1], by_key);
-  }
   std::size_t edges = 0;
   for (std::size_t e = 0; e < sorted.size(); ++e) {
     if (edges > 0 && sorted[edges - 1].key == sorted[e].key) {

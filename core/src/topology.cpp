@@ -1,6 +1,7 @@
 #include "heatgeo/topology.h"
 
 #include <algorithm>
+#include <functional>
 #include <numeric>
 #include <utility>
 
@@ -38,36 +39,20 @@ struct EdgeRecord {
 }  // namespace
 
 std::vector<std::uint64_t> sortedEdgeKeys(const std::vector<Triangle>& faces) {
-  // A counting sort on the smaller endpoint, then each vertex's few keys
-  // sorted in place: linear in the mesh, where one std::sort of all keys was
-  // the largest single cost of a small mesh's preparation.
   std::uint32_t n = 0;
-  for (const Triangle& t : faces) n = std::max({n, t[0] + 1, t[1] + 1, t[2] + 1});
-  std::vector<std::uint32_t> start(std::size_t{n} + 1, 0);
-  for (const Triangle& t : faces) {
-    for (int k = 0; k < 3; ++k) ++start[std::min(t[k], t[(k + 1) % 3]) + std::size_t{1}];
-  }
-  for (std::size_t v = 0; v < n; ++v) start[v + 1] += start[v];
-  std::vector<std::uint64_t> keys(faces.size() * 3);
-  std::vector<std::uint32_t> next(start.begin(), start.end() - 1);
+  std::vector<std::uint64_t> keys;
+  keys.reserve(faces.size() * 3);
   for (const Triangle& t : faces) {
     for (int k = 0; k < 3; ++k) {
       std::uint32_t a = t[k], b = t[(k + 1) % 3];
       if (a > b) std::swap(a, b);
-      keys[next[a]++] = (std::uint64_t{a} << 32) | b;
+      keys.push_back((std::uint64_t{a} << 32) | b);
+      n = std::max(n, b + 1);
     }
   }
-  for (std::size_t v = 0; v < n; ++v) {
-    const auto first = keys.begin() + start[v], last = keys.begin() + start[v + 1];
-    if (last - first > 16) {
-      std::sort(first, last);  // a hub (a fan's centre): insertion sort would be quadratic
-      continue;
-    }
-    for (auto it = first; it != last; ++it) {
-      for (auto j = it; j != first && *(j - 1) > *j; --j) std::iter_swap(j - 1, j);
-    }
-  }
-  return keys;
+  return bucketSorted(
+      keys, n, [](std::uint64_t key) { return static_cast<std::size_t>(key >> 32); },
+      std::less<>());
 }
 
 Components connectedComponents(std::size_t num_vertices, const std::vector<Triangle>& faces) {

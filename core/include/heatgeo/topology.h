@@ -2,6 +2,8 @@
 // nonmanifold edges and vertices. Pure functions of the face list.
 #pragma once
 
+#include <algorithm>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -18,6 +20,27 @@ struct Components {
 // Components of the vertex graph induced by `faces` (vertices sharing a face
 // are connected). Union-find, O(F α(V)).
 Components connectedComponents(std::size_t num_vertices, const std::vector<Triangle>& faces);
+
+// `items` sorted by bucket(item) (an index below `buckets`; for mesh data an
+// edge's smaller endpoint), then by `less` within a bucket: a counting sort,
+// then std::sort of each bucket's few items. Linear in the mesh, where one
+// std::sort of all edge keys had been the largest single cost of a small
+// mesh's preparation.
+template <class T, class Bucket, class Less>
+std::vector<T> bucketSorted(const std::vector<T>& items, std::size_t buckets, Bucket bucket,
+                            Less less) {
+  std::vector<std::size_t> start(buckets + 1, 0);
+  for (const T& x : items) ++start[bucket(x) + 1];
+  for (std::size_t b = 0; b < buckets; ++b) start[b + 1] += start[b];
+  std::vector<T> out(items.size());
+  std::vector<std::size_t> next(start.begin(), start.end() - 1);
+  for (const T& x : items) out[next[bucket(x)]++] = x;
+  for (std::size_t b = 0; b < buckets; ++b) {
+    const auto first = out.begin() + static_cast<std::ptrdiff_t>(start[b]);
+    std::sort(first, out.begin() + static_cast<std::ptrdiff_t>(start[b + 1]), less);
+  }
+  return out;
+}
 
 // One key (min << 32 | max) per edge of every face, sorted: an edge shared
 // by k faces appears k times.
