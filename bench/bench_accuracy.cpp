@@ -253,10 +253,14 @@ int main(int argc, char** argv) {
     flips_opt.laplacian = LaplacianKind::kIntrinsicDelaunay;
     PrepareOptions refined_opt;  // intrinsic Delaunay refinement, its default bounds
     refined_opt.laplacian = LaplacianKind::kIntrinsicDelaunayRefined;
-    // Bounds to try (REFINE_ANGLE degrees, REFINE_SIZE × h, REFINE_BUDGET × n).
+    // Bounds to try (REFINE_ANGLE degrees, REFINE_SIZE × h, REFINE_BUDGET × n),
+    // and REFINE_TIME, the m of its t = m·(refined mean edge)²: where the
+    // error is the method's smoothing (elephant-with-holes) a smaller m gains,
+    // where it is the mesh's (sphere966, blobby_3cc) it loses (README, "Accuracy").
     if (const char* a = std::getenv("REFINE_ANGLE")) refined_opt.refine_min_angle = std::atof(a);
     if (const char* z = std::getenv("REFINE_SIZE")) refined_opt.refine_size = std::atof(z);
     if (const char* b = std::getenv("REFINE_BUDGET")) refined_opt.refine_budget = std::atof(b);
+    if (const char* m = std::getenv("REFINE_TIME")) refined_opt.time_factor = std::atof(m);
     PrepareOptions cotan_opt;
     cotan_opt.laplacian = LaplacianKind::kCotan;
     PrepareOptions plain_opt = cotan_opt;  // the plain method of the paper

@@ -12,6 +12,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <limits>
+#include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -40,6 +42,8 @@ using heatgeo::core::Source;
 // blobby_3cc). A third of a percentage point of mean relative error is well
 // below the method's own error and above what those choices change.
 constexpr double kSlackVsCgal = 0.003;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 Mesh loadMesh(const std::string& name) {
   return heatgeo::core::readMeshFile(std::filesystem::path(HEATGEO_MESH_DIR) / name).mesh;
@@ -307,6 +311,174 @@ TEST(Refinement, SliverMeshesCloserToExactThanFlips) {
     EXPECT_LT(ref, cgal) << "refinement should beat CGAL's intrinsic Delaunay mode here";
     EXPECT_LE(point_err, c.point_bound);
     EXPECT_LE(point_err, point_flips + kSlackVsCgal);
+  }
+}
+
+// The unit square with the square hole [0.4, 0.6]² cut out of a 40×40 grid
+// (whole cells, so the hole's sides are mesh edges), optionally with slivers
+// (addSlivers puts its vertices inside faces, so the domain stays the same).
+// The exact distance in it is known: a straight segment where it misses the
+// hole, else the shortest path through the hole's corners (a visibility graph
+// of the source, the four corners and the target).
+struct HoledSquare {
+  static constexpr double kLo = 0.4, kHi = 0.6;
+  Mesh mesh;
+
+  explicit HoledSquare(bool slivers) {
+    const Mesh g = heatgeo::core::grid(40, 40, 1.0, 1.0);
+    std::vector<std::int64_t> index(g.numVertices(), -1);
+    for (const auto& f : g.faces) {
+      double cx = 0, cy = 0;
+      for (std::uint32_t v : f) cx += g.vertices[v][0] / 3, cy += g.vertices[v][1] / 3;
+      if (cx > kLo && cx < kHi && cy > kLo && cy < kHi) continue;
+      heatgeo::core::Triangle t;
+      for (int k = 0; k < 3; ++k) {
+        if (index[f[k]] < 0) {
+          index[f[k]] = static_cast<std::int64_t>(mesh.vertices.size());
+          mesh.vertices.push_back(g.vertices[f[k]]);
+        }
+        t[k] = static_cast<std::uint32_t>(index[f[k]]);
+      }
+      mesh.faces.push_back(t);
+    }
+    if (slivers) mesh = heatgeo::core::addSlivers(mesh, 0.5, 7);
+  }
+
+  // Whether the segment pq passes through the open hole (touching its sides
+  // or corners is allowed: shortest paths run along them).
+  static bool crossesHole(double px, double py, double qx, double qy) {
+    double t0 = 0, t1 = 1;
+    const double d[2] = {qx - px, qy - py}, p[2] = {px, py};
+    for (int axis = 0; axis < 2; ++axis) {  // clip to the closed square, slab by slab
+      if (d[axis] == 0) {
+        if (p[axis] < kLo || p[axis] > kHi) return false;
+        continue;
+      }
+      double a = (kLo - p[axis]) / d[axis], b = (kHi - p[axis]) / d[axis];
+      if (a > b) std::swap(a, b);
+      t0 = std::max(t0, a);
+      t1 = std::min(t1, b);
+    }
+    if (!(t1 - t0 > 1e-12)) return false;
+    const double tm = 0.5 * (t0 + t1), mx = px + tm * d[0], my = py + tm * d[1];
+    constexpr double kEps = 1e-12;
+    return mx > kLo + kEps && mx < kHi - kEps && my > kLo + kEps && my < kHi - kEps;
+  }
+
+  // Dijkstra over the source, the hole's corners and the target.
+  static double distance(double sx, double sy, double tx, double ty) {
+    const double pts[6][2] = {{sx, sy}, {kLo, kLo}, {kLo, kHi}, {kHi, kLo}, {kHi, kHi}, {tx, ty}};
+    double dist[6] = {0, kInf, kInf, kInf, kInf, kInf};
+    bool done[6] = {};
+    for (int round = 0; round < 6; ++round) {
+      int u = -1;
+      for (int i = 0; i < 6; ++i) {
+        if (!done[i] && (u < 0 || dist[i] < dist[u])) u = i;
+      }
+      done[u] = true;
+      for (int v = 0; v < 6; ++v) {
+        if (done[v] || crossesHole(pts[u][0], pts[u][1], pts[v][0], pts[v][1])) continue;
+        dist[v] =
+            std::min(dist[v], dist[u] + std::hypot(pts[u][0] - pts[v][0], pts[u][1] - pts[v][1]));
+      }
+    }
+    return dist[5];
+  }
+
+  std::uint32_t nearestVertex(double x, double y) const {
+    std::uint32_t best = 0;
+    double best_d = kInf;
+    for (std::uint32_t v = 0; v < mesh.numVertices(); ++v) {
+      const double d = std::hypot(mesh.vertices[v][0] - x, mesh.vertices[v][1] - y);
+      if (d < best_d) best_d = d, best = v;
+    }
+    return best;
+  }
+
+  // Sources: one with the hole between it and the far side, one in a
+  // corner (paths wrap around two sides of the hole), one beside the hole.
+  std::vector<std::uint32_t> sources() const {
+    return {nearestVertex(0.1, 0.5), nearestVertex(0.05, 0.05), nearestVertex(0.5, 0.3)};
+  }
+
+  std::vector<double> truth(std::uint32_t s) const {
+    std::vector<double> out(mesh.numVertices());
+    const auto& p = mesh.vertices[s];
+    for (std::size_t v = 0; v < out.size(); ++v) {
+      out[v] = distance(p[0], p[1], mesh.vertices[v][0], mesh.vertices[v][1]);
+    }
+    return out;
+  }
+};
+
+// The oracle on a domain with a hole, where shortest paths bend at boundary
+// vertices (the hole's corners): it must equal the analytic distance, with
+// and without slivers (whose vertices lie just inside an edge: 1e-4 to 1e-2
+// of the way to the opposite corner).
+TEST(Oracle, SquareWithHoleMatchesVisibilityGraph) {
+  for (bool slivers : {false, true}) {
+    SCOPED_TRACE(slivers ? "with slivers" : "grid");
+    const HoledSquare square(slivers);
+    ExactGeodesics exact(square.mesh);
+    for (std::uint32_t s : square.sources()) {
+      const std::vector<double> d = exact.distances(std::vector<Source>{Source::atVertex(s)});
+      const std::vector<double> truth = square.truth(s);
+      double worst = 0;
+      for (std::size_t v = 0; v < d.size(); ++v) worst = std::max(worst, std::abs(d[v] - truth[v]));
+      EXPECT_LT(worst, 1e-9) << "source " << s;  // measured: 1e-15 (the side is 1)
+    }
+  }
+}
+
+// Refinement on meshes with holes, by default (auto refines both: a third of
+// their faces are slivers) against exact distances.
+//  - The holed square with slivers against its analytic distance: measured
+//    0.99% mean relative error, CGAL Direct 1.85%.
+//  - elephant-with-holes+slivers (106 holes, half of its vertices on the
+//    boundary) against CGAL's exact geodesics: measured 1.78%, CGAL Direct
+//    2.77% (from these sources; bench_accuracy's give 1.82% and 2.68%).
+//    Issue 5 asks for half of CGAL Direct's error; this mesh misses it
+//    (README, "Accuracy": here the heat method's own smoothing error near the
+//    holes, which shrinks only like √t, dominates at the refined mesh's t).
+// The bounds hold what is reached: about 15% above the measured errors, and
+// ratios to CGAL Direct (measured 0.53 and 0.64) with the same margin.
+TEST(Refinement, MeshesWithHolesAgainstExact) {
+  struct Case {
+    const char* name;
+    double bound;       // on the default's mean relative error
+    double cgal_ratio;  // ... and on its ratio to CGAL Direct's
+  };
+  for (const Case& c : {Case{"holed square+slivers", 0.0115, 0.62},
+                        Case{"elephant-with-holes.off+slivers", 0.0205, 0.74}}) {
+    SCOPED_TRACE(c.name);
+    const bool square = std::string(c.name).rfind("holed", 0) == 0;
+    std::optional<HoledSquare> holed;
+    if (square) holed.emplace(true);
+    const Mesh mesh = square
+                          ? holed->mesh
+                          : heatgeo::core::addSlivers(loadMesh("elephant-with-holes.off"), 0.5, 7);
+    const auto solver = HeatSolver::prepare(mesh);
+    EXPECT_EQ(solver->stats().laplacian, LaplacianKind::kIntrinsicDelaunayRefined);
+    CgalHeatMethod cgal(mesh, CgalHeatMethod::Mode::kDirect);
+    std::optional<ExactGeodesics> exact;
+    if (!square) exact.emplace(mesh);
+    const std::vector<std::uint32_t> sources =
+        square ? holed->sources() : spreadVertices(mesh.numVertices(), 3);
+    double sum = 0, cgal_sum = 0;
+    for (std::uint32_t s : sources) {
+      const std::vector<Source> set{Source::atVertex(s)};
+      const std::vector<double> truth = square ? holed->truth(s) : exact->distances(set);
+      const ErrorStats stats = compareDistances(solver->distance(set), truth);
+      EXPECT_EQ(stats.mismatched_infinite, 0u);
+      EXPECT_EQ(stats.nan, 0u);
+      sum += stats.mean_relative;
+      cgal_sum += compareDistances(cgal.distances(std::span(&s, 1)), truth).mean_relative;
+    }
+    const double err = sum / 3, cgal_err = cgal_sum / 3;
+    std::printf("[holes] %s V=%zu inserted %zu: mean rel. error default %.4f, CGAL Direct %.4f\n",
+                c.name, mesh.numVertices(), solver->stats().inserted_vertices, err, cgal_err);
+    EXPECT_LE(err, c.bound);
+    EXPECT_LE(err, c.cgal_ratio * cgal_err);
   }
 }
 
