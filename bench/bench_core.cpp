@@ -32,6 +32,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <numeric>
 #include <optional>
 #include <random>
 #include <sstream>
@@ -372,6 +373,9 @@ void benchMesh(const std::string& name, const Mesh& mesh, double load_ms, const 
   j.num(median(poisson_ms));
   j.key("query_continuation_solves");
   j.num(median(continuation));
+  j.key("query_continuation_solves_mean");
+  j.num(std::accumulate(continuation.begin(), continuation.end(), 0.0) /
+        static_cast<double>(continuation.size()));
   double last_batch_ms = NAN;  // per set, for the largest batch (the last given)
   for (int k : o.batches) {
     std::fprintf(stderr, "[bench_core] %s: heatgeo batch of %d\n", name.c_str(), k);
