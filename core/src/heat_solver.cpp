@@ -58,8 +58,8 @@ constexpr std::size_t kMetisThreshold = 300'000;
 // 0.1-0.2 s on such meshes.
 constexpr double kRefineMinVertices = 20'000;
 
-// Far-field continuation. The heat solution decays like exp(-d/√t): about
-// 575 edge lengths from the sources (t = h²) it drops below 1e-250 of its
+// Far-field continuation. The heat solution decays like exp(-d/√t): several
+// hundred edge lengths from the sources (t = h²) it drops below 1e-295 of its
 // peak, and soon after it underflows to 0, where ∇u has no direction left.
 // A vertex is trusted while u > kTrustRatio·max(u). When some reachable
 // vertex is not, the outermost trusted vertices next to untrusted ones (the
@@ -68,7 +68,22 @@ constexpr double kRefineMinVertices = 20'000;
 // by Varadhan's formula that continues exp(-d/√t) past the frontier, offsets
 // included. Faces take their direction from the latest field trusted at
 // their corners. Nothing changes where stage 0 already covers the mesh.
-constexpr double kTrustRatio = 1e-250;
+//
+// Why so far down: with nonnegative edge weights (an intrinsic Delaunay
+// triangulation's, but for boundary edges facing an obtuse angle) M + tL is
+// an M-matrix, its Cholesky factor has nonpositive
+// off-diagonal entries, and both triangular solves add terms of one sign
+// only: no cancellation, so even a value 1e-290 below the peak carries full
+// relative precision. What is lost is only what underflows: factor entries
+// and products under ~1e-308, which the heat system's scaling (unit diagonal
+// on average, see prepare) keeps that far below a peak of order 1. So the
+// threshold sits 13 orders above underflow. (Where cotan weights are
+// negative, values far down are cancellation noise at any threshold; the
+// continuation then starts where they turn nonpositive.) Measured against
+// the 1e-250 used before: 0.90 -> 0.57 continuation solves per query on the
+// 711k-vertex elephant-s4 (30 random sources); 11 -> 10 on the 2000:1 strip
+// and 11 -> 9 on the 2000:1 cylinder of test_far_field, same errors.
+constexpr double kTrustRatio = 1e-295;
 // From this many vertices prepare() returns freed memory to the system.
 constexpr std::size_t kTrimMin = 100'000;
 // The most source sets solved together (see distanceBatch).
@@ -411,10 +426,16 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
     for (std::size_t v = 0; v < n_op; ++v) isolated[v] = !referenced[v];
   }
   if (op_mesh != &mesh) impl->intrinsic_faces = op_mesh->faces;
-  SparseMatrix heat = lower * t;
+  // The heat system divided by the mean lumped mass: its diagonal is then of
+  // order 1 and so are its factor and the peak of u whatever the mesh's
+  // units, which the far-field trust threshold relies on (see kTrustRatio);
+  // u matters only up to a factor.
+  const double mean_mass = mass.sum() / static_cast<double>(std::max<std::size_t>(n_op, 1));
+  const double heat_scale = mean_mass > 0 && std::isfinite(mean_mass) ? 1.0 / mean_mass : 1.0;
+  SparseMatrix heat = lower * (t * heat_scale);
   for (int col = 0; col < heat.outerSize(); ++col) {
     for (SparseMatrix::InnerIterator it(heat, col); it; ++it) {
-      if (it.row() == col) it.valueRef() += mass[col];
+      if (it.row() == col) it.valueRef() += mass[col] * heat_scale;
     }
   }
   heat = constrain(heat, isolated);  // M + tL has an empty row at an unreferenced vertex
