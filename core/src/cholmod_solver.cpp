@@ -414,6 +414,21 @@ void CholeskyFactor::solve(const double* b, double* x, std::size_t ncols) const 
   cholmodSolve(CHOLMOD_A, state_->factor, b, x, n_, ncols);
 }
 
+void CholeskyFactor::solve(const double* b, double* x, std::size_t ncols,
+                           const std::vector<char>& wanted) const {
+  if (ncols == 0) return;
+  if (state_->factor->is_super) {
+    solveSupernodal(b, x, ncols, &wanted);
+    return;
+  }
+  solve(b, x, ncols);
+  for (std::size_t c = 0; c < ncols; ++c) {
+    for (std::size_t i = 0; i < n_; ++i) {
+      if (!wanted[i]) x[c * n_ + i] = 0;
+    }
+  }
+}
+
 // A simplicial LL' factor with sparse right-hand sides: the column-oriented
 // forward solve skips every column whose entry is still zero, so only the
 // elimination-tree paths of the nonzeros are visited. Column j of L holds
@@ -724,7 +739,8 @@ std::optional<SolveSchedule> buildSchedule(const cholmod_factor* f) {
 
 }  // namespace
 
-void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t ncols) const {
+void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t ncols,
+                                     const std::vector<char>* wanted) const {
   const cholmod_factor* f = state_->factor;
   const SupernodalView view(f, ncols);
   const auto n = static_cast<std::ptrdiff_t>(n_);
@@ -744,14 +760,42 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   auto unpermuteInto = [&] {  // x = P' z
     for (std::ptrdiff_t i = 0; i < n; ++i) {
       const std::ptrdiff_t to = perm ? perm[i] : i;
-      for (std::ptrdiff_t c = 0; c < k; ++c) x[c * n + to] = y[i * k + c];
+      const bool keep = wanted == nullptr || (*wanted)[static_cast<std::size_t>(to)];
+      for (std::ptrdiff_t c = 0; c < k; ++c) x[c * n + to] = keep ? y[i * k + c] : 0.0;
     }
+  };
+  // With `wanted`, the backward solve visits the supernodes holding a wanted
+  // row and their ancestors (whose values those rows read); a supernode's
+  // parent holds the first row below its own columns, and comes later.
+  std::vector<char> needed;
+  if (wanted != nullptr) {
+    needed.assign(static_cast<std::size_t>(nsuper), 0);
+    for (std::ptrdiff_t sn = 0; sn < nsuper; ++sn) {
+      for (int j = view.super[sn]; j < view.super[sn + 1]; ++j) {
+        if ((*wanted)[static_cast<std::size_t>(perm ? perm[j] : j)]) {
+          needed[static_cast<std::size_t>(sn)] = 1;
+          break;
+        }
+      }
+    }
+    for (std::ptrdiff_t sn = 0; sn < nsuper; ++sn) {
+      const int nscol = view.super[sn + 1] - view.super[sn];
+      const int nsrow = view.pi[sn + 1] - view.pi[sn];
+      if (!needed[static_cast<std::size_t>(sn)] || nsrow == nscol) continue;
+      const int row = view.ls[view.pi[sn] + nscol];
+      const auto parent =
+          std::upper_bound(view.super, view.super + nsuper + 1, row) - view.super - 1;
+      needed[static_cast<std::size_t>(parent)] = 1;
+    }
+  }
+  auto backwardOne = [&view, &needed](std::ptrdiff_t sn, double* yy, double* w) {
+    if (needed.empty() || needed[static_cast<std::size_t>(sn)]) view.backward(sn, yy, w);
   };
   std::vector<double> work(work_size);
   const SolveSchedule* schedule = state_->schedule ? &*state_->schedule : nullptr;
   if (schedule == nullptr) {
     for (std::ptrdiff_t sn = 0; sn < nsuper; ++sn) view.forward(sn, y.data(), work.data());
-    for (std::ptrdiff_t sn = nsuper - 1; sn >= 0; --sn) view.backward(sn, y.data(), work.data());
+    for (std::ptrdiff_t sn = nsuper - 1; sn >= 0; --sn) backwardOne(sn, y.data(), work.data());
     unpermuteInto();
     return;
   }
@@ -781,12 +825,12 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
 
   // Backward: the top first, then both threads on the shared vector.
   for (auto it = schedule->top.rbegin(); it != schedule->top.rend(); ++it) {
-    view.backward(*it, y.data(), work.data());
+    backwardOne(*it, y.data(), work.data());
   }
-  auto backwardRanges = [&view](const std::vector<std::pair<int, int>>& ranges, double* yy,
-                                double* w) {
+  auto backwardRanges = [&backwardOne](const std::vector<std::pair<int, int>>& ranges, double* yy,
+                                       double* w) {
     for (auto it = ranges.rbegin(); it != ranges.rend(); ++it) {
-      for (int sn = it->second; sn >= it->first; --sn) view.backward(sn, yy, w);
+      for (int sn = it->second; sn >= it->first; --sn) backwardOne(sn, yy, w);
     }
   };
   {

@@ -69,6 +69,12 @@ class CholeskyFactor {
   // many threads at once: every call works in its own CHOLMOD workspace, and
   // CHOLMOD only reads the factor during a solve.
   void solve(const double* b, double* x, std::size_t ncols) const;
+  // The same where only the rows marked in `wanted` (n entries) are needed:
+  // X is exact there and 0 on every other row. A supernodal factor's
+  // backward solve then visits only the supernodes that hold a wanted row
+  // and their ancestors (a far-field continuation needs the heat beyond its
+  // frontier only).
+  void solve(const double* b, double* x, std::size_t ncols, const std::vector<char>& wanted) const;
 
   std::size_t rows() const { return n_; }
   // Bytes held by the factor's arrays.
@@ -79,7 +85,8 @@ class CholeskyFactor {
   struct State;
 
  private:
-  void solveSupernodal(const double* b, double* x, std::size_t ncols) const;
+  void solveSupernodal(const double* b, double* x, std::size_t ncols,
+                       const std::vector<char>* wanted = nullptr) const;
   void solveSimplicialSparse(const double* b, double* x, std::size_t ncols) const;
 
   std::size_t n_ = 0;

@@ -190,7 +190,9 @@ struct HeatSolver::Impl {
                   QueryTiming& timing) const;
   // The heat step for k right-hand sides under the configured boundary
   // condition; columns with heat on a boundary vertex use Neumann alone.
-  void heatSolve(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& u) const;
+  // `wanted`, if given: only those rows of u are needed (the others come out 0).
+  void heatSolve(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& u,
+                 const std::vector<char>* wanted = nullptr) const;
   // Accumulates the integrated divergence of X = -∇u/|∇u| into `div`, taking
   // each face's u from fields[max stage of its corners]; faces with an
   // untrusted corner (stage kUntrusted) contribute nothing. Faces
@@ -583,8 +585,16 @@ inline bool areaWeightedDirection(double gx, double gy, double area, double& xx,
   return true;
 }
 
-void HeatSolver::Impl::heatSolve(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& u) const {
+void HeatSolver::Impl::heatSolve(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& u,
+                                 const std::vector<char>* wanted) const {
   const Eigen::Index k = rhs.cols();
+  auto solveWith = [&](const CholeskyFactor& factor, const double* b, double* x) {
+    if (wanted) {
+      factor.solve(b, x, static_cast<std::size_t>(k), *wanted);
+    } else {
+      factor.solve(b, x, static_cast<std::size_t>(k));
+    }
+  };
   std::vector<char> on_boundary(static_cast<std::size_t>(k), 0);
   for (Eigen::Index c = 0; c < k; ++c) {
     for (std::uint32_t v : boundary_list) {
@@ -600,7 +610,7 @@ void HeatSolver::Impl::heatSolve(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& u)
       !use_dirichlet || boundary_condition == BoundaryCondition::kAverage ||
       std::any_of(on_boundary.begin(), on_boundary.end(), [](char b) { return b != 0; });
   if (!use_dirichlet) {
-    heat_neumann->solve(rhs.data(), u.data(), static_cast<std::size_t>(k));
+    solveWith(*heat_neumann, rhs.data(), u.data());
     return;
   }
   Eigen::MatrixXd rhs_d = rhs;
@@ -612,17 +622,17 @@ void HeatSolver::Impl::heatSolve(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& u)
     std::exception_ptr failure;
     std::thread neumann([&] {
       try {
-        heat_neumann->solve(rhs.data(), u.data(), static_cast<std::size_t>(k));
+        solveWith(*heat_neumann, rhs.data(), u.data());
       } catch (...) {
         failure = std::current_exception();
       }
     });
-    heat_dirichlet->solve(rhs_d.data(), ud.data(), static_cast<std::size_t>(k));
+    solveWith(*heat_dirichlet, rhs_d.data(), ud.data());
     neumann.join();
     if (failure) std::rethrow_exception(failure);
   } else {
-    if (need_neumann) heat_neumann->solve(rhs.data(), u.data(), static_cast<std::size_t>(k));
-    heat_dirichlet->solve(rhs_d.data(), ud.data(), static_cast<std::size_t>(k));
+    if (need_neumann) solveWith(*heat_neumann, rhs.data(), u.data());
+    solveWith(*heat_dirichlet, rhs_d.data(), ud.data());
   }
   for (Eigen::Index c = 0; c < k; ++c) {
     if (on_boundary[c]) continue;  // Dirichlet would zero this heat: keep Neumann
@@ -709,6 +719,11 @@ int HeatSolver::Impl::continueFarField(std::span<FarField> sets) const {
     // untrusted one, carries its heat (scaled to peak 1) into the next solve.
     Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, static_cast<Eigen::Index>(open.size()));
     std::vector<std::size_t> solved;
+    // The rows this solve must get right, for every set: the corners of
+    // faces with an untrusted corner (the untrusted vertices, which it may
+    // trust, and their neighbours, which faces newly trusted read). Nothing
+    // else reads it, so its backward solve skips the rest of the factor.
+    std::vector<char> wanted(num_operator_vertices, 0);
     for (std::size_t j : open) {
       FarField& ff = sets[j];
       std::fill(frontier.begin(), frontier.end(), 0);
@@ -718,6 +733,7 @@ int HeatSolver::Impl::continueFarField(std::span<FarField> sets) const {
                                ff.stage[t[2]] == kUntrusted;
         if (!untrusted) continue;
         for (std::uint32_t v : t) {
+          wanted[v] = 1;
           if (ff.stage[v] == s) frontier[v] = any = true;
         }
       }
@@ -737,7 +753,7 @@ int HeatSolver::Impl::continueFarField(std::span<FarField> sets) const {
     if (solved.empty()) break;
     rhs.conservativeResize(n, static_cast<Eigen::Index>(solved.size()));
     Eigen::MatrixXd w;
-    heatSolve(rhs, w);
+    heatSolve(rhs, w, &wanted);
     ++solves;
     open.clear();
     for (std::size_t i = 0; i < solved.size(); ++i) {
