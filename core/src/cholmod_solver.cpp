@@ -203,6 +203,7 @@ struct CholeskyFactor::State {
   cholmod_common common{};
   cholmod_factor* factor = nullptr;
   std::optional<SolveSchedule> schedule;  // two-thread supernodal solves, if worth it
+  std::vector<int> iperm;                 // supernodal: row j of A is row iperm[j] of L
 };
 
 CholeskySymbolic::CholeskySymbolic(const SparseMatrix& lower, const CholeskyConfig& config,
@@ -371,6 +372,14 @@ CholeskyFactor::CholeskyFactor(const CholeskySymbolic& symbolic, const SparseMat
   }
   cholmod_free_work(&c);
   bytes_ = factorBytes(state_->factor);
+  if (state_->factor->is_super) {
+    const int* perm = static_cast<const int*>(state_->factor->Perm);
+    state_->iperm.resize(n_);
+    for (std::size_t i = 0; i < n_; ++i) {
+      state_->iperm[perm ? static_cast<std::size_t>(perm[i]) : i] = static_cast<int>(i);
+    }
+    bytes_ += n_ * sizeof(int);
+  }
   if (state_->factor->is_super && symbolic.config().parallel_solves &&
       std::thread::hardware_concurrency() >= 2) {
     state_->schedule = buildSchedule(state_->factor);
@@ -752,16 +761,37 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   // y = P b, interleaved: the k values of row i at y[i k .. i k + k). Each
   // factor entry then meets k contiguous values (for one right-hand side
   // this is the plain layout).
-  std::vector<double> y(static_cast<std::size_t>(n * k));
-  for (std::ptrdiff_t i = 0; i < n; ++i) {
-    const std::ptrdiff_t from = perm ? perm[i] : i;
-    for (std::ptrdiff_t c = 0; c < k; ++c) y[i * k + c] = b[c * n + from];
+  // With several right-hand sides, rows are taken in blocks: each column of
+  // B and X is read or written in order within a block, and the block's rows
+  // of y (one random access each, a cache line for k = 8) stay in cache
+  // across the columns, rather than k random accesses per row.
+  // Uninitialized: the permutation writes every entry. (A zeroed vector
+  // costs a pass of its own, and at 711k vertices and k = 8 it is 45 MB,
+  // fresh pages from the system on every solve.)
+  const std::unique_ptr<double[]> y(new double[static_cast<std::size_t>(n * k)]);
+  const int* iperm = state_->iperm.data();
+  constexpr std::ptrdiff_t kRowBlock = 64;
+  if (k == 1) {
+    for (std::ptrdiff_t i = 0; i < n; ++i) y[i] = b[perm ? perm[i] : i];
+  } else {
+    for (std::ptrdiff_t j0 = 0; j0 < n; j0 += kRowBlock) {
+      const std::ptrdiff_t j1 = std::min(n, j0 + kRowBlock);
+      for (std::ptrdiff_t c = 0; c < k; ++c) {
+        const double* bc = b + c * n;
+        for (std::ptrdiff_t j = j0; j < j1; ++j) y[iperm[j] * k + c] = bc[j];
+      }
+    }
   }
   auto unpermuteInto = [&] {  // x = P' z
-    for (std::ptrdiff_t i = 0; i < n; ++i) {
-      const std::ptrdiff_t to = perm ? perm[i] : i;
-      const bool keep = wanted == nullptr || (*wanted)[static_cast<std::size_t>(to)];
-      for (std::ptrdiff_t c = 0; c < k; ++c) x[c * n + to] = keep ? y[i * k + c] : 0.0;
+    for (std::ptrdiff_t j0 = 0; j0 < n; j0 += kRowBlock) {
+      const std::ptrdiff_t j1 = std::min(n, j0 + kRowBlock);
+      for (std::ptrdiff_t c = 0; c < k; ++c) {
+        double* xc = x + c * n;
+        for (std::ptrdiff_t j = j0; j < j1; ++j) {
+          const bool keep = wanted == nullptr || (*wanted)[static_cast<std::size_t>(j)];
+          xc[j] = keep ? y[iperm[j] * k + c] : 0.0;
+        }
+      }
     }
   };
   // With `wanted`, the backward solve visits the supernodes holding a wanted
@@ -794,20 +824,29 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   std::vector<double> work(work_size);
   const SolveSchedule* schedule = state_->schedule ? &*state_->schedule : nullptr;
   if (schedule == nullptr) {
-    for (std::ptrdiff_t sn = 0; sn < nsuper; ++sn) view.forward(sn, y.data(), work.data());
-    for (std::ptrdiff_t sn = nsuper - 1; sn >= 0; --sn) backwardOne(sn, y.data(), work.data());
+    for (std::ptrdiff_t sn = 0; sn < nsuper; ++sn) view.forward(sn, y.get(), work.data());
+    for (std::ptrdiff_t sn = nsuper - 1; sn >= 0; --sn) backwardOne(sn, y.get(), work.data());
     unpermuteInto();
     return;
   }
 
-  // Forward: the second thread's rows move to a buffer of its own.
+  // Forward: the second thread works in a buffer of its own, on its rows
+  // (copied in and back) and the top's rows, which both threads update
+  // (zeroed, then summed). Nothing else of it is touched.
   const int* super = view.super;
-  std::vector<double> y1(y.size(), 0.0), work1(work_size);
+  const std::unique_ptr<double[]> y1(new double[static_cast<std::size_t>(n * k)]);
+  std::vector<double> work1(work_size);
+  auto rowsOf = [&](int lo, int hi) {
+    return std::pair(static_cast<std::ptrdiff_t>(super[lo]) * k,
+                     static_cast<std::ptrdiff_t>(super[hi + 1]) * k);
+  };
   for (const auto& [lo, hi] : schedule->ranges[1]) {
-    double* from = y.data() + super[lo] * k;
-    double* end = y.data() + super[hi + 1] * k;
-    std::copy(from, end, y1.data() + super[lo] * k);
-    std::fill(from, end, 0.0);
+    const auto [from, end] = rowsOf(lo, hi);
+    std::copy(y.get() + from, y.get() + end, y1.get() + from);
+  }
+  for (int sn : schedule->top) {
+    const auto [from, end] = rowsOf(sn, sn);
+    std::fill(y1.get() + from, y1.get() + end, 0.0);
   }
   auto forwardRanges = [&view](const std::vector<std::pair<int, int>>& ranges, double* yy,
                                double* w) {
@@ -816,16 +855,23 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
     }
   };
   {
-    std::thread second(forwardRanges, std::cref(schedule->ranges[1]), y1.data(), work1.data());
-    forwardRanges(schedule->ranges[0], y.data(), work.data());
+    std::thread second(forwardRanges, std::cref(schedule->ranges[1]), y1.get(), work1.data());
+    forwardRanges(schedule->ranges[0], y.get(), work.data());
     second.join();
   }
-  for (std::size_t i = 0; i < y.size(); ++i) y[i] += y1[i];
-  for (int sn : schedule->top) view.forward(sn, y.data(), work.data());
+  for (const auto& [lo, hi] : schedule->ranges[1]) {
+    const auto [from, end] = rowsOf(lo, hi);
+    std::copy(y1.get() + from, y1.get() + end, y.get() + from);
+  }
+  for (int sn : schedule->top) {
+    const auto [from, end] = rowsOf(sn, sn);
+    for (std::ptrdiff_t i = from; i < end; ++i) y[i] += y1[i];
+  }
+  for (int sn : schedule->top) view.forward(sn, y.get(), work.data());
 
   // Backward: the top first, then both threads on the shared vector.
   for (auto it = schedule->top.rbegin(); it != schedule->top.rend(); ++it) {
-    backwardOne(*it, y.data(), work.data());
+    backwardOne(*it, y.get(), work.data());
   }
   auto backwardRanges = [&backwardOne](const std::vector<std::pair<int, int>>& ranges, double* yy,
                                        double* w) {
@@ -834,8 +880,8 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
     }
   };
   {
-    std::thread second(backwardRanges, std::cref(schedule->ranges[1]), y.data(), work1.data());
-    backwardRanges(schedule->ranges[0], y.data(), work.data());
+    std::thread second(backwardRanges, std::cref(schedule->ranges[1]), y.get(), work1.data());
+    backwardRanges(schedule->ranges[0], y.get(), work.data());
     second.join();
   }
   unpermuteInto();
