@@ -254,7 +254,8 @@ int main(int argc, char** argv) {
     PrepareOptions refined_opt;  // intrinsic Delaunay refinement, its default bounds
     refined_opt.laplacian = LaplacianKind::kIntrinsicDelaunayRefined;
     // Bounds to try (REFINE_ANGLE degrees, REFINE_SIZE × h, REFINE_BUDGET × n),
-    // and REFINE_TIME, the m of its t = m·(refined mean edge)²: where the
+    // and REFINE_TIME, the m of its t = m·(refined mean edge)² (0.15 m on an
+    // input of under 20k vertices, where X comes from log u): where the
     // error is the method's smoothing (elephant-with-holes) a smaller m gains,
     // where it is the mesh's (sphere966, blobby_3cc) it loses (README, "Accuracy").
     if (const char* a = std::getenv("REFINE_ANGLE")) refined_opt.refine_min_angle = std::atof(a);

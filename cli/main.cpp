@@ -22,7 +22,9 @@ int main(int argc, char** argv) {
   dist_cmd->add_option("--source", dist.vertex_sources, "Source vertex index (repeatable)");
   dist_cmd->add_option("--point", dist.point_sources,
                        "Source surface point F:b0,b1,b2 (face, barycentric; repeatable)");
-  dist_cmd->add_option("--time-factor", dist.time_factor, "m in t = m h^2")
+  dist_cmd
+      ->add_option("--time-factor", dist.time_factor,
+                   "m in t = m h^2 (0.15 m h^2 on a refined mesh of under 20k vertices)")
       ->check(CLI::PositiveNumber);
   dist_cmd->add_option("--boundary", dist.boundary, "neumann | dirichlet | average")
       ->check(CLI::IsMember({"neumann", "dirichlet", "average"}));

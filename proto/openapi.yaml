@@ -102,7 +102,11 @@ paths:
           schema: {type: string, enum: [off, obj, ply, stl, json, raw, auto]}
         - name: time_factor
           in: query
-          description: m in t = m h², h the mean edge length.
+          description: >-
+            m in t = m h², h the mean edge length. A refined triangulation
+            takes h from its own edges, and for an input of under 20k
+            vertices t = 0.15 m h² (directions there come from the gradient
+            of log u, which makes the smaller t pay).
           schema: {type: number, exclusiveMinimum: 0, default: 1.0}
         - name: boundary
           in: query

@@ -57,6 +57,31 @@ constexpr std::size_t kMetisThreshold = 300'000;
 // on elephant-with-holes+slivers, 1.62% -> 1.82%. Prepare then takes
 // 0.1-0.2 s on such meshes.
 constexpr double kRefineMinVertices = 20'000;
+// A refined mesh of under kRefineMinVertices input vertices (refined to at
+// least about that many) takes X = -∇(log u)/|∇(log u)| rather than
+// -∇u/|∇u|, and t = kRefinedTimeScale·m·(refined mean edge)². The heat
+// decays exponentially, so log u is close to linear across a face where u
+// is not: the linear interpolant of log u points closer to the true
+// direction, and with that noise gone a smaller t, which smooths less, pays.
+// (With ∇u it did not: m = 0.7 made 6 of these 10 meshes worse, the noise
+// growing faster than the smoothing shrank.) Measured with bench_accuracy, mean
+// relative error against exact geodesics on the 10 benchmark meshes that
+// auto refines (all of them small), against ∇u with m = 1 before:
+//   scale                           before 0.25   0.2    0.15   0.1
+//   sliver-heavy 8, geometric mean  1.00%  0.77%  0.76%  0.76%  0.80%
+//   elephant-with-holes+slivers     1.82%  1.47%  1.35%  1.21%  1.02%
+// The last is the worst of them against CGAL Direct. 0.15 is in the flat
+// optimum and gains most there; worse than before only torus96x48+slivers
+// (0.69% -> 0.80%), sphere966 (0.74% -> 0.77%) and fandisk+slivers (0.72%
+// -> 0.73%). Not beyond that: on meshes kept on the flips log u did not pay
+// at any m (torus96x48 2.18% -> 2.57% at m = 1, 4.3% at 0.25), and on the
+// one large refined mesh measured (fandisk subdivided to 1.66M, refinement
+// forced) it lost (0.78% -> 0.84%, max 1.02% -> 1.72% of the diameter),
+// where t so small needs many more far-field continuations. The 40k-vertex
+// 2000:1 strip, forced refined, gained (1.03% -> 0.43%) but keeps the old
+// rule with every mesh of its size: one gain and one loss above this size
+// are too little to choose by.
+constexpr double kRefinedTimeScale = 0.15;
 
 // Far-field continuation. The heat solution decays like exp(-d/√t): several
 // hundred edge lengths from the sources (t = h²) it drops below 1e-295 of its
@@ -180,6 +205,7 @@ struct HeatSolver::Impl {
 
   std::vector<std::uint32_t> boundary_list;  // vertices on an edge with one face
   bool far_field = true;
+  bool log_direction = false;
   bool parallel_solve = true;  // two threads for large solves and field steps
 
   // The faces the operators (and face_gradient) are built on.
@@ -305,6 +331,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   if (options.laplacian != LaplacianKind::kCotan) {
     const auto idt_start = Clock::now();
     IntrinsicTriangulation idt;
+    bool small_mesh = false;  // under kRefineMinVertices vertices, with a size bound
     const bool may_refine = options.laplacian == LaplacianKind::kIntrinsicDelaunayRefined ||
                             options.laplacian == LaplacianKind::kAuto;
     if (may_refine) {
@@ -334,7 +361,8 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
       // intrinsic mesh (and the smaller t it takes) is what makes the heat
       // method accurate, and at this size it costs milliseconds.
       const double min_vertices = kRefineMinVertices;
-      if (refine.max_circumradius > 0 && static_cast<double>(n) < min_vertices) {
+      small_mesh = refine.max_circumradius > 0 && static_cast<double>(n) < min_vertices;
+      if (small_mesh) {
         const double area = faceAreas(lengths).sum();
         // Equilateral faces of side e and circumradius e / √3 would give
         // about area / (0.866 e²) vertices; Chew's refinement stops with
@@ -367,6 +395,10 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
       for (const auto& l : idt.lengths.lengths) sum += l[0] + l[1] + l[2];
       const double h_refined = sum / (3.0 * static_cast<double>(idt.lengths.lengths.size()));
       if (h_refined > 0) t = options.time_factor * h_refined * h_refined;
+      if (h_refined > 0 && small_mesh) {
+        t *= kRefinedTimeScale;
+        impl->log_direction = true;
+      }
     }
     lengths = std::move(idt.lengths);
     // The operators need only the vertex count: they are built from the
@@ -843,6 +875,20 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
     const auto cont_start = Clock::now();
     timing.continuation_solves += continueFarField(far);
     continuation_ms = msSince(cont_start);
+  }
+  if (log_direction) {
+    // Nonpositive heat (unreached, or cotan noise) has no log: its faces get
+    // a non-finite gradient and no direction, as untrusted ones do.
+    auto toLog = [](double* f, Eigen::Index count) {
+      for (Eigen::Index v = 0; v < count; ++v) {
+        f[v] = f[v] > 0 ? std::log(f[v]) : std::numeric_limits<double>::quiet_NaN();
+      }
+    };
+    for (Eigen::Index c : plain) toLog(u.col(c).data(), n);
+    for (FarField& ff : far) {
+      toLog(u.col(ff.column).data(), n);
+      for (Eigen::VectorXd& e : ff.extra) toLog(e.data(), n);
+    }
   }
   const std::size_t nf = operatorFaces().size();
   auto fieldsOf = [&](std::span<const Eigen::Index> plain_cols,

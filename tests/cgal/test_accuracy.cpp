@@ -267,7 +267,8 @@ TEST(Refinement, SliverMeshesCloserToExactThanFlips) {
   // flips 1.56%, CGAL iDT 1.42%, point source refined 6.6% (flips 6.9%: a
   // point between vertices of a coarse component, see kCases). (Before
   // small meshes were refined to about 20k vertices: 1.12% and 1.15%.)
-  for (const Case& c : {Case{"elephant.off", 0.0135, 0.03}, Case{"blobby_3cc.off", 0.014, 0.085}}) {
+  for (const Case& c :
+       {Case{"elephant.off", 0.0078, 0.03}, Case{"blobby_3cc.off", 0.0088, 0.085}}) {
     SCOPED_TRACE(c.file);
     const Mesh mesh = heatgeo::core::addSlivers(loadMesh(c.file), 0.5, 7);
     PrepareOptions refined_options;
@@ -433,23 +434,25 @@ TEST(Oracle, SquareWithHoleMatchesVisibilityGraph) {
 // Refinement on meshes with holes, by default (auto refines both: a third of
 // their faces are slivers) against exact distances.
 //  - The holed square with slivers against its analytic distance: measured
-//    0.99% mean relative error, CGAL Direct 1.85%.
+//    0.63% mean relative error, CGAL Direct 1.85%.
 //  - elephant-with-holes+slivers (106 holes, half of its vertices on the
-//    boundary) against CGAL's exact geodesics: measured 1.78%, CGAL Direct
-//    2.77% (from these sources; bench_accuracy's give 1.82% and 2.68%).
-//    Issue 5 asks for half of CGAL Direct's error; this mesh misses it
-//    (README, "Accuracy": here the heat method's own smoothing error near the
-//    holes, which shrinks only like √t, dominates at the refined mesh's t).
+//    boundary) against CGAL's exact geodesics: measured 1.17%, CGAL Direct
+//    2.77% (from these sources; bench_accuracy's give 1.21% and 2.68%).
+//    Issue 5 asks for half of CGAL Direct's error. Before the refined mesh
+//    took its directions from log u with t = 0.15 m h² (kRefinedTimeScale in
+//    heat_solver.cpp) this mesh missed it, at 1.78% here: the heat method's
+//    own smoothing near the holes, which shrinks only like √t, dominated.
 // The bounds hold what is reached: about 15% above the measured errors, and
-// ratios to CGAL Direct (measured 0.53 and 0.64) with the same margin.
+// ratios to CGAL Direct (measured 0.34 and 0.42) with the same margin, which
+// for elephant-with-holes+slivers is the issue's 0.5.
 TEST(Refinement, MeshesWithHolesAgainstExact) {
   struct Case {
     const char* name;
     double bound;       // on the default's mean relative error
     double cgal_ratio;  // ... and on its ratio to CGAL Direct's
   };
-  for (const Case& c : {Case{"holed square+slivers", 0.0115, 0.62},
-                        Case{"elephant-with-holes.off+slivers", 0.0205, 0.74}}) {
+  for (const Case& c : {Case{"holed square+slivers", 0.0073, 0.40},
+                        Case{"elephant-with-holes.off+slivers", 0.0135, 0.50}}) {
     SCOPED_TRACE(c.name);
     const bool square = std::string(c.name).rfind("holed", 0) == 0;
     std::optional<HoledSquare> holed;

@@ -251,10 +251,10 @@ TEST(RefinedSolver, GoodMeshUnchangedWithoutSizeBound) {
 }
 
 TEST(RefinedSolver, GoodMeshCloseToUnrefined) {
-  // With the size bound a good mesh is refined too, and its results move by
-  // the method's own error, not more: both within 2.5% mean relative error
-  // of the great circles (measured: flips 2.0%, refined 1.1% at level 3),
-  // and within 3% of the radius of each other.
+  // With the size bound a good mesh is refined too, and its results move
+  // toward the truth, not away: both within 2.5% mean relative error of the
+  // great circles (measured: flips 2.0%, refined 0.62% at level 3), and the
+  // refined field's worst error no larger than the flips'.
   const Mesh mesh = icosphere(3);
   const auto refined = prepareWith(mesh, LaplacianKind::kIntrinsicDelaunayRefined);
   EXPECT_GT(refined->stats().inserted_vertices, 0u);
@@ -266,11 +266,11 @@ TEST(RefinedSolver, GoodMeshCloseToUnrefined) {
     truth[v] = test::greatCircle(mesh.vertices[5], mesh.vertices[v], 1.0);
   }
   const auto ea = test::compare(a, truth, 0.05), eb = test::compare(b, truth, 0.05);
-  std::printf("icosphere(3): flips mean rel %.4f, refined %.4f\n", eb.mean_relative,
-              ea.mean_relative);
+  std::printf("icosphere(3): flips mean rel %.4f max %.4f, refined %.4f max %.4f\n",
+              eb.mean_relative, eb.max_absolute, ea.mean_relative, ea.max_absolute);
   EXPECT_LT(ea.mean_relative, 0.025);
   EXPECT_LT(eb.mean_relative, 0.025);
-  for (std::size_t v = 0; v < a.size(); ++v) EXPECT_NEAR(a[v], b[v], 0.03);
+  EXPECT_LE(ea.max_absolute, eb.max_absolute);
 }
 
 // The default, kAuto: the flips alone where few faces are bad (no cost on

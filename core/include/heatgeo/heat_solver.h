@@ -78,10 +78,12 @@ struct PrepareOptions {
   // refine_size × h are refined, inserting at most refine_budget × (input
   // vertices) vertices; a mesh of under 20k vertices is refined further, to
   // about 20k (kRefineMinVertices in heat_solver.cpp), with the budget and
-  // size floor raised to match. With a size bound (refine_size > 0) t is taken from
-  // the refined triangulation's mean edge length instead of the input's: a
-  // finer mesh is only more accurate with a proportionally smaller t
-  // (bench_accuracy; README, "Accuracy").
+  // size floor raised to match. With a size bound (refine_size > 0) h in t
+  // is the refined triangulation's mean edge length: a finer mesh is only
+  // more accurate with a proportionally smaller t. On an input of under 20k
+  // vertices t is further scaled by 0.15 and X taken from the gradient of
+  // log u, whose direction lets t go smaller still (kRefinedTimeScale in
+  // heat_solver.cpp; bench_accuracy; README, "Accuracy").
   double refine_min_angle = 25.0;
   double refine_size = 0.5;
   double refine_budget = 4.0;
