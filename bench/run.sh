@@ -12,6 +12,8 @@
 #                             not finished after 16 minutes and 8.3 GB on this 2-core box
 #   EXACT_MAX_VERTICES=50000  no exact geodesics above this size (time and memory grow ~n^2)
 #   QUERIES=21                single-source queries per method (median reported)
+#   BATCH_REPS=15             repetitions of each batch (median per set) up to
+#                             PREPARE_REPS_MAX_VERTICES vertices, 3 above
 #   VARIANTS=1                also time simplicial/supernodal x AMD/METIS, and the cotan
 #                             Laplacian, on meshes from 40k vertices (0 to skip)
 #   JOBS=2                    build parallelism
@@ -27,6 +29,7 @@ QUERIES="${QUERIES:-21}"
 VARIANTS="${VARIANTS:-1}"
 PREPARE_REPS="${PREPARE_REPS:-5}"
 PREPARE_REPS_MAX_VERTICES="${PREPARE_REPS_MAX_VERTICES:-200000}"
+BATCH_REPS="${BATCH_REPS:-15}"
 JOBS="${JOBS:-2}"
 
 mkdir -p "$out"
@@ -56,12 +59,19 @@ done < <(for f in "$out"/meshes/*-s[1-4].ply; do echo "$(vertices_of "$f") $f"; 
 : >"$out/core.jsonl"
 for m in "${meshes[@]}"; do
   echo "== $(basename "$m")" >&2
-  # Prepare times are medians of PREPARE_REPS runs per method up to
-  # PREPARE_REPS_MAX_VERTICES vertices (small meshes vary most run to run).
+  # Prepare times are medians of PREPARE_REPS runs per method, and batch
+  # times of BATCH_REPS, up to PREPARE_REPS_MAX_VERTICES vertices (small
+  # meshes vary most run to run: with 3 batch repetitions the per-set time at
+  # 26k vertices read 0.44-0.47 of a single query, with 300 0.29).
   reps=1
-  (($(vertices_of "$m") <= PREPARE_REPS_MAX_VERTICES)) && reps="$PREPARE_REPS"
+  batch_reps=3
+  if (($(vertices_of "$m") <= PREPARE_REPS_MAX_VERTICES)); then
+    reps="$PREPARE_REPS"
+    batch_reps="$BATCH_REPS"
+  fi
   "$build/bench/bench_core" "$m" --queries "$QUERIES" --cgal-max-vertices "$CGAL_MAX_VERTICES" \
-    --exact-max-vertices "$EXACT_MAX_VERTICES" --prepare-reps "$reps" >>"$out/core.jsonl" ||
+    --exact-max-vertices "$EXACT_MAX_VERTICES" --prepare-reps "$reps" \
+    --batch-reps "$batch_reps" >>"$out/core.jsonl" ||
     echo "bench_core failed on $m" >&2
 done
 
