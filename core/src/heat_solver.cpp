@@ -64,9 +64,9 @@ constexpr double kRefineMinVertices = 20'000;
 // is not: the linear interpolant of log u points closer to the true
 // direction, and with that noise gone a smaller t, which smooths less, pays.
 // (With ∇u it did not: m = 0.7 made 6 of these 10 meshes worse, the noise
-// growing faster than the smoothing shrank.) Measured with bench_accuracy, mean
-// relative error against exact geodesics on the 10 benchmark meshes that
-// auto refines (all of them small), against ∇u with m = 1 before:
+// growing faster than the smoothing shrank.) Measured with bench_accuracy,
+// mean relative error against exact geodesics on the 10 benchmark meshes
+// that auto refines (all of them small), against ∇u with m = 1 before:
 //   scale                           before 0.25   0.2    0.15   0.1
 //   sliver-heavy 8, geometric mean  1.00%  0.77%  0.76%  0.76%  0.80%
 //   elephant-with-holes+slivers     1.82%  1.47%  1.35%  1.21%  1.02%
@@ -96,18 +96,18 @@ constexpr double kRefinedTimeScale = 0.15;
 //
 // Why so far down: with nonnegative edge weights (an intrinsic Delaunay
 // triangulation's, but for boundary edges facing an obtuse angle) M + tL is
-// an M-matrix, its Cholesky factor has nonpositive
-// off-diagonal entries, and both triangular solves add terms of one sign
-// only: no cancellation, so even a value 1e-290 below the peak carries full
-// relative precision. What is lost is only what underflows: factor entries
-// and products under ~1e-308, which the heat system's scaling (unit diagonal
-// on average, see prepare) keeps that far below a peak of order 1. So the
-// threshold sits 13 orders above underflow. (Where cotan weights are
-// negative, values far down are cancellation noise at any threshold; the
-// continuation then starts where they turn nonpositive.) Measured against
-// the 1e-250 used before: 0.90 -> 0.57 continuation solves per query on the
-// 711k-vertex elephant-s4 (30 random sources); 11 -> 10 on the 2000:1 strip
-// and 11 -> 9 on the 2000:1 cylinder of test_far_field, same errors.
+// an M-matrix, its Cholesky factor has nonpositive off-diagonal entries, and
+// both triangular solves add terms of one sign only: no cancellation, so
+// even a value 1e-290 below the peak carries full relative precision. What
+// is lost is only what underflows: factor entries and products under
+// ~1e-308, which the heat system's scaling (unit diagonal on average, see
+// prepare) keeps that far below a peak of order 1. So the threshold sits 13
+// orders above underflow. (Where cotan weights are negative, values far down
+// are cancellation noise at any threshold; the continuation then starts
+// where they turn nonpositive.) Measured against the 1e-250 used before:
+// 0.90 -> 0.57 continuation solves per query on the 711k-vertex elephant-s4
+// (30 random sources); 11 -> 10 on the 2000:1 strip and 11 -> 9 on the
+// 2000:1 cylinder of test_far_field, same errors.
 constexpr double kTrustRatio = 1e-295;
 // From this many vertices prepare() returns freed memory to the system.
 constexpr std::size_t kTrimMin = 100'000;
