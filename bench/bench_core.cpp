@@ -31,12 +31,14 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 #include <memory>
 #include <numeric>
 #include <optional>
 #include <random>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "exact_geodesics.h"
@@ -102,6 +104,16 @@ struct Options {
   std::exit(2);
 }
 
+// The value of `flag` among `names`, or a usage error naming both.
+template <typename E>
+E named(const std::string& flag, const std::string& v,
+        std::initializer_list<std::pair<const char*, E>> names) {
+  for (const auto& [name, e] : names) {
+    if (v == name) return e;
+  }
+  usage("unknown " + flag + " " + v);
+}
+
 Options parseOptions(int argc, char** argv) {
   Options o;
   auto value = [&](int& i) -> std::string {
@@ -120,40 +132,24 @@ Options parseOptions(int argc, char** argv) {
     if (a == "--gen") {
       o.generated.push_back(value(i));
     } else if (a == "--method") {
-      const std::string v = value(i);
       using heatgeo::core::FactorMethod;
-      if (v == "auto")
-        o.prepare.method = FactorMethod::kAuto;
-      else if (v == "simplicial")
-        o.prepare.method = FactorMethod::kSimplicial;
-      else if (v == "supernodal")
-        o.prepare.method = FactorMethod::kSupernodal;
-      else
-        usage("unknown --method " + v);
+      o.prepare.method = named<FactorMethod>(a, value(i),
+                                             {{"auto", FactorMethod::kAuto},
+                                              {"simplicial", FactorMethod::kSimplicial},
+                                              {"supernodal", FactorMethod::kSupernodal}});
     } else if (a == "--ordering") {
-      const std::string v = value(i);
       using heatgeo::core::Ordering;
-      if (v == "auto")
-        o.prepare.ordering = Ordering::kAuto;
-      else if (v == "amd")
-        o.prepare.ordering = Ordering::kAmd;
-      else if (v == "metis")
-        o.prepare.ordering = Ordering::kMetis;
-      else
-        usage("unknown --ordering " + v);
+      o.prepare.ordering = named<Ordering>(
+          a, value(i),
+          {{"auto", Ordering::kAuto}, {"amd", Ordering::kAmd}, {"metis", Ordering::kMetis}});
     } else if (a == "--laplacian") {
-      const std::string v = value(i);
       using heatgeo::core::LaplacianKind;
-      if (v == "idt")
-        o.prepare.laplacian = LaplacianKind::kIntrinsicDelaunay;
-      else if (v == "cotan")
-        o.prepare.laplacian = LaplacianKind::kCotan;
-      else if (v == "refined")
-        o.prepare.laplacian = LaplacianKind::kIntrinsicDelaunayRefined;
-      else if (v == "auto")
-        o.prepare.laplacian = LaplacianKind::kAuto;
-      else
-        usage("unknown --laplacian " + v);
+      o.prepare.laplacian =
+          named<LaplacianKind>(a, value(i),
+                               {{"idt", LaplacianKind::kIntrinsicDelaunay},
+                                {"cotan", LaplacianKind::kCotan},
+                                {"refined", LaplacianKind::kIntrinsicDelaunayRefined},
+                                {"auto", LaplacianKind::kAuto}});
     } else if (a == "--queries") {
       o.queries = static_cast<int>(number(i));
     } else if (a == "--prepare-reps") {
