@@ -148,10 +148,11 @@ double msSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
-// Vertices on an edge with exactly one incident face.
-std::vector<char> boundaryVertices(const Mesh& mesh) {
-  const std::vector<std::uint64_t> keys = sortedEdgeKeys(mesh.faces);
-  std::vector<char> boundary(mesh.vertices.size(), 0);
+// Vertices on an edge with exactly one incident face, from the mesh's
+// sortedEdgeKeys.
+std::vector<char> boundaryVertices(std::size_t num_vertices,
+                                   const std::vector<std::uint64_t>& keys) {
+  std::vector<char> boundary(num_vertices, 0);
   for (std::size_t i = 0; i < keys.size();) {
     std::size_t j = i + 1;
     while (j < keys.size() && keys[j] == keys[i]) ++j;
@@ -291,12 +292,6 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   const std::size_t n = mesh.vertices.size();
   impl->faces = mesh.faces;
   impl->num_vertices = n;
-  impl->components = connectedComponents(n, mesh.faces);
-  const std::vector<char> boundary = boundaryVertices(mesh);
-  for (std::uint32_t v = 0; v < n; ++v) {
-    if (boundary[v]) impl->boundary_list.push_back(v);
-  }
-  const bool has_boundary = !impl->boundary_list.empty();
 
   CholeskyConfig config;
   // kAuto: a supernodal factorization (several times faster than CHOLMOD's
@@ -311,7 +306,10 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   config.metis = options.ordering == Ordering::kAuto ? n >= kMetisThreshold
                                                      : options.ordering == Ordering::kMetis;
 
-  EdgeLengths lengths = edgeLengths(mesh);
+  // The input's edges sorted once, for h here and its boundary below (each
+  // sort had cost as much as the whole operator assembly of a small mesh).
+  const std::vector<std::uint64_t> input_edges = sortedEdgeKeys(mesh.faces);
+  EdgeLengths lengths = edgeLengths(mesh, meanEdgeLength(mesh, input_edges));
   const double h = lengths.mean_edge_length;
   if (!(h > 0)) throw Error(ErrorCode::kInvalidMesh, "mesh has zero mean edge length");
   // t follows the input's mean edge length for cotan and flips, so that a
@@ -326,7 +324,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   // n..n_op-1 appended (computed on, never reported).
   Mesh intrinsic_mesh;
   const Mesh* op_mesh = &mesh;
-  std::vector<char> boundary_op = boundary;  // boundary vertices of the operators' triangulation
+  std::vector<std::uint32_t> inserted_on_boundary;  // by a refinement, on the input's boundary
   impl->stats.laplacian = options.laplacian;
   if (options.laplacian != LaplacianKind::kCotan) {
     const auto idt_start = Clock::now();
@@ -407,17 +405,12 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
     intrinsic_mesh.vertices.resize(idt.num_vertices, Vec3{0, 0, 0});
     intrinsic_mesh.faces = std::move(idt.faces);
     op_mesh = &intrinsic_mesh;
-    boundary_op.resize(idt.num_vertices, 0);
-    for (std::uint32_t v : idt.inserted_on_boundary) {
-      boundary_op[v] = 1;
-      impl->boundary_list.push_back(v);
-    }
+    inserted_on_boundary = std::move(idt.inserted_on_boundary);
     impl->stats.intrinsic_ms = msSince(idt_start);
   }
   // From here on every per-vertex quantity covers the operators' vertices.
   const std::size_t n_op = op_mesh->vertices.size();
   impl->num_operator_vertices = n_op;
-  if (n_op != n) impl->components = connectedComponents(n_op, op_mesh->faces);
   // The factors' size follows the operators' vertex count.
   config.supernodal = options.method == FactorMethod::kSupernodal ||
                       (options.method == FactorMethod::kAuto && n_op >= kSimplicialFactorMax);
@@ -443,6 +436,20 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
       }
     });
   }
+
+  // Components and boundary are needed only for the systems below: computed
+  // here, while the ordering runs, rather than before the flips.
+  impl->components = connectedComponents(n_op, op_mesh->faces);
+  std::vector<char> boundary_op = boundaryVertices(n, input_edges);  // of the operators' vertices
+  for (std::uint32_t v = 0; v < n; ++v) {
+    if (boundary_op[v]) impl->boundary_list.push_back(v);
+  }
+  boundary_op.resize(n_op, 0);
+  for (std::uint32_t v : inserted_on_boundary) {
+    boundary_op[v] = 1;
+    impl->boundary_list.push_back(v);
+  }
+  const bool has_boundary = !impl->boundary_list.empty();
 
   const SparseMatrix laplacian = cotanLaplacian(*op_mesh, lengths);
   const Eigen::VectorXd mass = lumpedMass(*op_mesh, lengths);

@@ -24,19 +24,28 @@ double triangleArea(double a, double b, double c) {
 }
 
 double meanEdgeLength(const Mesh& mesh) {
-  std::vector<std::uint64_t> keys = sortedEdgeKeys(mesh.faces);
-  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
-  if (keys.empty()) return 0;
+  return meanEdgeLength(mesh, sortedEdgeKeys(mesh.faces));
+}
+
+double meanEdgeLength(const Mesh& mesh, const std::vector<std::uint64_t>& sorted_keys) {
   double sum = 0;
-  for (std::uint64_t key : keys) {
+  std::size_t edges = 0;
+  for (std::size_t i = 0; i < sorted_keys.size(); ++i) {
+    if (i > 0 && sorted_keys[i] == sorted_keys[i - 1]) continue;  // each edge once
+    const std::uint64_t key = sorted_keys[i];
     sum += dist(mesh.vertices[key >> 32], mesh.vertices[key & 0xffffffffu]);
+    ++edges;
   }
-  return sum / static_cast<double>(keys.size());
+  return edges ? sum / static_cast<double>(edges) : 0.0;
 }
 
 EdgeLengths edgeLengths(const Mesh& mesh) {
+  return edgeLengths(mesh, meanEdgeLength(mesh));
+}
+
+EdgeLengths edgeLengths(const Mesh& mesh, double mean_edge_length) {
   EdgeLengths out;
-  out.mean_edge_length = meanEdgeLength(mesh);
+  out.mean_edge_length = mean_edge_length;
   out.lengths.resize(mesh.faces.size());
   const double eps = kMollifyEpsilon * out.mean_edge_length;
   double delta = 0;

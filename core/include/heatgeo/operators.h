@@ -20,6 +20,7 @@
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 #include <array>
+#include <cstdint>
 #include <vector>
 
 #include "heatgeo/mesh.h"
@@ -43,9 +44,14 @@ struct EdgeLengths {
 
 // Lengths from the vertex positions, then mollified as described above.
 EdgeLengths edgeLengths(const Mesh& mesh);
+// The same with h already known (meanEdgeLength below).
+EdgeLengths edgeLengths(const Mesh& mesh, double mean_edge_length);
 
 // Mean edge length over unique edges.
 double meanEdgeLength(const Mesh& mesh);
+// The same from the mesh's sortedEdgeKeys (topology.h), which a caller that
+// needs them anyway computes once: sorting the edges is most of the cost.
+double meanEdgeLength(const Mesh& mesh, const std::vector<std::uint64_t>& sorted_keys);
 
 // The cotangent Laplacian as a positive semidefinite matrix L = -Lc:
 // L_ij = -(cot α_ij + cot β_ij)/2 for an edge ij, L_ii = -Σ_j L_ij. Symmetric,
