@@ -85,6 +85,28 @@ double cotOpposite(const Halfedges& he, std::size_t h) {
   return (a * a + b * b - c * c) / (4.0 * area);
 }
 
+// cotOpposite of every halfedge, with one area per face rather than one per
+// side (triangleArea does not depend on the order of its sides, so the values
+// are cotOpposite's, bit for bit). Checking every edge with cotOpposite had
+// been a third of the flips' time on meshes that need few flips (bench
+// driver: elephant-s2, 44k vertices, 6k flips).
+std::vector<double> cotangents(const Halfedges& he) {
+  std::vector<double> cot(he.tail.size());
+  for (std::size_t f = 0; f < he.numFaces(); ++f) {
+    const double l0 = he.length[3 * f], l1 = he.length[3 * f + 1], l2 = he.length[3 * f + 2];
+    const double area = triangleArea(l0, l1, l2);
+    if (!(area > 0)) {
+      cot[3 * f] = cot[3 * f + 1] = cot[3 * f + 2] = 0.0;
+      continue;
+    }
+    // As cotOpposite: the side itself, then the next two in cyclic order.
+    cot[3 * f] = (l1 * l1 + l2 * l2 - l0 * l0) / (4.0 * area);
+    cot[3 * f + 1] = (l2 * l2 + l0 * l0 - l1 * l1) / (4.0 * area);
+    cot[3 * f + 2] = (l0 * l0 + l1 * l1 - l2 * l2) / (4.0 * area);
+  }
+  return cot;
+}
+
 // The angle opposite side c of a triangle with sides a, b, c (atan2 of the
 // cotangent's parts: accurate for needles, where acos of the law of cosines
 // is not).
@@ -125,6 +147,11 @@ void link(Halfedges& he, std::size_t a, std::size_t b) {
 class Flipper {
  public:
   explicit Flipper(Halfedges& he) : he_(he) {}
+  // Keeps every halfedge's cotangent from cotangents() and recomputes only
+  // those of the faces a flip rewrites: for a first pass over all edges, when
+  // nothing but this flipper changes `he` (not while refining, whose splits
+  // rewrite faces themselves).
+  void cacheCotangents() { cot_ = cotangents(he_); }
 
   void push(std::size_t h) {
     if (he_.twin[h] < 0) return;
@@ -145,7 +172,7 @@ class Flipper {
       queued_[h] = 0;
       if (he_.twin[h] < 0) continue;
       const auto t = static_cast<std::size_t>(he_.twin[h]);
-      if (cotOpposite(he_, h) + cotOpposite(he_, t) >= -kDelaunayTolerance) continue;
+      if (cot(h) + cot(t) >= -kDelaunayTolerance) continue;
       if (!flip(h, t)) continue;
       ++flips;
       if (touched) {
@@ -157,6 +184,12 @@ class Flipper {
   }
 
  private:
+  double cot(std::size_t h) {
+    if (h >= cot_.size()) return cotOpposite(he_, h);
+    if (std::isnan(cot_[h])) cot_[h] = cotOpposite(he_, h);
+    return cot_[h];
+  }
+
   bool flip(std::size_t h, std::size_t t) {
     Halfedges& he = he_;
     // Face A = (i, j, k) with h: i→j; face B = (j, i, l) with t: j→i.
@@ -189,14 +222,20 @@ class Flipper {
     he.tail[fb + 2] = k;
     he.length[fa + 2] = he.length[fb + 2] = kl;
     link(he, fa + 2, fb + 2);
+    if (!cot_.empty()) {
+      for (std::size_t s = 0; s < 3; ++s) cot_[fa + s] = cot_[fb + s] = kUnknownCot;
+    }
     // Slots moved, so requeue the four outer edges by their new places.
     for (std::size_t slot : {fa + 0, fa + 1, fb + 0, fb + 1}) push(slot);
     return true;
   }
 
+  static constexpr double kUnknownCot = std::numeric_limits<double>::quiet_NaN();
+
   Halfedges& he_;
   std::deque<std::size_t> queue_;
   std::vector<char> queued_;
+  std::vector<double> cot_;  // see cacheCotangents; NaN: recompute
 };
 
 std::size_t flipBudget(const Halfedges& he) {
@@ -216,10 +255,10 @@ IntrinsicTriangulation output(const Halfedges& he, const EdgeLengths& lengths) {
       out.lengths.lengths[f][(k + 2) % 3] = he.length[3 * f + k];
     }
   }
+  const std::vector<double> cot = cotangents(he);
   for (std::size_t h = 0; h < he.tail.size(); ++h) {
     if (he.twin[h] >= 0 && static_cast<std::size_t>(he.twin[h]) > h &&
-        cotOpposite(he, h) + cotOpposite(he, static_cast<std::size_t>(he.twin[h])) <
-            -kDelaunayTolerance) {
+        cot[h] + cot[static_cast<std::size_t>(he.twin[h])] < -kDelaunayTolerance) {
       ++out.non_delaunay_edges;
     }
   }
@@ -229,6 +268,7 @@ IntrinsicTriangulation output(const Halfedges& he, const EdgeLengths& lengths) {
 Halfedges flipped(const Mesh& mesh, const EdgeLengths& lengths, std::size_t& flips) {
   Halfedges he = build(mesh.faces, lengths);
   Flipper flipper(he);
+  flipper.cacheCotangents();
   for (std::size_t h = 0; h < he.tail.size(); ++h) {
     if (he.twin[h] >= 0 && static_cast<std::size_t>(he.twin[h]) > h) flipper.push(h);
   }
