@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <functional>
 #include <limits>
 #include <string>
 #include <thread>
@@ -249,30 +250,27 @@ struct HeatSolver::Impl {
 namespace {
 
 // The lower triangle (diagonal included) of the pattern of any operator on
-// `mesh`'s edges, values 1: enough for a fill-reducing ordering.
-SparseMatrix edgePattern(const Mesh& mesh) {
-  // Sorted edge keys (min << 32 | max) are the strict lower triangle in
-  // column order already: column a holds its diagonal, then each b > a.
-  std::vector<std::uint64_t> keys = sortedEdgeKeys(mesh.faces);
-  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
-  keys.erase(std::remove_if(keys.begin(), keys.end(),
-                            [](std::uint64_t k) { return (k >> 32) == (k & 0xffffffffu); }),
-             keys.end());
-  const std::size_t n = mesh.vertices.size();
+// n vertices with these edges (keys min << 32 | max, sorted, possibly
+// repeated), values 1: enough for a fill-reducing ordering.
+SparseMatrix edgePattern(std::size_t n, const std::vector<std::uint64_t>& sorted_keys) {
+  // Sorted edge keys are the strict lower triangle in column order already:
+  // column a holds its diagonal, then each b > a.
   SparseMatrix pattern(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
-  pattern.resizeNonZeros(static_cast<Eigen::Index>(n + keys.size()));
+  pattern.resizeNonZeros(static_cast<Eigen::Index>(n + sorted_keys.size()));  // at most
   int* outer = pattern.outerIndexPtr();
   int* inner = pattern.innerIndexPtr();
-  std::fill(pattern.valuePtr(), pattern.valuePtr() + n + keys.size(), 1.0);
   std::size_t e = 0, slot = 0;
   for (std::size_t c = 0; c < n; ++c) {
     outer[c] = static_cast<int>(slot);
     inner[slot++] = static_cast<int>(c);
-    for (; e < keys.size() && (keys[e] >> 32) == c; ++e) {
-      inner[slot++] = static_cast<int>(keys[e] & 0xffffffffu);
+    for (; e < sorted_keys.size() && (sorted_keys[e] >> 32) == c; ++e) {
+      const auto row = static_cast<int>(sorted_keys[e] & 0xffffffffu);
+      if (row != inner[slot - 1]) inner[slot++] = row;  // each edge once, no loop
     }
   }
   outer[n] = static_cast<int>(slot);
+  pattern.resizeNonZeros(static_cast<Eigen::Index>(slot));
+  std::fill(pattern.valuePtr(), pattern.valuePtr() + slot, 1.0);
   return pattern;
 }
 
@@ -325,6 +323,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   Mesh intrinsic_mesh;
   const Mesh* op_mesh = &mesh;
   std::vector<std::uint32_t> inserted_on_boundary;  // by a refinement, on the input's boundary
+  std::vector<std::uint64_t> intrinsic_edges;       // IntrinsicTriangulation::edges
   impl->stats.laplacian = options.laplacian;
   if (options.laplacian != LaplacianKind::kCotan) {
     const auto idt_start = Clock::now();
@@ -404,6 +403,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
     intrinsic_mesh.vertices = mesh.vertices;
     intrinsic_mesh.vertices.resize(idt.num_vertices, Vec3{0, 0, 0});
     intrinsic_mesh.faces = std::move(idt.faces);
+    intrinsic_edges = std::move(idt.edges);
     op_mesh = &intrinsic_mesh;
     inserted_on_boundary = std::move(idt.inserted_on_boundary);
     impl->stats.intrinsic_ms = msSince(idt_start);
@@ -430,7 +430,18 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   if (options.parallel_factor) {
     ordering_thread = std::jthread([&] {
       try {
-        ordering = detail::fillReducingOrdering(edgePattern(*op_mesh), config);
+        // The input's edges are sorted already; the intrinsic triangulation
+        // lists each of its edges once, half as many keys to sort as its
+        // faces' (measured: the pattern took 1.7 ms of the ordering's 7 at
+        // 11k vertices, 10 of 63 at 44k).
+        const SparseMatrix pattern =
+            intrinsic_edges.empty()
+                ? edgePattern(n_op, input_edges)
+                : edgePattern(n_op, bucketSorted(
+                                        intrinsic_edges, n_op,
+                                        [](std::uint64_t k) { return std::size_t{k >> 32}; },
+                                        std::less<>()));
+        ordering = detail::fillReducingOrdering(pattern, config);
       } catch (...) {
         ordering_failure = std::current_exception();
       }

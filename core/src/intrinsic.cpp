@@ -256,9 +256,13 @@ IntrinsicTriangulation output(const Halfedges& he, const EdgeLengths& lengths) {
     }
   }
   const std::vector<double> cot = cotangents(he);
+  out.edges.reserve(he.tail.size() / 2 + he.tail.size() / 16);
   for (std::size_t h = 0; h < he.tail.size(); ++h) {
-    if (he.twin[h] >= 0 && static_cast<std::size_t>(he.twin[h]) > h &&
-        cot[h] + cot[static_cast<std::size_t>(he.twin[h])] < -kDelaunayTolerance) {
+    const std::int64_t twin = he.twin[h];
+    if (twin >= 0 && static_cast<std::size_t>(twin) < h) continue;  // listed from its twin
+    const std::uint32_t a = he.tail[h], b = he.head(h);
+    out.edges.push_back((std::uint64_t{std::min(a, b)} << 32) | std::max(a, b));
+    if (twin >= 0 && cot[h] + cot[static_cast<std::size_t>(twin)] < -kDelaunayTolerance) {
       ++out.non_delaunay_edges;
     }
   }

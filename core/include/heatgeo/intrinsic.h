@@ -25,6 +25,11 @@ struct IntrinsicTriangulation {
   // triangulations can).
   std::vector<Triangle> faces;
   EdgeLengths lengths;  // lengths[f][k]: the edge opposite corner k of faces[f]
+  // Each edge's key (min << 32 | max), unsorted: an edge between two faces
+  // once, a boundary edge once, an edge of three or more faces or between
+  // inconsistently oriented ones once per face. Half of what sorting the
+  // faces' edges would handle, for an operator's sparsity pattern.
+  std::vector<std::uint64_t> edges;
   std::size_t flips = 0;
   // Interior edges still not Delaunay when the flip budget ran out (0 unless
   // the input is pathological) or whose flip was refused (it would have made
