@@ -32,6 +32,23 @@ void dtrsm_(const char* side, const char* uplo, const char* transa, const char* 
             const int* ldb);
 }
 
+// CHOLMOD's OpenMP regions, run by the caller alone. They must run on one
+// thread anyway (see useSingleThreadedLibraries), but libgomp still builds
+// and frees a team for each region it runs that way (an aligned malloc that
+// consolidates the heap, and the team's set-up), and the supernodal
+// factorization opens several regions per supernode: measured (one
+// factorization at a time, minimum of 8), 41-55 -> 27 ms at 44k vertices
+// and 25 -> 18 ms at 26k with this definition, which the dynamic linker
+// binds CHOLMOD's calls to ahead of libgomp's. Results are bit for bit the
+// same: CHOLMOD's regions are `parallel for` loops with the static schedule
+// (it imports GOMP_parallel, omp_get_num_threads and omp_get_thread_num
+// only), which a caller outside any team runs whole as thread 0 of 1. No
+// other code in the process uses OpenMP; one that did would run serially.
+extern "C" void GOMP_parallel(void (*fn)(void*), void* data, unsigned /*num_threads*/,
+                              unsigned /*flags*/) {
+  fn(data);
+}
+
 namespace heatgeo::core::detail {
 namespace {
 
@@ -158,7 +175,9 @@ std::size_t factorBytes(const cholmod_factor* f) {
 // supernode, whose threads then spin-wait on the very cores the other
 // factorization runs on. No OpenMP region is ours, so nesting depth 0 turns
 // them all into plain loops (measured: two 11k-vertex factorizations side by
-// side, 34 ms with the regions, 27 ms without).
+// side, 34 ms with the regions, 27 ms without). GOMP_parallel above now runs
+// them without libgomp; this stays for a process where the dynamic linker
+// binds them to libgomp after all (a library loaded with RTLD_DEEPBIND).
 void useSingleThreadedLibraries() {
   static std::once_flag once;
   std::call_once(once, [] {
