@@ -304,9 +304,11 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   config.metis = options.ordering == Ordering::kAuto ? n >= kMetisThreshold
                                                      : options.ordering == Ordering::kMetis;
 
-  // The input's edges sorted once, for h here and its boundary below (each
-  // sort had cost as much as the whole operator assembly of a small mesh).
-  const std::vector<std::uint64_t> input_edges = sortedEdgeKeys(mesh.faces);
+  // The input's edges sorted once, for h here, its boundary below and the
+  // flips' twins (each sort had cost as much as the whole operator assembly
+  // of a small mesh).
+  const SortedHalfedges input_halfedges = sortedHalfedges(mesh.faces);
+  const std::vector<std::uint64_t>& input_edges = input_halfedges.keys;
   EdgeLengths lengths = edgeLengths(mesh, meanEdgeLength(mesh, input_edges));
   const double h = lengths.mean_edge_length;
   if (!(h > 0)) throw Error(ErrorCode::kInvalidMesh, "mesh has zero mean edge length");
@@ -372,12 +374,12 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
           refine.budget = std::max(refine.budget, 2.0 * min_vertices / static_cast<double>(n));
         }
       }
-      idt = intrinsicDelaunayRefined(mesh, lengths, refine);
+      idt = intrinsicDelaunayRefined(mesh, lengths, refine, &input_halfedges);
       impl->stats.refine_ms = idt.refine_ms;
       impl->stats.laplacian = idt.refined ? LaplacianKind::kIntrinsicDelaunayRefined
                                           : LaplacianKind::kIntrinsicDelaunay;
     } else {
-      idt = intrinsicDelaunay(mesh, lengths);
+      idt = intrinsicDelaunay(mesh, lengths, &input_halfedges);
     }
     impl->stats.flips = idt.flips;
     impl->stats.non_delaunay_edges = idt.non_delaunay_edges;

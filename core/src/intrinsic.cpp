@@ -34,42 +34,37 @@ struct Halfedges {
   std::size_t numFaces() const { return tail.size() / 3; }
 };
 
-Halfedges build(const std::vector<Triangle>& faces, const EdgeLengths& lengths) {
+// `sorted`: sortedHalfedges(faces), if the caller has it.
+Halfedges build(const std::vector<Triangle>& faces, const EdgeLengths& lengths,
+                const SortedHalfedges* sorted = nullptr) {
   Halfedges he;
   const std::size_t nh = faces.size() * 3;
   he.tail.resize(nh);
   he.twin.assign(nh, kBlocked);
   he.length.resize(nh);
-  struct Key {
-    std::uint32_t a, b;
-    std::uint32_t h;
-  };
-  std::uint32_t nv = 0;
-  std::vector<Key> unsorted;
-  unsorted.reserve(nh);
   for (std::size_t f = 0; f < faces.size(); ++f) {
     for (int k = 0; k < 3; ++k) {
-      const std::size_t h = 3 * f + k;
-      he.tail[h] = faces[f][k];
-      he.length[h] = lengths.lengths[f][(k + 2) % 3];
-      const std::uint32_t a = faces[f][k], b = faces[f][(k + 1) % 3];
-      unsorted.push_back({std::min(a, b), std::max(a, b), static_cast<std::uint32_t>(h)});
-      nv = std::max(nv, std::max(a, b) + 1);
+      he.tail[3 * f + k] = faces[f][k];
+      he.length[3 * f + k] = lengths.lengths[f][(k + 2) % 3];
     }
   }
-  // Halfedges grouped by their smaller endpoint, then by the larger and the slot.
-  const std::vector<Key> keys = bucketSorted(
-      unsorted, nv, [](const Key& k) { return std::size_t{k.a}; },
-      [](const Key& x, const Key& y) { return x.b != y.b ? x.b < y.b : x.h < y.h; });
+  // Halfedges grouped by edge, each group by slot.
+  SortedHalfedges own;
+  if (sorted == nullptr) {
+    own = sortedHalfedges(faces);
+    sorted = &own;
+  }
+  const std::vector<std::uint64_t>& keys = sorted->keys;
+  const std::vector<std::uint32_t>& slots = sorted->slots;
   for (std::size_t i = 0; i < keys.size();) {
     std::size_t j = i + 1;
-    while (j < keys.size() && keys[j].a == keys[i].a && keys[j].b == keys[i].b) ++j;
+    while (j < keys.size() && keys[j] == keys[i]) ++j;
     // Exactly two opposite halfedges: a manifold, consistently oriented edge.
-    if (j - i == 2 && he.tail[keys[i].h] != he.tail[keys[i + 1].h]) {
-      he.twin[keys[i].h] = keys[i + 1].h;
-      he.twin[keys[i + 1].h] = keys[i].h;
+    if (j - i == 2 && he.tail[slots[i]] != he.tail[slots[i + 1]]) {
+      he.twin[slots[i]] = slots[i + 1];
+      he.twin[slots[i + 1]] = slots[i];
     } else if (j - i == 1) {
-      he.twin[keys[i].h] = kBoundary;
+      he.twin[slots[i]] = kBoundary;
     }
     i = j;
   }
@@ -269,8 +264,9 @@ IntrinsicTriangulation output(const Halfedges& he, const EdgeLengths& lengths) {
   return out;
 }
 
-Halfedges flipped(const Mesh& mesh, const EdgeLengths& lengths, std::size_t& flips) {
-  Halfedges he = build(mesh.faces, lengths);
+Halfedges flipped(const Mesh& mesh, const EdgeLengths& lengths, const SortedHalfedges* sorted,
+                  std::size_t& flips) {
+  Halfedges he = build(mesh.faces, lengths, sorted);
   Flipper flipper(he);
   flipper.cacheCotangents();
   for (std::size_t h = 0; h < he.tail.size(); ++h) {
@@ -733,9 +729,10 @@ class Refiner {
 
 }  // namespace
 
-IntrinsicTriangulation intrinsicDelaunay(const Mesh& mesh, const EdgeLengths& lengths) {
+IntrinsicTriangulation intrinsicDelaunay(const Mesh& mesh, const EdgeLengths& lengths,
+                                         const SortedHalfedges* sorted) {
   std::size_t flips = 0;
-  const Halfedges he = flipped(mesh, lengths, flips);
+  const Halfedges he = flipped(mesh, lengths, sorted, flips);
   IntrinsicTriangulation out = output(he, lengths);
   out.flips = flips;
   out.num_vertices = mesh.vertices.size();
@@ -743,9 +740,10 @@ IntrinsicTriangulation intrinsicDelaunay(const Mesh& mesh, const EdgeLengths& le
 }
 
 IntrinsicTriangulation intrinsicDelaunayRefined(const Mesh& mesh, const EdgeLengths& lengths,
-                                                const RefineOptions& options) {
+                                                const RefineOptions& options,
+                                                const SortedHalfedges* sorted) {
   std::size_t flips = 0;
-  Halfedges he = flipped(mesh, lengths, flips);
+  Halfedges he = flipped(mesh, lengths, sorted, flips);
   const auto start = std::chrono::steady_clock::now();
   // The share of faces under the angle bound, without trigonometry: the
   // smallest angle is opposite the shortest side a, and θ < bound exactly

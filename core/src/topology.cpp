@@ -55,6 +55,38 @@ std::vector<std::uint64_t> sortedEdgeKeys(const std::vector<Triangle>& faces) {
       std::less<>());
 }
 
+SortedHalfedges sortedHalfedges(const std::vector<Triangle>& faces) {
+  struct Item {
+    std::uint64_t key;
+    std::uint32_t slot;
+  };
+  std::uint32_t n = 0;
+  std::vector<Item> items;
+  items.reserve(faces.size() * 3);
+  for (std::size_t f = 0; f < faces.size(); ++f) {
+    const Triangle& t = faces[f];
+    for (int k = 0; k < 3; ++k) {
+      std::uint32_t a = t[k], b = t[(k + 1) % 3];
+      if (a > b) std::swap(a, b);
+      items.push_back({(std::uint64_t{a} << 32) | b, static_cast<std::uint32_t>(3 * f + k)});
+      n = std::max(n, b + 1);
+    }
+  }
+  const std::vector<Item> sorted = bucketSorted(
+      items, n, [](const Item& x) { return static_cast<std::size_t>(x.key >> 32); },
+      [](const Item& x, const Item& y) {
+        return x.key != y.key ? x.key < y.key : x.slot < y.slot;
+      });
+  SortedHalfedges out;
+  out.keys.resize(sorted.size());
+  out.slots.resize(sorted.size());
+  for (std::size_t i = 0; i < sorted.size(); ++i) {
+    out.keys[i] = sorted[i].key;
+    out.slots[i] = sorted[i].slot;
+  }
+  return out;
+}
+
 Components connectedComponents(std::size_t num_vertices, const std::vector<Triangle>& faces) {
   UnionFind uf(num_vertices);
   for (const Triangle& t : faces) {

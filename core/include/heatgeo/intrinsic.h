@@ -16,6 +16,7 @@
 
 #include "heatgeo/mesh.h"
 #include "heatgeo/operators.h"
+#include "heatgeo/topology.h"
 
 namespace heatgeo::core {
 
@@ -78,7 +79,9 @@ struct RefineOptions {
 // flipped. Terminates on every input: the flip count is capped at
 // 50 × (number of edges) + 1000, and an edge counts as non-Delaunay only when
 // its cotangent sum is below -1e-12 (so round-off cannot cycle).
-IntrinsicTriangulation intrinsicDelaunay(const Mesh& mesh, const EdgeLengths& lengths);
+// `sorted`: sortedHalfedges(mesh.faces) (topology.h), if the caller has it.
+IntrinsicTriangulation intrinsicDelaunay(const Mesh& mesh, const EdgeLengths& lengths,
+                                         const SortedHalfedges* sorted = nullptr);
 
 // intrinsicDelaunay, then intrinsic Delaunay refinement (Chew's second
 // algorithm, intrinsically: Sharp, Soliman, Crane 2019, Sec. 5.2): while a
@@ -94,7 +97,8 @@ IntrinsicTriangulation intrinsicDelaunay(const Mesh& mesh, const EdgeLengths& le
 // is skipped (counted in left_*) rather than refined wherever the guards
 // say (see RefineOptions and IntrinsicTriangulation).
 IntrinsicTriangulation intrinsicDelaunayRefined(const Mesh& mesh, const EdgeLengths& lengths,
-                                                const RefineOptions& options = {});
+                                                const RefineOptions& options = {},
+                                                const SortedHalfedges* sorted = nullptr);
 
 // The smallest corner angle of each face, in radians (for tests).
 std::vector<double> minimumAngles(const EdgeLengths& lengths);

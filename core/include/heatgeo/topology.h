@@ -46,6 +46,17 @@ std::vector<T> bucketSorted(const std::vector<T>& items, std::size_t buckets, Bu
 // by k faces appears k times.
 std::vector<std::uint64_t> sortedEdgeKeys(const std::vector<Triangle>& faces);
 
+// sortedEdgeKeys with each key's halfedge beside it: slot 3f + k for the side
+// from corner k to corner k + 1 of face f, ascending within an edge. One sort
+// serves prepare's uses of the input's edges (mean length, boundary) and the
+// intrinsic triangulation's twins (intrinsic.h); each sort had cost 0.7 ms at
+// 11k vertices and 3 ms at 44k, on the way to the flips.
+struct SortedHalfedges {
+  std::vector<std::uint64_t> keys;
+  std::vector<std::uint32_t> slots;
+};
+SortedHalfedges sortedHalfedges(const std::vector<Triangle>& faces);
+
 struct TopologyReport {
   std::size_t components = 0;  // over all vertices, unreferenced ones included
   std::size_t unreferenced_vertices = 0;
