@@ -57,5 +57,32 @@ TEST(Topology, DuplicateFacesInAnyOrder) {
   EXPECT_EQ(analyzeTopology(mesh).duplicate_faces, 1u);
 }
 
+TEST(Topology, SortedHalfedgesListEverySideOnceByEdge) {
+  // A nonmanifold fin on a disk: one edge with three sides, boundary edges
+  // with one, interior edges with two.
+  Mesh mesh = disk(3);
+  mesh.vertices.push_back({0, 0, 1});
+  mesh.faces.push_back(
+      {mesh.faces[0][0], mesh.faces[0][1], static_cast<std::uint32_t>(mesh.vertices.size() - 1)});
+  const SortedHalfedges sorted = sortedHalfedges(mesh.faces);
+  ASSERT_EQ(sorted.keys.size(), 3 * mesh.faces.size());
+  ASSERT_EQ(sorted.slots.size(), sorted.keys.size());
+  EXPECT_EQ(sorted.keys, sortedEdgeKeys(mesh.faces));
+  std::vector<char> seen(sorted.slots.size(), 0);
+  for (std::size_t i = 0; i < sorted.keys.size(); ++i) {
+    const std::uint32_t slot = sorted.slots[i];
+    ASSERT_LT(slot, seen.size());
+    EXPECT_FALSE(seen[slot]) << "slot " << slot << " listed twice";
+    seen[slot] = 1;
+    // The key is the side's own: corners k and k + 1 of its face.
+    const Triangle& t = mesh.faces[slot / 3];
+    const std::uint32_t a = t[slot % 3], b = t[(slot % 3 + 1) % 3];
+    EXPECT_EQ(sorted.keys[i], (std::uint64_t{std::min(a, b)} << 32) | std::max(a, b));
+    if (i > 0 && sorted.keys[i] == sorted.keys[i - 1]) {
+      EXPECT_LT(sorted.slots[i - 1], slot);  // ascending within an edge
+    }
+  }
+}
+
 }  // namespace
 }  // namespace heatgeo::core
