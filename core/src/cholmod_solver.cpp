@@ -3,9 +3,11 @@
 #include <cholmod.h>
 #include <dlfcn.h>
 #include <metis.h>
+#include <sys/mman.h>
 
 #include <algorithm>
 #include <array>
+#include <cstdlib>
 #include <cstring>
 #include <functional>
 #include <mutex>
@@ -16,6 +18,7 @@
 #include <vector>
 
 #include "heatgeo/error.h"
+#include "huge_pages.h"
 
 // Fortran BLAS (32-bit integers, as Debian's libblas.so.3 and CHOLMOD use).
 extern "C" {
@@ -149,6 +152,84 @@ constexpr int kBlasBlockBatch = 256;
 constexpr double kParallelSolveEntries = 5.0e5;
 constexpr double kParallelSolveMaxSpan = 0.75;
 
+// Supernodes of at most this many columns are stored for the solve as
+// B = [L_d^-1; L_o L_d^-1] in place of [L_d; L_o] (L_d the dense triangle of
+// the supernode's columns, L_o the rows below, L_d^-1 lower triangular with
+// zeros above its diagonal). A forward step y_d = L_d^-1 b_d, b_o -= L_o y_d
+// is then t = B b_d, and a backward step z_d = L_d^-T (y_d - L_o' z_o) is
+// z_d = B' [y_d; -z_o]: one matrix-vector product each, whose rows are all
+// independent, where the triangle was a chain of dependent divisions and
+// updates down its columns. Most of a surface mesh's factor lies in such
+// supernodes (at 711k vertices, 71% of the entries in supernodes of 9-64
+// columns). Measured on that factor, one thread, the two storages alternating
+// in one process (minimum of 15 passes): forward 39.8-46.2 -> 39.5-42.6 ms,
+// backward 49.9-57.3 -> 43.2-49.1 ms.
+//
+// Accuracy: for the heat system (an M-matrix: L_d^-1 >= 0, L_o <= 0) every
+// product and sum in B and in both steps is of terms of one sign, as in
+// plain substitution, so tiny far-field values keep their relative accuracy.
+// Larger supernodes keep L: inverting costs c³/6 per supernode of c columns
+// at prepare, and a large inverse's far entries (heat carried along a long
+// separator) may underflow where substitution never forms them. That is
+// caution, not a measured failure: on the test grid of test_cholesky.cpp,
+// inverting every supernode kept the far field too.
+constexpr int kInverseMaxCols = 64;
+
+// Replaces the blocks of supernodes of at most kInverseMaxCols columns by B
+// (see above), in place; flags them in `inverted`.
+void invertSmallSupernodes(cholmod_factor* f, std::vector<char>& inverted) {
+  const auto nsuper = static_cast<std::ptrdiff_t>(f->nsuper);
+  const int* super = static_cast<const int*>(f->super);
+  const int* pi = static_cast<const int*>(f->pi);
+  const int* px = static_cast<const int*>(f->px);
+  double* lx = static_cast<double*>(f->x);
+  inverted.assign(static_cast<std::size_t>(nsuper), 0);
+  std::vector<double> identity;
+  const double one = 1.0;
+  for (std::ptrdiff_t sn = 0; sn < nsuper; ++sn) {
+    const int nscol = super[sn + 1] - super[sn], nsrow = pi[sn + 1] - pi[sn], m = nsrow - nscol;
+    if (nscol > kInverseMaxCols) continue;
+    double* block = lx + px[sn];
+    // L_o L_d^-1 first, while L_d is still there: X L_d = L_o.
+    if (m > 0) dtrsm_("R", "L", "N", "N", &m, &nscol, &one, block, &nsrow, block + nscol, &nsrow);
+    // L_d^-1: L_d X = I, then copied over L_d with zeros above the diagonal.
+    identity.assign(static_cast<std::size_t>(nscol) * static_cast<std::size_t>(nscol), 0.0);
+    for (int j = 0; j < nscol; ++j) identity[static_cast<std::size_t>(j) * (nscol + 1)] = 1.0;
+    dtrsm_("L", "L", "N", "N", &nscol, &nscol, &one, block, &nsrow, identity.data(), &nscol);
+    for (int j = 0; j < nscol; ++j) {
+      for (int i = 0; i < nscol; ++i) {
+        block[static_cast<std::ptrdiff_t>(j) * nsrow + i] =
+            i < j ? 0.0 : identity[static_cast<std::size_t>(j) * nscol + i];
+      }
+    }
+    inverted[static_cast<std::size_t>(sn)] = 1;
+  }
+}
+
+// Moves the factor's values into memory the kernel may back with 2 MiB pages
+// (transparent huge pages, where the system enables them for madvise'd
+// memory, as Debian's default does): a solve streams hundreds of MB and
+// scatters into the right-hand side, a TLB miss per 4 KiB page entered.
+// CHOLMOD later frees the values with its
+// free function, free() (SuiteSparse's default, which we keep), which takes
+// aligned_alloc'ed memory; its memory count still holds them, as before.
+double* hugePageAlloc(std::size_t bytes) {
+  const std::size_t size = (bytes + kHugePageBytes - 1) / kHugePageBytes * kHugePageBytes;
+  void* p = std::aligned_alloc(kHugePageBytes, size);
+  if (p != nullptr) madvise(p, size, MADV_HUGEPAGE);  // advice only: failure is harmless
+  return static_cast<double*>(p);
+}
+
+void moveValuesToHugePages(cholmod_factor* f) {
+  const std::size_t bytes = f->xsize * sizeof(double);
+  if (bytes < kAdviseMinBytes) return;
+  double* moved = hugePageAlloc(bytes);
+  if (moved == nullptr) return;  // keep CHOLMOD's copy
+  std::memcpy(moved, f->x, bytes);
+  SuiteSparse_free(f->x);
+  f->x = moved;
+}
+
 std::size_t factorBytes(const cholmod_factor* f) {
   const std::size_t n = f->n;
   std::size_t bytes = 2 * n * sizeof(int);  // Perm, ColCount
@@ -223,6 +304,8 @@ struct CholeskyFactor::State {
   cholmod_factor* factor = nullptr;
   std::optional<SolveSchedule> schedule;  // two-thread supernodal solves, if worth it
   std::vector<int> iperm;                 // supernodal: row j of A is row iperm[j] of L
+  std::vector<char> inverted;             // supernodal: supernodes stored as [L_d^-1; L_o L_d^-1]
+  std::size_t max_rows = 1;               // supernodal: the most rows of any supernode
 };
 
 CholeskySymbolic::CholeskySymbolic(const SparseMatrix& lower, const CholeskyConfig& config,
@@ -398,6 +481,12 @@ CholeskyFactor::CholeskyFactor(const CholeskySymbolic& symbolic, const SparseMat
       state_->iperm[perm ? static_cast<std::size_t>(perm[i]) : i] = static_cast<int>(i);
     }
     bytes_ += n_ * sizeof(int);
+    invertSmallSupernodes(state_->factor, state_->inverted);
+    moveValuesToHugePages(state_->factor);
+    const int* pi = static_cast<const int*>(state_->factor->pi);
+    for (std::size_t sn = 0; sn < state_->factor->nsuper; ++sn) {
+      state_->max_rows = std::max(state_->max_rows, static_cast<std::size_t>(pi[sn + 1] - pi[sn]));
+    }
   }
   if (state_->factor->is_super && symbolic.config().parallel_solves &&
       std::thread::hardware_concurrency() >= 2) {
@@ -417,21 +506,12 @@ bool CholeskyFactor::parallel() const {
 void CholeskyFactor::solve(const double* b, double* x, std::size_t ncols) const {
   if (ncols == 0) return;
   if (state_->factor->is_super) {
-    // A single dense right-hand side is as fast through CHOLMOD as through
-    // our serial solve (measured: within noise, ours a little slower);
-    // sparse ones, batches, and any solve large enough for two threads are
-    // faster through ours.
-    bool use_ours = ncols > 1 || state_->schedule.has_value();
-    if (!use_ours) {
-      const std::size_t nonzeros =
-          static_cast<std::size_t>(std::count_if(b, b + n_, [](double v) { return v != 0; }));
-      use_ours = nonzeros * 8 < n_;
-    }
-    if (use_ours) {
-      solveSupernodal(b, x, ncols);
-      return;
-    }
-  } else if (state_->factor->is_ll) {
+    // Always ours: the values of small supernodes are stored inverted (see
+    // invertSmallSupernodes), which CHOLMOD's own solve does not know.
+    solveSupernodal(b, x, ncols);
+    return;
+  }
+  if (state_->factor->is_ll) {
     const std::size_t nonzeros =
         static_cast<std::size_t>(std::count_if(b, b + n_ * ncols, [](double v) { return v != 0; }));
     if (nonzeros * 8 < n_ * ncols) {
@@ -513,17 +593,21 @@ struct SupernodalView {
   const int* px;
   const int* ls;
   const double* lx;
-  std::ptrdiff_t k;  // right-hand sides, interleaved: row r of all of them at y[r * k]
+  const char* inverted;  // per supernode: stored as B (see invertSmallSupernodes)
+  std::ptrdiff_t k;      // right-hand sides, interleaved: row r of all of them at y[r * k]
 
-  explicit SupernodalView(const cholmod_factor* f, std::size_t ncols)
+  SupernodalView(const cholmod_factor* f, const std::vector<char>& inverted_blocks,
+                 std::size_t ncols)
       : super(static_cast<const int*>(f->super)),
         pi(static_cast<const int*>(f->pi)),
         px(static_cast<const int*>(f->px)),
         ls(static_cast<const int*>(f->s)),
         lx(static_cast<const double*>(f->x)),
+        inverted(inverted_blocks.data()),
         k(static_cast<std::ptrdiff_t>(ncols)) {}
 
-  // One supernode of L y = b. `work` holds maxesize × k doubles.
+  // One supernode of L y = b. `work` holds (most rows of a supernode) × k
+  // doubles.
   void forward(std::ptrdiff_t sn, double* y, double* work) const {
     const int k1 = super[sn], k2 = super[sn + 1];
     const int nscol = k2 - k1, nsrow = pi[sn + 1] - pi[sn], m = nsrow - nscol;
@@ -534,6 +618,10 @@ struct SupernodalView {
       return;  // nothing flows out of this supernode
     }
     const double one = 1.0, zero = 0.0;
+    if (inverted[sn]) {
+      forwardInverted(block, rows, nscol, nsrow, yd, y, work);
+      return;
+    }
     if (k == 1) {
       if (nscol * nsrow >= kBlasBlock) {
         const int inc = 1;
@@ -604,6 +692,10 @@ struct SupernodalView {
     const int* rows = ls + pi[sn];
     const double one = 1.0, minus_one = -1.0;
     double* yd = y + k1 * k;
+    if (inverted[sn]) {
+      backwardInverted(block, rows, nscol, nsrow, yd, y, work);
+      return;
+    }
     if (k == 1) {
       if (nscol * nsrow >= kBlasBlock) {
         const int inc = 1;
@@ -673,6 +765,106 @@ struct SupernodalView {
       }
       const double d = col[j];
       for (std::ptrdiff_t c = 0; c < k; ++c) yj[c] /= d;
+    }
+  }
+
+  // t = B b_d (B = [L_d^-1; L_o L_d^-1], nsrow × nscol, zero above the
+  // diagonal of its top square): y_d = t's first nscol rows, the rows below
+  // go out as updates.
+  void forwardInverted(const double* block, const int* rows, int nscol, int nsrow, double* yd,
+                       double* y, double* work) const {
+    const int m = nsrow - nscol;
+    if (k == 1) {
+      if (nscol * nsrow >= kBlasBlock) {
+        const int inc = 1;
+        const double one = 1.0, zero = 0.0;
+        dgemv_("N", &nsrow, &nscol, &one, block, &nsrow, yd, &inc, &zero, work, &inc);
+      } else {
+        std::fill(work, work + nsrow, 0.0);
+        for (int j = 0; j < nscol; ++j) {  // from row j: zeros above
+          const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow;
+          const double yj = yd[j];
+          for (int i = j; i < nsrow; ++i) work[i] += col[i] * yj;
+        }
+      }
+      std::copy(work, work + nscol, yd);
+      for (int i = 0; i < m; ++i) y[rows[nscol + i]] -= work[nscol + i];
+      return;
+    }
+    // Several right-hand sides: W = Y_d B', rows as columns of a k × n matrix.
+    if (nscol * nsrow >= kBlasBlockBatch) {
+      const int kk = static_cast<int>(k);
+      const double one = 1.0, zero = 0.0;
+      dgemm_("N", "T", &kk, &nsrow, &nscol, &one, yd, &kk, block, &nsrow, &zero, work, &kk);
+    } else {
+      std::fill(work, work + static_cast<std::ptrdiff_t>(nsrow) * k, 0.0);
+      for (int j = 0; j < nscol; ++j) {
+        const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow;
+        const double* yj = yd + j * k;
+        for (int i = j; i < nsrow; ++i) {
+          const double l = col[i];
+          double* wi = work + i * k;
+          for (std::ptrdiff_t c = 0; c < k; ++c) wi[c] += l * yj[c];
+        }
+      }
+    }
+    std::copy(work, work + nscol * k, yd);
+    for (int i = 0; i < m; ++i) {
+      double* yr = y + rows[nscol + i] * k;
+      const double* w = work + (nscol + i) * k;
+      for (std::ptrdiff_t c = 0; c < k; ++c) yr[c] -= w[c];
+    }
+  }
+
+  // z_d = B' [y_d; -z_o].
+  void backwardInverted(const double* block, const int* rows, int nscol, int nsrow, double* yd,
+                        const double* y, double* work) const {
+    const int m = nsrow - nscol;
+    std::copy(yd, yd + nscol * k, work);
+    for (int i = 0; i < m; ++i) {
+      const double* yr = y + rows[nscol + i] * k;
+      double* w = work + (nscol + i) * k;
+      for (std::ptrdiff_t c = 0; c < k; ++c) w[c] = -yr[c];
+    }
+    if (k == 1) {
+      if (nscol * nsrow >= kBlasBlock) {
+        const int inc = 1;
+        const double one = 1.0, zero = 0.0;
+        dgemv_("T", &nsrow, &nscol, &one, block, &nsrow, work, &inc, &zero, yd, &inc);
+        return;
+      }
+      for (int j = 0; j < nscol; ++j) {
+        // Four partial sums, from row j (zeros above): one running sum is a
+        // chain of dependent adds, a few cycles per entry.
+        const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow;
+        double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+        int i = j;
+        for (; i + 4 <= nsrow; i += 4) {
+          s0 += col[i] * work[i];
+          s1 += col[i + 1] * work[i + 1];
+          s2 += col[i + 2] * work[i + 2];
+          s3 += col[i + 3] * work[i + 3];
+        }
+        for (; i < nsrow; ++i) s0 += col[i] * work[i];
+        yd[j] = (s0 + s1) + (s2 + s3);
+      }
+      return;
+    }
+    if (nscol * nsrow >= kBlasBlockBatch) {
+      const int kk = static_cast<int>(k);
+      const double one = 1.0, zero = 0.0;
+      dgemm_("N", "N", &kk, &nscol, &nsrow, &one, work, &kk, block, &nsrow, &zero, yd, &kk);
+      return;
+    }
+    for (int j = 0; j < nscol; ++j) {
+      const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow;
+      double* yj = yd + j * k;
+      std::fill(yj, yj + k, 0.0);
+      for (int i = j; i < nsrow; ++i) {
+        const double l = col[i];
+        const double* wi = work + i * k;
+        for (std::ptrdiff_t c = 0; c < k; ++c) yj[c] += l * wi[c];
+      }
     }
   }
 };
@@ -770,12 +962,12 @@ std::optional<SolveSchedule> buildSchedule(const cholmod_factor* f) {
 void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t ncols,
                                      const std::vector<char>* wanted) const {
   const cholmod_factor* f = state_->factor;
-  const SupernodalView view(f, ncols);
+  const SupernodalView view(f, state_->inverted, ncols);
   const auto n = static_cast<std::ptrdiff_t>(n_);
   const auto k = static_cast<std::ptrdiff_t>(ncols);
   const int* perm = static_cast<const int*>(f->Perm);
   const auto nsuper = static_cast<std::ptrdiff_t>(f->nsuper);
-  const std::size_t work_size = std::max<std::size_t>(1, f->maxesize) * ncols;
+  const std::size_t work_size = state_->max_rows * ncols;
 
   // y = P b, interleaved: the k values of row i at y[i k .. i k + k). Each
   // factor entry then meets k contiguous values (for one right-hand side
@@ -788,6 +980,7 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   // costs a pass of its own, and at 711k vertices and k = 8 it is 45 MB,
   // fresh pages from the system on every solve.)
   const std::unique_ptr<double[]> y(new double[static_cast<std::size_t>(n * k)]);
+  adviseHugePages(y.get(), sizeof(double) * static_cast<std::size_t>(n * k));
   const int* iperm = state_->iperm.data();
   constexpr std::ptrdiff_t kRowBlock = 64;
   if (k == 1) {
@@ -854,6 +1047,7 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   // (zeroed, then summed). Nothing else of it is touched.
   const int* super = view.super;
   const std::unique_ptr<double[]> y1(new double[static_cast<std::size_t>(n * k)]);
+  adviseHugePages(y1.get(), sizeof(double) * static_cast<std::size_t>(n * k));
   std::vector<double> work1(work_size);
   auto rowsOf = [&](int lo, int hi) {
     return std::pair(static_cast<std::ptrdiff_t>(super[lo]) * k,

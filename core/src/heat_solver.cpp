@@ -21,6 +21,7 @@
 #include "heatgeo/intrinsic.h"
 #include "heatgeo/operators.h"
 #include "heatgeo/topology.h"
+#include "huge_pages.h"
 
 namespace heatgeo::core {
 namespace {
@@ -29,6 +30,8 @@ using Clock = std::chrono::steady_clock;
 using detail::CholeskyConfig;
 using detail::CholeskyFactor;
 using detail::CholeskySymbolic;
+using detail::largeMatrix;
+using detail::largeZeroMatrix;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
@@ -656,7 +659,7 @@ void HeatSolver::Impl::heatSolve(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& u,
       }
     }
   }
-  u.resize(rhs.rows(), k);
+  if (u.rows() != rhs.rows() || u.cols() != k) u = largeMatrix(rhs.rows(), k);
   const bool use_dirichlet = heat_dirichlet && boundary_condition != BoundaryCondition::kNeumann;
   const bool need_neumann =
       !use_dirichlet || boundary_condition == BoundaryCondition::kAverage ||
@@ -665,9 +668,10 @@ void HeatSolver::Impl::heatSolve(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& u,
     solveWith(*heat_neumann, rhs.data(), u.data());
     return;
   }
-  Eigen::MatrixXd rhs_d = rhs;
+  Eigen::MatrixXd rhs_d = largeMatrix(rhs.rows(), k);
+  rhs_d = rhs;
   for (std::uint32_t v : boundary_list) rhs_d.row(v).setZero();
-  Eigen::MatrixXd ud(rhs.rows(), k);
+  Eigen::MatrixXd ud = largeMatrix(rhs.rows(), k);
   // The two heat solves are independent: on large meshes run them side by
   // side (each is memory-bound on its own factor).
   if (need_neumann && rhs.rows() >= kParallelSolveMin) {
@@ -729,10 +733,10 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
   // accumulateDivergence, in the same order, so results are identical.
   const auto kc = static_cast<Eigen::Index>(cols.size());
   const auto n = static_cast<Eigen::Index>(num_operator_vertices);
-  Eigen::MatrixXd ut(kc, n);
+  Eigen::MatrixXd ut = largeMatrix(kc, n);
   for (Eigen::Index j = 0; j < kc; ++j)
     ut.row(j) = u.col(cols[static_cast<std::size_t>(j)]).transpose();
-  Eigen::MatrixXd dt = Eigen::MatrixXd::Zero(kc, n);
+  Eigen::MatrixXd dt = largeZeroMatrix(kc, n);
   const std::vector<Triangle>& op_faces = operatorFaces();
   for (std::size_t f = 0; f < op_faces.size(); ++f) {
     const Triangle& t = op_faces[f];
@@ -769,7 +773,7 @@ int HeatSolver::Impl::continueFarField(std::span<FarField> sets) const {
   for (int s = 0; s < kMaxContinuations && !open.empty(); ++s) {
     // Per set: the frontier, stage-s vertices sharing a face with an
     // untrusted one, carries its heat (scaled to peak 1) into the next solve.
-    Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, static_cast<Eigen::Index>(open.size()));
+    Eigen::MatrixXd rhs = largeZeroMatrix(n, static_cast<Eigen::Index>(open.size()));
     std::vector<std::size_t> solved;
     // The rows this solve must get right, for every set: the corners of
     // faces with an untrusted corner (the untrusted vertices, which it may
@@ -837,7 +841,7 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
   const auto k = static_cast<Eigen::Index>(sets.size());
 
   // (1) Heat: unit heat at each source, split over a face's corners for points.
-  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, k);
+  Eigen::MatrixXd rhs = largeZeroMatrix(n, k);
   std::vector<std::vector<char>> reached(static_cast<std::size_t>(k));  // per component
   for (Eigen::Index c = 0; c < k; ++c) {
     reached[c].assign(components.count, 0);
@@ -864,7 +868,7 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
   // single field splits the faces (the second half summed into a buffer of
   // its own, since faces share vertices).
   const auto field_start = Clock::now();
-  Eigen::MatrixXd div = Eigen::MatrixXd::Zero(n, k);  // = -(paper's ∇·X), integrated
+  Eigen::MatrixXd div = largeZeroMatrix(n, k);  // = -(paper's ∇·X), integrated
   const bool two_threads = parallel_solve && n >= kParallelSolveMin;
   // Sets whose heat is trusted everywhere share one pass over the faces
   // (accumulateDivergenceFused); the others first get their far-field
@@ -958,7 +962,7 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
   // (4) L φ = div with one vertex per component fixed at 0.
   const auto poisson_start = Clock::now();
   for (std::uint32_t p : pinned) div.row(p).setZero();
-  phi.resize(n, k);
+  if (phi.rows() != n || phi.cols() != k) phi = largeMatrix(n, k);
   poisson->solve(div.data(), phi.data(), static_cast<std::size_t>(k));
   timing.poisson_ms = msSince(poisson_start);
 }
