@@ -3,11 +3,9 @@
 #include <cholmod.h>
 #include <dlfcn.h>
 #include <metis.h>
-#include <sys/mman.h>
 
 #include <algorithm>
 #include <array>
-#include <cstdlib>
 #include <cstring>
 #include <functional>
 #include <mutex>
@@ -204,30 +202,6 @@ void invertSmallSupernodes(cholmod_factor* f, std::vector<char>& inverted) {
     }
     inverted[static_cast<std::size_t>(sn)] = 1;
   }
-}
-
-// Moves the factor's values into memory the kernel may back with 2 MiB pages
-// (transparent huge pages, where the system enables them for madvise'd
-// memory, as Debian's default does): a solve streams hundreds of MB and
-// scatters into the right-hand side, a TLB miss per 4 KiB page entered.
-// CHOLMOD later frees the values with its
-// free function, free() (SuiteSparse's default, which we keep), which takes
-// aligned_alloc'ed memory; its memory count still holds them, as before.
-double* hugePageAlloc(std::size_t bytes) {
-  const std::size_t size = (bytes + kHugePageBytes - 1) / kHugePageBytes * kHugePageBytes;
-  void* p = std::aligned_alloc(kHugePageBytes, size);
-  if (p != nullptr) madvise(p, size, MADV_HUGEPAGE);  // advice only: failure is harmless
-  return static_cast<double*>(p);
-}
-
-void moveValuesToHugePages(cholmod_factor* f) {
-  const std::size_t bytes = f->xsize * sizeof(double);
-  if (bytes < kAdviseMinBytes) return;
-  double* moved = hugePageAlloc(bytes);
-  if (moved == nullptr) return;  // keep CHOLMOD's copy
-  std::memcpy(moved, f->x, bytes);
-  SuiteSparse_free(f->x);
-  f->x = moved;
 }
 
 std::size_t factorBytes(const cholmod_factor* f) {
@@ -482,7 +456,6 @@ CholeskyFactor::CholeskyFactor(const CholeskySymbolic& symbolic, const SparseMat
     }
     bytes_ += n_ * sizeof(int);
     invertSmallSupernodes(state_->factor, state_->inverted);
-    moveValuesToHugePages(state_->factor);
     const int* pi = static_cast<const int*>(state_->factor->pi);
     for (std::size_t sn = 0; sn < state_->factor->nsuper; ++sn) {
       state_->max_rows = std::max(state_->max_rows, static_cast<std::size_t>(pi[sn + 1] - pi[sn]));
@@ -979,8 +952,8 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   // Uninitialized: the permutation writes every entry. (A zeroed vector
   // costs a pass of its own, and at 711k vertices and k = 8 it is 45 MB,
   // fresh pages from the system on every solve.)
-  const std::unique_ptr<double[]> y(new double[static_cast<std::size_t>(n * k)]);
-  adviseHugePages(y.get(), sizeof(double) * static_cast<std::size_t>(n * k));
+  PooledMatrix y_buffer(n * k, 1);
+  double* const y = y_buffer->data();
   const int* iperm = state_->iperm.data();
   constexpr std::ptrdiff_t kRowBlock = 64;
   if (k == 1) {
@@ -1036,8 +1009,8 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   std::vector<double> work(work_size);
   const SolveSchedule* schedule = state_->schedule ? &*state_->schedule : nullptr;
   if (schedule == nullptr) {
-    for (std::ptrdiff_t sn = 0; sn < nsuper; ++sn) view.forward(sn, y.get(), work.data());
-    for (std::ptrdiff_t sn = nsuper - 1; sn >= 0; --sn) backwardOne(sn, y.get(), work.data());
+    for (std::ptrdiff_t sn = 0; sn < nsuper; ++sn) view.forward(sn, y, work.data());
+    for (std::ptrdiff_t sn = nsuper - 1; sn >= 0; --sn) backwardOne(sn, y, work.data());
     unpermuteInto();
     return;
   }
@@ -1046,8 +1019,8 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   // (copied in and back) and the top's rows, which both threads update
   // (zeroed, then summed). Nothing else of it is touched.
   const int* super = view.super;
-  const std::unique_ptr<double[]> y1(new double[static_cast<std::size_t>(n * k)]);
-  adviseHugePages(y1.get(), sizeof(double) * static_cast<std::size_t>(n * k));
+  PooledMatrix y1_buffer(n * k, 1);
+  double* const y1 = y1_buffer->data();
   std::vector<double> work1(work_size);
   auto rowsOf = [&](int lo, int hi) {
     return std::pair(static_cast<std::ptrdiff_t>(super[lo]) * k,
@@ -1055,11 +1028,11 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   };
   for (const auto& [lo, hi] : schedule->ranges[1]) {
     const auto [from, end] = rowsOf(lo, hi);
-    std::copy(y.get() + from, y.get() + end, y1.get() + from);
+    std::copy(y + from, y + end, y1 + from);
   }
   for (int sn : schedule->top) {
     const auto [from, end] = rowsOf(sn, sn);
-    std::fill(y1.get() + from, y1.get() + end, 0.0);
+    std::fill(y1 + from, y1 + end, 0.0);
   }
   auto forwardRanges = [&view](const std::vector<std::pair<int, int>>& ranges, double* yy,
                                double* w) {
@@ -1068,23 +1041,23 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
     }
   };
   {
-    std::thread second(forwardRanges, std::cref(schedule->ranges[1]), y1.get(), work1.data());
-    forwardRanges(schedule->ranges[0], y.get(), work.data());
+    std::thread second(forwardRanges, std::cref(schedule->ranges[1]), y1, work1.data());
+    forwardRanges(schedule->ranges[0], y, work.data());
     second.join();
   }
   for (const auto& [lo, hi] : schedule->ranges[1]) {
     const auto [from, end] = rowsOf(lo, hi);
-    std::copy(y1.get() + from, y1.get() + end, y.get() + from);
+    std::copy(y1 + from, y1 + end, y + from);
   }
   for (int sn : schedule->top) {
     const auto [from, end] = rowsOf(sn, sn);
     for (std::ptrdiff_t i = from; i < end; ++i) y[i] += y1[i];
   }
-  for (int sn : schedule->top) view.forward(sn, y.get(), work.data());
+  for (int sn : schedule->top) view.forward(sn, y, work.data());
 
   // Backward: the top first, then both threads on the shared vector.
   for (auto it = schedule->top.rbegin(); it != schedule->top.rend(); ++it) {
-    backwardOne(*it, y.get(), work.data());
+    backwardOne(*it, y, work.data());
   }
   auto backwardRanges = [&backwardOne](const std::vector<std::pair<int, int>>& ranges, double* yy,
                                        double* w) {
@@ -1093,8 +1066,8 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
     }
   };
   {
-    std::thread second(backwardRanges, std::cref(schedule->ranges[1]), y.get(), work1.data());
-    backwardRanges(schedule->ranges[0], y.get(), work.data());
+    std::thread second(backwardRanges, std::cref(schedule->ranges[1]), y, work1.data());
+    backwardRanges(schedule->ranges[0], y, work.data());
     second.join();
   }
   unpermuteInto();

@@ -30,8 +30,8 @@ using Clock = std::chrono::steady_clock;
 using detail::CholeskyConfig;
 using detail::CholeskyFactor;
 using detail::CholeskySymbolic;
-using detail::largeMatrix;
-using detail::largeZeroMatrix;
+using detail::PooledMatrix;
+using detail::WorkPool;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
@@ -231,8 +231,15 @@ struct HeatSolver::Impl {
   void accumulateDivergence(const std::vector<const double*>& fields,
                             const std::vector<std::uint8_t>* stage, double* div,
                             std::size_t face_begin, std::size_t face_end) const;
-  // The same for several columns of u trusted everywhere, in one pass.
-  void accumulateDivergenceFused(const Eigen::MatrixXd& u, std::span<const Eigen::Index> cols,
+  // The same for several columns of u in one pass: for each, its column
+  // (whose field is the first), and for a set with a far field its fields
+  // and stages (null for one trusted everywhere).
+  struct FieldColumn {
+    Eigen::Index column = 0;
+    const std::vector<const double*>* fields = nullptr;
+    const std::vector<std::uint8_t>* stage = nullptr;
+  };
+  void accumulateDivergenceFused(const Eigen::MatrixXd& u, std::span<const FieldColumn> cols,
                                  Eigen::MatrixXd& div) const;
   // One source set's far-field continuation: its heat fields (the first is
   // its column of u, the others continuation solves held in `extra`) and
@@ -659,7 +666,7 @@ void HeatSolver::Impl::heatSolve(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& u,
       }
     }
   }
-  if (u.rows() != rhs.rows() || u.cols() != k) u = largeMatrix(rhs.rows(), k);
+  if (u.rows() != rhs.rows() || u.cols() != k) u = WorkPool::instance().take(rhs.rows(), k);
   const bool use_dirichlet = heat_dirichlet && boundary_condition != BoundaryCondition::kNeumann;
   const bool need_neumann =
       !use_dirichlet || boundary_condition == BoundaryCondition::kAverage ||
@@ -668,10 +675,12 @@ void HeatSolver::Impl::heatSolve(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& u,
     solveWith(*heat_neumann, rhs.data(), u.data());
     return;
   }
-  Eigen::MatrixXd rhs_d = largeMatrix(rhs.rows(), k);
+  PooledMatrix rhs_d_buffer(rhs.rows(), k);
+  Eigen::MatrixXd& rhs_d = *rhs_d_buffer;
   rhs_d = rhs;
   for (std::uint32_t v : boundary_list) rhs_d.row(v).setZero();
-  Eigen::MatrixXd ud = largeMatrix(rhs.rows(), k);
+  PooledMatrix ud_buffer(rhs.rows(), k);
+  Eigen::MatrixXd& ud = *ud_buffer;
   // The two heat solves are independent: on large meshes run them side by
   // side (each is memory-bound on its own factor).
   if (need_neumann && rhs.rows() >= kParallelSolveMin) {
@@ -725,18 +734,23 @@ void HeatSolver::Impl::accumulateDivergence(const std::vector<const double*>& fi
 }
 
 void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
-                                                 std::span<const Eigen::Index> cols,
+                                                 std::span<const FieldColumn> cols,
                                                  Eigen::MatrixXd& div) const {
   // Vertex-major copies (one column of ut per vertex): a face's three
   // corners then read and write contiguous runs of kc values, and the face
-  // data is read once for all columns. The arithmetic per column is that of
-  // accumulateDivergence, in the same order, so results are identical.
+  // data is read once for all columns. A far-field set's faces past its
+  // first field read their later field in place. The arithmetic per column
+  // is that of accumulateDivergence, in the same order, so results are
+  // identical.
   const auto kc = static_cast<Eigen::Index>(cols.size());
   const auto n = static_cast<Eigen::Index>(num_operator_vertices);
-  Eigen::MatrixXd ut = largeMatrix(kc, n);
+  PooledMatrix ut_buffer(kc, n);
+  Eigen::MatrixXd& ut = *ut_buffer;
   for (Eigen::Index j = 0; j < kc; ++j)
-    ut.row(j) = u.col(cols[static_cast<std::size_t>(j)]).transpose();
-  Eigen::MatrixXd dt = largeZeroMatrix(kc, n);
+    ut.row(j) = u.col(cols[static_cast<std::size_t>(j)].column).transpose();
+  PooledMatrix dt_buffer(kc, n);
+  Eigen::MatrixXd& dt = *dt_buffer;
+  dt.setZero();
   const std::vector<Triangle>& op_faces = operatorFaces();
   for (std::size_t f = 0; f < op_faces.size(); ++f) {
     const Triangle& t = op_faces[f];
@@ -748,8 +762,19 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
     double* d1 = dt.col(t[1]).data();
     double* d2 = dt.col(t[2]).data();
     for (Eigen::Index j = 0; j < kc; ++j) {
-      const double gx = fg.gx[0] * u0[j] + fg.gx[1] * u1[j] + fg.gx[2] * u2[j];
-      const double gy = fg.gy[0] * u0[j] + fg.gy[1] * u1[j] + fg.gy[2] * u2[j];
+      double a = u0[j], b = u1[j], c = u2[j];
+      if (const std::vector<std::uint8_t>* stage = cols[static_cast<std::size_t>(j)].stage) {
+        const std::uint8_t st = std::max({(*stage)[t[0]], (*stage)[t[1]], (*stage)[t[2]]});
+        if (st == kUntrusted) continue;
+        if (st > 0) {
+          const double* field = (*cols[static_cast<std::size_t>(j)].fields)[st];
+          a = field[t[0]];
+          b = field[t[1]];
+          c = field[t[2]];
+        }
+      }
+      const double gx = fg.gx[0] * a + fg.gx[1] * b + fg.gx[2] * c;
+      const double gy = fg.gy[0] * a + fg.gy[1] * b + fg.gy[2] * c;
       double xx, xy;
       if (!areaWeightedDirection(gx, gy, fg.area, xx, xy)) continue;
       d0[j] += fg.gx[0] * xx + fg.gy[0] * xy;
@@ -758,7 +783,7 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
     }
   }
   for (Eigen::Index j = 0; j < kc; ++j)
-    div.col(cols[static_cast<std::size_t>(j)]) += dt.row(j).transpose();
+    div.col(cols[static_cast<std::size_t>(j)].column) += dt.row(j).transpose();
 }
 
 int HeatSolver::Impl::continueFarField(std::span<FarField> sets) const {
@@ -773,7 +798,9 @@ int HeatSolver::Impl::continueFarField(std::span<FarField> sets) const {
   for (int s = 0; s < kMaxContinuations && !open.empty(); ++s) {
     // Per set: the frontier, stage-s vertices sharing a face with an
     // untrusted one, carries its heat (scaled to peak 1) into the next solve.
-    Eigen::MatrixXd rhs = largeZeroMatrix(n, static_cast<Eigen::Index>(open.size()));
+    PooledMatrix rhs_buffer(n, static_cast<Eigen::Index>(open.size()));
+    Eigen::MatrixXd& rhs = *rhs_buffer;
+    rhs.setZero();
     std::vector<std::size_t> solved;
     // The rows this solve must get right, for every set: the corners of
     // faces with an untrusted corner (the untrusted vertices, which it may
@@ -808,7 +835,8 @@ int HeatSolver::Impl::continueFarField(std::span<FarField> sets) const {
     }
     if (solved.empty()) break;
     rhs.conservativeResize(n, static_cast<Eigen::Index>(solved.size()));
-    Eigen::MatrixXd w;
+    PooledMatrix w_buffer(n, rhs.cols());
+    Eigen::MatrixXd& w = *w_buffer;
     heatSolve(rhs, w, &wanted);
     ++solves;
     open.clear();
@@ -841,7 +869,9 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
   const auto k = static_cast<Eigen::Index>(sets.size());
 
   // (1) Heat: unit heat at each source, split over a face's corners for points.
-  Eigen::MatrixXd rhs = largeZeroMatrix(n, k);
+  PooledMatrix rhs_buffer(n, k);
+  Eigen::MatrixXd& rhs = *rhs_buffer;
+  rhs.setZero();
   std::vector<std::vector<char>> reached(static_cast<std::size_t>(k));  // per component
   for (Eigen::Index c = 0; c < k; ++c) {
     reached[c].assign(components.count, 0);
@@ -859,7 +889,8 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
     }
   }
   const auto heat_start = Clock::now();
-  Eigen::MatrixXd u;
+  PooledMatrix u_buffer(n, k);
+  Eigen::MatrixXd& u = *u_buffer;
   heatSolve(rhs, u);
   timing.heat_ms = msSince(heat_start);
 
@@ -868,11 +899,13 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
   // single field splits the faces (the second half summed into a buffer of
   // its own, since faces share vertices).
   const auto field_start = Clock::now();
-  Eigen::MatrixXd div = largeZeroMatrix(n, k);  // = -(paper's ∇·X), integrated
+  PooledMatrix div_buffer(n, k);
+  Eigen::MatrixXd& div = *div_buffer;  // = -(paper's ∇·X), integrated
+  div.setZero();
   const bool two_threads = parallel_solve && n >= kParallelSolveMin;
-  // Sets whose heat is trusted everywhere share one pass over the faces
-  // (accumulateDivergenceFused); the others first get their far-field
-  // continuation, all of them together, then a pass each.
+  // Sets whose heat is not trusted everywhere first get their far-field
+  // continuation, all of them together; then all sets share one pass over
+  // the faces (accumulateDivergenceFused).
   std::vector<Eigen::Index> plain;
   std::vector<FarField> far;
   for (Eigen::Index c = 0; c < k; ++c) {
@@ -915,16 +948,20 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
     }
   }
   const std::size_t nf = operatorFaces().size();
-  auto fieldsOf = [&](std::span<const Eigen::Index> plain_cols,
-                      std::span<const FarField> far_sets) {
-    for (const FarField& ff : far_sets) {
-      accumulateDivergence(ff.fields, &ff.stage, div.col(ff.column).data(), 0, nf);
-    }
-    if (plain_cols.size() > 1) {
-      accumulateDivergenceFused(u, plain_cols, div);
-    } else if (plain_cols.size() == 1) {
-      const std::vector<const double*> fields{u.col(plain_cols[0]).data()};
-      accumulateDivergence(fields, nullptr, div.col(plain_cols[0]).data(), 0, nf);
+  // Every column in one pass over the faces (accumulateDivergenceFused),
+  // far-field sets too: on their own (a pass each) they had made the field
+  // step of a batch of 16 at 711k vertices cost as much per set as a single
+  // query's.
+  std::vector<FieldColumn> columns;
+  for (Eigen::Index c : plain) columns.push_back({c, nullptr, nullptr});
+  for (const FarField& ff : far) columns.push_back({ff.column, &ff.fields, &ff.stage});
+  auto fieldsOf = [&](std::span<const FieldColumn> cols) {
+    if (cols.size() > 1) {
+      accumulateDivergenceFused(u, cols, div);
+    } else if (cols.size() == 1) {
+      const std::vector<const double*> plain_fields{u.col(cols[0].column).data()};
+      accumulateDivergence(cols[0].fields ? *cols[0].fields : plain_fields, cols[0].stage,
+                           div.col(cols[0].column).data(), 0, nf);
     }
   };
   if (two_threads && k == 1) {
@@ -938,22 +975,23 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
     second.join();
     div.col(0) += Eigen::Map<const Eigen::VectorXd>(second_half.data(), n);
   } else if (two_threads && k > 1) {
-    // Each thread takes half of the plain columns and half of the others.
-    const std::span<const Eigen::Index> p(plain);
-    const std::span<const FarField> q(far);
+    // Each thread takes every other column: far-field sets, dearer per face
+    // past their first field, are listed last and so shared out too.
+    std::array<std::vector<FieldColumn>, 2> halves;
+    for (std::size_t j = 0; j < columns.size(); ++j) halves[j % 2].push_back(columns[j]);
     std::exception_ptr failure;
     std::thread second([&] {
       try {
-        fieldsOf(p.subspan(p.size() / 2), q.subspan(q.size() / 2));
+        fieldsOf(halves[1]);
       } catch (...) {
         failure = std::current_exception();
       }
     });
-    fieldsOf(p.first(p.size() / 2), q.first(q.size() / 2));
+    fieldsOf(halves[0]);
     second.join();
     if (failure) std::rethrow_exception(failure);
   } else {
-    fieldsOf(plain, far);
+    fieldsOf(columns);
   }
   // Wall time: continuation solves count as heat, not as field work.
   timing.heat_ms += continuation_ms;
@@ -962,7 +1000,7 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
   // (4) L φ = div with one vertex per component fixed at 0.
   const auto poisson_start = Clock::now();
   for (std::uint32_t p : pinned) div.row(p).setZero();
-  if (phi.rows() != n || phi.cols() != k) phi = largeMatrix(n, k);
+  if (phi.rows() != n || phi.cols() != k) phi = WorkPool::instance().take(n, k);
   poisson->solve(div.data(), phi.data(), static_cast<std::size_t>(k));
   timing.poisson_ms = msSince(poisson_start);
 }
@@ -982,7 +1020,8 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
   // 8 took 9.4 ms against 12.1 ms for one chunk of 16 (the field step alone
   // 30 against 64 ms), 178k 16.3 against 24.2 ms.
   auto solveChunks = [&](std::size_t first_chunk, std::size_t stride, QueryTiming& timing_out) {
-    Eigen::MatrixXd phi;
+    PooledMatrix phi_buffer(0, 0);  // sized by the first chunk
+    Eigen::MatrixXd& phi = *phi_buffer;
     std::vector<double> shift(comps.count);
     std::vector<std::uint32_t> count(comps.count);
     for (std::size_t first = first_chunk * kBatchChunk; first < sets.size();

@@ -5,24 +5,30 @@
 #include <Eigen/Dense>
 #include <cstddef>
 #include <cstdint>
+#include <iterator>
+#include <mutex>
+#include <vector>
 
 namespace heatgeo::core::detail {
 
 // A query's work matrices on a large mesh are n × k doubles, 45 MB each at
 // 711k vertices and k = 8. glibc's malloc hands out blocks of 32 MiB and more
-// as fresh mappings (below that, it reuses freed heap memory once its mmap
-// threshold has adapted), so every such matrix met a page fault per 4 KiB on
-// first touch; and a zeroed one (malloc + memset is compiled into calloc,
-// which skips the memset on fresh pages) met two: one mapping the shared zero
-// page on the first read, one copying it on the first write, with a TLB
-// shootdown between the query's threads each time. Measured at 711k
-// vertices, batch of 16: the field step, whose scatter into the divergence
-// is the first touch, took 630-800 ms against 320-380 ms in heap memory.
+// as fresh mappings every time (below that it reuses freed heap memory, once
+// its mmap threshold has adapted), and fresh memory is dear: the kernel
+// faults in and clears every page on first touch, and a zeroed matrix
+// (malloc + memset is compiled into calloc, which skips the memset on fresh
+// pages) met two faults a page, the shared zero page on the first read and
+// its copy on the first write, with a TLB shootdown between the query's
+// threads. Measured at 711k vertices, batches of 16, the field step (whose
+// scatter into the divergence is the first touch) took 630-800 ms against
+// 320-380 ms in reused heap memory, and with huge pages alone the kernel's
+// page clearing was still the largest single cost in a profile (14%).
 //
-// Such blocks are advised for transparent huge pages (where the system
-// enables them for madvise'd memory, Debian's default) before their first
-// touch: a fault per 2 MiB. Smaller blocks are left alone: they come from the
-// reused heap, and advice there would split its mapping.
+// So such matrices are kept for reuse in one process-wide pool (WorkPool),
+// and the memory it does allocate is advised for transparent huge pages
+// before its first touch (a fault per 2 MiB where the system enables them
+// for madvise'd memory, Debian's default). Smaller blocks are left to malloc:
+// they come from the reused heap, and advice there would split its mapping.
 constexpr std::size_t kHugePageBytes = std::size_t{2} << 20;
 constexpr std::size_t kAdviseMinBytes = std::size_t{32} << 20;
 
@@ -35,18 +41,76 @@ inline void adviseHugePages(void* p, std::size_t bytes) {
   if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
 }
 
-// rows × cols, uninitialized, advised before anything touches it.
-inline Eigen::MatrixXd largeMatrix(Eigen::Index rows, Eigen::Index cols) {
-  Eigen::MatrixXd m(rows, cols);
-  adviseHugePages(m.data(), sizeof(double) * static_cast<std::size_t>(m.size()));
-  return m;
-}
+// Large work matrices (kAdviseMinBytes and more) kept after use, up to
+// kWorkPoolBytes in all, most recently returned first out. A batch chunk
+// holds about six n × 8 matrices at once (heat right-hand side and solution,
+// divergence, φ, and each triangular solve's two buffers): 270 MB at 711k
+// vertices. Whatever is idle beyond the limit goes back to the system.
+constexpr std::size_t kWorkPoolBytes = std::size_t{512} << 20;
 
-// The same, zeroed by writing (see above).
-inline Eigen::MatrixXd largeZeroMatrix(Eigen::Index rows, Eigen::Index cols) {
-  Eigen::MatrixXd m = largeMatrix(rows, cols);
-  m.setZero();
-  return m;
-}
+class WorkPool {
+ public:
+  static WorkPool& instance() {
+    static WorkPool pool;
+    return pool;
+  }
+
+  // An uninitialized rows × cols matrix: an idle one of the same size if
+  // the pool holds one (resized in place: no allocation), else a new one.
+  Eigen::MatrixXd take(Eigen::Index rows, Eigen::Index cols) {
+    const std::size_t bytes = sizeof(double) * static_cast<std::size_t>(rows * cols);
+    if (bytes >= kAdviseMinBytes) {
+      const std::lock_guard lock(mutex_);
+      for (auto it = idle_.rbegin(); it != idle_.rend(); ++it) {
+        if (it->size() == rows * cols) {
+          Eigen::MatrixXd m = std::move(*it);
+          idle_.erase(std::next(it).base());
+          idle_bytes_ -= bytes;
+          m.resize(rows, cols);
+          return m;
+        }
+      }
+    }
+    Eigen::MatrixXd m(rows, cols);
+    adviseHugePages(m.data(), bytes);
+    return m;
+  }
+
+  // Keeps `m`'s memory for a later take, oldest idle matrices freed first
+  // past the limit; small ones are simply freed.
+  void give(Eigen::MatrixXd&& m) {
+    const std::size_t bytes = sizeof(double) * static_cast<std::size_t>(m.size());
+    if (bytes < kAdviseMinBytes || bytes > kWorkPoolBytes) return;
+    std::vector<Eigen::MatrixXd> freed;  // freed outside the lock
+    const std::lock_guard lock(mutex_);
+    idle_.push_back(std::move(m));
+    idle_bytes_ += bytes;
+    while (idle_bytes_ > kWorkPoolBytes) {
+      idle_bytes_ -= sizeof(double) * static_cast<std::size_t>(idle_.front().size());
+      freed.push_back(std::move(idle_.front()));
+      idle_.erase(idle_.begin());
+    }
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<Eigen::MatrixXd> idle_;  // oldest first
+  std::size_t idle_bytes_ = 0;
+};
+
+// A work matrix from the pool, returned to it when it goes out of scope.
+class PooledMatrix {
+ public:
+  PooledMatrix(Eigen::Index rows, Eigen::Index cols) : m_(WorkPool::instance().take(rows, cols)) {}
+  ~PooledMatrix() { WorkPool::instance().give(std::move(m_)); }
+  PooledMatrix(const PooledMatrix&) = delete;
+  PooledMatrix& operator=(const PooledMatrix&) = delete;
+
+  Eigen::MatrixXd& operator*() { return m_; }
+  Eigen::MatrixXd* operator->() { return &m_; }
+
+ private:
+  Eigen::MatrixXd m_;
+};
 
 }  // namespace heatgeo::core::detail
