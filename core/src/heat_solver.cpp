@@ -12,6 +12,7 @@
 #include <cmath>
 #include <exception>
 #include <functional>
+#include <latch>
 #include <limits>
 #include <string>
 #include <thread>
@@ -430,140 +431,172 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   config.metis = options.ordering == Ordering::kAuto ? n_op >= kMetisThreshold
                                                      : options.ordering == Ordering::kMetis;
 
-  // The fill-reducing ordering (the costliest part of the analysis: METIS
-  // took half of the prepare time from 100k vertices) needs only the
-  // pattern, so it runs on a second thread while the operators are built
-  // here. The pattern must be the operators' own: an ordering of the input's
-  // edges, before the flips, left 1.3-3.4x larger factors (measured: 26k
-  // vertices, 106 MB against 31 MB held).
-  std::vector<int> ordering;
-  std::exception_ptr ordering_failure;
-  std::jthread ordering_thread;
-  if (options.parallel_factor) {
-    ordering_thread = std::jthread([&] {
-      try {
-        // The input's edges are sorted already; the intrinsic triangulation
-        // lists each of its edges once, half as many keys to sort as its
-        // faces' (measured: the pattern took 1.7 ms of the ordering's 7 at
-        // 11k vertices, 10 of 63 at 44k).
-        const SparseMatrix pattern =
-            intrinsic_edges.empty()
-                ? edgePattern(n_op, input_edges)
-                : edgePattern(n_op, bucketSorted(
-                                        intrinsic_edges, n_op,
-                                        [](std::uint64_t k) { return std::size_t{k >> 32}; },
-                                        std::less<>()));
-        ordering = detail::fillReducingOrdering(pattern, config);
-      } catch (...) {
-        ordering_failure = std::current_exception();
-      }
-    });
-  }
-
-  // Components and boundary are needed only for the systems below: computed
-  // here, while the ordering runs, rather than before the flips.
-  impl->components = connectedComponents(n_op, op_mesh->faces);
-  std::vector<char> boundary_op = boundaryVertices(n, input_edges);  // of the operators' vertices
-  for (std::uint32_t v = 0; v < n; ++v) {
-    if (boundary_op[v]) impl->boundary_list.push_back(v);
-  }
-  boundary_op.resize(n_op, 0);
-  for (std::uint32_t v : inserted_on_boundary) {
-    boundary_op[v] = 1;
-    impl->boundary_list.push_back(v);
-  }
-  const bool has_boundary = !impl->boundary_list.empty();
-
-  const SparseMatrix laplacian = cotanLaplacian(*op_mesh, lengths);
-  const Eigen::VectorXd mass = lumpedMass(*op_mesh, lengths);
-  impl->face_gradient = faceGradients(lengths);
-
-  // Lower triangles of the three systems, all on the pattern of L (which
-  // stores every diagonal entry).
-  const SparseMatrix lower = laplacian.triangularView<Eigen::Lower>();
-  std::vector<char> isolated(n_op, 0);
-  {
-    std::vector<char> referenced(n_op, 0);
-    for (const Triangle& f : op_mesh->faces) {
-      for (std::uint32_t v : f) referenced[v] = 1;
-    }
-    for (std::size_t v = 0; v < n_op; ++v) isolated[v] = !referenced[v];
-  }
-  if (op_mesh != &mesh) impl->intrinsic_faces = op_mesh->faces;
-  // The heat system divided by the mean lumped mass: its diagonal is then of
-  // order 1 and so are its factor and the peak of u whatever the mesh's
-  // units, which the far-field trust threshold relies on (see kTrustRatio);
-  // u matters only up to a factor.
-  const double mean_mass = mass.sum() / static_cast<double>(std::max<std::size_t>(n_op, 1));
-  const double heat_scale = mean_mass > 0 && std::isfinite(mean_mass) ? 1.0 / mean_mass : 1.0;
-  SparseMatrix heat = lower * (t * heat_scale);
-  for (int col = 0; col < heat.outerSize(); ++col) {
-    for (SparseMatrix::InnerIterator it(heat, col); it; ++it) {
-      if (it.row() == col) it.valueRef() += mass[col] * heat_scale;
-    }
-  }
-  heat = constrain(heat, isolated);  // M + tL has an empty row at an unreferenced vertex
-
-  // L is singular once per connected component (its null space is the
-  // constants on each). Fixing one vertex per component to 0 removes exactly
-  // that null space; since the discrete divergence of any field sums to 0 on
-  // each component, the remaining system is consistent and its solution is
-  // the exact minimizer up to the per-component constant that the final shift
-  // removes anyway.
-  std::vector<char> fixed = isolated;
-  impl->pinned.assign(impl->components.count, UINT32_MAX);
-  for (std::uint32_t v = 0; v < n_op; ++v) {
-    std::uint32_t& p = impl->pinned[impl->components.label[v]];
-    if (p == UINT32_MAX) {
-      p = v;
-      fixed[v] = 1;
-    }
-  }
-  const SparseMatrix poisson = constrain(lower, fixed);
-
-  const bool want_dirichlet = has_boundary && options.boundary != BoundaryCondition::kNeumann;
-  SparseMatrix heat_dirichlet;
-  if (want_dirichlet) {
-    std::vector<char> clamp = isolated;
-    for (std::size_t v = 0; v < n_op; ++v) clamp[v] = clamp[v] || boundary_op[v];
-    heat_dirichlet = constrain(heat, clamp);
-  }
-
-  const auto analyze_start = Clock::now();
-  if (ordering_thread.joinable()) ordering_thread.join();
-  if (ordering_failure) std::rethrow_exception(ordering_failure);
-  const CholeskySymbolic symbolic(lower, config, ordering.empty() ? nullptr : &ordering);
-  impl->stats.analyze_ms = msSince(analyze_start);
-
-  const auto factor_start = Clock::now();
-  std::exception_ptr failure;
-  auto factorInto = [&](std::unique_ptr<CholeskyFactor>& out, const SparseMatrix& a) {
-    try {
-      out = std::make_unique<CholeskyFactor>(symbolic, a);
-    } catch (...) {
-      failure = std::current_exception();  // each thread writes only on failure; joined below
-    }
+  // The systems to factor, assembled by assemble() below.
+  struct Systems {
+    SparseMatrix heat, poisson, heat_dirichlet;  // lower triangles; heat_dirichlet if wanted
+    bool has_boundary = false;
+    bool want_dirichlet = false;
   };
+  // The operators, then the three systems' lower triangles, all on the
+  // pattern of L (which stores every diagonal entry).
+  auto assemble = [&] {
+    Systems out;
+    impl->components = connectedComponents(n_op, op_mesh->faces);
+    std::vector<char> boundary_op = boundaryVertices(n, input_edges);  // of the operators' vertices
+    for (std::uint32_t v = 0; v < n; ++v) {
+      if (boundary_op[v]) impl->boundary_list.push_back(v);
+    }
+    boundary_op.resize(n_op, 0);
+    for (std::uint32_t v : inserted_on_boundary) {
+      boundary_op[v] = 1;
+      impl->boundary_list.push_back(v);
+    }
+    out.has_boundary = !impl->boundary_list.empty();
+
+    const SparseMatrix laplacian = cotanLaplacian(*op_mesh, lengths);
+    const Eigen::VectorXd mass = lumpedMass(*op_mesh, lengths);
+    impl->face_gradient = faceGradients(lengths);
+
+    const SparseMatrix lower = laplacian.triangularView<Eigen::Lower>();
+    std::vector<char> isolated(n_op, 0);
+    {
+      std::vector<char> referenced(n_op, 0);
+      for (const Triangle& f : op_mesh->faces) {
+        for (std::uint32_t v : f) referenced[v] = 1;
+      }
+      for (std::size_t v = 0; v < n_op; ++v) isolated[v] = !referenced[v];
+    }
+    // The heat system divided by the mean lumped mass: its diagonal is then
+    // of order 1 and so are its factor and the peak of u whatever the mesh's
+    // units, which the far-field trust threshold relies on (see kTrustRatio);
+    // u matters only up to a factor.
+    const double mean_mass = mass.sum() / static_cast<double>(std::max<std::size_t>(n_op, 1));
+    const double heat_scale = mean_mass > 0 && std::isfinite(mean_mass) ? 1.0 / mean_mass : 1.0;
+    SparseMatrix heat = lower * (t * heat_scale);
+    for (int col = 0; col < heat.outerSize(); ++col) {
+      for (SparseMatrix::InnerIterator it(heat, col); it; ++it) {
+        if (it.row() == col) it.valueRef() += mass[col] * heat_scale;
+      }
+    }
+    out.heat = constrain(heat, isolated);  // M + tL has an empty row at an unreferenced vertex
+
+    // L is singular once per connected component (its null space is the
+    // constants on each). Fixing one vertex per component to 0 removes
+    // exactly that null space; since the discrete divergence of any field
+    // sums to 0 on each component, the remaining system is consistent and
+    // its solution is the exact minimizer up to the per-component constant
+    // that the final shift removes anyway.
+    std::vector<char> fixed = isolated;
+    impl->pinned.assign(impl->components.count, UINT32_MAX);
+    for (std::uint32_t v = 0; v < n_op; ++v) {
+      std::uint32_t& p = impl->pinned[impl->components.label[v]];
+      if (p == UINT32_MAX) {
+        p = v;
+        fixed[v] = 1;
+      }
+    }
+    out.poisson = constrain(lower, fixed);
+
+    out.want_dirichlet = out.has_boundary && options.boundary != BoundaryCondition::kNeumann;
+    if (out.want_dirichlet) {
+      std::vector<char> clamp = isolated;
+      for (std::size_t v = 0; v < n_op; ++v) clamp[v] = clamp[v] || boundary_op[v];
+      out.heat_dirichlet = constrain(out.heat, clamp);
+    }
+    return out;
+  };
+
+  // The fill-reducing ordering and symbolic analysis need only the pattern.
+  // It must be the operators' own: an ordering of the input's edges, before
+  // the flips, left 1.3-3.4x larger factors (measured: 26k vertices, 106 MB
+  // against 31 MB held). The input's edges are sorted already; the intrinsic
+  // triangulation lists each of its edges once, half as many keys to sort as
+  // its faces' (the pattern had taken 1.7 ms of the ordering's 7 at 11k
+  // vertices, 10 of 63 at 44k).
+  auto analyze = [&] {
+    const SparseMatrix pattern =
+        intrinsic_edges.empty()
+            ? edgePattern(n_op, input_edges)
+            : edgePattern(n_op,
+                          bucketSorted(
+                              intrinsic_edges, n_op,
+                              [](std::uint64_t k) { return std::size_t{k >> 32}; }, std::less<>()));
+    return std::make_unique<const CholeskySymbolic>(pattern, config);
+  };
+
+  // With parallel_factor, two threads from here. This one orders and
+  // analyzes the pattern (the longer chain: the ordering is the costliest
+  // part of the analysis, METIS's half of the prepare time from 100k
+  // vertices), then factors the heat system(s); a worker meanwhile assembles
+  // the operators and the systems, then factors the Poisson system. The
+  // chain stays on the thread that is already running: a new thread may wait
+  // for a core on a loaded machine (stage trace under load: an ordering
+  // thread had started 0.5-4 ms after its creation at 11k-44k vertices, and
+  // a Poisson thread created at the factorization 1-3 ms late).
+  Systems systems;
+  std::unique_ptr<const CholeskySymbolic> symbolic;
+  std::exception_ptr analyze_failure, failure, worker_failure;
+  const auto analyze_start = Clock::now();
   if (options.parallel_factor) {
-    std::exception_ptr poisson_failure;
-    std::thread poisson_thread([&] {
+    std::latch assembled(1), analyzed(1);
+    std::thread worker([&] {
       try {
-        impl->poisson = std::make_unique<CholeskyFactor>(symbolic, poisson);
+        systems = assemble();
       } catch (...) {
-        poisson_failure = std::current_exception();
+        worker_failure = std::current_exception();
+      }
+      assembled.count_down();
+      analyzed.wait();
+      if (worker_failure || !symbolic) return;
+      try {
+        impl->poisson = std::make_unique<CholeskyFactor>(*symbolic, systems.poisson);
+      } catch (...) {
+        worker_failure = std::current_exception();
       }
     });
-    factorInto(impl->heat_neumann, heat);
-    if (want_dirichlet && !failure) factorInto(impl->heat_dirichlet, heat_dirichlet);
-    poisson_thread.join();
-    if (!failure) failure = poisson_failure;
+    try {
+      symbolic = analyze();
+    } catch (...) {
+      analyze_failure = std::current_exception();
+    }
+    impl->stats.analyze_ms = msSince(analyze_start);
+    analyzed.count_down();
+    assembled.wait();
+    const auto factor_start = Clock::now();
+    if (symbolic && !worker_failure) {
+      try {
+        impl->heat_neumann = std::make_unique<CholeskyFactor>(*symbolic, systems.heat);
+        if (systems.want_dirichlet) {
+          impl->heat_dirichlet =
+              std::make_unique<CholeskyFactor>(*symbolic, systems.heat_dirichlet);
+        }
+      } catch (...) {
+        failure = std::current_exception();
+      }
+    }
+    worker.join();
+    impl->stats.factor_ms = msSince(factor_start);
   } else {
-    factorInto(impl->heat_neumann, heat);
-    if (want_dirichlet && !failure) factorInto(impl->heat_dirichlet, heat_dirichlet);
-    if (!failure) factorInto(impl->poisson, poisson);
+    try {
+      systems = assemble();
+      symbolic = analyze();
+      impl->stats.analyze_ms = msSince(analyze_start);
+      const auto factor_start = Clock::now();
+      impl->heat_neumann = std::make_unique<CholeskyFactor>(*symbolic, systems.heat);
+      if (systems.want_dirichlet) {
+        impl->heat_dirichlet = std::make_unique<CholeskyFactor>(*symbolic, systems.heat_dirichlet);
+      }
+      impl->poisson = std::make_unique<CholeskyFactor>(*symbolic, systems.poisson);
+      impl->stats.factor_ms = msSince(factor_start);
+    } catch (...) {
+      failure = std::current_exception();
+    }
   }
-  if (failure) std::rethrow_exception(failure);
-  impl->stats.factor_ms = msSince(factor_start);
+  for (const std::exception_ptr& e : {analyze_failure, worker_failure, failure}) {
+    if (e) std::rethrow_exception(e);
+  }
+  const bool has_boundary = systems.has_boundary;
+  if (op_mesh != &mesh) impl->intrinsic_faces = std::move(intrinsic_mesh.faces);
 
   impl->boundary_condition = has_boundary ? options.boundary : BoundaryCondition::kNeumann;
   impl->stats.time_step = t;
