@@ -318,7 +318,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   // The input's edges sorted once, for h here, its boundary below and the
   // flips' twins (each sort had cost as much as the whole operator assembly
   // of a small mesh).
-  const SortedHalfedges input_halfedges = sortedHalfedges(mesh.faces);
+  SortedHalfedges input_halfedges = sortedHalfedges(mesh.faces);
   const std::vector<std::uint64_t>& input_edges = input_halfedges.keys;
   EdgeLengths lengths = edgeLengths(mesh, meanEdgeLength(mesh, input_edges));
   const double h = lengths.mean_edge_length;
@@ -392,6 +392,9 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
     } else {
       idt = intrinsicDelaunay(mesh, lengths, &input_halfedges);
     }
+    // Only the flips needed the slots; the keys serve on (4 bytes a side:
+    // 17 MB at 711k vertices).
+    std::vector<std::uint32_t>().swap(input_halfedges.slots);
     impl->stats.flips = idt.flips;
     impl->stats.non_delaunay_edges = idt.non_delaunay_edges;
     impl->stats.inserted_vertices = idt.inserted;
