@@ -481,7 +481,10 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
         if (it.row() == col) it.valueRef() += mass[col] * heat_scale;
       }
     }
-    out.heat = constrain(heat, isolated);  // M + tL has an empty row at an unreferenced vertex
+    // M + tL has an empty row at an unreferenced vertex. Most meshes have
+    // none, and then the copy constrain() makes is skipped.
+    const bool any_isolated = std::find(isolated.begin(), isolated.end(), 1) != isolated.end();
+    out.heat = any_isolated ? constrain(heat, isolated) : std::move(heat);
 
     // L is singular once per connected component (its null space is the
     // constants on each). Fixing one vertex per component to 0 removes
