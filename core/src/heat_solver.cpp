@@ -200,8 +200,23 @@ struct HeatSolver::Impl {
   // The gradient operator of operators.h in face-corner form: for each face,
   // the 2D gradient of each corner's hat function, and the face's area. A
   // query reads it once per source set in one fused pass (gradient,
-  // normalization, divergence), instead of two sparse products.
-  std::vector<FaceGradient> face_gradient;
+  // normalization, divergence), instead of two sparse products. In the
+  // face's frame (corner 1 on the x axis) faceGradients' x components are
+  // always (-a, a, -0) bit for bit, so only a is kept: 40 bytes a face
+  // rather than 56 (the field pass streams every face once per query).
+  struct FaceFrame {
+    double gx1;
+    double gy[3];
+    double area;
+    explicit FaceFrame(const FaceGradient& g)
+        : gx1(g.gx[1]), gy{g.gy[0], g.gy[1], g.gy[2]}, area(g.area) {}
+    // The gradient as faceGradients' full form computes it, same operations.
+    double gradX(double u0, double u1, double u2) const { return -gx1 * u0 + gx1 * u1 + -0.0 * u2; }
+    double gradY(double u0, double u1, double u2) const {
+      return gy[0] * u0 + gy[1] * u1 + gy[2] * u2;
+    }
+  };
+  std::vector<FaceFrame> face_gradient;
   std::unique_ptr<CholeskyFactor> heat_neumann;
   std::unique_ptr<CholeskyFactor> heat_dirichlet;  // only on meshes with boundary, when asked
   std::unique_ptr<CholeskyFactor> poisson;
@@ -458,7 +473,11 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
 
     const SparseMatrix laplacian = cotanLaplacian(*op_mesh, lengths);
     const Eigen::VectorXd mass = lumpedMass(*op_mesh, lengths);
-    impl->face_gradient = faceGradients(lengths);
+    {
+      const std::vector<FaceGradient> full = faceGradients(lengths);
+      impl->face_gradient.reserve(full.size());
+      for (const FaceGradient& g : full) impl->face_gradient.emplace_back(g);
+    }
 
     const SparseMatrix lower = laplacian.triangularView<Eigen::Lower>();
     std::vector<char> isolated(n_op, 0);
@@ -619,7 +638,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
 
   std::size_t bytes = impl->heat_neumann->bytes() + impl->poisson->bytes();
   if (impl->heat_dirichlet) bytes += impl->heat_dirichlet->bytes();
-  bytes += impl->face_gradient.size() * sizeof(FaceGradient);
+  bytes += impl->face_gradient.size() * sizeof(Impl::FaceFrame);
   bytes += (impl->faces.size() + impl->intrinsic_faces.size()) * sizeof(Triangle);
   bytes += n_op * sizeof(std::uint32_t);  // component labels
   bytes += impl->boundary_list.size() * sizeof(std::uint32_t);
@@ -760,15 +779,15 @@ void HeatSolver::Impl::accumulateDivergence(const std::vector<const double*>& fi
       if (s == kUntrusted) continue;
       uc = fields[s];
     }
-    const FaceGradient& fg = face_gradient[f];
+    const FaceFrame& fg = face_gradient[f];
     const double u0 = uc[t[0]], u1 = uc[t[1]], u2 = uc[t[2]];
-    double gx = fg.gx[0] * u0 + fg.gx[1] * u1 + fg.gx[2] * u2;
-    double gy = fg.gy[0] * u0 + fg.gy[1] * u1 + fg.gy[2] * u2;
+    const double gx = fg.gradX(u0, u1, u2);
+    const double gy = fg.gradY(u0, u1, u2);
     double xx, xy;  // area-weighted X
     if (!areaWeightedDirection(gx, gy, fg.area, xx, xy)) continue;
-    div[t[0]] += fg.gx[0] * xx + fg.gy[0] * xy;
-    div[t[1]] += fg.gx[1] * xx + fg.gy[1] * xy;
-    div[t[2]] += fg.gx[2] * xx + fg.gy[2] * xy;
+    div[t[0]] += -fg.gx1 * xx + fg.gy[0] * xy;
+    div[t[1]] += fg.gx1 * xx + fg.gy[1] * xy;
+    div[t[2]] += -0.0 * xx + fg.gy[2] * xy;
   }
 }
 
@@ -793,7 +812,7 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
   const std::vector<Triangle>& op_faces = operatorFaces();
   for (std::size_t f = 0; f < op_faces.size(); ++f) {
     const Triangle& t = op_faces[f];
-    const FaceGradient& fg = face_gradient[f];
+    const FaceFrame& fg = face_gradient[f];
     const double* u0 = ut.col(t[0]).data();
     const double* u1 = ut.col(t[1]).data();
     const double* u2 = ut.col(t[2]).data();
@@ -812,13 +831,13 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
           c = field[t[2]];
         }
       }
-      const double gx = fg.gx[0] * a + fg.gx[1] * b + fg.gx[2] * c;
-      const double gy = fg.gy[0] * a + fg.gy[1] * b + fg.gy[2] * c;
+      const double gx = fg.gradX(a, b, c);
+      const double gy = fg.gradY(a, b, c);
       double xx, xy;
       if (!areaWeightedDirection(gx, gy, fg.area, xx, xy)) continue;
-      d0[j] += fg.gx[0] * xx + fg.gy[0] * xy;
-      d1[j] += fg.gx[1] * xx + fg.gy[1] * xy;
-      d2[j] += fg.gx[2] * xx + fg.gy[2] * xy;
+      d0[j] += -fg.gx1 * xx + fg.gy[0] * xy;
+      d1[j] += fg.gx1 * xx + fg.gy[1] * xy;
+      d2[j] += -0.0 * xx + fg.gy[2] * xy;
     }
   }
   for (Eigen::Index j = 0; j < kc; ++j)
