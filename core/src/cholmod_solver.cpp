@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "heatgeo/error.h"
-#include "huge_pages.h"
+#include "work_pool.h"
 
 // Fortran BLAS (32-bit integers, as Debian's libblas.so.3 and CHOLMOD use).
 extern "C" {

@@ -22,7 +22,7 @@
 #include "heatgeo/intrinsic.h"
 #include "heatgeo/operators.h"
 #include "heatgeo/topology.h"
-#include "huge_pages.h"
+#include "work_pool.h"
 
 namespace heatgeo::core {
 namespace {
