@@ -1199,6 +1199,10 @@ std::size_t HeatSolver::numVertices() const {
 std::size_t HeatSolver::numFaces() const {
   return impl_->faces.size();
 }
+std::size_t workPoolIdleBytes() {
+  return WorkPool::instance().idleBytes();
+}
+
 std::size_t HeatSolver::bytesHeld() const {
   return impl_->bytes;
 }

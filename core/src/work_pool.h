@@ -76,6 +76,12 @@ class WorkPool {
     return m;
   }
 
+  // Bytes held by idle matrices.
+  std::size_t idleBytes() {
+    const std::lock_guard lock(mutex_);
+    return idle_bytes_;
+  }
+
   // Keeps `m`'s memory for a later take, oldest idle matrices freed first
   // past the limit; small ones are simply freed.
   void give(Eigen::MatrixXd&& m) {

@@ -2,6 +2,8 @@
 
 #include <prometheus/text_serializer.h>
 
+#include "heatgeo/heat_solver.h"
+
 namespace heatgeo::server {
 
 namespace {
@@ -74,7 +76,13 @@ Metrics::Metrics()
       placements_(prometheus::BuildCounter()
                       .Name("heatgeo_upload_placements_total")
                       .Help("Uploads by where their solver was prepared (local, owner, fallback)")
-                      .Register(*registry_)) {}
+                      .Register(*registry_)),
+      work_pool_bytes_(
+          prometheus::BuildGauge()
+              .Name("heatgeo_work_pool_bytes")
+              .Help("Idle query work matrices kept for reuse (not in heatgeo_cache_bytes)")
+              .Register(*registry_)
+              .Add({})) {}
 
 void Metrics::observeRequest(std::string_view route, std::string_view method, int status,
                              double seconds) {
@@ -115,6 +123,7 @@ void Metrics::setInFlight(std::int64_t delta) {
 }
 
 std::string Metrics::serialize() const {
+  work_pool_bytes_.Set(static_cast<double>(core::workPoolIdleBytes()));
   return prometheus::TextSerializer().Serialize(registry_->Collect());
 }
 

@@ -1,4 +1,6 @@
-heatgeo_add_test(test_core_operators SOURCES test_operators.cpp test_topology.cpp test_generators.cpp test_cholesky.cpp)
-# test_cholesky.cpp holds the internal Cholesky wrapper to account directly.
+heatgeo_add_test(test_core_operators SOURCES test_operators.cpp test_topology.cpp test_generators.cpp test_cholesky.cpp
+                 test_work_pool.cpp)
+# test_cholesky.cpp and test_work_pool.cpp hold internal pieces (the Cholesky
+# wrapper, the work-matrix pool) to account directly.
 target_include_directories(test_core_operators PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
 heatgeo_add_test(test_core_heat SOURCES test_heat_solver.cpp test_heat_accuracy.cpp test_far_field.cpp test_intrinsic.cpp test_refine.cpp)

@@ -376,13 +376,15 @@ class Endpoints(unittest.TestCase):
         for name in ("heatgeo_http_requests_total", "heatgeo_http_request_duration_seconds_bucket",
                      "heatgeo_cache_hits_total", "heatgeo_cache_misses_total",
                      "heatgeo_cache_evictions_total", "heatgeo_cache_bytes",
-                     "heatgeo_prepare_duration_seconds_count"):
+                     "heatgeo_prepare_duration_seconds_count", "heatgeo_work_pool_bytes"):
             self.assertIn(name, text)
         self.assertIn('route="/v1/meshes/{id}/distance"', text)
         self.assertGreaterEqual(self.server.metric("heatgeo_http_requests_total",
                                                    route="/v1/meshes/{id}/distance", status="200"), 1)
         self.assertGreater(self.server.metric("heatgeo_cache_hits_total"), 0)
         self.assertGreater(self.server.metric("heatgeo_cache_bytes"), 0)
+        # This test's meshes are small: their work matrices come from malloc.
+        self.assertEqual(self.server.metric("heatgeo_work_pool_bytes"), 0)
         self.assertIsNone(HEX64.search(text), "a mesh ID leaked into a metric label")
 
 

@@ -194,4 +194,10 @@ class HeatSolver {
   std::unique_ptr<Impl> impl_;
 };
 
+// Bytes of idle query work matrices this process keeps for reuse (at most
+// 512 MiB, in matrices of 32 MiB or more, left by batches on large meshes;
+// see core/src/work_pool.h). They belong to no solver, so no bytesHeld()
+// counts them.
+std::size_t workPoolIdleBytes();
+
 }  // namespace heatgeo::core

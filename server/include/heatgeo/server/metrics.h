@@ -40,7 +40,8 @@ class Metrics {
   void overloaded();
   void setInFlight(std::int64_t delta);
 
-  // The Prometheus text exposition format (version 0.0.4).
+  // The Prometheus text exposition format (version 0.0.4), with the engine's
+  // idle work-matrix bytes read at that moment.
   std::string serialize() const;
 
  private:
@@ -57,6 +58,7 @@ class Metrics {
   prometheus::Counter& overloaded_;
   prometheus::Gauge& in_flight_;
   prometheus::Family<prometheus::Counter>& placements_;
+  prometheus::Gauge& work_pool_bytes_;
 };
 
 }  // namespace heatgeo::server
