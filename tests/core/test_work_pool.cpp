@@ -1,7 +1,8 @@
 // The pool of large query work matrices (core/src/work_pool.h): a matrix
 // given back is the one handed out next for the same size (its memory, not a
 // fresh mapping), small ones are never kept, and the pool holds at most
-// kWorkPoolBytes, freeing the oldest first.
+// kWorkPoolBytes, freeing the oldest first, and frees idle memory of at least
+// a new matrix's size before allocating it.
 #include <gtest/gtest.h>
 
 #include <vector>
@@ -26,11 +27,27 @@ TEST(WorkPool, ReusesAReturnedMatrixOfTheSameSize) {
   EXPECT_EQ(b.rows(), kLargeRows * 2);
   EXPECT_EQ(b.cols(), 4);
   EXPECT_EQ(pool.idleBytes(), 0u);
-  // Another size is not served from it.
+  // Another size is not served from it; the idle one is freed first, so
+  // idle and live memory together stay within what the live alone need.
   pool.give(std::move(b));
   const Eigen::MatrixXd c = pool.take(kLargeRows, 9);
-  EXPECT_NE(c.data(), memory);
+  EXPECT_EQ(c.size(), kLargeRows * 9);
+  EXPECT_EQ(pool.idleBytes(), 0u);
+}
+
+TEST(WorkPool, FreesOnlyWhatANewMatrixNeeds) {
+  WorkPool pool;
+  std::vector<Eigen::MatrixXd> taken;
+  std::vector<const double*> memory;
+  for (int i = 0; i < 3; ++i) {
+    taken.push_back(pool.take(kLargeRows, 8));
+    memory.push_back(taken.back().data());
+  }
+  for (Eigen::MatrixXd& m : taken) pool.give(std::move(m));
+  // 1.5 times one idle matrix: the two oldest go, the newest stays.
+  const Eigen::MatrixXd larger = pool.take(kLargeRows * 3, 4);
   EXPECT_EQ(pool.idleBytes(), kAdviseMinBytes);
+  EXPECT_EQ(pool.take(kLargeRows, 8).data(), memory[2]);
 }
 
 TEST(WorkPool, KeepsNoSmallMatrices) {
