@@ -174,7 +174,11 @@ constexpr double kParallelSolveMaxSpan = 0.75;
 constexpr int kInverseMaxCols = 64;
 
 // Replaces the blocks of supernodes of at most kInverseMaxCols columns by B
-// (see above), in place; flags them in `inverted`.
+// (see above), in place; flags them in `inverted`. Plain loops: two BLAS
+// calls (dtrsm) per supernode, most of which have a few columns, were
+// dearer. Prepare, medians of 5-9 alternating with the dtrsm version: 26k
+// vertices 67-71 -> 63-68 ms, 44k 115-147 -> 107-121 ms, 178k 652-703 ->
+// 567-635 ms.
 void invertSmallSupernodes(cholmod_factor* f, std::vector<char>& inverted) {
   const auto nsuper = static_cast<std::ptrdiff_t>(f->nsuper);
   const int* super = static_cast<const int*>(f->super);
@@ -182,22 +186,40 @@ void invertSmallSupernodes(cholmod_factor* f, std::vector<char>& inverted) {
   const int* px = static_cast<const int*>(f->px);
   double* lx = static_cast<double*>(f->x);
   inverted.assign(static_cast<std::size_t>(nsuper), 0);
-  std::vector<double> identity;
-  const double one = 1.0;
+  std::vector<double> inverse;  // L_d^-1, nscol × nscol, column-major
   for (std::ptrdiff_t sn = 0; sn < nsuper; ++sn) {
     const int nscol = super[sn + 1] - super[sn], nsrow = pi[sn + 1] - pi[sn], m = nsrow - nscol;
     if (nscol > kInverseMaxCols) continue;
     double* block = lx + px[sn];
-    // L_o L_d^-1 first, while L_d is still there: X L_d = L_o.
-    if (m > 0) dtrsm_("R", "L", "N", "N", &m, &nscol, &one, block, &nsrow, block + nscol, &nsrow);
-    // L_d^-1: L_d X = I, then copied over L_d with zeros above the diagonal.
-    identity.assign(static_cast<std::size_t>(nscol) * static_cast<std::size_t>(nscol), 0.0);
-    for (int j = 0; j < nscol; ++j) identity[static_cast<std::size_t>(j) * (nscol + 1)] = 1.0;
-    dtrsm_("L", "L", "N", "N", &nscol, &nscol, &one, block, &nsrow, identity.data(), &nscol);
+    auto at = [&](int i, int j) -> double& {
+      return block[static_cast<std::ptrdiff_t>(j) * nsrow + i];
+    };
+    // L_o L_d^-1 first, while L_d is still there: X L_d = L_o, its columns
+    // from the last (column j of X needs the later ones), each in place.
+    for (int j = nscol - 1; j >= 0; --j) {
+      double* xj = &at(nscol, j);
+      for (int q = j + 1; q < nscol; ++q) {
+        const double l = at(q, j);
+        const double* xq = &at(nscol, q);
+        for (int i = 0; i < m; ++i) xj[i] -= xq[i] * l;
+      }
+      const double d = at(j, j);
+      for (int i = 0; i < m; ++i) xj[i] /= d;
+    }
+    // L_d^-1 column by column (L_d x = e_c), then over L_d, zeros above
+    // the diagonal.
+    inverse.assign(static_cast<std::size_t>(nscol) * static_cast<std::size_t>(nscol), 0.0);
+    for (int c = 0; c < nscol; ++c) {
+      double* x = inverse.data() + static_cast<std::ptrdiff_t>(c) * nscol;
+      x[c] = 1.0;
+      for (int j = c; j < nscol; ++j) {
+        x[j] /= at(j, j);
+        for (int i = j + 1; i < nscol; ++i) x[i] -= at(i, j) * x[j];
+      }
+    }
     for (int j = 0; j < nscol; ++j) {
       for (int i = 0; i < nscol; ++i) {
-        block[static_cast<std::ptrdiff_t>(j) * nsrow + i] =
-            i < j ? 0.0 : identity[static_cast<std::size_t>(j) * nscol + i];
+        at(i, j) = i < j ? 0.0 : inverse[static_cast<std::size_t>(j) * nscol + i];
       }
     }
     inverted[static_cast<std::size_t>(sn)] = 1;
