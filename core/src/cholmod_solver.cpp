@@ -1041,8 +1041,11 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   // (copied in and back) and the top's rows, which both threads update
   // (zeroed, then summed). Nothing else of it is touched.
   const int* super = view.super;
-  PooledMatrix y1_buffer(n * k, 1);
-  double* const y1 = y1_buffer->data();
+  // Not from the pool: only the second thread's rows and the top's are ever
+  // touched, and a pooled matrix, touched in full by earlier uses, would hold
+  // all of its pages (a batch of 64 on 1.66M vertices peaked 0.3 GB higher).
+  const std::unique_ptr<double[]> y1_buffer(new double[static_cast<std::size_t>(n * k)]);
+  double* const y1 = y1_buffer.get();
   std::vector<double> work1(work_size);
   auto rowsOf = [&](int lo, int hi) {
     return std::pair(static_cast<std::ptrdiff_t>(super[lo]) * k,

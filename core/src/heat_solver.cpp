@@ -14,6 +14,7 @@
 #include <functional>
 #include <latch>
 #include <limits>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -724,7 +725,7 @@ void HeatSolver::Impl::heatSolve(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& u,
       }
     }
   }
-  if (u.rows() != rhs.rows() || u.cols() != k) u = WorkPool::instance().take(rhs.rows(), k);
+  if (u.rows() != rhs.rows() || u.cols() != k) u.resize(rhs.rows(), k);
   const bool use_dirichlet = heat_dirichlet && boundary_condition != BoundaryCondition::kNeumann;
   const bool need_neumann =
       !use_dirichlet || boundary_condition == BoundaryCondition::kAverage ||
@@ -927,8 +928,13 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
   const auto k = static_cast<Eigen::Index>(sets.size());
 
   // (1) Heat: unit heat at each source, split over a face's corners for points.
-  PooledMatrix rhs_buffer(n, k);
-  Eigen::MatrixXd& rhs = *rhs_buffer;
+  // Each work matrix goes back to the pool as soon as its step is done, so
+  // that the next step's one of the same size reuses its memory (the heat
+  // right-hand side's becomes the divergence's, u's the Poisson solve's
+  // buffer): a chunk then holds four n × k matrices at most rather than six
+  // (a batch of 64 on 1.66M vertices: 3.9 rather than 4.1 GB of peak RSS).
+  std::optional<PooledMatrix> rhs_buffer(std::in_place, n, k);
+  Eigen::MatrixXd& rhs = **rhs_buffer;
   rhs.setZero();
   std::vector<std::vector<char>> reached(static_cast<std::size_t>(k));  // per component
   for (Eigen::Index c = 0; c < k; ++c) {
@@ -947,9 +953,10 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
     }
   }
   const auto heat_start = Clock::now();
-  PooledMatrix u_buffer(n, k);
-  Eigen::MatrixXd& u = *u_buffer;
+  std::optional<PooledMatrix> u_buffer(std::in_place, n, k);
+  Eigen::MatrixXd& u = **u_buffer;
   heatSolve(rhs, u);
+  rhs_buffer.reset();
   timing.heat_ms = msSince(heat_start);
 
   // (2) X = -∇u/|∇u| per face, (3) b = div X, fused: one pass over the faces.
@@ -1051,6 +1058,9 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
   } else {
     fieldsOf(columns);
   }
+  columns.clear();  // they point into `far`, whose fields point into u
+  far.clear();
+  u_buffer.reset();
   // Wall time: continuation solves count as heat, not as field work.
   timing.heat_ms += continuation_ms;
   timing.field_ms = msSince(field_start) - continuation_ms;
@@ -1058,7 +1068,7 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
   // (4) L φ = div with one vertex per component fixed at 0.
   const auto poisson_start = Clock::now();
   for (std::uint32_t p : pinned) div.row(p).setZero();
-  if (phi.rows() != n || phi.cols() != k) phi = WorkPool::instance().take(n, k);
+  if (phi.rows() != n || phi.cols() != k) phi.resize(n, k);  // a last, shorter chunk
   poisson->solve(div.data(), phi.data(), static_cast<std::size_t>(k));
   timing.poisson_ms = msSince(poisson_start);
 }
@@ -1071,14 +1081,15 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
   std::vector<std::vector<double>> out(sets.size());
   if (sets.empty()) return out;
   const Components& comps = impl_->components;
-  // Large batches run in chunks: each chunk holds five n × chunk work
-  // matrices, which for 64 sets on a 1.66M-vertex mesh would be 4 GB at
-  // once. 8 columns keep the BLAS-3 gains, and the chunk's work matrices
+  // Large batches run in chunks: each chunk holds about five n × chunk work
+  // matrices at once (see solveBatch), which for 64 sets on a 1.66M-vertex
+  // mesh would be 4 GB. 8 columns keep the BLAS-3 gains, and the chunk's work matrices
   // stay closer to the caches: per set at k = 16, 104k vertices, chunks of
   // 8 took 9.4 ms against 12.1 ms for one chunk of 16 (the field step alone
   // 30 against 64 ms), 178k 16.3 against 24.2 ms.
   auto solveChunks = [&](std::size_t first_chunk, std::size_t stride, QueryTiming& timing_out) {
-    PooledMatrix phi_buffer(0, 0);  // sized by the first chunk
+    PooledMatrix phi_buffer(static_cast<Eigen::Index>(impl_->num_operator_vertices),
+                            static_cast<Eigen::Index>(std::min(kBatchChunk, sets.size())));
     Eigen::MatrixXd& phi = *phi_buffer;
     std::vector<double> shift(comps.count);
     std::vector<std::uint32_t> count(comps.count);

@@ -3,6 +3,7 @@
 #include <sys/mman.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <iterator>
@@ -43,9 +44,11 @@ inline void adviseHugePages(void* p, std::size_t bytes) {
 
 // Large work matrices (kAdviseMinBytes and more) kept after use, up to
 // kWorkPoolBytes in all, most recently returned first out. A batch chunk
-// holds about six n × 8 matrices at once (heat right-hand side and solution,
-// divergence, φ, and each triangular solve's two buffers): 270 MB at 711k
-// vertices. Whatever is idle beyond the limit goes back to the system.
+// holds about four pooled n × 8 matrices at once (two of: heat right-hand
+// side, u, divergence, φ, a triangular solve's buffer), 180 MB at 711k
+// vertices, plus the field step's transposed copies. Whatever is idle beyond
+// the limit, or beyond what the live ones ever took at once, goes back to
+// the system.
 constexpr std::size_t kWorkPoolBytes = std::size_t{512} << 20;
 
 class WorkPool {
@@ -57,16 +60,14 @@ class WorkPool {
 
   // An uninitialized rows × cols matrix: an idle one of the same size if
   // the pool holds one (resized in place: no allocation), else a new one.
-  // Before a new large one is allocated, idle matrices of at least its size
-  // are freed (oldest first), so that idle and live matrices together never
-  // take more memory than the live ones alone would at their peak (without
-  // this, a batch on 1.66M vertices peaked 540 MB higher).
+  // Give it back with the bytes this returned it at (see live_bytes_).
   Eigen::MatrixXd take(Eigen::Index rows, Eigen::Index cols) {
     const std::size_t bytes = sizeof(double) * static_cast<std::size_t>(rows * cols);
     if (bytes >= kAdviseMinBytes) {
       std::vector<Eigen::MatrixXd> freed;  // freed outside the lock
       {
         const std::lock_guard lock(mutex_);
+        live_bytes_ += bytes;
         for (auto it = idle_.rbegin(); it != idle_.rend(); ++it) {
           if (it->size() == rows * cols) {
             Eigen::MatrixXd m = std::move(*it);
@@ -76,19 +77,27 @@ class WorkPool {
             return m;
           }
         }
-        std::size_t released = 0;
-        while (released < bytes && !idle_.empty()) {
-          const std::size_t b = sizeof(double) * static_cast<std::size_t>(idle_.front().size());
-          released += b;
-          idle_bytes_ -= b;
-          freed.push_back(std::move(idle_.front()));
-          idle_.erase(idle_.begin());
-        }
+        peak_live_bytes_ = std::max(peak_live_bytes_, live_bytes_);
+        trim(freed);
       }
     }
     Eigen::MatrixXd m(rows, cols);
     adviseHugePages(m.data(), bytes);
     return m;
+  }
+
+  // Keeps `m`'s memory for a later take; `taken_bytes` is what take()
+  // handed out (m may have been resized since). Small ones are simply freed.
+  void give(Eigen::MatrixXd&& m, std::size_t taken_bytes) {
+    const std::size_t bytes = sizeof(double) * static_cast<std::size_t>(m.size());
+    std::vector<Eigen::MatrixXd> freed;  // freed outside the lock
+    const std::lock_guard lock(mutex_);
+    if (taken_bytes >= kAdviseMinBytes) live_bytes_ -= std::min(live_bytes_, taken_bytes);
+    if (bytes >= kAdviseMinBytes && bytes <= kWorkPoolBytes) {
+      idle_.push_back(std::move(m));
+      idle_bytes_ += bytes;
+    }
+    trim(freed);
   }
 
   // Bytes held by idle matrices.
@@ -97,33 +106,35 @@ class WorkPool {
     return idle_bytes_;
   }
 
-  // Keeps `m`'s memory for a later take, oldest idle matrices freed first
-  // past the limit; small ones are simply freed.
-  void give(Eigen::MatrixXd&& m) {
-    const std::size_t bytes = sizeof(double) * static_cast<std::size_t>(m.size());
-    if (bytes < kAdviseMinBytes || bytes > kWorkPoolBytes) return;
-    std::vector<Eigen::MatrixXd> freed;  // freed outside the lock
-    const std::lock_guard lock(mutex_);
-    idle_.push_back(std::move(m));
-    idle_bytes_ += bytes;
-    while (idle_bytes_ > kWorkPoolBytes) {
+ private:
+  // Frees idle matrices, oldest first, until idle and live ones together
+  // take no more than the most the live ones ever took: no more memory than
+  // without the pool at its peak. Idle matrices of sizes not wanted at the
+  // moment (a field step's, during the Poisson solve) had raised a batch of
+  // 64 on 1.66M vertices from 3.72 to 4.13 GB of peak RSS.
+  void trim(std::vector<Eigen::MatrixXd>& freed) {
+    const std::size_t room = std::min(kWorkPoolBytes, peak_live_bytes_ - live_bytes_);
+    while (idle_bytes_ > room) {
       idle_bytes_ -= sizeof(double) * static_cast<std::size_t>(idle_.front().size());
       freed.push_back(std::move(idle_.front()));
       idle_.erase(idle_.begin());
     }
   }
 
- private:
   std::mutex mutex_;
   std::vector<Eigen::MatrixXd> idle_;  // oldest first
   std::size_t idle_bytes_ = 0;
+  std::size_t live_bytes_ = 0;       // large matrices handed out and not yet given back
+  std::size_t peak_live_bytes_ = 0;  // the most live_bytes_ has been
 };
 
 // A work matrix from the pool, returned to it when it goes out of scope.
 class PooledMatrix {
  public:
-  PooledMatrix(Eigen::Index rows, Eigen::Index cols) : m_(WorkPool::instance().take(rows, cols)) {}
-  ~PooledMatrix() { WorkPool::instance().give(std::move(m_)); }
+  PooledMatrix(Eigen::Index rows, Eigen::Index cols)
+      : m_(WorkPool::instance().take(rows, cols)),
+        taken_bytes_(sizeof(double) * static_cast<std::size_t>(rows * cols)) {}
+  ~PooledMatrix() { WorkPool::instance().give(std::move(m_), taken_bytes_); }
   PooledMatrix(const PooledMatrix&) = delete;
   PooledMatrix& operator=(const PooledMatrix&) = delete;
 
@@ -132,6 +143,7 @@ class PooledMatrix {
 
  private:
   Eigen::MatrixXd m_;
+  std::size_t taken_bytes_;
 };
 
 }  // namespace heatgeo::core::detail

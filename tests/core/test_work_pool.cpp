@@ -1,8 +1,9 @@
 // The pool of large query work matrices (core/src/work_pool.h): a matrix
 // given back is the one handed out next for the same size (its memory, not a
-// fresh mapping), small ones are never kept, and the pool holds at most
-// kWorkPoolBytes, freeing the oldest first, and frees idle memory of at least
-// a new matrix's size before allocating it.
+// fresh mapping), small ones are never kept, the pool holds at most
+// kWorkPoolBytes, and idle and live matrices together never take more than
+// the live ones ever did at once (what the process would have held without
+// the pool), idle ones freed oldest first.
 #include <gtest/gtest.h>
 
 #include <vector>
@@ -12,61 +13,67 @@
 namespace heatgeo::core::detail {
 namespace {
 
-// Rows of n × 8 doubles at the pool's size threshold, and just under it.
+// Rows of n × 8 doubles at the pool's size threshold (32 MiB), and bytes.
 constexpr Eigen::Index kLargeRows = static_cast<Eigen::Index>(kAdviseMinBytes / (8 * 8));
+constexpr std::size_t kLarge = kAdviseMinBytes;
+
+void giveBack(WorkPool& pool, Eigen::MatrixXd& m) {
+  const std::size_t bytes = sizeof(double) * static_cast<std::size_t>(m.size());
+  pool.give(std::move(m), bytes);
+}
 
 TEST(WorkPool, ReusesAReturnedMatrixOfTheSameSize) {
   WorkPool pool;
   Eigen::MatrixXd a = pool.take(kLargeRows, 8);
   const double* memory = a.data();
-  pool.give(std::move(a));
-  EXPECT_EQ(pool.idleBytes(), kAdviseMinBytes);
+  giveBack(pool, a);
+  EXPECT_EQ(pool.idleBytes(), kLarge);
   // The same element count in another shape is the same memory, resized.
   Eigen::MatrixXd b = pool.take(kLargeRows * 2, 4);
   EXPECT_EQ(b.data(), memory);
   EXPECT_EQ(b.rows(), kLargeRows * 2);
   EXPECT_EQ(b.cols(), 4);
   EXPECT_EQ(pool.idleBytes(), 0u);
-  // Another size is not served from it; the idle one is freed first, so
-  // idle and live memory together stay within what the live alone need.
-  pool.give(std::move(b));
-  const Eigen::MatrixXd c = pool.take(kLargeRows, 9);
-  EXPECT_EQ(c.size(), kLargeRows * 9);
-  EXPECT_EQ(pool.idleBytes(), 0u);
-}
-
-TEST(WorkPool, FreesOnlyWhatANewMatrixNeeds) {
-  WorkPool pool;
-  std::vector<Eigen::MatrixXd> taken;
-  std::vector<const double*> memory;
-  for (int i = 0; i < 3; ++i) {
-    taken.push_back(pool.take(kLargeRows, 8));
-    memory.push_back(taken.back().data());
-  }
-  for (Eigen::MatrixXd& m : taken) pool.give(std::move(m));
-  // 1.5 times one idle matrix: the two oldest go, the newest stays.
-  const Eigen::MatrixXd larger = pool.take(kLargeRows * 3, 4);
-  EXPECT_EQ(pool.idleBytes(), kAdviseMinBytes);
-  EXPECT_EQ(pool.take(kLargeRows, 8).data(), memory[2]);
 }
 
 TEST(WorkPool, KeepsNoSmallMatrices) {
   WorkPool pool;
   Eigen::MatrixXd small = pool.take(kLargeRows - 1, 8);
-  pool.give(std::move(small));
+  giveBack(pool, small);
   EXPECT_EQ(pool.idleBytes(), 0u);
+}
+
+TEST(WorkPool, IdleAndLiveStayWithinTheLivePeak) {
+  WorkPool pool;
+  Eigen::MatrixXd x = pool.take(kLargeRows, 8);  // 32 MiB
+  Eigen::MatrixXd y = pool.take(kLargeRows, 9);  // 36 MiB: the live peak is 68
+  const double* x_memory = x.data();
+  giveBack(pool, x);
+  giveBack(pool, y);
+  EXPECT_EQ(pool.idleBytes(), kLarge + kLarge / 8 * 9);
+  // y's size again: x stays idle beside it (32 + 36 is the peak).
+  Eigen::MatrixXd y2 = pool.take(kLargeRows, 9);
+  EXPECT_EQ(pool.idleBytes(), kLarge);
+  // A second 36 MiB one raises the live peak to 72: x would take it to 104,
+  // so x is freed first.
+  Eigen::MatrixXd y3 = pool.take(kLargeRows, 9);
+  EXPECT_EQ(pool.idleBytes(), 0u);
+  EXPECT_NE(y3.data(), x_memory);
+  giveBack(pool, y2);
+  giveBack(pool, y3);
+  EXPECT_EQ(pool.idleBytes(), 2 * (kLarge / 8 * 9));
 }
 
 TEST(WorkPool, HoldsAtMostItsLimitFreeingTheOldest) {
   WorkPool pool;
-  const std::size_t count = kWorkPoolBytes / kAdviseMinBytes + 2;
+  const std::size_t count = kWorkPoolBytes / kLarge + 2;
   std::vector<Eigen::MatrixXd> taken;
   std::vector<const double*> memory;
   for (std::size_t i = 0; i < count; ++i) {
     taken.push_back(pool.take(kLargeRows, 8));
     memory.push_back(taken.back().data());
   }
-  for (Eigen::MatrixXd& m : taken) pool.give(std::move(m));
+  for (Eigen::MatrixXd& m : taken) giveBack(pool, m);
   EXPECT_EQ(pool.idleBytes(), kWorkPoolBytes);
   // Most recently given first out, and the two given first were freed: the
   // idle ones come back newest to oldest, down to the third given.
