@@ -582,6 +582,22 @@ void CholeskyFactor::solveSimplicialSparse(const double* b, double* x, std::size
 // at x[px[s]], row indices at s[pi[s]].
 namespace {
 
+// The sum of a[i] b[i] over [from, to), in four partial sums: one running
+// sum is a chain of dependent adds (no vectorizing without reassociation), a
+// few cycles per entry.
+inline double dot(const double* a, const double* b, int from, int to) {
+  double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+  int i = from;
+  for (; i + 4 <= to; i += 4) {
+    s0 += a[i] * b[i];
+    s1 += a[i + 1] * b[i + 1];
+    s2 += a[i + 2] * b[i + 2];
+    s3 += a[i + 3] * b[i + 3];
+  }
+  for (; i < to; ++i) s0 += a[i] * b[i];
+  return (s0 + s1) + (s2 + s3);
+}
+
 struct SupernodalView {
   const int* super;
   const int* pi;
@@ -704,19 +720,8 @@ struct SupernodalView {
       if (m > 0) {
         for (int i = 0; i < m; ++i) work[i] = y[rows[nscol + i]];
         for (int j = 0; j < nscol; ++j) {
-          // Four partial sums: one running sum is a chain of dependent adds
-          // (no vectorizing without reassociation), a few cycles per entry.
           const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow + nscol;
-          double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
-          int i = 0;
-          for (; i + 4 <= m; i += 4) {
-            s0 += col[i] * work[i];
-            s1 += col[i + 1] * work[i + 1];
-            s2 += col[i + 2] * work[i + 2];
-            s3 += col[i + 3] * work[i + 3];
-          }
-          for (; i < m; ++i) s0 += col[i] * work[i];
-          yd[j] -= (s0 + s1) + (s2 + s3);
+          yd[j] -= dot(col, work, 0, m);
         }
       }
       for (int j = nscol - 1; j >= 0; --j) {  // the diagonal triangle, transposed
@@ -828,20 +833,9 @@ struct SupernodalView {
         dgemv_("T", &nsrow, &nscol, &one, block, &nsrow, work, &inc, &zero, yd, &inc);
         return;
       }
-      for (int j = 0; j < nscol; ++j) {
-        // Four partial sums, from row j (zeros above): one running sum is a
-        // chain of dependent adds, a few cycles per entry.
+      for (int j = 0; j < nscol; ++j) {  // from row j: zeros above
         const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow;
-        double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
-        int i = j;
-        for (; i + 4 <= nsrow; i += 4) {
-          s0 += col[i] * work[i];
-          s1 += col[i + 1] * work[i + 1];
-          s2 += col[i + 2] * work[i + 2];
-          s3 += col[i + 3] * work[i + 3];
-        }
-        for (; i < nsrow; ++i) s0 += col[i] * work[i];
-        yd[j] = (s0 + s1) + (s2 + s3);
+        yd[j] = dot(col, work, j, nsrow);
       }
       return;
     }
