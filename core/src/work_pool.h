@@ -44,9 +44,9 @@ inline void adviseHugePages(void* p, std::size_t bytes) {
 
 // Large work matrices (kAdviseMinBytes and more) kept after use, up to
 // kWorkPoolBytes in all, most recently returned first out. A batch chunk
-// holds about four pooled n × 8 matrices at once (two of: heat right-hand
-// side, u, divergence, φ, a triangular solve's buffer), 180 MB at 711k
-// vertices, plus the field step's transposed copies. Whatever is idle beyond
+// holds at most four pooled n × 8 matrices at once (each step needs four of:
+// the heat right-hand side, u, the divergence, φ, a triangular solve's
+// buffer), 180 MB at 711k vertices, plus the field step's transposed copies. Whatever is idle beyond
 // the limit, or beyond what the live ones ever took at once, goes back to
 // the system.
 constexpr std::size_t kWorkPoolBytes = std::size_t{512} << 20;
