@@ -1037,7 +1037,8 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   const int* super = view.super;
   // Not from the pool: only the second thread's rows and the top's are ever
   // touched, and a pooled matrix, touched in full by earlier uses, would hold
-  // all of its pages (a batch of 64 on 1.66M vertices peaked 0.3 GB higher).
+  // all of its pages (a batch of 64 on 1.66M vertices peaked at 4.17e9
+  // bytes of RSS with it pooled, 4.12e9 without).
   const std::unique_ptr<double[]> y1_buffer(new double[static_cast<std::size_t>(n * k)]);
   double* const y1 = y1_buffer.get();
   std::vector<double> work1(work_size);

@@ -932,7 +932,8 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
   // that the next step's one of the same size reuses its memory (the heat
   // right-hand side's becomes the divergence's, u's the Poisson solve's
   // buffer): a chunk then holds four n × k matrices at most rather than six
-  // (a batch of 64 on 1.66M vertices: 3.9 rather than 4.1 GB of peak RSS).
+  // (a batch of 64 on 1.66M vertices: 3.96e9 rather than 4.12e9 bytes of
+  // peak RSS).
   std::optional<PooledMatrix> rhs_buffer(std::in_place, n, k);
   Eigen::MatrixXd& rhs = **rhs_buffer;
   rhs.setZero();

@@ -46,9 +46,8 @@ inline void adviseHugePages(void* p, std::size_t bytes) {
 // kWorkPoolBytes in all, most recently returned first out. A batch chunk
 // holds at most four pooled n × 8 matrices at once (each step needs four of:
 // the heat right-hand side, u, the divergence, φ, a triangular solve's
-// buffer), 180 MB at 711k vertices, plus the field step's transposed copies. Whatever is idle beyond
-// the limit, or beyond what the live ones ever took at once, goes back to
-// the system.
+// buffer), 180 MB at 711k vertices, plus the field step's transposed copies. Whatever is idle
+// beyond the limit, or beyond what the live ones ever took at once, goes back to the system.
 constexpr std::size_t kWorkPoolBytes = std::size_t{512} << 20;
 
 class WorkPool {
@@ -109,9 +108,12 @@ class WorkPool {
  private:
   // Frees idle matrices, oldest first, until idle and live ones together
   // take no more than the most the live ones ever took: no more memory than
-  // without the pool at its peak. Idle matrices of sizes not wanted at the
-  // moment (a field step's, during the Poisson solve) had raised a batch of
-  // 64 on 1.66M vertices from 3.72 to 4.13 GB of peak RSS.
+  // without the pool at its peak, by construction, where idle matrices of
+  // sizes not wanted at the moment (a field step's, during the Poisson
+  // solve) would otherwise stay beside the live ones. (Measured on a batch
+  // of 64 on 1.66M vertices, the rule alone moved the peak RSS within noise,
+  // 4.13e9 -> 4.17e9 bytes; returning each step's matrices early, in
+  // solveBatch, is what lowered it.)
   void trim(std::vector<Eigen::MatrixXd>& freed) {
     const std::size_t room = std::min(kWorkPoolBytes, peak_live_bytes_ - live_bytes_);
     while (idle_bytes_ > room) {
