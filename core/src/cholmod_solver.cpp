@@ -172,6 +172,10 @@ constexpr double kParallelSolveMaxSpan = 0.75;
 // caution, not a measured failure: on the test grid of test_cholesky.cpp,
 // inverting every supernode kept the far field too.
 constexpr int kInverseMaxCols = 64;
+// Every supernode kept as L then has more entries than either BLAS
+// threshold, so its solve steps are BLAS calls only.
+static_assert((kInverseMaxCols + 1) * (kInverseMaxCols + 1) >= kBlasBlock &&
+              kBlasBlock >= kBlasBlockBatch);
 
 // Replaces the blocks of supernodes of at most kInverseMaxCols columns by B
 // (see above), in place; flags them in `inverted`. Plain loops: two BLAS
@@ -618,7 +622,8 @@ struct SupernodalView {
         k(static_cast<std::ptrdiff_t>(ncols)) {}
 
   // One supernode of L y = b. `work` holds (most rows of a supernode) × k
-  // doubles.
+  // doubles. A supernode kept as L has over kInverseMaxCols columns, so
+  // BLAS pays for it whatever k (see the static_assert below).
   void forward(std::ptrdiff_t sn, double* y, double* work) const {
     const int k1 = super[sn], k2 = super[sn + 1];
     const int nscol = k2 - k1, nsrow = pi[sn + 1] - pi[sn], m = nsrow - nscol;
@@ -628,70 +633,29 @@ struct SupernodalView {
     if (std::all_of(yd, yd + nscol * k, [](double v) { return v == 0; })) {
       return;  // nothing flows out of this supernode
     }
-    const double one = 1.0, zero = 0.0;
     if (inverted[sn]) {
       forwardInverted(block, rows, nscol, nsrow, yd, y, work);
       return;
     }
+    const double one = 1.0, zero = 0.0;
     if (k == 1) {
-      if (nscol * nsrow >= kBlasBlock) {
-        const int inc = 1;
-        dtrsv_("L", "N", "N", &nscol, block, &nsrow, yd, &inc);
-        if (m == 0) return;
-        dgemv_("N", &m, &nscol, &one, block + nscol, &nsrow, yd, &inc, &zero, work, &inc);
-        for (int i = 0; i < m; ++i) y[rows[nscol + i]] -= work[i];
-        return;
-      }
-      // One pass down each column, the diagonal triangle and the rows below
-      // together (gathered in `work`, scattered once): the block is read in
-      // storage order, which the hardware prefetcher follows; two passes
-      // (the triangle, then the rows below) jump between columns and paid a
-      // cache miss per column (measured at 711k vertices, both versions
-      // alternating in one process: 6-10% less time per forward pass; the
-      // results are identical).
-      std::fill(work, work + m, 0.0);
-      for (int j = 0; j < nscol; ++j) {
-        const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow;
-        const double yj = yd[j] / col[j];
-        yd[j] = yj;
-        for (int i = j + 1; i < nscol; ++i) yd[i] -= col[i] * yj;
-        const double* below = col + nscol;
-        for (int i = 0; i < m; ++i) work[i] += below[i] * yj;
-      }
+      const int inc = 1;
+      dtrsv_("L", "N", "N", &nscol, block, &nsrow, yd, &inc);
+      if (m == 0) return;
+      dgemv_("N", &m, &nscol, &one, block + nscol, &nsrow, yd, &inc, &zero, work, &inc);
       for (int i = 0; i < m; ++i) y[rows[nscol + i]] -= work[i];
       return;
     }
-    if (nscol * nsrow >= kBlasBlockBatch) {
-      // In BLAS terms the k right-hand sides of a row are a column of a
-      // k × n matrix: solve Y_d L_d' = B_d, then W = Y_d L_off'.
-      const int kk = static_cast<int>(k);
-      dtrsm_("R", "L", "T", "N", &kk, &nscol, &one, block, &nsrow, yd, &kk);
-      if (m == 0) return;
-      dgemm_("N", "T", &kk, &m, &nscol, &one, yd, &kk, block + nscol, &nsrow, &zero, work, &kk);
-      for (int i = 0; i < m; ++i) {
-        double* yr = y + rows[nscol + i] * k;
-        const double* w = work + i * k;
-        for (std::ptrdiff_t c = 0; c < k; ++c) yr[c] -= w[c];
-      }
-      return;
-    }
-    // Small supernodes: loops over the k contiguous values of a row
-    // (vectorized), cheaper than a BLAS call's overhead.
-    for (int j = 0; j < nscol; ++j) {
-      const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow;
-      double* yj = yd + j * k;
-      const double d = col[j];
-      for (std::ptrdiff_t c = 0; c < k; ++c) yj[c] /= d;
-      for (int i = j + 1; i < nscol; ++i) {
-        const double l = col[i];
-        double* yi = yd + i * k;
-        for (std::ptrdiff_t c = 0; c < k; ++c) yi[c] -= l * yj[c];
-      }
-      for (int i = 0; i < m; ++i) {
-        const double l = col[nscol + i];
-        double* yr = y + rows[nscol + i] * k;
-        for (std::ptrdiff_t c = 0; c < k; ++c) yr[c] -= l * yj[c];
-      }
+    // In BLAS terms the k right-hand sides of a row are a column of a k × n
+    // matrix: solve Y_d L_d' = B_d, then W = Y_d L_off'.
+    const int kk = static_cast<int>(k);
+    dtrsm_("R", "L", "T", "N", &kk, &nscol, &one, block, &nsrow, yd, &kk);
+    if (m == 0) return;
+    dgemm_("N", "T", &kk, &m, &nscol, &one, yd, &kk, block + nscol, &nsrow, &zero, work, &kk);
+    for (int i = 0; i < m; ++i) {
+      double* yr = y + rows[nscol + i] * k;
+      const double* w = work + i * k;
+      for (std::ptrdiff_t c = 0; c < k; ++c) yr[c] -= w[c];
     }
   }
 
@@ -701,71 +665,32 @@ struct SupernodalView {
     const int nscol = k2 - k1, nsrow = pi[sn + 1] - pi[sn], m = nsrow - nscol;
     const double* block = lx + px[sn];
     const int* rows = ls + pi[sn];
-    const double one = 1.0, minus_one = -1.0;
     double* yd = y + k1 * k;
     if (inverted[sn]) {
       backwardInverted(block, rows, nscol, nsrow, yd, y, work);
       return;
     }
+    const double one = 1.0, minus_one = -1.0;
     if (k == 1) {
-      if (nscol * nsrow >= kBlasBlock) {
-        const int inc = 1;
-        if (m > 0) {
-          for (int i = 0; i < m; ++i) work[i] = y[rows[nscol + i]];
-          dgemv_("T", &m, &nscol, &minus_one, block + nscol, &nsrow, work, &inc, &one, yd, &inc);
-        }
-        dtrsv_("L", "T", "N", &nscol, block, &nsrow, yd, &inc);
-        return;
-      }
+      const int inc = 1;
       if (m > 0) {
         for (int i = 0; i < m; ++i) work[i] = y[rows[nscol + i]];
-        for (int j = 0; j < nscol; ++j) {
-          const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow + nscol;
-          yd[j] -= dot(col, work, 0, m);
-        }
+        dgemv_("T", &m, &nscol, &minus_one, block + nscol, &nsrow, work, &inc, &one, yd, &inc);
       }
-      for (int j = nscol - 1; j >= 0; --j) {  // the diagonal triangle, transposed
-        const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow;
-        double sum = yd[j];
-        for (int i = j + 1; i < nscol; ++i) sum -= col[i] * yd[i];
-        yd[j] = sum / col[j];
-      }
+      dtrsv_("L", "T", "N", &nscol, block, &nsrow, yd, &inc);
       return;
     }
-    if (nscol * nsrow >= kBlasBlockBatch) {
-      // Z_d = (Y_d - Y_off L_off) L_d^-1, rows as columns of a k × n matrix.
-      const int kk = static_cast<int>(k);
-      if (m > 0) {
-        for (int i = 0; i < m; ++i) {
-          const double* yr = y + rows[nscol + i] * k;
-          std::copy(yr, yr + k, work + i * k);
-        }
-        dgemm_("N", "N", &kk, &nscol, &m, &minus_one, work, &kk, block + nscol, &nsrow, &one, yd,
-               &kk);
-      }
-      dtrsm_("R", "L", "N", "N", &kk, &nscol, &one, block, &nsrow, yd, &kk);
-      return;
-    }
-    for (int j = 0; j < nscol; ++j) {
-      const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow + nscol;
-      double* yj = yd + j * k;
+    // Z_d = (Y_d - Y_off L_off) L_d^-1, rows as columns of a k × n matrix.
+    const int kk = static_cast<int>(k);
+    if (m > 0) {
       for (int i = 0; i < m; ++i) {
-        const double l = col[i];
         const double* yr = y + rows[nscol + i] * k;
-        for (std::ptrdiff_t c = 0; c < k; ++c) yj[c] -= l * yr[c];
+        std::copy(yr, yr + k, work + i * k);
       }
+      dgemm_("N", "N", &kk, &nscol, &m, &minus_one, work, &kk, block + nscol, &nsrow, &one, yd,
+             &kk);
     }
-    for (int j = nscol - 1; j >= 0; --j) {  // the diagonal triangle, transposed
-      const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow;
-      double* yj = yd + j * k;
-      for (int i = j + 1; i < nscol; ++i) {
-        const double l = col[i];
-        const double* yi = yd + i * k;
-        for (std::ptrdiff_t c = 0; c < k; ++c) yj[c] -= l * yi[c];
-      }
-      const double d = col[j];
-      for (std::ptrdiff_t c = 0; c < k; ++c) yj[c] /= d;
-    }
+    dtrsm_("R", "L", "N", "N", &kk, &nscol, &one, block, &nsrow, yd, &kk);
   }
 
   // t = B b_d (B = [L_d^-1; L_o L_d^-1], nsrow × nscol, zero above the
