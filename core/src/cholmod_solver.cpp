@@ -291,7 +291,26 @@ struct SolveSchedule {
 };
 
 namespace {
-std::optional<SolveSchedule> buildSchedule(const cholmod_factor* f);
+std::optional<SolveSchedule> buildSchedule(const cholmod_factor* f, const std::vector<int>& parent);
+
+// Each supernode's parent in the elimination tree (-1 at a root): the
+// supernode holding the first row below its own columns.
+std::vector<int> supernodeParents(const cholmod_factor* f) {
+  const auto nsuper = static_cast<int>(f->nsuper);
+  const int* super = static_cast<const int*>(f->super);
+  const int* pi = static_cast<const int*>(f->pi);
+  const int* ls = static_cast<const int*>(f->s);
+  std::vector<int> owner(f->n);
+  for (int sn = 0; sn < nsuper; ++sn) {
+    for (int j = super[sn]; j < super[sn + 1]; ++j) owner[static_cast<std::size_t>(j)] = sn;
+  }
+  std::vector<int> parent(static_cast<std::size_t>(nsuper), -1);
+  for (int sn = 0; sn < nsuper; ++sn) {
+    const int nscol = super[sn + 1] - super[sn], nsrow = pi[sn + 1] - pi[sn];
+    if (nsrow > nscol) parent[static_cast<std::size_t>(sn)] = owner[ls[pi[sn] + nscol]];
+  }
+  return parent;
+}
 }  // namespace
 
 struct CholeskySymbolic::State {
@@ -306,6 +325,7 @@ struct CholeskyFactor::State {
   std::vector<int> iperm;                 // supernodal: row j of A is row iperm[j] of L
   std::vector<char> inverted;             // supernodal: supernodes stored as [L_d^-1; L_o L_d^-1]
   std::size_t max_rows = 1;               // supernodal: the most rows of any supernode
+  std::vector<int> parent;  // supernodal: each supernode's parent in the elimination tree, or -1
 };
 
 CholeskySymbolic::CholeskySymbolic(const SparseMatrix& lower, const CholeskyConfig& config,
@@ -486,10 +506,12 @@ CholeskyFactor::CholeskyFactor(const CholeskySymbolic& symbolic, const SparseMat
     for (std::size_t sn = 0; sn < state_->factor->nsuper; ++sn) {
       state_->max_rows = std::max(state_->max_rows, static_cast<std::size_t>(pi[sn + 1] - pi[sn]));
     }
+    state_->parent = supernodeParents(state_->factor);
+    bytes_ += state_->parent.size() * sizeof(int);
   }
   if (state_->factor->is_super && symbolic.config().parallel_solves &&
       std::thread::hardware_concurrency() >= 2) {
-    state_->schedule = buildSchedule(state_->factor);
+    state_->schedule = buildSchedule(state_->factor, state_->parent);
   }
 }
 
@@ -791,19 +813,15 @@ namespace {
 // shortens the longer thread's share of the work (entries read); the best
 // split found is kept. Returns an empty schedule when the factor is too
 // small for a second thread to pay for itself, or the split is poor.
-std::optional<SolveSchedule> buildSchedule(const cholmod_factor* f) {
+std::optional<SolveSchedule> buildSchedule(const cholmod_factor* f,
+                                           const std::vector<int>& parent) {
   const auto nsuper = static_cast<int>(f->nsuper);
   const int* super = static_cast<const int*>(f->super);
   const int* pi = static_cast<const int*>(f->pi);
-  const int* ls = static_cast<const int*>(f->s);
-  std::vector<int> owner(f->n);
-  for (int sn = 0; sn < nsuper; ++sn) {
-    for (int j = super[sn]; j < super[sn + 1]; ++j) owner[static_cast<std::size_t>(j)] = sn;
-  }
-  std::vector<int> parent(static_cast<std::size_t>(nsuper), -1), first(parent.size()),
-      count(parent.size(), 1);
-  std::vector<double> work(parent.size()), subtree(parent.size());
-  std::vector<std::vector<int>> children(parent.size());
+  const std::size_t size = parent.size();
+  std::vector<int> first(size), count(size, 1);
+  std::vector<double> work(size), subtree(size);
+  std::vector<std::vector<int>> children(size);
   std::vector<int> roots;
   double total = 0;
   for (int sn = 0; sn < nsuper; ++sn) {
@@ -811,7 +829,6 @@ std::optional<SolveSchedule> buildSchedule(const cholmod_factor* f) {
     work[static_cast<std::size_t>(sn)] = static_cast<double>(nscol) * nsrow;
     total += work[static_cast<std::size_t>(sn)];
     first[static_cast<std::size_t>(sn)] = sn;
-    if (nsrow > nscol) parent[static_cast<std::size_t>(sn)] = owner[ls[pi[sn] + nscol]];
   }
   if (total < kParallelSolveEntries) return std::nullopt;
   for (int sn = 0; sn < nsuper; ++sn) {
@@ -922,7 +939,7 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   };
   // With `wanted`, the backward solve visits the supernodes holding a wanted
   // row and their ancestors (whose values those rows read); a supernode's
-  // parent holds the first row below its own columns, and comes later.
+  // parent comes later (postorder), so one ascending pass marks them all.
   std::vector<char> needed;
   if (wanted != nullptr) {
     needed.assign(static_cast<std::size_t>(nsuper), 0);
@@ -935,13 +952,10 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
       }
     }
     for (std::ptrdiff_t sn = 0; sn < nsuper; ++sn) {
-      const int nscol = view.super[sn + 1] - view.super[sn];
-      const int nsrow = view.pi[sn + 1] - view.pi[sn];
-      if (!needed[static_cast<std::size_t>(sn)] || nsrow == nscol) continue;
-      const int row = view.ls[view.pi[sn] + nscol];
-      const auto parent =
-          std::upper_bound(view.super, view.super + nsuper + 1, row) - view.super - 1;
-      needed[static_cast<std::size_t>(parent)] = 1;
+      const int parent = state_->parent[static_cast<std::size_t>(sn)];
+      if (needed[static_cast<std::size_t>(sn)] && parent >= 0) {
+        needed[static_cast<std::size_t>(parent)] = 1;
+      }
     }
   }
   auto backwardOne = [&view, &needed](std::ptrdiff_t sn, double* yy, double* w) {
