@@ -6,6 +6,9 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
+#include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <functional>
 #include <mutex>
@@ -177,13 +180,201 @@ constexpr int kInverseMaxCols = 64;
 static_assert((kInverseMaxCols + 1) * (kInverseMaxCols + 1) >= kBlasBlock &&
               kBlasBlock >= kBlasBlockBatch);
 
+// The range check (CholeskyFactor::fullRange). Off the diagonal, an
+// M-matrix's factor L is <= 0 and every entry is a sum of terms of one sign
+// (A_ij minus products L_ik L_jk): no cancellation, so an entry nonzero in
+// exact arithmetic can come out zero or subnormal only by underflow, and
+// then the far heat that it carries is lost or imprecise. (An entry that
+// comes out 0 by cancellation, possible only next to one of nearMMatrix's
+// tiny positive entries, fails the check too: conservative.) Nothing underflows
+// in practice: the smallest nonzero entry of the 711k-vertex elephant-s4's
+// heat factor is 7e-193.
+
+// An M-matrix up to round-off: no off-diagonal entry above
+// kRoundoffPositive sqrt(a_ii a_jj). Cocircular corners (a grid's right
+// angles) give cotan weights of +-1e-16 rather than 0. Such an entry is
+// harmless: A = B + d (e_i + e_j)(e_i + e_j)', B an M-matrix with its
+// diagonal lowered by d, changes each entry of A^-1 by at most 4 d
+// max(B^-1_ii, B^-1_jj) relative to itself (Sherman-Morrison, with the path
+// products b_ki b_il <= b_kl b_ii of inverse M-matrices), ~1e-15 here.
+constexpr double kRoundoffPositive = 1e-13;
+
+bool nearMMatrix(const SparseMatrix& lower) {
+  const Eigen::VectorXd diagonal = lower.diagonal();
+  for (int col = 0; col < lower.outerSize(); ++col) {
+    if (!(diagonal[col] > 0)) return false;
+    for (SparseMatrix::InnerIterator it(lower, col); it; ++it) {
+      if (it.row() == col || it.value() <= 0) continue;
+      if (!(it.value() <= kRoundoffPositive * std::sqrt(diagonal[col] * diagonal[it.row()]))) {
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
+// Each column's count of entries nonzero in exact arithmetic, into `pruned`
+// if it differs from CHOLMOD's symbolic column counts: those of A's pattern
+// without the entries that are exactly 0 (a Delaunay edge whose opposite
+// angles sum to pi has cotan weight 0). Relaxed supernodes' padding is not
+// counted: it is an exact 0. The factor's columns are in its own (final)
+// order; so is the result. Null if the analysis fails.
+const int* exactColumnCounts(const SparseMatrix& lower, const cholmod_factor* f,
+                             std::vector<int>& pruned) {
+  const double* values = lower.valuePtr();
+  if (std::find(values, values + lower.nonZeros(), 0.0) == values + lower.nonZeros()) {
+    return static_cast<const int*>(f->ColCount);
+  }
+  SparseMatrix without_zeros = lower;
+  without_zeros.prune([](Eigen::Index, Eigen::Index, double v) { return v != 0; });
+  without_zeros.makeCompressed();
+  cholmod_common c{};
+  cholmod_start(&c);
+  c.supernodal = CHOLMOD_SIMPLICIAL;
+  c.nmethods = 1;
+  c.method[0].ordering = CHOLMOD_GIVEN;
+  c.postorder = 0;  // keep the given order: the factor's own
+  c.print = 0;
+  c.error_handler = nullptr;
+  cholmod_sparse a = viewLower(without_zeros);
+  cholmod_factor* symbolic = cholmod_analyze_p(&a, static_cast<int*>(f->Perm), nullptr, 0, &c);
+  const bool ok = symbolic != nullptr && c.status == CHOLMOD_OK;
+  if (ok) {
+    const int* counts = static_cast<const int*>(symbolic->ColCount);
+    pruned.assign(counts, counts + f->n);
+  }
+  cholmod_free_factor(&symbolic, &c);
+  cholmod_finish(&c);
+  return ok ? pruned.data() : nullptr;
+}
+
+// Tests on a double's bits (integer operations, branch-free, so that the
+// check's loops, which read the whole factor once, run at memory speed):
+// nonzero, and zero or subnormal (exponent field 0).
+inline std::uint64_t bitsOf(double v) {
+  return std::bit_cast<std::uint64_t>(v);
+}
+inline bool isNonzero(std::uint64_t bits) {
+  return (bits & 0x7fffffffffffffffULL) != 0;
+}
+inline bool isTiny(std::uint64_t bits) {
+  return (bits & 0x7ff0000000000000ULL) == 0;
+}
+
+// One column of L from its diagonal down: its count of nonzeros, and
+// whether one of them is subnormal.
+struct ColumnScan {
+  int nonzero = 0;
+  bool subnormal = false;
+};
+inline ColumnScan scanColumn(const double* v, int size) {
+  int nonzero = 0, subnormal = 0;
+  for (int i = 0; i < size; ++i) {
+    const std::uint64_t b = bitsOf(v[i]);
+    nonzero += static_cast<int>(isNonzero(b));
+    subnormal |= static_cast<int>(isNonzero(b) & isTiny(b));
+  }
+  return {nonzero, subnormal != 0};
+}
+
+// Whether each column of L holds exactly `counts[j]` nonzeros, all normal.
+// Supernodes of at most kInverseMaxCols columns are left to
+// invertSmallSupernodes, which reads them anyway.
+bool entriesInRange(const cholmod_factor* f, const int* counts) {
+  const double* lx = static_cast<const double*>(f->x);
+  auto column = [&](const double* v, int size, int j) {
+    const ColumnScan scan = scanColumn(v, size);
+    return !scan.subnormal && scan.nonzero == counts[j];
+  };
+  if (!f->is_super) {
+    const int* p = static_cast<const int*>(f->p);
+    const int* nz = static_cast<const int*>(f->nz);
+    for (std::size_t j = 0; j < f->n; ++j) {
+      if (!column(lx + p[j], nz[j], static_cast<int>(j))) return false;
+    }
+    return true;
+  }
+  const int* super = static_cast<const int*>(f->super);
+  const int* pi = static_cast<const int*>(f->pi);
+  const int* px = static_cast<const int*>(f->px);
+  for (std::size_t sn = 0; sn < f->nsuper; ++sn) {
+    const int nscol = super[sn + 1] - super[sn], nsrow = pi[sn + 1] - pi[sn];
+    if (nscol <= kInverseMaxCols) continue;
+    for (int j = 0; j < nscol; ++j) {
+      const double* v = lx + px[sn] + static_cast<std::ptrdiff_t>(j) * nsrow + j;
+      if (!column(v, nsrow - j, super[sn] + j)) return false;
+    }
+  }
+  return true;
+}
+
+// For one supernode being inverted (L_d of nscol <= 64 columns, L_o below):
+// whether its columns of L are in range (entriesInRange's test), and where
+// B = [L_d^-1; L_o L_d^-1] is nonzero in exact arithmetic and whether it
+// came out normal there. B_d(i, j) is nonzero iff column j reaches row i
+// through nonzeros of L_d (bit i of reach[j]); (L_o L_d^-1)(r, j) iff row r
+// of L_o has a nonzero in a column that j reaches. Fed column by column from
+// the last, as the inversion reaches them (the data is then in cache): each
+// column of L before it changes, then its column of L_o L_d^-1.
+class InverseCheck {
+ public:
+  void start(int nscol, int nsrow) {
+    nscol_ = nscol;
+    nsrow_ = nsrow;
+    reach_.assign(static_cast<std::size_t>(nscol), 0);
+    row_mask_.assign(static_cast<std::size_t>(nsrow - nscol), 0);
+  }
+  // Column j of [L_d; L_o]; false if it is out of range itself.
+  bool column(const double* col, int j, int expected_nonzeros) {
+    std::uint64_t r = std::uint64_t{1} << j;
+    for (int i = j + 1; i < nscol_; ++i) {
+      r |= isNonzero(bitsOf(col[i])) ? reach_[static_cast<std::size_t>(i)] : 0;
+    }
+    reach_[static_cast<std::size_t>(j)] = r;
+    const int m = nsrow_ - nscol_;
+    const double* below = col + nscol_;
+    for (int i = 0; i < m; ++i) {
+      row_mask_[static_cast<std::size_t>(i)] |=
+          static_cast<std::uint64_t>(isNonzero(bitsOf(below[i]))) << j;
+    }
+    const ColumnScan scan = scanColumn(col + j, nsrow_ - j);
+    return !scan.subnormal && scan.nonzero == expected_nonzeros;
+  }
+  bool outerInRange(const double* x, int j) const {  // column j of L_o L_d^-1
+    const std::uint64_t r = reach_[static_cast<std::size_t>(j)];
+    int bad = 0;
+    for (int i = 0; i < nsrow_ - nscol_; ++i) {
+      bad |= static_cast<int>((row_mask_[static_cast<std::size_t>(i)] & r) != 0) &
+             static_cast<int>(isTiny(bitsOf(x[i])));
+    }
+    return bad == 0;
+  }
+  bool diagonalInRange(const double* block) const {  // L_d^-1, stored over L_d
+    int bad = 0;
+    for (int j = 0; j < nscol_; ++j) {
+      const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow_;
+      const std::uint64_t r = reach_[static_cast<std::size_t>(j)];
+      for (int i = j; i < nscol_; ++i) {
+        bad |= static_cast<int>(r >> i & 1) & static_cast<int>(isTiny(bitsOf(col[i])));
+      }
+    }
+    return bad == 0;
+  }
+
+ private:
+  int nscol_ = 0, nsrow_ = 0;
+  std::vector<std::uint64_t> reach_, row_mask_;
+};
+
 // Replaces the blocks of supernodes of at most kInverseMaxCols columns by B
 // (see above), in place; flags them in `inverted`. Plain loops: two BLAS
 // calls (dtrsm) per supernode, most of which have a few columns, were
 // dearer. Prepare, medians of 5-9 alternating with the dtrsm version: 26k
 // vertices 67-71 -> 63-68 ms, 44k 115-147 -> 107-121 ms, 178k 652-703 ->
-// 567-635 ms.
-void invertSmallSupernodes(cholmod_factor* f, std::vector<char>& inverted) {
+// 567-635 ms. With `in_range` true on entry (and `counts`, the exact column
+// counts), it stays true only if every inverted block passes InverseCheck.
+void invertSmallSupernodes(cholmod_factor* f, std::vector<char>& inverted, bool& in_range,
+                           const int* counts) {
   const auto nsuper = static_cast<std::ptrdiff_t>(f->nsuper);
   const int* super = static_cast<const int*>(f->super);
   const int* pi = static_cast<const int*>(f->pi);
@@ -191,6 +382,7 @@ void invertSmallSupernodes(cholmod_factor* f, std::vector<char>& inverted) {
   double* lx = static_cast<double*>(f->x);
   inverted.assign(static_cast<std::size_t>(nsuper), 0);
   std::vector<double> inverse;  // L_d^-1, nscol × nscol, column-major
+  InverseCheck check;
   for (std::ptrdiff_t sn = 0; sn < nsuper; ++sn) {
     const int nscol = super[sn + 1] - super[sn], nsrow = pi[sn + 1] - pi[sn], m = nsrow - nscol;
     if (nscol > kInverseMaxCols) continue;
@@ -198,10 +390,12 @@ void invertSmallSupernodes(cholmod_factor* f, std::vector<char>& inverted) {
     auto at = [&](int i, int j) -> double& {
       return block[static_cast<std::ptrdiff_t>(j) * nsrow + i];
     };
+    if (in_range) check.start(nscol, nsrow);
     // L_o L_d^-1 first, while L_d is still there: X L_d = L_o, its columns
     // from the last (column j of X needs the later ones), each in place.
     for (int j = nscol - 1; j >= 0; --j) {
       double* xj = &at(nscol, j);
+      if (in_range) in_range = check.column(&at(0, j), j, counts[super[sn] + j]);
       for (int q = j + 1; q < nscol; ++q) {
         const double l = at(q, j);
         const double* xq = &at(nscol, q);
@@ -209,6 +403,7 @@ void invertSmallSupernodes(cholmod_factor* f, std::vector<char>& inverted) {
       }
       const double d = at(j, j);
       for (int i = 0; i < m; ++i) xj[i] /= d;
+      if (in_range) in_range = check.outerInRange(xj, j);
     }
     // L_d^-1 column by column (L_d x = e_c), then over L_d, zeros above
     // the diagonal.
@@ -227,6 +422,7 @@ void invertSmallSupernodes(cholmod_factor* f, std::vector<char>& inverted) {
       }
     }
     inverted[static_cast<std::size_t>(sn)] = 1;
+    if (in_range) in_range = check.diagonalInRange(block);
   }
 }
 
@@ -465,7 +661,8 @@ CholeskySymbolic::~CholeskySymbolic() {
   cholmod_finish(&state_->common);
 }
 
-CholeskyFactor::CholeskyFactor(const CholeskySymbolic& symbolic, const SparseMatrix& lower)
+CholeskyFactor::CholeskyFactor(const CholeskySymbolic& symbolic, const SparseMatrix& lower,
+                               bool check_range)
     : n_(static_cast<std::size_t>(lower.rows())), state_(std::make_unique<State>()) {
   cholmod_common& c = state_->common;
   cholmod_start(&c);
@@ -493,6 +690,12 @@ CholeskyFactor::CholeskyFactor(const CholeskySymbolic& symbolic, const SparseMat
     }
   }
   cholmod_free_work(&c);
+  std::vector<int> pruned_counts;
+  const int* counts = nullptr;
+  if (check_range && nearMMatrix(lower)) {
+    counts = exactColumnCounts(lower, state_->factor, pruned_counts);
+    full_range_ = counts != nullptr && entriesInRange(state_->factor, counts);
+  }
   bytes_ = factorBytes(state_->factor);
   if (state_->factor->is_super) {
     const int* perm = static_cast<const int*>(state_->factor->Perm);
@@ -501,7 +704,7 @@ CholeskyFactor::CholeskyFactor(const CholeskySymbolic& symbolic, const SparseMat
       state_->iperm[perm ? static_cast<std::size_t>(perm[i]) : i] = static_cast<int>(i);
     }
     bytes_ += n_ * sizeof(int);
-    invertSmallSupernodes(state_->factor, state_->inverted);
+    invertSmallSupernodes(state_->factor, state_->inverted, full_range_, counts);
     const int* pi = static_cast<const int*>(state_->factor->pi);
     for (std::size_t sn = 0; sn < state_->factor->nsuper; ++sn) {
       state_->max_rows = std::max(state_->max_rows, static_cast<std::size_t>(pi[sn + 1] - pi[sn]));

@@ -57,8 +57,10 @@ std::vector<int> fillReducingOrdering(const SparseMatrix& lower, const CholeskyC
 // subset of it).
 class CholeskyFactor {
  public:
-  // Throws Error(kSolverFailure) if A is not positive definite or memory runs out.
-  CholeskyFactor(const CholeskySymbolic& symbolic, const SparseMatrix& lower);
+  // Throws Error(kSolverFailure) if A is not positive definite or memory runs
+  // out. With `check_range`, also finds out whether fullRange() holds.
+  CholeskyFactor(const CholeskySymbolic& symbolic, const SparseMatrix& lower,
+                 bool check_range = false);
   ~CholeskyFactor();
   CholeskyFactor(const CholeskyFactor&) = delete;
   CholeskyFactor& operator=(const CholeskyFactor&) = delete;
@@ -81,6 +83,14 @@ class CholeskyFactor {
   std::size_t bytes() const { return bytes_; }
   // Whether solves run on two threads (see buildSchedule).
   bool parallel() const;
+  // Checked at construction if asked (else false): A is an M-matrix (no
+  // positive entry off its diagonal beyond round-off) and no entry of the stored factor that
+  // is nonzero in exact arithmetic came out zero or subnormal. Then a solve
+  // with a nonnegative right-hand side adds terms of one sign only, and every
+  // value of its result that is at least ~1e4 times the smallest normal
+  // double has full relative precision, whatever its ratio to the largest
+  // (see kTrustFloor in heat_solver.cpp).
+  bool fullRange() const { return full_range_; }
 
   struct State;
 
@@ -91,6 +101,7 @@ class CholeskyFactor {
 
   std::size_t n_ = 0;
   std::size_t bytes_ = 0;
+  bool full_range_ = false;
   std::unique_ptr<State> state_;
 };
 

@@ -8,6 +8,9 @@
 // a full solve, whichever solve path the factor takes.
 #include <gtest/gtest.h>
 
+#include <Eigen/SparseCholesky>
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -19,9 +22,9 @@
 namespace heatgeo::core::detail {
 namespace {
 
-// M + m h² L on a 200 × 200 grid (40k vertices): the heat system of a query.
-SparseMatrix heatSystem(double m = 1.0) {
-  const Mesh mesh = grid(199, 199, 1.0, 1.0);
+// M + m h² L on `mesh`, by default a 200 × 200 grid (40k vertices): the heat
+// system of a query.
+SparseMatrix heatSystem(double m = 1.0, const Mesh& mesh = grid(199, 199, 1.0, 1.0)) {
   const EdgeLengths lengths = edgeLengths(mesh);
   const SparseMatrix laplacian = cotanLaplacian(mesh, lengths);
   const Eigen::VectorXd mass = lumpedMass(mesh, lengths);
@@ -154,6 +157,112 @@ TEST(CholeskyFactor, WantedRowsMatchTheFullSolve) {
     EXPECT_EQ(mismatches, 0u);
     EXPECT_EQ(nonzero_elsewhere, 0u);
   }
+}
+
+// The full-range solve (CholeskyFactor::fullRange, kHeatPeak in
+// heat_solver.cpp): a right-hand side scaled to peak near 1e290 keeps full
+// relative precision down to 1e-280, 570 orders of magnitude below the
+// peak, where the threshold relative to the peak stops at 295. The truth is
+// independent: Eigen's own simplicial Cholesky in long double, whose
+// exponent reaches 1e-4951, so nothing it computes here underflows. A strip
+// 2000 edges long and 20 wide: the heat falls by ~e^-1 an edge along it (to
+// ~1e-870), while the factor, whose dense blocks span the strip's width,
+// keeps every entry far above underflow (on a square grid as long, the
+// separators are as long as the strip, and at this decay its factor
+// underflows: fullRange is then false).
+TEST(CholeskyFactor, FullRangeSolvesKeepPrecisionFarBelowThePeak) {
+  SparseMatrix lower = heatSystem(1.0, grid(2000, 20, 200.0, 2.0));
+  const double mean_diagonal = lower.diagonal().mean();
+  lower /= mean_diagonal;  // factor entries of order 1, as the heat solver's
+  const auto n = static_cast<Eigen::Index>(lower.rows());
+  using LongMatrix = Eigen::SparseMatrix<long double>;
+  const LongMatrix lower_long = lower.cast<long double>();
+  const Eigen::SimplicialLLT<LongMatrix, Eigen::Lower> reference(lower_long);
+  ASSERT_EQ(reference.info(), Eigen::Success);
+
+  const Eigen::Index k = 2;               // heat at a corner, and in the middle of a long side
+  const double scale = std::exp2(960.0);  // ~1e289
+  const Eigen::Index sources[k] = {0, 1000};
+  Eigen::MatrixXd b = Eigen::MatrixXd::Zero(n, k);
+  for (Eigen::Index c = 0; c < k; ++c) b(sources[c], c) = scale;
+  for (const bool two_threads : {true, false}) {
+    SCOPED_TRACE(two_threads ? "two threads" : "one thread");
+    const CholeskyConfig config{.supernodal = true, .parallel_solves = two_threads};
+    const CholeskySymbolic symbolic(lower, config);
+    const CholeskyFactor factor(symbolic, lower, true);
+    ASSERT_TRUE(factor.fullRange());
+    ASSERT_EQ(factor.parallel(), two_threads);
+    Eigen::MatrixXd batched(n, k), single(n, k);
+    factor.solve(b.data(), batched.data(), static_cast<std::size_t>(k));
+    for (Eigen::Index c = 0; c < k; ++c) factor.solve(b.col(c).data(), single.col(c).data(), 1);
+    for (Eigen::Index c = 0; c < k; ++c) {
+      SCOPED_TRACE(c);
+      Eigen::Matrix<long double, Eigen::Dynamic, 1> unit =
+          Eigen::Matrix<long double, Eigen::Dynamic, 1>::Zero(n);
+      unit(sources[c]) = 1;
+      const Eigen::Matrix<long double, Eigen::Dynamic, 1> truth = reference.solve(unit);
+      const long double peak = truth.maxCoeff();
+      for (const Eigen::MatrixXd* x : {&batched, &single}) {
+        double worst = 0;
+        long double lowest = 1;  // relative to the peak, among the values compared
+        for (Eigen::Index v = 0; v < n; ++v) {
+          const long double r = truth(v) * scale;
+          if (r < 1e-280L) continue;
+          lowest = std::min(lowest, truth(v) / peak);
+          worst = std::max(worst, static_cast<double>(std::abs((*x)(v, c) - r) / r));
+        }
+        EXPECT_LT(worst, 1e-9);
+        EXPECT_LT(lowest, c == 0 ? 1e-400L : 1e-200L);  // past a relative threshold's 1e-295
+      }
+    }
+  }
+}
+
+// fullRange is false wherever its argument does not hold: a factor entry
+// (or an inverted block's) that underflowed, or a positive entry off the
+// diagonal; and unless it was asked for.
+SparseMatrix lowerOf(int n, const std::vector<std::array<double, 3>>& entries) {
+  std::vector<Eigen::Triplet<double>> t;
+  for (int i = 0; i < n; ++i) t.emplace_back(i, i, 1.0);
+  for (const auto& [i, j, v] : entries) t.emplace_back(static_cast<int>(i), static_cast<int>(j), v);
+  SparseMatrix lower(n, n);
+  lower.setFromTriplets(t.begin(), t.end());
+  lower.makeCompressed();
+  return lower;
+}
+
+TEST(CholeskyFactor, FullRangeIsCheckedNotAssumed) {
+  const std::vector<int> identity3{0, 1, 2}, identity4{0, 1, 2, 3};
+  const CholeskyConfig supernodal{.supernodal = true, .parallel_solves = false};
+  const CholeskyConfig simplicial{.supernodal = false, .parallel_solves = false};
+  auto check = [](const SparseMatrix& lower, const CholeskyConfig& config,
+                  const std::vector<int>& order, bool check_range = true) {
+    const CholeskySymbolic symbolic(lower, config, &order);
+    return CholeskyFactor(symbolic, lower, check_range).fullRange();
+  };
+  // A path 0-1-2, couplings -1e-170. L's entries are all normal, but the
+  // three columns form one supernode, inverted, whose entry (2, 0) is their
+  // product, ~1e-340: zero in double, not in exact arithmetic.
+  const SparseMatrix path = lowerOf(3, {{1, 0, -1e-170}, {2, 1, -1e-170}});
+  EXPECT_TRUE(check(path, simplicial, identity3));
+  EXPECT_FALSE(check(path, supernodal, identity3));
+  // A 4-cycle, couplings -1e-200: eliminating vertex 0 first fills (3, 1)
+  // with a product ~1e-400 in L itself.
+  const SparseMatrix cycle =
+      lowerOf(4, {{1, 0, -1e-200}, {3, 0, -1e-200}, {2, 1, -1e-200}, {3, 2, -1e-200}});
+  EXPECT_FALSE(check(cycle, simplicial, identity4));
+  EXPECT_FALSE(check(cycle, supernodal, identity4));
+  // The same cycle with couplings of a heat system: in range...
+  const SparseMatrix heat_cycle =
+      lowerOf(4, {{1, 0, -0.2}, {3, 0, -0.2}, {2, 1, -0.2}, {3, 2, -0.2}});
+  EXPECT_TRUE(check(heat_cycle, simplicial, identity4));
+  EXPECT_TRUE(check(heat_cycle, supernodal, identity4));
+  EXPECT_FALSE(check(heat_cycle, supernodal, identity4, false));  // not asked
+  // ...but not once one coupling is positive (still positive definite).
+  const SparseMatrix signed_cycle =
+      lowerOf(4, {{1, 0, -0.2}, {3, 0, 0.2}, {2, 1, -0.2}, {3, 2, -0.2}});
+  EXPECT_FALSE(check(signed_cycle, simplicial, identity4));
+  EXPECT_FALSE(check(signed_cycle, supernodal, identity4));
 }
 
 }  // namespace
