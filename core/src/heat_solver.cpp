@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <exception>
@@ -115,6 +116,66 @@ constexpr double kRefinedTimeScale = 0.15;
 // (30 random sources); 11 -> 10 on the 2000:1 strip and 11 -> 9 on the
 // 2000:1 cylinder of test_far_field, same errors.
 constexpr double kTrustRatio = 1e-295;
+
+// Full-range heat. The threshold above is relative to the peak because a
+// factor entry that underflowed in the factorization loses heat of up to
+// ~1e-308 times the peak. Where both heat factors pass
+// CholeskyFactor::fullRange() (checked at prepare: an M-matrix and no factor
+// entry zero or subnormal that is not zero in exact arithmetic), nothing
+// was lost there, and what a solve loses is only products under the
+// smallest normal double: a value above kTrustFloor is good to ~1e-9
+// relative (a row sums at most some thousand lost terms of 2.2e-308 each),
+// whatever its ratio to the peak. So each source set's right-hand side is
+// scaled to put its peak near kHeatPeak rather than near 1: 585 orders of
+// magnitude of trusted heat rather than 295, twice the distance (about 1350
+// rather than 680 times √t) before a continuation is needed. The 711k-vertex
+// elephant-s4's smallest heat factor entry is 7e-193: far from underflow.
+// Measured there, 15 sources: 13 had needed one continuation solve, none
+// does; queries 131-148 -> 113-116 ms (median of 11), batches of 16 78-80
+// -> 59-63 ms per set.
+//
+// Never overflow: A = M + tL is an M-matrix with A 1 >= M 1 (L's rows sum to
+// 0; a Dirichlet row only drops nonpositive terms), so A^-1 >= 0, A^-1 M 1
+// <= 1, and u = A^-1 b <= max_j b_j / M_jj. scaleToPeak sets that bound to
+// kHeatPeak / heat_headroom. With terms of one sign every partial sum of
+// both triangular solves lies between 0 and its final value; the forward
+// solve's y_i = (L' u)_i is at most L_ii u_i <= sqrt(A_ii) u_i, a face's
+// gradient at most 3 max|∇φ_i| u: the headroom is the larger of those
+// factors (and 1), and 1e290 leaves 18 orders above it to DBL_MAX.
+constexpr double kHeatPeak = 1e290;
+constexpr double kTrustFloor = 1e-295;
+// The full-range check (CholeskyFactor::fullRange) costs 10-30% of a heat
+// factorization (medians of 11: 26k vertices 27-28 -> 37-39 ms, with the
+// pruned analysis its 657 zero weights need; 44k 44-45 -> 52-56 ms), which
+// pays only where some heat falls below the relative threshold: at 295
+// orders about 680 √t from the sources. So it runs from kFullRangeCheckMin
+// vertices, and on smaller meshes whose bounding box's diagonal is at least
+// kFullRangeCheckReach √t (a geodesic is at least as long as the segment;
+// a smaller mesh folded so that its geodesics are longer keeps the relative
+// threshold: slower far fields, the same results as before).
+constexpr std::size_t kFullRangeCheckMin = 100'000;
+constexpr double kFullRangeCheckReach = 500;
+
+bool worthFullRange(const Mesh& mesh, std::size_t n_op, double t) {
+  if (n_op >= kFullRangeCheckMin) return true;
+  if (mesh.vertices.empty()) return false;
+  Vec3 lo = mesh.vertices[0], hi = mesh.vertices[0];
+  for (const Vec3& p : mesh.vertices) {
+    for (int i = 0; i < 3; ++i) {
+      lo[i] = std::min(lo[i], p[i]);
+      hi[i] = std::max(hi[i], p[i]);
+    }
+  }
+  const double diagonal = std::hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
+  return diagonal >= kFullRangeCheckReach * std::sqrt(t);
+}
+
+// Heat above this is trusted: relative to its peak, or with full range
+// (scaleToPeak scaled its right-hand side) down to the floor.
+double trustThreshold(double peak, bool full_range) {
+  return full_range ? kTrustFloor : kTrustRatio * peak;
+}
+
 // From this many vertices prepare() returns freed memory to the system.
 constexpr std::size_t kTrimMin = 100'000;
 // The most source sets solved together (see distanceBatch).
@@ -218,6 +279,14 @@ struct HeatSolver::Impl {
     }
   };
   std::vector<FaceFrame> face_gradient;
+  // Full-range heat (see kHeatPeak): on, the heat system's mass diagonal
+  // (lumped mass / mean mass) and the scale's headroom.
+  bool full_range = false;
+  std::vector<double> heat_mass;
+  double heat_headroom = 1;
+  // Scales column c of a heat right-hand side (>= 0) so that its heat peaks
+  // at most at kHeatPeak; false (column unchanged) where it may not be.
+  bool scaleToPeak(Eigen::MatrixXd& rhs, Eigen::Index c) const;
   std::unique_ptr<CholeskyFactor> heat_neumann;
   std::unique_ptr<CholeskyFactor> heat_dirichlet;  // only on meshes with boundary, when asked
   std::unique_ptr<CholeskyFactor> poisson;
@@ -443,6 +512,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   // From here on every per-vertex quantity covers the operators' vertices.
   const std::size_t n_op = op_mesh->vertices.size();
   impl->num_operator_vertices = n_op;
+  const bool check_range = options.far_field && worthFullRange(mesh, n_op, t);
   // The factors' size follows the operators' vertex count.
   config.supernodal = options.method == FactorMethod::kSupernodal ||
                       (options.method == FactorMethod::kAuto && n_op >= kSimplicialFactorMax);
@@ -500,6 +570,21 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
       for (SparseMatrix::InnerIterator it(heat, col); it; ++it) {
         if (it.row() == col) it.valueRef() += mass[col] * heat_scale;
       }
+    }
+    if (check_range) {
+      impl->heat_mass.resize(n_op);
+      double headroom = 1;
+      for (std::size_t v = 0; v < n_op; ++v) impl->heat_mass[v] = mass[v] * heat_scale;
+      for (int col = 0; col < heat.outerSize(); ++col) {
+        for (SparseMatrix::InnerIterator it(heat, col); it; ++it) {
+          if (it.row() == col) headroom = std::max(headroom, std::sqrt(it.value()));
+        }
+      }
+      for (const Impl::FaceFrame& g : impl->face_gradient) {
+        headroom = std::max({headroom, 3 * std::abs(g.gx1), 3 * std::abs(g.gy[0]),
+                             3 * std::abs(g.gy[1]), 3 * std::abs(g.gy[2])});
+      }
+      impl->heat_headroom = headroom;
     }
     // M + tL has an empty row at an unreferenced vertex. Most meshes have
     // none, and then the copy constrain() makes is skipped.
@@ -591,10 +676,10 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
     const auto factor_start = Clock::now();
     if (symbolic && !worker_failure) {
       try {
-        impl->heat_neumann = std::make_unique<CholeskyFactor>(*symbolic, systems.heat);
+        impl->heat_neumann = std::make_unique<CholeskyFactor>(*symbolic, systems.heat, check_range);
         if (systems.want_dirichlet) {
           impl->heat_dirichlet =
-              std::make_unique<CholeskyFactor>(*symbolic, systems.heat_dirichlet);
+              std::make_unique<CholeskyFactor>(*symbolic, systems.heat_dirichlet, check_range);
         }
       } catch (...) {
         failure = std::current_exception();
@@ -608,9 +693,10 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
       symbolic = analyze();
       impl->stats.analyze_ms = msSince(analyze_start);
       const auto factor_start = Clock::now();
-      impl->heat_neumann = std::make_unique<CholeskyFactor>(*symbolic, systems.heat);
+      impl->heat_neumann = std::make_unique<CholeskyFactor>(*symbolic, systems.heat, check_range);
       if (systems.want_dirichlet) {
-        impl->heat_dirichlet = std::make_unique<CholeskyFactor>(*symbolic, systems.heat_dirichlet);
+        impl->heat_dirichlet =
+            std::make_unique<CholeskyFactor>(*symbolic, systems.heat_dirichlet, check_range);
       }
       impl->poisson = std::make_unique<CholeskyFactor>(*symbolic, systems.poisson);
       impl->stats.factor_ms = msSince(factor_start);
@@ -631,6 +717,10 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   impl->far_field = options.far_field;
   impl->parallel_solve = options.parallel_solve;
   impl->stats.far_field = options.far_field;
+  impl->full_range = options.far_field && impl->heat_neumann->fullRange() &&
+                     (!impl->heat_dirichlet || impl->heat_dirichlet->fullRange());
+  impl->stats.full_range_heat = impl->full_range;
+  if (!impl->full_range) impl->heat_mass = {};
   impl->stats.boundary_vertices = impl->boundary_list.size();
   impl->stats.mollify_delta = lengths.mollify_delta;
   impl->stats.supernodal = config.supernodal && !config.simplicial_solves;
@@ -644,6 +734,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   bytes += n_op * sizeof(std::uint32_t);  // component labels
   bytes += impl->boundary_list.size() * sizeof(std::uint32_t);
   bytes += impl->pinned.size() * sizeof(std::uint32_t);
+  bytes += impl->heat_mass.size() * sizeof(double);
   impl->bytes = bytes + sizeof(Impl);
   // Give the preparation's freed temporaries (matrices, flip structures,
   // CHOLMOD workspace) back to the system, so that the process's resident
@@ -691,18 +782,46 @@ constexpr std::uint8_t kUntrusted = 255;
 // -area · ∇u/|∇u| for one face's gradient (gx, gy), into (xx, xy); false
 // where u is flat or not finite there (no direction: X = 0). Far from the
 // source |∇u| can be ~1e-200 or less, where gx² + gy² underflows to 0 long
-// before gx and gy do: such gradients are scaled before squaring (only
-// those: a division is among the costliest steps of a query's field pass).
+// before gx and gy do, and a full-range heat (see kHeatPeak) peaks near
+// 1e290, where it overflows: such gradients are scaled before squaring
+// (only those: the field pass is among a query's costliest steps). By a
+// power of 2, 1 / 2^e for m's exponent e: exact, so the direction comes out
+// bit for bit as from the gradient unscaled, and a heat scaled by a power
+// of 2 (as scaleToPeak scales it) gives the same distances as one that is not.
 inline bool areaWeightedDirection(double gx, double gy, double area, double& xx, double& xy) {
   const double m = std::max(std::abs(gx), std::abs(gy));
   if (!(m > 0) || !std::isfinite(m)) return false;
   if (m < 1e-140 || m > 1e140) {
-    gx /= m;  // not * (1 / m): 1 / m overflows for subnormal m
-    gy /= m;
+    // Biased exponents: m's is e (0 if subnormal, at most 2046: m is
+    // finite), 1 / 2^(e - 1023)'s is 2046 - e (at least 1: normal).
+    const std::uint64_t e = std::bit_cast<std::uint64_t>(m) >> 52;
+    const double f = std::bit_cast<double>((e == 2046 ? 1 : 2046 - e) << 52);
+    gx *= f;
+    gy *= f;
   }
   const double s = -area / std::sqrt(gx * gx + gy * gy);
   xx = gx * s;
   xy = gy * s;
+  return true;
+}
+
+bool HeatSolver::Impl::scaleToPeak(Eigen::MatrixXd& rhs, Eigen::Index c) const {
+  if (!full_range) return false;
+  double bound = 0;  // on u: max b_j / M_jj (see kHeatPeak)
+  for (Eigen::Index v = 0; v < rhs.rows(); ++v) {
+    const double b = rhs(v, c);
+    if (b == 0) continue;
+    const double m = heat_mass[static_cast<std::size_t>(v)];
+    if (!(m > 0)) return false;  // an unreferenced vertex: no mass, no bound
+    bound = std::max(bound, b / m);
+  }
+  if (!(bound > 0) || !std::isfinite(bound)) return false;
+  // A power of 2: exact, so that where no heat underflows either way the
+  // distances are bit for bit those of the unscaled heat (see
+  // areaWeightedDirection).
+  const double scale = std::exp2(std::floor(std::log2(kHeatPeak / (heat_headroom * bound))));
+  if (!(scale >= 1) || !std::isfinite(scale)) return false;
+  rhs.col(c) *= scale;
   return true;
 }
 
@@ -894,6 +1013,10 @@ int HeatSolver::Impl::continueFarField(std::span<FarField> sets) const {
     }
     if (solved.empty()) break;
     rhs.conservativeResize(n, static_cast<Eigen::Index>(solved.size()));
+    std::vector<char> scaled(solved.size());
+    for (std::size_t i = 0; i < solved.size(); ++i) {
+      scaled[i] = scaleToPeak(rhs, static_cast<Eigen::Index>(i));
+    }
     PooledMatrix w_buffer(n, rhs.cols());
     Eigen::MatrixXd& w = *w_buffer;
     heatSolve(rhs, w, &wanted);
@@ -902,7 +1025,7 @@ int HeatSolver::Impl::continueFarField(std::span<FarField> sets) const {
     for (std::size_t i = 0; i < solved.size(); ++i) {
       FarField& ff = sets[solved[i]];
       const auto col = static_cast<Eigen::Index>(i);
-      const double trust = kTrustRatio * w.col(col).maxCoeff();
+      const double trust = trustThreshold(w.col(col).maxCoeff(), scaled[i] != 0);
       bool grew = false;
       bool left = false;
       for (Eigen::Index v = 0; v < n; ++v) {
@@ -953,6 +1076,8 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
       }
     }
   }
+  std::vector<char> scaled(static_cast<std::size_t>(k));  // see kHeatPeak
+  for (Eigen::Index c = 0; c < k; ++c) scaled[static_cast<std::size_t>(c)] = scaleToPeak(rhs, c);
   const auto heat_start = Clock::now();
   std::optional<PooledMatrix> u_buffer(std::in_place, n, k);
   Eigen::MatrixXd& u = **u_buffer;
@@ -978,7 +1103,8 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
     std::vector<std::uint8_t> stage;
     bool untrusted = false;
     if (far_field) {
-      const double trust = kTrustRatio * u.col(c).maxCoeff();
+      const double trust =
+          trustThreshold(u.col(c).maxCoeff(), scaled[static_cast<std::size_t>(c)] != 0);
       stage.assign(num_operator_vertices, 0);
       for (Eigen::Index v = 0; v < n; ++v) {
         if (reached[c][components.label[v]] && !(u(v, c) > trust)) {

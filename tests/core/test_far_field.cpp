@@ -16,6 +16,7 @@ namespace {
 struct FieldRun {
   std::vector<double> d;
   QueryTiming timing;
+  bool full_range = false;
 };
 
 FieldRun solve(const Mesh& mesh, std::uint32_t source, bool far_field, double m = 1.0) {
@@ -26,6 +27,7 @@ FieldRun solve(const Mesh& mesh, std::uint32_t source, bool far_field, double m 
   FieldRun r;
   const Source s = Source::atVertex(source);
   r.d = solver->distance(std::span<const Source>(&s, 1), &r.timing);
+  r.full_range = solver->stats().full_range_heat;
   return r;
 }
 
@@ -54,7 +56,13 @@ TEST(FarField, StripOf2000To1) {
   EXPECT_LT(e_fixed.mean_relative, 0.01);
   EXPECT_LT(e_fixed.max_absolute, 0.02 * 2000.0);
   for (double x : fixed.d) ASSERT_TRUE(std::isfinite(x));
-  EXPECT_GT(fixed.timing.continuation_solves, 5);
+  // A stage trusts heat over ~580 orders of magnitude here (full range, see
+  // kHeatPeak in heat_solver.cpp), about 1340 edge lengths: 8000 need
+  // several continuations, fewer than the 10 of the 295 orders of a
+  // threshold relative to the peak (5 measured).
+  EXPECT_TRUE(fixed.full_range);
+  EXPECT_GE(fixed.timing.continuation_solves, 4);
+  EXPECT_LE(fixed.timing.continuation_solves, 6);
 }
 
 TEST(FarField, CylinderOf2000To1) {
@@ -91,16 +99,17 @@ TEST(FarField, BatchedContinuationsMatchSingles) {
   // A batch runs the continuation steps of all its sets together, one
   // multi-column heat solve per step: each set's result must be its single
   // query's, and the batch must take as many steps as its longest set alone.
-  // A 500:1 strip (every source there needs continuations) beside a sphere
-  // (whose sources need none), so that a batch mixes both kinds of sets.
-  const Mesh strip = grid(2000, 4, 500.0, 1.0);
+  // A 1000:1 strip, 4000 edge lengths (every source there needs
+  // continuations, from an end several) beside a sphere (whose sources need
+  // none), so that a batch mixes both kinds of sets.
+  const Mesh strip = grid(4000, 4, 1000.0, 1.0);
   const Mesh mesh = concatenate(strip, icosphere(2));
   const auto sphere = static_cast<std::uint32_t>(strip.numVertices() + 5);
-  const std::vector<std::vector<Source>> sets = {{Source::atVertex(2 * 2001)},
+  const std::vector<std::vector<Source>> sets = {{Source::atVertex(2 * 4001)},
                                                  {Source::atVertex(sphere)},
-                                                 {Source::atVertex(2 * 2001 + 1000)},
-                                                 {Source::atVertex(2000), Source::atVertex(sphere)},
-                                                 {Source::atPoint(3000, {0.2, 0.3, 0.5})}};
+                                                 {Source::atVertex(2 * 4001 + 2000)},
+                                                 {Source::atVertex(4000), Source::atVertex(sphere)},
+                                                 {Source::atPoint(6000, {0.2, 0.3, 0.5})}};
   const auto solver = HeatSolver::prepare(mesh);
   QueryTiming batch_timing;
   const auto batch = solver->distanceBatch(sets, &batch_timing);
@@ -146,6 +155,45 @@ TEST(FarField, NearFieldAndUnaffectedMeshesUnchanged) {
   // a near-constant there; the near-field shape is the same.
   std::printf("near-field difference: %.3g\n", worst);
   EXPECT_LT(worst, 0.05);
+}
+
+TEST(FarField, FullRangeOffWhereTheHeatSystemIsNotAnMMatrix) {
+  // Full-range trust (kHeatPeak in heat_solver.cpp) rests on the heat
+  // system being an M-matrix. The input's own cotan Laplacian on a strip
+  // with slivers has negative weights (obtuse angles): the check turns it
+  // off, and the continuation with the threshold relative to the peak still
+  // repairs the far field. (Its intrinsic Delaunay Laplacian keeps negative
+  // weights too, on boundary edges facing an obtuse angle; it is checked the
+  // same way, whichever way its check comes out.)
+  const Mesh strip = addSlivers(grid(4000, 4, 1000.0, 1.0), 0.2);
+  PrepareOptions cotan;
+  cotan.laplacian = LaplacianKind::kCotan;
+  PrepareOptions delaunay;
+  delaunay.laplacian = LaplacianKind::kIntrinsicDelaunay;
+  const auto plain_solver = HeatSolver::prepare(strip, cotan);
+  const auto flipped_solver = HeatSolver::prepare(strip, delaunay);
+  EXPECT_FALSE(plain_solver->stats().full_range_heat);
+  const Source s = Source::atVertex(2 * 4001);
+  for (const auto* solver : {plain_solver.get(), flipped_solver.get()}) {
+    QueryTiming timing;
+    const std::vector<double> d = solver->distance(std::span<const Source>(&s, 1), &timing);
+    EXPECT_GT(timing.continuation_solves, 0);
+    std::size_t far = 0;
+    double worst = 0;
+    for (std::size_t v = 0; v < strip.numVertices(); ++v) {
+      ASSERT_TRUE(std::isfinite(d[v]));
+      const double truth = test::distance3(strip.vertices[2 * 4001], strip.vertices[v]);
+      if (truth > 500) {  // past where the first stage's heat underflows
+        ++far;
+        worst = std::max(worst, std::abs(d[v] - truth) / truth);
+        EXPECT_NEAR(d[v], truth, 0.01 * truth) << "vertex " << v;  // 0.3% measured
+      }
+    }
+    EXPECT_GT(far, strip.numVertices() / 3);
+    std::printf("sliver strip, %s: %d continuation solves, worst far relative error %.4f\n",
+                solver->stats().full_range_heat ? "full range" : "relative threshold",
+                timing.continuation_solves, worst);
+  }
 }
 
 }  // namespace

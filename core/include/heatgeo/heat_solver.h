@@ -135,6 +135,9 @@ struct PrepareStats {
   double analyze_ms = 0;
   double factor_ms = 0;
   bool far_field = true;
+  // Far-field trust by an absolute floor rather than relative to the peak
+  // (the heat factors passed their range check; see heat_solver.cpp).
+  bool full_range_heat = false;
   double prepare_ms = 0;  // total, operators included
 };
 
