@@ -126,13 +126,18 @@ constexpr double kTrustRatio = 1e-295;
 // smallest normal double: a value above kTrustFloor is good to ~1e-9
 // relative (a row sums at most some thousand lost terms of 2.2e-308 each),
 // whatever its ratio to the peak. So each source set's right-hand side is
-// scaled to put its peak near kHeatPeak rather than near 1: 585 orders of
-// magnitude of trusted heat rather than 295, twice the distance (about 1350
-// rather than 680 times √t) before a continuation is needed. The 711k-vertex
-// elephant-s4's smallest heat factor entry is 7e-193: far from underflow.
-// Measured there, 15 sources: 13 had needed one continuation solve, none
-// does; queries 131-148 -> 113-116 ms (median of 11), batches of 16 78-80
-// -> 59-63 ms per set.
+// scaled to put its peak near kHeatPeak rather than near 1: about 580
+// orders of magnitude of trusted heat rather than 295 (the headroom below
+// takes a few, more in tiny units), twice the distance (about 1340 rather
+// than 680 times √t) before a continuation is needed. Every bench mesh up
+// to the 711k-vertex elephant-s4 passes the check (its smallest heat factor
+// entry is 7e-193); fandisk-s4 (1.66M) and icosphere9 (2.6M) do not (their
+// factors reach the subnormal range on their long top separators) and keep
+// the relative threshold. That matters: a prototype that scaled without the
+// check made icosphere9's max error 0.69% -> 0.78% of the diameter, its
+// refined variant's 1.06% -> 4.32%. On elephant-s4, 15 sources: 13 had
+// needed one continuation solve, none does; the heat step took 64-74 ms,
+// now 49-51 (one A/B, alternating, on a busy machine).
 //
 // Never overflow: A = M + tL is an M-matrix with A 1 >= M 1 (L's rows sum to
 // 0; a Dirichlet row only drops nonpositive terms), so A^-1 >= 0, A^-1 M 1
