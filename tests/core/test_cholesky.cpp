@@ -167,9 +167,7 @@ TEST(CholeskyFactor, WantedRowsMatchTheFullSolve) {
 // exponent reaches 1e-4951, so nothing it computes here underflows. A strip
 // 2000 edges long and 20 wide: the heat falls by ~e^-1 an edge along it (to
 // ~1e-870), while the factor, whose dense blocks span the strip's width,
-// keeps every entry far above underflow (on a square grid as long, the
-// separators are as long as the strip, and at this decay its factor
-// underflows: fullRange is then false).
+// keeps every entry far above underflow (fullRange holds).
 TEST(CholeskyFactor, FullRangeSolvesKeepPrecisionFarBelowThePeak) {
   SparseMatrix lower = heatSystem(1.0, grid(2000, 20, 200.0, 2.0));
   const double mean_diagonal = lower.diagonal().mean();
