@@ -213,17 +213,22 @@ bool nearMMatrix(const SparseMatrix& lower) {
   return true;
 }
 
-// Each column's count of entries nonzero in exact arithmetic, into `pruned`
-// if it differs from CHOLMOD's symbolic column counts: those of A's pattern
-// without the entries that are exactly 0 (a Delaunay edge whose opposite
-// angles sum to pi has cotan weight 0). Relaxed supernodes' padding is not
-// counted: it is an exact 0. The factor's columns are in its own (final)
-// order; so is the result. Null if the analysis fails.
-const int* exactColumnCounts(const SparseMatrix& lower, const cholmod_factor* f,
-                             std::vector<int>& pruned) {
+// Whether `nonzeros` (each column's, from its diagonal down) are the
+// counts of entries nonzero in exact arithmetic: CHOLMOD's symbolic column
+// counts, or where A has entries that are exactly 0 (a Delaunay edge whose
+// opposite angles sum to pi has cotan weight 0), those of A's pattern
+// without them, from a symbolic analysis of its own (in the factor's own,
+// final, column order). Relaxed supernodes' padding is never counted: it is
+// an exact 0. Run last, so that a factor already out of range (a subnormal
+// entry) never pays for that analysis (the 1.66M-vertex fandisk-s4's would
+// have added 100 MB to its prepare's peak).
+bool countsExact(const SparseMatrix& lower, const cholmod_factor* f,
+                 const std::vector<int>& nonzeros) {
+  const int* counts = static_cast<const int*>(f->ColCount);
+  if (std::equal(nonzeros.begin(), nonzeros.end(), counts)) return true;
   const double* values = lower.valuePtr();
   if (std::find(values, values + lower.nonZeros(), 0.0) == values + lower.nonZeros()) {
-    return static_cast<const int*>(f->ColCount);
+    return false;  // fewer nonzeros than the pattern has, and no zero in A: underflow
   }
   SparseMatrix without_zeros = lower;
   without_zeros.prune([](Eigen::Index, Eigen::Index, double v) { return v != 0; });
@@ -238,14 +243,12 @@ const int* exactColumnCounts(const SparseMatrix& lower, const cholmod_factor* f,
   c.error_handler = nullptr;
   cholmod_sparse a = viewLower(without_zeros);
   cholmod_factor* symbolic = cholmod_analyze_p(&a, static_cast<int*>(f->Perm), nullptr, 0, &c);
-  const bool ok = symbolic != nullptr && c.status == CHOLMOD_OK;
-  if (ok) {
-    const int* counts = static_cast<const int*>(symbolic->ColCount);
-    pruned.assign(counts, counts + f->n);
-  }
+  const bool exact =
+      symbolic != nullptr && c.status == CHOLMOD_OK &&
+      std::equal(nonzeros.begin(), nonzeros.end(), static_cast<const int*>(symbolic->ColCount));
   cholmod_free_factor(&symbolic, &c);
   cholmod_finish(&c);
-  return ok ? pruned.data() : nullptr;
+  return exact;
 }
 
 // Tests on a double's bits (integer operations, branch-free, so that the
@@ -277,14 +280,16 @@ inline ColumnScan scanColumn(const double* v, int size) {
   return {nonzero, subnormal != 0};
 }
 
-// Whether each column of L holds exactly `counts[j]` nonzeros, all normal.
-// Supernodes of at most kInverseMaxCols columns are left to
-// invertSmallSupernodes, which reads them anyway.
-bool entriesInRange(const cholmod_factor* f, const int* counts) {
+// Records each column's count of nonzeros (from the diagonal down) in
+// `nonzeros`; false if one of them is subnormal. Supernodes of at most
+// kInverseMaxCols columns are left to invertSmallSupernodes, which reads
+// them anyway.
+bool scanColumns(const cholmod_factor* f, std::vector<int>& nonzeros) {
   const double* lx = static_cast<const double*>(f->x);
   auto column = [&](const double* v, int size, int j) {
     const ColumnScan scan = scanColumn(v, size);
-    return !scan.subnormal && scan.nonzero == counts[j];
+    nonzeros[static_cast<std::size_t>(j)] = scan.nonzero;
+    return !scan.subnormal;
   };
   if (!f->is_super) {
     const int* p = static_cast<const int*>(f->p);
@@ -309,7 +314,7 @@ bool entriesInRange(const cholmod_factor* f, const int* counts) {
 }
 
 // For one supernode being inverted (L_d of nscol <= 64 columns, L_o below):
-// whether its columns of L are in range (entriesInRange's test), and where
+// each of its columns of L (scanColumns' record and test), and where
 // B = [L_d^-1; L_o L_d^-1] is nonzero in exact arithmetic and whether it
 // came out normal there. B_d(i, j) is nonzero iff column j reaches row i
 // through nonzeros of L_d (bit i of reach[j]); (L_o L_d^-1)(r, j) iff row r
@@ -324,8 +329,9 @@ class InverseCheck {
     reach_.assign(static_cast<std::size_t>(nscol), 0);
     row_mask_.assign(static_cast<std::size_t>(nsrow - nscol), 0);
   }
-  // Column j of [L_d; L_o]; false if it is out of range itself.
-  bool column(const double* col, int j, int expected_nonzeros) {
+  // Column j of [L_d; L_o]: its nonzeros into `nonzero`; false if one is
+  // subnormal.
+  bool column(const double* col, int j, int& nonzero) {
     std::uint64_t r = std::uint64_t{1} << j;
     for (int i = j + 1; i < nscol_; ++i) {
       r |= isNonzero(bitsOf(col[i])) ? reach_[static_cast<std::size_t>(i)] : 0;
@@ -338,7 +344,8 @@ class InverseCheck {
           static_cast<std::uint64_t>(isNonzero(bitsOf(below[i]))) << j;
     }
     const ColumnScan scan = scanColumn(col + j, nsrow_ - j);
-    return !scan.subnormal && scan.nonzero == expected_nonzeros;
+    nonzero = scan.nonzero;
+    return !scan.subnormal;
   }
   bool outerInRange(const double* x, int j) const {  // column j of L_o L_d^-1
     const std::uint64_t r = reach_[static_cast<std::size_t>(j)];
@@ -371,10 +378,11 @@ class InverseCheck {
 // calls (dtrsm) per supernode, most of which have a few columns, were
 // dearer. Prepare, medians of 5-9 alternating with the dtrsm version: 26k
 // vertices 67-71 -> 63-68 ms, 44k 115-147 -> 107-121 ms, 178k 652-703 ->
-// 567-635 ms. With `in_range` true on entry (and `counts`, the exact column
-// counts), it stays true only if every inverted block passes InverseCheck.
+// 567-635 ms. With `in_range` true on entry, it records each inverted
+// column's nonzeros in `nonzeros`, and stays true only if every inverted
+// block passes InverseCheck.
 void invertSmallSupernodes(cholmod_factor* f, std::vector<char>& inverted, bool& in_range,
-                           const int* counts) {
+                           std::vector<int>& nonzeros) {
   const auto nsuper = static_cast<std::ptrdiff_t>(f->nsuper);
   const int* super = static_cast<const int*>(f->super);
   const int* pi = static_cast<const int*>(f->pi);
@@ -395,7 +403,9 @@ void invertSmallSupernodes(cholmod_factor* f, std::vector<char>& inverted, bool&
     // from the last (column j of X needs the later ones), each in place.
     for (int j = nscol - 1; j >= 0; --j) {
       double* xj = &at(nscol, j);
-      if (in_range) in_range = check.column(&at(0, j), j, counts[super[sn] + j]);
+      if (in_range) {
+        in_range = check.column(&at(0, j), j, nonzeros[static_cast<std::size_t>(super[sn] + j)]);
+      }
       for (int q = j + 1; q < nscol; ++q) {
         const double l = at(q, j);
         const double* xq = &at(nscol, q);
@@ -690,11 +700,13 @@ CholeskyFactor::CholeskyFactor(const CholeskySymbolic& symbolic, const SparseMat
     }
   }
   cholmod_free_work(&c);
-  std::vector<int> pruned_counts;
-  const int* counts = nullptr;
+  // The range check (see fullRange), in three parts: subnormals in L's
+  // large supernodes (or all of a simplicial L) and each column's count of
+  // nonzeros here, the small ones' as they are inverted, then the counts.
+  std::vector<int> nonzeros;
   if (check_range && nearMMatrix(lower)) {
-    counts = exactColumnCounts(lower, state_->factor, pruned_counts);
-    full_range_ = counts != nullptr && entriesInRange(state_->factor, counts);
+    nonzeros.assign(n_, 0);
+    full_range_ = scanColumns(state_->factor, nonzeros);
   }
   bytes_ = factorBytes(state_->factor);
   if (state_->factor->is_super) {
@@ -704,7 +716,7 @@ CholeskyFactor::CholeskyFactor(const CholeskySymbolic& symbolic, const SparseMat
       state_->iperm[perm ? static_cast<std::size_t>(perm[i]) : i] = static_cast<int>(i);
     }
     bytes_ += n_ * sizeof(int);
-    invertSmallSupernodes(state_->factor, state_->inverted, full_range_, counts);
+    invertSmallSupernodes(state_->factor, state_->inverted, full_range_, nonzeros);
     const int* pi = static_cast<const int*>(state_->factor->pi);
     for (std::size_t sn = 0; sn < state_->factor->nsuper; ++sn) {
       state_->max_rows = std::max(state_->max_rows, static_cast<std::size_t>(pi[sn + 1] - pi[sn]));
@@ -712,6 +724,7 @@ CholeskyFactor::CholeskyFactor(const CholeskySymbolic& symbolic, const SparseMat
     state_->parent = supernodeParents(state_->factor);
     bytes_ += state_->parent.size() * sizeof(int);
   }
+  if (full_range_) full_range_ = countsExact(lower, state_->factor, nonzeros);
   if (state_->factor->is_super && symbolic.config().parallel_solves &&
       std::thread::hardware_concurrency() >= 2) {
     state_->schedule = buildSchedule(state_->factor, state_->parent);
