@@ -134,8 +134,8 @@ constexpr double kTrustRatio = 1e-295;
 // entry is 7e-193); fandisk-s4 (1.66M) and icosphere9 (2.6M) do not (their
 // factors reach the subnormal range on their long top separators) and keep
 // the relative threshold. That matters: a prototype that scaled without the
-// check made icosphere9's max error 0.69% -> 0.78% of the diameter, its
-// refined variant's 1.06% -> 4.32%. On elephant-s4, 15 sources: 13 had
+// check made icosphere9's max error 0.68% -> 0.78% of the diameter, its
+// refined variant's 1.05% -> 4.32%. On elephant-s4, 15 sources: 13 had
 // needed one continuation solve, none does; the heat step took 64-74 ms,
 // now 49-51 (one A/B, alternating, on a busy machine).
 //
