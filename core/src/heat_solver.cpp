@@ -163,15 +163,9 @@ constexpr double kFullRangeCheckReach = 500;
 
 bool worthFullRange(const Mesh& mesh, std::size_t n_op, double t) {
   if (n_op >= kFullRangeCheckMin) return true;
-  if (mesh.vertices.empty()) return false;
-  Vec3 lo = mesh.vertices[0], hi = mesh.vertices[0];
-  for (const Vec3& p : mesh.vertices) {
-    for (int i = 0; i < 3; ++i) {
-      lo[i] = std::min(lo[i], p[i]);
-      hi[i] = std::max(hi[i], p[i]);
-    }
-  }
-  const double diagonal = std::hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
+  const BoundingBox box = boundingBox(mesh);
+  const double diagonal =
+      std::hypot(box.max[0] - box.min[0], box.max[1] - box.min[1], box.max[2] - box.min[2]);
   return diagonal >= kFullRangeCheckReach * std::sqrt(t);
 }
 

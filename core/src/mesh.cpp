@@ -1,11 +1,25 @@
 #include "heatgeo/mesh.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
 #include "heatgeo/error.h"
 
 namespace heatgeo::core {
+
+BoundingBox boundingBox(const Mesh& mesh) {
+  BoundingBox box;
+  if (mesh.vertices.empty()) return box;
+  box.min = box.max = mesh.vertices.front();
+  for (const Vec3& v : mesh.vertices) {
+    for (int k = 0; k < 3; ++k) {
+      box.min[k] = std::min(box.min[k], v[k]);
+      box.max[k] = std::max(box.max[k], v[k]);
+    }
+  }
+  return box;
+}
 
 void validateMesh(const Mesh& mesh) {
   if (mesh.faces.empty()) {

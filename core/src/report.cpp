@@ -34,15 +34,9 @@ MeshReport makeReport(const Mesh& mesh, const ReadStats& stats) {
   r.polygons_triangulated = stats.polygons_triangulated;
   r.topology = analyzeTopology(mesh);
 
-  if (!mesh.vertices.empty()) {
-    r.bbox_min = r.bbox_max = mesh.vertices.front();
-    for (const Vec3& v : mesh.vertices) {
-      for (int k = 0; k < 3; ++k) {
-        r.bbox_min[k] = std::min(r.bbox_min[k], v[k]);
-        r.bbox_max[k] = std::max(r.bbox_max[k], v[k]);
-      }
-    }
-  }
+  const BoundingBox box = boundingBox(mesh);
+  r.bbox_min = box.min;
+  r.bbox_max = box.max;
 
   std::vector<std::uint64_t> edges;
   edges.reserve(3 * mesh.faces.size());

@@ -25,4 +25,11 @@ struct Mesh {
 // Error(kInvalidMesh) naming the first offending vertex or face.
 void validateMesh(const Mesh& mesh);
 
+// The axis-aligned box around every vertex (all zeros for no vertices).
+struct BoundingBox {
+  Vec3 min{0, 0, 0};
+  Vec3 max{0, 0, 0};
+};
+BoundingBox boundingBox(const Mesh& mesh);
+
 }  // namespace heatgeo::core
