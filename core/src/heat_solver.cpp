@@ -283,9 +283,12 @@ struct HeatSolver::Impl {
   bool full_range = false;
   std::vector<double> heat_mass;
   double heat_headroom = 1;
-  // Scales column c of a heat right-hand side (>= 0) so that its heat peaks
-  // at most at kHeatPeak; false (column unchanged) where it may not be.
-  bool scaleToPeak(Eigen::MatrixXd& rhs, Eigen::Index c) const;
+  // Scales column c of a heat right-hand side (>= 0, nonzero only on
+  // `rows`, each listed once) so that its heat peaks at most at kHeatPeak; false (column
+  // unchanged) where it may not be. Only `rows` are read and scaled: a
+  // query's right-hand side has a few nonzeros on hundreds of thousands of
+  // rows.
+  bool scaleToPeak(Eigen::MatrixXd& rhs, Eigen::Index c, std::span<const std::uint32_t> rows) const;
   std::unique_ptr<CholeskyFactor> heat_neumann;
   std::unique_ptr<CholeskyFactor> heat_dirichlet;  // only on meshes with boundary, when asked
   std::unique_ptr<CholeskyFactor> poisson;
@@ -572,13 +575,8 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
     }
     if (check_range) {
       impl->heat_mass.resize(n_op);
-      double headroom = 1;
       for (std::size_t v = 0; v < n_op; ++v) impl->heat_mass[v] = mass[v] * heat_scale;
-      for (int col = 0; col < heat.outerSize(); ++col) {
-        for (SparseMatrix::InnerIterator it(heat, col); it; ++it) {
-          if (it.row() == col) headroom = std::max(headroom, std::sqrt(it.value()));
-        }
-      }
+      double headroom = std::max(1.0, std::sqrt(heat.diagonal().maxCoeff()));
       for (const Impl::FaceFrame& g : impl->face_gradient) {
         headroom = std::max({headroom, 3 * std::abs(g.gx1), 3 * std::abs(g.gy[0]),
                              3 * std::abs(g.gy[1]), 3 * std::abs(g.gy[2])});
@@ -804,13 +802,14 @@ inline bool areaWeightedDirection(double gx, double gy, double area, double& xx,
   return true;
 }
 
-bool HeatSolver::Impl::scaleToPeak(Eigen::MatrixXd& rhs, Eigen::Index c) const {
+bool HeatSolver::Impl::scaleToPeak(Eigen::MatrixXd& rhs, Eigen::Index c,
+                                   std::span<const std::uint32_t> rows) const {
   if (!full_range) return false;
   double bound = 0;  // on u: max b_j / M_jj (see kHeatPeak)
-  for (Eigen::Index v = 0; v < rhs.rows(); ++v) {
+  for (std::uint32_t v : rows) {
     const double b = rhs(v, c);
     if (b == 0) continue;
-    const double m = heat_mass[static_cast<std::size_t>(v)];
+    const double m = heat_mass[v];
     if (!(m > 0)) return false;  // an unreferenced vertex: no mass, no bound
     bound = std::max(bound, b / m);
   }
@@ -820,7 +819,7 @@ bool HeatSolver::Impl::scaleToPeak(Eigen::MatrixXd& rhs, Eigen::Index c) const {
   // areaWeightedDirection).
   const double scale = std::exp2(std::floor(std::log2(kHeatPeak / (heat_headroom * bound))));
   if (!(scale >= 1) || !std::isfinite(scale)) return false;
-  rhs.col(c) *= scale;
+  for (std::uint32_t v : rows) rhs(v, c) *= scale;
   return true;
 }
 
@@ -979,6 +978,8 @@ int HeatSolver::Impl::continueFarField(std::span<FarField> sets) const {
     Eigen::MatrixXd& rhs = *rhs_buffer;
     rhs.setZero();
     std::vector<std::size_t> solved;
+    std::vector<char> scaled;         // per solved set: see kHeatPeak
+    std::vector<std::uint32_t> rows;  // a set's frontier
     // The rows this solve must get right, for every set: the corners of
     // faces with an untrusted corner (the untrusted vertices, which it may
     // trust, and their neighbours, which faces newly trusted read). Nothing
@@ -1005,17 +1006,17 @@ int HeatSolver::Impl::continueFarField(std::span<FarField> sets) const {
       }
       if (!(peak > 0)) continue;
       const auto col = static_cast<Eigen::Index>(solved.size());
+      rows.clear();
       for (Eigen::Index v = 0; v < n; ++v) {
-        if (frontier[v]) rhs(v, col) = field[v] / peak;
+        if (!frontier[v]) continue;
+        rhs(v, col) = field[v] / peak;
+        rows.push_back(static_cast<std::uint32_t>(v));
       }
+      scaled.push_back(scaleToPeak(rhs, col, rows));
       solved.push_back(j);
     }
     if (solved.empty()) break;
     rhs.conservativeResize(n, static_cast<Eigen::Index>(solved.size()));
-    std::vector<char> scaled(solved.size());
-    for (std::size_t i = 0; i < solved.size(); ++i) {
-      scaled[i] = scaleToPeak(rhs, static_cast<Eigen::Index>(i));
-    }
     PooledMatrix w_buffer(n, rhs.cols());
     Eigen::MatrixXd& w = *w_buffer;
     heatSolve(rhs, w, &wanted);
@@ -1060,23 +1061,29 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
   Eigen::MatrixXd& rhs = **rhs_buffer;
   rhs.setZero();
   std::vector<std::vector<char>> reached(static_cast<std::size_t>(k));  // per component
+  std::vector<char> scaled(static_cast<std::size_t>(k));                // see kHeatPeak
+  std::vector<std::uint32_t> rows;                                      // the column's nonzeros
   for (Eigen::Index c = 0; c < k; ++c) {
     reached[c].assign(components.count, 0);
+    rows.clear();
     for (const Source& src : sets[static_cast<std::size_t>(c)]) {
       if (src.kind == Source::Kind::kVertex) {
         rhs(src.vertex, c) += 1.0;
         reached[c][components.label[src.vertex]] = 1;
+        rows.push_back(src.vertex);
       } else {
         const auto& b = src.point.bary;
         const double sum = b[0] + b[1] + b[2];
         const Triangle& f = faces[src.point.face];
         for (int i = 0; i < 3; ++i) rhs(f[i], c) += b[i] / sum;
         reached[c][components.label[f[0]]] = 1;
+        rows.insert(rows.end(), f.begin(), f.end());
       }
     }
+    std::sort(rows.begin(), rows.end());
+    rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
+    scaled[static_cast<std::size_t>(c)] = scaleToPeak(rhs, c, rows);
   }
-  std::vector<char> scaled(static_cast<std::size_t>(k));  // see kHeatPeak
-  for (Eigen::Index c = 0; c < k; ++c) scaled[static_cast<std::size_t>(c)] = scaleToPeak(rhs, c);
   const auto heat_start = Clock::now();
   std::optional<PooledMatrix> u_buffer(std::in_place, n, k);
   Eigen::MatrixXd& u = **u_buffer;
