@@ -235,12 +235,9 @@ bool countsExact(const SparseMatrix& lower, const cholmod_factor* f,
   without_zeros.makeCompressed();
   cholmod_common c{};
   cholmod_start(&c);
-  c.supernodal = CHOLMOD_SIMPLICIAL;
-  c.nmethods = 1;
+  configure(c, CholeskyConfig{});  // simplicial: only the column counts are wanted
   c.method[0].ordering = CHOLMOD_GIVEN;
   c.postorder = 0;  // keep the given order: the factor's own
-  c.print = 0;
-  c.error_handler = nullptr;
   cholmod_sparse a = viewLower(without_zeros);
   cholmod_factor* symbolic = cholmod_analyze_p(&a, static_cast<int*>(f->Perm), nullptr, 0, &c);
   const bool exact =
