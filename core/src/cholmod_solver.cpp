@@ -153,6 +153,24 @@ constexpr int kBlasBlockBatch = 256;
 constexpr double kParallelSolveEntries = 5.0e5;
 constexpr double kParallelSolveMaxSpan = 0.75;
 
+// A supernodal solve's right-hand side with under 1 in this many entries
+// nonzero is permuted by scattering its nonzeros (see solveSupernodal).
+constexpr std::ptrdiff_t kSparseRightHandSide = 16;
+
+// Whether under 1 in kSparseRightHandSide of v's `size` entries is nonzero.
+// Counts in blocks and stops once there are that many: a dense right-hand
+// side is read only up to its first few thousand entries.
+bool fewNonzeros(const double* v, std::ptrdiff_t size) {
+  const std::ptrdiff_t limit = size / kSparseRightHandSide;
+  constexpr std::ptrdiff_t kBlock = 4096;
+  std::ptrdiff_t count = 0;
+  for (std::ptrdiff_t i = 0; i < size && count <= limit; i += kBlock) {
+    const double* end = v + std::min(size, i + kBlock);
+    count += std::count_if(v + i, end, [](double x) { return x != 0; });
+  }
+  return count < limit;
+}
+
 // Supernodes of at most this many columns are stored for the solve as
 // B = [L_d^-1; L_o L_d^-1] in place of [L_d; L_o] (L_d the dense triangle of
 // the supernode's columns, L_o the rows below, L_d^-1 lower triangular with
@@ -1113,6 +1131,22 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   const auto nsuper = static_cast<std::ptrdiff_t>(f->nsuper);
   const std::size_t work_size = state_->max_rows * ncols;
 
+  const SolveSchedule* schedule = state_->schedule ? &*state_->schedule : nullptr;
+  // The permutations are passes of random accesses over all n rows (at 711k
+  // vertices about 3 ms each for one right-hand side, 15-20 ms for 8); where
+  // the solve runs on two threads, so do they, each on half of the rows.
+  constexpr std::ptrdiff_t kRowBlock = 64;
+  auto overRows = [&](const auto& pass) {  // pass(j0, j1) over [0, n)
+    if (schedule == nullptr) {
+      pass(std::ptrdiff_t{0}, n);
+      return;
+    }
+    const std::ptrdiff_t mid = (n / 2) / kRowBlock * kRowBlock;
+    std::thread second([&] { pass(mid, n); });
+    pass(std::ptrdiff_t{0}, mid);
+    second.join();
+  };
+
   // y = P b, interleaved: the k values of row i at y[i k .. i k + k). Each
   // factor entry then meets k contiguous values (for one right-hand side
   // this is the plain layout).
@@ -1123,32 +1157,52 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   // Uninitialized: the permutation writes every entry. (A zeroed vector
   // costs a pass of its own, and at 711k vertices and k = 8 it is 45 MB,
   // fresh pages from the system on every solve.)
+  // A right-hand side with few nonzeros (a heat step's sources, a far-field
+  // frontier) is instead zeroed and its nonzeros scattered: a sequential
+  // count and fill in place of n random reads.
   PooledMatrix y_buffer(n * k, 1);
   double* const y = y_buffer->data();
   const int* iperm = state_->iperm.data();
-  constexpr std::ptrdiff_t kRowBlock = 64;
-  if (k == 1) {
-    for (std::ptrdiff_t i = 0; i < n; ++i) y[i] = b[perm ? perm[i] : i];
-  } else {
-    for (std::ptrdiff_t j0 = 0; j0 < n; j0 += kRowBlock) {
-      const std::ptrdiff_t j1 = std::min(n, j0 + kRowBlock);
+  if (fewNonzeros(b, n * k)) {
+    // Each thread zeroes its half of y, then (once both have) scatters
+    // its half of b's rows, into rows anywhere in y but none the other's.
+    overRows([&](std::ptrdiff_t i0, std::ptrdiff_t i1) { std::fill(y + i0 * k, y + i1 * k, 0.0); });
+    overRows([&](std::ptrdiff_t j0, std::ptrdiff_t j1) {
       for (std::ptrdiff_t c = 0; c < k; ++c) {
         const double* bc = b + c * n;
-        for (std::ptrdiff_t j = j0; j < j1; ++j) y[iperm[j] * k + c] = bc[j];
-      }
-    }
-  }
-  auto unpermuteInto = [&] {  // x = P' z
-    for (std::ptrdiff_t j0 = 0; j0 < n; j0 += kRowBlock) {
-      const std::ptrdiff_t j1 = std::min(n, j0 + kRowBlock);
-      for (std::ptrdiff_t c = 0; c < k; ++c) {
-        double* xc = x + c * n;
         for (std::ptrdiff_t j = j0; j < j1; ++j) {
-          const bool keep = wanted == nullptr || (*wanted)[static_cast<std::size_t>(j)];
-          xc[j] = keep ? y[iperm[j] * k + c] : 0.0;
+          if (bc[j] != 0) y[iperm[j] * k + c] = bc[j];
         }
       }
-    }
+    });
+  } else if (k == 1) {
+    overRows([&](std::ptrdiff_t i0, std::ptrdiff_t i1) {
+      for (std::ptrdiff_t i = i0; i < i1; ++i) y[i] = b[perm ? perm[i] : i];
+    });
+  } else {
+    overRows([&](std::ptrdiff_t r0, std::ptrdiff_t r1) {
+      for (std::ptrdiff_t j0 = r0; j0 < r1; j0 += kRowBlock) {
+        const std::ptrdiff_t j1 = std::min(r1, j0 + kRowBlock);
+        for (std::ptrdiff_t c = 0; c < k; ++c) {
+          const double* bc = b + c * n;
+          for (std::ptrdiff_t j = j0; j < j1; ++j) y[iperm[j] * k + c] = bc[j];
+        }
+      }
+    });
+  }
+  auto unpermuteInto = [&] {  // x = P' z
+    overRows([&](std::ptrdiff_t r0, std::ptrdiff_t r1) {
+      for (std::ptrdiff_t j0 = r0; j0 < r1; j0 += kRowBlock) {
+        const std::ptrdiff_t j1 = std::min(r1, j0 + kRowBlock);
+        for (std::ptrdiff_t c = 0; c < k; ++c) {
+          double* xc = x + c * n;
+          for (std::ptrdiff_t j = j0; j < j1; ++j) {
+            const bool keep = wanted == nullptr || (*wanted)[static_cast<std::size_t>(j)];
+            xc[j] = keep ? y[iperm[j] * k + c] : 0.0;
+          }
+        }
+      }
+    });
   };
   // With `wanted`, the backward solve visits the supernodes holding a wanted
   // row and their ancestors (whose values those rows read); a supernode's
@@ -1175,7 +1229,6 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
     if (needed.empty() || needed[static_cast<std::size_t>(sn)]) view.backward(sn, yy, w);
   };
   std::vector<double> work(work_size);
-  const SolveSchedule* schedule = state_->schedule ? &*state_->schedule : nullptr;
   if (schedule == nullptr) {
     for (std::ptrdiff_t sn = 0; sn < nsuper; ++sn) view.forward(sn, y, work.data());
     for (std::ptrdiff_t sn = nsuper - 1; sn >= 0; --sn) backwardOne(sn, y, work.data());
