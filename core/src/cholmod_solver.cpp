@@ -789,6 +789,19 @@ void CholeskyFactor::solve(const double* b, double* x, std::size_t ncols,
   }
 }
 
+const int* CholeskyFactor::supernodalOrder() const {
+  if (!state_->factor->is_super) return nullptr;
+  return static_cast<const int*>(state_->factor->Perm);
+}
+
+void CholeskyFactor::solveInFactorOrder(const double* b, double* x, std::size_t ncols,
+                                        const std::vector<char>* wanted) const {
+  if (!state_->factor->is_super) {
+    throw Error(ErrorCode::kSolverFailure, "a solve in factor order needs a supernodal factor");
+  }
+  if (ncols > 0) solveSupernodal(b, x, ncols, wanted, true);
+}
+
 // A simplicial LL' factor with sparse right-hand sides: the column-oriented
 // forward solve skips every column whose entry is still zero, so only the
 // elimination-tree paths of the nonzeros are visited. Column j of L holds
@@ -1122,12 +1135,13 @@ std::optional<SolveSchedule> buildSchedule(const cholmod_factor* f,
 }  // namespace
 
 void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t ncols,
-                                     const std::vector<char>* wanted) const {
+                                     const std::vector<char>* wanted, bool factor_order) const {
   const cholmod_factor* f = state_->factor;
   const SupernodalView view(f, state_->inverted, ncols);
   const auto n = static_cast<std::ptrdiff_t>(n_);
   const auto k = static_cast<std::ptrdiff_t>(ncols);
-  const int* perm = static_cast<const int*>(f->Perm);
+  // In factor order B and X are already permuted: P is the identity.
+  const int* perm = factor_order ? nullptr : static_cast<const int*>(f->Perm);
   const auto nsuper = static_cast<std::ptrdiff_t>(f->nsuper);
   const std::size_t work_size = state_->max_rows * ncols;
 
@@ -1162,8 +1176,13 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   // count and fill in place of n random reads.
   PooledMatrix y_buffer(n * k, 1);
   double* const y = y_buffer->data();
-  const int* iperm = state_->iperm.data();
-  if (fewNonzeros(b, n * k)) {
+  const int* const iperm_of_a = state_->iperm.data();
+  auto yRow = [iperm_of_a, perm](std::ptrdiff_t j) -> std::ptrdiff_t {  // row j of B's row in y
+    return perm ? iperm_of_a[j] : j;
+  };
+  if (k == 1 && perm == nullptr) {
+    std::copy(b, b + n, y);
+  } else if (fewNonzeros(b, n * k)) {
     // Each thread zeroes its half of y, then (once both have) scatters
     // its half of b's rows, into rows anywhere in y but none the other's.
     overRows([&](std::ptrdiff_t i0, std::ptrdiff_t i1) { std::fill(y + i0 * k, y + i1 * k, 0.0); });
@@ -1171,7 +1190,7 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
       for (std::ptrdiff_t c = 0; c < k; ++c) {
         const double* bc = b + c * n;
         for (std::ptrdiff_t j = j0; j < j1; ++j) {
-          if (bc[j] != 0) y[iperm[j] * k + c] = bc[j];
+          if (bc[j] != 0) y[yRow(j) * k + c] = bc[j];
         }
       }
     });
@@ -1185,7 +1204,7 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
         const std::ptrdiff_t j1 = std::min(r1, j0 + kRowBlock);
         for (std::ptrdiff_t c = 0; c < k; ++c) {
           const double* bc = b + c * n;
-          for (std::ptrdiff_t j = j0; j < j1; ++j) y[iperm[j] * k + c] = bc[j];
+          for (std::ptrdiff_t j = j0; j < j1; ++j) y[yRow(j) * k + c] = bc[j];
         }
       }
     });
@@ -1198,7 +1217,7 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
           double* xc = x + c * n;
           for (std::ptrdiff_t j = j0; j < j1; ++j) {
             const bool keep = wanted == nullptr || (*wanted)[static_cast<std::size_t>(j)];
-            xc[j] = keep ? y[iperm[j] * k + c] : 0.0;
+            xc[j] = keep ? y[yRow(j) * k + c] : 0.0;
           }
         }
       }

@@ -78,6 +78,15 @@ class CholeskyFactor {
   // frontier only).
   void solve(const double* b, double* x, std::size_t ncols, const std::vector<char>& wanted) const;
 
+  // A supernodal factor's row order: row i of L is row order[i] of A. Null
+  // for a simplicial factor (whose solves always take A's order).
+  const int* supernodalOrder() const;
+  // solve() with B, X and `wanted` in that order instead of A's (row i of B
+  // is row supernodalOrder()[i] of A's right-hand side): no permutation
+  // passes. Supernodal factors only.
+  void solveInFactorOrder(const double* b, double* x, std::size_t ncols,
+                          const std::vector<char>* wanted = nullptr) const;
+
   std::size_t rows() const { return n_; }
   // Bytes held by the factor's arrays.
   std::size_t bytes() const { return bytes_; }
@@ -96,7 +105,7 @@ class CholeskyFactor {
 
  private:
   void solveSupernodal(const double* b, double* x, std::size_t ncols,
-                       const std::vector<char>* wanted = nullptr) const;
+                       const std::vector<char>* wanted = nullptr, bool factor_order = false) const;
   void solveSimplicialSparse(const double* b, double* x, std::size_t ncols) const;
 
   std::size_t n_ = 0;

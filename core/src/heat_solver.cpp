@@ -250,9 +250,11 @@ SparseMatrix constrain(const SparseMatrix& lower, const std::vector<char>& const
 }  // namespace
 
 struct HeatSolver::Impl {
-  std::vector<Triangle> faces;            // the input's: surface points refer to these
-  std::vector<Triangle> intrinsic_faces;  // the operators' when they differ (intrinsic Delaunay)
-  std::size_t num_vertices = 0;           // the input's: results cover these
+  std::vector<Triangle> faces;  // the input's: surface points refer to these
+  // The operators' faces, in query order, when they differ from `faces`
+  // (intrinsic Delaunay, or the input's relabeled).
+  std::vector<Triangle> intrinsic_faces;
+  std::size_t num_vertices = 0;  // the input's: results cover these
   // The operators' vertices: the input's [0, num_vertices), then those a
   // refinement inserted. Every work vector of a query has this length.
   std::size_t num_operator_vertices = 0;
@@ -301,7 +303,20 @@ struct HeatSolver::Impl {
   bool log_direction = false;
   bool parallel_solve = true;  // two threads for large solves and field steps
 
-  // The faces the operators (and face_gradient) are built on.
+  // Query order. With supernodal factors, a query's work vectors hold
+  // operator vertex v at row rank[v], the factors' own row order: then no
+  // solve permutes its right-hand sides and results (two passes of random
+  // accesses over all rows each), and a query maps rows to vertices once,
+  // at its sources and its output. operatorFaces(), components.label,
+  // pinned, boundary_list and heat_mass are in query order; `faces` stays
+  // the input's. Empty rank: query order is the operators' own.
+  std::vector<std::uint32_t> rank;
+  std::uint32_t rowOf(std::uint32_t v) const { return rank.empty() ? v : rank[v]; }
+  // A factor's solve with right-hand sides and results in query order.
+  void solveInQueryOrder(const CholeskyFactor& factor, const double* b, double* x,
+                         std::size_t ncols, const std::vector<char>* wanted = nullptr) const;
+
+  // The faces the operators (and face_gradient) are built on, in query order.
   const std::vector<Triangle>& operatorFaces() const {
     return intrinsic_faces.empty() ? faces : intrinsic_faces;
   }
@@ -724,6 +739,35 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   impl->stats.metis = config.metis;
   impl->stats.parallel_solve = impl->poisson->parallel();
 
+  // Query order (see Impl::rank): every factor comes from one symbolic
+  // analysis, so they share the row order (checked: a solve in query order
+  // with another factor's order would be wrong, not slow).
+  const int* order = impl->poisson->supernodalOrder();
+  auto sharesOrder = [&](const std::unique_ptr<CholeskyFactor>& factor) {
+    const int* other = factor ? factor->supernodalOrder() : order;
+    return other != nullptr && std::equal(order, order + n_op, other);
+  };
+  if (order != nullptr && sharesOrder(impl->heat_neumann) && sharesOrder(impl->heat_dirichlet)) {
+    std::vector<std::uint32_t> rank(n_op);
+    for (std::size_t i = 0; i < n_op; ++i)
+      rank[static_cast<std::size_t>(order[i])] = static_cast<std::uint32_t>(i);
+    if (impl->intrinsic_faces.empty()) impl->intrinsic_faces = impl->faces;
+    for (Triangle& f : impl->intrinsic_faces) {
+      for (std::uint32_t& v : f) v = rank[v];
+    }
+    std::vector<std::uint32_t> label(n_op);
+    for (std::size_t v = 0; v < n_op; ++v) label[rank[v]] = impl->components.label[v];
+    impl->components.label = std::move(label);
+    for (std::uint32_t& p : impl->pinned) p = rank[p];
+    for (std::uint32_t& v : impl->boundary_list) v = rank[v];
+    if (!impl->heat_mass.empty()) {
+      std::vector<double> mass(n_op);
+      for (std::size_t v = 0; v < n_op; ++v) mass[rank[v]] = impl->heat_mass[v];
+      impl->heat_mass = std::move(mass);
+    }
+    impl->rank = std::move(rank);
+  }
+
   std::size_t bytes = impl->heat_neumann->bytes() + impl->poisson->bytes();
   if (impl->heat_dirichlet) bytes += impl->heat_dirichlet->bytes();
   bytes += impl->face_gradient.size() * sizeof(Impl::FaceFrame);
@@ -732,6 +776,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   bytes += impl->boundary_list.size() * sizeof(std::uint32_t);
   bytes += impl->pinned.size() * sizeof(std::uint32_t);
   bytes += impl->heat_mass.size() * sizeof(double);
+  bytes += impl->rank.size() * sizeof(std::uint32_t);
   impl->bytes = bytes + sizeof(Impl);
   // Give the preparation's freed temporaries (matrices, flip structures,
   // CHOLMOD workspace) back to the system, so that the process's resident
@@ -823,15 +868,22 @@ bool HeatSolver::Impl::scaleToPeak(Eigen::MatrixXd& rhs, Eigen::Index c,
   return true;
 }
 
+void HeatSolver::Impl::solveInQueryOrder(const CholeskyFactor& factor, const double* b, double* x,
+                                         std::size_t ncols, const std::vector<char>* wanted) const {
+  if (!rank.empty()) {
+    factor.solveInFactorOrder(b, x, ncols, wanted);
+  } else if (wanted) {
+    factor.solve(b, x, ncols, *wanted);
+  } else {
+    factor.solve(b, x, ncols);
+  }
+}
+
 void HeatSolver::Impl::heatSolve(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& u,
                                  const std::vector<char>* wanted) const {
   const Eigen::Index k = rhs.cols();
   auto solveWith = [&](const CholeskyFactor& factor, const double* b, double* x) {
-    if (wanted) {
-      factor.solve(b, x, static_cast<std::size_t>(k), *wanted);
-    } else {
-      factor.solve(b, x, static_cast<std::size_t>(k));
-    }
+    solveInQueryOrder(factor, b, x, static_cast<std::size_t>(k), wanted);
   };
   std::vector<char> on_boundary(static_cast<std::size_t>(k), 0);
   for (Eigen::Index c = 0; c < k; ++c) {
@@ -1068,16 +1120,20 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
     rows.clear();
     for (const Source& src : sets[static_cast<std::size_t>(c)]) {
       if (src.kind == Source::Kind::kVertex) {
-        rhs(src.vertex, c) += 1.0;
-        reached[c][components.label[src.vertex]] = 1;
-        rows.push_back(src.vertex);
+        const std::uint32_t r = rowOf(src.vertex);
+        rhs(r, c) += 1.0;
+        reached[c][components.label[r]] = 1;
+        rows.push_back(r);
       } else {
         const auto& b = src.point.bary;
         const double sum = b[0] + b[1] + b[2];
         const Triangle& f = faces[src.point.face];
-        for (int i = 0; i < 3; ++i) rhs(f[i], c) += b[i] / sum;
-        reached[c][components.label[f[0]]] = 1;
-        rows.insert(rows.end(), f.begin(), f.end());
+        for (int i = 0; i < 3; ++i) {
+          const std::uint32_t r = rowOf(f[i]);
+          rhs(r, c) += b[i] / sum;
+          rows.push_back(r);
+        }
+        reached[c][components.label[rowOf(f[0])]] = 1;
       }
     }
     std::sort(rows.begin(), rows.end());
@@ -1202,7 +1258,7 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
   const auto poisson_start = Clock::now();
   for (std::uint32_t p : pinned) div.row(p).setZero();
   if (phi.rows() != n || phi.cols() != k) phi.resize(n, k);  // a last, shorter chunk
-  poisson->solve(div.data(), phi.data(), static_cast<std::size_t>(k));
+  solveInQueryOrder(*poisson, div.data(), phi.data(), static_cast<std::size_t>(k));
   timing.poisson_ms = msSince(poisson_start);
 }
 
@@ -1246,14 +1302,16 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
           std::uint32_t v;
           double value;
           if (src.kind == Source::Kind::kVertex) {
-            v = src.vertex;
+            v = impl_->rowOf(src.vertex);
             value = col[v];
           } else {
             const Triangle& f = impl_->faces[src.point.face];
             const auto& b = src.point.bary;
             const double sum = b[0] + b[1] + b[2];
-            v = f[0];
-            value = (b[0] * col[f[0]] + b[1] * col[f[1]] + b[2] * col[f[2]]) / sum;
+            const std::uint32_t r0 = impl_->rowOf(f[0]), r1 = impl_->rowOf(f[1]),
+                                r2 = impl_->rowOf(f[2]);
+            v = r0;
+            value = (b[0] * col[r0] + b[1] * col[r1] + b[2] * col[r2]) / sum;
           }
           shift[comps.label[v]] += value;
           ++count[comps.label[v]];
@@ -1261,12 +1319,13 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
         std::vector<double>& d = out[c];
         d.resize(impl_->num_vertices);
         for (std::size_t v = 0; v < impl_->num_vertices; ++v) {
-          const std::uint32_t label = comps.label[v];
+          const std::uint32_t r = impl_->rowOf(static_cast<std::uint32_t>(v));
+          const std::uint32_t label = comps.label[r];
           if (count[label] == 0) {
             d[v] = kInf;
             continue;
           }
-          const double value = col[v] - shift[label] / count[label];
+          const double value = col[r] - shift[label] / count[label];
           if (!std::isfinite(value)) {
             throw Error(ErrorCode::kSolverFailure,
                         "non-finite distance at vertex " + std::to_string(v));

@@ -254,8 +254,16 @@ TEST(HeatSolver, FactorMethodsAndOrderingsAgree) {
 
 TEST(HeatSolver, SupernodalSolvesMatchSimplicialForBatchesAndSparseRightHandSides) {
   // The supernodal path runs heatgeo's own triangular solves (sparse forward
-  // pass, BLAS-3 for batches); CHOLMOD's simplicial solve is the reference.
-  const Mesh mesh = concatenate(disk(20), icosphere(3));
+  // pass, BLAS-3 for batches), with every query vector in the factor's row
+  // order; CHOLMOD's simplicial solve, in the mesh's order, is the reference.
+  // An unreferenced vertex (its own component) between the two surfaces:
+  // unreachable from the others' sources, 0 from its own.
+  Mesh mesh = concatenate(disk(20), icosphere(3));
+  const auto unreferenced = static_cast<std::uint32_t>(disk(20).numVertices());
+  mesh.vertices.insert(mesh.vertices.begin() + unreferenced, Vec3{5, 5, 5});
+  for (Triangle& f : mesh.faces) {
+    for (std::uint32_t& v : f) v += v >= unreferenced ? 1 : 0;
+  }
   PrepareOptions simplicial, supernodal;
   simplicial.method = FactorMethod::kSimplicial;
   supernodal.method = FactorMethod::kSupernodal;
@@ -267,8 +275,14 @@ TEST(HeatSolver, SupernodalSolvesMatchSimplicialForBatchesAndSparseRightHandSide
       {Source::atVertex(0)},
       {Source::atVertex(30), Source::atVertex(static_cast<std::uint32_t>(mesh.numVertices() - 1))},
       {Source::atPoint(100, {0.2, 0.3, 0.5})},
-      {Source::atVertex(400), Source::atPoint(7, {1, 1, 1})}};
+      {Source::atVertex(400), Source::atPoint(7, {1, 1, 1})},
+      {Source::atVertex(unreferenced)}};
   expectSameFields(*ref, *sup, sets);
+  const auto d = sup->distance(sets[0]);
+  EXPECT_TRUE(std::isinf(d[unreferenced]));
+  const auto own = sup->distance(sets[4]);
+  EXPECT_EQ(own[unreferenced], 0.0);
+  EXPECT_TRUE(std::isinf(own[0]));
 }
 
 TEST(HeatSolver, TwoThreadSolvesMatchSerialOnes) {
