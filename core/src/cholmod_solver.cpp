@@ -1174,14 +1174,17 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   // A right-hand side with few nonzeros (a heat step's sources, a far-field
   // frontier) is instead zeroed and its nonzeros scattered: a sequential
   // count and fill in place of n random reads.
-  PooledMatrix y_buffer(n * k, 1);
-  double* const y = y_buffer->data();
+  // Without a permutation one right-hand side is solved in x itself.
+  const bool in_place = k == 1 && perm == nullptr;
+  std::optional<PooledMatrix> y_buffer;
+  if (!in_place) y_buffer.emplace(n * k, 1);
+  double* const y = in_place ? x : (*y_buffer)->data();
   const int* const iperm_of_a = state_->iperm.data();
   auto yRow = [iperm_of_a, perm](std::ptrdiff_t j) -> std::ptrdiff_t {  // row j of B's row in y
     return perm ? iperm_of_a[j] : j;
   };
-  if (k == 1 && perm == nullptr) {
-    std::copy(b, b + n, y);
+  if (in_place) {
+    if (b != x) std::copy(b, b + n, x);
   } else if (fewNonzeros(b, n * k)) {
     // Each thread zeroes its half of y, then (once both have) scatters
     // its half of b's rows, into rows anywhere in y but none the other's.
@@ -1210,6 +1213,13 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
     });
   }
   auto unpermuteInto = [&] {  // x = P' z
+    if (in_place) {
+      if (wanted == nullptr) return;
+      for (std::ptrdiff_t j = 0; j < n; ++j) {
+        if (!(*wanted)[static_cast<std::size_t>(j)]) x[j] = 0.0;
+      }
+      return;
+    }
     overRows([&](std::ptrdiff_t r0, std::ptrdiff_t r1) {
       for (std::ptrdiff_t j0 = r0; j0 < r1; j0 += kRowBlock) {
         const std::ptrdiff_t j1 = std::min(r1, j0 + kRowBlock);
