@@ -1147,8 +1147,10 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
 
   const SolveSchedule* schedule = state_->schedule ? &*state_->schedule : nullptr;
   // The permutations are passes of random accesses over all n rows (at 711k
-  // vertices about 3 ms each for one right-hand side, 15-20 ms for 8); where
-  // the solve runs on two threads, so do they, each on half of the rows.
+  // vertices about 3 ms each for one right-hand side, 15-20 ms for 8), and
+  // in factor order several right-hand sides are still interleaved and
+  // back: where the solve runs on two threads, so do these passes, each on
+  // half of the rows.
   constexpr std::ptrdiff_t kRowBlock = 64;
   auto overRows = [&](const auto& pass) {  // pass(j0, j1) over [0, n)
     if (schedule == nullptr) {

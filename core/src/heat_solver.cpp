@@ -320,7 +320,10 @@ struct HeatSolver::Impl {
   const std::vector<Triangle>& operatorFaces() const {
     return intrinsic_faces.empty() ? faces : intrinsic_faces;
   }
-  void solveBatch(std::span<const std::vector<Source>> sets, Eigen::MatrixXd& phi,
+  // φ of each set into `phi` (n × sets, from the pool): the divergence's
+  // buffer, solved in place, so that no work matrix of φ's own is held
+  // through the heat and field steps.
+  void solveBatch(std::span<const std::vector<Source>> sets, std::optional<PooledMatrix>& phi,
                   QueryTiming& timing) const;
   // The heat step for k right-hand sides under the configured boundary
   // condition; columns with heat on a boundary vertex use Neumann alone.
@@ -1097,8 +1100,8 @@ int HeatSolver::Impl::continueFarField(std::span<FarField> sets) const {
   return solves;
 }
 
-void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eigen::MatrixXd& phi,
-                                  QueryTiming& timing) const {
+void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
+                                  std::optional<PooledMatrix>& phi, QueryTiming& timing) const {
   const auto n = static_cast<Eigen::Index>(num_operator_vertices);
   const auto k = static_cast<Eigen::Index>(sets.size());
 
@@ -1152,8 +1155,8 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
   // single field splits the faces (the second half summed into a buffer of
   // its own, since faces share vertices).
   const auto field_start = Clock::now();
-  PooledMatrix div_buffer(n, k);
-  Eigen::MatrixXd& div = *div_buffer;  // = -(paper's ∇·X), integrated
+  phi.emplace(n, k);             // the divergence, then φ
+  Eigen::MatrixXd& div = **phi;  // = -(paper's ∇·X), integrated
   div.setZero();
   const bool two_threads = parallel_solve && n >= kParallelSolveMin;
   // Sets whose heat is not trusted everywhere first get their far-field
@@ -1257,8 +1260,7 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets, Eig
   // (4) L φ = div with one vertex per component fixed at 0.
   const auto poisson_start = Clock::now();
   for (std::uint32_t p : pinned) div.row(p).setZero();
-  if (phi.rows() != n || phi.cols() != k) phi.resize(n, k);  // a last, shorter chunk
-  solveInQueryOrder(*poisson, div.data(), phi.data(), static_cast<std::size_t>(k));
+  solveInQueryOrder(*poisson, div.data(), div.data(), static_cast<std::size_t>(k));
   timing.poisson_ms = msSince(poisson_start);
 }
 
@@ -1277,16 +1279,15 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
   // 8 took 9.4 ms against 12.1 ms for one chunk of 16 (the field step alone
   // 30 against 64 ms), 178k 16.3 against 24.2 ms.
   auto solveChunks = [&](std::size_t first_chunk, std::size_t stride, QueryTiming& timing_out) {
-    PooledMatrix phi_buffer(static_cast<Eigen::Index>(impl_->num_operator_vertices),
-                            static_cast<Eigen::Index>(std::min(kBatchChunk, sets.size())));
-    Eigen::MatrixXd& phi = *phi_buffer;
+    std::optional<PooledMatrix> phi_buffer;
     std::vector<double> shift(comps.count);
     std::vector<std::uint32_t> count(comps.count);
     for (std::size_t first = first_chunk * kBatchChunk; first < sets.size();
          first += stride * kBatchChunk) {
       const std::size_t chunk = std::min(kBatchChunk, sets.size() - first);
       QueryTiming part;
-      impl_->solveBatch(sets.subspan(first, chunk), phi, part);
+      impl_->solveBatch(sets.subspan(first, chunk), phi_buffer, part);
+      const Eigen::MatrixXd& phi = **phi_buffer;
       timing_out.heat_ms += part.heat_ms;
       timing_out.field_ms += part.field_ms;
       timing_out.poisson_ms += part.poisson_ms;
@@ -1334,6 +1335,7 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
           d[v] = std::max(value, 0.0);
         }
       }
+      phi_buffer.reset();  // back to the pool before the next chunk's heat step
     }
   };
   // Below kParallelSolveMin a chunk runs on one thread (its solves and field
