@@ -1280,6 +1280,8 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
   // 30 against 64 ms), 178k 16.3 against 24.2 ms.
   auto solveChunks = [&](std::size_t first_chunk, std::size_t stride, QueryTiming& timing_out) {
     std::optional<PooledMatrix> phi_buffer;
+    // Row r of φ is operator vertex order[r] (query order, see Impl::rank).
+    const int* order = impl_->rank.empty() ? nullptr : impl_->poisson->supernodalOrder();
     std::vector<double> shift(comps.count);
     std::vector<std::uint32_t> count(comps.count);
     for (std::size_t first = first_chunk * kBatchChunk; first < sets.size();
@@ -1317,10 +1319,13 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
           shift[comps.label[v]] += value;
           ++count[comps.label[v]];
         }
+        // Rows in order (φ and the labels read in sequence, the distances
+        // written at their vertices), the refinement's vertices skipped.
         std::vector<double>& d = out[c];
         d.resize(impl_->num_vertices);
-        for (std::size_t v = 0; v < impl_->num_vertices; ++v) {
-          const std::uint32_t r = impl_->rowOf(static_cast<std::uint32_t>(v));
+        for (std::size_t r = 0; r < impl_->num_operator_vertices; ++r) {
+          const auto v = static_cast<std::size_t>(order ? order[r] : r);
+          if (v >= impl_->num_vertices) continue;
           const std::uint32_t label = comps.label[r];
           if (count[label] == 0) {
             d[v] = kInf;
