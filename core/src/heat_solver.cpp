@@ -1302,22 +1302,22 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
         // sources: with several, the heat method's φ is only approximately equal
         // at all of them).
         for (const Source& src : sets[c]) {
-          std::uint32_t v;
+          std::uint32_t row;  // the source's (a point's first corner's), for its component
           double value;
           if (src.kind == Source::Kind::kVertex) {
-            v = impl_->rowOf(src.vertex);
-            value = col[v];
+            row = impl_->rowOf(src.vertex);
+            value = col[row];
           } else {
             const Triangle& f = impl_->faces[src.point.face];
             const auto& b = src.point.bary;
             const double sum = b[0] + b[1] + b[2];
             const std::uint32_t r0 = impl_->rowOf(f[0]), r1 = impl_->rowOf(f[1]),
                                 r2 = impl_->rowOf(f[2]);
-            v = r0;
+            row = r0;
             value = (b[0] * col[r0] + b[1] * col[r1] + b[2] * col[r2]) / sum;
           }
-          shift[comps.label[v]] += value;
-          ++count[comps.label[v]];
+          shift[comps.label[row]] += value;
+          ++count[comps.label[row]];
         }
         // Rows in order (φ and the labels read in sequence, the distances
         // written at their vertices), the refinement's vertices skipped.
