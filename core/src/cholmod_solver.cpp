@@ -1182,7 +1182,7 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   if (!in_place) y_buffer.emplace(n * k, 1);
   double* const y = in_place ? x : (*y_buffer)->data();
   const int* const iperm_of_a = state_->iperm.data();
-  auto yRow = [iperm_of_a, perm](std::ptrdiff_t j) -> std::ptrdiff_t {  // row j of B's row in y
+  auto yRow = [iperm_of_a, perm](std::ptrdiff_t j) -> std::ptrdiff_t {  // y's row for B's row j
     return perm ? iperm_of_a[j] : j;
   };
   if (in_place) {

@@ -80,6 +80,25 @@ TEST(CholeskyFactor, SupernodalSolvesMatchPlainSubstitution) {
     Eigen::MatrixXd batched(n, k), single(n, k);
     factor.solve(b.data(), batched.data(), static_cast<std::size_t>(k));
     for (Eigen::Index c = 0; c < k; ++c) factor.solve(b.col(c).data(), single.col(c).data(), 1);
+    // In the factor's own row order (how HeatSolver's queries solve): the
+    // same solves without the permutations, so the same values bit for bit.
+    const int* order = factor.supernodalOrder();
+    ASSERT_NE(order, nullptr);
+    Eigen::MatrixXd b_ordered(n, k), batched_ordered(n, k), single_ordered(n, k);
+    for (Eigen::Index i = 0; i < n; ++i) b_ordered.row(i) = b.row(order[i]);
+    factor.solveInFactorOrder(b_ordered.data(), batched_ordered.data(),
+                              static_cast<std::size_t>(k));
+    for (Eigen::Index c = 0; c < k; ++c) {
+      factor.solveInFactorOrder(b_ordered.col(c).data(), single_ordered.col(c).data(), 1);
+    }
+    std::size_t differ = 0;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      for (Eigen::Index c = 0; c < k; ++c) {
+        differ += batched_ordered(i, c) != batched(order[i], c);
+        differ += single_ordered(i, c) != single(order[i], c);
+      }
+    }
+    EXPECT_EQ(differ, 0u);
     for (const Eigen::MatrixXd* x : {&batched, &single}) {
       for (Eigen::Index c = 0; c < k; ++c) {
         SCOPED_TRACE(c);
