@@ -153,24 +153,6 @@ constexpr int kBlasBlockBatch = 256;
 constexpr double kParallelSolveEntries = 5.0e5;
 constexpr double kParallelSolveMaxSpan = 0.75;
 
-// A supernodal solve's right-hand side with under 1 in this many entries
-// nonzero is permuted by scattering its nonzeros (see solveSupernodal).
-constexpr std::ptrdiff_t kSparseRightHandSide = 16;
-
-// Whether under 1 in kSparseRightHandSide of v's `size` entries is nonzero.
-// Counts in blocks and stops once there are that many: a dense right-hand
-// side is read only up to its first few thousand entries.
-bool fewNonzeros(const double* v, std::ptrdiff_t size) {
-  const std::ptrdiff_t limit = size / kSparseRightHandSide;
-  constexpr std::ptrdiff_t kBlock = 4096;
-  std::ptrdiff_t count = 0;
-  for (std::ptrdiff_t i = 0; i < size && count <= limit; i += kBlock) {
-    const double* end = v + std::min(size, i + kBlock);
-    count += std::count_if(v + i, end, [](double x) { return x != 0; });
-  }
-  return count < limit;
-}
-
 // Supernodes of at most this many columns are stored for the solve as
 // B = [L_d^-1; L_o L_d^-1] in place of [L_d; L_o] (L_d the dense triangle of
 // the supernode's columns, L_o the rows below, L_d^-1 lower triangular with
@@ -1173,9 +1155,6 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   // Uninitialized: the permutation writes every entry. (A zeroed vector
   // costs a pass of its own, and at 711k vertices and k = 8 it is 45 MB,
   // fresh pages from the system on every solve.)
-  // A right-hand side with few nonzeros (a heat step's sources, a far-field
-  // frontier) is instead zeroed and its nonzeros scattered: a sequential
-  // count and fill in place of n random reads.
   // Without a permutation one right-hand side is solved in x itself.
   const bool in_place = k == 1 && perm == nullptr;
   std::optional<PooledMatrix> y_buffer;
@@ -1187,18 +1166,6 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   };
   if (in_place) {
     if (b != x) std::copy(b, b + n, x);
-  } else if (fewNonzeros(b, n * k)) {
-    // Each thread zeroes its half of y, then (once both have) scatters
-    // its half of b's rows, into rows anywhere in y but none the other's.
-    overRows([&](std::ptrdiff_t i0, std::ptrdiff_t i1) { std::fill(y + i0 * k, y + i1 * k, 0.0); });
-    overRows([&](std::ptrdiff_t j0, std::ptrdiff_t j1) {
-      for (std::ptrdiff_t c = 0; c < k; ++c) {
-        const double* bc = b + c * n;
-        for (std::ptrdiff_t j = j0; j < j1; ++j) {
-          if (bc[j] != 0) y[yRow(j) * k + c] = bc[j];
-        }
-      }
-    });
   } else if (k == 1) {
     overRows([&](std::ptrdiff_t i0, std::ptrdiff_t i1) {
       for (std::ptrdiff_t i = i0; i < i1; ++i) y[i] = b[perm ? perm[i] : i];
