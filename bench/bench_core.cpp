@@ -16,6 +16,8 @@
 //     --batch-reps N       repetitions of each batch, median reported (default 3)
 //     --no-cgal            skip CGAL's heat method
 //     --serial-solve       heatgeo's triangular solves on one thread (PrepareOptions)
+//     --double-factors     heatgeo's supernodal factors all in doubles, not compact
+//                          (PrepareOptions::compact_factors)
 //     --cgal-max-vertices N   skip CGAL's heat method above N vertices (default 2,000,000)
 //     --exact-max-vertices N  exact geodesics only up to N vertices (default 50,000:
 //                             CGAL's exact method took 183 s and 16 GB at 104k vertices)
@@ -171,6 +173,8 @@ Options parseOptions(int argc, char** argv) {
       o.cgal = false;
     } else if (a == "--serial-solve") {
       o.prepare.parallel_solve = false;
+    } else if (a == "--double-factors") {
+      o.prepare.compact_factors = false;
     } else if (a == "--cgal-max-vertices") {
       o.cgal_max_vertices = static_cast<std::size_t>(number(i));
     } else if (a == "--exact-max-vertices") {
@@ -334,6 +338,8 @@ void benchMesh(const std::string& name, const Mesh& mesh, double load_ms, const 
   j.num(st.analyze_ms);
   j.key("factor_ms");
   j.num(st.factor_ms);
+  j.key("compact_factors");
+  j.boolean(o.prepare.compact_factors && st.supernodal);
   j.key("laplacian");
   using heatgeo::core::LaplacianKind;
   j.str(st.laplacian == LaplacianKind::kIntrinsicDelaunay          ? "idt"

@@ -433,6 +433,74 @@ void invertSmallSupernodes(cholmod_factor* f, std::vector<char>& inverted, bool&
   }
 }
 
+// A compact entry (FactorOptions::compact): the upper 32 bits of a double
+// (sign, 11 exponent bits, 20 of the 52 fraction bits), rounded to nearest
+// (ties away from zero) by adding half of the dropped part. Rounding keeps
+// the sign and, but for a carry into the next power of two, the exponent: a
+// normal double stays normal and nonzero, so the one-sign sums and the
+// range check hold for compact factors as they do for double ones.
+inline std::uint32_t narrow(double v) {
+  return static_cast<std::uint32_t>((std::bit_cast<std::uint64_t>(v) + 0x80000000ULL) >> 32);
+}
+inline double widen(std::uint32_t compact) {
+  return std::bit_cast<double>(std::uint64_t{compact} << 32);
+}
+
+// Where a supernodal factor's values are, in the factor's value array read
+// as 32-bit words: supernode s from offset[s]. A double block (CHOLMOD's
+// column-major nsrow × nscol, or its inverted form) starts at an even word.
+// With `compact`, every inverted supernode is instead stored compact: its
+// columns from the diagonal down, one word per entry (see compactValues).
+struct Values {
+  std::vector<std::size_t> offset;
+  std::vector<char> inverted;  // per supernode: stored as [L_d^-1; L_o L_d^-1]
+  bool compact = false;
+  std::size_t max_inverted = 0;  // the most entries of an inverted block, nsrow × nscol
+};
+
+// Rewrites f's values in place as `values` describes them, and shrinks the
+// array to its new size. In place, so that no second copy of a factor of
+// hundreds of MB is ever held: supernodes are rewritten in order, and each
+// lands at or before where it was read from (every block before it shrank or
+// kept its size), each entry read before its bytes can be overwritten.
+void compactValues(cholmod_factor* f, Values& values, cholmod_common& c) {
+  const auto nsuper = static_cast<std::size_t>(f->nsuper);
+  const int* super = static_cast<const int*>(f->super);
+  const int* pi = static_cast<const int*>(f->pi);
+  const int* px = static_cast<const int*>(f->px);
+  auto* bytes = static_cast<unsigned char*>(f->x);
+  std::size_t out = 0;  // in words
+  for (std::size_t sn = 0; sn < nsuper; ++sn) {
+    const int nscol = super[sn + 1] - super[sn], nsrow = pi[sn + 1] - pi[sn];
+    const unsigned char* from = bytes + static_cast<std::size_t>(px[sn]) * sizeof(double);
+    if (!values.inverted[sn]) {
+      out += out & 1;
+      values.offset[sn] = out;
+      const std::size_t size = static_cast<std::size_t>(nscol) * static_cast<std::size_t>(nsrow);
+      std::memmove(bytes + out * 4, from, size * sizeof(double));
+      out += 2 * size;
+      continue;
+    }
+    values.offset[sn] = out;
+    for (int j = 0; j < nscol; ++j) {
+      for (int i = j; i < nsrow; ++i) {
+        double v;
+        std::memcpy(&v, from + (static_cast<std::size_t>(j) * nsrow + i) * sizeof(double),
+                    sizeof v);
+        const std::uint32_t w = narrow(v);
+        std::memcpy(bytes + out * 4, &w, sizeof w);
+        ++out;
+      }
+    }
+  }
+  const std::size_t doubles = std::max<std::size_t>((out + 1) / 2, 1);
+  // Should shrinking fail, CHOLMOD returns the block as it was, which
+  // holds the same values.
+  if (doubles < f->xsize) f->x = cholmod_realloc(doubles, sizeof(double), f->x, &f->xsize, &c);
+  c.status = CHOLMOD_OK;
+  values.compact = true;
+}
+
 std::size_t factorBytes(const cholmod_factor* f) {
   const std::size_t n = f->n;
   std::size_t bytes = 2 * n * sizeof(int);  // Perm, ColCount
@@ -526,9 +594,9 @@ struct CholeskyFactor::State {
   cholmod_factor* factor = nullptr;
   std::optional<SolveSchedule> schedule;  // two-thread supernodal solves, if worth it
   std::vector<int> iperm;                 // supernodal: row j of A is row iperm[j] of L
-  std::vector<char> inverted;             // supernodal: supernodes stored as [L_d^-1; L_o L_d^-1]
-  std::size_t max_rows = 1;               // supernodal: the most rows of any supernode
-  std::vector<int> parent;  // supernodal: each supernode's parent in the elimination tree, or -1
+  Values values;             // supernodal: where the values are and how they are stored
+  std::size_t max_rows = 1;  // supernodal: the most rows of any supernode
+  std::vector<int> parent;   // supernodal: each supernode's parent in the elimination tree, or -1
 };
 
 CholeskySymbolic::CholeskySymbolic(const SparseMatrix& lower, const CholeskyConfig& config,
@@ -669,7 +737,7 @@ CholeskySymbolic::~CholeskySymbolic() {
 }
 
 CholeskyFactor::CholeskyFactor(const CholeskySymbolic& symbolic, const SparseMatrix& lower,
-                               bool check_range)
+                               FactorOptions options)
     : n_(static_cast<std::size_t>(lower.rows())), state_(std::make_unique<State>()) {
   cholmod_common& c = state_->common;
   cholmod_start(&c);
@@ -701,27 +769,38 @@ CholeskyFactor::CholeskyFactor(const CholeskySymbolic& symbolic, const SparseMat
   // large supernodes (or all of a simplicial L) and each column's count of
   // nonzeros here, the small ones' as they are inverted, then the counts.
   std::vector<int> nonzeros;
-  if (check_range && nearMMatrix(lower)) {
+  if (options.check_range && nearMMatrix(lower)) {
     nonzeros.assign(n_, 0);
     full_range_ = scanColumns(state_->factor, nonzeros);
   }
-  bytes_ = factorBytes(state_->factor);
-  if (state_->factor->is_super) {
-    const int* perm = static_cast<const int*>(state_->factor->Perm);
+  cholmod_factor* f = state_->factor;
+  if (f->is_super) {
+    const int* perm = static_cast<const int*>(f->Perm);
     state_->iperm.resize(n_);
     for (std::size_t i = 0; i < n_; ++i) {
       state_->iperm[perm ? static_cast<std::size_t>(perm[i]) : i] = static_cast<int>(i);
     }
-    bytes_ += n_ * sizeof(int);
-    invertSmallSupernodes(state_->factor, state_->inverted, full_range_, nonzeros);
-    const int* pi = static_cast<const int*>(state_->factor->pi);
-    for (std::size_t sn = 0; sn < state_->factor->nsuper; ++sn) {
-      state_->max_rows = std::max(state_->max_rows, static_cast<std::size_t>(pi[sn + 1] - pi[sn]));
+    Values& values = state_->values;
+    invertSmallSupernodes(f, values.inverted, full_range_, nonzeros);
+    const int* super = static_cast<const int*>(f->super);
+    const int* pi = static_cast<const int*>(f->pi);
+    const int* px = static_cast<const int*>(f->px);
+    values.offset.resize(f->nsuper);
+    for (std::size_t sn = 0; sn < f->nsuper; ++sn) {
+      const auto nsrow = static_cast<std::size_t>(pi[sn + 1] - pi[sn]);
+      state_->max_rows = std::max(state_->max_rows, nsrow);
+      if (values.inverted[sn]) {
+        values.max_inverted = std::max(values.max_inverted,
+                                       nsrow * static_cast<std::size_t>(super[sn + 1] - super[sn]));
+      }
+      values.offset[sn] = 2 * static_cast<std::size_t>(px[sn]);
     }
-    state_->parent = supernodeParents(state_->factor);
-    bytes_ += state_->parent.size() * sizeof(int);
+    if (options.compact) compactValues(f, values, c);
+    state_->parent = supernodeParents(f);
   }
-  if (full_range_) full_range_ = countsExact(lower, state_->factor, nonzeros);
+  bytes_ = factorBytes(f) + state_->iperm.size() * sizeof(int) +
+           state_->parent.size() * sizeof(int) + state_->values.offset.size() * sizeof(std::size_t);
+  if (full_range_) full_range_ = countsExact(lower, f, nonzeros);
   if (state_->factor->is_super && symbolic.config().parallel_solves &&
       std::thread::hardware_concurrency() >= 2) {
     state_->schedule = buildSchedule(state_->factor, state_->parent);
@@ -830,57 +909,96 @@ void CholeskyFactor::solveSimplicialSparse(const double* b, double* x, std::size
 //     each factor entry once, and one core alone does not saturate memory.
 // Layout (CHOLMOD's supernodal factor): supernode s holds columns
 // [super[s], super[s+1]) as a dense column-major block of nsrow rows (the
-// first nscol of which are those columns), nsrow = pi[s+1] - pi[s], values
-// at x[px[s]], row indices at s[pi[s]].
+// first nscol of which are those columns), nsrow = pi[s+1] - pi[s], row
+// indices at s[pi[s]]; its values where Values::offset says (CHOLMOD's
+// x[px[s]] unless compactValues moved them).
 namespace {
+
+inline double value(double v) {
+  return v;
+}
+inline double value(std::uint32_t compact) {
+  return widen(compact);
+}
 
 // The sum of a[i] b[i] over [from, to), in four partial sums: one running
 // sum is a chain of dependent adds (no vectorizing without reassociation), a
 // few cycles per entry.
-inline double dot(const double* a, const double* b, int from, int to) {
+template <class Entry>
+inline double dot(const Entry* a, const double* b, int from, int to) {
   double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
   int i = from;
   for (; i + 4 <= to; i += 4) {
-    s0 += a[i] * b[i];
-    s1 += a[i + 1] * b[i + 1];
-    s2 += a[i + 2] * b[i + 2];
-    s3 += a[i + 3] * b[i + 3];
+    s0 += value(a[i]) * b[i];
+    s1 += value(a[i + 1]) * b[i + 1];
+    s2 += value(a[i + 2]) * b[i + 2];
+    s3 += value(a[i + 3]) * b[i + 3];
   }
-  for (; i < to; ++i) s0 += a[i] * b[i];
+  for (; i < to; ++i) s0 += value(a[i]) * b[i];
   return (s0 + s1) + (s2 + s3);
 }
 
 struct SupernodalView {
   const int* super;
   const int* pi;
-  const int* px;
   const int* ls;
-  const double* lx;
-  const char* inverted;  // per supernode: stored as B (see invertSmallSupernodes)
-  std::ptrdiff_t k;      // right-hand sides, interleaved: row r of all of them at y[r * k]
+  const std::uint32_t* words;  // the values: supernode s's from words + offset[s] (see Values)
+  const std::size_t* offset;
+  const char* inverted;    // per supernode: stored as B (see invertSmallSupernodes)
+  bool compact;            // inverted supernodes are stored compact
+  std::ptrdiff_t k;        // right-hand sides, interleaved: row r of all of them at y[r * k]
+  std::size_t scratch_at;  // work + scratch_at: room for a compact block, decoded (k > 1)
 
-  SupernodalView(const cholmod_factor* f, const std::vector<char>& inverted_blocks,
-                 std::size_t ncols)
+  SupernodalView(const cholmod_factor* f, const Values& values, std::size_t ncols,
+                 std::size_t max_rows)
       : super(static_cast<const int*>(f->super)),
         pi(static_cast<const int*>(f->pi)),
-        px(static_cast<const int*>(f->px)),
         ls(static_cast<const int*>(f->s)),
-        lx(static_cast<const double*>(f->x)),
-        inverted(inverted_blocks.data()),
-        k(static_cast<std::ptrdiff_t>(ncols)) {}
+        words(static_cast<const std::uint32_t*>(f->x)),
+        offset(values.offset.data()),
+        inverted(values.inverted.data()),
+        compact(values.compact),
+        k(static_cast<std::ptrdiff_t>(ncols)),
+        scratch_at(max_rows * ncols) {}
+
+  // The doubles of a supernode that is not compact, column-major, nsrow × nscol.
+  const double* block(std::ptrdiff_t sn) const {
+    return reinterpret_cast<const double*>(words + offset[sn]);
+  }
+  // A compact block as doubles (zeros above the diagonal), in the scratch
+  // after `work`.
+  const double* decoded(std::ptrdiff_t sn, int nscol, int nsrow, double* work) const {
+    const std::uint32_t* c = words + offset[sn];
+    double* to = work + scratch_at;
+    for (int j = 0; j < nscol; ++j) {
+      double* col = to + static_cast<std::ptrdiff_t>(j) * nsrow;
+      std::fill(col, col + j, 0.0);
+      for (int i = j; i < nsrow; ++i) col[i] = widen(*c++);
+    }
+    return to;
+  }
 
   // One supernode of L y = b. `work` holds (most rows of a supernode) × k
-  // doubles. A supernode kept as L has over kInverseMaxCols columns, so
-  // BLAS pays for it whatever k (see the static_assert below).
+  // doubles, then (k > 1 with compact blocks) a scratch of the largest
+  // inverted block. A supernode kept as L has over kInverseMaxCols columns,
+  // so BLAS pays for it whatever k (see the static_assert below).
   void forward(std::ptrdiff_t sn, double* y, double* work) const {
     const int k1 = super[sn], k2 = super[sn + 1];
     const int nscol = k2 - k1, nsrow = pi[sn + 1] - pi[sn], m = nsrow - nscol;
-    const double* block = lx + px[sn];
     const int* rows = ls + pi[sn];
     double* yd = y + k1 * k;  // nscol rows of k values
     if (std::all_of(yd, yd + nscol * k, [](double v) { return v == 0; })) {
       return;  // nothing flows out of this supernode
     }
+    if (inverted[sn] && compact) {
+      if (k == 1) {
+        forwardCompact(words + offset[sn], rows, nscol, nsrow, yd, y, work);
+      } else {
+        forwardInverted(decoded(sn, nscol, nsrow, work), rows, nscol, nsrow, yd, y, work);
+      }
+      return;
+    }
+    const double* block = this->block(sn);
     if (inverted[sn]) {
       forwardInverted(block, rows, nscol, nsrow, yd, y, work);
       return;
@@ -911,9 +1029,17 @@ struct SupernodalView {
   void backward(std::ptrdiff_t sn, double* y, double* work) const {
     const int k1 = super[sn], k2 = super[sn + 1];
     const int nscol = k2 - k1, nsrow = pi[sn + 1] - pi[sn], m = nsrow - nscol;
-    const double* block = lx + px[sn];
     const int* rows = ls + pi[sn];
     double* yd = y + k1 * k;
+    if (inverted[sn] && compact) {
+      if (k == 1) {
+        backwardCompact(words + offset[sn], rows, nscol, nsrow, yd, y, work);
+      } else {
+        backwardInverted(decoded(sn, nscol, nsrow, work), rows, nscol, nsrow, yd, y, work);
+      }
+      return;
+    }
+    const double* block = this->block(sn);
     if (inverted[sn]) {
       backwardInverted(block, rows, nscol, nsrow, yd, y, work);
       return;
@@ -986,6 +1112,34 @@ struct SupernodalView {
       double* yr = y + rows[nscol + i] * k;
       const double* w = work + (nscol + i) * k;
       for (std::ptrdiff_t c = 0; c < k; ++c) yr[c] -= w[c];
+    }
+  }
+
+  // forwardInverted for one right-hand side on a compact block: column j
+  // of B from its diagonal down, nsrow - j entries.
+  static void forwardCompact(const std::uint32_t* c, const int* rows, int nscol, int nsrow,
+                             double* yd, double* y, double* work) {
+    std::fill(work, work + nsrow, 0.0);
+    for (int j = 0; j < nscol; ++j) {
+      const double yj = yd[j];
+      double* w = work + j;
+      const int size = nsrow - j;
+      for (int i = 0; i < size; ++i) w[i] += widen(c[i]) * yj;
+      c += size;
+    }
+    std::copy(work, work + nscol, yd);
+    for (int i = nscol; i < nsrow; ++i) y[rows[i]] -= work[i];
+  }
+
+  // backwardInverted for one right-hand side on a compact block.
+  static void backwardCompact(const std::uint32_t* c, const int* rows, int nscol, int nsrow,
+                              double* yd, const double* y, double* work) {
+    std::copy(yd, yd + nscol, work);
+    for (int i = nscol; i < nsrow; ++i) work[i] = -y[rows[i]];
+    for (int j = 0; j < nscol; ++j) {
+      const int size = nsrow - j;
+      yd[j] = dot(c, work + j, 0, size);
+      c += size;
     }
   }
 
@@ -1119,13 +1273,15 @@ std::optional<SolveSchedule> buildSchedule(const cholmod_factor* f,
 void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t ncols,
                                      const std::vector<char>* wanted, bool factor_order) const {
   const cholmod_factor* f = state_->factor;
-  const SupernodalView view(f, state_->inverted, ncols);
+  const SupernodalView view(f, state_->values, ncols, state_->max_rows);
   const auto n = static_cast<std::ptrdiff_t>(n_);
   const auto k = static_cast<std::ptrdiff_t>(ncols);
   // In factor order B and X are already permuted: P is the identity.
   const int* perm = factor_order ? nullptr : static_cast<const int*>(f->Perm);
   const auto nsuper = static_cast<std::ptrdiff_t>(f->nsuper);
-  const std::size_t work_size = state_->max_rows * ncols;
+  const std::size_t work_size =
+      state_->max_rows * ncols +
+      (ncols > 1 && state_->values.compact ? state_->values.max_inverted : 0);
 
   const SolveSchedule* schedule = state_->schedule ? &*state_->schedule : nullptr;
   // The permutations are passes of random accesses over all n rows (at 711k

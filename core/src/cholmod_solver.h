@@ -52,15 +52,28 @@ class CholeskySymbolic {
 // matrix itself is still being assembled.
 std::vector<int> fillReducingOrdering(const SparseMatrix& lower, const CholeskyConfig& config);
 
+struct FactorOptions {
+  // Find out whether fullRange() holds.
+  bool check_range = false;
+  // Supernodal factors only: the supernodes stored inverted (most of a
+  // surface mesh's factor) keep their entries from the diagonal down in 32
+  // bits each, a double's upper half rounded to nearest: the double's full
+  // exponent range, 21 significant bits (relative error at most 2^-21 per
+  // entry), and half the bytes that a solve reads. The factored matrix is
+  // then perturbed by about 2^-21 relative: for solutions that need a few
+  // digits only (see prepare in heat_solver.cpp for the heat method's).
+  bool compact = false;
+};
+
 // A numeric Cholesky factorization A = P'LL'P of a symmetric positive
 // definite matrix whose lower triangle has the symbolic's pattern (or a
 // subset of it).
 class CholeskyFactor {
  public:
   // Throws Error(kSolverFailure) if A is not positive definite or memory runs
-  // out. With `check_range`, also finds out whether fullRange() holds.
+  // out.
   CholeskyFactor(const CholeskySymbolic& symbolic, const SparseMatrix& lower,
-                 bool check_range = false);
+                 FactorOptions options = {});
   ~CholeskyFactor();
   CholeskyFactor(const CholeskyFactor&) = delete;
   CholeskyFactor& operator=(const CholeskyFactor&) = delete;
@@ -93,12 +106,14 @@ class CholeskyFactor {
   // Whether solves run on two threads (see buildSchedule).
   bool parallel() const;
   // Checked at construction if asked (else false): A is an M-matrix (no
-  // positive entry off its diagonal beyond round-off) and no entry of the stored factor that
-  // is nonzero in exact arithmetic came out zero or subnormal. Then a solve
-  // with a nonnegative right-hand side adds terms of one sign only, and every
-  // value of its result that is at least ~1e4 times the smallest normal
-  // double has full relative precision, whatever its ratio to the largest
-  // (see kTrustFloor in heat_solver.cpp).
+  // positive entry off its diagonal beyond round-off) and no entry of the
+  // stored factor that is nonzero in exact arithmetic came out zero or
+  // subnormal. Then a solve with a nonnegative right-hand side adds terms of
+  // one sign only, and every value of its result that is at least ~1e4
+  // times the smallest normal double has the relative precision of the
+  // stored entries (compact ones included: rounding keeps their sign and
+  // exponent), whatever its ratio to the largest (see kTrustFloor in
+  // heat_solver.cpp).
   bool fullRange() const { return full_range_; }
 
   struct State;

@@ -33,6 +33,7 @@ using Clock = std::chrono::steady_clock;
 using detail::CholeskyConfig;
 using detail::CholeskyFactor;
 using detail::CholeskySymbolic;
+using detail::FactorOptions;
 using detail::PooledMatrix;
 using detail::WorkPool;
 
@@ -123,9 +124,11 @@ constexpr double kTrustRatio = 1e-295;
 // CholeskyFactor::fullRange() (checked at prepare: an M-matrix and no factor
 // entry zero or subnormal that is not zero in exact arithmetic), nothing
 // was lost there, and what a solve loses is only products under the
-// smallest normal double: a value above kTrustFloor is good to ~1e-9
-// relative (a row sums at most some thousand lost terms of 2.2e-308 each),
-// whatever its ratio to the peak. So each source set's right-hand side is
+// smallest normal double: a value above kTrustFloor loses at most ~1e-9 of
+// itself that way (a row sums at most some thousand lost terms of 2.2e-308
+// each), whatever its ratio to the peak, besides the rounding of the stored
+// entries (2^-21 relative each in compact factors, see prepare), which is
+// relative too. So each source set's right-hand side is
 // scaled to put its peak near kHeatPeak rather than near 1: about 580
 // orders of magnitude of trusted heat rather than 295 (the headroom below
 // takes a few, more in tiny units), twice the distance (about 1340 rather
@@ -533,6 +536,22 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   const std::size_t n_op = op_mesh->vertices.size();
   impl->num_operator_vertices = n_op;
   const bool check_range = options.far_field && worthFullRange(mesh, n_op, t);
+  // Compact factors: a query's solves read each factor about once, so
+  // storing most entries in half the bytes shortens them (at 711k vertices,
+  // minima of 15 queries, one process: 98-107 -> 78-83 ms a query; 849 ->
+  // 545 MB held). Each stored entry then carries a relative error of at most
+  // 2^-21, a perturbation of the factored matrix of that order. For the heat
+  // solve that is a relative change of the same order in u (the system is
+  // well conditioned, and an M-matrix's solves add terms of one sign), far
+  // below what its direction field needs. The Poisson system's condition
+  // number grows with the mesh, but the error reaches φ mostly as a smooth
+  // offset that the shift to the sources removes: measured against double
+  // factors, distances moved by at most 3e-7 of the largest on elephant-s2,
+  // elephant-s4 and fandisk-s3 (means 1e-7 relative), and by 1.6e-6 (cotan,
+  // no far field: 4.8e-6) on the 4000 × 4 strip, whose long thin shape
+  // conditions it worst. The heat method's own error is ~1e-2.
+  const FactorOptions heat_options{.check_range = check_range, .compact = options.compact_factors};
+  const FactorOptions poisson_options{.compact = options.compact_factors};
   // The factors' size follows the operators' vertex count.
   config.supernodal = options.method == FactorMethod::kSupernodal ||
                       (options.method == FactorMethod::kAuto && n_op >= kSimplicialFactorMax);
@@ -675,7 +694,8 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
       analyzed.wait();
       if (worker_failure || !symbolic) return;
       try {
-        impl->poisson = std::make_unique<CholeskyFactor>(*symbolic, systems.poisson);
+        impl->poisson =
+            std::make_unique<CholeskyFactor>(*symbolic, systems.poisson, poisson_options);
       } catch (...) {
         worker_failure = std::current_exception();
       }
@@ -691,10 +711,11 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
     const auto factor_start = Clock::now();
     if (symbolic && !worker_failure) {
       try {
-        impl->heat_neumann = std::make_unique<CholeskyFactor>(*symbolic, systems.heat, check_range);
+        impl->heat_neumann =
+            std::make_unique<CholeskyFactor>(*symbolic, systems.heat, heat_options);
         if (systems.want_dirichlet) {
           impl->heat_dirichlet =
-              std::make_unique<CholeskyFactor>(*symbolic, systems.heat_dirichlet, check_range);
+              std::make_unique<CholeskyFactor>(*symbolic, systems.heat_dirichlet, heat_options);
         }
       } catch (...) {
         failure = std::current_exception();
@@ -708,12 +729,12 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
       symbolic = analyze();
       impl->stats.analyze_ms = msSince(analyze_start);
       const auto factor_start = Clock::now();
-      impl->heat_neumann = std::make_unique<CholeskyFactor>(*symbolic, systems.heat, check_range);
+      impl->heat_neumann = std::make_unique<CholeskyFactor>(*symbolic, systems.heat, heat_options);
       if (systems.want_dirichlet) {
         impl->heat_dirichlet =
-            std::make_unique<CholeskyFactor>(*symbolic, systems.heat_dirichlet, check_range);
+            std::make_unique<CholeskyFactor>(*symbolic, systems.heat_dirichlet, heat_options);
       }
-      impl->poisson = std::make_unique<CholeskyFactor>(*symbolic, systems.poisson);
+      impl->poisson = std::make_unique<CholeskyFactor>(*symbolic, systems.poisson, poisson_options);
       impl->stats.factor_ms = msSince(factor_start);
     } catch (...) {
       failure = std::current_exception();

@@ -1,7 +1,8 @@
 // The Cholesky wrapper's own supernodal solves. Small supernodes are stored
 // inverted ([L_d^-1; L_o L_d^-1]), so every path of that solve (one and
 // several right-hand sides, loops and BLAS, one and two threads) is held to
-// A x = b and the far field to a simplicial factor solved by CHOLMOD itself.
+// A x = b and the far field to a simplicial factor solved by CHOLMOD itself,
+// with double entries and with compact ones (FactorOptions::compact).
 // And the solves on a part of the rows: a far-field continuation asks for the
 // heat beyond its frontier only, and the backward solve then skips the
 // supernodes no wanted row depends on. Those rows must come out exactly as in
@@ -71,12 +72,20 @@ TEST(CholeskyFactor, SupernodalSolvesMatchPlainSubstitution) {
   }
   ASSERT_LT(smallest, 1e-250);  // the far field is exercised
 
-  for (const bool two_threads : {true, false}) {
+  std::size_t double_bytes = 0;
+  for (const auto& [two_threads, compact] :
+       {std::pair{true, false}, {false, false}, {true, true}, {false, true}}) {
     SCOPED_TRACE(two_threads ? "two threads" : "one thread");
+    SCOPED_TRACE(compact ? "compact" : "double");
     const CholeskyConfig config{.supernodal = true, .parallel_solves = two_threads};
     const CholeskySymbolic symbolic(lower, config);
-    const CholeskyFactor factor(symbolic, lower);
+    const CholeskyFactor factor(symbolic, lower, {.compact = compact});
     ASSERT_EQ(factor.parallel(), two_threads);
+    if (compact) {
+      EXPECT_LT(static_cast<double>(factor.bytes()), 0.7 * static_cast<double>(double_bytes));
+    } else {
+      double_bytes = factor.bytes();
+    }
     Eigen::MatrixXd batched(n, k), single(n, k);
     factor.solve(b.data(), batched.data(), static_cast<std::size_t>(k));
     for (Eigen::Index c = 0; c < k; ++c) factor.solve(b.col(c).data(), single.col(c).data(), 1);
@@ -102,14 +111,19 @@ TEST(CholeskyFactor, SupernodalSolvesMatchPlainSubstitution) {
     for (const Eigen::MatrixXd* x : {&batched, &single}) {
       for (Eigen::Index c = 0; c < k; ++c) {
         SCOPED_TRACE(c);
-        EXPECT_LT((full * x->col(c) - b.col(c)).norm() / b.col(c).norm(), 1e-12);
+        const double residual = (full * x->col(c) - b.col(c)).norm() / b.col(c).norm();
         // Relative agreement wherever the value is a normal double.
         double worst = 0;
         for (Eigen::Index v = 0; v < n; ++v) {
           const double r = reference(v, c);
           if (r > 1e-300) worst = std::max(worst, std::abs((*x)(v, c) - r) / r);
         }
-        EXPECT_LT(worst, 1e-9);
+        // Compact entries are rounded to 2^-21 (4.8e-7) relative: the
+        // residual of a backward error of that order (measured 3-5e-7), and
+        // relative errors of a few times it down to 1e-250 (measured 1.6e-6
+        // at most), since no sum cancels.
+        EXPECT_LT(residual, compact ? 2e-6 : 1e-12);
+        EXPECT_LT(worst, compact ? 2e-5 : 1e-9);
       }
     }
   }
@@ -118,6 +132,7 @@ TEST(CholeskyFactor, SupernodalSolvesMatchPlainSubstitution) {
 struct Path {
   const char* name;
   CholeskyConfig config;
+  bool compact = false;
 };
 
 TEST(CholeskyFactor, WantedRowsMatchTheFullSolve) {
@@ -142,16 +157,17 @@ TEST(CholeskyFactor, WantedRowsMatchTheFullSolve) {
   ASSERT_GT(wanted_count, n / 5);
   ASSERT_LT(wanted_count, n / 2);
 
-  Path paths[4];
+  Path paths[5];
   paths[0] = {"supernodal, two threads", {.supernodal = true, .parallel_solves = true}};
   paths[1] = {"supernodal, one thread", {.supernodal = true, .parallel_solves = false}};
   paths[2] = {"supernodal with simplicial solves",
               {.supernodal = true, .simplicial_solves = true, .parallel_solves = false}};
   paths[3] = {"simplicial", {.supernodal = false, .parallel_solves = false}};
+  paths[4] = {"supernodal, compact", {.supernodal = true, .parallel_solves = true}, true};
   for (const Path& path : paths) {
     SCOPED_TRACE(path.name);
     const CholeskySymbolic symbolic(lower, path.config);
-    const CholeskyFactor factor(symbolic, lower);
+    const CholeskyFactor factor(symbolic, lower, {.compact = path.compact});
     if (path.config.supernodal && path.config.parallel_solves) {
       ASSERT_TRUE(factor.parallel());  // the two-thread schedule is exercised
     }
@@ -159,8 +175,9 @@ TEST(CholeskyFactor, WantedRowsMatchTheFullSolve) {
     factor.solve(b.data(), x_full.data(), k);
     factor.solve(b.data(), x_part.data(), k, wanted);
 
-    // The full solve is right (independent of the factor: A x = b)...
-    EXPECT_LT((full * x_full - b).norm() / b.norm(), 1e-10);
+    // The full solve is right (independent of the factor: A x = b; see
+    // SupernodalSolvesMatchPlainSubstitution for compact entries)...
+    EXPECT_LT((full * x_full - b).norm() / b.norm(), path.compact ? 2e-6 : 1e-10);
     // ...and the partial one equals it bit for bit where wanted, 0 elsewhere.
     std::size_t mismatches = 0, nonzero_elsewhere = 0;
     for (Eigen::Index c = 0; c < static_cast<Eigen::Index>(k); ++c) {
@@ -202,11 +219,13 @@ TEST(CholeskyFactor, FullRangeSolvesKeepPrecisionFarBelowThePeak) {
   const Eigen::Index sources[k] = {0, 1000};
   Eigen::MatrixXd b = Eigen::MatrixXd::Zero(n, k);
   for (Eigen::Index c = 0; c < k; ++c) b(sources[c], c) = scale;
-  for (const bool two_threads : {true, false}) {
+  for (const auto& [two_threads, compact] :
+       {std::pair{true, false}, {false, false}, {true, true}, {false, true}}) {
     SCOPED_TRACE(two_threads ? "two threads" : "one thread");
+    SCOPED_TRACE(compact ? "compact" : "double");
     const CholeskyConfig config{.supernodal = true, .parallel_solves = two_threads};
     const CholeskySymbolic symbolic(lower, config);
-    const CholeskyFactor factor(symbolic, lower, true);
+    const CholeskyFactor factor(symbolic, lower, {.check_range = true, .compact = compact});
     ASSERT_TRUE(factor.fullRange());
     ASSERT_EQ(factor.parallel(), two_threads);
     Eigen::MatrixXd batched(n, k), single(n, k);
@@ -228,7 +247,9 @@ TEST(CholeskyFactor, FullRangeSolvesKeepPrecisionFarBelowThePeak) {
           lowest = std::min(lowest, truth(v) / peak);
           worst = std::max(worst, static_cast<double>(std::abs((*x)(v, c) - r) / r));
         }
-        EXPECT_LT(worst, 1e-9);
+        // Compact: the entries' rounding adds up along the heat's path
+        // (2000 edges here; measured 5.3e-6 and 7.9e-6).
+        EXPECT_LT(worst, compact ? 1e-4 : 1e-9);
         EXPECT_LT(lowest, c == 0 ? 1e-400L : 1e-200L);  // past a relative threshold's 1e-295
       }
     }
@@ -255,7 +276,7 @@ TEST(CholeskyFactor, FullRangeIsCheckedNotAssumed) {
   auto check = [](const SparseMatrix& lower, const CholeskyConfig& config,
                   const std::vector<int>& order, bool check_range = true) {
     const CholeskySymbolic symbolic(lower, config, &order);
-    return CholeskyFactor(symbolic, lower, check_range).fullRange();
+    return CholeskyFactor(symbolic, lower, {.check_range = check_range}).fullRange();
   };
   // A path 0-1-2, couplings -1e-170. L's entries are all normal, but the
   // three columns form one supernode, inverted, whose entry (2, 0) is their

@@ -19,10 +19,10 @@ std::vector<double> from(const HeatSolver& solver, std::vector<Source> sources) 
   return solver.distance(sources);
 }
 
-// `solver`'s single and batched fields equal `ref`'s single ones to 1e-9
-// (+inf exactly) for every set.
+// `solver`'s single and batched fields equal `ref`'s single ones to
+// `tolerance` (+inf exactly) for every set.
 void expectSameFields(const HeatSolver& ref, const HeatSolver& solver,
-                      const std::vector<std::vector<Source>>& sets) {
+                      const std::vector<std::vector<Source>>& sets, double tolerance = 1e-9) {
   const auto batch = solver.distanceBatch(sets);
   for (std::size_t k = 0; k < sets.size(); ++k) {
     const auto expect = ref.distance(sets[k]);
@@ -33,8 +33,8 @@ void expectSameFields(const HeatSolver& ref, const HeatSolver& solver,
         EXPECT_EQ(batch[k][v], expect[v]);
         continue;
       }
-      EXPECT_NEAR(single[v], expect[v], 1e-9) << "set " << k << " vertex " << v;
-      EXPECT_NEAR(batch[k][v], expect[v], 1e-9) << "set " << k << " vertex " << v;
+      EXPECT_NEAR(single[v], expect[v], tolerance) << "set " << k << " vertex " << v;
+      EXPECT_NEAR(batch[k][v], expect[v], tolerance) << "set " << k << " vertex " << v;
     }
   }
 }
@@ -241,6 +241,7 @@ TEST(HeatSolver, FactorMethodsAndOrderingsAgree) {
         opt.method = method;
         opt.ordering = ordering;
         opt.parallel_factor = parallel;
+        opt.compact_factors = false;  // to round-off (see CompactFactorsStayCloseToDoubleOnes)
         const auto solver = HeatSolver::prepare(mesh, opt);
         EXPECT_EQ(solver->stats().supernodal, method == FactorMethod::kSupernodal);
         EXPECT_EQ(solver->stats().metis, ordering == Ordering::kMetis);
@@ -268,6 +269,7 @@ TEST(HeatSolver, SupernodalSolvesMatchSimplicialForBatchesAndSparseRightHandSide
   simplicial.method = FactorMethod::kSimplicial;
   supernodal.method = FactorMethod::kSupernodal;
   supernodal.ordering = Ordering::kMetis;
+  supernodal.compact_factors = false;  // to round-off (see CompactFactorsStayCloseToDoubleOnes)
   const auto ref = HeatSolver::prepare(mesh, simplicial);
   const auto sup = HeatSolver::prepare(mesh, supernodal);
   ASSERT_TRUE(sup->stats().supernodal);
@@ -283,6 +285,37 @@ TEST(HeatSolver, SupernodalSolvesMatchSimplicialForBatchesAndSparseRightHandSide
   const auto own = sup->distance(sets[4]);
   EXPECT_EQ(own[unreferenced], 0.0);
   EXPECT_TRUE(std::isinf(own[0]));
+}
+
+// Compact factors (PrepareOptions::compact_factors, the default) against
+// double ones, the same solver otherwise: on a sphere and a disk (two
+// components, a boundary, so both heat factors) and on the 4000 × 4 strip,
+// whose long thin Poisson system is conditioned worst of the meshes measured
+// (prepare in heat_solver.cpp). Distances move by at most 4.8e-6 of the
+// largest there; the bound is 2e-5 of it, against the heat method's own error
+// of ~1e-2. Both hold far less memory.
+TEST(HeatSolver, CompactFactorsStayCloseToDoubleOnes) {
+  for (const Mesh& mesh : {concatenate(icosphere(6), disk(40)), grid(4000, 4, 1000.0, 1.0)}) {
+    PrepareOptions compact, plain;
+    compact.method = plain.method = FactorMethod::kSupernodal;
+    plain.compact_factors = false;
+    const auto a = HeatSolver::prepare(mesh, plain);
+    const auto b = HeatSolver::prepare(mesh, compact);
+    EXPECT_LT(static_cast<double>(b->bytesHeld()), 0.8 * static_cast<double>(a->bytesHeld()));
+    const auto last = static_cast<std::uint32_t>(mesh.numVertices() - 1);
+    const std::vector<std::vector<Source>> sets = {
+        {Source::atVertex(0)},
+        {Source::atVertex(last)},
+        {Source::atPoint(100, {0.2, 0.3, 0.5})},
+        {Source::atVertex(5000), Source::atVertex(last - 50)}};
+    double largest = 0;
+    for (const auto& set : sets) {
+      for (double x : a->distance(set)) {
+        if (std::isfinite(x)) largest = std::max(largest, x);
+      }
+    }
+    expectSameFields(*a, *b, sets, 2e-5 * largest);
+  }
 }
 
 TEST(HeatSolver, TwoThreadSolvesMatchSerialOnes) {
