@@ -513,6 +513,8 @@ std::size_t factorBytes(const cholmod_factor* f) {
   return bytes;
 }
 
+}  // namespace
+
 // CHOLMOD's supernodal kernels call BLAS on each supernode. A threaded BLAS
 // (Debian's OpenBLAS) spawns its own threads for each of those calls, which
 // on top of our own parallelism (the numeric factorizations run side by side,
@@ -539,13 +541,21 @@ void useSingleThreadedLibraries() {
         break;
       }
     }
+    // That leaves OpenBLAS's thread pool, created when the library loaded,
+    // spinning on sched_yield until its timeout (2^28 clock ticks, ~0.1 s
+    // here) after the process starts: on two cores it took one from the
+    // first prepares (an 11k-vertex prepare, median of the first 5 in a
+    // process: 29-34 ms, against 20-21 with OPENBLAS_NUM_THREADS=1). Its
+    // own shutdown joins the threads (its fork handler does the same); with
+    // one thread set, no call starts them again.
+    if (void* sym = dlsym(RTLD_DEFAULT, "blas_thread_shutdown_")) {
+      reinterpret_cast<int (*)()>(sym)();
+    }
     if (void* sym = dlsym(RTLD_DEFAULT, "omp_set_max_active_levels")) {
       reinterpret_cast<void (*)(int)>(sym)(0);
     }
   });
 }
-
-}  // namespace
 
 // How a supernodal solve is split over two threads. The supernodes are in
 // postorder (CHOLMOD postorders the tree), so every subtree is a contiguous

@@ -52,6 +52,12 @@ class CholeskySymbolic {
 // matrix itself is still being assembled.
 std::vector<int> fillReducingOrdering(const SparseMatrix& lower, const CholeskyConfig& config);
 
+// Makes BLAS single-threaded (and stops its idle threads) and OpenMP
+// regions serial for this process, once (see cholmod_solver.cpp): our own
+// threads are the parallelism. Called by every analysis; prepare calls it
+// first so that nothing it does shares the cores with idle BLAS threads.
+void useSingleThreadedLibraries();
+
 struct FactorOptions {
   // Find out whether fullRange() holds.
   bool check_range = false;

@@ -401,6 +401,7 @@ HeatSolver::~HeatSolver() = default;
 std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
                                                       const PrepareOptions& options) {
   const auto start = Clock::now();
+  detail::useSingleThreadedLibraries();
   validateMesh(mesh);
   if (!(options.time_factor > 0) || !std::isfinite(options.time_factor)) {
     throw Error(ErrorCode::kInvalidInput, "time factor must be a finite positive number");
