@@ -1037,6 +1037,20 @@ struct SupernodalView {
 
   // One supernode of L' z = y, in place.
   void backward(std::ptrdiff_t sn, double* y, double* work) const {
+    // The backward pass visits the supernodes in descending order, each
+    // block's entries in ascending order: every block starts with a jump
+    // back that the hardware's stream prefetchers do not follow (most blocks
+    // are 1-2 KB), so each began with a wait on memory. Prefetching the next
+    // one's block while this one runs: at 711k vertices, minima of 25
+    // queries, one process, alternating, 71.4 -> 65.1 and 72.5 -> 66.5 ms a
+    // query. (The forward pass walks up, which the prefetchers follow:
+    // prefetching there gained nothing, nor did prefetching the next block's
+    // row indices.)
+    if (sn > 0) {
+      const auto* from = reinterpret_cast<const char*>(words + offset[sn - 1]);
+      const auto* to = reinterpret_cast<const char*>(words + offset[sn]);
+      for (const char* p = from; p < to; p += 64) __builtin_prefetch(p);
+    }
     const int k1 = super[sn], k2 = super[sn + 1];
     const int nscol = k2 - k1, nsrow = pi[sn + 1] - pi[sn], m = nsrow - nscol;
     const int* rows = ls + pi[sn];
