@@ -2,6 +2,7 @@
 
 #include <cholmod.h>
 #include <dlfcn.h>
+#include <immintrin.h>
 #include <metis.h>
 
 #include <algorithm>
@@ -948,6 +949,51 @@ inline double dot(const Entry* a, const double* b, int from, int to) {
   return (s0 + s1) + (s2 + s3);
 }
 
+// The compact kernels of one right-hand side, compactDot and compactAxpy,
+// take AVX2 where the CPU has it (the library is built for x86-64's SSE2
+// baseline): four entries widened per instruction pair instead of two, and
+// no FMA, with dot's four partial sums in its four lanes, so that both give
+// the same results bit for bit. 711k vertices, minima of 31 queries in one
+// process, alternating: 71.1 -> 67.6 and 68.0 -> 64.5 ms a query.
+// HEATGEO_NO_AVX2 in the environment keeps the baseline (a CTest entry runs
+// the Cholesky tests so).
+__attribute__((target("avx2"))) double compactDotAvx2(const std::uint32_t* a, const double* b,
+                                                      int size) {
+  __m256d sum = _mm256_setzero_pd();
+  int i = 0;
+  for (; i + 4 <= size; i += 4) {
+    const __m128i w = _mm_loadu_si128(reinterpret_cast<const __m128i*>(a + i));
+    const __m256d v = _mm256_castsi256_pd(_mm256_slli_epi64(_mm256_cvtepu32_epi64(w), 32));
+    sum = _mm256_add_pd(sum, _mm256_mul_pd(v, _mm256_loadu_pd(b + i)));
+  }
+  alignas(32) double s[4];
+  _mm256_store_pd(s, sum);
+  for (; i < size; ++i) s[0] += widen(a[i]) * b[i];
+  return (s[0] + s[1]) + (s[2] + s[3]);
+}
+__attribute__((target("avx2"))) void compactAxpyAvx2(double* w, const std::uint32_t* c, double y,
+                                                     int size) {
+  const __m256d yv = _mm256_set1_pd(y);
+  int i = 0;
+  for (; i + 4 <= size; i += 4) {
+    const __m128i q = _mm_loadu_si128(reinterpret_cast<const __m128i*>(c + i));
+    const __m256d v = _mm256_castsi256_pd(_mm256_slli_epi64(_mm256_cvtepu32_epi64(q), 32));
+    _mm256_storeu_pd(w + i, _mm256_add_pd(_mm256_loadu_pd(w + i), _mm256_mul_pd(v, yv)));
+  }
+  for (; i < size; ++i) w[i] += widen(c[i]) * y;
+}
+const bool kAvx2 = std::getenv("HEATGEO_NO_AVX2") == nullptr && __builtin_cpu_supports("avx2");
+inline double compactDot(const std::uint32_t* a, const double* b, int size) {
+  return kAvx2 ? compactDotAvx2(a, b, size) : dot(a, b, 0, size);
+}
+inline void compactAxpy(double* w, const std::uint32_t* c, double y, int size) {
+  if (kAvx2) {
+    compactAxpyAvx2(w, c, y, size);
+    return;
+  }
+  for (int i = 0; i < size; ++i) w[i] += widen(c[i]) * y;
+}
+
 struct SupernodalView {
   const int* super;
   const int* pi;
@@ -1148,7 +1194,7 @@ struct SupernodalView {
       const double yj = yd[j];
       double* w = work + j;
       const int size = nsrow - j;
-      for (int i = 0; i < size; ++i) w[i] += widen(c[i]) * yj;
+      compactAxpy(w, c, yj, size);
       c += size;
     }
     std::copy(work, work + nscol, yd);
@@ -1162,7 +1208,7 @@ struct SupernodalView {
     for (int i = nscol; i < nsrow; ++i) work[i] = -y[rows[i]];
     for (int j = 0; j < nscol; ++j) {
       const int size = nsrow - j;
-      yd[j] = dot(c, work + j, 0, size);
+      yd[j] = compactDot(c, work + j, size);
       c += size;
     }
   }
