@@ -171,11 +171,16 @@ constexpr double kParallelSolveMaxSpan = 0.75;
 // product and sum in B and in both steps is of terms of one sign, as in
 // plain substitution, so tiny far-field values keep their relative accuracy.
 // Larger supernodes keep L: inverting costs c³/6 per supernode of c columns
-// at prepare, and a large inverse's far entries (heat carried along a long
-// separator) may underflow where substitution never forms them. That is
-// caution, not a measured failure: on the test grid of test_cholesky.cpp,
-// inverting every supernode kept the far field too.
-constexpr int kInverseMaxCols = 64;
+// at prepare (with plain loops), and a large inverse's far entries (heat
+// carried along a long separator) may underflow where substitution never
+// forms them; the range check finds that out (fullRange). The bound was 64
+// columns until compact factors (FactorOptions::compact), which store only
+// inverted blocks compact. Raised to 1024, which inverts every supernode of
+// elephant-s4 (its largest has 999 columns) and all but fandisk-s4's root
+// (2274): at 711k vertices 545 -> 444 MB held, 68.0 -> 61.6 and 68.4 ->
+// 62.2 ms a query (minima of 25, one process, alternating), prepare 0.2-0.4
+// s slower (of 6); elephant-s4 and fandisk-s3 still pass the range check.
+constexpr int kInverseMaxCols = 1024;
 // Every supernode kept as L then has more entries than either BLAS
 // threshold, so its solve steps are BLAS calls only.
 static_assert((kInverseMaxCols + 1) * (kInverseMaxCols + 1) >= kBlasBlock &&
@@ -311,63 +316,75 @@ bool scanColumns(const cholmod_factor* f, std::vector<int>& nonzeros) {
   return true;
 }
 
-// For one supernode being inverted (L_d of nscol <= 64 columns, L_o below):
-// each of its columns of L (scanColumns' record and test), and where
+// For one supernode being inverted (L_d of nscol columns, L_o below): each
+// of its columns of L (scanColumns' record and test), and where
 // B = [L_d^-1; L_o L_d^-1] is nonzero in exact arithmetic and whether it
 // came out normal there. B_d(i, j) is nonzero iff column j reaches row i
-// through nonzeros of L_d (bit i of reach[j]); (L_o L_d^-1)(r, j) iff row r
-// of L_o has a nonzero in a column that j reaches. Fed column by column from
-// the last, as the inversion reaches them (the data is then in cache): each
-// column of L before it changes, then its column of L_o L_d^-1.
+// through nonzeros of L_d (bit i of reach(j)); (L_o L_d^-1)(r, j) iff row r
+// of L_o has a nonzero in a column that j reaches. Bit sets of nscol bits,
+// `words` 64-bit words each. Fed column by column from the last, as the
+// inversion reaches them (the data is then in cache): each column of L
+// before it changes, then its column of L_o L_d^-1.
 class InverseCheck {
  public:
   void start(int nscol, int nsrow) {
     nscol_ = nscol;
     nsrow_ = nsrow;
-    reach_.assign(static_cast<std::size_t>(nscol), 0);
-    row_mask_.assign(static_cast<std::size_t>(nsrow - nscol), 0);
+    words_ = (static_cast<std::size_t>(nscol) + 63) / 64;
+    reach_.assign(static_cast<std::size_t>(nscol) * words_, 0);
+    row_mask_.assign(static_cast<std::size_t>(nsrow - nscol) * words_, 0);
   }
   // Column j of [L_d; L_o]: its nonzeros into `nonzero`; false if one is
   // subnormal.
   bool column(const double* col, int j, int& nonzero) {
-    std::uint64_t r = std::uint64_t{1} << j;
+    std::uint64_t* r = reach(j);
+    r[j / 64] |= std::uint64_t{1} << (j % 64);
     for (int i = j + 1; i < nscol_; ++i) {
-      r |= isNonzero(bitsOf(col[i])) ? reach_[static_cast<std::size_t>(i)] : 0;
+      if (!isNonzero(bitsOf(col[i]))) continue;
+      const std::uint64_t* ri = reach(i);
+      for (std::size_t w = 0; w < words_; ++w) r[w] |= ri[w];
     }
-    reach_[static_cast<std::size_t>(j)] = r;
     const int m = nsrow_ - nscol_;
     const double* below = col + nscol_;
+    const std::size_t word = static_cast<std::size_t>(j) / 64;
+    const auto shift = static_cast<unsigned>(j % 64);
     for (int i = 0; i < m; ++i) {
-      row_mask_[static_cast<std::size_t>(i)] |=
-          static_cast<std::uint64_t>(isNonzero(bitsOf(below[i]))) << j;
+      row_mask_[static_cast<std::size_t>(i) * words_ + word] |=
+          static_cast<std::uint64_t>(isNonzero(bitsOf(below[i]))) << shift;
     }
     const ColumnScan scan = scanColumn(col + j, nsrow_ - j);
     nonzero = scan.nonzero;
     return !scan.subnormal;
   }
-  bool outerInRange(const double* x, int j) const {  // column j of L_o L_d^-1
-    const std::uint64_t r = reach_[static_cast<std::size_t>(j)];
+  bool outerInRange(const double* x, int j) {  // column j of L_o L_d^-1
+    const std::uint64_t* r = reach(j);
     int bad = 0;
     for (int i = 0; i < nsrow_ - nscol_; ++i) {
-      bad |= static_cast<int>((row_mask_[static_cast<std::size_t>(i)] & r) != 0) &
-             static_cast<int>(isTiny(bitsOf(x[i])));
+      const std::uint64_t* mask = row_mask_.data() + static_cast<std::size_t>(i) * words_;
+      std::uint64_t reached = 0;
+      for (std::size_t w = 0; w < words_; ++w) reached |= mask[w] & r[w];
+      bad |= static_cast<int>(reached != 0) & static_cast<int>(isTiny(bitsOf(x[i])));
     }
     return bad == 0;
   }
-  bool diagonalInRange(const double* block) const {  // L_d^-1, stored over L_d
+  bool diagonalInRange(const double* block) {  // L_d^-1, stored over L_d
     int bad = 0;
     for (int j = 0; j < nscol_; ++j) {
       const double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow_;
-      const std::uint64_t r = reach_[static_cast<std::size_t>(j)];
+      const std::uint64_t* r = reach(j);
       for (int i = j; i < nscol_; ++i) {
-        bad |= static_cast<int>(r >> i & 1) & static_cast<int>(isTiny(bitsOf(col[i])));
+        bad |=
+            static_cast<int>(r[i / 64] >> (i % 64) & 1) & static_cast<int>(isTiny(bitsOf(col[i])));
       }
     }
     return bad == 0;
   }
 
  private:
+  std::uint64_t* reach(int j) { return reach_.data() + static_cast<std::size_t>(j) * words_; }
+
   int nscol_ = 0, nsrow_ = 0;
+  std::size_t words_ = 1;
   std::vector<std::uint64_t> reach_, row_mask_;
 };
 
