@@ -333,16 +333,29 @@ class InverseCheck {
     words_ = (static_cast<std::size_t>(nscol) + 63) / 64;
     reach_.assign(static_cast<std::size_t>(nscol) * words_, 0);
     row_mask_.assign(static_cast<std::size_t>(nsrow - nscol) * words_, 0);
+    full_.assign(static_cast<std::size_t>(nscol), 0);
   }
   // Column j of [L_d; L_o]: its nonzeros into `nonzero`; false if one is
   // subnormal.
   bool column(const double* col, int j, int& nonzero) {
     std::uint64_t* r = reach(j);
-    r[j / 64] |= std::uint64_t{1} << (j % 64);
-    for (int i = j + 1; i < nscol_; ++i) {
-      if (!isNonzero(bitsOf(col[i]))) continue;
-      const std::uint64_t* ri = reach(i);
-      for (std::size_t w = 0; w < words_; ++w) r[w] |= ri[w];
+    // Full: reach(j) is all of [j, nscol). The last column's is, and so is
+    // every column's whose next row is nonzero and whose next column's is
+    // full (a dense block, as the top separators are: no word loops there).
+    if (j == nscol_ - 1 ||
+        (full_[static_cast<std::size_t>(j) + 1] != 0 && isNonzero(bitsOf(col[j + 1])))) {
+      full_[static_cast<std::size_t>(j)] = 1;
+      for (std::size_t w = static_cast<std::size_t>(j) / 64; w < words_; ++w) {
+        r[w] = ~std::uint64_t{0};
+      }
+      r[j / 64] &= ~std::uint64_t{0} << (j % 64);
+    } else {
+      r[j / 64] |= std::uint64_t{1} << (j % 64);
+      for (int i = j + 1; i < nscol_; ++i) {
+        if (!isNonzero(bitsOf(col[i]))) continue;
+        const std::uint64_t* ri = reach(i);
+        for (std::size_t w = 0; w < words_; ++w) r[w] |= ri[w];
+      }
     }
     const int m = nsrow_ - nscol_;
     const double* below = col + nscol_;
@@ -386,7 +399,40 @@ class InverseCheck {
   int nscol_ = 0, nsrow_ = 0;
   std::size_t words_ = 1;
   std::vector<std::uint64_t> reach_, row_mask_;
+  std::vector<char> full_;
 };
+
+// Supernodes of more columns are inverted with BLAS (dtrsm), fewer with
+// plain loops (below). At 1.66M vertices, where supernodes of up to 1024
+// columns are inverted, the loops took 1.8 s for the Poisson factor.
+constexpr int kInvertLoopsMaxCols = 64;
+
+// One block's inversion by BLAS: X = L_o L_d^-1 (dtrsm, in place), then
+// L_d^-1 (dtrsm on the identity), copied over L_d with zeros above the
+// diagonal; the range check's calls in the order its data needs them (every
+// column of L before any changes, then the results).
+void invertWithBlas(double* block, int nscol, int nsrow, std::vector<double>& inverse,
+                    InverseCheck* check, bool& in_range, int* nonzeros) {
+  const int m = nsrow - nscol;
+  for (int j = nscol - 1; j >= 0 && check != nullptr && in_range; --j) {
+    in_range = check->column(block + static_cast<std::ptrdiff_t>(j) * nsrow, j, nonzeros[j]);
+  }
+  const double one = 1.0;
+  if (m > 0) dtrsm_("R", "L", "N", "N", &m, &nscol, &one, block, &nsrow, block + nscol, &nsrow);
+  for (int j = nscol - 1; j >= 0 && check != nullptr && in_range; --j) {
+    in_range = check->outerInRange(block + static_cast<std::ptrdiff_t>(j) * nsrow + nscol, j);
+  }
+  inverse.assign(static_cast<std::size_t>(nscol) * static_cast<std::size_t>(nscol), 0.0);
+  for (int c = 0; c < nscol; ++c) inverse[static_cast<std::size_t>(c) * nscol + c] = 1.0;
+  dtrsm_("L", "L", "N", "N", &nscol, &nscol, &one, block, &nsrow, inverse.data(), &nscol);
+  for (int j = 0; j < nscol; ++j) {
+    double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow;
+    for (int i = 0; i < nscol; ++i) {
+      col[i] = i < j ? 0.0 : inverse[static_cast<std::size_t>(j) * nscol + i];
+    }
+  }
+  if (check != nullptr && in_range) in_range = check->diagonalInRange(block);
+}
 
 // Replaces the blocks of supernodes of at most kInverseMaxCols columns by B
 // (see above), in place; flags them in `inverted`. Plain loops: two BLAS
@@ -414,6 +460,12 @@ void invertSmallSupernodes(cholmod_factor* f, std::vector<char>& inverted, bool&
       return block[static_cast<std::ptrdiff_t>(j) * nsrow + i];
     };
     if (in_range) check.start(nscol, nsrow);
+    if (nscol > kInvertLoopsMaxCols) {
+      invertWithBlas(block, nscol, nsrow, inverse, in_range ? &check : nullptr, in_range,
+                     nonzeros.empty() ? nullptr : nonzeros.data() + super[sn]);
+      inverted[static_cast<std::size_t>(sn)] = 1;
+      continue;
+    }
     // L_o L_d^-1 first, while L_d is still there: X L_d = L_o, its columns
     // from the last (column j of X needs the later ones), each in place.
     for (int j = nscol - 1; j >= 0; --j) {
