@@ -285,7 +285,7 @@ inline ColumnScan scanColumn(const double* v, int size) {
 
 // Records each column's count of nonzeros (from the diagonal down) in
 // `nonzeros`; false if one of them is subnormal. Supernodes of at most
-// kInverseMaxCols columns are left to invertSmallSupernodes, which reads
+// kInverseMaxCols columns are left to invertSupernodes, which reads
 // them anyway.
 bool scanColumns(const cholmod_factor* f, std::vector<int>& nonzeros) {
   const double* lx = static_cast<const double*>(f->x);
@@ -404,7 +404,9 @@ class InverseCheck {
 
 // Supernodes of more columns are inverted with BLAS (dtrsm), fewer with
 // plain loops (below). At 1.66M vertices, where supernodes of up to 1024
-// columns are inverted, the loops took 1.8 s for the Poisson factor.
+// columns are inverted, loops throughout took 1.8 s on the Poisson factor
+// and 5.3 s on the heat factor with the range check (its word loops, now
+// skipped on dense blocks): fandisk-s4's prepare 25.0 s, 20.4 s with this.
 constexpr int kInvertLoopsMaxCols = 64;
 
 // One block's inversion by BLAS: X = L_o L_d^-1 (dtrsm, in place), then
@@ -435,15 +437,16 @@ void invertWithBlas(double* block, int nscol, int nsrow, std::vector<double>& in
 }
 
 // Replaces the blocks of supernodes of at most kInverseMaxCols columns by B
-// (see above), in place; flags them in `inverted`. Plain loops: two BLAS
-// calls (dtrsm) per supernode, most of which have a few columns, were
-// dearer. Prepare, medians of 5-9 alternating with the dtrsm version: 26k
+// (see above), in place; flags them in `inverted`. Plain loops up to
+// kInvertLoopsMaxCols columns: two BLAS calls (dtrsm) per supernode, most
+// of which have a few columns, were dearer there. Prepare, medians of 5-9
+// alternating with the dtrsm version: 26k
 // vertices 67-71 -> 63-68 ms, 44k 115-147 -> 107-121 ms, 178k 652-703 ->
 // 567-635 ms. With `in_range` true on entry, it records each inverted
 // column's nonzeros in `nonzeros`, and stays true only if every inverted
 // block passes InverseCheck.
-void invertSmallSupernodes(cholmod_factor* f, std::vector<char>& inverted, bool& in_range,
-                           std::vector<int>& nonzeros) {
+void invertSupernodes(cholmod_factor* f, std::vector<char>& inverted, bool& in_range,
+                      std::vector<int>& nonzeros) {
   const auto nsuper = static_cast<std::ptrdiff_t>(f->nsuper);
   const int* super = static_cast<const int*>(f->super);
   const int* pi = static_cast<const int*>(f->pi);
@@ -615,7 +618,8 @@ void useSingleThreadedLibraries() {
     // spinning on sched_yield until its timeout (2^28 clock ticks, ~0.1 s
     // here) after the process starts: on two cores it took one from the
     // first prepares (an 11k-vertex prepare, median of the first 5 in a
-    // process: 29-34 ms, against 20-21 with OPENBLAS_NUM_THREADS=1). Its
+    // process, 8 processes: 23-35 ms, 17-24 ms with this, 20-21 with
+    // OPENBLAS_NUM_THREADS=1). Its
     // own shutdown joins the threads (its fork handler does the same); with
     // one thread set, no call starts them again.
     if (void* sym = dlsym(RTLD_DEFAULT, "blas_thread_shutdown_")) {
@@ -861,7 +865,7 @@ CholeskyFactor::CholeskyFactor(const CholeskySymbolic& symbolic, const SparseMat
       state_->iperm[perm ? static_cast<std::size_t>(perm[i]) : i] = static_cast<int>(i);
     }
     Values& values = state_->values;
-    invertSmallSupernodes(f, values.inverted, full_range_, nonzeros);
+    invertSupernodes(f, values.inverted, full_range_, nonzeros);
     const int* super = static_cast<const int*>(f->super);
     const int* pi = static_cast<const int*>(f->pi);
     const int* px = static_cast<const int*>(f->px);
@@ -900,7 +904,7 @@ void CholeskyFactor::solve(const double* b, double* x, std::size_t ncols) const 
   if (ncols == 0) return;
   if (state_->factor->is_super) {
     // Always ours: the values of small supernodes are stored inverted (see
-    // invertSmallSupernodes), which CHOLMOD's own solve does not know.
+    // invertSupernodes), which CHOLMOD's own solve does not know.
     solveSupernodal(b, x, ncols);
     return;
   }
@@ -1069,7 +1073,7 @@ struct SupernodalView {
   const int* ls;
   const std::uint32_t* words;  // the values: supernode s's from words + offset[s] (see Values)
   const std::size_t* offset;
-  const char* inverted;    // per supernode: stored as B (see invertSmallSupernodes)
+  const char* inverted;    // per supernode: stored as B (see invertSupernodes)
   bool compact;            // inverted supernodes are stored compact
   std::ptrdiff_t k;        // right-hand sides, interleaved: row r of all of them at y[r * k]
   std::size_t scratch_at;  // work + scratch_at: room for a compact block, decoded (k > 1)

@@ -302,44 +302,32 @@ TEST(CholeskyFactor, FullRangeIsCheckedNotAssumed) {
   EXPECT_FALSE(check(signed_cycle, simplicial, identity4));
   EXPECT_FALSE(check(signed_cycle, supernodal, identity4));
   // One supernode of 100 columns, past one 64-bit word of the check's bit
-  // sets: two interleaved paths (even and odd vertices, so that no column
-  // reaches the next one and the check follows reachability word by word)
-  // with the full lower triangle as their pattern (explicit zeros),
-  // couplings -0.1 but for the two between 80, 82 and 84. At -1e-170 the
-  // inverted block's entry (84, 80) is ~1e-340; at -1e-100 every entry is
-  // normal ((98, 0) ~1e-247).
-  auto twoPaths = [](double middle) {
+  // sets: paths with couplings between i and i + step, the full lower
+  // triangle as their pattern (explicit zeros), couplings -0.1 but for the
+  // two from 80 (at -1e-170 the inverted block's entry (80 + 2 step, 80) is
+  // ~1e-340; at -1e-100 every entry is normal, (99, 0) at least ~1e-297).
+  // Step 2 makes two interleaved paths, where no column reaches the next one
+  // and the check follows reachability word by word; step 1 one dense path,
+  // whose columns it finds reaching every later row without the words.
+  auto paths = [](int step, double middle) {
     std::vector<std::array<double, 3>> entries;
     for (int i = 1; i < 100; ++i) {
       for (int j = 0; j < i; ++j) {
-        const double coupling = i == 82 || i == 84 ? middle : -0.1;
+        const double coupling = i == 80 + step || i == 80 + 2 * step ? middle : -0.1;
         entries.push_back(
-            {static_cast<double>(i), static_cast<double>(j), j == i - 2 ? coupling : 0.0});
+            {static_cast<double>(i), static_cast<double>(j), j == i - step ? coupling : 0.0});
       }
     }
     return lowerOf(100, entries);
   };
   std::vector<int> identity100(100);
   for (int i = 0; i < 100; ++i) identity100[static_cast<std::size_t>(i)] = i;
-  EXPECT_TRUE(check(twoPaths(-1e-170), simplicial, identity100));
-  EXPECT_FALSE(check(twoPaths(-1e-170), supernodal, identity100));
-  EXPECT_TRUE(check(twoPaths(-1e-100), supernodal, identity100));
-  // The same for one dense path (couplings between consecutive vertices),
-  // whose columns the check finds reaching all later rows without walking
-  // their words: (82, 80) ~1e-340.
-  auto onePath = [](double middle) {
-    std::vector<std::array<double, 3>> entries;
-    for (int i = 1; i < 100; ++i) {
-      for (int j = 0; j < i; ++j) {
-        const double coupling = i == 81 || i == 82 ? middle : -0.1;
-        entries.push_back(
-            {static_cast<double>(i), static_cast<double>(j), j == i - 1 ? coupling : 0.0});
-      }
-    }
-    return lowerOf(100, entries);
-  };
-  EXPECT_FALSE(check(onePath(-1e-170), supernodal, identity100));
-  EXPECT_TRUE(check(onePath(-1e-100), supernodal, identity100));
+  for (const int step : {2, 1}) {
+    SCOPED_TRACE(step);
+    EXPECT_TRUE(check(paths(step, -1e-170), simplicial, identity100));
+    EXPECT_FALSE(check(paths(step, -1e-170), supernodal, identity100));
+    EXPECT_TRUE(check(paths(step, -1e-100), supernodal, identity100));
+  }
 }
 
 }  // namespace
