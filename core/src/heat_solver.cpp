@@ -999,8 +999,18 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
   const auto n = static_cast<Eigen::Index>(num_operator_vertices);
   PooledMatrix ut_buffer(kc, n);
   Eigen::MatrixXd& ut = *ut_buffer;
-  for (Eigen::Index j = 0; j < kc; ++j)
-    ut.row(j) = u.col(cols[static_cast<std::size_t>(j)].column).transpose();
+  // The copies in and out go vertex by vertex, all columns at once: a
+  // matrix row at a time wrote (or read) every cache line of ut (dt) kc
+  // times, ~23 MB each time at 711k vertices (the field step of a batch of
+  // 16 there, medians of 20 chunks, 14.1 -> 13.4 ms a set).
+  std::vector<const double*> in(static_cast<std::size_t>(kc));
+  for (Eigen::Index j = 0; j < kc; ++j) {
+    in[static_cast<std::size_t>(j)] = u.col(cols[static_cast<std::size_t>(j)].column).data();
+  }
+  for (Eigen::Index v = 0; v < n; ++v) {
+    double* to = ut.col(v).data();
+    for (Eigen::Index j = 0; j < kc; ++j) to[j] = in[static_cast<std::size_t>(j)][v];
+  }
   PooledMatrix dt_buffer(kc, n);
   Eigen::MatrixXd& dt = *dt_buffer;
   dt.setZero();
@@ -1035,8 +1045,14 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
       d2[j] += -0.0 * xx + fg.gy[2] * xy;
     }
   }
-  for (Eigen::Index j = 0; j < kc; ++j)
-    div.col(cols[static_cast<std::size_t>(j)].column) += dt.row(j).transpose();
+  std::vector<double*> out(static_cast<std::size_t>(kc));
+  for (Eigen::Index j = 0; j < kc; ++j) {
+    out[static_cast<std::size_t>(j)] = div.col(cols[static_cast<std::size_t>(j)].column).data();
+  }
+  for (Eigen::Index v = 0; v < n; ++v) {
+    const double* from = dt.col(v).data();
+    for (Eigen::Index j = 0; j < kc; ++j) out[static_cast<std::size_t>(j)][v] += from[j];
+  }
 }
 
 int HeatSolver::Impl::continueFarField(std::span<FarField> sets) const {
