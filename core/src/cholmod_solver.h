@@ -61,7 +61,8 @@ void useSingleThreadedLibraries();
 struct FactorOptions {
   // Find out whether fullRange() holds.
   bool check_range = false;
-  // Supernodal factors only: the supernodes stored inverted (most of a
+  // Supernodal factors only: the supernodes stored inverted (those of up
+  // to kInverseMaxCols columns, see cholmod_solver.cpp: nearly all of a
   // surface mesh's factor) keep their entries from the diagonal down in 32
   // bits each, a double's upper half rounded to nearest: the double's full
   // exponent range, 21 significant bits (relative error at most 2^-21 per

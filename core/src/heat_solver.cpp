@@ -538,19 +538,20 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   impl->num_operator_vertices = n_op;
   const bool check_range = options.far_field && worthFullRange(mesh, n_op, t);
   // Compact factors: a query's solves read each factor about once, so
-  // storing most entries in half the bytes shortens them (at 711k vertices,
-  // minima of 15 queries, one process: 98-107 -> 78-83 ms a query; 849 ->
-  // 545 MB held). Each stored entry then carries a relative error of at most
-  // 2^-21, a perturbation of the factored matrix of that order. For the heat
-  // solve that is a relative change of the same order in u (the system is
-  // well conditioned, and an M-matrix's solves add terms of one sign), far
-  // below what its direction field needs. The Poisson system's condition
-  // number grows with the mesh, but the error reaches φ mostly as a smooth
-  // offset that the shift to the sources removes: measured against double
-  // factors, distances moved by at most 3e-7 of the largest on elephant-s2,
-  // elephant-s4 and fandisk-s3 (means 1e-7 relative), and by 1.6e-6 (cotan,
-  // no far field: 4.8e-6) on the 4000 × 4 strip, whose long thin shape
-  // conditions it worst. The heat method's own error is ~1e-2.
+  // storing most entries in half the bytes shortens them. Double against
+  // compact factors in one process, alternating, minima of 21 queries: 711k
+  // vertices 86.3 -> 58.4 ms a query, 849 -> 444 MB held; 414k 56.9 -> 37.6
+  // ms, 517 -> 285 MB. Batches decode each compact block for dgemm: 711k,
+  // 37.4 -> 39.8 ms a set of 16. Each stored entry carries a relative error
+  // of at most 2^-21, a perturbation of the factored matrix of that order.
+  // The heat system is well conditioned, and an M-matrix's solves add terms
+  // of one sign: u changes by about that much relative, far below what its
+  // direction field needs. The Poisson system's condition number grows with
+  // the mesh, so its error was measured: against double factors, distances
+  // moved by at most 3e-7 of the largest on elephant-s2, elephant-s4 and
+  // fandisk-s3 (means 1e-7 relative), and by 1.6e-6 (cotan, no far field:
+  // 4.8e-6) on the 4000 × 4 strip, whose long thin shape conditions it
+  // worst. The heat method's own error is ~1e-2.
   const FactorOptions heat_options{.check_range = check_range, .compact = options.compact_factors};
   const FactorOptions poisson_options{.compact = options.compact_factors};
   // The factors' size follows the operators' vertex count.

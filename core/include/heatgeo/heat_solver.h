@@ -73,10 +73,11 @@ struct PrepareOptions {
   // underflows, continue it with further heat solves from the trusted
   // frontier. Costs nothing on meshes where it is not needed.
   bool far_field = true;
-  // Supernodal factors (from 20k vertices) keep most of their entries in 32
-  // bits (FactorOptions::compact in cholmod_solver.h): about 35% less memory
-  // held and 20-25% faster single queries, for distances that move by at
-  // most a few 1e-6 of the largest (see prepare in heat_solver.cpp).
+  // Supernodal factors (from 20k vertices) keep nearly all of their entries
+  // in 32 bits (FactorOptions::compact in cholmod_solver.h): at 414k-711k
+  // vertices about half the memory held and single queries a third faster
+  // (batches about 5% slower), for distances that move by at most a few
+  // 1e-6 of the largest (see prepare in heat_solver.cpp).
   bool compact_factors = true;
   // kIntrinsicDelaunayRefined only (RefineOptions in intrinsic.h): faces
   // with an angle below refine_min_angle degrees or a circumradius above
