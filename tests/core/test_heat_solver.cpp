@@ -291,9 +291,10 @@ TEST(HeatSolver, SupernodalSolvesMatchSimplicialForBatchesAndSparseRightHandSide
 // double ones, the same solver otherwise: on a sphere and a disk (two
 // components, a boundary, so both heat factors) and on the 4000 × 4 strip,
 // whose long thin Poisson system is conditioned worst of the meshes measured
-// (prepare in heat_solver.cpp). Distances move by at most 4.8e-6 of the
-// largest there; the bound is 2e-5 of it, against the heat method's own error
-// of ~1e-2. Both hold far less memory.
+// (prepare in heat_solver.cpp). There distances moved by at most 1.6e-6 of
+// the largest (4.8e-6 with cotan and no far field); the bound is 2e-5 of it,
+// against the heat method's own error of ~1e-2. Compact factors hold far
+// less memory.
 TEST(HeatSolver, CompactFactorsStayCloseToDoubleOnes) {
   for (const Mesh& mesh : {concatenate(icosphere(6), disk(40)), grid(4000, 4, 1000.0, 1.0)}) {
     PrepareOptions compact, plain;
