@@ -171,7 +171,7 @@ constexpr double kParallelSolveMaxSpan = 0.75;
 // product and sum in B and in both steps is of terms of one sign, as in
 // plain substitution, so tiny far-field values keep their relative accuracy.
 // Larger supernodes keep L: inverting costs c³/6 per supernode of c columns
-// at prepare (with plain loops), and a large inverse's far entries (heat
+// at prepare, and a large inverse's far entries (heat
 // carried along a long separator) may underflow where substitution never
 // forms them; the range check finds that out (fullRange). The bound was 64
 // columns until compact factors (FactorOptions::compact), which store only
@@ -409,33 +409,6 @@ class InverseCheck {
 // skipped on dense blocks): fandisk-s4's prepare 25.0 s, 20.4 s with this.
 constexpr int kInvertLoopsMaxCols = 64;
 
-// One block's inversion by BLAS: X = L_o L_d^-1 (dtrsm, in place), then
-// L_d^-1 (dtrsm on the identity), copied over L_d with zeros above the
-// diagonal; the range check's calls in the order its data needs them (every
-// column of L before any changes, then the results).
-void invertWithBlas(double* block, int nscol, int nsrow, std::vector<double>& inverse,
-                    InverseCheck* check, bool& in_range, int* nonzeros) {
-  const int m = nsrow - nscol;
-  for (int j = nscol - 1; j >= 0 && check != nullptr && in_range; --j) {
-    in_range = check->column(block + static_cast<std::ptrdiff_t>(j) * nsrow, j, nonzeros[j]);
-  }
-  const double one = 1.0;
-  if (m > 0) dtrsm_("R", "L", "N", "N", &m, &nscol, &one, block, &nsrow, block + nscol, &nsrow);
-  for (int j = nscol - 1; j >= 0 && check != nullptr && in_range; --j) {
-    in_range = check->outerInRange(block + static_cast<std::ptrdiff_t>(j) * nsrow + nscol, j);
-  }
-  inverse.assign(static_cast<std::size_t>(nscol) * static_cast<std::size_t>(nscol), 0.0);
-  for (int c = 0; c < nscol; ++c) inverse[static_cast<std::size_t>(c) * nscol + c] = 1.0;
-  dtrsm_("L", "L", "N", "N", &nscol, &nscol, &one, block, &nsrow, inverse.data(), &nscol);
-  for (int j = 0; j < nscol; ++j) {
-    double* col = block + static_cast<std::ptrdiff_t>(j) * nsrow;
-    for (int i = 0; i < nscol; ++i) {
-      col[i] = i < j ? 0.0 : inverse[static_cast<std::size_t>(j) * nscol + i];
-    }
-  }
-  if (check != nullptr && in_range) in_range = check->diagonalInRange(block);
-}
-
 // Replaces the blocks of supernodes of at most kInverseMaxCols columns by B
 // (see above), in place; flags them in `inverted`. Plain loops up to
 // kInvertLoopsMaxCols columns: two BLAS calls (dtrsm) per supernode, most
@@ -463,37 +436,49 @@ void invertSupernodes(cholmod_factor* f, std::vector<char>& inverted, bool& in_r
       return block[static_cast<std::ptrdiff_t>(j) * nsrow + i];
     };
     if (in_range) check.start(nscol, nsrow);
-    if (nscol > kInvertLoopsMaxCols) {
-      invertWithBlas(block, nscol, nsrow, inverse, in_range ? &check : nullptr, in_range,
-                     nonzeros.empty() ? nullptr : nonzeros.data() + super[sn]);
-      inverted[static_cast<std::size_t>(sn)] = 1;
-      continue;
-    }
-    // L_o L_d^-1 first, while L_d is still there: X L_d = L_o, its columns
-    // from the last (column j of X needs the later ones), each in place.
-    for (int j = nscol - 1; j >= 0; --j) {
-      double* xj = &at(nscol, j);
-      if (in_range) {
-        in_range = check.column(&at(0, j), j, nonzeros[static_cast<std::size_t>(super[sn] + j)]);
+    int* column_nonzeros = in_range ? nonzeros.data() + super[sn] : nullptr;
+    const bool blas = nscol > kInvertLoopsMaxCols;
+    // L_o L_d^-1 first, while L_d is still there: X L_d = L_o. With BLAS
+    // (dtrsm, in place) the range check reads every column of L before and
+    // every column of X after; with loops, X's columns from the last
+    // (column j of X needs the later ones), each in place, the check fed
+    // column by column as the loops reach them (the data is then in cache).
+    const double one = 1.0;
+    if (blas) {
+      for (int j = nscol - 1; j >= 0 && in_range; --j) {
+        in_range = check.column(&at(0, j), j, column_nonzeros[j]);
       }
-      for (int q = j + 1; q < nscol; ++q) {
-        const double l = at(q, j);
-        const double* xq = &at(nscol, q);
-        for (int i = 0; i < m; ++i) xj[i] -= xq[i] * l;
+      if (m > 0) dtrsm_("R", "L", "N", "N", &m, &nscol, &one, block, &nsrow, &at(nscol, 0), &nsrow);
+      for (int j = nscol - 1; j >= 0 && in_range; --j) {
+        in_range = check.outerInRange(&at(nscol, j), j);
       }
-      const double d = at(j, j);
-      for (int i = 0; i < m; ++i) xj[i] /= d;
-      if (in_range) in_range = check.outerInRange(xj, j);
+    } else {
+      for (int j = nscol - 1; j >= 0; --j) {
+        double* xj = &at(nscol, j);
+        if (in_range) in_range = check.column(&at(0, j), j, column_nonzeros[j]);
+        for (int q = j + 1; q < nscol; ++q) {
+          const double l = at(q, j);
+          const double* xq = &at(nscol, q);
+          for (int i = 0; i < m; ++i) xj[i] -= xq[i] * l;
+        }
+        const double d = at(j, j);
+        for (int i = 0; i < m; ++i) xj[i] /= d;
+        if (in_range) in_range = check.outerInRange(xj, j);
+      }
     }
-    // L_d^-1 column by column (L_d x = e_c), then over L_d, zeros above
-    // the diagonal.
+    // L_d^-1 (L_d X = I: dtrsm, or the loops column by column), then over
+    // L_d, zeros above the diagonal.
     inverse.assign(static_cast<std::size_t>(nscol) * static_cast<std::size_t>(nscol), 0.0);
-    for (int c = 0; c < nscol; ++c) {
-      double* x = inverse.data() + static_cast<std::ptrdiff_t>(c) * nscol;
-      x[c] = 1.0;
-      for (int j = c; j < nscol; ++j) {
-        x[j] /= at(j, j);
-        for (int i = j + 1; i < nscol; ++i) x[i] -= at(i, j) * x[j];
+    for (int c = 0; c < nscol; ++c) inverse[static_cast<std::size_t>(c) * nscol + c] = 1.0;
+    if (blas) {
+      dtrsm_("L", "L", "N", "N", &nscol, &nscol, &one, block, &nsrow, inverse.data(), &nscol);
+    } else {
+      for (int c = 0; c < nscol; ++c) {
+        double* x = inverse.data() + static_cast<std::ptrdiff_t>(c) * nscol;
+        for (int j = c; j < nscol; ++j) {
+          x[j] /= at(j, j);
+          for (int i = j + 1; i < nscol; ++i) x[i] -= at(i, j) * x[j];
+        }
       }
     }
     for (int j = 0; j < nscol; ++j) {
@@ -1030,14 +1015,17 @@ inline double dot(const Entry* a, const double* b, int from, int to) {
 // process, alternating: 71.1 -> 67.6 and 68.0 -> 64.5 ms a query.
 // HEATGEO_NO_AVX2 in the environment keeps the baseline (a CTest entry runs
 // the Cholesky tests so).
+// Four compact entries widened (widen, four at once).
+__attribute__((target("avx2"))) inline __m256d widen4(const std::uint32_t* p) {
+  const __m128i w = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
+  return _mm256_castsi256_pd(_mm256_slli_epi64(_mm256_cvtepu32_epi64(w), 32));
+}
 __attribute__((target("avx2"))) double compactDotAvx2(const std::uint32_t* a, const double* b,
                                                       int size) {
   __m256d sum = _mm256_setzero_pd();
   int i = 0;
   for (; i + 4 <= size; i += 4) {
-    const __m128i w = _mm_loadu_si128(reinterpret_cast<const __m128i*>(a + i));
-    const __m256d v = _mm256_castsi256_pd(_mm256_slli_epi64(_mm256_cvtepu32_epi64(w), 32));
-    sum = _mm256_add_pd(sum, _mm256_mul_pd(v, _mm256_loadu_pd(b + i)));
+    sum = _mm256_add_pd(sum, _mm256_mul_pd(widen4(a + i), _mm256_loadu_pd(b + i)));
   }
   alignas(32) double s[4];
   _mm256_store_pd(s, sum);
@@ -1049,9 +1037,8 @@ __attribute__((target("avx2"))) void compactAxpyAvx2(double* w, const std::uint3
   const __m256d yv = _mm256_set1_pd(y);
   int i = 0;
   for (; i + 4 <= size; i += 4) {
-    const __m128i q = _mm_loadu_si128(reinterpret_cast<const __m128i*>(c + i));
-    const __m256d v = _mm256_castsi256_pd(_mm256_slli_epi64(_mm256_cvtepu32_epi64(q), 32));
-    _mm256_storeu_pd(w + i, _mm256_add_pd(_mm256_loadu_pd(w + i), _mm256_mul_pd(v, yv)));
+    _mm256_storeu_pd(w + i,
+                     _mm256_add_pd(_mm256_loadu_pd(w + i), _mm256_mul_pd(widen4(c + i), yv)));
   }
   for (; i < size; ++i) w[i] += widen(c[i]) * y;
 }
@@ -1525,10 +1512,16 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   auto backwardOne = [&view, &needed](std::ptrdiff_t sn, double* yy, double* w) {
     if (needed.empty() || needed[static_cast<std::size_t>(sn)]) view.backward(sn, yy, w);
   };
-  std::vector<double> work(work_size);
+  // Uninitialized, as work1 below: every kernel writes its part before
+  // reading it. With compact blocks and several right-hand sides it holds
+  // the largest inverted block decoded (8 MB at 711k vertices), and zeroing
+  // it on every solve had cost a batch of 16 there 47.9 -> 45.6 ms a set
+  // (medians of 16 chunks, alternating processes).
+  const std::unique_ptr<double[]> work_buffer(new double[work_size]);
+  double* const work = work_buffer.get();
   if (schedule == nullptr) {
-    for (std::ptrdiff_t sn = 0; sn < nsuper; ++sn) view.forward(sn, y, work.data());
-    for (std::ptrdiff_t sn = nsuper - 1; sn >= 0; --sn) backwardOne(sn, y, work.data());
+    for (std::ptrdiff_t sn = 0; sn < nsuper; ++sn) view.forward(sn, y, work);
+    for (std::ptrdiff_t sn = nsuper - 1; sn >= 0; --sn) backwardOne(sn, y, work);
     unpermuteInto();
     return;
   }
@@ -1543,7 +1536,8 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   // bytes of RSS with it pooled, 4.12e9 without).
   const std::unique_ptr<double[]> y1_buffer(new double[static_cast<std::size_t>(n * k)]);
   double* const y1 = y1_buffer.get();
-  std::vector<double> work1(work_size);
+  const std::unique_ptr<double[]> work1_buffer(new double[work_size]);
+  double* const work1 = work1_buffer.get();
   auto rowsOf = [&](int lo, int hi) {
     return std::pair(static_cast<std::ptrdiff_t>(super[lo]) * k,
                      static_cast<std::ptrdiff_t>(super[hi + 1]) * k);
@@ -1563,8 +1557,8 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
     }
   };
   {
-    std::thread second(forwardRanges, std::cref(schedule->ranges[1]), y1, work1.data());
-    forwardRanges(schedule->ranges[0], y, work.data());
+    std::thread second(forwardRanges, std::cref(schedule->ranges[1]), y1, work1);
+    forwardRanges(schedule->ranges[0], y, work);
     second.join();
   }
   for (const auto& [lo, hi] : schedule->ranges[1]) {
@@ -1575,11 +1569,11 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
     const auto [from, end] = rowsOf(sn, sn);
     for (std::ptrdiff_t i = from; i < end; ++i) y[i] += y1[i];
   }
-  for (int sn : schedule->top) view.forward(sn, y, work.data());
+  for (int sn : schedule->top) view.forward(sn, y, work);
 
   // Backward: the top first, then both threads on the shared vector.
   for (auto it = schedule->top.rbegin(); it != schedule->top.rend(); ++it) {
-    backwardOne(*it, y, work.data());
+    backwardOne(*it, y, work);
   }
   auto backwardRanges = [&backwardOne](const std::vector<std::pair<int, int>>& ranges, double* yy,
                                        double* w) {
@@ -1588,8 +1582,8 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
     }
   };
   {
-    std::thread second(backwardRanges, std::cref(schedule->ranges[1]), y, work1.data());
-    backwardRanges(schedule->ranges[0], y, work.data());
+    std::thread second(backwardRanges, std::cref(schedule->ranges[1]), y, work1);
+    backwardRanges(schedule->ranges[0], y, work);
     second.join();
   }
   unpermuteInto();
