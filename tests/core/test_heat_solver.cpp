@@ -294,7 +294,11 @@ TEST(HeatSolver, SupernodalSolvesMatchSimplicialForBatchesAndSparseRightHandSide
 // (prepare in heat_solver.cpp). There distances moved by at most 1.6e-6 of
 // the largest (4.8e-6 with cotan and no far field); the bound is 2e-5 of it,
 // against the heat method's own error of ~1e-2. Compact factors hold far
-// less memory.
+// less memory. (This bounds their departure from double factors; their
+// accuracy against independent truth is held by the tests that run them by
+// default: HeatAccuracy.SphereErrorFallsWithRefinement's 40,962-vertex
+// level and FarField.StripOf2000To1, both supernodal, and the Cholesky tests
+// against plain substitution and long double.)
 TEST(HeatSolver, CompactFactorsStayCloseToDoubleOnes) {
   for (const Mesh& mesh : {concatenate(icosphere(6), disk(40)), grid(4000, 4, 1000.0, 1.0)}) {
     PrepareOptions compact, plain;
