@@ -312,9 +312,19 @@ class Endpoints(unittest.TestCase):
         expect_error(self, self.server.request("GET", "/v2/nothing"), 404, "not_found")
         expect_error(self, self.server.request("POST", "/nothing", b"{}"), 404, "not_found")
         # A malformed request line gets a JSON error too.
+        # The server may write the head and the body separately: read up to
+        # the body's declared length (or the connection's close), not one
+        # recv's worth.
         with socket.create_connection(("127.0.0.1", self.server.port), timeout=5) as s:
             s.sendall(b"GARBAGE\r\n\r\n")
-            reply = s.recv(4096)
+            reply = b""
+            while True:
+                chunk = s.recv(4096)
+                reply += chunk
+                head, sep, body = reply.partition(b"\r\n\r\n")
+                length = re.search(rb"(?im)^content-length:\s*(\d+)", head) if sep else None
+                if not chunk or (length and len(body) >= int(length.group(1))):
+                    break
         self.assertTrue(reply.startswith(b"HTTP/1.1 400"), reply)
         self.assertIn(b'"invalid_input"', reply)
         self.assertIn(b"X-Request-Id:", reply)

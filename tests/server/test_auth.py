@@ -144,7 +144,9 @@ class Isolation(unittest.TestCase):
         with socket.create_connection(("127.0.0.1", self.server.port), timeout=10) as sock:
             sock.sendall(b"POST /v1/meshes HTTP/1.1\r\nHost: x\r\nContent-Length: 100000000\r\n\r\n")
             sock.sendall(b"0" * 65536)
-            head = sock.recv(4096)
+            head = b""  # up to the end of the head, however the reads split it
+            while b"\r\n\r\n" not in head and (chunk := sock.recv(4096)):
+                head += chunk
             self.assertTrue(head.startswith(b"HTTP/1.1 401"), head[:200])
             self.assertIn(b"Connection: close", head)
         # A small refused body is drained: the connection stays usable.
