@@ -662,12 +662,9 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   // vertices, 10 of 63 at 44k).
   auto analyze = [&] {
     const SparseMatrix pattern =
-        intrinsic_edges.empty()
-            ? edgePattern(n_op, input_edges)
-            : edgePattern(n_op,
-                          bucketSorted(
-                              intrinsic_edges, n_op,
-                              [](std::uint64_t k) { return std::size_t{k >> 32}; }, std::less<>()));
+        intrinsic_edges.empty() ? edgePattern(n_op, input_edges)
+                                : edgePattern(n_op, keySorted(intrinsic_edges, n_op,
+                                                              [](std::uint64_t k) { return k; }));
     return std::make_unique<const CholeskySymbolic>(pattern, config);
   };
 

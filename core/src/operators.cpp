@@ -106,11 +106,8 @@ SparseMatrix cotanLaplacian(const Mesh& mesh, const EdgeLengths& lengths) {
       half.push_back({(std::uint64_t{i} << 32) | j, 0.5 * (a * a + b * b - c * c) / (4.0 * area)});
     }
   }
-  // Sorted by edge (the smaller endpoint's bucket, then the larger): equal
-  // keys end up adjacent and are summed.
-  std::vector<HalfWeight> sorted = bucketSorted(
-      half, n, [](const HalfWeight& h) { return static_cast<std::size_t>(h.key >> 32); },
-      [](const HalfWeight& x, const HalfWeight& y) { return x.key < y.key; });
+  // Sorted by edge: equal keys end up adjacent (in face order) and are summed.
+  std::vector<HalfWeight> sorted = keySorted(half, n, [](const HalfWeight& h) { return h.key; });
   half = {};
   std::size_t edges = 0;
   for (std::size_t e = 0; e < sorted.size(); ++e) {

@@ -50,9 +50,7 @@ std::vector<std::uint64_t> sortedEdgeKeys(const std::vector<Triangle>& faces) {
       n = std::max(n, b + 1);
     }
   }
-  return bucketSorted(
-      keys, n, [](std::uint64_t key) { return static_cast<std::size_t>(key >> 32); },
-      std::less<>());
+  return keySorted(keys, n, [](std::uint64_t key) { return key; });
 }
 
 SortedHalfedges sortedHalfedges(const std::vector<Triangle>& faces) {
@@ -72,11 +70,8 @@ SortedHalfedges sortedHalfedges(const std::vector<Triangle>& faces) {
       n = std::max(n, b + 1);
     }
   }
-  const std::vector<Item> sorted = bucketSorted(
-      items, n, [](const Item& x) { return static_cast<std::size_t>(x.key >> 32); },
-      [](const Item& x, const Item& y) {
-        return x.key != y.key ? x.key < y.key : x.slot < y.slot;
-      });
+  // Listed in slot order, so a stable sort keeps the slots ascending within an edge.
+  const std::vector<Item> sorted = keySorted(items, n, [](const Item& x) { return x.key; });
   SortedHalfedges out;
   out.keys.resize(sorted.size());
   out.slots.resize(sorted.size());

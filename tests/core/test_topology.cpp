@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "heatgeo/generators.h"
 #include "heatgeo/topology.h"
 
@@ -82,6 +84,33 @@ TEST(Topology, SortedHalfedgesListEverySideOnceByEdge) {
       EXPECT_LT(sorted.slots[i - 1], slot);  // ascending within an edge
     }
   }
+}
+
+// keySorted against std::stable_sort by the key: random keys with both
+// halves below the bound, many repeated, each item tagged with its input
+// position so that the order among equal keys is checked too.
+TEST(Topology, KeySortedIsAStableSortByKey) {
+  struct Item {
+    std::uint64_t key;
+    std::size_t position;
+  };
+  std::mt19937 rng(3);
+  const std::uint32_t bound = 50;
+  std::vector<Item> items;
+  for (std::size_t i = 0; i < 5000; ++i) {
+    const std::uint64_t a = rng() % bound, b = rng() % bound;
+    items.push_back({(a << 32) | b, i});
+  }
+  std::vector<Item> expected = items;
+  std::stable_sort(expected.begin(), expected.end(),
+                   [](const Item& x, const Item& y) { return x.key < y.key; });
+  const std::vector<Item> sorted = keySorted(items, bound, [](const Item& x) { return x.key; });
+  ASSERT_EQ(sorted.size(), expected.size());
+  for (std::size_t i = 0; i < sorted.size(); ++i) {
+    EXPECT_EQ(sorted[i].key, expected[i].key);
+    EXPECT_EQ(sorted[i].position, expected[i].position);
+  }
+  EXPECT_TRUE(keySorted(std::vector<Item>{}, 0, [](const Item& x) { return x.key; }).empty());
 }
 
 }  // namespace
