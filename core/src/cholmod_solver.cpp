@@ -13,6 +13,7 @@
 #include <cstring>
 #include <functional>
 #include <mutex>
+#include <numeric>
 #include <optional>
 #include <string>
 #include <thread>
@@ -651,11 +652,122 @@ std::vector<int> supernodeParents(const cholmod_factor* f) {
   }
   return parent;
 }
+
+// The matrix that CHOLMOD's numeric factorizations read, P A P' (P the
+// factor's final order), laid out once per symbolic analysis: the upper
+// triangle for the simplicial factorization (cholmod_rowfac), the lower for
+// the supernodal one (cholmod_super_numeric), each column's rows ascending.
+// cholmod_factorize forms that matrix by transposing A with P once
+// (simplicial) or twice (supernodal) per factorization; all of a prepare's
+// systems share one pattern, so here each is one pass that checks every
+// entry's place and copies its value. Supernodal factors come out bit for
+// bit as cholmod_factorize's (distances compared on fandisk-s1, elephant-s2
+// and the 4000 x 4 strip); simplicial ones within round-off, rowfac's sums
+// following the order of a column's entries, which its transpose left
+// unsorted (elephant-s1: distances within 2e-14). Measured, medians of 31
+// prepares (9 at 44k, 5 at 178k), alternating with cholmod_factorize:
+// 11k vertices, each factorization 7.8 -> 7.3 ms, but the layout adds 0.5
+// ms to the analysis (even); 44k 114-117 -> 113-116 ms a prepare, 178k
+// 593-615 -> 581-586 ms. The layout's arrays live as long as the analysis,
+// within prepare.
+struct PermutedPattern {
+  std::vector<int> p, i;   // the permuted triangle, compressed columns
+  std::vector<int> dest;   // entry k of A's lower triangle is entry dest[k] there
+  std::vector<int> iperm;  // row r of A is row iperm[r] of P A P'
+  bool upper = false;
+};
+
+PermutedPattern permutedPattern(const SparseMatrix& lower, const cholmod_factor* f) {
+  PermutedPattern out;
+  const auto n = static_cast<std::size_t>(lower.cols());
+  const int* perm = static_cast<const int*>(f->Perm);
+  out.upper = !f->is_super;
+  out.iperm.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    out.iperm[perm ? static_cast<std::size_t>(perm[k]) : k] = static_cast<int>(k);
+  }
+  const int* outer = lower.outerIndexPtr();
+  const int* inner = lower.innerIndexPtr();
+  const auto nnz = static_cast<std::size_t>(outer[n]);
+  // Entry k's place (row, col) in the permuted triangle; a counting sort by
+  // row, then one (stable) by column, leaves each column's rows ascending.
+  auto place = [&](std::size_t j, int k) {
+    const int a = out.iperm[static_cast<std::size_t>(inner[k])];
+    const int b = out.iperm[j];
+    return out.upper ? std::pair{std::min(a, b), std::max(a, b)}
+                     : std::pair{std::max(a, b), std::min(a, b)};
+  };
+  std::vector<int> column_of(nnz);  // A's column of entry k
+  std::vector<int> start(n + 1, 0);
+  for (std::size_t j = 0; j < n; ++j) {
+    for (int k = outer[j]; k < outer[j + 1]; ++k) {
+      column_of[static_cast<std::size_t>(k)] = static_cast<int>(j);
+      ++start[static_cast<std::size_t>(place(j, k).first) + 1];
+    }
+  }
+  for (std::size_t v = 0; v < n; ++v) start[v + 1] += start[v];
+  std::vector<int> by_row(nnz);
+  for (std::size_t j = 0; j < n; ++j) {
+    for (int k = outer[j]; k < outer[j + 1]; ++k) {
+      by_row[static_cast<std::size_t>(start[static_cast<std::size_t>(place(j, k).first)]++)] = k;
+    }
+  }
+  out.p.assign(n + 1, 0);
+  for (std::size_t j = 0; j < n; ++j) {
+    for (int k = outer[j]; k < outer[j + 1]; ++k) {
+      ++out.p[static_cast<std::size_t>(place(j, k).second) + 1];
+    }
+  }
+  for (std::size_t v = 0; v < n; ++v) out.p[v + 1] += out.p[v];
+  std::copy(out.p.begin(), out.p.end() - 1, start.begin());
+  out.i.resize(nnz);
+  out.dest.resize(nnz);
+  for (int k : by_row) {
+    const auto [row, col] =
+        place(static_cast<std::size_t>(column_of[static_cast<std::size_t>(k)]), k);
+    const int q = start[static_cast<std::size_t>(col)]++;
+    out.i[static_cast<std::size_t>(q)] = row;
+    out.dest[static_cast<std::size_t>(k)] = q;
+  }
+  return out;
+}
+
+// The values of `lower` in the permuted triangle, into x; false (x partly
+// written) unless `lower` has exactly the analyzed pattern: every entry
+// lands in its own column at its own row.
+bool fillPermuted(const PermutedPattern& pp, const SparseMatrix& lower, std::vector<double>& x) {
+  const auto n = static_cast<std::size_t>(lower.cols());
+  if (!lower.isCompressed() || pp.iperm.size() != n ||
+      static_cast<std::size_t>(lower.nonZeros()) != pp.dest.size()) {
+    return false;
+  }
+  const int* outer = lower.outerIndexPtr();
+  const int* inner = lower.innerIndexPtr();
+  const double* values = lower.valuePtr();
+  x.resize(pp.dest.size());
+  for (std::size_t j = 0; j < n; ++j) {
+    const int b = pp.iperm[j];
+    for (int k = outer[j]; k < outer[j + 1]; ++k) {
+      const int a = pp.iperm[static_cast<std::size_t>(inner[k])];
+      const int r = pp.upper ? std::min(a, b) : std::max(a, b);
+      const int c = pp.upper ? std::max(a, b) : std::min(a, b);
+      const int q = pp.dest[static_cast<std::size_t>(k)];
+      if (q < pp.p[static_cast<std::size_t>(c)] || q >= pp.p[static_cast<std::size_t>(c) + 1] ||
+          pp.i[static_cast<std::size_t>(q)] != r) {
+        return false;
+      }
+      x[static_cast<std::size_t>(q)] = values[k];
+    }
+  }
+  return true;
+}
+
 }  // namespace
 
 struct CholeskySymbolic::State {
   cholmod_common common{};
   cholmod_factor* factor = nullptr;
+  PermutedPattern permuted;
 };
 
 struct CholeskyFactor::State {
@@ -700,6 +812,7 @@ CholeskySymbolic::CholeskySymbolic(const SparseMatrix& lower, const CholeskyConf
     cholmod_finish(&c);
     throw Error(ErrorCode::kSolverFailure, "symbolic analysis failed: " + why);
   }
+  state_->permuted = permutedPattern(lower, state_->factor);
 }
 
 namespace {
@@ -814,9 +927,40 @@ CholeskyFactor::CholeskyFactor(const CholeskySymbolic& symbolic, const SparseMat
   // Each numeric factor starts from its own copy of the shared symbolic one,
   // so two factorizations can run at once.
   state_->factor = cholmod_copy_factor(symbolic.state().factor, &c);
-  cholmod_sparse a = viewLower(lower);
-  const bool ok = state_->factor != nullptr && cholmod_factorize(&a, state_->factor, &c) &&
-                  c.status == CHOLMOD_OK;
+  bool ok = state_->factor != nullptr;
+  std::vector<double> permuted_values;
+  if (ok && fillPermuted(symbolic.state().permuted, lower, permuted_values)) {
+    // What cholmod_factorize does after its transposes (final_asis: no
+    // conversion after), on the matrix laid out already.
+    const PermutedPattern& pp = symbolic.state().permuted;
+    cholmod_sparse s{};
+    s.nrow = s.ncol = n_;
+    s.nzmax = permuted_values.size();
+    s.p = const_cast<int*>(pp.p.data());
+    s.i = const_cast<int*>(pp.i.data());
+    s.x = permuted_values.data();
+    s.stype = pp.upper ? 1 : -1;
+    s.itype = CHOLMOD_INT;
+    s.xtype = CHOLMOD_REAL;
+    s.dtype = CHOLMOD_DOUBLE;
+    s.sorted = 1;
+    s.packed = 1;
+    double beta[2] = {0, 0};
+    cholmod_factor* f = state_->factor;
+    if (f->is_super) {
+      ok = cholmod_super_numeric(&s, nullptr, beta, f, &c) != 0;
+    } else {
+      const std::size_t grow2 = c.grow2;
+      f->is_ll = c.final_ll ? 1 : 0;
+      if (f->xtype == CHOLMOD_PATTERN && c.final_pack) c.grow2 = 0;  // allocate L exactly
+      ok = cholmod_rowfac(&s, nullptr, beta, 0, n_, f, &c) != 0;
+      c.grow2 = grow2;
+    }
+    ok = ok && c.status == CHOLMOD_OK;
+  } else if (ok) {
+    cholmod_sparse a = viewLower(lower);
+    ok = cholmod_factorize(&a, state_->factor, &c) && c.status == CHOLMOD_OK;
+  }
   if (!ok) {
     const std::string why =
         c.status == CHOLMOD_OK ? std::string("factorization failed") : statusText(c.status);

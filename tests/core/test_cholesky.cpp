@@ -330,5 +330,48 @@ TEST(CholeskyFactor, FullRangeIsCheckedNotAssumed) {
   }
 }
 
+// Each factorization reads its matrix permuted as the symbolic analysis laid
+// it out (see PermutedPattern in cholmod_solver.cpp), which holds only for
+// a matrix of exactly the analyzed pattern; any other goes through
+// cholmod_factorize. Either way a factor must solve its own matrix (A x = b
+// to round-off): the analyzed heat system; the same with a tenth of its
+// couplings removed (fewer entries); and on four vertices, a matrix with
+// as many entries as the analyzed one, column by column, but one of them at
+// another row, (3, 1) rather than (2, 1) (fill of the analyzed pattern, so
+// within the factor's), which must not be read as if it were where the
+// analyzed pattern had its entry.
+TEST(CholeskyFactor, FactorsItsOwnMatrixWhateverThePattern) {
+  const SparseMatrix heat = heatSystem(1.0, grid(59, 59, 1.0, 1.0));
+  SparseMatrix fewer = heat;
+  int count = 0;
+  fewer.prune([&](Eigen::Index i, Eigen::Index j, double) { return i == j || ++count % 10 != 0; });
+  fewer.makeCompressed();
+  ASSERT_LT(fewer.nonZeros(), heat.nonZeros());
+  const SparseMatrix analyzed4 = lowerOf(4, {{1, 0, -0.3}, {3, 0, -0.3}, {2, 1, -0.3}});
+  const SparseMatrix moved4 = lowerOf(4, {{1, 0, -0.3}, {3, 0, -0.3}, {3, 1, -0.3}});
+  ASSERT_EQ(analyzed4.nonZeros(), moved4.nonZeros());
+  const std::vector<int> identity4{0, 1, 2, 3};
+  for (const bool supernodal : {false, true}) {
+    SCOPED_TRACE(supernodal ? "supernodal" : "simplicial");
+    const CholeskyConfig config{.supernodal = supernodal, .parallel_solves = false};
+    for (const auto& [matrix, analyzed] : {std::pair{&heat, &heat},
+                                           {&fewer, &heat},
+                                           {&analyzed4, &analyzed4},
+                                           {&moved4, &analyzed4}}) {
+      const CholeskySymbolic symbolic(*analyzed, config,
+                                      analyzed == &analyzed4 ? &identity4 : nullptr);
+      const CholeskyFactor factor(symbolic, *matrix);
+      const auto n = static_cast<Eigen::Index>(matrix->rows());
+      std::mt19937 rng(5);
+      Eigen::VectorXd b(n), x(n);
+      for (Eigen::Index v = 0; v < n; ++v) b[v] = 0.5 + (rng() % 1000) / 1000.0;
+      factor.solve(b.data(), x.data(), 1);
+      const SparseMatrix full = SparseMatrix(matrix->selfadjointView<Eigen::Lower>());
+      // Diagonally dominant, entries of order 1: well conditioned.
+      EXPECT_LT((full * x - b).lpNorm<Eigen::Infinity>(), 1e-12 * b.lpNorm<Eigen::Infinity>());
+    }
+  }
+}
+
 }  // namespace
 }  // namespace heatgeo::core::detail
