@@ -2,7 +2,7 @@
 
 #include <malloc.h>
 #if defined(__SSE2__)
-#include <xmmintrin.h>
+#include <immintrin.h>
 #endif
 
 #include <Eigen/Core>
@@ -11,6 +11,8 @@
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
+#include <cstdlib>
 #include <exception>
 #include <functional>
 #include <latch>
@@ -870,6 +872,96 @@ inline bool areaWeightedDirection(double gx, double gy, double area, double& xx,
   return true;
 }
 
+// The field step of several plain columns (no far-field stages) with AVX2
+// where the CPU has it (the library is built for x86-64's SSE2 baseline):
+// four columns per instruction, the operations of areaWeightedDirection and
+// of the scalar loop in accumulateDivergenceFused in the same order and
+// without FMA, so that results are bit for bit the scalar ones (checked on
+// elephant-s1, fandisk-s1, elephant-s3 and the 4000 x 4 strip, batches of
+// 20). The rescaling of gradients outside [1e-140, 1e140] is vectorized
+// too: with heat scaled to peak near 1e290 (kHeatPeak) that is most faces.
+// 178k vertices, batches of 16, field step per set (means of 20 batches,
+// alternating with the scalar loop): 2.97-3.14 -> 2.30-2.54 ms. `ut` and
+// `dt` hold kc values per vertex (vertex-major). HEATGEO_NO_AVX2 in the
+// environment keeps the scalar loop.
+const bool kFieldAvx2 = std::getenv("HEATGEO_NO_AVX2") == nullptr && __builtin_cpu_supports("avx2");
+
+// Frame: HeatSolver::Impl::FaceFrame.
+template <class Frame>
+__attribute__((target("avx2"))) void plainFieldsAvx2(const std::vector<Triangle>& faces,
+                                                     const Frame* frames, const double* ut,
+                                                     double* dt, std::size_t kc) {
+  const __m256d small = _mm256_set1_pd(1e-140), large = _mm256_set1_pd(1e140);
+  const __m256d negative_zero = _mm256_set1_pd(-0.0), zero = _mm256_setzero_pd();
+  const __m256d infinity = _mm256_set1_pd(std::numeric_limits<double>::infinity());
+  const __m256i e2046 = _mm256_set1_epi64x(2046), one = _mm256_set1_epi64x(1);
+  const std::size_t vector_cols = kc / 4 * 4;
+  for (std::size_t f = 0; f < faces.size(); ++f) {
+    const Triangle& t = faces[f];
+    const Frame& g = frames[f];
+    const double* u0 = ut + t[0] * kc;
+    const double* u1 = ut + t[1] * kc;
+    const double* u2 = ut + t[2] * kc;
+    double* d0 = dt + t[0] * kc;
+    double* d1 = dt + t[1] * kc;
+    double* d2 = dt + t[2] * kc;
+    auto scalar = [&](std::size_t j) {
+      const double a = u0[j], b = u1[j], c = u2[j];
+      const double gx = g.gradX(a, b, c);
+      const double gy = g.gradY(a, b, c);
+      double xx, xy;
+      if (!areaWeightedDirection(gx, gy, g.area, xx, xy)) return;
+      d0[j] += -g.gx1 * xx + g.gy[0] * xy;
+      d1[j] += g.gx1 * xx + g.gy[1] * xy;
+      d2[j] += -0.0 * xx + g.gy[2] * xy;
+    };
+    const __m256d gx1 = _mm256_set1_pd(g.gx1), neg_gx1 = _mm256_set1_pd(-g.gx1);
+    const __m256d gy0 = _mm256_set1_pd(g.gy[0]), gy1 = _mm256_set1_pd(g.gy[1]),
+                  gy2 = _mm256_set1_pd(g.gy[2]);
+    const __m256d neg_area = _mm256_set1_pd(-g.area);
+    for (std::size_t j = 0; j < vector_cols; j += 4) {
+      const __m256d a = _mm256_loadu_pd(u0 + j), b = _mm256_loadu_pd(u1 + j),
+                    c = _mm256_loadu_pd(u2 + j);
+      __m256d gx = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(neg_gx1, a), _mm256_mul_pd(gx1, b)),
+                                 _mm256_mul_pd(negative_zero, c));
+      __m256d gy = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(gy0, a), _mm256_mul_pd(gy1, b)),
+                                 _mm256_mul_pd(gy2, c));
+      // areaWeightedDirection, lane by lane: m = max(|gx|, |gy|); no
+      // direction unless 0 < m < inf; outside [1e-140, 1e140] gx and gy
+      // scaled by 1 / 2^(e - 1023), e m's biased exponent (m is normal here).
+      const __m256d m =
+          _mm256_max_pd(_mm256_andnot_pd(negative_zero, gx), _mm256_andnot_pd(negative_zero, gy));
+      const __m256d valid =
+          _mm256_and_pd(_mm256_cmp_pd(m, zero, _CMP_GT_OQ), _mm256_cmp_pd(m, infinity, _CMP_LT_OQ));
+      if (_mm256_movemask_pd(valid) == 0) continue;
+      const __m256d ordinary =
+          _mm256_and_pd(_mm256_cmp_pd(m, small, _CMP_GE_OQ), _mm256_cmp_pd(m, large, _CMP_LE_OQ));
+      if (_mm256_movemask_pd(ordinary) != 0xf) {
+        const __m256i e = _mm256_srli_epi64(_mm256_castpd_si256(m), 52);
+        const __m256i top = _mm256_cmpeq_epi64(e, e2046);
+        const __m256i scale_exponent = _mm256_blendv_epi8(_mm256_sub_epi64(e2046, e), one, top);
+        const __m256d scale = _mm256_castsi256_pd(_mm256_slli_epi64(scale_exponent, 52));
+        const __m256d rescale = _mm256_andnot_pd(ordinary, valid);
+        gx = _mm256_blendv_pd(gx, _mm256_mul_pd(gx, scale), rescale);
+        gy = _mm256_blendv_pd(gy, _mm256_mul_pd(gy, scale), rescale);
+      }
+      const __m256d s = _mm256_div_pd(
+          neg_area, _mm256_sqrt_pd(_mm256_add_pd(_mm256_mul_pd(gx, gx), _mm256_mul_pd(gy, gy))));
+      const __m256d xx = _mm256_mul_pd(gx, s), xy = _mm256_mul_pd(gy, s);
+      // Faces without a direction add nothing (not even +0 to a -0).
+      const __m256d add0 = _mm256_add_pd(_mm256_mul_pd(neg_gx1, xx), _mm256_mul_pd(gy0, xy));
+      const __m256d add1 = _mm256_add_pd(_mm256_mul_pd(gx1, xx), _mm256_mul_pd(gy1, xy));
+      const __m256d add2 = _mm256_add_pd(_mm256_mul_pd(negative_zero, xx), _mm256_mul_pd(gy2, xy));
+      const __m256d old0 = _mm256_loadu_pd(d0 + j), old1 = _mm256_loadu_pd(d1 + j),
+                    old2 = _mm256_loadu_pd(d2 + j);
+      _mm256_storeu_pd(d0 + j, _mm256_blendv_pd(old0, _mm256_add_pd(old0, add0), valid));
+      _mm256_storeu_pd(d1 + j, _mm256_blendv_pd(old1, _mm256_add_pd(old1, add1), valid));
+      _mm256_storeu_pd(d2 + j, _mm256_blendv_pd(old2, _mm256_add_pd(old2, add2), valid));
+    }
+    for (std::size_t j = vector_cols; j < kc; ++j) scalar(j);
+  }
+}
+
 bool HeatSolver::Impl::scaleToPeak(Eigen::MatrixXd& rhs, Eigen::Index c,
                                    std::span<const std::uint32_t> rows) const {
   if (!full_range) return false;
@@ -1013,7 +1105,13 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
   Eigen::MatrixXd& dt = *dt_buffer;
   dt.setZero();
   const std::vector<Triangle>& op_faces = operatorFaces();
-  for (std::size_t f = 0; f < op_faces.size(); ++f) {
+  const bool plain = std::none_of(cols.begin(), cols.end(),
+                                  [](const FieldColumn& c) { return c.stage != nullptr; });
+  if (kFieldAvx2 && plain && kc >= 4) {
+    plainFieldsAvx2(op_faces, face_gradient.data(), ut.data(), dt.data(),
+                    static_cast<std::size_t>(kc));
+  }
+  for (std::size_t f = 0; f < op_faces.size() && !(kFieldAvx2 && plain && kc >= 4); ++f) {
     const Triangle& t = op_faces[f];
     const FaceFrame& fg = face_gradient[f];
     const double* u0 = ut.col(t[0]).data();
