@@ -40,6 +40,9 @@ using detail::PooledMatrix;
 using detail::WorkPool;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// Faces per block when a single query's field step splits its faces
+// between two threads.
+constexpr std::size_t kFieldBlock = 4096;
 
 // Below this many vertices a simplicial factor answers single queries as
 // fast; above it the supernodal factor, whose solves run on two threads
@@ -250,6 +253,35 @@ SparseMatrix constrain(const SparseMatrix& lower, const std::vector<char>& const
     }
   }
   return out;
+}
+
+// The operators' faces (and their frames, kept beside them) reordered by
+// the sum of their corners' rows: faces then come in about the order of
+// their rows, and the field step's reads and writes of the per-vertex
+// work vectors move through them in order rather than at the input's
+// order. A counting sort (stable: ties keep their order). Batches of 16,
+// field step per set (means of 20, alternating with the input's order):
+// 178k vertices 2.04-2.40 -> 1.82-1.92 ms; 711k, whole batch per set
+// 36.0 -> 31.5 ms (medians of 4).
+template <class Frame>
+void sortFacesByRank(std::vector<Triangle>& faces, std::vector<Frame>& frames, std::size_t n) {
+  std::vector<std::size_t> start(3 * n + 1, 0);
+  for (const Triangle& t : faces) ++start[std::size_t{t[0]} + t[1] + t[2] + 1];
+  for (std::size_t k = 0; k < 3 * n; ++k) start[k + 1] += start[k];
+  std::vector<Triangle> sorted_faces(faces.size());
+  std::vector<Frame> sorted_frames;
+  sorted_frames.reserve(frames.size());
+  std::vector<std::uint32_t> order(faces.size());
+  for (std::size_t f = 0; f < faces.size(); ++f) {
+    const Triangle& t = faces[f];
+    order[start[std::size_t{t[0]} + t[1] + t[2]]++] = static_cast<std::uint32_t>(f);
+  }
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    sorted_faces[i] = faces[order[i]];
+    sorted_frames.push_back(frames[order[i]]);
+  }
+  faces = std::move(sorted_faces);
+  frames = std::move(sorted_frames);
 }
 
 }  // namespace
@@ -780,6 +812,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
     for (Triangle& f : impl->intrinsic_faces) {
       for (std::uint32_t& v : f) v = rank[v];
     }
+    sortFacesByRank(impl->intrinsic_faces, impl->face_gradient, n_op);
     std::vector<std::uint32_t> label(n_op);
     for (std::size_t v = 0; v < n_op; ++v) label[rank[v]] = impl->components.label[v];
     impl->components.label = std::move(label);
@@ -1359,10 +1392,20 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
     const std::vector<const double*> plain_fields{u.col(0).data()};
     const auto& fields = far.empty() ? plain_fields : far[0].fields;
     const std::vector<std::uint8_t>* stage = far.empty() ? nullptr : &far[0].stage;
+    // The faces in blocks, every other one to each thread: faces come in
+    // about the order of their rows (sortFacesByRank), and halves of that
+    // order would give one thread the source's neighbourhood, where heat
+    // is ordinary, and the other the far field, much of it skipped (178k
+    // vertices: field 3.6-3.7 ms with halves, 4.1-4.3 ms with halves of the
+    // sorted order).
+    auto blocks = [&](double* out, std::size_t first) {
+      for (std::size_t b = first * kFieldBlock; b < nf; b += 2 * kFieldBlock) {
+        accumulateDivergence(fields, stage, out, b, std::min(nf, b + kFieldBlock));
+      }
+    };
     std::vector<double> second_half(num_operator_vertices, 0.0);
-    std::thread second(
-        [&] { accumulateDivergence(fields, stage, second_half.data(), nf / 2, nf); });
-    accumulateDivergence(fields, stage, div.col(0).data(), 0, nf / 2);
+    std::thread second([&] { blocks(second_half.data(), 1); });
+    blocks(div.col(0).data(), 0);
     second.join();
     div.col(0) += Eigen::Map<const Eigen::VectorXd>(second_half.data(), n);
   } else if (two_threads && k > 1) {
