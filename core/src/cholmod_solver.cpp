@@ -1198,6 +1198,157 @@ inline void compactAxpy(double* w, const std::uint32_t* c, double y, int size) {
   for (int i = 0; i < size; ++i) w[i] += widen(c[i]) * y;
 }
 
+// Eight right-hand sides on a compact inverted block, with AVX2 and FMA
+// where the CPU has them: the blocks read as they are stored, four columns
+// at a time, each row's eight values two registers. Batches are solved
+// eight sets at a time (kBatchChunk in heat_solver.cpp). Without these, a
+// compact block is decoded into doubles for one dgemm (or loops over
+// doubles), which wrote and read each entry again as a double, and with
+// both solve threads calling OpenBLAS, each call took its buffer lock.
+// Batches of 16 per set, against the decoding path (HEATGEO_NO_AVX2):
+// 178k vertices heat 2.04-2.18 -> 1.70-1.85 ms, Poisson 2.63-2.90 ->
+// 2.19-2.27 ms (means of 20); 711k heat 8.8-9.4 -> 6.7 ms, Poisson
+// 11.6-12.6 -> 8.9-9.1 ms (medians of 4). Results differ from the decoding
+// path's at round-off (FMA, and the order of the sums).
+// work: nsrow rows of 8 doubles. Column j of the block holds rows j..nsrow-1.
+__attribute__((target("avx2,fma"))) inline __m256d broadcastWide(std::uint32_t w) {
+  return _mm256_castsi256_pd(_mm256_set1_epi64x(static_cast<long long>(std::uint64_t{w} << 32)));
+}
+
+// t = B b_d into work (nsrow × 8), B's columns from their diagonals down.
+__attribute__((target("avx2,fma"))) void compactTimes8(const std::uint32_t* c, int nscol, int nsrow,
+                                                       const double* yd, double* work) {
+  const __m256d zero = _mm256_setzero_pd();
+  for (int i = 0; i < nsrow; ++i) {
+    _mm256_storeu_pd(work + 8 * i, zero);
+    _mm256_storeu_pd(work + 8 * i + 4, zero);
+  }
+  int j = 0;
+  for (; j + 4 <= nscol; j += 4) {
+    const std::uint32_t* c0 = c;
+    const std::uint32_t* c1 = c0 + (nsrow - j);
+    const std::uint32_t* c2 = c1 + (nsrow - j - 1);
+    const std::uint32_t* c3 = c2 + (nsrow - j - 2);
+    c = c3 + (nsrow - j - 3);
+    const double* y = yd + 8 * j;
+    const __m256d a0 = _mm256_loadu_pd(y), b0 = _mm256_loadu_pd(y + 4);
+    const __m256d a1 = _mm256_loadu_pd(y + 8), b1 = _mm256_loadu_pd(y + 12);
+    const __m256d a2 = _mm256_loadu_pd(y + 16), b2 = _mm256_loadu_pd(y + 20);
+    const __m256d a3 = _mm256_loadu_pd(y + 24), b3 = _mm256_loadu_pd(y + 28);
+    // Rows j..j+2: the top of the four columns' triangle.
+    for (int i = j; i < j + 3; ++i) {
+      double* w = work + 8 * i;
+      __m256d lo = _mm256_loadu_pd(w), hi = _mm256_loadu_pd(w + 4);
+      const __m256d l0 = broadcastWide(c0[i - j]);
+      lo = _mm256_fmadd_pd(l0, a0, lo);
+      hi = _mm256_fmadd_pd(l0, b0, hi);
+      if (i >= j + 1) {
+        const __m256d l1 = broadcastWide(c1[i - j - 1]);
+        lo = _mm256_fmadd_pd(l1, a1, lo);
+        hi = _mm256_fmadd_pd(l1, b1, hi);
+      }
+      if (i >= j + 2) {
+        const __m256d l2 = broadcastWide(c2[i - j - 2]);
+        lo = _mm256_fmadd_pd(l2, a2, lo);
+        hi = _mm256_fmadd_pd(l2, b2, hi);
+      }
+      _mm256_storeu_pd(w, lo);
+      _mm256_storeu_pd(w + 4, hi);
+    }
+    for (int i = j + 3; i < nsrow; ++i) {
+      double* w = work + 8 * i;
+      __m256d lo = _mm256_loadu_pd(w), hi = _mm256_loadu_pd(w + 4);
+      const __m256d l0 = broadcastWide(c0[i - j]), l1 = broadcastWide(c1[i - j - 1]);
+      const __m256d l2 = broadcastWide(c2[i - j - 2]), l3 = broadcastWide(c3[i - j - 3]);
+      lo = _mm256_fmadd_pd(l0, a0, lo);
+      hi = _mm256_fmadd_pd(l0, b0, hi);
+      lo = _mm256_fmadd_pd(l1, a1, lo);
+      hi = _mm256_fmadd_pd(l1, b1, hi);
+      lo = _mm256_fmadd_pd(l2, a2, lo);
+      hi = _mm256_fmadd_pd(l2, b2, hi);
+      lo = _mm256_fmadd_pd(l3, a3, lo);
+      hi = _mm256_fmadd_pd(l3, b3, hi);
+      _mm256_storeu_pd(w, lo);
+      _mm256_storeu_pd(w + 4, hi);
+    }
+  }
+  for (; j < nscol; ++j) {
+    const __m256d a = _mm256_loadu_pd(yd + 8 * j), b = _mm256_loadu_pd(yd + 8 * j + 4);
+    for (int i = j; i < nsrow; ++i) {
+      double* w = work + 8 * i;
+      const __m256d l = broadcastWide(c[i - j]);
+      _mm256_storeu_pd(w, _mm256_fmadd_pd(l, a, _mm256_loadu_pd(w)));
+      _mm256_storeu_pd(w + 4, _mm256_fmadd_pd(l, b, _mm256_loadu_pd(w + 4)));
+    }
+    c += nsrow - j;
+  }
+}
+
+// z_d = B' w, w nsrow × 8 (work), into yd (nscol × 8).
+__attribute__((target("avx2,fma"))) void compactTransposeTimes8(const std::uint32_t* c, int nscol,
+                                                                int nsrow, const double* work,
+                                                                double* yd) {
+  int j = 0;
+  for (; j + 4 <= nscol; j += 4) {
+    const std::uint32_t* c0 = c;
+    const std::uint32_t* c1 = c0 + (nsrow - j);
+    const std::uint32_t* c2 = c1 + (nsrow - j - 1);
+    const std::uint32_t* c3 = c2 + (nsrow - j - 2);
+    c = c3 + (nsrow - j - 3);
+    __m256d a0 = _mm256_setzero_pd(), b0 = a0, a1 = a0, b1 = a0, a2 = a0, b2 = a0, a3 = a0, b3 = a0;
+    for (int i = j; i < j + 3; ++i) {
+      const __m256d lo = _mm256_loadu_pd(work + 8 * i), hi = _mm256_loadu_pd(work + 8 * i + 4);
+      const __m256d l0 = broadcastWide(c0[i - j]);
+      a0 = _mm256_fmadd_pd(l0, lo, a0);
+      b0 = _mm256_fmadd_pd(l0, hi, b0);
+      if (i >= j + 1) {
+        const __m256d l1 = broadcastWide(c1[i - j - 1]);
+        a1 = _mm256_fmadd_pd(l1, lo, a1);
+        b1 = _mm256_fmadd_pd(l1, hi, b1);
+      }
+      if (i >= j + 2) {
+        const __m256d l2 = broadcastWide(c2[i - j - 2]);
+        a2 = _mm256_fmadd_pd(l2, lo, a2);
+        b2 = _mm256_fmadd_pd(l2, hi, b2);
+      }
+    }
+    for (int i = j + 3; i < nsrow; ++i) {
+      const __m256d lo = _mm256_loadu_pd(work + 8 * i), hi = _mm256_loadu_pd(work + 8 * i + 4);
+      const __m256d l0 = broadcastWide(c0[i - j]), l1 = broadcastWide(c1[i - j - 1]);
+      const __m256d l2 = broadcastWide(c2[i - j - 2]), l3 = broadcastWide(c3[i - j - 3]);
+      a0 = _mm256_fmadd_pd(l0, lo, a0);
+      b0 = _mm256_fmadd_pd(l0, hi, b0);
+      a1 = _mm256_fmadd_pd(l1, lo, a1);
+      b1 = _mm256_fmadd_pd(l1, hi, b1);
+      a2 = _mm256_fmadd_pd(l2, lo, a2);
+      b2 = _mm256_fmadd_pd(l2, hi, b2);
+      a3 = _mm256_fmadd_pd(l3, lo, a3);
+      b3 = _mm256_fmadd_pd(l3, hi, b3);
+    }
+    double* z = yd + 8 * j;
+    _mm256_storeu_pd(z, a0);
+    _mm256_storeu_pd(z + 4, b0);
+    _mm256_storeu_pd(z + 8, a1);
+    _mm256_storeu_pd(z + 12, b1);
+    _mm256_storeu_pd(z + 16, a2);
+    _mm256_storeu_pd(z + 20, b2);
+    _mm256_storeu_pd(z + 24, a3);
+    _mm256_storeu_pd(z + 28, b3);
+  }
+  for (; j < nscol; ++j) {
+    __m256d a = _mm256_setzero_pd(), b = a;
+    for (int i = j; i < nsrow; ++i) {
+      const __m256d l = broadcastWide(c[i - j]);
+      a = _mm256_fmadd_pd(l, _mm256_loadu_pd(work + 8 * i), a);
+      b = _mm256_fmadd_pd(l, _mm256_loadu_pd(work + 8 * i + 4), b);
+    }
+    _mm256_storeu_pd(yd + 8 * j, a);
+    _mm256_storeu_pd(yd + 8 * j + 4, b);
+    c += nsrow - j;
+  }
+}
+const bool kAvx2Fma = kAvx2 && __builtin_cpu_supports("fma");
+
 struct SupernodalView {
   const int* super;
   const int* pi;
@@ -1253,6 +1404,14 @@ struct SupernodalView {
     if (inverted[sn] && compact) {
       if (k == 1) {
         forwardCompact(words + offset[sn], rows, nscol, nsrow, yd, y, work);
+      } else if (k == 8 && kAvx2Fma) {
+        compactTimes8(words + offset[sn], nscol, nsrow, yd, work);
+        std::copy(work, work + nscol * 8, yd);
+        for (int i = nscol; i < nsrow; ++i) {
+          double* yr = y + rows[i] * 8;
+          const double* w = work + i * 8;
+          for (int c = 0; c < 8; ++c) yr[c] -= w[c];
+        }
       } else {
         forwardInverted(decoded(sn, nscol, nsrow, work), rows, nscol, nsrow, yd, y, work);
       }
@@ -1308,6 +1467,14 @@ struct SupernodalView {
     if (inverted[sn] && compact) {
       if (k == 1) {
         backwardCompact(words + offset[sn], rows, nscol, nsrow, yd, y, work);
+      } else if (k == 8 && kAvx2Fma) {
+        std::copy(yd, yd + nscol * 8, work);
+        for (int i = nscol; i < nsrow; ++i) {
+          const double* yr = y + rows[i] * 8;
+          double* w = work + i * 8;
+          for (int c = 0; c < 8; ++c) w[c] = -yr[c];
+        }
+        compactTransposeTimes8(words + offset[sn], nscol, nsrow, work, yd);
       } else {
         backwardInverted(decoded(sn, nscol, nsrow, work), rows, nscol, nsrow, yd, y, work);
       }
