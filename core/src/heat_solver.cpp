@@ -284,6 +284,64 @@ void sortFacesByRank(std::vector<Triangle>& faces, std::vector<Frame>& frames, s
   frames = std::move(sorted_frames);
 }
 
+// The row r that best splits the faces in two: every corner below r, or
+// every corner at or above it, with at least 40% of the faces on each side
+// and the fewest straddling r. Faces (and frames) are then reordered
+// stably into those three runs; returns {low_end, high_end}, or {} when
+// more than kMaxStraddling of them straddle. In the factors' order (nested
+// dissection or minimum degree) few do: measured 2.7% of fandisk-s1's
+// faces, 1.8% at 44k vertices, 0.4% at 178k, 0.05% at 711k.
+constexpr double kMaxStraddling = 0.1;
+template <class Frame>
+std::pair<std::size_t, std::size_t> bestFaceSplit(std::vector<Triangle>& faces,
+                                                  std::vector<Frame>& frames, std::size_t n) {
+  const std::size_t nf = faces.size();
+  if (nf < 2 || n < 2) return {0, 0};
+  // below[r]: faces whose largest corner is below r; from[r]: faces whose
+  // smallest corner is at least r.
+  std::vector<std::size_t> below(n + 1, 0), smallest_below(n + 1, 0);
+  for (const Triangle& t : faces) {
+    ++below[std::size_t{std::max({t[0], t[1], t[2]})} + 1];
+    ++smallest_below[std::size_t{std::min({t[0], t[1], t[2]})} + 1];
+  }
+  for (std::size_t r = 0; r < n; ++r) {
+    below[r + 1] += below[r];
+    smallest_below[r + 1] += smallest_below[r];
+  }
+  std::size_t best_r = 0, best_straddling = nf;
+  for (std::size_t r = 1; r < n; ++r) {
+    const std::size_t low = below[r], high = nf - smallest_below[r];
+    if (10 * low < 4 * nf || 10 * high < 4 * nf) continue;
+    if (nf - low - high < best_straddling) {
+      best_straddling = nf - low - high;
+      best_r = r;
+    }
+  }
+  if (best_r == 0 ||
+      static_cast<double>(best_straddling) > kMaxStraddling * static_cast<double>(nf)) {
+    return {0, 0};
+  }
+  std::vector<Triangle> sorted_faces;
+  std::vector<Frame> sorted_frames;
+  sorted_faces.reserve(nf);
+  sorted_frames.reserve(nf);
+  const auto r = static_cast<std::uint32_t>(best_r);
+  for (int run = 0; run < 3; ++run) {
+    for (std::size_t f = 0; f < nf; ++f) {
+      const Triangle& t = faces[f];
+      const int side = std::max({t[0], t[1], t[2]}) < r    ? 0
+                       : std::min({t[0], t[1], t[2]}) >= r ? 1
+                                                           : 2;
+      if (side != run) continue;
+      sorted_faces.push_back(t);
+      sorted_frames.push_back(frames[f]);
+    }
+  }
+  faces = std::move(sorted_faces);
+  frames = std::move(sorted_frames);
+  return {below[best_r], nf - best_straddling};
+}
+
 }  // namespace
 
 struct HeatSolver::Impl {
@@ -383,7 +441,16 @@ struct HeatSolver::Impl {
     const std::vector<std::uint8_t>* stage = nullptr;
   };
   void accumulateDivergenceFused(const Eigen::MatrixXd& u, std::span<const FieldColumn> cols,
-                                 Eigen::MatrixXd& div) const;
+                                 Eigen::MatrixXd& div, bool two_threads) const;
+  // The operators' faces in three runs (see bestFaceSplit): [0, low_end) have
+  // every corner below some row, [low_end, high_end) every corner at or
+  // above it, the rest (few) corners on both sides. Two threads then run the
+  // first two side by side, writing the same vectors at rows of their own.
+  struct FaceSplit {
+    bool valid = false;
+    std::size_t low_end = 0, high_end = 0;
+  };
+  FaceSplit face_split;
   // One source set's far-field continuation: its heat fields (the first is
   // its column of u, the others continuation solves held in `extra`) and
   // each vertex's stage, the index of the field trusted there.
@@ -813,6 +880,9 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
       for (std::uint32_t& v : f) v = rank[v];
     }
     sortFacesByRank(impl->intrinsic_faces, impl->face_gradient, n_op);
+    const auto [low_end, high_end] =
+        bestFaceSplit(impl->intrinsic_faces, impl->face_gradient, n_op);
+    impl->face_split = {high_end > 0, low_end, high_end};
     std::vector<std::uint32_t> label(n_op);
     for (std::size_t v = 0; v < n_op; ++v) label[rank[v]] = impl->components.label[v];
     impl->components.label = std::move(label);
@@ -922,14 +992,15 @@ const bool kFieldAvx2 = std::getenv("HEATGEO_NO_AVX2") == nullptr && __builtin_c
 // Frame: HeatSolver::Impl::FaceFrame.
 template <class Frame>
 __attribute__((target("avx2"))) void plainFieldsAvx2(const std::vector<Triangle>& faces,
-                                                     const Frame* frames, const double* ut,
+                                                     const Frame* frames, std::size_t face_begin,
+                                                     std::size_t face_end, const double* ut,
                                                      double* dt, std::size_t kc) {
   const __m256d small = _mm256_set1_pd(1e-140), large = _mm256_set1_pd(1e140);
   const __m256d negative_zero = _mm256_set1_pd(-0.0), zero = _mm256_setzero_pd();
   const __m256d infinity = _mm256_set1_pd(std::numeric_limits<double>::infinity());
   const __m256i e2046 = _mm256_set1_epi64x(2046), one = _mm256_set1_epi64x(1);
   const std::size_t vector_cols = kc / 4 * 4;
-  for (std::size_t f = 0; f < faces.size(); ++f) {
+  for (std::size_t f = face_begin; f < face_end; ++f) {
     const Triangle& t = faces[f];
     const Frame& g = frames[f];
     const double* u0 = ut + t[0] * kc;
@@ -1111,7 +1182,7 @@ void HeatSolver::Impl::accumulateDivergence(const std::vector<const double*>& fi
 
 void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
                                                  std::span<const FieldColumn> cols,
-                                                 Eigen::MatrixXd& div) const {
+                                                 Eigen::MatrixXd& div, bool two_threads) const {
   // Vertex-major copies (one column of ut per vertex): a face's three
   // corners then read and write contiguous runs of kc values, and the face
   // data is read once for all columns. A far-field set's faces past its
@@ -1127,61 +1198,86 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
   // times, ~23 MB each time at 711k vertices (the field step of a batch of
   // 16 there, medians of 20 chunks, 14.1 -> 13.4 ms a set).
   std::vector<const double*> in(static_cast<std::size_t>(kc));
+  std::vector<double*> out(static_cast<std::size_t>(kc));
   for (Eigen::Index j = 0; j < kc; ++j) {
     in[static_cast<std::size_t>(j)] = u.col(cols[static_cast<std::size_t>(j)].column).data();
-  }
-  for (Eigen::Index v = 0; v < n; ++v) {
-    double* to = ut.col(v).data();
-    for (Eigen::Index j = 0; j < kc; ++j) to[j] = in[static_cast<std::size_t>(j)][v];
+    out[static_cast<std::size_t>(j)] = div.col(cols[static_cast<std::size_t>(j)].column).data();
   }
   PooledMatrix dt_buffer(kc, n);
   Eigen::MatrixXd& dt = *dt_buffer;
-  dt.setZero();
+  // On two threads (see FaceSplit) each takes half of the vertices to copy
+  // and half of the faces, whose corners are its own vertices.
+  const bool split = two_threads && face_split.valid;
+  auto inBoth = [&](const auto& part) {  // part(v0, v1) over [0, n)
+    if (!split) {
+      part(Eigen::Index{0}, n);
+      return;
+    }
+    std::thread second([&] { part(n / 2, n); });
+    part(Eigen::Index{0}, n / 2);
+    second.join();
+  };
+  inBoth([&](Eigen::Index v0, Eigen::Index v1) {
+    for (Eigen::Index v = v0; v < v1; ++v) {
+      double* to = ut.col(v).data();
+      for (Eigen::Index j = 0; j < kc; ++j) to[j] = in[static_cast<std::size_t>(j)][v];
+    }
+    std::fill(dt.data() + v0 * kc, dt.data() + v1 * kc, 0.0);
+  });
   const std::vector<Triangle>& op_faces = operatorFaces();
   const bool plain = std::none_of(cols.begin(), cols.end(),
                                   [](const FieldColumn& c) { return c.stage != nullptr; });
-  if (kFieldAvx2 && plain && kc >= 4) {
-    plainFieldsAvx2(op_faces, face_gradient.data(), ut.data(), dt.data(),
-                    static_cast<std::size_t>(kc));
-  }
-  for (std::size_t f = 0; f < op_faces.size() && !(kFieldAvx2 && plain && kc >= 4); ++f) {
-    const Triangle& t = op_faces[f];
-    const FaceFrame& fg = face_gradient[f];
-    const double* u0 = ut.col(t[0]).data();
-    const double* u1 = ut.col(t[1]).data();
-    const double* u2 = ut.col(t[2]).data();
-    double* d0 = dt.col(t[0]).data();
-    double* d1 = dt.col(t[1]).data();
-    double* d2 = dt.col(t[2]).data();
-    for (Eigen::Index j = 0; j < kc; ++j) {
-      double a = u0[j], b = u1[j], c = u2[j];
-      if (const std::vector<std::uint8_t>* stage = cols[static_cast<std::size_t>(j)].stage) {
-        const std::uint8_t st = std::max({(*stage)[t[0]], (*stage)[t[1]], (*stage)[t[2]]});
-        if (st == kUntrusted) continue;
-        if (st > 0) {
-          const double* field = (*cols[static_cast<std::size_t>(j)].fields)[st];
-          a = field[t[0]];
-          b = field[t[1]];
-          c = field[t[2]];
-        }
-      }
-      const double gx = fg.gradX(a, b, c);
-      const double gy = fg.gradY(a, b, c);
-      double xx, xy;
-      if (!areaWeightedDirection(gx, gy, fg.area, xx, xy)) continue;
-      d0[j] += -fg.gx1 * xx + fg.gy[0] * xy;
-      d1[j] += fg.gx1 * xx + fg.gy[1] * xy;
-      d2[j] += -0.0 * xx + fg.gy[2] * xy;
+  auto faceRange = [&](std::size_t face_begin, std::size_t face_end) {
+    if (kFieldAvx2 && plain && kc >= 4) {
+      plainFieldsAvx2(op_faces, face_gradient.data(), face_begin, face_end, ut.data(), dt.data(),
+                      static_cast<std::size_t>(kc));
+      return;
     }
+    for (std::size_t f = face_begin; f < face_end; ++f) {
+      const Triangle& t = op_faces[f];
+      const FaceFrame& fg = face_gradient[f];
+      const double* u0 = ut.col(t[0]).data();
+      const double* u1 = ut.col(t[1]).data();
+      const double* u2 = ut.col(t[2]).data();
+      double* d0 = dt.col(t[0]).data();
+      double* d1 = dt.col(t[1]).data();
+      double* d2 = dt.col(t[2]).data();
+      for (Eigen::Index j = 0; j < kc; ++j) {
+        double a = u0[j], b = u1[j], c = u2[j];
+        if (const std::vector<std::uint8_t>* stage = cols[static_cast<std::size_t>(j)].stage) {
+          const std::uint8_t st = std::max({(*stage)[t[0]], (*stage)[t[1]], (*stage)[t[2]]});
+          if (st == kUntrusted) continue;
+          if (st > 0) {
+            const double* field = (*cols[static_cast<std::size_t>(j)].fields)[st];
+            a = field[t[0]];
+            b = field[t[1]];
+            c = field[t[2]];
+          }
+        }
+        const double gx = fg.gradX(a, b, c);
+        const double gy = fg.gradY(a, b, c);
+        double xx, xy;
+        if (!areaWeightedDirection(gx, gy, fg.area, xx, xy)) continue;
+        d0[j] += -fg.gx1 * xx + fg.gy[0] * xy;
+        d1[j] += fg.gx1 * xx + fg.gy[1] * xy;
+        d2[j] += -0.0 * xx + fg.gy[2] * xy;
+      }
+    }
+  };
+  if (split) {
+    std::thread second([&] { faceRange(face_split.low_end, face_split.high_end); });
+    faceRange(0, face_split.low_end);
+    second.join();
+    faceRange(face_split.high_end, op_faces.size());
+  } else {
+    faceRange(0, op_faces.size());
   }
-  std::vector<double*> out(static_cast<std::size_t>(kc));
-  for (Eigen::Index j = 0; j < kc; ++j) {
-    out[static_cast<std::size_t>(j)] = div.col(cols[static_cast<std::size_t>(j)].column).data();
-  }
-  for (Eigen::Index v = 0; v < n; ++v) {
-    const double* from = dt.col(v).data();
-    for (Eigen::Index j = 0; j < kc; ++j) out[static_cast<std::size_t>(j)][v] += from[j];
-  }
+  inBoth([&](Eigen::Index v0, Eigen::Index v1) {
+    for (Eigen::Index v = v0; v < v1; ++v) {
+      const double* from = dt.col(v).data();
+      for (Eigen::Index j = 0; j < kc; ++j) out[static_cast<std::size_t>(j)][v] += from[j];
+    }
+  });
 }
 
 int HeatSolver::Impl::continueFarField(std::span<FarField> sets) const {
@@ -1379,9 +1475,9 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
   std::vector<FieldColumn> columns;
   for (Eigen::Index c : plain) columns.push_back({c, nullptr, nullptr});
   for (const FarField& ff : far) columns.push_back({ff.column, &ff.fields, &ff.stage});
-  auto fieldsOf = [&](std::span<const FieldColumn> cols) {
+  auto fieldsOf = [&](std::span<const FieldColumn> cols, bool split) {
     if (cols.size() > 1) {
-      accumulateDivergenceFused(u, cols, div);
+      accumulateDivergenceFused(u, cols, div, split);
     } else if (cols.size() == 1) {
       const std::vector<const double*> plain_fields{u.col(cols[0].column).data()};
       accumulateDivergence(cols[0].fields ? *cols[0].fields : plain_fields, cols[0].stage,
@@ -1408,6 +1504,14 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
     blocks(div.col(0).data(), 0);
     second.join();
     div.col(0) += Eigen::Map<const Eigen::VectorXd>(second_half.data(), n);
+  } else if (two_threads && k > 1 && face_split.valid) {
+    // Both threads on every column, each on its own faces (FaceSplit): each
+    // then reads its faces' data once for all of a chunk's columns, and its
+    // half of the rows. 178k vertices, batches of 16, field step per set
+    // (means of 20, alternating with every other column to each thread):
+    // 1.76-1.97 -> 1.58-1.66 ms. (A single query's split into those runs
+    // was no faster than its blocks: 3.7-3.9 against 3.6-3.8 ms.)
+    fieldsOf(columns, true);
   } else if (two_threads && k > 1) {
     // Each thread takes every other column: far-field sets, dearer per face
     // past their first field, are listed last and so shared out too.
@@ -1416,16 +1520,16 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
     std::exception_ptr failure;
     std::thread second([&] {
       try {
-        fieldsOf(halves[1]);
+        fieldsOf(halves[1], false);
       } catch (...) {
         failure = std::current_exception();
       }
     });
-    fieldsOf(halves[0]);
+    fieldsOf(halves[0], false);
     second.join();
     if (failure) std::rethrow_exception(failure);
   } else {
-    fieldsOf(columns);
+    fieldsOf(columns, false);
   }
   columns.clear();  // they point into `far`, whose fields point into u
   far.clear();
