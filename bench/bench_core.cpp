@@ -11,7 +11,8 @@
 //     --queries N          single-source queries per method, median reported (default 21)
 //     --cgal-queries N     the same for CGAL (default: --queries)
 //     --prepare-reps N     prepares per method, median reported (default 1; the
-//                          first, cold one is also the one whose memory is reported)
+//                          first, cold one is also the one whose memory is
+//                          reported; the others alternate heatgeo and CGAL)
 //     --batch K,K,...      batched set sizes for distanceBatch (default 16,64)
 //     --batch-reps N       repetitions of each batch, median reported (default 3)
 //     --no-cgal            skip CGAL's heat method
@@ -299,10 +300,29 @@ void benchMesh(const std::string& name, const Mesh& mesh, double load_ms, const 
   const auto solver = HeatSolver::prepare(mesh, o.prepare);
   std::vector<double> hg_prepares{msSince(start)};
   const long long hg_rss = rssBytes() - rss0;
+  // The repetitions alternate with CGAL's, so that both meet the process in
+  // the same state: a process's first few prepares are slower than later
+  // ones (11k vertices, medians of the first 5 prepares 23.0-23.2 ms, of 11
+  // 17.2 ms: fresh memory from the system while malloc's thresholds adapt),
+  // and CGAL's, measured after all of heatgeo's, had met only later ones.
+  const bool run_cgal = o.cgal && n <= o.cgal_max_vertices;
+  std::vector<double> cg_prepares;
+  std::optional<long long> cg_rss;  // growth across CGAL's first prepare
   for (int r = 1; r < o.prepare_reps; ++r) {
     start = Clock::now();
-    const auto again = HeatSolver::prepare(mesh, o.prepare);
-    hg_prepares.push_back(msSince(start));
+    {
+      const auto again = HeatSolver::prepare(mesh, o.prepare);
+      hg_prepares.push_back(msSince(start));
+    }
+    if (run_cgal) {
+      const long long rss = rssBytes();
+      start = Clock::now();
+      {
+        const CgalHeatMethod again(mesh, CgalHeatMethod::Mode::kDirect);
+        cg_prepares.push_back(msSince(start));
+        if (!cg_rss) cg_rss = rssBytes() - rss;
+      }
+    }
   }
   const double hg_prepare = median(hg_prepares);
   const auto& st = solver->stats();
@@ -401,7 +421,6 @@ void benchMesh(const std::string& name, const Mesh& mesh, double load_ms, const 
   std::optional<double> cg_prepare, cg_query;
   std::vector<double> cg_first;
   j.key("cgal");
-  const bool run_cgal = o.cgal && n <= o.cgal_max_vertices;
   if (!run_cgal) {
     j.null();
     j.key("cgal_skipped");
@@ -413,13 +432,8 @@ void benchMesh(const std::string& name, const Mesh& mesh, double load_ms, const 
     // CGAL's constructor builds both matrices, factors both systems and
     // solves once from vertex 0: all of that is its prepare.
     CgalHeatMethod cgal(mesh, CgalHeatMethod::Mode::kDirect);
-    std::vector<double> cg_prepares{msSince(start)};
-    const long long cg_rss = rssBytes() - rss1;
-    for (int r = 1; r < o.prepare_reps; ++r) {
-      start = Clock::now();
-      auto again = std::make_unique<CgalHeatMethod>(mesh, CgalHeatMethod::Mode::kDirect);
-      cg_prepares.push_back(msSince(start));
-    }
+    cg_prepares.push_back(msSince(start));
+    if (!cg_rss) cg_rss = rssBytes() - rss1;
     cg_prepare = median(cg_prepares);
     std::vector<double> cg_times;
     for (int q = -1; q < o.cgal_queries; ++q) {
@@ -440,7 +454,7 @@ void benchMesh(const std::string& name, const Mesh& mesh, double load_ms, const 
     j.key("time_step");
     j.num(cgal.timeStep());
     j.key("rss_growth_bytes");
-    j.integer(cg_rss);
+    j.integer(*cg_rss);
     j.key("queries");
     j.integer(o.cgal_queries);
     j.key("query_ms");

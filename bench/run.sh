@@ -12,6 +12,9 @@
 #                             not finished after 16 minutes and 8.3 GB on this 2-core box
 #   EXACT_MAX_VERTICES=50000  no exact geodesics above this size (time and memory grow ~n^2)
 #   QUERIES=21                single-source queries per method (median reported)
+#   PREPARE_REPS=9            prepares per method, heatgeo's and CGAL's alternating
+#                             (median reported), up to PREPARE_REPS_MAX_VERTICES=200000
+#                             vertices, 1 above
 #   BATCH_REPS=15             repetitions of each batch (median per set) up to
 #                             PREPARE_REPS_MAX_VERTICES vertices, 3 above
 #   VARIANTS=1                also time simplicial/supernodal x AMD/METIS, and the cotan
@@ -27,7 +30,7 @@ CGAL_MAX_VERTICES="${CGAL_MAX_VERTICES:-800000}"
 EXACT_MAX_VERTICES="${EXACT_MAX_VERTICES:-50000}"
 QUERIES="${QUERIES:-21}"
 VARIANTS="${VARIANTS:-1}"
-PREPARE_REPS="${PREPARE_REPS:-5}"
+PREPARE_REPS="${PREPARE_REPS:-9}"
 PREPARE_REPS_MAX_VERTICES="${PREPARE_REPS_MAX_VERTICES:-200000}"
 BATCH_REPS="${BATCH_REPS:-15}"
 JOBS="${JOBS:-2}"
