@@ -1211,8 +1211,12 @@ inline void compactAxpy(double* w, const std::uint32_t* c, double y, int size) {
 // 11.6-12.6 -> 8.9-9.1 ms (medians of 4). Results differ from the decoding
 // path's at round-off (FMA, and the order of the sums).
 // work: nsrow rows of 8 doubles. Column j of the block holds rows j..nsrow-1.
-__attribute__((target("avx2,fma"))) inline __m256d broadcastWide(std::uint32_t w) {
-  return _mm256_castsi256_pd(_mm256_set1_epi64x(static_cast<long long>(std::uint64_t{w} << 32)));
+// A compact entry widened into all four lanes: the 32 bits broadcast to
+// every half of every lane straight from memory (a load, no shuffle), then
+// each lane shifted up by 32. (Widening in a general register and moving it
+// over took two shuffle-port operations per entry, the kernels' bottleneck.)
+__attribute__((target("avx2,fma"))) inline __m256d broadcastWide(const std::uint32_t* p) {
+  return _mm256_castsi256_pd(_mm256_slli_epi64(_mm256_set1_epi32(static_cast<int>(*p)), 32));
 }
 
 // t = B b_d into work (nsrow × 8), B's columns from their diagonals down.
@@ -1239,16 +1243,16 @@ __attribute__((target("avx2,fma"))) void compactTimes8(const std::uint32_t* c, i
     for (int i = j; i < j + 3; ++i) {
       double* w = work + 8 * i;
       __m256d lo = _mm256_loadu_pd(w), hi = _mm256_loadu_pd(w + 4);
-      const __m256d l0 = broadcastWide(c0[i - j]);
+      const __m256d l0 = broadcastWide(&c0[i - j]);
       lo = _mm256_fmadd_pd(l0, a0, lo);
       hi = _mm256_fmadd_pd(l0, b0, hi);
       if (i >= j + 1) {
-        const __m256d l1 = broadcastWide(c1[i - j - 1]);
+        const __m256d l1 = broadcastWide(&c1[i - j - 1]);
         lo = _mm256_fmadd_pd(l1, a1, lo);
         hi = _mm256_fmadd_pd(l1, b1, hi);
       }
       if (i >= j + 2) {
-        const __m256d l2 = broadcastWide(c2[i - j - 2]);
+        const __m256d l2 = broadcastWide(&c2[i - j - 2]);
         lo = _mm256_fmadd_pd(l2, a2, lo);
         hi = _mm256_fmadd_pd(l2, b2, hi);
       }
@@ -1258,8 +1262,8 @@ __attribute__((target("avx2,fma"))) void compactTimes8(const std::uint32_t* c, i
     for (int i = j + 3; i < nsrow; ++i) {
       double* w = work + 8 * i;
       __m256d lo = _mm256_loadu_pd(w), hi = _mm256_loadu_pd(w + 4);
-      const __m256d l0 = broadcastWide(c0[i - j]), l1 = broadcastWide(c1[i - j - 1]);
-      const __m256d l2 = broadcastWide(c2[i - j - 2]), l3 = broadcastWide(c3[i - j - 3]);
+      const __m256d l0 = broadcastWide(&c0[i - j]), l1 = broadcastWide(&c1[i - j - 1]);
+      const __m256d l2 = broadcastWide(&c2[i - j - 2]), l3 = broadcastWide(&c3[i - j - 3]);
       lo = _mm256_fmadd_pd(l0, a0, lo);
       hi = _mm256_fmadd_pd(l0, b0, hi);
       lo = _mm256_fmadd_pd(l1, a1, lo);
@@ -1276,7 +1280,7 @@ __attribute__((target("avx2,fma"))) void compactTimes8(const std::uint32_t* c, i
     const __m256d a = _mm256_loadu_pd(yd + 8 * j), b = _mm256_loadu_pd(yd + 8 * j + 4);
     for (int i = j; i < nsrow; ++i) {
       double* w = work + 8 * i;
-      const __m256d l = broadcastWide(c[i - j]);
+      const __m256d l = broadcastWide(&c[i - j]);
       _mm256_storeu_pd(w, _mm256_fmadd_pd(l, a, _mm256_loadu_pd(w)));
       _mm256_storeu_pd(w + 4, _mm256_fmadd_pd(l, b, _mm256_loadu_pd(w + 4)));
     }
@@ -1298,24 +1302,24 @@ __attribute__((target("avx2,fma"))) void compactTransposeTimes8(const std::uint3
     __m256d a0 = _mm256_setzero_pd(), b0 = a0, a1 = a0, b1 = a0, a2 = a0, b2 = a0, a3 = a0, b3 = a0;
     for (int i = j; i < j + 3; ++i) {
       const __m256d lo = _mm256_loadu_pd(work + 8 * i), hi = _mm256_loadu_pd(work + 8 * i + 4);
-      const __m256d l0 = broadcastWide(c0[i - j]);
+      const __m256d l0 = broadcastWide(&c0[i - j]);
       a0 = _mm256_fmadd_pd(l0, lo, a0);
       b0 = _mm256_fmadd_pd(l0, hi, b0);
       if (i >= j + 1) {
-        const __m256d l1 = broadcastWide(c1[i - j - 1]);
+        const __m256d l1 = broadcastWide(&c1[i - j - 1]);
         a1 = _mm256_fmadd_pd(l1, lo, a1);
         b1 = _mm256_fmadd_pd(l1, hi, b1);
       }
       if (i >= j + 2) {
-        const __m256d l2 = broadcastWide(c2[i - j - 2]);
+        const __m256d l2 = broadcastWide(&c2[i - j - 2]);
         a2 = _mm256_fmadd_pd(l2, lo, a2);
         b2 = _mm256_fmadd_pd(l2, hi, b2);
       }
     }
     for (int i = j + 3; i < nsrow; ++i) {
       const __m256d lo = _mm256_loadu_pd(work + 8 * i), hi = _mm256_loadu_pd(work + 8 * i + 4);
-      const __m256d l0 = broadcastWide(c0[i - j]), l1 = broadcastWide(c1[i - j - 1]);
-      const __m256d l2 = broadcastWide(c2[i - j - 2]), l3 = broadcastWide(c3[i - j - 3]);
+      const __m256d l0 = broadcastWide(&c0[i - j]), l1 = broadcastWide(&c1[i - j - 1]);
+      const __m256d l2 = broadcastWide(&c2[i - j - 2]), l3 = broadcastWide(&c3[i - j - 3]);
       a0 = _mm256_fmadd_pd(l0, lo, a0);
       b0 = _mm256_fmadd_pd(l0, hi, b0);
       a1 = _mm256_fmadd_pd(l1, lo, a1);
@@ -1336,14 +1340,24 @@ __attribute__((target("avx2,fma"))) void compactTransposeTimes8(const std::uint3
     _mm256_storeu_pd(z + 28, b3);
   }
   for (; j < nscol; ++j) {
-    __m256d a = _mm256_setzero_pd(), b = a;
-    for (int i = j; i < nsrow; ++i) {
-      const __m256d l = broadcastWide(c[i - j]);
+    // Two sums for every other row: one chain of FMAs waited on each
+    // row's latency.
+    __m256d a = _mm256_setzero_pd(), b = a, a2 = a, b2 = a;
+    int i = j;
+    for (; i + 1 < nsrow; i += 2) {
+      const __m256d l = broadcastWide(&c[i - j]), l2 = broadcastWide(&c[i + 1 - j]);
+      a = _mm256_fmadd_pd(l, _mm256_loadu_pd(work + 8 * i), a);
+      b = _mm256_fmadd_pd(l, _mm256_loadu_pd(work + 8 * i + 4), b);
+      a2 = _mm256_fmadd_pd(l2, _mm256_loadu_pd(work + 8 * i + 8), a2);
+      b2 = _mm256_fmadd_pd(l2, _mm256_loadu_pd(work + 8 * i + 12), b2);
+    }
+    if (i < nsrow) {
+      const __m256d l = broadcastWide(&c[i - j]);
       a = _mm256_fmadd_pd(l, _mm256_loadu_pd(work + 8 * i), a);
       b = _mm256_fmadd_pd(l, _mm256_loadu_pd(work + 8 * i + 4), b);
     }
-    _mm256_storeu_pd(yd + 8 * j, a);
-    _mm256_storeu_pd(yd + 8 * j + 4, b);
+    _mm256_storeu_pd(yd + 8 * j, _mm256_add_pd(a, a2));
+    _mm256_storeu_pd(yd + 8 * j + 4, _mm256_add_pd(b, b2));
     c += nsrow - j;
   }
 }
