@@ -1728,15 +1728,23 @@ std::optional<SolveSchedule> buildSchedule(const cholmod_factor* f,
 void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t ncols,
                                      const std::vector<char>* wanted, bool factor_order) const {
   const cholmod_factor* f = state_->factor;
-  const SupernodalView view(f, state_->values, ncols, state_->max_rows);
+  // Two to seven right-hand sides on compact blocks are solved as eight,
+  // the rest zero: the eight-column kernels (compactTimes8) then serve
+  // them, where their own count would decode every compact block for dgemm
+  // (a far-field continuation solves as many as the sets it continues, and
+  // a batch's last chunk has what is left).
+  const std::size_t padded =
+      ncols > 1 && ncols < 8 && state_->values.compact && kAvx2Fma ? 8 : ncols;
+  const SupernodalView view(f, state_->values, padded, state_->max_rows);
   const auto n = static_cast<std::ptrdiff_t>(n_);
-  const auto k = static_cast<std::ptrdiff_t>(ncols);
+  const auto k = static_cast<std::ptrdiff_t>(padded);  // y's row stride
+  const auto k_real = static_cast<std::ptrdiff_t>(ncols);
   // In factor order B and X are already permuted: P is the identity.
   const int* perm = factor_order ? nullptr : static_cast<const int*>(f->Perm);
   const auto nsuper = static_cast<std::ptrdiff_t>(f->nsuper);
   const std::size_t work_size =
-      state_->max_rows * ncols +
-      (ncols > 1 && state_->values.compact ? state_->values.max_inverted : 0);
+      state_->max_rows * padded +
+      (padded > 1 && state_->values.compact ? state_->values.max_inverted : 0);
 
   const SolveSchedule* schedule = state_->schedule ? &*state_->schedule : nullptr;
   // The permutations are passes of random accesses over all n rows (at 711k
@@ -1785,9 +1793,12 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
     overRows([&](std::ptrdiff_t r0, std::ptrdiff_t r1) {
       for (std::ptrdiff_t j0 = r0; j0 < r1; j0 += kRowBlock) {
         const std::ptrdiff_t j1 = std::min(r1, j0 + kRowBlock);
-        for (std::ptrdiff_t c = 0; c < k; ++c) {
+        for (std::ptrdiff_t c = 0; c < k_real; ++c) {
           const double* bc = b + c * n;
           for (std::ptrdiff_t j = j0; j < j1; ++j) y[yRow(j) * k + c] = bc[j];
+        }
+        for (std::ptrdiff_t c = k_real; c < k; ++c) {
+          for (std::ptrdiff_t j = j0; j < j1; ++j) y[yRow(j) * k + c] = 0.0;
         }
       }
     });
@@ -1803,7 +1814,7 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
     overRows([&](std::ptrdiff_t r0, std::ptrdiff_t r1) {
       for (std::ptrdiff_t j0 = r0; j0 < r1; j0 += kRowBlock) {
         const std::ptrdiff_t j1 = std::min(r1, j0 + kRowBlock);
-        for (std::ptrdiff_t c = 0; c < k; ++c) {
+        for (std::ptrdiff_t c = 0; c < k_real; ++c) {
           double* xc = x + c * n;
           for (std::ptrdiff_t j = j0; j < j1; ++j) {
             const bool keep = wanted == nullptr || (*wanted)[static_cast<std::size_t>(j)];

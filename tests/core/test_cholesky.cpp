@@ -54,7 +54,8 @@ TEST(CholeskyFactor, SupernodalSolvesMatchPlainSubstitution) {
   const CholeskyFactor plain(plain_symbolic, lower);
 
   // 8 columns: unit heat at one vertex (a query), 20 vertices, and dense
-  // random values; solved one by one (k = 1) and all at once (k = 8).
+  // random values; solved one by one (k = 1), all at once (k = 8), and the
+  // first three at once.
   const Eigen::Index k = 8;
   std::mt19937 rng(11);
   Eigen::MatrixXd b = Eigen::MatrixXd::Zero(n, k);
@@ -86,9 +87,16 @@ TEST(CholeskyFactor, SupernodalSolvesMatchPlainSubstitution) {
     } else {
       double_bytes = factor.bytes();
     }
-    Eigen::MatrixXd batched(n, k), single(n, k);
+    Eigen::MatrixXd batched(n, k), single(n, k), three(n, 3);
     factor.solve(b.data(), batched.data(), static_cast<std::size_t>(k));
     for (Eigen::Index c = 0; c < k; ++c) factor.solve(b.col(c).data(), single.col(c).data(), 1);
+    // Three at once (solved as eight, five of them zero, on compact
+    // blocks): the batch's first three columns, to round-off.
+    factor.solve(b.data(), three.data(), 3);
+    for (Eigen::Index c = 0; c < 3; ++c) {
+      SCOPED_TRACE(c);
+      EXPECT_LT((three.col(c) - batched.col(c)).norm(), 1e-12 * batched.col(c).norm());
+    }
     // In the factor's own row order (how HeatSolver's queries solve): the
     // same solves without the permutations, so the same values bit for bit.
     const int* order = factor.supernodalOrder();
