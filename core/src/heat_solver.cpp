@@ -1217,16 +1217,29 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
     part(Eigen::Index{0}, n / 2);
     second.join();
   };
+  const bool plain = std::none_of(cols.begin(), cols.end(),
+                                  [](const FieldColumn& c) { return c.stage != nullptr; });
+  // Far-field sets' stages vertex-major too (0 for plain sets): a face's
+  // three corners then read kc bytes each in one place, where each set's
+  // own vector cost three loads at random per set (1.66M vertices: most of
+  // a batch's field step).
+  std::vector<std::uint8_t> stages(plain ? 0 : static_cast<std::size_t>(n * kc));
   inBoth([&](Eigen::Index v0, Eigen::Index v1) {
     for (Eigen::Index v = v0; v < v1; ++v) {
       double* to = ut.col(v).data();
       for (Eigen::Index j = 0; j < kc; ++j) to[j] = in[static_cast<std::size_t>(j)][v];
     }
     std::fill(dt.data() + v0 * kc, dt.data() + v1 * kc, 0.0);
+    if (plain) return;
+    for (Eigen::Index v = v0; v < v1; ++v) {
+      std::uint8_t* to = stages.data() + v * kc;
+      for (Eigen::Index j = 0; j < kc; ++j) {
+        const std::vector<std::uint8_t>* stage = cols[static_cast<std::size_t>(j)].stage;
+        to[j] = stage ? (*stage)[static_cast<std::size_t>(v)] : 0;
+      }
+    }
   });
   const std::vector<Triangle>& op_faces = operatorFaces();
-  const bool plain = std::none_of(cols.begin(), cols.end(),
-                                  [](const FieldColumn& c) { return c.stage != nullptr; });
   auto faceRange = [&](std::size_t face_begin, std::size_t face_end) {
     if (kFieldAvx2 && plain && kc >= 4) {
       plainFieldsAvx2(op_faces, face_gradient.data(), face_begin, face_end, ut.data(), dt.data(),
@@ -1242,10 +1255,13 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
       double* d0 = dt.col(t[0]).data();
       double* d1 = dt.col(t[1]).data();
       double* d2 = dt.col(t[2]).data();
+      const std::uint8_t* s0 = plain ? nullptr : stages.data() + t[0] * kc;
+      const std::uint8_t* s1 = plain ? nullptr : stages.data() + t[1] * kc;
+      const std::uint8_t* s2 = plain ? nullptr : stages.data() + t[2] * kc;
       for (Eigen::Index j = 0; j < kc; ++j) {
         double a = u0[j], b = u1[j], c = u2[j];
-        if (const std::vector<std::uint8_t>* stage = cols[static_cast<std::size_t>(j)].stage) {
-          const std::uint8_t st = std::max({(*stage)[t[0]], (*stage)[t[1]], (*stage)[t[2]]});
+        if (cols[static_cast<std::size_t>(j)].stage != nullptr) {
+          const std::uint8_t st = std::max({s0[j], s1[j], s2[j]});
           if (st == kUntrusted) continue;
           if (st > 0) {
             const double* field = (*cols[static_cast<std::size_t>(j)].fields)[st];
