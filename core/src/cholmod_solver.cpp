@@ -403,6 +403,33 @@ class InverseCheck {
   std::vector<char> full_;
 };
 
+// x_j -= x_q l_q for q = 0..count-1 in order, x_q at x + q stride, m rows:
+// four columns a pass, x_j read and written once for the four, the
+// operations and their order those of one column at a time, so that results
+// are bit for bit the same. The inversion's loops (invertSupernodes) spend
+// most of their time here: 44k vertices, inverting a factor's supernodes
+// 13.2-13.4 -> 10.8-11.0 ms (minima of 10; an AVX2 form gained nothing
+// more).
+void subtractColumns(double* __restrict xj, const double* __restrict x, std::ptrdiff_t stride,
+                     const double* __restrict l, int count, int m) {
+  int q = 0;
+  for (; q + 4 <= count; q += 4) {
+    const double* x0 = x + q * stride;
+    const double* x1 = x0 + stride;
+    const double* x2 = x1 + stride;
+    const double* x3 = x2 + stride;
+    const double l0 = l[q], l1 = l[q + 1], l2 = l[q + 2], l3 = l[q + 3];
+    for (int i = 0; i < m; ++i) {
+      xj[i] = (((xj[i] - x0[i] * l0) - x1[i] * l1) - x2[i] * l2) - x3[i] * l3;
+    }
+  }
+  for (; q < count; ++q) {
+    const double* xq = x + q * stride;
+    const double lq = l[q];
+    for (int i = 0; i < m; ++i) xj[i] -= xq[i] * lq;
+  }
+}
+
 // Supernodes of more columns are inverted with BLAS (dtrsm), fewer with
 // plain loops (below). At 1.66M vertices, where supernodes of up to 1024
 // columns are inverted, loops throughout took 1.8 s on the Poisson factor
@@ -457,10 +484,8 @@ void invertSupernodes(cholmod_factor* f, std::vector<char>& inverted, bool& in_r
       for (int j = nscol - 1; j >= 0; --j) {
         double* xj = &at(nscol, j);
         if (in_range) in_range = check.column(&at(0, j), j, column_nonzeros[j]);
-        for (int q = j + 1; q < nscol; ++q) {
-          const double l = at(q, j);
-          const double* xq = &at(nscol, q);
-          for (int i = 0; i < m; ++i) xj[i] -= xq[i] * l;
+        if (j + 1 < nscol) {
+          subtractColumns(xj, &at(nscol, j + 1), nsrow, &at(j + 1, j), nscol - j - 1, m);
         }
         const double d = at(j, j);
         for (int i = 0; i < m; ++i) xj[i] /= d;
