@@ -54,31 +54,28 @@ std::vector<std::uint64_t> sortedEdgeKeys(const std::vector<Triangle>& faces) {
 }
 
 SortedHalfedges sortedHalfedges(const std::vector<Triangle>& faces) {
-  struct Item {
-    std::uint64_t key;
-    std::uint32_t slot;
-  };
+  // Side i (slot i = 3f + k) gets key i; the two counting-sort passes of
+  // keySorted then order the slots themselves (stable: ascending within an
+  // edge), so that no (key, slot) records are copied around: 16 bytes a side
+  // less, three times (44k vertices: 267k sides, 16 MB of fresh memory
+  // rather than 6).
   std::uint32_t n = 0;
-  std::vector<Item> items;
-  items.reserve(faces.size() * 3);
+  std::vector<std::uint64_t> keys(faces.size() * 3);
   for (std::size_t f = 0; f < faces.size(); ++f) {
     const Triangle& t = faces[f];
     for (int k = 0; k < 3; ++k) {
       std::uint32_t a = t[k], b = t[(k + 1) % 3];
       if (a > b) std::swap(a, b);
-      items.push_back({(std::uint64_t{a} << 32) | b, static_cast<std::uint32_t>(3 * f + k)});
+      keys[3 * f + static_cast<std::size_t>(k)] = (std::uint64_t{a} << 32) | b;
       n = std::max(n, b + 1);
     }
   }
-  // Listed in slot order, so a stable sort keeps the slots ascending within an edge.
-  const std::vector<Item> sorted = keySorted(items, n, [](const Item& x) { return x.key; });
+  std::vector<std::uint32_t> slots(keys.size());
+  std::iota(slots.begin(), slots.end(), 0u);
   SortedHalfedges out;
-  out.keys.resize(sorted.size());
-  out.slots.resize(sorted.size());
-  for (std::size_t i = 0; i < sorted.size(); ++i) {
-    out.keys[i] = sorted[i].key;
-    out.slots[i] = sorted[i].slot;
-  }
+  out.slots = keySorted(slots, n, [&keys](std::uint32_t slot) { return keys[slot]; });
+  out.keys.resize(keys.size());
+  for (std::size_t i = 0; i < keys.size(); ++i) out.keys[i] = keys[out.slots[i]];
   return out;
 }
 

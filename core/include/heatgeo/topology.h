@@ -29,7 +29,8 @@ Components connectedComponents(std::size_t num_vertices, const std::vector<Trian
 // and a counting sort by the high half with a std::sort of each vertex's few
 // items still cost more than this: sortedHalfedges on an 11k-vertex mesh's
 // 67k sides 1.94 -> 1.58 ms (medians of 51, fresh memory's page faults
-// included: 0.87 -> 0.77 ms without them).
+// included: 0.87 -> 0.77 ms without them), and 1.15 ms sorting the slots
+// alone (see sortedHalfedges).
 template <class T, class Key>
 std::vector<T> keySorted(const std::vector<T>& items, std::size_t bound, Key key) {
   std::vector<std::size_t> start(bound + 1);
