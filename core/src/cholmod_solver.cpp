@@ -1101,6 +1101,13 @@ void CholeskyFactor::solveInFactorOrder(const double* b, double* x, std::size_t 
   if (ncols > 0) solveSupernodal(b, x, ncols, wanted, true);
 }
 
+void CholeskyFactor::solveInterleavedInFactorOrder(double* y, std::size_t ncols) const {
+  if (!state_->factor->is_super) {
+    throw Error(ErrorCode::kSolverFailure, "a solve in factor order needs a supernodal factor");
+  }
+  if (ncols > 0) solveSupernodal(y, y, ncols, nullptr, true, true);
+}
+
 // A simplicial LL' factor with sparse right-hand sides: the column-oriented
 // forward solve skips every column whose entry is still zero, so only the
 // elimination-tree paths of the nonzeros are visited. Column j of L holds
@@ -1751,7 +1758,8 @@ std::optional<SolveSchedule> buildSchedule(const cholmod_factor* f,
 }  // namespace
 
 void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t ncols,
-                                     const std::vector<char>* wanted, bool factor_order) const {
+                                     const std::vector<char>* wanted, bool factor_order,
+                                     bool interleaved) const {
   const cholmod_factor* f = state_->factor;
   // Two to seven right-hand sides on compact blocks are solved as eight,
   // the rest zero: the eight-column kernels (compactTimes8) then serve
@@ -1759,7 +1767,7 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   // (a far-field continuation solves as many as the sets it continues, and
   // a batch's last chunk has what is left).
   const std::size_t padded =
-      ncols > 1 && ncols < 8 && state_->values.compact && kAvx2Fma ? 8 : ncols;
+      !interleaved && ncols > 1 && ncols < 8 && state_->values.compact && kAvx2Fma ? 8 : ncols;
   const SupernodalView view(f, state_->values, padded, state_->max_rows);
   const auto n = static_cast<std::ptrdiff_t>(n_);
   const auto k = static_cast<std::ptrdiff_t>(padded);  // y's row stride
@@ -1800,7 +1808,7 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   // costs a pass of its own, and at 711k vertices and k = 8 it is 45 MB,
   // fresh pages from the system on every solve.)
   // Without a permutation one right-hand side is solved in x itself.
-  const bool in_place = k == 1 && perm == nullptr;
+  const bool in_place = interleaved || (k == 1 && perm == nullptr);
   std::optional<PooledMatrix> y_buffer;
   if (!in_place) y_buffer.emplace(n * k, 1);
   double* const y = in_place ? x : (*y_buffer)->data();
@@ -1809,7 +1817,7 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
     return perm ? iperm_of_a[j] : j;
   };
   if (in_place) {
-    if (b != x) std::copy(b, b + n, x);
+    if (b != x) std::copy(b, b + n * k, x);
   } else if (k == 1) {
     overRows([&](std::ptrdiff_t i0, std::ptrdiff_t i1) {
       for (std::ptrdiff_t i = i0; i < i1; ++i) y[i] = b[perm ? perm[i] : i];

@@ -106,6 +106,10 @@ class CholeskyFactor {
   // passes. Supernodal factors only.
   void solveInFactorOrder(const double* b, double* x, std::size_t ncols,
                           const std::vector<char>* wanted = nullptr) const;
+  // solveInFactorOrder in place on right-hand sides interleaved as the
+  // supernodal solve works on them: row i's ncols values at y[i ncols ..
+  // i ncols + ncols). No passes in or out.
+  void solveInterleavedInFactorOrder(double* y, std::size_t ncols) const;
 
   std::size_t rows() const { return n_; }
   // Bytes held by the factor's arrays.
@@ -127,7 +131,8 @@ class CholeskyFactor {
 
  private:
   void solveSupernodal(const double* b, double* x, std::size_t ncols,
-                       const std::vector<char>* wanted = nullptr, bool factor_order = false) const;
+                       const std::vector<char>* wanted = nullptr, bool factor_order = false,
+                       bool interleaved = false) const;
   void solveSimplicialSparse(const double* b, double* x, std::size_t ncols) const;
 
   std::size_t n_ = 0;

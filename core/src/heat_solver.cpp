@@ -40,6 +40,9 @@ using detail::PooledMatrix;
 using detail::WorkPool;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// How many vertices ahead a batch's output, vertex by vertex, prefetches
+// its rows of φ.
+constexpr std::size_t kOutputPrefetch = 16;
 // Faces per block when a single query's field step splits its faces
 // between two threads.
 constexpr std::size_t kFieldBlock = 4096;
@@ -418,8 +421,11 @@ struct HeatSolver::Impl {
   // φ of each set into `phi` (n × sets, from the pool): the divergence's
   // buffer, solved in place, so that no work matrix of φ's own is held
   // through the heat and field steps.
+  // Or, for a full chunk of plain sets on large meshes (see solveBatch),
+  // into `phi_rows` instead (sets × n: row r of every set's φ in column r),
+  // as the supernodal solves leave it.
   void solveBatch(std::span<const std::vector<Source>> sets, std::optional<PooledMatrix>& phi,
-                  QueryTiming& timing) const;
+                  std::optional<PooledMatrix>& phi_rows, QueryTiming& timing) const;
   // The heat step for k right-hand sides under the configured boundary
   // condition; columns with heat on a boundary vertex use Neumann alone.
   // `wanted`, if given: only those rows of u are needed (the others come out 0).
@@ -441,7 +447,8 @@ struct HeatSolver::Impl {
     const std::vector<std::uint8_t>* stage = nullptr;
   };
   void accumulateDivergenceFused(const Eigen::MatrixXd& u, std::span<const FieldColumn> cols,
-                                 Eigen::MatrixXd& div, bool two_threads) const;
+                                 Eigen::MatrixXd& div, bool two_threads,
+                                 const double* u_rows = nullptr, double* div_rows = nullptr) const;
   // The operators' faces in three runs (see bestFaceSplit): [0, low_end) have
   // every corner below some row, [low_end, high_end) every corner at or
   // above it, the rest (few) corners on both sides. Two threads then run the
@@ -1182,7 +1189,8 @@ void HeatSolver::Impl::accumulateDivergence(const std::vector<const double*>& fi
 
 void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
                                                  std::span<const FieldColumn> cols,
-                                                 Eigen::MatrixXd& div, bool two_threads) const {
+                                                 Eigen::MatrixXd& div, bool two_threads,
+                                                 const double* u_rows, double* div_rows) const {
   // Vertex-major copies (one column of ut per vertex): a face's three
   // corners then read and write contiguous runs of kc values, and the face
   // data is read once for all columns. A far-field set's faces past its
@@ -1191,20 +1199,25 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
   // identical.
   const auto kc = static_cast<Eigen::Index>(cols.size());
   const auto n = static_cast<Eigen::Index>(num_operator_vertices);
-  PooledMatrix ut_buffer(kc, n);
-  Eigen::MatrixXd& ut = *ut_buffer;
+  // With u_rows (and div_rows) the caller has them vertex-major already,
+  // every column in order: no copies.
+  std::optional<PooledMatrix> ut_buffer, dt_buffer;
+  if (u_rows == nullptr) ut_buffer.emplace(kc, n);
+  if (div_rows == nullptr) dt_buffer.emplace(kc, n);
+  const double* ut = u_rows ? u_rows : (*ut_buffer)->data();
+  double* dt = div_rows ? div_rows : (*dt_buffer)->data();
   // The copies in and out go vertex by vertex, all columns at once: a
   // matrix row at a time wrote (or read) every cache line of ut (dt) kc
   // times, ~23 MB each time at 711k vertices (the field step of a batch of
   // 16 there, medians of 20 chunks, 14.1 -> 13.4 ms a set).
   std::vector<const double*> in(static_cast<std::size_t>(kc));
   std::vector<double*> out(static_cast<std::size_t>(kc));
-  for (Eigen::Index j = 0; j < kc; ++j) {
+  for (Eigen::Index j = 0; j < kc && u_rows == nullptr; ++j) {
     in[static_cast<std::size_t>(j)] = u.col(cols[static_cast<std::size_t>(j)].column).data();
+  }
+  for (Eigen::Index j = 0; j < kc && div_rows == nullptr; ++j) {
     out[static_cast<std::size_t>(j)] = div.col(cols[static_cast<std::size_t>(j)].column).data();
   }
-  PooledMatrix dt_buffer(kc, n);
-  Eigen::MatrixXd& dt = *dt_buffer;
   // On two threads (see FaceSplit) each takes half of the vertices to copy
   // and half of the faces, whose corners are its own vertices.
   const bool split = two_threads && face_split.valid;
@@ -1225,11 +1238,14 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
   // a batch's field step).
   std::vector<std::uint8_t> stages(plain ? 0 : static_cast<std::size_t>(n * kc));
   inBoth([&](Eigen::Index v0, Eigen::Index v1) {
-    for (Eigen::Index v = v0; v < v1; ++v) {
-      double* to = ut.col(v).data();
-      for (Eigen::Index j = 0; j < kc; ++j) to[j] = in[static_cast<std::size_t>(j)][v];
+    if (u_rows == nullptr) {
+      double* ut_own = (*ut_buffer)->data();
+      for (Eigen::Index v = v0; v < v1; ++v) {
+        double* to = ut_own + v * kc;
+        for (Eigen::Index j = 0; j < kc; ++j) to[j] = in[static_cast<std::size_t>(j)][v];
+      }
     }
-    std::fill(dt.data() + v0 * kc, dt.data() + v1 * kc, 0.0);
+    std::fill(dt + v0 * kc, dt + v1 * kc, 0.0);
     if (plain) return;
     for (Eigen::Index v = v0; v < v1; ++v) {
       std::uint8_t* to = stages.data() + v * kc;
@@ -1242,19 +1258,19 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
   const std::vector<Triangle>& op_faces = operatorFaces();
   auto faceRange = [&](std::size_t face_begin, std::size_t face_end) {
     if (kFieldAvx2 && plain && kc >= 4) {
-      plainFieldsAvx2(op_faces, face_gradient.data(), face_begin, face_end, ut.data(), dt.data(),
+      plainFieldsAvx2(op_faces, face_gradient.data(), face_begin, face_end, ut, dt,
                       static_cast<std::size_t>(kc));
       return;
     }
     for (std::size_t f = face_begin; f < face_end; ++f) {
       const Triangle& t = op_faces[f];
       const FaceFrame& fg = face_gradient[f];
-      const double* u0 = ut.col(t[0]).data();
-      const double* u1 = ut.col(t[1]).data();
-      const double* u2 = ut.col(t[2]).data();
-      double* d0 = dt.col(t[0]).data();
-      double* d1 = dt.col(t[1]).data();
-      double* d2 = dt.col(t[2]).data();
+      const double* u0 = ut + t[0] * kc;
+      const double* u1 = ut + t[1] * kc;
+      const double* u2 = ut + t[2] * kc;
+      double* d0 = dt + t[0] * kc;
+      double* d1 = dt + t[1] * kc;
+      double* d2 = dt + t[2] * kc;
       const std::uint8_t* s0 = plain ? nullptr : stages.data() + t[0] * kc;
       const std::uint8_t* s1 = plain ? nullptr : stages.data() + t[1] * kc;
       const std::uint8_t* s2 = plain ? nullptr : stages.data() + t[2] * kc;
@@ -1288,9 +1304,10 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
   } else {
     faceRange(0, op_faces.size());
   }
+  if (div_rows != nullptr) return;
   inBoth([&](Eigen::Index v0, Eigen::Index v1) {
     for (Eigen::Index v = v0; v < v1; ++v) {
-      const double* from = dt.col(v).data();
+      const double* from = dt + v * kc;
       for (Eigen::Index j = 0; j < kc; ++j) out[static_cast<std::size_t>(j)][v] += from[j];
     }
   });
@@ -1380,7 +1397,9 @@ int HeatSolver::Impl::continueFarField(std::span<FarField> sets) const {
 }
 
 void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
-                                  std::optional<PooledMatrix>& phi, QueryTiming& timing) const {
+                                  std::optional<PooledMatrix>& phi,
+                                  std::optional<PooledMatrix>& phi_rows,
+                                  QueryTiming& timing) const {
   const auto n = static_cast<Eigen::Index>(num_operator_vertices);
   const auto k = static_cast<Eigen::Index>(sets.size());
 
@@ -1423,10 +1442,88 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
     scaled[static_cast<std::size_t>(c)] = scaleToPeak(rhs, c, rows);
   }
   const auto heat_start = Clock::now();
-  std::optional<PooledMatrix> u_buffer(std::in_place, n, k);
+  std::optional<PooledMatrix> u_buffer;
+  // A full chunk on a large mesh, in query order, with the heat system's
+  // Neumann factor alone: its right-hand sides interleaved once and the
+  // whole chunk kept so, the heat solved in place, the field step reading it
+  // as its vertex-major copy and writing the divergence so, the Poisson
+  // system solved in place, and φ read so by distanceBatch. Each step's
+  // passes to columns and back (eight n × 8 passes, 45 MB each at 711k
+  // vertices) are saved. A set whose heat is not trusted everywhere (a far
+  // field) sends the chunk back to columns after the heat solve.
+  const bool by_rows = !rank.empty() && k == static_cast<Eigen::Index>(kBatchChunk) &&
+                       parallel_solve && n >= kParallelSolveMin && face_split.valid &&
+                       !log_direction &&
+                       !(heat_dirichlet && boundary_condition != BoundaryCondition::kNeumann);
+  if (by_rows) {
+    PooledMatrix y_buffer(k, n);
+    double* y = y_buffer->data();
+    constexpr Eigen::Index kRowBlock = 64;
+    for (Eigen::Index r0 = 0; r0 < n; r0 += kRowBlock) {
+      const Eigen::Index r1 = std::min(n, r0 + kRowBlock);
+      for (Eigen::Index c = 0; c < k; ++c) {
+        const double* from = rhs.col(c).data();
+        for (Eigen::Index r = r0; r < r1; ++r) y[r * k + c] = from[r];
+      }
+    }
+    rhs_buffer.reset();
+    heat_neumann->solveInterleavedInFactorOrder(y, static_cast<std::size_t>(k));
+    // The far-field test below, on rows: each set's peak, then whether a
+    // vertex it reaches is below its trust threshold.
+    bool all_trusted = true;
+    if (far_field) {
+      std::vector<double> peak(static_cast<std::size_t>(k), -kInf);
+      for (Eigen::Index r = 0; r < n; ++r) {
+        for (Eigen::Index c = 0; c < k; ++c) {
+          peak[static_cast<std::size_t>(c)] =
+              std::max(peak[static_cast<std::size_t>(c)], y[r * k + c]);
+        }
+      }
+      std::vector<double> trust(static_cast<std::size_t>(k));
+      for (Eigen::Index c = 0; c < k; ++c) {
+        trust[static_cast<std::size_t>(c)] = trustThreshold(
+            peak[static_cast<std::size_t>(c)], scaled[static_cast<std::size_t>(c)] != 0);
+      }
+      for (Eigen::Index r = 0; r < n && all_trusted; ++r) {
+        const std::uint32_t label = components.label[r];
+        for (Eigen::Index c = 0; c < k; ++c) {
+          if (reached[c][label] && !(y[r * k + c] > trust[static_cast<std::size_t>(c)])) {
+            all_trusted = false;
+            break;
+          }
+        }
+      }
+    }
+    if (all_trusted) {
+      timing.heat_ms = msSince(heat_start);
+      const auto field_start = Clock::now();
+      phi_rows.emplace(k, n);
+      double* div = (*phi_rows)->data();
+      std::vector<FieldColumn> columns;
+      for (Eigen::Index c = 0; c < k; ++c) columns.push_back({c, nullptr, nullptr});
+      Eigen::MatrixXd unused;  // the columns' layout, not read with rows given
+      accumulateDivergenceFused(unused, columns, unused, true, y, div);
+      timing.field_ms = msSince(field_start);
+      const auto poisson_start = Clock::now();
+      for (std::uint32_t p : pinned) std::fill(div + p * k, div + (p + 1) * k, 0.0);
+      poisson->solveInterleavedInFactorOrder(div, static_cast<std::size_t>(k));
+      timing.poisson_ms = msSince(poisson_start);
+      return;
+    }
+    u_buffer.emplace(n, k);
+    for (Eigen::Index r0 = 0; r0 < n; r0 += kRowBlock) {
+      const Eigen::Index r1 = std::min(n, r0 + kRowBlock);
+      for (Eigen::Index c = 0; c < k; ++c) {
+        double* to = (*u_buffer)->col(c).data();
+        for (Eigen::Index r = r0; r < r1; ++r) to[r] = y[r * k + c];
+      }
+    }
+  } else {
+    u_buffer.emplace(n, k);
+    heatSolve(rhs, **u_buffer);
+    rhs_buffer.reset();
+  }
   Eigen::MatrixXd& u = **u_buffer;
-  heatSolve(rhs, u);
-  rhs_buffer.reset();
   timing.heat_ms = msSince(heat_start);
 
   // (2) X = -∇u/|∇u| per face, (3) b = div X, fused: one pass over the faces.
@@ -1576,34 +1673,39 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
   // 8 took 9.4 ms against 12.1 ms for one chunk of 16 (the field step alone
   // 30 against 64 ms), 178k 16.3 against 24.2 ms.
   auto solveChunks = [&](std::size_t first_chunk, std::size_t stride, QueryTiming& timing_out) {
-    std::optional<PooledMatrix> phi_buffer;
+    std::optional<PooledMatrix> phi_buffer, phi_rows_buffer;
     // Row r of φ is operator vertex order[r] (query order, see Impl::rank).
     const int* order = impl_->rank.empty() ? nullptr : impl_->poisson->supernodalOrder();
-    std::vector<double> shift(comps.count);
-    std::vector<std::uint32_t> count(comps.count);
+    std::vector<std::vector<double>> shift;
+    std::vector<std::vector<std::uint32_t>> count;
     for (std::size_t first = first_chunk * kBatchChunk; first < sets.size();
          first += stride * kBatchChunk) {
       const std::size_t chunk = std::min(kBatchChunk, sets.size() - first);
       QueryTiming part;
-      impl_->solveBatch(sets.subspan(first, chunk), phi_buffer, part);
-      const Eigen::MatrixXd& phi = **phi_buffer;
+      impl_->solveBatch(sets.subspan(first, chunk), phi_buffer, phi_rows_buffer, part);
       timing_out.heat_ms += part.heat_ms;
       timing_out.field_ms += part.field_ms;
       timing_out.poisson_ms += part.poisson_ms;
       timing_out.continuation_solves += part.continuation_solves;
-      for (std::size_t c = first; c < first + chunk; ++c) {
-        const double* col = phi.col(static_cast<Eigen::Index>(c - first)).data();
-        std::fill(shift.begin(), shift.end(), 0.0);
-        std::fill(count.begin(), count.end(), 0u);
+      // φ(r, c), set first + c's value at row r, from either layout.
+      const bool by_rows = phi_rows_buffer.has_value();
+      const double* phi_data = by_rows ? (*phi_rows_buffer)->data() : (*phi_buffer)->data();
+      const std::size_t n_rows = impl_->num_operator_vertices;
+      auto phiAt = [&](std::size_t r, std::size_t c) {
+        return by_rows ? phi_data[r * chunk + c] : phi_data[c * n_rows + r];
+      };
+      shift.assign(chunk, std::vector<double>(comps.count, 0.0));
+      count.assign(chunk, std::vector<std::uint32_t>(comps.count, 0u));
+      for (std::size_t c = 0; c < chunk; ++c) {
         // Shift each component so that its sources sit at 0 (the mean over its
         // sources: with several, the heat method's φ is only approximately equal
         // at all of them).
-        for (const Source& src : sets[c]) {
+        for (const Source& src : sets[first + c]) {
           std::uint32_t row;  // the source's (a point's first corner's), for its component
           double value;
           if (src.kind == Source::Kind::kVertex) {
             row = impl_->rowOf(src.vertex);
-            value = col[row];
+            value = phiAt(row, c);
           } else {
             const Triangle& f = impl_->faces[src.point.face];
             const auto& b = src.point.bary;
@@ -1611,33 +1713,82 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
             const std::uint32_t r0 = impl_->rowOf(f[0]), r1 = impl_->rowOf(f[1]),
                                 r2 = impl_->rowOf(f[2]);
             row = r0;
-            value = (b[0] * col[r0] + b[1] * col[r1] + b[2] * col[r2]) / sum;
+            value = (b[0] * phiAt(r0, c) + b[1] * phiAt(r1, c) + b[2] * phiAt(r2, c)) / sum;
           }
-          shift[comps.label[row]] += value;
-          ++count[comps.label[row]];
+          shift[c][comps.label[row]] += value;
+          ++count[c][comps.label[row]];
         }
+      }
+      // One distance: set c's φ at row r, at a vertex of component `label`.
+      auto distanceOf = [&](std::size_t c, double phi_value, std::uint32_t label, std::size_t v) {
+        if (count[c][label] == 0) return kInf;
+        const double value = phi_value - shift[c][label] / count[c][label];
+        if (!std::isfinite(value)) {
+          throw Error(ErrorCode::kSolverFailure,
+                      "non-finite distance at vertex " + std::to_string(v));
+        }
+        // Discretization error can leave values just below the sources' level.
+        return std::max(value, 0.0);
+      };
+      for (std::size_t c = 0; c < chunk; ++c) out[first + c].resize(impl_->num_vertices);
+      if (by_rows) {
+        // Vertex by vertex: each reads its row of every set's φ (one cache
+        // line for eight sets) and writes each set's distances in order,
+        // where going row by row wrote every set's at random. Per component
+        // and set, the shift to subtract, and whether a source reached it.
+        std::vector<double> offset(comps.count * chunk, 0.0);
+        std::vector<char> reached(comps.count * chunk, 0);
+        for (std::size_t label = 0; label < comps.count; ++label) {
+          for (std::size_t c = 0; c < chunk; ++c) {
+            if (count[c][label] == 0) continue;
+            offset[label * chunk + c] = shift[c][label] / count[c][label];
+            reached[label * chunk + c] = 1;
+          }
+        }
+        std::array<double*, kBatchChunk> d{};
+        for (std::size_t c = 0; c < chunk; ++c) d[c] = out[first + c].data();
+        bool finite = true;
+        const std::size_t nv = impl_->num_vertices;
+        for (std::size_t v = 0; v < nv; ++v) {
+          // The rows are read at random: ask for the ones a few vertices on.
+          if (v + kOutputPrefetch < nv) {
+            const std::uint32_t ahead = impl_->rank[v + kOutputPrefetch];
+            __builtin_prefetch(phi_data + static_cast<std::size_t>(ahead) * chunk);
+            __builtin_prefetch(comps.label.data() + ahead);
+          }
+          const std::uint32_t r = impl_->rank[v];
+          const std::size_t base = std::size_t{comps.label[r]} * chunk;
+          const double* row = phi_data + static_cast<std::size_t>(r) * chunk;
+          for (std::size_t c = 0; c < chunk; ++c) {
+            const double value = row[c] - offset[base + c];
+            finite &= !reached[base + c] || std::isfinite(value);
+            // Discretization error can leave values just below the sources' level.
+            d[c][v] = reached[base + c] ? std::max(value, 0.0) : kInf;
+          }
+        }
+        if (!finite) {  // name the first vertex, as distanceOf does
+          for (std::size_t v = 0; v < impl_->num_vertices; ++v) {
+            const std::uint32_t r = impl_->rank[v];
+            for (std::size_t c = 0; c < chunk; ++c) {
+              distanceOf(c, phi_data[static_cast<std::size_t>(r) * chunk + c], comps.label[r], v);
+            }
+          }
+        }
+      } else {
         // Rows in order (φ and the labels read in sequence, the distances
         // written at their vertices), the refinement's vertices skipped.
-        std::vector<double>& d = out[c];
-        d.resize(impl_->num_vertices);
-        for (std::size_t r = 0; r < impl_->num_operator_vertices; ++r) {
-          const auto v = static_cast<std::size_t>(order ? order[r] : r);
-          if (v >= impl_->num_vertices) continue;
-          const std::uint32_t label = comps.label[r];
-          if (count[label] == 0) {
-            d[v] = kInf;
-            continue;
+        for (std::size_t c = 0; c < chunk; ++c) {
+          std::vector<double>& d = out[first + c];
+          const double* col = phi_data + c * n_rows;
+          for (std::size_t r = 0; r < n_rows; ++r) {
+            const auto v = static_cast<std::size_t>(order ? order[r] : r);
+            if (v >= impl_->num_vertices) continue;
+            d[v] = distanceOf(c, col[r], comps.label[r], v);
           }
-          const double value = col[r] - shift[label] / count[label];
-          if (!std::isfinite(value)) {
-            throw Error(ErrorCode::kSolverFailure,
-                        "non-finite distance at vertex " + std::to_string(v));
-          }
-          // Discretization error can leave values just below the sources' level.
-          d[v] = std::max(value, 0.0);
         }
       }
       phi_buffer.reset();  // back to the pool before the next chunk's heat step
+      phi_rows_buffer.reset();
     }
   };
   // Below kParallelSolveMin a chunk runs on one thread (its solves and field

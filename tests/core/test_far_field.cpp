@@ -196,5 +196,34 @@ TEST(FarField, FullRangeOffWhereTheHeatSystemIsNotAnMMatrix) {
   }
 }
 
+// A full chunk of 8 sets on a mesh from 20k vertices without boundary
+// starts out interleaved (solveBatch), and goes back to columns once a set
+// needs its far field: a 40,962-vertex sphere with the time factor 0.01
+// (the heat falls below the trust threshold a few dozen edges from a
+// source), 8 sources.
+TEST(FarField, FullChunksWithFarFieldsMatchSingles) {
+  const Mesh mesh = icosphere(6);
+  std::vector<std::vector<Source>> sets;
+  for (std::uint32_t i = 0; i < 8; ++i) sets.push_back({Source::atVertex(5003 * i + 11)});
+  PrepareOptions options;
+  options.time_factor = 0.01;
+  const auto solver = HeatSolver::prepare(mesh, options);
+  ASSERT_TRUE(solver->stats().supernodal);
+  QueryTiming batch_timing;
+  const auto batch = solver->distanceBatch(sets, &batch_timing);
+  EXPECT_GT(batch_timing.continuation_solves, 0);
+  for (std::size_t k = 0; k < sets.size(); ++k) {
+    const auto single = solver->distance(sets[k]);
+    for (std::size_t v = 0; v < single.size(); ++v) {
+      if (std::isinf(single[v])) {
+        EXPECT_EQ(batch[k][v], single[v]);
+      } else {
+        EXPECT_NEAR(batch[k][v], single[v], 1e-9 * (1 + single[v]))
+            << "set " << k << " vertex " << v;
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace heatgeo::core

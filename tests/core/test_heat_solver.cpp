@@ -344,6 +344,26 @@ TEST(HeatSolver, TwoThreadSolvesMatchSerialOnes) {
   expectSameFields(*ref, *par, sets);
 }
 
+TEST(HeatSolver, FullChunksOnLargeMeshesMatchSingles) {
+  // On meshes from 20k vertices without boundary, a batch's full chunks of
+  // 8 sets stay interleaved from the heat solve to φ (solveBatch); the
+  // ninth set here is a chunk of its own, solved in columns. Two components
+  // (one pinned vertex each in the Poisson system), and a point source.
+  const Mesh mesh = concatenate(icosphere(6), icosphere(5));
+  const auto solver = HeatSolver::prepare(mesh);
+  ASSERT_TRUE(solver->stats().supernodal);
+  ASSERT_TRUE(solver->stats().parallel_solve);
+  std::vector<std::vector<Source>> sets;
+  for (std::uint32_t i = 0; i < 8; ++i) sets.push_back({Source::atVertex(i * 5003 + 7)});
+  sets[3].push_back(Source::atVertex(45000));  // reaches the second sphere too
+  sets.push_back({Source::atPoint(1000, {0.2, 0.3, 0.5})});
+  expectSameFields(*solver, *solver, sets);
+  // Unreached components stay unreached.
+  const auto batch = solver->distanceBatch(sets);
+  EXPECT_TRUE(std::isinf(batch[0][45000]));
+  EXPECT_TRUE(std::isfinite(batch[3][45000]));
+}
+
 TEST(HeatSolver, ConcurrentMetisPreparesAreDeterministic) {
   // METIS keeps its random state in globals: two orderings computed at once
   // used to interleave their draws and give different factors run to run.
