@@ -95,6 +95,29 @@ TEST(FarField, CylinderOf2000To1) {
   for (double x : fixed.d) ASSERT_TRUE(std::isfinite(x));
 }
 
+// Each set's batched distances against its single query's (infinite where
+// the single query's are, within 1e-9 relative elsewhere); returns the most
+// continuation solves a single query took.
+int expectBatchMatchesSingles(const HeatSolver& solver,
+                              const std::vector<std::vector<Source>>& sets,
+                              const std::vector<std::vector<double>>& batch) {
+  int longest = 0;
+  for (std::size_t k = 0; k < sets.size(); ++k) {
+    QueryTiming timing;
+    const auto single = solver.distance(sets[k], &timing);
+    longest = std::max(longest, timing.continuation_solves);
+    for (std::size_t v = 0; v < single.size(); ++v) {
+      if (std::isinf(single[v])) {
+        EXPECT_EQ(batch[k][v], single[v]);
+      } else {
+        EXPECT_NEAR(batch[k][v], single[v], 1e-9 * (1 + single[v]))
+            << "set " << k << " vertex " << v;
+      }
+    }
+  }
+  return longest;
+}
+
 TEST(FarField, BatchedContinuationsMatchSingles) {
   // A batch runs the continuation steps of all its sets together, one
   // multi-column heat solve per step: each set's result must be its single
@@ -113,20 +136,7 @@ TEST(FarField, BatchedContinuationsMatchSingles) {
   const auto solver = HeatSolver::prepare(mesh);
   QueryTiming batch_timing;
   const auto batch = solver->distanceBatch(sets, &batch_timing);
-  int longest = 0;
-  for (std::size_t k = 0; k < sets.size(); ++k) {
-    QueryTiming timing;
-    const auto single = solver->distance(sets[k], &timing);
-    longest = std::max(longest, timing.continuation_solves);
-    for (std::size_t v = 0; v < single.size(); ++v) {
-      if (std::isinf(single[v])) {
-        EXPECT_EQ(batch[k][v], single[v]);
-      } else {
-        EXPECT_NEAR(batch[k][v], single[v], 1e-9 * (1 + single[v]))
-            << "set " << k << " vertex " << v;
-      }
-    }
-  }
+  const int longest = expectBatchMatchesSingles(*solver, sets, batch);
   EXPECT_GT(longest, 1);
   EXPECT_EQ(batch_timing.continuation_solves, longest);
 }
@@ -212,17 +222,7 @@ TEST(FarField, FullChunksWithFarFieldsMatchSingles) {
   QueryTiming batch_timing;
   const auto batch = solver->distanceBatch(sets, &batch_timing);
   EXPECT_GT(batch_timing.continuation_solves, 0);
-  for (std::size_t k = 0; k < sets.size(); ++k) {
-    const auto single = solver->distance(sets[k]);
-    for (std::size_t v = 0; v < single.size(); ++v) {
-      if (std::isinf(single[v])) {
-        EXPECT_EQ(batch[k][v], single[v]);
-      } else {
-        EXPECT_NEAR(batch[k][v], single[v], 1e-9 * (1 + single[v]))
-            << "set " << k << " vertex " << v;
-      }
-    }
-  }
+  expectBatchMatchesSingles(*solver, sets, batch);
 }
 
 }  // namespace
