@@ -1527,9 +1527,10 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
   timing.heat_ms = msSince(heat_start);
 
   // (2) X = -∇u/|∇u| per face, (3) b = div X, fused: one pass over the faces.
-  // On large meshes it runs on two threads: a batch splits its columns, a
-  // single field splits the faces (the second half summed into a buffer of
-  // its own, since faces share vertices).
+  // On large meshes it runs on two threads: a single field splits its faces
+  // in alternating blocks (the second thread's sums into a buffer of its
+  // own, since faces share vertices), a batch splits them at one row
+  // (FaceSplit) or, without such a row, splits its columns.
   const auto field_start = Clock::now();
   phi.emplace(n, k);             // the divergence, then φ
   Eigen::MatrixXd& div = **phi;  // = -(paper's ∇·X), integrated
