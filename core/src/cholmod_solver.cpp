@@ -1101,6 +1101,19 @@ void CholeskyFactor::solveInFactorOrder(const double* b, double* x, std::size_t 
   if (ncols > 0) solveSupernodal(b, x, ncols, wanted, true);
 }
 
+namespace {
+thread_local bool serial_solves = false;
+}  // namespace
+SerialSolveScope::SerialSolveScope() : outer_(serial_solves) {
+  serial_solves = true;
+}
+SerialSolveScope::~SerialSolveScope() {
+  serial_solves = outer_;
+}
+bool serialSolves() {
+  return serial_solves;
+}
+
 void CholeskyFactor::solveInterleavedInFactorOrder(double* y, std::size_t ncols) const {
   if (!state_->factor->is_super) {
     throw Error(ErrorCode::kSolverFailure, "a solve in factor order needs a supernodal factor");
@@ -1779,7 +1792,8 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
       state_->max_rows * padded +
       (padded > 1 && state_->values.compact ? state_->values.max_inverted : 0);
 
-  const SolveSchedule* schedule = state_->schedule ? &*state_->schedule : nullptr;
+  const SolveSchedule* schedule =
+      state_->schedule && !serialSolves() ? &*state_->schedule : nullptr;
   // The permutations are passes of random accesses over all n rows (at 711k
   // vertices about 3 ms each for one right-hand side, 15-20 ms for 8), and
   // in factor order several right-hand sides are still interleaved and

@@ -58,6 +58,24 @@ std::vector<int> fillReducingOrdering(const SparseMatrix& lower, const CholeskyC
 // first so that nothing it does shares the cores with idle BLAS threads.
 void useSingleThreadedLibraries();
 
+// While one is alive, the supernodal solves that its thread calls stay on
+// that thread (no second thread for a subtree; see buildSchedule). A batch
+// whose chunks run side by side on two threads (HeatSolver::distanceBatch)
+// holds one in each: two chunks on two cores outrun one chunk's solves
+// split over both.
+class SerialSolveScope {
+ public:
+  SerialSolveScope();
+  ~SerialSolveScope();
+  SerialSolveScope(const SerialSolveScope&) = delete;
+  SerialSolveScope& operator=(const SerialSolveScope&) = delete;
+
+ private:
+  bool outer_;
+};
+// Whether this thread is inside a SerialSolveScope.
+bool serialSolves();
+
 struct FactorOptions {
   // Find out whether fullRange() holds.
   bool check_range = false;

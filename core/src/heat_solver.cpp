@@ -190,6 +190,9 @@ double trustThreshold(double peak, bool full_range) {
 constexpr std::size_t kTrimMin = 100'000;
 // The most source sets solved together (see distanceBatch).
 constexpr std::size_t kBatchChunk = 8;
+// Batches of more than one chunk run their chunks side by side below this
+// many vertices (see distanceBatch).
+constexpr std::size_t kSideBySideMaxVertices = 1'000'000;
 // Above this many vertices the Neumann and Dirichlet heat solves of a query,
 // and its field step, run on two threads (below it a thread costs more than
 // it saves).
@@ -1137,7 +1140,8 @@ void HeatSolver::Impl::heatSolve(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& u,
   Eigen::MatrixXd& ud = *ud_buffer;
   // The two heat solves are independent: on large meshes run them side by
   // side (each is memory-bound on its own factor).
-  if (need_neumann && rhs.rows() >= kParallelSolveMin) {
+  if (need_neumann && rhs.rows() >= kParallelSolveMin && parallel_solve &&
+      !detail::serialSolves()) {
     std::exception_ptr failure;
     std::thread neumann([&] {
       try {
@@ -1452,8 +1456,7 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
   // vertices) are saved. A set whose heat is not trusted everywhere (a far
   // field) sends the chunk back to columns after the heat solve.
   const bool by_rows = !rank.empty() && k == static_cast<Eigen::Index>(kBatchChunk) &&
-                       parallel_solve && n >= kParallelSolveMin && face_split.valid &&
-                       !log_direction &&
+                       n >= kParallelSolveMin && !log_direction &&
                        !(heat_dirichlet && boundary_condition != BoundaryCondition::kNeumann);
   if (by_rows) {
     PooledMatrix y_buffer(k, n);
@@ -1502,7 +1505,8 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
       std::vector<FieldColumn> columns;
       for (Eigen::Index c = 0; c < k; ++c) columns.push_back({c, nullptr, nullptr});
       Eigen::MatrixXd unused;  // the columns' layout, not read with rows given
-      accumulateDivergenceFused(unused, columns, unused, true, y, div);
+      accumulateDivergenceFused(unused, columns, unused, parallel_solve && !detail::serialSolves(),
+                                y, div);
       timing.field_ms = msSince(field_start);
       const auto poisson_start = Clock::now();
       for (std::uint32_t p : pinned) std::fill(div + p * k, div + (p + 1) * k, 0.0);
@@ -1535,7 +1539,7 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
   phi.emplace(n, k);             // the divergence, then φ
   Eigen::MatrixXd& div = **phi;  // = -(paper's ∇·X), integrated
   div.setZero();
-  const bool two_threads = parallel_solve && n >= kParallelSolveMin;
+  const bool two_threads = parallel_solve && n >= kParallelSolveMin && !detail::serialSolves();
   // Sets whose heat is not trusted everywhere first get their far-field
   // continuation, all of them together; then all sets share one pass over
   // the faces (accumulateDivergenceFused).
@@ -1792,15 +1796,22 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
       phi_rows_buffer.reset();
     }
   };
-  // Below kParallelSolveMin a chunk runs on one thread (its solves and field
-  // step are too small to split), so two chunks run side by side instead.
+  // Two chunks or more run side by side, each on one thread (its solves and
+  // field step in a SerialSolveScope), rather than one after the other,
+  // each split over both: batches of 16, per set, against that (means of
+  // 60, 7 at 414k and above): 26k vertices 0.62-0.66 -> 0.35-0.39 ms, 44k
+  // 1.15-1.21 -> 0.80, 104k 3.4 -> 2.3-2.5, 178k 5.4 -> 4.1-4.4, 414k 16.9
+  // -> 11.2, 711k 24.5 -> 17.4 ms. Two chunks' work matrices are then held
+  // at once (at 711k vertices about 180 MB more), so from
+  // kSideBySideMaxVertices on chunks still run one after the other.
   QueryTiming local;
   if (impl_->parallel_solve && sets.size() > kBatchChunk &&
-      static_cast<Eigen::Index>(impl_->num_operator_vertices) < kParallelSolveMin) {
+      impl_->num_operator_vertices < kSideBySideMaxVertices) {
     QueryTiming second_timing;
     std::exception_ptr failure;
     std::thread second([&] {
       try {
+        const detail::SerialSolveScope serial;
         solveChunks(1, 2, second_timing);
       } catch (...) {
         failure = std::current_exception();
@@ -1808,6 +1819,7 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
     });
     std::exception_ptr first_failure;
     try {
+      const detail::SerialSolveScope serial;
       solveChunks(0, 2, local);
     } catch (...) {
       first_failure = std::current_exception();  // rethrown once the second thread is joined
