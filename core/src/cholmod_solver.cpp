@@ -1919,6 +1919,7 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   // bytes of RSS with it pooled, 4.12e9 without).
   const std::unique_ptr<double[]> y1_buffer(new double[static_cast<std::size_t>(n * k)]);
   double* const y1 = y1_buffer.get();
+  adviseHugePages(y1, sizeof(double) * static_cast<std::size_t>(n * k));
   const std::unique_ptr<double[]> work1_buffer(new double[work_size]);
   double* const work1 = work1_buffer.get();
   auto rowsOf = [&](int lo, int hi) {

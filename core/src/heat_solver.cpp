@@ -32,11 +32,13 @@ namespace heatgeo::core {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+using detail::adviseHugePages;
 using detail::CholeskyConfig;
 using detail::CholeskyFactor;
 using detail::CholeskySymbolic;
 using detail::FactorOptions;
 using detail::PooledMatrix;
+using detail::resizeAdvised;
 using detail::WorkPool;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -1392,7 +1394,9 @@ int HeatSolver::Impl::continueFarField(std::span<FarField> sets) const {
           left = true;
         }
       }
-      ff.extra.emplace_back(w.col(col));
+      ff.extra.emplace_back(n);
+      adviseHugePages(ff.extra.back().data(), sizeof(double) * static_cast<std::size_t>(n));
+      ff.extra.back() = w.col(col);
       ff.fields.push_back(ff.extra.back().data());
       if (grew && left) open.push_back(solved[i]);
     }
@@ -1735,7 +1739,7 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
         // Discretization error can leave values just below the sources' level.
         return std::max(value, 0.0);
       };
-      for (std::size_t c = 0; c < chunk; ++c) out[first + c].resize(impl_->num_vertices);
+      for (std::size_t c = 0; c < chunk; ++c) resizeAdvised(out[first + c], impl_->num_vertices);
       if (by_rows) {
         // Vertex by vertex: each reads its row of every set's φ (one cache
         // line for eight sets) and writes each set's distances in order,

@@ -28,10 +28,22 @@ namespace heatgeo::core::detail {
 // So such matrices are kept for reuse in one process-wide pool (WorkPool),
 // and the memory it does allocate is advised for transparent huge pages
 // before its first touch (a fault per 2 MiB where the system enables them
-// for madvise'd memory, Debian's default). Smaller blocks are left to malloc:
-// they come from the reused heap, and advice there would split its mapping.
+// for madvise'd memory, Debian's default).
+//
+// Blocks under 32 MiB are not safe from fresh pages either: the main heap
+// gives back what is freed above its trim threshold, and the arena of
+// another thread (a batch's second chunk runs on one) shrinks its heaps as
+// they empty. So the pool takes blocks from kPoolMinBytes (n × 8 doubles
+// from 131k vertices), and any block of kAdviseMinBytes or more is advised
+// (where it lies in the heap, the advice splits the heap's mapping in up to
+// three, which costs nothing measurable). On an AMD EPYC VM where each page
+// fault was dear (its handler 14% of a profile), 32 MiB -> these limits,
+// with the solve's second buffer, a far-field continuation's fields and the
+// distances advised too: 414k vertices, batches of 16, 16.5 -> 10.4 ms a
+// set; 1.66M 196 -> 111 ms.
 constexpr std::size_t kHugePageBytes = std::size_t{2} << 20;
-constexpr std::size_t kAdviseMinBytes = std::size_t{32} << 20;
+constexpr std::size_t kAdviseMinBytes = std::size_t{4} << 20;
+constexpr std::size_t kPoolMinBytes = std::size_t{8} << 20;
 
 // Advice only (failure is harmless), for the whole 2 MiB pages inside.
 inline void adviseHugePages(void* p, std::size_t bytes) {
@@ -62,7 +74,7 @@ class WorkPool {
   // Give it back with the bytes this returned it at (see live_bytes_).
   Eigen::MatrixXd take(Eigen::Index rows, Eigen::Index cols) {
     const std::size_t bytes = sizeof(double) * static_cast<std::size_t>(rows * cols);
-    if (bytes >= kAdviseMinBytes) {
+    if (bytes >= kPoolMinBytes) {
       std::vector<Eigen::MatrixXd> freed;  // freed outside the lock
       {
         const std::lock_guard lock(mutex_);
@@ -91,8 +103,8 @@ class WorkPool {
     const std::size_t bytes = sizeof(double) * static_cast<std::size_t>(m.size());
     std::vector<Eigen::MatrixXd> freed;  // freed outside the lock
     const std::lock_guard lock(mutex_);
-    if (taken_bytes >= kAdviseMinBytes) live_bytes_ -= std::min(live_bytes_, taken_bytes);
-    if (bytes >= kAdviseMinBytes && bytes <= kWorkPoolBytes) {
+    if (taken_bytes >= kPoolMinBytes) live_bytes_ -= std::min(live_bytes_, taken_bytes);
+    if (bytes >= kPoolMinBytes && bytes <= kWorkPoolBytes) {
       idle_.push_back(std::move(m));
       idle_bytes_ += bytes;
     }
@@ -129,6 +141,17 @@ class WorkPool {
   std::size_t live_bytes_ = 0;       // large matrices handed out and not yet given back
   std::size_t peak_live_bytes_ = 0;  // the most live_bytes_ has been
 };
+
+// v resized to n values (new ones zeroed), new memory advised for huge
+// pages before the zeroing touches it.
+template <class T>
+void resizeAdvised(std::vector<T>& v, std::size_t n) {
+  if (v.capacity() < n) {
+    v.reserve(n);
+    adviseHugePages(v.data(), n * sizeof(T));
+  }
+  v.resize(n);
+}
 
 // A work matrix from the pool, returned to it when it goes out of scope.
 class PooledMatrix {

@@ -13,9 +13,9 @@
 namespace heatgeo::core::detail {
 namespace {
 
-// Rows of n × 8 doubles at the pool's size threshold (32 MiB), and bytes.
-constexpr Eigen::Index kLargeRows = static_cast<Eigen::Index>(kAdviseMinBytes / (8 * 8));
-constexpr std::size_t kLarge = kAdviseMinBytes;
+// Rows of n × 8 doubles at the pool's size threshold (kPoolMinBytes), and bytes.
+constexpr Eigen::Index kLargeRows = static_cast<Eigen::Index>(kPoolMinBytes / (8 * 8));
+constexpr std::size_t kLarge = kPoolMinBytes;
 
 void giveBack(WorkPool& pool, Eigen::MatrixXd& m) {
   const std::size_t bytes = sizeof(double) * static_cast<std::size_t>(m.size());
@@ -45,17 +45,18 @@ TEST(WorkPool, KeepsNoSmallMatrices) {
 
 TEST(WorkPool, IdleAndLiveStayWithinTheLivePeak) {
   WorkPool pool;
-  Eigen::MatrixXd x = pool.take(kLargeRows, 8);  // 32 MiB
-  Eigen::MatrixXd y = pool.take(kLargeRows, 9);  // 36 MiB: the live peak is 68
+  // In units of L = kLarge bytes:
+  Eigen::MatrixXd x = pool.take(kLargeRows, 8);  // L
+  Eigen::MatrixXd y = pool.take(kLargeRows, 9);  // 9/8 L: the live peak is 17/8 L
   const double* x_memory = x.data();
   giveBack(pool, x);
   giveBack(pool, y);
   EXPECT_EQ(pool.idleBytes(), kLarge + kLarge / 8 * 9);
-  // y's size again: x stays idle beside it (32 + 36 is the peak).
+  // y's size again: x stays idle beside it (L + 9/8 L is the peak).
   Eigen::MatrixXd y2 = pool.take(kLargeRows, 9);
   EXPECT_EQ(pool.idleBytes(), kLarge);
-  // A second 36 MiB one raises the live peak to 72: x would take it to 104,
-  // so x is freed first.
+  // A second 9/8 L one raises the live peak to 18/8 L: x would take it to
+  // 26/8 L, so x is freed first.
   Eigen::MatrixXd y3 = pool.take(kLargeRows, 9);
   EXPECT_EQ(pool.idleBytes(), 0u);
   EXPECT_NE(y3.data(), x_memory);
