@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdlib>
+#include <cstring>
 #include <exception>
 #include <functional>
 #include <latch>
@@ -225,6 +226,32 @@ class FlushSubnormals {
   unsigned saved_;
 #endif
 };
+
+// part(0, 2) and part(1, 2) side by side, the second on a thread of its
+// own, when `two`; else part(0, 1). An exception from either is rethrown.
+template <class Part>
+void sharedOut(bool two, const Part& part) {
+  if (!two) {
+    part(std::size_t{0}, std::size_t{1});
+    return;
+  }
+  std::exception_ptr failure;
+  std::thread second([&] {
+    try {
+      part(std::size_t{1}, std::size_t{2});
+    } catch (...) {
+      failure = std::current_exception();
+    }
+  });
+  try {
+    part(std::size_t{0}, std::size_t{2});
+  } catch (...) {
+    second.join();
+    throw;
+  }
+  second.join();
+  if (failure) std::rethrow_exception(failure);
+}
 
 double msSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
@@ -452,8 +479,8 @@ struct HeatSolver::Impl {
     const std::vector<std::uint8_t>* stage = nullptr;
   };
   void accumulateDivergenceFused(const Eigen::MatrixXd& u, std::span<const FieldColumn> cols,
-                                 Eigen::MatrixXd& div, bool two_threads,
-                                 const double* u_rows = nullptr, double* div_rows = nullptr) const;
+                                 Eigen::MatrixXd& div, bool two_threads, double* u_rows = nullptr,
+                                 double* div_rows = nullptr) const;
   // The operators' faces in three runs (see bestFaceSplit): [0, low_end) have
   // every corner below some row, [low_end, high_end) every corner at or
   // above it, the rest (few) corners on both sides. Two threads then run the
@@ -471,6 +498,7 @@ struct HeatSolver::Impl {
     std::vector<Eigen::VectorXd> extra;
     std::vector<const double*> fields;
     std::vector<std::uint8_t> stage;
+    std::ptrdiff_t stride = 1;  // fields[0]'s: k where it is a column of k interleaved ones
   };
   // Extends every set's fields and stages past its trusted region. Each step
   // solves the frontier heat of all sets still open as one multi-column heat
@@ -987,13 +1015,11 @@ inline bool areaWeightedDirection(double gx, double gy, double area, double& xx,
   return true;
 }
 
-// The field step of several plain columns (no far-field stages) with AVX2
-// where the CPU has it (the library is built for x86-64's SSE2 baseline):
-// four columns per instruction, the operations of areaWeightedDirection and
-// of the scalar loop in accumulateDivergenceFused in the same order and
-// without FMA, so that results are bit for bit the scalar ones (checked on
-// elephant-s1, fandisk-s1, elephant-s3 and the 4000 x 4 strip, batches of
-// 20). The rescaling of gradients outside [1e-140, 1e140] is vectorized
+// The field step of several columns with AVX2 where the CPU has it (the library is built for
+// x86-64's SSE2 baseline): four columns per instruction, the operations of areaWeightedDirection
+// and of the scalar loop in accumulateDivergenceFused in the same order and without FMA, so that
+// results are bit for bit the scalar ones (checked on elephant-s1, fandisk-s1, elephant-s3 and the
+// 4000 x 4 strip, batches of 20). The rescaling of gradients outside [1e-140, 1e140] is vectorized
 // too: with heat scaled to peak near 1e290 (kHeatPeak) that is most faces.
 // 178k vertices, batches of 16, field step per set (means of 20 batches,
 // alternating with the scalar loop): 2.97-3.14 -> 2.30-2.54 ms. `ut` and
@@ -1001,12 +1027,43 @@ inline bool areaWeightedDirection(double gx, double gy, double area, double& xx,
 // environment keeps the scalar loop.
 const bool kFieldAvx2 = std::getenv("HEATGEO_NO_AVX2") == nullptr && __builtin_cpu_supports("avx2");
 
+// A face corner's values in four columns (see fieldsAvx2): `own` (its own
+// stage's) where its stage `bytes` equals the face's `st`, those at `next`
+// (the next stage's) where it is one below; lanes where it is neither are
+// set in `far_below`.
+__attribute__((target("avx2"))) inline __m256d cornerAtStage(__m128i bytes, __m256i st, __m256d own,
+                                                             const double* next,
+                                                             __m256i& far_below) {
+  const __m256i s64 = _mm256_cvtepu8_epi64(bytes);
+  const __m256i at = _mm256_cmpeq_epi64(s64, st);
+  const __m256i below = _mm256_cmpeq_epi64(_mm256_add_epi64(s64, _mm256_set1_epi64x(1)), st);
+  far_below = _mm256_or_si256(
+      far_below, _mm256_andnot_si256(_mm256_or_si256(at, below), _mm256_set1_epi64x(-1)));
+  if (_mm256_movemask_pd(_mm256_castsi256_pd(below)) == 0) return own;
+  return _mm256_blendv_pd(_mm256_loadu_pd(next), own, _mm256_castsi256_pd(at));
+}
+
+// Far-field sets too: `stages` (null if none) holds kc stage bytes per
+// vertex (0 for plain columns), column j's later fields are (*fields[j])[s],
+// `ut` holds each vertex's value in the field of its own stage and `ut_next`
+// in the next stage's. A face takes every column's values from the field of
+// the highest stage at its corners (untrusted: no direction), as in the
+// scalar loop: a corner at that stage reads ut, a corner one stage below it
+// ut_next, and a group of four columns with a corner further below (rare)
+// reads the fields themselves. Where all of a group's stages are 0 (most
+// faces) it runs as a plain one. Bit for bit the scalar loop's results too
+// (batches of 11 and 16 on a 41k sphere with m = 0.01, 16 on fandisk-s2 with
+// m = 0.02, both with continuations). 1.66M vertices, a batch's chunk of 8
+// with far fields: field step 250-320 -> 170-220 ms (with the stages'
+// copies below, 100-120 ms).
 // Frame: HeatSolver::Impl::FaceFrame.
 template <class Frame>
-__attribute__((target("avx2"))) void plainFieldsAvx2(const std::vector<Triangle>& faces,
-                                                     const Frame* frames, std::size_t face_begin,
-                                                     std::size_t face_end, const double* ut,
-                                                     double* dt, std::size_t kc) {
+__attribute__((target("avx2"))) void fieldsAvx2(const std::vector<Triangle>& faces,
+                                                const Frame* frames, std::size_t face_begin,
+                                                std::size_t face_end, const double* ut, double* dt,
+                                                std::size_t kc, const std::uint8_t* stages,
+                                                const double* ut_next,
+                                                const std::vector<const double*>* const* fields) {
   const __m256d small = _mm256_set1_pd(1e-140), large = _mm256_set1_pd(1e140);
   const __m256d negative_zero = _mm256_set1_pd(-0.0), zero = _mm256_setzero_pd();
   const __m256d infinity = _mm256_set1_pd(std::numeric_limits<double>::infinity());
@@ -1021,8 +1078,29 @@ __attribute__((target("avx2"))) void plainFieldsAvx2(const std::vector<Triangle>
     double* d0 = dt + t[0] * kc;
     double* d1 = dt + t[1] * kc;
     double* d2 = dt + t[2] * kc;
+    const double* n0 = stages ? ut_next + t[0] * kc : nullptr;
+    const double* n1 = stages ? ut_next + t[1] * kc : nullptr;
+    const double* n2 = stages ? ut_next + t[2] * kc : nullptr;
+    const std::uint8_t* s0 = stages ? stages + t[0] * kc : nullptr;
+    const std::uint8_t* s1 = stages ? stages + t[1] * kc : nullptr;
+    const std::uint8_t* s2 = stages ? stages + t[2] * kc : nullptr;
+    // Column j's corner values at this face: false if untrusted.
+    auto valuesOf = [&](std::size_t j, double& a, double& b, double& c) {
+      a = u0[j], b = u1[j], c = u2[j];
+      if (stages == nullptr) return true;
+      const std::uint8_t st = std::max({s0[j], s1[j], s2[j]});
+      if (st == kUntrusted) return false;
+      if (st > 0) {
+        const double* field = (*fields[j])[st];
+        a = field[t[0]];
+        b = field[t[1]];
+        c = field[t[2]];
+      }
+      return true;
+    };
     auto scalar = [&](std::size_t j) {
-      const double a = u0[j], b = u1[j], c = u2[j];
+      double a, b, c;
+      if (!valuesOf(j, a, b, c)) return;
       const double gx = g.gradX(a, b, c);
       const double gy = g.gradY(a, b, c);
       double xx, xy;
@@ -1036,8 +1114,34 @@ __attribute__((target("avx2"))) void plainFieldsAvx2(const std::vector<Triangle>
                   gy2 = _mm256_set1_pd(g.gy[2]);
     const __m256d neg_area = _mm256_set1_pd(-g.area);
     for (std::size_t j = 0; j < vector_cols; j += 4) {
-      const __m256d a = _mm256_loadu_pd(u0 + j), b = _mm256_loadu_pd(u1 + j),
-                    c = _mm256_loadu_pd(u2 + j);
+      __m256d a = _mm256_loadu_pd(u0 + j), b = _mm256_loadu_pd(u1 + j), c = _mm256_loadu_pd(u2 + j);
+      __m256d trusted = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
+      if (stages != nullptr) {
+        std::uint32_t w0, w1, w2;
+        std::memcpy(&w0, s0 + j, 4);
+        std::memcpy(&w1, s1 + j, 4);
+        std::memcpy(&w2, s2 + j, 4);
+        if ((w0 | w1 | w2) != 0) {
+          const __m128i b0 = _mm_cvtsi32_si128(static_cast<int>(w0));
+          const __m128i b1 = _mm_cvtsi32_si128(static_cast<int>(w1));
+          const __m128i b2 = _mm_cvtsi32_si128(static_cast<int>(w2));
+          const __m256i st = _mm256_cvtepu8_epi64(_mm_max_epu8(_mm_max_epu8(b0, b1), b2));
+          trusted = _mm256_castsi256_pd(_mm256_xor_si256(
+              _mm256_cmpeq_epi64(st, _mm256_set1_epi64x(kUntrusted)), _mm256_set1_epi64x(-1)));
+          // Per corner: at the face's stage (ut), or one below it (ut_next).
+          __m256i far_below = _mm256_setzero_si256();
+          a = cornerAtStage(b0, st, a, n0 + j, far_below);
+          b = cornerAtStage(b1, st, b, n1 + j, far_below);
+          c = cornerAtStage(b2, st, c, n2 + j, far_below);
+          if (_mm256_movemask_pd(_mm256_and_pd(trusted, _mm256_castsi256_pd(far_below))) != 0) {
+            alignas(32) double av[4], bv[4], cv[4];
+            for (std::size_t l = 0; l < 4; ++l) valuesOf(j + l, av[l], bv[l], cv[l]);
+            a = _mm256_load_pd(av);
+            b = _mm256_load_pd(bv);
+            c = _mm256_load_pd(cv);
+          }
+        }
+      }
       __m256d gx = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(neg_gx1, a), _mm256_mul_pd(gx1, b)),
                                  _mm256_mul_pd(negative_zero, c));
       __m256d gy = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(gy0, a), _mm256_mul_pd(gy1, b)),
@@ -1048,7 +1152,8 @@ __attribute__((target("avx2"))) void plainFieldsAvx2(const std::vector<Triangle>
       const __m256d m =
           _mm256_max_pd(_mm256_andnot_pd(negative_zero, gx), _mm256_andnot_pd(negative_zero, gy));
       const __m256d valid =
-          _mm256_and_pd(_mm256_cmp_pd(m, zero, _CMP_GT_OQ), _mm256_cmp_pd(m, infinity, _CMP_LT_OQ));
+          _mm256_and_pd(trusted, _mm256_and_pd(_mm256_cmp_pd(m, zero, _CMP_GT_OQ),
+                                               _mm256_cmp_pd(m, infinity, _CMP_LT_OQ)));
       if (_mm256_movemask_pd(valid) == 0) continue;
       const __m256d ordinary =
           _mm256_and_pd(_mm256_cmp_pd(m, small, _CMP_GE_OQ), _mm256_cmp_pd(m, large, _CMP_LE_OQ));
@@ -1196,7 +1301,7 @@ void HeatSolver::Impl::accumulateDivergence(const std::vector<const double*>& fi
 void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
                                                  std::span<const FieldColumn> cols,
                                                  Eigen::MatrixXd& div, bool two_threads,
-                                                 const double* u_rows, double* div_rows) const {
+                                                 double* u_rows, double* div_rows) const {
   // Vertex-major copies (one column of ut per vertex): a face's three
   // corners then read and write contiguous runs of kc values, and the face
   // data is read once for all columns. A far-field set's faces past its
@@ -1206,8 +1311,9 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
   const auto kc = static_cast<Eigen::Index>(cols.size());
   const auto n = static_cast<Eigen::Index>(num_operator_vertices);
   // With u_rows (and div_rows) the caller has them vertex-major already,
-  // every column in order: no copies.
-  std::optional<PooledMatrix> ut_buffer, dt_buffer;
+  // every column in order: no copies (far-field sets' values in u_rows are
+  // overwritten: see ut_own below).
+  std::optional<PooledMatrix> ut_buffer, dt_buffer, ut_next_buffer;
   if (u_rows == nullptr) ut_buffer.emplace(kc, n);
   if (div_rows == nullptr) dt_buffer.emplace(kc, n);
   const double* ut = u_rows ? u_rows : (*ut_buffer)->data();
@@ -1242,7 +1348,27 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
   // three corners then read kc bytes each in one place, where each set's
   // own vector cost three loads at random per set (1.66M vertices: most of
   // a batch's field step).
-  std::vector<std::uint8_t> stages(plain ? 0 : static_cast<std::size_t>(n * kc));
+  // Far-field sets' values in the next stage's field, vertex-major too (zero
+  // where there is none; see fieldsAvx2), and the stages vertex-major:
+  std::vector<std::uint8_t> stages;
+  if (!plain) {
+    resizeAdvised(stages, static_cast<std::size_t>(n * kc));
+    ut_next_buffer.emplace(kc, n);
+  }
+  std::vector<const std::vector<const double*>*> column_fields;
+  for (const FieldColumn& c : cols) column_fields.push_back(c.fields);
+  struct FarColumn {  // a far-field set's column, its stages and fields
+    std::size_t j;
+    const std::uint8_t* stage;
+    const double* const* fields;
+    std::size_t count;
+  };
+  std::vector<FarColumn> far_columns;
+  for (std::size_t j = 0; j < cols.size(); ++j) {
+    if (cols[j].stage == nullptr) continue;
+    far_columns.push_back(
+        {j, cols[j].stage->data(), cols[j].fields->data(), cols[j].fields->size()});
+  }
   inBoth([&](Eigen::Index v0, Eigen::Index v1) {
     if (u_rows == nullptr) {
       double* ut_own = (*ut_buffer)->data();
@@ -1253,19 +1379,33 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
     }
     std::fill(dt + v0 * kc, dt + v1 * kc, 0.0);
     if (plain) return;
+    // A far-field set's stage (0 for the others, as `stages` starts), and
+    // its values in its own stage's field and in the next one's (see
+    // fieldsAvx2).
+    double* const ut_own = u_rows ? u_rows : (*ut_buffer)->data();
+    double* const next = (*ut_next_buffer)->data();
     for (Eigen::Index v = v0; v < v1; ++v) {
       std::uint8_t* to = stages.data() + v * kc;
-      for (Eigen::Index j = 0; j < kc; ++j) {
-        const std::vector<std::uint8_t>* stage = cols[static_cast<std::size_t>(j)].stage;
-        to[j] = stage ? (*stage)[static_cast<std::size_t>(v)] : 0;
+      double* own = ut_own + v * kc;
+      double* nx = next + v * kc;
+      for (const FarColumn& fc : far_columns) {
+        const std::uint8_t st = fc.stage[v];
+        to[fc.j] = st;
+        if (st == kUntrusted) {
+          own[fc.j] = nx[fc.j] = 0.0;
+          continue;
+        }
+        if (st != 0) own[fc.j] = fc.fields[st][v];
+        nx[fc.j] = st + 1u < fc.count ? fc.fields[st + 1u][v] : 0.0;
       }
     }
   });
   const std::vector<Triangle>& op_faces = operatorFaces();
   auto faceRange = [&](std::size_t face_begin, std::size_t face_end) {
-    if (kFieldAvx2 && plain && kc >= 4) {
-      plainFieldsAvx2(op_faces, face_gradient.data(), face_begin, face_end, ut, dt,
-                      static_cast<std::size_t>(kc));
+    if (kFieldAvx2 && kc >= 4) {
+      fieldsAvx2(op_faces, face_gradient.data(), face_begin, face_end, ut, dt,
+                 static_cast<std::size_t>(kc), plain ? nullptr : stages.data(),
+                 plain ? nullptr : (*ut_next_buffer)->data(), column_fields.data());
       return;
     }
     for (std::size_t f = face_begin; f < face_end; ++f) {
@@ -1321,7 +1461,11 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
 
 int HeatSolver::Impl::continueFarField(std::span<FarField> sets) const {
   const auto n = static_cast<Eigen::Index>(num_operator_vertices);
-  std::vector<char> frontier(num_operator_vertices);
+  // The sets' scans share out over two threads on large meshes (each set's
+  // are independent; at 1.66M vertices they were a fifth of a far-field
+  // chunk's time on one).
+  const bool two = parallel_solve && n >= kParallelSolveMin && !detail::serialSolves();
+  std::array<std::vector<char>, 2> frontier;  // per thread
   std::vector<std::size_t> open(sets.size());
   for (std::size_t j = 0; j < sets.size(); ++j) {
     open[j] = j;
@@ -1331,74 +1475,102 @@ int HeatSolver::Impl::continueFarField(std::span<FarField> sets) const {
   for (int s = 0; s < kMaxContinuations && !open.empty(); ++s) {
     // Per set: the frontier, stage-s vertices sharing a face with an
     // untrusted one, carries its heat (scaled to peak 1) into the next solve.
+    // Open set i's right-hand side is column i.
     PooledMatrix rhs_buffer(n, static_cast<Eigen::Index>(open.size()));
     Eigen::MatrixXd& rhs = *rhs_buffer;
     rhs.setZero();
-    std::vector<std::size_t> solved;
-    std::vector<char> scaled;         // per solved set: see kHeatPeak
-    std::vector<std::uint32_t> rows;  // a set's frontier
+    std::vector<char> solving(open.size(), 0);  // per open set: has a frontier
+    std::vector<char> scaled(open.size(), 0);   // see kHeatPeak
     // The rows this solve must get right, for every set: the corners of
     // faces with an untrusted corner (the untrusted vertices, which it may
     // trust, and their neighbours, which faces newly trusted read). Nothing
     // else reads it, so its backward solve skips the rest of the factor.
-    std::vector<char> wanted(num_operator_vertices, 0);
-    for (std::size_t j : open) {
-      FarField& ff = sets[j];
-      std::fill(frontier.begin(), frontier.end(), 0);
-      bool any = false;
-      for (const Triangle& t : operatorFaces()) {
-        const bool untrusted = ff.stage[t[0]] == kUntrusted || ff.stage[t[1]] == kUntrusted ||
-                               ff.stage[t[2]] == kUntrusted;
-        if (!untrusted) continue;
-        for (std::uint32_t v : t) {
-          wanted[v] = 1;
-          if (ff.stage[v] == s) frontier[v] = any = true;
+    // The second thread marks its own, added after.
+    std::array<std::vector<char>, 2> wanted;
+    sharedOut(two, [&](std::size_t part, std::size_t stride) {
+      std::vector<char>& front = frontier[part];
+      front.resize(num_operator_vertices);
+      std::vector<char>& want = wanted[part];
+      want.assign(num_operator_vertices, 0);
+      std::vector<std::uint32_t> rows;  // a set's frontier
+      for (std::size_t i = part; i < open.size(); i += stride) {
+        FarField& ff = sets[open[i]];
+        std::fill(front.begin(), front.end(), 0);
+        bool any = false;
+        for (const Triangle& t : operatorFaces()) {
+          const bool untrusted = ff.stage[t[0]] == kUntrusted || ff.stage[t[1]] == kUntrusted ||
+                                 ff.stage[t[2]] == kUntrusted;
+          if (!untrusted) continue;
+          for (std::uint32_t v : t) {
+            want[v] = 1;
+            if (ff.stage[v] == s) front[v] = any = true;
+          }
         }
+        if (!any) continue;
+        const double* field = ff.fields[static_cast<std::size_t>(s)];
+        const std::ptrdiff_t field_stride = s == 0 ? ff.stride : 1;
+        double peak = 0;
+        for (Eigen::Index v = 0; v < n; ++v) {
+          if (front[v]) peak = std::max(peak, field[v * field_stride]);
+        }
+        if (!(peak > 0)) continue;
+        const auto col = static_cast<Eigen::Index>(i);
+        rows.clear();
+        for (Eigen::Index v = 0; v < n; ++v) {
+          if (!front[v]) continue;
+          rhs(v, col) = field[v * field_stride] / peak;
+          rows.push_back(static_cast<std::uint32_t>(v));
+        }
+        scaled[i] = scaleToPeak(rhs, col, rows);
+        solving[i] = 1;
       }
-      if (!any) continue;
-      const double* field = ff.fields[static_cast<std::size_t>(s)];
-      double peak = 0;
-      for (Eigen::Index v = 0; v < n; ++v) {
-        if (frontier[v]) peak = std::max(peak, field[v]);
-      }
-      if (!(peak > 0)) continue;
+    });
+    if (two) {
+      for (std::size_t v = 0; v < num_operator_vertices; ++v) wanted[0][v] |= wanted[1][v];
+    }
+    // The solved sets' columns first, in order (a set without a frontier
+    // left is done).
+    std::vector<std::size_t> solved;
+    for (std::size_t i = 0; i < open.size(); ++i) {
+      if (!solving[i]) continue;
       const auto col = static_cast<Eigen::Index>(solved.size());
-      rows.clear();
-      for (Eigen::Index v = 0; v < n; ++v) {
-        if (!frontier[v]) continue;
-        rhs(v, col) = field[v] / peak;
-        rows.push_back(static_cast<std::uint32_t>(v));
-      }
-      scaled.push_back(scaleToPeak(rhs, col, rows));
-      solved.push_back(j);
+      if (col != static_cast<Eigen::Index>(i)) rhs.col(col) = rhs.col(static_cast<Eigen::Index>(i));
+      scaled[solved.size()] = scaled[i];
+      solved.push_back(open[i]);
     }
     if (solved.empty()) break;
     rhs.conservativeResize(n, static_cast<Eigen::Index>(solved.size()));
     PooledMatrix w_buffer(n, rhs.cols());
     Eigen::MatrixXd& w = *w_buffer;
-    heatSolve(rhs, w, &wanted);
+    heatSolve(rhs, w, &wanted[0]);
     ++solves;
+    std::vector<char> still_open(solved.size(), 0);
+    sharedOut(two, [&](std::size_t part, std::size_t stride) {
+      for (std::size_t i = part; i < solved.size(); i += stride) {
+        FarField& ff = sets[solved[i]];
+        const auto col = static_cast<Eigen::Index>(i);
+        const double trust = trustThreshold(w.col(col).maxCoeff(), scaled[i] != 0);
+        bool grew = false;
+        bool left = false;
+        for (Eigen::Index v = 0; v < n; ++v) {
+          if (ff.stage[v] != kUntrusted) continue;
+          if (w(v, col) > trust) {
+            ff.stage[v] = static_cast<std::uint8_t>(s + 1);
+            grew = true;
+          } else {
+            left = true;
+          }
+        }
+        ff.extra.emplace_back(n);
+        adviseHugePages(ff.extra.back().data(), sizeof(double) * static_cast<std::size_t>(n));
+        ff.extra.back() = w.col(col);
+        ff.fields.push_back(ff.extra.back().data());
+        still_open[i] = grew && left;
+      }
+    });
     open.clear();
     for (std::size_t i = 0; i < solved.size(); ++i) {
-      FarField& ff = sets[solved[i]];
-      const auto col = static_cast<Eigen::Index>(i);
-      const double trust = trustThreshold(w.col(col).maxCoeff(), scaled[i] != 0);
-      bool grew = false;
-      bool left = false;
-      for (Eigen::Index v = 0; v < n; ++v) {
-        if (ff.stage[v] != kUntrusted) continue;
-        if (w(v, col) > trust) {
-          ff.stage[v] = static_cast<std::uint8_t>(s + 1);
-          grew = true;
-        } else {
-          left = true;
-        }
-      }
-      ff.extra.emplace_back(n);
-      adviseHugePages(ff.extra.back().data(), sizeof(double) * static_cast<std::size_t>(n));
-      ff.extra.back() = w.col(col);
-      ff.fields.push_back(ff.extra.back().data());
-      if (grew && left) open.push_back(solved[i]);
+      if (still_open[i]) open.push_back(solved[i]);
     }
   }
   return solves;
@@ -1457,8 +1629,11 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
   // as its vertex-major copy and writing the divergence so, the Poisson
   // system solved in place, and φ read so by distanceBatch. Each step's
   // passes to columns and back (eight n × 8 passes, 45 MB each at 711k
-  // vertices) are saved. A set whose heat is not trusted everywhere (a far
-  // field) sends the chunk back to columns after the heat solve.
+  // vertices) are saved. Sets whose heat is not trusted everywhere (far
+  // fields) continue from the rows, and their continuations' fields are
+  // read from columns. (Sending such a chunk back to columns after its heat
+  // solve, as before, cost 1.66M vertices, where most chunks have far
+  // fields, about 120 ms of a chunk's 700 in passes between the layouts.)
   const bool by_rows = !rank.empty() && k == static_cast<Eigen::Index>(kBatchChunk) &&
                        n >= kParallelSolveMin && !log_direction &&
                        !(heat_dirichlet && boundary_condition != BoundaryCondition::kNeumann);
@@ -1475,62 +1650,103 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
     }
     rhs_buffer.reset();
     heat_neumann->solveInterleavedInFactorOrder(y, static_cast<std::size_t>(k));
-    // The far-field test below, on rows: each set's peak, then whether a
-    // vertex it reaches is below its trust threshold.
-    bool all_trusted = true;
+    // The far-field test, on rows: each set's peak, then the vertices it
+    // reaches below its trust threshold (untrusted: its far field).
+    std::vector<FarField> far;
+    std::vector<std::ptrdiff_t> far_of(static_cast<std::size_t>(k), -1);  // index in `far`
     if (far_field) {
-      std::vector<double> peak(static_cast<std::size_t>(k), -kInf);
-      for (Eigen::Index r = 0; r < n; ++r) {
-        for (Eigen::Index c = 0; c < k; ++c) {
-          peak[static_cast<std::size_t>(c)] =
-              std::max(peak[static_cast<std::size_t>(c)], y[r * k + c]);
-        }
-      }
-      std::vector<double> trust(static_cast<std::size_t>(k));
-      for (Eigen::Index c = 0; c < k; ++c) {
-        trust[static_cast<std::size_t>(c)] = trustThreshold(
-            peak[static_cast<std::size_t>(c)], scaled[static_cast<std::size_t>(c)] != 0);
-      }
-      for (Eigen::Index r = 0; r < n && all_trusted; ++r) {
-        const std::uint32_t label = components.label[r];
-        for (Eigen::Index c = 0; c < k; ++c) {
-          if (reached[c][label] && !(y[r * k + c] > trust[static_cast<std::size_t>(c)])) {
-            all_trusted = false;
-            break;
+      // Each pass on two threads, each on half of the rows.
+      const bool two = parallel_solve && !detail::serialSolves();
+      auto rowsOf = [n](std::size_t part, std::size_t parts) {
+        return std::pair(n / static_cast<Eigen::Index>(parts) * static_cast<Eigen::Index>(part),
+                         part + 1 == parts ? n
+                                           : n / static_cast<Eigen::Index>(parts) *
+                                                 static_cast<Eigen::Index>(part + 1));
+      };
+      std::array<std::vector<double>, 2> peaks;
+      sharedOut(two, [&](std::size_t part, std::size_t parts) {
+        std::vector<double>& peak = peaks[part];
+        peak.assign(static_cast<std::size_t>(k), -kInf);
+        const auto [r0, r1] = rowsOf(part, parts);
+        for (Eigen::Index r = r0; r < r1; ++r) {
+          for (Eigen::Index c = 0; c < k; ++c) {
+            peak[static_cast<std::size_t>(c)] =
+                std::max(peak[static_cast<std::size_t>(c)], y[r * k + c]);
           }
         }
-      }
-    }
-    if (all_trusted) {
-      timing.heat_ms = msSince(heat_start);
-      const auto field_start = Clock::now();
-      phi_rows.emplace(k, n);
-      double* div = (*phi_rows)->data();
-      std::vector<FieldColumn> columns;
-      for (Eigen::Index c = 0; c < k; ++c) columns.push_back({c, nullptr, nullptr});
-      Eigen::MatrixXd unused;  // the columns' layout, not read with rows given
-      accumulateDivergenceFused(unused, columns, unused, parallel_solve && !detail::serialSolves(),
-                                y, div);
-      timing.field_ms = msSince(field_start);
-      const auto poisson_start = Clock::now();
-      for (std::uint32_t p : pinned) std::fill(div + p * k, div + (p + 1) * k, 0.0);
-      poisson->solveInterleavedInFactorOrder(div, static_cast<std::size_t>(k));
-      timing.poisson_ms = msSince(poisson_start);
-      return;
-    }
-    u_buffer.emplace(n, k);
-    for (Eigen::Index r0 = 0; r0 < n; r0 += kRowBlock) {
-      const Eigen::Index r1 = std::min(n, r0 + kRowBlock);
+      });
+      std::vector<double> trust(static_cast<std::size_t>(k));
       for (Eigen::Index c = 0; c < k; ++c) {
-        double* to = (*u_buffer)->col(c).data();
-        for (Eigen::Index r = r0; r < r1; ++r) to[r] = y[r * k + c];
+        double peak = peaks[0][static_cast<std::size_t>(c)];
+        if (two) peak = std::max(peak, peaks[1][static_cast<std::size_t>(c)]);
+        trust[static_cast<std::size_t>(c)] =
+            trustThreshold(peak, scaled[static_cast<std::size_t>(c)] != 0);
+      }
+      // Which sets have a far field, then (only if some do) their untrusted
+      // vertices.
+      auto untrustedAt = [&](Eigen::Index r, Eigen::Index c) {
+        return reached[c][components.label[r]] &&
+               !(y[r * k + c] > trust[static_cast<std::size_t>(c)]);
+      };
+      std::array<std::vector<char>, 2> untrusted;  // per thread, per set: any vertex
+      sharedOut(two, [&](std::size_t part, std::size_t parts) {
+        std::vector<char>& any = untrusted[part];
+        any.assign(static_cast<std::size_t>(k), 0);
+        const auto [r0, r1] = rowsOf(part, parts);
+        for (Eigen::Index r = r0; r < r1; ++r) {
+          for (Eigen::Index c = 0; c < k; ++c) {
+            if (untrustedAt(r, c)) any[static_cast<std::size_t>(c)] = 1;
+          }
+        }
+      });
+      for (Eigen::Index c = 0; c < k; ++c) {
+        const auto cu = static_cast<std::size_t>(c);
+        if (!untrusted[0][cu] && !(two && untrusted[1][cu])) continue;
+        far_of[cu] = static_cast<std::ptrdiff_t>(far.size());
+        far.push_back({c, {}, {y + c}, {}, k});
+        resizeAdvised(far.back().stage, num_operator_vertices);
+      }
+      if (!far.empty()) {
+        sharedOut(two, [&](std::size_t part, std::size_t parts) {
+          const auto [r0, r1] = rowsOf(part, parts);
+          for (FarField& ff : far) {
+            for (Eigen::Index r = r0; r < r1; ++r) {
+              if (untrustedAt(r, ff.column)) ff.stage[r] = kUntrusted;
+            }
+          }
+        });
       }
     }
-  } else {
-    u_buffer.emplace(n, k);
-    heatSolve(rhs, **u_buffer);
-    rhs_buffer.reset();
+    // Far fields continue from the rows (their first field read with stride
+    // k), and the field step reads the rows, as for a chunk without any.
+    if (!far.empty()) timing.continuation_solves += continueFarField(far);
+    timing.heat_ms = msSince(heat_start);
+    const auto field_start = Clock::now();
+    phi_rows.emplace(k, n);
+    double* div = (*phi_rows)->data();
+    std::vector<FieldColumn> columns;
+    for (Eigen::Index c = 0; c < k; ++c) {
+      const std::ptrdiff_t j = far_of[static_cast<std::size_t>(c)];
+      if (j < 0) {
+        columns.push_back({c, nullptr, nullptr});
+      } else {
+        const FarField& ff = far[static_cast<std::size_t>(j)];
+        columns.push_back({c, &ff.fields, &ff.stage});
+      }
+    }
+    Eigen::MatrixXd unused;  // the columns' layout, not read with rows given
+    accumulateDivergenceFused(unused, columns, unused, parallel_solve && !detail::serialSolves(), y,
+                              div);
+    timing.field_ms = msSince(field_start);
+    const auto poisson_start = Clock::now();
+    for (std::uint32_t p : pinned) std::fill(div + p * k, div + (p + 1) * k, 0.0);
+    poisson->solveInterleavedInFactorOrder(div, static_cast<std::size_t>(k));
+    timing.poisson_ms = msSince(poisson_start);
+    return;
   }
+  u_buffer.emplace(n, k);
+  heatSolve(rhs, **u_buffer);
+  rhs_buffer.reset();
   Eigen::MatrixXd& u = **u_buffer;
   timing.heat_ms = msSince(heat_start);
 

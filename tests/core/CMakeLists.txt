@@ -11,6 +11,8 @@ add_test(NAME CholeskyFactor.BaselineKernels
 set_tests_properties(CholeskyFactor.BaselineKernels PROPERTIES ENVIRONMENT HEATGEO_NO_AVX2=1
                                                                TIMEOUT 300)
 # And the batches against single queries on the field step's scalar loop
-# (batches take AVX2 there too; see plainFieldsAvx2 in core/src/heat_solver.cpp).
-add_test(NAME HeatSolver.BaselineKernels COMMAND test_core_heat --gtest_filter=HeatSolver.Batch*)
+# (batches take AVX2 there too, far-field sets included; see fieldsAvx2 in
+# core/src/heat_solver.cpp).
+add_test(NAME HeatSolver.BaselineKernels
+         COMMAND test_core_heat --gtest_filter=HeatSolver.Batch*:FarField.*MatchSingles)
 set_tests_properties(HeatSolver.BaselineKernels PROPERTIES ENVIRONMENT HEATGEO_NO_AVX2=1 TIMEOUT 300)
