@@ -1431,6 +1431,15 @@ struct SupernodalView {
         k(static_cast<std::ptrdiff_t>(ncols)),
         scratch_at(max_rows * ncols) {}
 
+  // Where a forward step's updates go: the supernode's i-th row (row index
+  // `row`, k values) into y, or from its `split`-th row on into `top`.
+  struct Out {
+    double* y;
+    double* top;
+    int split;
+    double* row(int i, int row, std::ptrdiff_t k) const { return (i < split ? y : top) + row * k; }
+  };
+
   // The doubles of a supernode that is not compact, column-major, nsrow × nscol.
   const double* block(std::ptrdiff_t sn) const {
     return reinterpret_cast<const double*>(words + offset[sn]);
@@ -1452,7 +1461,10 @@ struct SupernodalView {
   // doubles, then (k > 1 with compact blocks) a scratch of the largest
   // inverted block. A supernode kept as L has over kInverseMaxCols columns,
   // so BLAS pays for it whatever k (see the static_assert below).
-  void forward(std::ptrdiff_t sn, double* y, double* work) const {
+  // With `top`, the updates of rows from `bound` on go there rather than
+  // into y (the second thread of a two-thread solve: see solveSupernodal).
+  void forward(std::ptrdiff_t sn, double* y, double* work, double* top = nullptr,
+               int bound = 0) const {
     const int k1 = super[sn], k2 = super[sn + 1];
     const int nscol = k2 - k1, nsrow = pi[sn + 1] - pi[sn], m = nsrow - nscol;
     const int* rows = ls + pi[sn];
@@ -1460,25 +1472,29 @@ struct SupernodalView {
     if (std::all_of(yd, yd + nscol * k, [](double v) { return v == 0; })) {
       return;  // nothing flows out of this supernode
     }
+    // Rows ascend: those from `split` on are the top's.
+    const Out out{
+        y, top ? top : y,
+        top ? static_cast<int>(std::lower_bound(rows + nscol, rows + nsrow, bound) - rows) : nsrow};
     if (inverted[sn] && compact) {
       if (k == 1) {
-        forwardCompact(words + offset[sn], rows, nscol, nsrow, yd, y, work);
+        forwardCompact(words + offset[sn], rows, nscol, nsrow, yd, out, work);
       } else if (k == 8 && kAvx2Fma) {
         compactTimes8(words + offset[sn], nscol, nsrow, yd, work);
         std::copy(work, work + nscol * 8, yd);
         for (int i = nscol; i < nsrow; ++i) {
-          double* yr = y + rows[i] * 8;
+          double* yr = out.row(i, rows[i], 8);
           const double* w = work + i * 8;
           for (int c = 0; c < 8; ++c) yr[c] -= w[c];
         }
       } else {
-        forwardInverted(decoded(sn, nscol, nsrow, work), rows, nscol, nsrow, yd, y, work);
+        forwardInverted(decoded(sn, nscol, nsrow, work), rows, nscol, nsrow, yd, out, work);
       }
       return;
     }
     const double* block = this->block(sn);
     if (inverted[sn]) {
-      forwardInverted(block, rows, nscol, nsrow, yd, y, work);
+      forwardInverted(block, rows, nscol, nsrow, yd, out, work);
       return;
     }
     const double one = 1.0, zero = 0.0;
@@ -1487,7 +1503,7 @@ struct SupernodalView {
       dtrsv_("L", "N", "N", &nscol, block, &nsrow, yd, &inc);
       if (m == 0) return;
       dgemv_("N", &m, &nscol, &one, block + nscol, &nsrow, yd, &inc, &zero, work, &inc);
-      for (int i = 0; i < m; ++i) y[rows[nscol + i]] -= work[i];
+      for (int i = 0; i < m; ++i) *out.row(nscol + i, rows[nscol + i], 1) -= work[i];
       return;
     }
     // In BLAS terms the k right-hand sides of a row are a column of a k × n
@@ -1497,7 +1513,7 @@ struct SupernodalView {
     if (m == 0) return;
     dgemm_("N", "T", &kk, &m, &nscol, &one, yd, &kk, block + nscol, &nsrow, &zero, work, &kk);
     for (int i = 0; i < m; ++i) {
-      double* yr = y + rows[nscol + i] * k;
+      double* yr = out.row(nscol + i, rows[nscol + i], k);
       const double* w = work + i * k;
       for (std::ptrdiff_t c = 0; c < k; ++c) yr[c] -= w[c];
     }
@@ -1571,7 +1587,7 @@ struct SupernodalView {
   // diagonal of its top square): y_d = t's first nscol rows, the rows below
   // go out as updates.
   void forwardInverted(const double* block, const int* rows, int nscol, int nsrow, double* yd,
-                       double* y, double* work) const {
+                       const Out& out, double* work) const {
     const int m = nsrow - nscol;
     if (k == 1) {
       if (nscol * nsrow >= kBlasBlock) {
@@ -1587,7 +1603,7 @@ struct SupernodalView {
         }
       }
       std::copy(work, work + nscol, yd);
-      for (int i = 0; i < m; ++i) y[rows[nscol + i]] -= work[nscol + i];
+      for (int i = 0; i < m; ++i) *out.row(nscol + i, rows[nscol + i], 1) -= work[nscol + i];
       return;
     }
     // Several right-hand sides: W = Y_d B', rows as columns of a k × n matrix.
@@ -1609,7 +1625,7 @@ struct SupernodalView {
     }
     std::copy(work, work + nscol * k, yd);
     for (int i = 0; i < m; ++i) {
-      double* yr = y + rows[nscol + i] * k;
+      double* yr = out.row(nscol + i, rows[nscol + i], k);
       const double* w = work + (nscol + i) * k;
       for (std::ptrdiff_t c = 0; c < k; ++c) yr[c] -= w[c];
     }
@@ -1618,7 +1634,7 @@ struct SupernodalView {
   // forwardInverted for one right-hand side on a compact block: column j
   // of B from its diagonal down, nsrow - j entries.
   static void forwardCompact(const std::uint32_t* c, const int* rows, int nscol, int nsrow,
-                             double* yd, double* y, double* work) {
+                             double* yd, const Out& out, double* work) {
     std::fill(work, work + nsrow, 0.0);
     for (int j = 0; j < nscol; ++j) {
       const double yj = yd[j];
@@ -1628,7 +1644,7 @@ struct SupernodalView {
       c += size;
     }
     std::copy(work, work + nscol, yd);
-    for (int i = nscol; i < nsrow; ++i) y[rows[i]] -= work[i];
+    for (int i = nscol; i < nsrow; ++i) *out.row(i, rows[i], 1) -= work[i];
   }
 
   // backwardInverted for one right-hand side on a compact block.
@@ -1909,45 +1925,38 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
     return;
   }
 
-  // Forward: the second thread works in a buffer of its own, on its rows
-  // (copied in and back) and the top's rows, which both threads update
-  // (zeroed, then summed). Nothing else of it is touched.
+  // Forward: both threads work in y on their own subtrees' rows, and the
+  // second sends its updates of the top's rows (which both update) to a
+  // buffer of its own, zeroed, then summed. (It had worked wholly in the
+  // buffer, its rows copied in and back: at 1.66M vertices and 8 right-hand
+  // sides 53 MB each way, on every solve.) A subtree's own rows end where
+  // its supernodes' columns do: the rows of a supernode beyond them are its
+  // ancestors', in the top.
   const int* super = view.super;
-  // Not from the pool: only the second thread's rows and the top's are ever
-  // touched, and a pooled matrix, touched in full by earlier uses, would hold
-  // all of its pages (a batch of 64 on 1.66M vertices peaked at 4.17e9
-  // bytes of RSS with it pooled, 4.12e9 without).
+  // Not from the pool: only the top's rows are ever touched, and a pooled
+  // matrix, touched in full by earlier uses, would hold all of its pages.
   const std::unique_ptr<double[]> y1_buffer(new double[static_cast<std::size_t>(n * k)]);
   double* const y1 = y1_buffer.get();
-  adviseHugePages(y1, sizeof(double) * static_cast<std::size_t>(n * k));
   const std::unique_ptr<double[]> work1_buffer(new double[work_size]);
   double* const work1 = work1_buffer.get();
   auto rowsOf = [&](int lo, int hi) {
     return std::pair(static_cast<std::ptrdiff_t>(super[lo]) * k,
                      static_cast<std::ptrdiff_t>(super[hi + 1]) * k);
   };
-  for (const auto& [lo, hi] : schedule->ranges[1]) {
-    const auto [from, end] = rowsOf(lo, hi);
-    std::copy(y + from, y + end, y1 + from);
-  }
   for (int sn : schedule->top) {
     const auto [from, end] = rowsOf(sn, sn);
     std::fill(y1 + from, y1 + end, 0.0);
   }
-  auto forwardRanges = [&view](const std::vector<std::pair<int, int>>& ranges, double* yy,
-                               double* w) {
+  auto forwardRanges = [&view, super, y](const std::vector<std::pair<int, int>>& ranges, double* w,
+                                         double* top) {
     for (const auto& [lo, hi] : ranges) {
-      for (int sn = lo; sn <= hi; ++sn) view.forward(sn, yy, w);
+      for (int sn = lo; sn <= hi; ++sn) view.forward(sn, y, w, top, super[hi + 1]);
     }
   };
   {
-    std::thread second(forwardRanges, std::cref(schedule->ranges[1]), y1, work1);
-    forwardRanges(schedule->ranges[0], y, work);
+    std::thread second(forwardRanges, std::cref(schedule->ranges[1]), work1, y1);
+    forwardRanges(schedule->ranges[0], work, nullptr);
     second.join();
-  }
-  for (const auto& [lo, hi] : schedule->ranges[1]) {
-    const auto [from, end] = rowsOf(lo, hi);
-    std::copy(y1 + from, y1 + end, y + from);
   }
   for (int sn : schedule->top) {
     const auto [from, end] = rowsOf(sn, sn);
