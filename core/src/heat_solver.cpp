@@ -415,12 +415,13 @@ struct HeatSolver::Impl {
   bool full_range = false;
   std::vector<double> heat_mass;
   double heat_headroom = 1;
-  // Scales column c of a heat right-hand side (>= 0, nonzero only on
-  // `rows`, each listed once) so that its heat peaks at most at kHeatPeak; false (column
-  // unchanged) where it may not be. Only `rows` are read and scaled: a
+  // Scales a heat right-hand side (row v at column[v * stride], >= 0,
+  // nonzero only on `rows`, each listed once) so that its heat peaks at most
+  // at kHeatPeak; false (column unchanged) where it may not be. Only `rows` are read and scaled: a
   // query's right-hand side has a few nonzeros on hundreds of thousands of
   // rows.
-  bool scaleToPeak(Eigen::MatrixXd& rhs, Eigen::Index c, std::span<const std::uint32_t> rows) const;
+  bool scaleToPeak(double* column, std::ptrdiff_t stride,
+                   std::span<const std::uint32_t> rows) const;
   std::unique_ptr<CholeskyFactor> heat_neumann;
   std::unique_ptr<CholeskyFactor> heat_dirichlet;  // only on meshes with boundary, when asked
   std::unique_ptr<CholeskyFactor> poisson;
@@ -1183,12 +1184,12 @@ __attribute__((target("avx2"))) void fieldsAvx2(const std::vector<Triangle>& fac
   }
 }
 
-bool HeatSolver::Impl::scaleToPeak(Eigen::MatrixXd& rhs, Eigen::Index c,
+bool HeatSolver::Impl::scaleToPeak(double* column, std::ptrdiff_t stride,
                                    std::span<const std::uint32_t> rows) const {
   if (!full_range) return false;
   double bound = 0;  // on u: max b_j / M_jj (see kHeatPeak)
   for (std::uint32_t v : rows) {
-    const double b = rhs(v, c);
+    const double b = column[v * stride];
     if (b == 0) continue;
     const double m = heat_mass[v];
     if (!(m > 0)) return false;  // an unreferenced vertex: no mass, no bound
@@ -1200,7 +1201,7 @@ bool HeatSolver::Impl::scaleToPeak(Eigen::MatrixXd& rhs, Eigen::Index c,
   // areaWeightedDirection).
   const double scale = std::exp2(std::floor(std::log2(kHeatPeak / (heat_headroom * bound))));
   if (!(scale >= 1) || !std::isfinite(scale)) return false;
-  for (std::uint32_t v : rows) rhs(v, c) *= scale;
+  for (std::uint32_t v : rows) column[v * stride] *= scale;
   return true;
 }
 
@@ -1521,7 +1522,7 @@ int HeatSolver::Impl::continueFarField(std::span<FarField> sets) const {
           rhs(v, col) = field[v * field_stride] / peak;
           rows.push_back(static_cast<std::uint32_t>(v));
         }
-        scaled[i] = scaleToPeak(rhs, col, rows);
+        scaled[i] = scaleToPeak(rhs.col(col).data(), 1, rows);
         solving[i] = 1;
       }
     });
@@ -1590,41 +1591,8 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
   // buffer): a chunk then holds four n × k matrices at most rather than six
   // (a batch of 64 on 1.66M vertices: 3.96e9 rather than 4.12e9 bytes of
   // peak RSS).
-  std::optional<PooledMatrix> rhs_buffer(std::in_place, n, k);
-  Eigen::MatrixXd& rhs = **rhs_buffer;
-  rhs.setZero();
-  std::vector<std::vector<char>> reached(static_cast<std::size_t>(k));  // per component
-  std::vector<char> scaled(static_cast<std::size_t>(k));                // see kHeatPeak
-  std::vector<std::uint32_t> rows;                                      // the column's nonzeros
-  for (Eigen::Index c = 0; c < k; ++c) {
-    reached[c].assign(components.count, 0);
-    rows.clear();
-    for (const Source& src : sets[static_cast<std::size_t>(c)]) {
-      if (src.kind == Source::Kind::kVertex) {
-        const std::uint32_t r = rowOf(src.vertex);
-        rhs(r, c) += 1.0;
-        reached[c][components.label[r]] = 1;
-        rows.push_back(r);
-      } else {
-        const auto& b = src.point.bary;
-        const double sum = b[0] + b[1] + b[2];
-        const Triangle& f = faces[src.point.face];
-        for (int i = 0; i < 3; ++i) {
-          const std::uint32_t r = rowOf(f[i]);
-          rhs(r, c) += b[i] / sum;
-          rows.push_back(r);
-        }
-        reached[c][components.label[rowOf(f[0])]] = 1;
-      }
-    }
-    std::sort(rows.begin(), rows.end());
-    rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
-    scaled[static_cast<std::size_t>(c)] = scaleToPeak(rhs, c, rows);
-  }
-  const auto heat_start = Clock::now();
-  std::optional<PooledMatrix> u_buffer;
   // A full chunk on a large mesh, in query order, with the heat system's
-  // Neumann factor alone: its right-hand sides interleaved once and the
+  // Neumann factor alone: its right-hand sides built interleaved and the
   // whole chunk kept so, the heat solved in place, the field step reading it
   // as its vertex-major copy and writing the divergence so, the Poisson
   // system solved in place, and φ read so by distanceBatch. Each step's
@@ -1637,18 +1605,46 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
   const bool by_rows = !rank.empty() && k == static_cast<Eigen::Index>(kBatchChunk) &&
                        n >= kParallelSolveMin && !log_direction &&
                        !(heat_dirichlet && boundary_condition != BoundaryCondition::kNeumann);
-  if (by_rows) {
-    PooledMatrix y_buffer(k, n);
-    double* y = y_buffer->data();
-    constexpr Eigen::Index kRowBlock = 64;
-    for (Eigen::Index r0 = 0; r0 < n; r0 += kRowBlock) {
-      const Eigen::Index r1 = std::min(n, r0 + kRowBlock);
-      for (Eigen::Index c = 0; c < k; ++c) {
-        const double* from = rhs.col(c).data();
-        for (Eigen::Index r = r0; r < r1; ++r) y[r * k + c] = from[r];
+  // The right-hand sides: set c's row r at rhs_data[r * row_stride + c * col_stride].
+  std::optional<PooledMatrix> rhs_buffer(std::in_place, by_rows ? k : n, by_rows ? n : k);
+  (*rhs_buffer)->setZero();
+  double* const rhs_data = (*rhs_buffer)->data();
+  const std::ptrdiff_t row_stride = by_rows ? k : 1, col_stride = by_rows ? 1 : n;
+  auto rhsAt = [&](std::uint32_t r, Eigen::Index c) -> double& {
+    return rhs_data[r * row_stride + c * col_stride];
+  };
+  std::vector<std::vector<char>> reached(static_cast<std::size_t>(k));  // per component
+  std::vector<char> scaled(static_cast<std::size_t>(k));                // see kHeatPeak
+  std::vector<std::uint32_t> rows;                                      // the column's nonzeros
+  for (Eigen::Index c = 0; c < k; ++c) {
+    reached[c].assign(components.count, 0);
+    rows.clear();
+    for (const Source& src : sets[static_cast<std::size_t>(c)]) {
+      if (src.kind == Source::Kind::kVertex) {
+        const std::uint32_t r = rowOf(src.vertex);
+        rhsAt(r, c) += 1.0;
+        reached[c][components.label[r]] = 1;
+        rows.push_back(r);
+      } else {
+        const auto& bary = src.point.bary;
+        const double sum = bary[0] + bary[1] + bary[2];
+        const Triangle& f = faces[src.point.face];
+        for (int i = 0; i < 3; ++i) {
+          const std::uint32_t r = rowOf(f[i]);
+          rhsAt(r, c) += bary[i] / sum;
+          rows.push_back(r);
+        }
+        reached[c][components.label[rowOf(f[0])]] = 1;
       }
     }
-    rhs_buffer.reset();
+    std::sort(rows.begin(), rows.end());
+    rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
+    scaled[static_cast<std::size_t>(c)] = scaleToPeak(rhs_data + c * col_stride, row_stride, rows);
+  }
+  const auto heat_start = Clock::now();
+  std::optional<PooledMatrix> u_buffer;
+  if (by_rows) {
+    double* y = rhs_data;
     heat_neumann->solveInterleavedInFactorOrder(y, static_cast<std::size_t>(k));
     // The far-field test, on rows: each set's peak, then the vertices it
     // reaches below its trust threshold (untrusted: its far field).
@@ -1745,7 +1741,7 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
     return;
   }
   u_buffer.emplace(n, k);
-  heatSolve(rhs, **u_buffer);
+  heatSolve(**rhs_buffer, **u_buffer);
   rhs_buffer.reset();
   Eigen::MatrixXd& u = **u_buffer;
   timing.heat_ms = msSince(heat_start);
