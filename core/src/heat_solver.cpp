@@ -1968,25 +1968,35 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
         }
         std::array<double*, kBatchChunk> d{};
         for (std::size_t c = 0; c < chunk; ++c) d[c] = out[first + c].data();
-        bool finite = true;
+        // On both threads, each on half of the vertices, unless this chunk
+        // runs beside another.
         const std::size_t nv = impl_->num_vertices;
-        for (std::size_t v = 0; v < nv; ++v) {
-          // The rows are read at random: ask for the ones a few vertices on.
-          if (v + kOutputPrefetch < nv) {
-            const std::uint32_t ahead = impl_->rank[v + kOutputPrefetch];
-            __builtin_prefetch(phi_data + static_cast<std::size_t>(ahead) * chunk);
-            __builtin_prefetch(comps.label.data() + ahead);
+        const bool two = impl_->parallel_solve && !detail::serialSolves();
+        std::array<char, 2> all_finite{1, 1};
+        sharedOut(two, [&](std::size_t half, std::size_t halves) {
+          const std::size_t v0 = nv / halves * half;
+          const std::size_t v1 = half + 1 == halves ? nv : nv / halves * (half + 1);
+          bool finite = true;
+          for (std::size_t v = v0; v < v1; ++v) {
+            // The rows are read at random: ask for the ones a few vertices on.
+            if (v + kOutputPrefetch < v1) {
+              const std::uint32_t ahead = impl_->rank[v + kOutputPrefetch];
+              __builtin_prefetch(phi_data + static_cast<std::size_t>(ahead) * chunk);
+              __builtin_prefetch(comps.label.data() + ahead);
+            }
+            const std::uint32_t r = impl_->rank[v];
+            const std::size_t base = std::size_t{comps.label[r]} * chunk;
+            const double* row = phi_data + static_cast<std::size_t>(r) * chunk;
+            for (std::size_t c = 0; c < chunk; ++c) {
+              const double value = row[c] - offset[base + c];
+              finite &= !reached[base + c] || std::isfinite(value);
+              // Discretization error can leave values just below the sources' level.
+              d[c][v] = reached[base + c] ? std::max(value, 0.0) : kInf;
+            }
           }
-          const std::uint32_t r = impl_->rank[v];
-          const std::size_t base = std::size_t{comps.label[r]} * chunk;
-          const double* row = phi_data + static_cast<std::size_t>(r) * chunk;
-          for (std::size_t c = 0; c < chunk; ++c) {
-            const double value = row[c] - offset[base + c];
-            finite &= !reached[base + c] || std::isfinite(value);
-            // Discretization error can leave values just below the sources' level.
-            d[c][v] = reached[base + c] ? std::max(value, 0.0) : kInf;
-          }
-        }
+          all_finite[half] = finite;
+        });
+        const bool finite = all_finite[0] && all_finite[1];
         if (!finite) {  // name the first vertex, as distanceOf does
           for (std::size_t v = 0; v < impl_->num_vertices; ++v) {
             const std::uint32_t r = impl_->rank[v];
