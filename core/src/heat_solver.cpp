@@ -1348,9 +1348,8 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
   // Far-field sets' stages vertex-major too (0 for plain sets): a face's
   // three corners then read kc bytes each in one place, where each set's
   // own vector cost three loads at random per set (1.66M vertices: most of
-  // a batch's field step).
-  // Far-field sets' values in the next stage's field, vertex-major too (zero
-  // where there is none; see fieldsAvx2), and the stages vertex-major:
+  // a batch's field step). And so are their values in the next stage's
+  // field (ut_next; ut holds those in their own stage's: see fieldsAvx2).
   std::vector<std::uint8_t> stages;
   if (!plain) {
     resizeAdvised(stages, static_cast<std::size_t>(n * kc));
