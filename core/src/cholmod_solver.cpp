@@ -1114,11 +1114,12 @@ bool serialSolves() {
   return serial_solves;
 }
 
-void CholeskyFactor::solveInterleavedInFactorOrder(double* y, std::size_t ncols) const {
+void CholeskyFactor::solveInterleavedInFactorOrder(double* y, std::size_t ncols,
+                                                   const std::vector<char>* wanted) const {
   if (!state_->factor->is_super) {
     throw Error(ErrorCode::kSolverFailure, "a solve in factor order needs a supernodal factor");
   }
-  if (ncols > 0) solveSupernodal(y, y, ncols, nullptr, true, true);
+  if (ncols > 0) solveSupernodal(y, y, ncols, wanted, true, true);
 }
 
 // A simplicial LL' factor with sparse right-hand sides: the column-oriented
@@ -1870,7 +1871,7 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
     if (in_place) {
       if (wanted == nullptr) return;
       for (std::ptrdiff_t j = 0; j < n; ++j) {
-        if (!(*wanted)[static_cast<std::size_t>(j)]) x[j] = 0.0;
+        if (!(*wanted)[static_cast<std::size_t>(j)]) std::fill(x + j * k, x + (j + 1) * k, 0.0);
       }
       return;
     }

@@ -126,8 +126,9 @@ class CholeskyFactor {
                           const std::vector<char>* wanted = nullptr) const;
   // solveInFactorOrder in place on right-hand sides interleaved as the
   // supernodal solve works on them: row i's ncols values at y[i ncols ..
-  // i ncols + ncols). No passes in or out.
-  void solveInterleavedInFactorOrder(double* y, std::size_t ncols) const;
+  // i ncols + ncols). No passes in or out. With `wanted`, as solve's.
+  void solveInterleavedInFactorOrder(double* y, std::size_t ncols,
+                                     const std::vector<char>* wanted = nullptr) const;
 
   std::size_t rows() const { return n_; }
   // Bytes held by the factor's arrays.

@@ -18,6 +18,7 @@
 #include <functional>
 #include <latch>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <string>
 #include <thread>
@@ -478,6 +479,7 @@ struct HeatSolver::Impl {
     Eigen::Index column = 0;
     const std::vector<const double*>* fields = nullptr;
     const std::vector<std::uint8_t>* stage = nullptr;
+    const std::vector<std::ptrdiff_t>* strides = nullptr;  // the fields': see FarField
   };
   void accumulateDivergenceFused(const Eigen::MatrixXd& u, std::span<const FieldColumn> cols,
                                  Eigen::MatrixXd& div, bool two_threads, double* u_rows = nullptr,
@@ -492,20 +494,26 @@ struct HeatSolver::Impl {
   };
   FaceSplit face_split;
   // One source set's far-field continuation: its heat fields (the first is
-  // its column of u, the others continuation solves held in `extra`) and
-  // each vertex's stage, the index of the field trusted there.
+  // its column of u, the others continuation solves held in `extra`, or in
+  // rows of the chunk's sets) and each vertex's stage, the index of the
+  // field trusted there. Field s's value at vertex v is fields[s][v *
+  // strides[s]]: the stride is 1 for a column, k for one of k interleaved.
   struct FarField {
     Eigen::Index column = 0;
     std::vector<Eigen::VectorXd> extra;
     std::vector<const double*> fields;
     std::vector<std::uint8_t> stage;
-    std::ptrdiff_t stride = 1;  // fields[0]'s: k where it is a column of k interleaved ones
+    std::vector<std::ptrdiff_t> strides;
   };
   // Extends every set's fields and stages past its trusted region. Each step
   // solves the frontier heat of all sets still open as one multi-column heat
-  // solve, so a batch pays for its continuations at batched cost. Returns the
-  // number of steps (solves) taken.
-  int continueFarField(std::span<FarField> sets) const;
+  // solve, so a batch pays for its continuations at batched cost. With
+  // `stage_rows`, the sets are an interleaved chunk's (their columns its
+  // columns, kBatchChunk of them, Neumann heat): each step's right-hand
+  // sides and fields are kept as rows, one matrix a step appended there.
+  // Returns the number of steps (solves) taken.
+  int continueFarField(std::span<FarField> sets,
+                       std::vector<std::unique_ptr<PooledMatrix>>* stage_rows = nullptr) const;
 };
 
 namespace {
@@ -1045,7 +1053,7 @@ __attribute__((target("avx2"))) inline __m256d cornerAtStage(__m128i bytes, __m2
 }
 
 // Far-field sets too: `stages` (null if none) holds kc stage bytes per
-// vertex (0 for plain columns), column j's later fields are (*fields[j])[s],
+// vertex (0 for plain columns), column j's later fields are cols[j]'s,
 // `ut` holds each vertex's value in the field of its own stage and `ut_next`
 // in the next stage's. A face takes every column's values from the field of
 // the highest stage at its corners (untrusted: no direction), as in the
@@ -1057,14 +1065,13 @@ __attribute__((target("avx2"))) inline __m256d cornerAtStage(__m128i bytes, __m2
 // m = 0.02, both with continuations). 1.66M vertices, a batch's chunk of 8
 // with far fields: field step 250-320 -> 170-220 ms (with the stages'
 // copies below, 100-120 ms).
-// Frame: HeatSolver::Impl::FaceFrame.
-template <class Frame>
+// Frame: HeatSolver::Impl::FaceFrame; Column: HeatSolver::Impl::FieldColumn.
+template <class Frame, class Column>
 __attribute__((target("avx2"))) void fieldsAvx2(const std::vector<Triangle>& faces,
                                                 const Frame* frames, std::size_t face_begin,
                                                 std::size_t face_end, const double* ut, double* dt,
                                                 std::size_t kc, const std::uint8_t* stages,
-                                                const double* ut_next,
-                                                const std::vector<const double*>* const* fields) {
+                                                const double* ut_next, const Column* cols) {
   const __m256d small = _mm256_set1_pd(1e-140), large = _mm256_set1_pd(1e140);
   const __m256d negative_zero = _mm256_set1_pd(-0.0), zero = _mm256_setzero_pd();
   const __m256d infinity = _mm256_set1_pd(std::numeric_limits<double>::infinity());
@@ -1092,10 +1099,11 @@ __attribute__((target("avx2"))) void fieldsAvx2(const std::vector<Triangle>& fac
       const std::uint8_t st = std::max({s0[j], s1[j], s2[j]});
       if (st == kUntrusted) return false;
       if (st > 0) {
-        const double* field = (*fields[j])[st];
-        a = field[t[0]];
-        b = field[t[1]];
-        c = field[t[2]];
+        const double* field = (*cols[j].fields)[st];
+        const std::ptrdiff_t stride = (*cols[j].strides)[st];
+        a = field[t[0] * stride];
+        b = field[t[1] * stride];
+        c = field[t[2] * stride];
       }
       return true;
     };
@@ -1355,19 +1363,18 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
     resizeAdvised(stages, static_cast<std::size_t>(n * kc));
     ut_next_buffer.emplace(kc, n);
   }
-  std::vector<const std::vector<const double*>*> column_fields;
-  for (const FieldColumn& c : cols) column_fields.push_back(c.fields);
   struct FarColumn {  // a far-field set's column, its stages and fields
     std::size_t j;
     const std::uint8_t* stage;
     const double* const* fields;
+    const std::ptrdiff_t* strides;
     std::size_t count;
   };
   std::vector<FarColumn> far_columns;
   for (std::size_t j = 0; j < cols.size(); ++j) {
     if (cols[j].stage == nullptr) continue;
-    far_columns.push_back(
-        {j, cols[j].stage->data(), cols[j].fields->data(), cols[j].fields->size()});
+    far_columns.push_back({j, cols[j].stage->data(), cols[j].fields->data(),
+                           cols[j].strides->data(), cols[j].fields->size()});
   }
   inBoth([&](Eigen::Index v0, Eigen::Index v1) {
     if (u_rows == nullptr) {
@@ -1395,8 +1402,8 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
           own[fc.j] = nx[fc.j] = 0.0;
           continue;
         }
-        if (st != 0) own[fc.j] = fc.fields[st][v];
-        nx[fc.j] = st + 1u < fc.count ? fc.fields[st + 1u][v] : 0.0;
+        if (st != 0) own[fc.j] = fc.fields[st][v * fc.strides[st]];
+        nx[fc.j] = st + 1u < fc.count ? fc.fields[st + 1u][v * fc.strides[st + 1u]] : 0.0;
       }
     }
   });
@@ -1405,7 +1412,7 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
     if (kFieldAvx2 && kc >= 4) {
       fieldsAvx2(op_faces, face_gradient.data(), face_begin, face_end, ut, dt,
                  static_cast<std::size_t>(kc), plain ? nullptr : stages.data(),
-                 plain ? nullptr : (*ut_next_buffer)->data(), column_fields.data());
+                 plain ? nullptr : (*ut_next_buffer)->data(), cols.data());
       return;
     }
     for (std::size_t f = face_begin; f < face_end; ++f) {
@@ -1426,10 +1433,12 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
           const std::uint8_t st = std::max({s0[j], s1[j], s2[j]});
           if (st == kUntrusted) continue;
           if (st > 0) {
-            const double* field = (*cols[static_cast<std::size_t>(j)].fields)[st];
-            a = field[t[0]];
-            b = field[t[1]];
-            c = field[t[2]];
+            const FieldColumn& col = cols[static_cast<std::size_t>(j)];
+            const double* field = (*col.fields)[st];
+            const std::ptrdiff_t stride = (*col.strides)[st];
+            a = field[t[0] * stride];
+            b = field[t[1] * stride];
+            c = field[t[2] * stride];
           }
         }
         const double gx = fg.gradX(a, b, c);
@@ -1459,13 +1468,16 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
   });
 }
 
-int HeatSolver::Impl::continueFarField(std::span<FarField> sets) const {
+int HeatSolver::Impl::continueFarField(
+    std::span<FarField> sets, std::vector<std::unique_ptr<PooledMatrix>>* stage_rows) const {
   const auto n = static_cast<Eigen::Index>(num_operator_vertices);
   // The sets' scans share out over two threads on large meshes (each set's
   // are independent; at 1.66M vertices they were a fifth of a far-field
   // chunk's time on one).
   const bool two = parallel_solve && n >= kParallelSolveMin && !detail::serialSolves();
-  std::array<std::vector<char>, 2> frontier;  // per thread
+  const bool by_rows = stage_rows != nullptr;
+  const auto kc = static_cast<Eigen::Index>(kBatchChunk);  // by rows: the chunk's columns
+  std::array<std::vector<char>, 2> frontier;               // per thread
   std::vector<std::size_t> open(sets.size());
   for (std::size_t j = 0; j < sets.size(); ++j) {
     open[j] = j;
@@ -1475,10 +1487,17 @@ int HeatSolver::Impl::continueFarField(std::span<FarField> sets) const {
   for (int s = 0; s < kMaxContinuations && !open.empty(); ++s) {
     // Per set: the frontier, stage-s vertices sharing a face with an
     // untrusted one, carries its heat (scaled to peak 1) into the next solve.
-    // Open set i's right-hand side is column i.
-    PooledMatrix rhs_buffer(n, static_cast<Eigen::Index>(open.size()));
-    Eigen::MatrixXd& rhs = *rhs_buffer;
+    // Open set i's right-hand side is column i, or by rows the set's own
+    // column of the chunk (row v's values at v kc).
+    auto rhs_buffer = std::make_unique<PooledMatrix>(
+        by_rows ? kc : n, by_rows ? n : static_cast<Eigen::Index>(open.size()));
+    Eigen::MatrixXd& rhs = **rhs_buffer;
     rhs.setZero();
+    const std::ptrdiff_t row_stride = by_rows ? kc : 1;
+    auto columnOf = [&](std::size_t i) {
+      return by_rows ? sets[open[i]].column : static_cast<Eigen::Index>(i);
+    };
+    auto rhsColumn = [&](Eigen::Index col) { return rhs.data() + (by_rows ? col : col * n); };
     std::vector<char> solving(open.size(), 0);  // per open set: has a frontier
     std::vector<char> scaled(open.size(), 0);   // see kHeatPeak
     // The rows this solve must get right, for every set: the corners of
@@ -1508,70 +1527,121 @@ int HeatSolver::Impl::continueFarField(std::span<FarField> sets) const {
         }
         if (!any) continue;
         const double* field = ff.fields[static_cast<std::size_t>(s)];
-        const std::ptrdiff_t field_stride = s == 0 ? ff.stride : 1;
+        const std::ptrdiff_t field_stride = ff.strides[static_cast<std::size_t>(s)];
         double peak = 0;
         for (Eigen::Index v = 0; v < n; ++v) {
           if (front[v]) peak = std::max(peak, field[v * field_stride]);
         }
         if (!(peak > 0)) continue;
-        const auto col = static_cast<Eigen::Index>(i);
+        double* column = rhsColumn(columnOf(i));
         rows.clear();
         for (Eigen::Index v = 0; v < n; ++v) {
           if (!front[v]) continue;
-          rhs(v, col) = field[v * field_stride] / peak;
+          column[v * row_stride] = field[v * field_stride] / peak;
           rows.push_back(static_cast<std::uint32_t>(v));
         }
-        scaled[i] = scaleToPeak(rhs.col(col).data(), 1, rows);
+        scaled[i] = scaleToPeak(column, row_stride, rows);
         solving[i] = 1;
       }
     });
     if (two) {
       for (std::size_t v = 0; v < num_operator_vertices; ++v) wanted[0][v] |= wanted[1][v];
     }
-    // The solved sets' columns first, in order (a set without a frontier
-    // left is done).
+    // The solved sets (a set without a frontier left is done), and by
+    // columns their columns first, in order.
     std::vector<std::size_t> solved;
+    std::vector<Eigen::Index> solved_column;
     for (std::size_t i = 0; i < open.size(); ++i) {
       if (!solving[i]) continue;
-      const auto col = static_cast<Eigen::Index>(solved.size());
-      if (col != static_cast<Eigen::Index>(i)) rhs.col(col) = rhs.col(static_cast<Eigen::Index>(i));
+      Eigen::Index col = columnOf(i);
+      if (!by_rows) {
+        col = static_cast<Eigen::Index>(solved.size());
+        if (col != static_cast<Eigen::Index>(i)) {
+          rhs.col(col) = rhs.col(static_cast<Eigen::Index>(i));
+        }
+      }
       scaled[solved.size()] = scaled[i];
       solved.push_back(open[i]);
+      solved_column.push_back(col);
     }
     if (solved.empty()) break;
-    rhs.conservativeResize(n, static_cast<Eigen::Index>(solved.size()));
-    PooledMatrix w_buffer(n, rhs.cols());
-    Eigen::MatrixXd& w = *w_buffer;
-    heatSolve(rhs, w, &wanted[0]);
+    std::optional<PooledMatrix> w_buffer;  // by columns: the solution
+    const double* w = nullptr;
+    if (by_rows) {
+      // In place: the chunk's other columns are zero (solving eight costs
+      // what solving fewer does on compact factors: see solveSupernodal).
+      heat_neumann->solveInterleavedInFactorOrder(rhs.data(), static_cast<std::size_t>(kc),
+                                                  &wanted[0]);
+      w = rhs.data();
+    } else {
+      rhs.conservativeResize(n, static_cast<Eigen::Index>(solved.size()));
+      w_buffer.emplace(n, rhs.cols());
+      heatSolve(rhs, **w_buffer, &wanted[0]);
+      w = (*w_buffer)->data();
+    }
     ++solves;
-    std::vector<char> still_open(solved.size(), 0);
-    sharedOut(two, [&](std::size_t part, std::size_t stride) {
-      for (std::size_t i = part; i < solved.size(); i += stride) {
+    // Each solved set's peak, then its untrusted vertices that this solve
+    // trusts. By rows both passes split the rows over the threads (a set's
+    // own pass would read every row); by columns the sets.
+    const std::ptrdiff_t w_row = by_rows ? kc : 1;
+    auto wAt = [&](std::size_t i, Eigen::Index v) {
+      return w[v * w_row + (by_rows ? solved_column[i] : solved_column[i] * n)];
+    };
+    auto rowsOf = [n](std::size_t part, std::size_t parts) {
+      const Eigen::Index step = n / static_cast<Eigen::Index>(parts);
+      return std::pair(step * static_cast<Eigen::Index>(part),
+                       part + 1 == parts ? n : step * static_cast<Eigen::Index>(part + 1));
+    };
+    std::vector<double> trust(solved.size());
+    std::array<std::vector<double>, 2> peaks;
+    sharedOut(two, [&](std::size_t part, std::size_t parts) {
+      std::vector<double>& peak = peaks[part];
+      peak.assign(solved.size(), -kInf);
+      for (std::size_t i = by_rows ? 0 : part; i < solved.size(); i += by_rows ? 1 : parts) {
+        const auto [v0, v1] = by_rows ? rowsOf(part, parts) : std::pair(Eigen::Index{0}, n);
+        for (Eigen::Index v = v0; v < v1; ++v) peak[i] = std::max(peak[i], wAt(i, v));
+      }
+    });
+    for (std::size_t i = 0; i < solved.size(); ++i) {
+      const double peak = two ? std::max(peaks[0][i], peaks[1][i]) : peaks[0][i];
+      trust[i] = trustThreshold(peak, scaled[i] != 0);
+    }
+    std::array<std::vector<char>, 2> grew, left;  // per thread, per solved set
+    sharedOut(two, [&](std::size_t part, std::size_t parts) {
+      grew[part].assign(solved.size(), 0);
+      left[part].assign(solved.size(), 0);
+      for (std::size_t i = by_rows ? 0 : part; i < solved.size(); i += by_rows ? 1 : parts) {
         FarField& ff = sets[solved[i]];
-        const auto col = static_cast<Eigen::Index>(i);
-        const double trust = trustThreshold(w.col(col).maxCoeff(), scaled[i] != 0);
-        bool grew = false;
-        bool left = false;
-        for (Eigen::Index v = 0; v < n; ++v) {
+        const auto [v0, v1] = by_rows ? rowsOf(part, parts) : std::pair(Eigen::Index{0}, n);
+        for (Eigen::Index v = v0; v < v1; ++v) {
           if (ff.stage[v] != kUntrusted) continue;
-          if (w(v, col) > trust) {
+          if (wAt(i, v) > trust[i]) {
             ff.stage[v] = static_cast<std::uint8_t>(s + 1);
-            grew = true;
+            grew[part][i] = 1;
           } else {
-            left = true;
+            left[part][i] = 1;
           }
         }
+        if (by_rows) continue;
         ff.extra.emplace_back(n);
         adviseHugePages(ff.extra.back().data(), sizeof(double) * static_cast<std::size_t>(n));
-        ff.extra.back() = w.col(col);
+        ff.extra.back() = (*w_buffer)->col(static_cast<Eigen::Index>(i));
         ff.fields.push_back(ff.extra.back().data());
-        still_open[i] = grew && left;
+        ff.strides.push_back(1);
       }
     });
     open.clear();
     for (std::size_t i = 0; i < solved.size(); ++i) {
-      if (still_open[i]) open.push_back(solved[i]);
+      FarField& ff = sets[solved[i]];
+      if (by_rows) {
+        ff.fields.push_back(w + solved_column[i]);
+        ff.strides.push_back(kc);
+      }
+      const bool set_grew = grew[0][i] || (two && grew[1][i]);
+      const bool set_left = left[0][i] || (two && left[1][i]);
+      if (set_grew && set_left) open.push_back(solved[i]);
     }
+    if (by_rows) stage_rows->push_back(std::move(rhs_buffer));
   }
   return solves;
 }
@@ -1698,7 +1768,7 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
         const auto cu = static_cast<std::size_t>(c);
         if (!untrusted[0][cu] && !(two && untrusted[1][cu])) continue;
         far_of[cu] = static_cast<std::ptrdiff_t>(far.size());
-        far.push_back({c, {}, {y + c}, {}, k});
+        far.push_back({c, {}, {y + c}, {}, {k}});
         resizeAdvised(far.back().stage, num_operator_vertices);
       }
       if (!far.empty()) {
@@ -1714,7 +1784,8 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
     }
     // Far fields continue from the rows (their first field read with stride
     // k), and the field step reads the rows, as for a chunk without any.
-    if (!far.empty()) timing.continuation_solves += continueFarField(far);
+    std::vector<std::unique_ptr<PooledMatrix>> stage_rows;  // the continuations' fields
+    if (!far.empty()) timing.continuation_solves += continueFarField(far, &stage_rows);
     timing.heat_ms = msSince(heat_start);
     const auto field_start = Clock::now();
     phi_rows.emplace(k, n);
@@ -1726,7 +1797,7 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
         columns.push_back({c, nullptr, nullptr});
       } else {
         const FarField& ff = far[static_cast<std::size_t>(j)];
-        columns.push_back({c, &ff.fields, &ff.stage});
+        columns.push_back({c, &ff.fields, &ff.stage, &ff.strides});
       }
     }
     Eigen::MatrixXd unused;  // the columns' layout, not read with rows given
@@ -1775,7 +1846,7 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
       }
     }
     if (untrusted) {
-      far.push_back({c, {}, {u.col(c).data()}, std::move(stage)});
+      far.push_back({c, {}, {u.col(c).data()}, std::move(stage), {1}});
     } else {
       plain.push_back(c);
     }
@@ -1807,7 +1878,9 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
   // query's.
   std::vector<FieldColumn> columns;
   for (Eigen::Index c : plain) columns.push_back({c, nullptr, nullptr});
-  for (const FarField& ff : far) columns.push_back({ff.column, &ff.fields, &ff.stage});
+  for (const FarField& ff : far) {
+    columns.push_back({ff.column, &ff.fields, &ff.stage, &ff.strides});
+  }
   auto fieldsOf = [&](std::span<const FieldColumn> cols, bool split) {
     if (cols.size() > 1) {
       accumulateDivergenceFused(u, cols, div, split);
