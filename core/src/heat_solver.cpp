@@ -1024,6 +1024,57 @@ inline bool areaWeightedDirection(double gx, double gy, double area, double& xx,
   return true;
 }
 
+// A face's corners in the field step's vertex-major copies: each corner's
+// kc values of u and of the divergence and, with far-field sets, its kc
+// stages (null without).
+struct FaceCorners {
+  std::array<const double*, 3> u;
+  std::array<double*, 3> d;
+  std::array<const std::uint8_t*, 3> s{};
+  FaceCorners(const Triangle& t, const double* ut, double* dt, const std::uint8_t* stages,
+              std::size_t kc)
+      : u{ut + t[0] * kc, ut + t[1] * kc, ut + t[2] * kc},
+        d{dt + t[0] * kc, dt + t[1] * kc, dt + t[2] * kc} {
+    if (stages != nullptr) s = {stages + t[0] * kc, stages + t[1] * kc, stages + t[2] * kc};
+  }
+};
+
+// Column j's values at face t's corners: for a far-field set, those of the
+// field of the highest stage at its corners (false where that is
+// untrusted). Column: HeatSolver::Impl::FieldColumn.
+template <class Column>
+inline bool cornerValues(const Triangle& t, const FaceCorners& fc, const Column& col, std::size_t j,
+                         double& a, double& b, double& c) {
+  a = fc.u[0][j], b = fc.u[1][j], c = fc.u[2][j];
+  if (fc.s[0] == nullptr || col.stage == nullptr) return true;
+  const std::uint8_t st = std::max({fc.s[0][j], fc.s[1][j], fc.s[2][j]});
+  if (st == kUntrusted) return false;
+  if (st > 0) {
+    const double* field = (*col.fields)[st];
+    const std::ptrdiff_t stride = (*col.strides)[st];
+    a = field[t[0] * stride];
+    b = field[t[1] * stride];
+    c = field[t[2] * stride];
+  }
+  return true;
+}
+
+// Column j's share of face t in the divergence, as accumulateDivergence
+// computes it (the field step's scalar loop). Frame: HeatSolver::Impl::FaceFrame.
+template <class Frame, class Column>
+inline void addFaceColumn(const Frame& g, const Triangle& t, const FaceCorners& fc,
+                          const Column& col, std::size_t j) {
+  double a, b, c;
+  if (!cornerValues(t, fc, col, j, a, b, c)) return;
+  const double gx = g.gradX(a, b, c);
+  const double gy = g.gradY(a, b, c);
+  double xx, xy;
+  if (!areaWeightedDirection(gx, gy, g.area, xx, xy)) return;
+  fc.d[0][j] += -g.gx1 * xx + g.gy[0] * xy;
+  fc.d[1][j] += g.gx1 * xx + g.gy[1] * xy;
+  fc.d[2][j] += -0.0 * xx + g.gy[2] * xy;
+}
+
 // The field step of several columns with AVX2 where the CPU has it (the library is built for
 // x86-64's SSE2 baseline): four columns per instruction, the operations of areaWeightedDirection
 // and of the scalar loop in accumulateDivergenceFused in the same order and without FMA, so that
@@ -1080,56 +1131,23 @@ __attribute__((target("avx2"))) void fieldsAvx2(const std::vector<Triangle>& fac
   for (std::size_t f = face_begin; f < face_end; ++f) {
     const Triangle& t = faces[f];
     const Frame& g = frames[f];
-    const double* u0 = ut + t[0] * kc;
-    const double* u1 = ut + t[1] * kc;
-    const double* u2 = ut + t[2] * kc;
-    double* d0 = dt + t[0] * kc;
-    double* d1 = dt + t[1] * kc;
-    double* d2 = dt + t[2] * kc;
+    const FaceCorners fc(t, ut, dt, stages, kc);
     const double* n0 = stages ? ut_next + t[0] * kc : nullptr;
     const double* n1 = stages ? ut_next + t[1] * kc : nullptr;
     const double* n2 = stages ? ut_next + t[2] * kc : nullptr;
-    const std::uint8_t* s0 = stages ? stages + t[0] * kc : nullptr;
-    const std::uint8_t* s1 = stages ? stages + t[1] * kc : nullptr;
-    const std::uint8_t* s2 = stages ? stages + t[2] * kc : nullptr;
-    // Column j's corner values at this face: false if untrusted.
-    auto valuesOf = [&](std::size_t j, double& a, double& b, double& c) {
-      a = u0[j], b = u1[j], c = u2[j];
-      if (stages == nullptr) return true;
-      const std::uint8_t st = std::max({s0[j], s1[j], s2[j]});
-      if (st == kUntrusted) return false;
-      if (st > 0) {
-        const double* field = (*cols[j].fields)[st];
-        const std::ptrdiff_t stride = (*cols[j].strides)[st];
-        a = field[t[0] * stride];
-        b = field[t[1] * stride];
-        c = field[t[2] * stride];
-      }
-      return true;
-    };
-    auto scalar = [&](std::size_t j) {
-      double a, b, c;
-      if (!valuesOf(j, a, b, c)) return;
-      const double gx = g.gradX(a, b, c);
-      const double gy = g.gradY(a, b, c);
-      double xx, xy;
-      if (!areaWeightedDirection(gx, gy, g.area, xx, xy)) return;
-      d0[j] += -g.gx1 * xx + g.gy[0] * xy;
-      d1[j] += g.gx1 * xx + g.gy[1] * xy;
-      d2[j] += -0.0 * xx + g.gy[2] * xy;
-    };
     const __m256d gx1 = _mm256_set1_pd(g.gx1), neg_gx1 = _mm256_set1_pd(-g.gx1);
     const __m256d gy0 = _mm256_set1_pd(g.gy[0]), gy1 = _mm256_set1_pd(g.gy[1]),
                   gy2 = _mm256_set1_pd(g.gy[2]);
     const __m256d neg_area = _mm256_set1_pd(-g.area);
     for (std::size_t j = 0; j < vector_cols; j += 4) {
-      __m256d a = _mm256_loadu_pd(u0 + j), b = _mm256_loadu_pd(u1 + j), c = _mm256_loadu_pd(u2 + j);
+      __m256d a = _mm256_loadu_pd(fc.u[0] + j), b = _mm256_loadu_pd(fc.u[1] + j),
+              c = _mm256_loadu_pd(fc.u[2] + j);
       __m256d trusted = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
       if (stages != nullptr) {
         std::uint32_t w0, w1, w2;
-        std::memcpy(&w0, s0 + j, 4);
-        std::memcpy(&w1, s1 + j, 4);
-        std::memcpy(&w2, s2 + j, 4);
+        std::memcpy(&w0, fc.s[0] + j, 4);
+        std::memcpy(&w1, fc.s[1] + j, 4);
+        std::memcpy(&w2, fc.s[2] + j, 4);
         if ((w0 | w1 | w2) != 0) {
           const __m128i b0 = _mm_cvtsi32_si128(static_cast<int>(w0));
           const __m128i b1 = _mm_cvtsi32_si128(static_cast<int>(w1));
@@ -1144,7 +1162,9 @@ __attribute__((target("avx2"))) void fieldsAvx2(const std::vector<Triangle>& fac
           c = cornerAtStage(b2, st, c, n2 + j, far_below);
           if (_mm256_movemask_pd(_mm256_and_pd(trusted, _mm256_castsi256_pd(far_below))) != 0) {
             alignas(32) double av[4], bv[4], cv[4];
-            for (std::size_t l = 0; l < 4; ++l) valuesOf(j + l, av[l], bv[l], cv[l]);
+            for (std::size_t l = 0; l < 4; ++l) {
+              cornerValues(t, fc, cols[j + l], j + l, av[l], bv[l], cv[l]);
+            }
             a = _mm256_load_pd(av);
             b = _mm256_load_pd(bv);
             c = _mm256_load_pd(cv);
@@ -1182,13 +1202,13 @@ __attribute__((target("avx2"))) void fieldsAvx2(const std::vector<Triangle>& fac
       const __m256d add0 = _mm256_add_pd(_mm256_mul_pd(neg_gx1, xx), _mm256_mul_pd(gy0, xy));
       const __m256d add1 = _mm256_add_pd(_mm256_mul_pd(gx1, xx), _mm256_mul_pd(gy1, xy));
       const __m256d add2 = _mm256_add_pd(_mm256_mul_pd(negative_zero, xx), _mm256_mul_pd(gy2, xy));
-      const __m256d old0 = _mm256_loadu_pd(d0 + j), old1 = _mm256_loadu_pd(d1 + j),
-                    old2 = _mm256_loadu_pd(d2 + j);
-      _mm256_storeu_pd(d0 + j, _mm256_blendv_pd(old0, _mm256_add_pd(old0, add0), valid));
-      _mm256_storeu_pd(d1 + j, _mm256_blendv_pd(old1, _mm256_add_pd(old1, add1), valid));
-      _mm256_storeu_pd(d2 + j, _mm256_blendv_pd(old2, _mm256_add_pd(old2, add2), valid));
+      const __m256d old0 = _mm256_loadu_pd(fc.d[0] + j), old1 = _mm256_loadu_pd(fc.d[1] + j),
+                    old2 = _mm256_loadu_pd(fc.d[2] + j);
+      _mm256_storeu_pd(fc.d[0] + j, _mm256_blendv_pd(old0, _mm256_add_pd(old0, add0), valid));
+      _mm256_storeu_pd(fc.d[1] + j, _mm256_blendv_pd(old1, _mm256_add_pd(old1, add1), valid));
+      _mm256_storeu_pd(fc.d[2] + j, _mm256_blendv_pd(old2, _mm256_add_pd(old2, add2), valid));
     }
-    for (std::size_t j = vector_cols; j < kc; ++j) scalar(j);
+    for (std::size_t j = vector_cols; j < kc; ++j) addFaceColumn(g, t, fc, cols[j], j);
   }
 }
 
@@ -1417,37 +1437,10 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
     }
     for (std::size_t f = face_begin; f < face_end; ++f) {
       const Triangle& t = op_faces[f];
-      const FaceFrame& fg = face_gradient[f];
-      const double* u0 = ut + t[0] * kc;
-      const double* u1 = ut + t[1] * kc;
-      const double* u2 = ut + t[2] * kc;
-      double* d0 = dt + t[0] * kc;
-      double* d1 = dt + t[1] * kc;
-      double* d2 = dt + t[2] * kc;
-      const std::uint8_t* s0 = plain ? nullptr : stages.data() + t[0] * kc;
-      const std::uint8_t* s1 = plain ? nullptr : stages.data() + t[1] * kc;
-      const std::uint8_t* s2 = plain ? nullptr : stages.data() + t[2] * kc;
-      for (Eigen::Index j = 0; j < kc; ++j) {
-        double a = u0[j], b = u1[j], c = u2[j];
-        if (cols[static_cast<std::size_t>(j)].stage != nullptr) {
-          const std::uint8_t st = std::max({s0[j], s1[j], s2[j]});
-          if (st == kUntrusted) continue;
-          if (st > 0) {
-            const FieldColumn& col = cols[static_cast<std::size_t>(j)];
-            const double* field = (*col.fields)[st];
-            const std::ptrdiff_t stride = (*col.strides)[st];
-            a = field[t[0] * stride];
-            b = field[t[1] * stride];
-            c = field[t[2] * stride];
-          }
-        }
-        const double gx = fg.gradX(a, b, c);
-        const double gy = fg.gradY(a, b, c);
-        double xx, xy;
-        if (!areaWeightedDirection(gx, gy, fg.area, xx, xy)) continue;
-        d0[j] += -fg.gx1 * xx + fg.gy[0] * xy;
-        d1[j] += fg.gx1 * xx + fg.gy[1] * xy;
-        d2[j] += -0.0 * xx + fg.gy[2] * xy;
+      const FaceCorners fc(t, ut, dt, plain ? nullptr : stages.data(),
+                           static_cast<std::size_t>(kc));
+      for (std::size_t j = 0; j < cols.size(); ++j) {
+        addFaceColumn(face_gradient[f], t, fc, cols[j], j);
       }
     }
   };
