@@ -1464,18 +1464,31 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
 int HeatSolver::Impl::continueFarField(
     std::span<FarField> sets, std::vector<std::unique_ptr<PooledMatrix>>* stage_rows) const {
   const auto n = static_cast<Eigen::Index>(num_operator_vertices);
-  // The sets' scans share out over two threads on large meshes (each set's
-  // are independent; at 1.66M vertices they were a fifth of a far-field
-  // chunk's time on one).
+  // The scans run on two threads on large meshes, each on half of the rows
+  // or faces (at 1.66M vertices, on one they were a fifth of a far-field
+  // chunk's time).
   const bool two = parallel_solve && n >= kParallelSolveMin && !detail::serialSolves();
   const bool by_rows = stage_rows != nullptr;
   const auto kc = static_cast<Eigen::Index>(kBatchChunk);  // by rows: the chunk's columns
-  std::array<std::vector<char>, 2> frontier;               // per thread
+  // Per vertex, bit i for open set i (a chunk's sets, kBatchChunk at most):
+  // its stage there is untrusted, or is this step's. Per thread, for its
+  // half of the faces: the frontier's bits, and the rows wanted.
+  static_assert(kBatchChunk <= 8, "a set's bit in a byte");
+  const auto nv = static_cast<std::size_t>(n);
+  std::vector<std::uint8_t> untrusted_bits(nv), stage_bits(nv);
+  std::array<std::vector<std::uint8_t>, 2> front_bits;
+  std::array<std::vector<char>, 2> wanted;
   std::vector<std::size_t> open(sets.size());
   for (std::size_t j = 0; j < sets.size(); ++j) {
     open[j] = j;
     sets[j].extra.reserve(kMaxContinuations);  // `fields` points into it
   }
+  auto rowsOf = [n](std::size_t part, std::size_t parts) {
+    const Eigen::Index step = n / static_cast<Eigen::Index>(parts);
+    return std::pair(step * static_cast<Eigen::Index>(part),
+                     part + 1 == parts ? n : step * static_cast<Eigen::Index>(part + 1));
+  };
+  const std::vector<Triangle>& op_faces = operatorFaces();
   int solves = 0;
   for (int s = 0; s < kMaxContinuations && !open.empty(); ++s) {
     // Per set: the frontier, stage-s vertices sharing a face with an
@@ -1491,54 +1504,108 @@ int HeatSolver::Impl::continueFarField(
       return by_rows ? sets[open[i]].column : static_cast<Eigen::Index>(i);
     };
     auto rhsColumn = [&](Eigen::Index col) { return rhs.data() + (by_rows ? col : col * n); };
-    std::vector<char> solving(open.size(), 0);  // per open set: has a frontier
-    std::vector<char> scaled(open.size(), 0);   // see kHeatPeak
+    // Each open set's stage and this step's field, and its field's stride.
+    std::array<const std::uint8_t*, kBatchChunk> stage_of{};
+    std::array<const double*, kBatchChunk> field_of{};
+    std::array<std::ptrdiff_t, kBatchChunk> field_stride{};
+    for (std::size_t i = 0; i < open.size(); ++i) {
+      const FarField& ff = sets[open[i]];
+      stage_of[i] = ff.stage.data();
+      field_of[i] = ff.fields[static_cast<std::size_t>(s)];
+      field_stride[i] = ff.strides[static_cast<std::size_t>(s)];
+    }
     // The rows this solve must get right, for every set: the corners of
     // faces with an untrusted corner (the untrusted vertices, which it may
     // trust, and their neighbours, which faces newly trusted read). Nothing
     // else reads it, so its backward solve skips the rest of the factor.
-    // The second thread marks its own, added after.
-    std::array<std::vector<char>, 2> wanted;
-    sharedOut(two, [&](std::size_t part, std::size_t stride) {
-      std::vector<char>& front = frontier[part];
-      front.resize(num_operator_vertices);
-      std::vector<char>& want = wanted[part];
-      want.assign(num_operator_vertices, 0);
-      std::vector<std::uint32_t> rows;  // a set's frontier
-      for (std::size_t i = part; i < open.size(); i += stride) {
-        FarField& ff = sets[open[i]];
-        std::fill(front.begin(), front.end(), 0);
-        bool any = false;
-        for (const Triangle& t : operatorFaces()) {
-          const bool untrusted = ff.stage[t[0]] == kUntrusted || ff.stage[t[1]] == kUntrusted ||
-                                 ff.stage[t[2]] == kUntrusted;
-          if (!untrusted) continue;
-          for (std::uint32_t v : t) {
-            want[v] = 1;
-            if (ff.stage[v] == s) front[v] = any = true;
-          }
+    // Every set's scans in one pass over the vertices, one over the faces
+    // (each thread on half of them) and one over the frontier, where a pass
+    // per set had read the faces once for each (at 1.66M vertices, a
+    // chunk's scans 36-58 ms a step).
+    sharedOut(two, [&](std::size_t part, std::size_t parts) {
+      const auto [v0, v1] = rowsOf(part, parts);
+      for (Eigen::Index v = v0; v < v1; ++v) {
+        unsigned untrusted = 0, at_stage = 0;
+        for (std::size_t i = 0; i < open.size(); ++i) {
+          const std::uint8_t st = stage_of[i][v];
+          untrusted |= unsigned{st == kUntrusted} << i;
+          at_stage |= unsigned{st == s} << i;
         }
-        if (!any) continue;
-        const double* field = ff.fields[static_cast<std::size_t>(s)];
-        const std::ptrdiff_t field_stride = ff.strides[static_cast<std::size_t>(s)];
-        double peak = 0;
-        for (Eigen::Index v = 0; v < n; ++v) {
-          if (front[v]) peak = std::max(peak, field[v * field_stride]);
-        }
-        if (!(peak > 0)) continue;
-        double* column = rhsColumn(columnOf(i));
-        rows.clear();
-        for (Eigen::Index v = 0; v < n; ++v) {
-          if (!front[v]) continue;
-          column[v * row_stride] = field[v * field_stride] / peak;
-          rows.push_back(static_cast<std::uint32_t>(v));
-        }
-        scaled[i] = scaleToPeak(column, row_stride, rows);
-        solving[i] = 1;
+        untrusted_bits[static_cast<std::size_t>(v)] = static_cast<std::uint8_t>(untrusted);
+        stage_bits[static_cast<std::size_t>(v)] = static_cast<std::uint8_t>(at_stage);
       }
     });
-    if (two) {
-      for (std::size_t v = 0; v < num_operator_vertices; ++v) wanted[0][v] |= wanted[1][v];
+    sharedOut(two, [&](std::size_t part, std::size_t parts) {
+      std::vector<std::uint8_t>& front = front_bits[part];
+      std::vector<char>& want = wanted[part];
+      front.assign(nv, 0);
+      want.assign(nv, 0);
+      const std::size_t f0 = op_faces.size() / parts * part;
+      const std::size_t f1 =
+          part + 1 == parts ? op_faces.size() : op_faces.size() / parts * (part + 1);
+      for (std::size_t f = f0; f < f1; ++f) {
+        const Triangle& t = op_faces[f];
+        const unsigned untrusted =
+            untrusted_bits[t[0]] | untrusted_bits[t[1]] | untrusted_bits[t[2]];
+        if (untrusted == 0) continue;
+        for (std::uint32_t v : t) {
+          want[v] = 1;
+          front[v] |= static_cast<std::uint8_t>(untrusted & stage_bits[v]);
+        }
+      }
+    });
+    // The frontier's bits and the wanted rows merged into the first
+    // thread's, and each set's peak on its frontier.
+    std::array<std::array<double, kBatchChunk>, 2> front_peaks{};
+    std::array<unsigned, 2> any{};
+    sharedOut(two, [&](std::size_t part, std::size_t parts) {
+      std::array<double, kBatchChunk>& peak = front_peaks[part];
+      unsigned seen = 0;
+      const auto [v0, v1] = rowsOf(part, parts);
+      for (Eigen::Index v = v0; v < v1; ++v) {
+        unsigned front = front_bits[0][static_cast<std::size_t>(v)];
+        if (parts == 2) {
+          front |= front_bits[1][static_cast<std::size_t>(v)];
+          front_bits[0][static_cast<std::size_t>(v)] = static_cast<std::uint8_t>(front);
+          wanted[0][static_cast<std::size_t>(v)] |= wanted[1][static_cast<std::size_t>(v)];
+        }
+        seen |= front;
+        for (; front != 0; front &= front - 1) {
+          const auto i = static_cast<std::size_t>(std::countr_zero(front));
+          peak[i] = std::max(peak[i], field_of[i][v * field_stride[i]]);
+        }
+      }
+      any[part] = seen;
+    });
+    // Sets with a frontier of positive heat solve; each one's right-hand
+    // side is its frontier's heat over that peak (its rows listed per
+    // thread, in order).
+    std::vector<char> solving(open.size(), 0);  // per open set: has a frontier
+    std::vector<char> scaled(open.size(), 0);   // see kHeatPeak
+    std::array<double, kBatchChunk> peak_of{};
+    unsigned solving_bits = 0;
+    for (std::size_t i = 0; i < open.size(); ++i) {
+      peak_of[i] = two ? std::max(front_peaks[0][i], front_peaks[1][i]) : front_peaks[0][i];
+      if (((any[0] | any[1]) >> i & 1u) && peak_of[i] > 0) solving_bits |= 1u << i;
+    }
+    std::array<std::array<std::vector<std::uint32_t>, kBatchChunk>, 2> front_rows;
+    sharedOut(two, [&](std::size_t part, std::size_t parts) {
+      const auto [v0, v1] = rowsOf(part, parts);
+      for (Eigen::Index v = v0; v < v1; ++v) {
+        for (unsigned front = front_bits[0][static_cast<std::size_t>(v)] & solving_bits; front != 0;
+             front &= front - 1) {
+          const auto i = static_cast<std::size_t>(std::countr_zero(front));
+          rhsColumn(columnOf(i))[v * row_stride] = field_of[i][v * field_stride[i]] / peak_of[i];
+          front_rows[part][i].push_back(static_cast<std::uint32_t>(v));
+        }
+      }
+    });
+    for (std::size_t i = 0; i < open.size(); ++i) {
+      if (!(solving_bits >> i & 1u)) continue;
+      std::vector<std::uint32_t>& rows = front_rows[0][i];
+      rows.insert(rows.end(), front_rows[1][i].begin(), front_rows[1][i].end());
+      scaled[i] = scaleToPeak(rhsColumn(columnOf(i)), row_stride, rows);
+      solving[i] = 1;
     }
     // The solved sets (a set without a frontier left is done), and by
     // columns their columns first, in order.
@@ -1574,55 +1641,59 @@ int HeatSolver::Impl::continueFarField(
     }
     ++solves;
     // Each solved set's peak, then its untrusted vertices that this solve
-    // trusts. By rows both passes split the rows over the threads (a set's
-    // own pass would read every row); by columns the sets.
+    // trusts: both passes split the rows over the threads, each row's sets
+    // together (by rows, one cache line; a pass per set had read every row
+    // once for each).
     const std::ptrdiff_t w_row = by_rows ? kc : 1;
     auto wAt = [&](std::size_t i, Eigen::Index v) {
       return w[v * w_row + (by_rows ? solved_column[i] : solved_column[i] * n)];
-    };
-    auto rowsOf = [n](std::size_t part, std::size_t parts) {
-      const Eigen::Index step = n / static_cast<Eigen::Index>(parts);
-      return std::pair(step * static_cast<Eigen::Index>(part),
-                       part + 1 == parts ? n : step * static_cast<Eigen::Index>(part + 1));
     };
     std::vector<double> trust(solved.size());
     std::array<std::vector<double>, 2> peaks;
     sharedOut(two, [&](std::size_t part, std::size_t parts) {
       std::vector<double>& peak = peaks[part];
       peak.assign(solved.size(), -kInf);
-      for (std::size_t i = by_rows ? 0 : part; i < solved.size(); i += by_rows ? 1 : parts) {
-        const auto [v0, v1] = by_rows ? rowsOf(part, parts) : std::pair(Eigen::Index{0}, n);
-        for (Eigen::Index v = v0; v < v1; ++v) peak[i] = std::max(peak[i], wAt(i, v));
+      const auto [v0, v1] = rowsOf(part, parts);
+      for (Eigen::Index v = v0; v < v1; ++v) {
+        for (std::size_t i = 0; i < solved.size(); ++i) peak[i] = std::max(peak[i], wAt(i, v));
       }
     });
     for (std::size_t i = 0; i < solved.size(); ++i) {
       const double peak = two ? std::max(peaks[0][i], peaks[1][i]) : peaks[0][i];
       trust[i] = trustThreshold(peak, scaled[i] != 0);
     }
-    std::array<std::vector<char>, 2> grew, left;  // per thread, per solved set
+    std::array<std::uint8_t*, kBatchChunk> solved_stage{};
+    for (std::size_t i = 0; i < solved.size(); ++i) solved_stage[i] = sets[solved[i]].stage.data();
+    std::array<unsigned, 2> grew{}, left{};  // per thread: bit i, solved set i's
     sharedOut(two, [&](std::size_t part, std::size_t parts) {
-      grew[part].assign(solved.size(), 0);
-      left[part].assign(solved.size(), 0);
-      for (std::size_t i = by_rows ? 0 : part; i < solved.size(); i += by_rows ? 1 : parts) {
-        FarField& ff = sets[solved[i]];
-        const auto [v0, v1] = by_rows ? rowsOf(part, parts) : std::pair(Eigen::Index{0}, n);
-        for (Eigen::Index v = v0; v < v1; ++v) {
-          if (ff.stage[v] != kUntrusted) continue;
+      unsigned grown = 0, remaining = 0;
+      const auto [v0, v1] = rowsOf(part, parts);
+      for (Eigen::Index v = v0; v < v1; ++v) {
+        for (std::size_t i = 0; i < solved.size(); ++i) {
+          if (solved_stage[i][v] != kUntrusted) continue;
           if (wAt(i, v) > trust[i]) {
-            ff.stage[v] = static_cast<std::uint8_t>(s + 1);
-            grew[part][i] = 1;
+            solved_stage[i][v] = static_cast<std::uint8_t>(s + 1);
+            grown |= 1u << i;
           } else {
-            left[part][i] = 1;
+            remaining |= 1u << i;
           }
         }
-        if (by_rows) continue;
-        ff.extra.emplace_back(n);
-        adviseHugePages(ff.extra.back().data(), sizeof(double) * static_cast<std::size_t>(n));
-        ff.extra.back() = (*w_buffer)->col(static_cast<Eigen::Index>(i));
-        ff.fields.push_back(ff.extra.back().data());
-        ff.strides.push_back(1);
       }
+      grew[part] = grown;
+      left[part] = remaining;
     });
+    if (!by_rows) {  // each solved set keeps its column of the solution
+      sharedOut(two, [&](std::size_t part, std::size_t parts) {
+        for (std::size_t i = part; i < solved.size(); i += parts) {
+          FarField& ff = sets[solved[i]];
+          ff.extra.emplace_back(n);
+          adviseHugePages(ff.extra.back().data(), sizeof(double) * static_cast<std::size_t>(n));
+          ff.extra.back() = (*w_buffer)->col(static_cast<Eigen::Index>(i));
+          ff.fields.push_back(ff.extra.back().data());
+          ff.strides.push_back(1);
+        }
+      });
+    }
     open.clear();
     for (std::size_t i = 0; i < solved.size(); ++i) {
       FarField& ff = sets[solved[i]];
@@ -1630,8 +1701,8 @@ int HeatSolver::Impl::continueFarField(
         ff.fields.push_back(w + solved_column[i]);
         ff.strides.push_back(kc);
       }
-      const bool set_grew = grew[0][i] || (two && grew[1][i]);
-      const bool set_left = left[0][i] || (two && left[1][i]);
+      const bool set_grew = ((grew[0] | grew[1]) >> i & 1u) != 0;
+      const bool set_left = ((left[0] | left[1]) >> i & 1u) != 0;
       if (set_grew && set_left) open.push_back(solved[i]);
     }
     if (by_rows) stage_rows->push_back(std::move(rhs_buffer));
