@@ -1792,55 +1792,63 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
                                            : n / static_cast<Eigen::Index>(parts) *
                                                  static_cast<Eigen::Index>(part + 1));
       };
-      std::array<std::vector<double>, 2> peaks;
+      // A row holds the chunk's kBatchChunk values, one cache line.
+      constexpr std::size_t kc = kBatchChunk;
+      std::array<std::array<double, kBatchChunk>, 2> peaks;
       sharedOut(two, [&](std::size_t part, std::size_t parts) {
-        std::vector<double>& peak = peaks[part];
-        peak.assign(static_cast<std::size_t>(k), -kInf);
+        std::array<double, kBatchChunk>& peak = peaks[part];
+        peak.fill(-kInf);
         const auto [r0, r1] = rowsOf(part, parts);
         for (Eigen::Index r = r0; r < r1; ++r) {
-          for (Eigen::Index c = 0; c < k; ++c) {
-            peak[static_cast<std::size_t>(c)] =
-                std::max(peak[static_cast<std::size_t>(c)], y[r * k + c]);
-          }
+          const double* row = y + r * k;
+          for (std::size_t c = 0; c < kc; ++c) peak[c] = std::max(peak[c], row[c]);
         }
       });
-      std::vector<double> trust(static_cast<std::size_t>(k));
-      for (Eigen::Index c = 0; c < k; ++c) {
-        double peak = peaks[0][static_cast<std::size_t>(c)];
-        if (two) peak = std::max(peak, peaks[1][static_cast<std::size_t>(c)]);
-        trust[static_cast<std::size_t>(c)] =
-            trustThreshold(peak, scaled[static_cast<std::size_t>(c)] != 0);
+      std::array<double, kBatchChunk> trust{};
+      for (std::size_t c = 0; c < kc; ++c) {
+        const double peak = two ? std::max(peaks[0][c], peaks[1][c]) : peaks[0][c];
+        trust[c] = trustThreshold(peak, scaled[c] != 0);
       }
-      // Which sets have a far field, then (only if some do) their untrusted
-      // vertices.
-      auto untrustedAt = [&](Eigen::Index r, Eigen::Index c) {
-        return reached[c][components.label[r]] &&
-               !(y[r * k + c] > trust[static_cast<std::size_t>(c)]);
-      };
-      std::array<std::vector<char>, 2> untrusted;  // per thread, per set: any vertex
+      // Per component, bit c: set c has a source there. Then per row, bit c:
+      // set c reaches it below its trust threshold (untrusted), in one pass
+      // for every set; only sets with such a row (a far field) get stages,
+      // written from those bits.
+      static_assert(kBatchChunk <= 8, "a set's bit in a byte");
+      std::vector<std::uint8_t> reached_bits(components.count, 0);
+      for (std::size_t c = 0; c < kc; ++c) {
+        for (std::size_t label = 0; label < components.count; ++label) {
+          if (reached[c][label]) reached_bits[label] |= static_cast<std::uint8_t>(1u << c);
+        }
+      }
+      std::vector<std::uint8_t> untrusted(num_operator_vertices);
+      std::array<unsigned, 2> any{};
       sharedOut(two, [&](std::size_t part, std::size_t parts) {
-        std::vector<char>& any = untrusted[part];
-        any.assign(static_cast<std::size_t>(k), 0);
+        unsigned seen = 0;
         const auto [r0, r1] = rowsOf(part, parts);
         for (Eigen::Index r = r0; r < r1; ++r) {
-          for (Eigen::Index c = 0; c < k; ++c) {
-            if (untrustedAt(r, c)) any[static_cast<std::size_t>(c)] = 1;
-          }
+          const double* row = y + r * k;
+          unsigned bits = 0;
+          for (std::size_t c = 0; c < kc; ++c) bits |= unsigned{!(row[c] > trust[c])} << c;
+          bits &= reached_bits[components.label[r]];
+          untrusted[static_cast<std::size_t>(r)] = static_cast<std::uint8_t>(bits);
+          seen |= bits;
         }
+        any[part] = seen;
       });
-      for (Eigen::Index c = 0; c < k; ++c) {
-        const auto cu = static_cast<std::size_t>(c);
-        if (!untrusted[0][cu] && !(two && untrusted[1][cu])) continue;
-        far_of[cu] = static_cast<std::ptrdiff_t>(far.size());
-        far.push_back({c, {}, {y + c}, {}, {k}});
+      for (std::size_t c = 0; c < kc; ++c) {
+        if (!((any[0] | any[1]) >> c & 1u)) continue;
+        far_of[c] = static_cast<std::ptrdiff_t>(far.size());
+        far.push_back({static_cast<Eigen::Index>(c), {}, {y + c}, {}, {k}});
         resizeAdvised(far.back().stage, num_operator_vertices);
       }
       if (!far.empty()) {
         sharedOut(two, [&](std::size_t part, std::size_t parts) {
           const auto [r0, r1] = rowsOf(part, parts);
-          for (FarField& ff : far) {
-            for (Eigen::Index r = r0; r < r1; ++r) {
-              if (untrustedAt(r, ff.column)) ff.stage[r] = kUntrusted;
+          for (Eigen::Index r = r0; r < r1; ++r) {
+            const unsigned bits = untrusted[static_cast<std::size_t>(r)];
+            if (bits == 0) continue;
+            for (FarField& ff : far) {
+              if (bits >> ff.column & 1u) ff.stage[static_cast<std::size_t>(r)] = kUntrusted;
             }
           }
         });
