@@ -40,6 +40,7 @@ using detail::CholeskyFactor;
 using detail::CholeskySymbolic;
 using detail::FactorOptions;
 using detail::PooledMatrix;
+using detail::reserveAdvised;
 using detail::resizeAdvised;
 using detail::WorkPool;
 
@@ -2095,7 +2096,19 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
         // Discretization error can leave values just below the sources' level.
         return std::max(value, 0.0);
       };
-      for (std::size_t c = 0; c < chunk; ++c) resizeAdvised(out[first + c], impl_->num_vertices);
+      // The distances zeroed on both threads on large meshes (unless this
+      // chunk runs beside another), half of the sets each: the zeroing is
+      // their first touch, and where fresh pages are dear (a VM's 2 MiB
+      // faults took 0.5-1 ms each) that alone was the costliest step after
+      // the solves and the field step. 1.66M vertices, per chunk of 8 sets
+      // (13 MB each), on one thread 20-226 ms, on two 11-112 ms.
+      const std::size_t nv = impl_->num_vertices;
+      const bool two = impl_->parallel_solve && !detail::serialSolves() &&
+                       nv >= static_cast<std::size_t>(kParallelSolveMin);
+      for (std::size_t c = 0; c < chunk; ++c) reserveAdvised(out[first + c], nv);
+      sharedOut(two, [&](std::size_t half, std::size_t halves) {
+        for (std::size_t c = half; c < chunk; c += halves) out[first + c].resize(nv);
+      });
       if (by_rows) {
         // Vertex by vertex: each reads its row of every set's φ (one cache
         // line for eight sets) and writes each set's distances in order,
@@ -2112,10 +2125,7 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
         }
         std::array<double*, kBatchChunk> d{};
         for (std::size_t c = 0; c < chunk; ++c) d[c] = out[first + c].data();
-        // On both threads, each on half of the vertices, unless this chunk
-        // runs beside another.
-        const std::size_t nv = impl_->num_vertices;
-        const bool two = impl_->parallel_solve && !detail::serialSolves();
+        // On both threads, each on half of the vertices, as above.
         std::array<char, 2> all_finite{1, 1};
         sharedOut(two, [&](std::size_t half, std::size_t halves) {
           const std::size_t v0 = nv / halves * half;

@@ -142,14 +142,21 @@ class WorkPool {
   std::size_t peak_live_bytes_ = 0;  // the most live_bytes_ has been
 };
 
-// v resized to n values (new ones zeroed), new memory advised for huge
-// pages before the zeroing touches it.
+// Room for n values in v, new memory advised for huge pages before
+// anything touches it.
 template <class T>
-void resizeAdvised(std::vector<T>& v, std::size_t n) {
+void reserveAdvised(std::vector<T>& v, std::size_t n) {
   if (v.capacity() < n) {
     v.reserve(n);
     adviseHugePages(v.data(), n * sizeof(T));
   }
+}
+
+// v resized to n values (new ones zeroed), new memory advised for huge
+// pages before the zeroing touches it.
+template <class T>
+void resizeAdvised(std::vector<T>& v, std::size_t n) {
+  reserveAdvised(v, n);
   v.resize(n);
 }
 
