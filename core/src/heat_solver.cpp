@@ -1040,6 +1040,24 @@ struct FaceCorners {
   }
 };
 
+// The field step's loads at a face's corners, asked for a few faces ahead:
+// the faces come in about the order of their rows (sortFacesByRank), but
+// not closely enough for the hardware to guess which rows are next, and
+// the rows of a chunk's work vectors are one cache line each. Batches of
+// 16, field step per set (medians of 7-15, alternating in one process):
+// 104k vertices 0.66 -> 0.55 ms, 711k 4.94 -> 3.85 ms, 1.66M 12.7 -> 9.8
+// ms; 44k the same (0.23 ms). 32 faces ahead did as well as 16 at 1.66M.
+constexpr std::size_t kFieldPrefetch = 16;
+inline void prefetchCorners(const Triangle& t, const double* ut, double* dt,
+                            const std::uint8_t* stages, const double* ut_next, std::size_t kc) {
+  for (std::uint32_t v : t) {
+    __builtin_prefetch(ut + v * kc);
+    __builtin_prefetch(dt + v * kc, 1);
+    if (stages != nullptr) __builtin_prefetch(stages + v * kc);
+    if (ut_next != nullptr) __builtin_prefetch(ut_next + v * kc);
+  }
+}
+
 // Column j's values at face t's corners: for a far-field set, those of the
 // field of the highest stage at its corners (false where that is
 // untrusted). Column: HeatSolver::Impl::FieldColumn.
@@ -1132,6 +1150,9 @@ __attribute__((target("avx2"))) void fieldsAvx2(const std::vector<Triangle>& fac
   for (std::size_t f = face_begin; f < face_end; ++f) {
     const Triangle& t = faces[f];
     const Frame& g = frames[f];
+    if (f + kFieldPrefetch < face_end) {
+      prefetchCorners(faces[f + kFieldPrefetch], ut, dt, stages, ut_next, kc);
+    }
     const FaceCorners fc(t, ut, dt, stages, kc);
     const double* n0 = stages ? ut_next + t[0] * kc : nullptr;
     const double* n1 = stages ? ut_next + t[1] * kc : nullptr;
@@ -1438,6 +1459,10 @@ void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
     }
     for (std::size_t f = face_begin; f < face_end; ++f) {
       const Triangle& t = op_faces[f];
+      if (f + kFieldPrefetch < face_end) {
+        prefetchCorners(op_faces[f + kFieldPrefetch], ut, dt, plain ? nullptr : stages.data(),
+                        nullptr, static_cast<std::size_t>(kc));
+      }
       const FaceCorners fc(t, ut, dt, plain ? nullptr : stages.data(),
                            static_cast<std::size_t>(kc));
       for (std::size_t j = 0; j < cols.size(); ++j) {
