@@ -1917,8 +1917,8 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   // the largest inverted block decoded (8 MB at 711k vertices), and zeroing
   // it on every solve had cost a batch of 16 there 47.9 -> 45.6 ms a set
   // (medians of 16 chunks, alternating processes).
-  const std::unique_ptr<double[]> work_buffer(new double[work_size]);
-  double* const work = work_buffer.get();
+  const AlignedDoubles work_buffer(work_size);
+  double* const work = work_buffer.data();
   if (schedule == nullptr) {
     for (std::ptrdiff_t sn = 0; sn < nsuper; ++sn) view.forward(sn, y, work);
     for (std::ptrdiff_t sn = nsuper - 1; sn >= 0; --sn) backwardOne(sn, y, work);
@@ -1936,10 +1936,10 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
   const int* super = view.super;
   // Not from the pool: only the top's rows are ever touched, and a pooled
   // matrix, touched in full by earlier uses, would hold all of its pages.
-  const std::unique_ptr<double[]> y1_buffer(new double[static_cast<std::size_t>(n * k)]);
-  double* const y1 = y1_buffer.get();
-  const std::unique_ptr<double[]> work1_buffer(new double[work_size]);
-  double* const work1 = work1_buffer.get();
+  const AlignedDoubles y1_buffer(static_cast<std::size_t>(n * k));
+  double* const y1 = y1_buffer.data();
+  const AlignedDoubles work1_buffer(work_size);
+  double* const work1 = work1_buffer.data();
   auto rowsOf = [&](int lo, int hi) {
     return std::pair(static_cast<std::ptrdiff_t>(super[lo]) * k,
                      static_cast<std::ptrdiff_t>(super[hi + 1]) * k);

@@ -42,6 +42,7 @@ using detail::FactorOptions;
 using detail::PooledMatrix;
 using detail::reserveAdvised;
 using detail::resizeAdvised;
+using detail::WorkMatrix;
 using detail::WorkPool;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -464,7 +465,7 @@ struct HeatSolver::Impl {
   // The heat step for k right-hand sides under the configured boundary
   // condition; columns with heat on a boundary vertex use Neumann alone.
   // `wanted`, if given: only those rows of u are needed (the others come out 0).
-  void heatSolve(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& u,
+  void heatSolve(Eigen::Ref<const Eigen::MatrixXd> rhs, Eigen::Ref<Eigen::MatrixXd> u,
                  const std::vector<char>* wanted = nullptr) const;
   // Accumulates the integrated divergence of X = -∇u/|∇u| into `div`, taking
   // each face's u from fields[max stage of its corners]; faces with an
@@ -482,8 +483,9 @@ struct HeatSolver::Impl {
     const std::vector<std::uint8_t>* stage = nullptr;
     const std::vector<std::ptrdiff_t>* strides = nullptr;  // the fields': see FarField
   };
-  void accumulateDivergenceFused(const Eigen::MatrixXd& u, std::span<const FieldColumn> cols,
-                                 Eigen::MatrixXd& div, bool two_threads, double* u_rows = nullptr,
+  void accumulateDivergenceFused(Eigen::Ref<const Eigen::MatrixXd> u,
+                                 std::span<const FieldColumn> cols, Eigen::Ref<Eigen::MatrixXd> div,
+                                 bool two_threads, double* u_rows = nullptr,
                                  double* div_rows = nullptr) const;
   // The operators' faces in three runs (see bestFaceSplit): [0, low_end) have
   // every corner below some row, [low_end, high_end) every corner at or
@@ -1266,7 +1268,8 @@ void HeatSolver::Impl::solveInQueryOrder(const CholeskyFactor& factor, const dou
   }
 }
 
-void HeatSolver::Impl::heatSolve(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& u,
+void HeatSolver::Impl::heatSolve(Eigen::Ref<const Eigen::MatrixXd> rhs,
+                                 Eigen::Ref<Eigen::MatrixXd> u,
                                  const std::vector<char>* wanted) const {
   const Eigen::Index k = rhs.cols();
   auto solveWith = [&](const CholeskyFactor& factor, const double* b, double* x) {
@@ -1281,7 +1284,6 @@ void HeatSolver::Impl::heatSolve(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& u,
       }
     }
   }
-  if (u.rows() != rhs.rows() || u.cols() != k) u.resize(rhs.rows(), k);
   const bool use_dirichlet = heat_dirichlet && boundary_condition != BoundaryCondition::kNeumann;
   const bool need_neumann =
       !use_dirichlet || boundary_condition == BoundaryCondition::kAverage ||
@@ -1291,11 +1293,11 @@ void HeatSolver::Impl::heatSolve(const Eigen::MatrixXd& rhs, Eigen::MatrixXd& u,
     return;
   }
   PooledMatrix rhs_d_buffer(rhs.rows(), k);
-  Eigen::MatrixXd& rhs_d = *rhs_d_buffer;
+  WorkMatrix& rhs_d = *rhs_d_buffer;
   rhs_d = rhs;
   for (std::uint32_t v : boundary_list) rhs_d.row(v).setZero();
   PooledMatrix ud_buffer(rhs.rows(), k);
-  Eigen::MatrixXd& ud = *ud_buffer;
+  WorkMatrix& ud = *ud_buffer;
   // The two heat solves are independent: on large meshes run them side by
   // side (each is memory-bound on its own factor).
   if (need_neumann && rhs.rows() >= kParallelSolveMin && parallel_solve &&
@@ -1349,9 +1351,9 @@ void HeatSolver::Impl::accumulateDivergence(const std::vector<const double*>& fi
   }
 }
 
-void HeatSolver::Impl::accumulateDivergenceFused(const Eigen::MatrixXd& u,
+void HeatSolver::Impl::accumulateDivergenceFused(Eigen::Ref<const Eigen::MatrixXd> u,
                                                  std::span<const FieldColumn> cols,
-                                                 Eigen::MatrixXd& div, bool two_threads,
+                                                 Eigen::Ref<Eigen::MatrixXd> div, bool two_threads,
                                                  double* u_rows, double* div_rows) const {
   // Vertex-major copies (one column of ut per vertex): a face's three
   // corners then read and write contiguous runs of kc values, and the face
@@ -1523,7 +1525,7 @@ int HeatSolver::Impl::continueFarField(
     // column of the chunk (row v's values at v kc).
     auto rhs_buffer = std::make_unique<PooledMatrix>(
         by_rows ? kc : n, by_rows ? n : static_cast<Eigen::Index>(open.size()));
-    Eigen::MatrixXd& rhs = **rhs_buffer;
+    WorkMatrix& rhs = **rhs_buffer;
     rhs.setZero();
     const std::ptrdiff_t row_stride = by_rows ? kc : 1;
     auto columnOf = [&](std::size_t i) {
@@ -1660,9 +1662,9 @@ int HeatSolver::Impl::continueFarField(
                                                   &wanted[0]);
       w = rhs.data();
     } else {
-      rhs.conservativeResize(n, static_cast<Eigen::Index>(solved.size()));
-      w_buffer.emplace(n, rhs.cols());
-      heatSolve(rhs, **w_buffer, &wanted[0]);
+      const auto solved_count = static_cast<Eigen::Index>(solved.size());
+      w_buffer.emplace(n, solved_count);
+      heatSolve(rhs.leftCols(solved_count), **w_buffer, &wanted[0]);
       w = (*w_buffer)->data();
     }
     ++solves;
@@ -1911,7 +1913,7 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
   u_buffer.emplace(n, k);
   heatSolve(**rhs_buffer, **u_buffer);
   rhs_buffer.reset();
-  Eigen::MatrixXd& u = **u_buffer;
+  WorkMatrix& u = **u_buffer;
   timing.heat_ms = msSince(heat_start);
 
   // (2) X = -∇u/|∇u| per face, (3) b = div X, fused: one pass over the faces.
@@ -1920,8 +1922,8 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
   // own, since faces share vertices), a batch splits them at one row
   // (FaceSplit) or, without such a row, splits its columns.
   const auto field_start = Clock::now();
-  phi.emplace(n, k);             // the divergence, then φ
-  Eigen::MatrixXd& div = **phi;  // = -(paper's ∇·X), integrated
+  phi.emplace(n, k);        // the divergence, then φ
+  WorkMatrix& div = **phi;  // = -(paper's ∇·X), integrated
   div.setZero();
   const bool two_threads = parallel_solve && n >= kParallelSolveMin && !detail::serialSolves();
   // Sets whose heat is not trusted everywhere first get their far-field

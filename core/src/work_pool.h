@@ -6,8 +6,11 @@
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
 #include <iterator>
+#include <memory>
 #include <mutex>
+#include <new>
 #include <vector>
 
 namespace heatgeo::core::detail {
@@ -54,7 +57,38 @@ inline void adviseHugePages(void* p, std::size_t bytes) {
   if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
 }
 
-// Large work matrices (kAdviseMinBytes and more) kept after use, up to
+// Work memory starts on a cache line. A batch chunk's interleaved work
+// vectors hold a vertex's eight values in a row of 64 bytes, read and
+// written at random (solves, field step, read-out), and malloc's 16-byte
+// alignment split every such row over two lines. With those vectors
+// aligned, batches of 16, per set (medians of 7-11, alternating in one
+// process): 1.66M vertices 71.5 -> 63.2 ms; 711k 17.5 -> 15.1 ms (the field
+// step 4.45 -> 3.27 ms).
+constexpr std::size_t kCacheLine = 64;
+
+// `size` uninitialized doubles from a cache line boundary.
+class AlignedDoubles {
+ public:
+  AlignedDoubles() = default;
+  explicit AlignedDoubles(std::size_t size)
+      : data_(static_cast<double*>(std::aligned_alloc(
+            kCacheLine, (std::max<std::size_t>(size, 1) * sizeof(double) + kCacheLine - 1) /
+                            kCacheLine * kCacheLine))),
+        size_(size) {
+    if (data_ == nullptr) throw std::bad_alloc();
+  }
+  double* data() const { return data_.get(); }
+  std::size_t size() const { return size_; }
+
+ private:
+  struct Free {
+    void operator()(double* p) const noexcept { std::free(p); }
+  };
+  std::unique_ptr<double[], Free> data_;
+  std::size_t size_ = 0;
+};
+
+// Large work blocks (kPoolMinBytes and more) kept after use, up to
 // kWorkPoolBytes in all, most recently returned first out. A batch chunk
 // holds at most four pooled n × 8 matrices at once (each step needs four of:
 // the heat right-hand side, u, the divergence, φ, a triangular solve's
@@ -69,76 +103,74 @@ class WorkPool {
     return pool;
   }
 
-  // An uninitialized rows × cols matrix: an idle one of the same size if
-  // the pool holds one (resized in place: no allocation), else a new one.
-  // Give it back with the bytes this returned it at (see live_bytes_).
-  Eigen::MatrixXd take(Eigen::Index rows, Eigen::Index cols) {
-    const std::size_t bytes = sizeof(double) * static_cast<std::size_t>(rows * cols);
+  // `size` uninitialized doubles: an idle block of that size if the pool
+  // holds one, else a new one (advised for huge pages before any touch).
+  AlignedDoubles take(std::size_t size) {
+    const std::size_t bytes = sizeof(double) * size;
     if (bytes >= kPoolMinBytes) {
-      std::vector<Eigen::MatrixXd> freed;  // freed outside the lock
+      std::vector<AlignedDoubles> freed;  // freed outside the lock
       {
         const std::lock_guard lock(mutex_);
         live_bytes_ += bytes;
         for (auto it = idle_.rbegin(); it != idle_.rend(); ++it) {
-          if (it->size() == rows * cols) {
-            Eigen::MatrixXd m = std::move(*it);
+          if (it->size() == size) {
+            AlignedDoubles block = std::move(*it);
             idle_.erase(std::next(it).base());
             idle_bytes_ -= bytes;
-            m.resize(rows, cols);
-            return m;
+            return block;
           }
         }
         peak_live_bytes_ = std::max(peak_live_bytes_, live_bytes_);
         trim(freed);
       }
     }
-    Eigen::MatrixXd m(rows, cols);
-    adviseHugePages(m.data(), bytes);
-    return m;
+    AlignedDoubles block(size);
+    adviseHugePages(block.data(), bytes);
+    return block;
   }
 
-  // Keeps `m`'s memory for a later take; `taken_bytes` is what take()
-  // handed out (m may have been resized since). Small ones are simply freed.
-  void give(Eigen::MatrixXd&& m, std::size_t taken_bytes) {
-    const std::size_t bytes = sizeof(double) * static_cast<std::size_t>(m.size());
-    std::vector<Eigen::MatrixXd> freed;  // freed outside the lock
+  // Keeps a block from take() for a later take; small ones are simply freed.
+  void give(AlignedDoubles&& block) {
+    const std::size_t bytes = sizeof(double) * block.size();
+    std::vector<AlignedDoubles> freed;  // freed outside the lock
     const std::lock_guard lock(mutex_);
-    if (taken_bytes >= kPoolMinBytes) live_bytes_ -= std::min(live_bytes_, taken_bytes);
-    if (bytes >= kPoolMinBytes && bytes <= kWorkPoolBytes) {
-      idle_.push_back(std::move(m));
+    if (bytes < kPoolMinBytes) return;
+    live_bytes_ -= std::min(live_bytes_, bytes);
+    if (bytes <= kWorkPoolBytes) {
+      idle_.push_back(std::move(block));
       idle_bytes_ += bytes;
     }
     trim(freed);
   }
 
-  // Bytes held by idle matrices.
+  // Bytes held by idle blocks.
   std::size_t idleBytes() {
     const std::lock_guard lock(mutex_);
     return idle_bytes_;
   }
 
  private:
-  // Frees idle matrices, oldest first, until idle and live ones together
+  // Frees idle blocks, oldest first, until idle and live ones together
   // take no more than the most the live ones ever took: no more memory than
-  // without the pool at its peak, by construction, where idle matrices of
+  // without the pool at its peak, by construction, where idle blocks of
   // sizes not wanted at the moment (a field step's, during the Poisson
   // solve) would otherwise stay beside the live ones. (Measured on a batch
   // of 64 on 1.66M vertices, the rule alone moved the peak RSS within noise,
   // 4.13e9 -> 4.17e9 bytes; returning each step's matrices early, in
   // solveBatch, is what lowered it.)
-  void trim(std::vector<Eigen::MatrixXd>& freed) {
+  void trim(std::vector<AlignedDoubles>& freed) {
     const std::size_t room = std::min(kWorkPoolBytes, peak_live_bytes_ - live_bytes_);
     while (idle_bytes_ > room) {
-      idle_bytes_ -= sizeof(double) * static_cast<std::size_t>(idle_.front().size());
+      idle_bytes_ -= sizeof(double) * idle_.front().size();
       freed.push_back(std::move(idle_.front()));
       idle_.erase(idle_.begin());
     }
   }
 
   std::mutex mutex_;
-  std::vector<Eigen::MatrixXd> idle_;  // oldest first
+  std::vector<AlignedDoubles> idle_;  // oldest first
   std::size_t idle_bytes_ = 0;
-  std::size_t live_bytes_ = 0;       // large matrices handed out and not yet given back
+  std::size_t live_bytes_ = 0;       // large blocks handed out and not yet given back
   std::size_t peak_live_bytes_ = 0;  // the most live_bytes_ has been
 };
 
@@ -160,22 +192,24 @@ void resizeAdvised(std::vector<T>& v, std::size_t n) {
   v.resize(n);
 }
 
-// A work matrix from the pool, returned to it when it goes out of scope.
+// A work matrix from the pool (column-major, on a cache line), returned to
+// it when it goes out of scope.
+using WorkMatrix = Eigen::Map<Eigen::MatrixXd, Eigen::Aligned64>;
 class PooledMatrix {
  public:
   PooledMatrix(Eigen::Index rows, Eigen::Index cols)
-      : m_(WorkPool::instance().take(rows, cols)),
-        taken_bytes_(sizeof(double) * static_cast<std::size_t>(rows * cols)) {}
-  ~PooledMatrix() { WorkPool::instance().give(std::move(m_), taken_bytes_); }
+      : block_(WorkPool::instance().take(static_cast<std::size_t>(rows * cols))),
+        m_(block_.data(), rows, cols) {}
+  ~PooledMatrix() { WorkPool::instance().give(std::move(block_)); }
   PooledMatrix(const PooledMatrix&) = delete;
   PooledMatrix& operator=(const PooledMatrix&) = delete;
 
-  Eigen::MatrixXd& operator*() { return m_; }
-  Eigen::MatrixXd* operator->() { return &m_; }
+  WorkMatrix& operator*() { return m_; }
+  WorkMatrix* operator->() { return &m_; }
 
  private:
-  Eigen::MatrixXd m_;
-  std::size_t taken_bytes_;
+  AlignedDoubles block_;
+  WorkMatrix m_;
 };
 
 }  // namespace heatgeo::core::detail
