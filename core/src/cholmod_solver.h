@@ -153,6 +153,7 @@ class CholeskyFactor {
                        const std::vector<char>* wanted = nullptr, bool factor_order = false,
                        bool interleaved = false) const;
   void solveSimplicialSparse(const double* b, double* x, std::size_t ncols) const;
+  void solveSimplicialInterleaved(const double* b, double* x, std::size_t ncols) const;
 
   std::size_t n_ = 0;
   std::size_t bytes_ = 0;
