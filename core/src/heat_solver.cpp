@@ -256,6 +256,15 @@ void sharedOut(bool two, const Part& part) {
   if (failure) std::rethrow_exception(failure);
 }
 
+// Part `part` of `parts` of [0, count): what each of sharedOut's threads
+// takes of the rows, vertices or faces it splits.
+template <class Index>
+std::pair<Index, Index> partOf(Index count, std::size_t part, std::size_t parts) {
+  const Index step = count / static_cast<Index>(parts);
+  return {step * static_cast<Index>(part),
+          part + 1 == parts ? count : step * static_cast<Index>(part + 1)};
+}
+
 double msSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
@@ -1511,11 +1520,7 @@ int HeatSolver::Impl::continueFarField(
     open[j] = j;
     sets[j].extra.reserve(kMaxContinuations);  // `fields` points into it
   }
-  auto rowsOf = [n](std::size_t part, std::size_t parts) {
-    const Eigen::Index step = n / static_cast<Eigen::Index>(parts);
-    return std::pair(step * static_cast<Eigen::Index>(part),
-                     part + 1 == parts ? n : step * static_cast<Eigen::Index>(part + 1));
-  };
+  auto rowsOf = [n](std::size_t part, std::size_t parts) { return partOf(n, part, parts); };
   const std::vector<Triangle>& op_faces = operatorFaces();
   int solves = 0;
   for (int s = 0; s < kMaxContinuations && !open.empty(); ++s) {
@@ -1568,9 +1573,7 @@ int HeatSolver::Impl::continueFarField(
       std::vector<char>& want = wanted[part];
       front.assign(nv, 0);
       want.assign(nv, 0);
-      const std::size_t f0 = op_faces.size() / parts * part;
-      const std::size_t f1 =
-          part + 1 == parts ? op_faces.size() : op_faces.size() / parts * (part + 1);
+      const auto [f0, f1] = partOf(op_faces.size(), part, parts);
       for (std::size_t f = f0; f < f1; ++f) {
         const Triangle& t = op_faces[f];
         const unsigned untrusted =
@@ -1608,10 +1611,9 @@ int HeatSolver::Impl::continueFarField(
     // Sets with a frontier of positive heat solve; each one's right-hand
     // side is its frontier's heat over that peak (its rows listed per
     // thread, in order).
-    std::vector<char> solving(open.size(), 0);  // per open set: has a frontier
-    std::vector<char> scaled(open.size(), 0);   // see kHeatPeak
+    std::vector<char> scaled(open.size(), 0);  // see kHeatPeak
     std::array<double, kBatchChunk> peak_of{};
-    unsigned solving_bits = 0;
+    unsigned solving_bits = 0;  // bit i: open set i solves
     for (std::size_t i = 0; i < open.size(); ++i) {
       peak_of[i] = two ? std::max(front_peaks[0][i], front_peaks[1][i]) : front_peaks[0][i];
       if (((any[0] | any[1]) >> i & 1u) && peak_of[i] > 0) solving_bits |= 1u << i;
@@ -1633,14 +1635,13 @@ int HeatSolver::Impl::continueFarField(
       std::vector<std::uint32_t>& rows = front_rows[0][i];
       rows.insert(rows.end(), front_rows[1][i].begin(), front_rows[1][i].end());
       scaled[i] = scaleToPeak(rhsColumn(columnOf(i)), row_stride, rows);
-      solving[i] = 1;
     }
     // The solved sets (a set without a frontier left is done), and by
     // columns their columns first, in order.
     std::vector<std::size_t> solved;
     std::vector<Eigen::Index> solved_column;
     for (std::size_t i = 0; i < open.size(); ++i) {
-      if (!solving[i]) continue;
+      if (!(solving_bits >> i & 1u)) continue;
       Eigen::Index col = columnOf(i);
       if (!by_rows) {
         col = static_cast<Eigen::Index>(solved.size());
@@ -1814,12 +1815,7 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
     if (far_field) {
       // Each pass on two threads, each on half of the rows.
       const bool two = parallel_solve && !detail::serialSolves();
-      auto rowsOf = [n](std::size_t part, std::size_t parts) {
-        return std::pair(n / static_cast<Eigen::Index>(parts) * static_cast<Eigen::Index>(part),
-                         part + 1 == parts ? n
-                                           : n / static_cast<Eigen::Index>(parts) *
-                                                 static_cast<Eigen::Index>(part + 1));
-      };
+      auto rowsOf = [n](std::size_t part, std::size_t parts) { return partOf(n, part, parts); };
       // A row holds the chunk's kBatchChunk values, one cache line.
       constexpr std::size_t kc = kBatchChunk;
       std::array<std::array<double, kBatchChunk>, 2> peaks;
@@ -2155,8 +2151,7 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
         // On both threads, each on half of the vertices, as above.
         std::array<char, 2> all_finite{1, 1};
         sharedOut(two, [&](std::size_t half, std::size_t halves) {
-          const std::size_t v0 = nv / halves * half;
-          const std::size_t v1 = half + 1 == halves ? nv : nv / halves * (half + 1);
+          const auto [v0, v1] = partOf(nv, half, halves);
           bool finite = true;
           for (std::size_t v = v0; v < v1; ++v) {
             // The rows are read at random: ask for the ones a few vertices on.
