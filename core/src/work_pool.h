@@ -1,6 +1,7 @@
 #pragma once
 
 #include <sys/mman.h>
+#include <unistd.h>
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -36,17 +37,44 @@ namespace heatgeo::core::detail {
 // Blocks under 32 MiB are not safe from fresh pages either: the main heap
 // gives back what is freed above its trim threshold, and the arena of
 // another thread (a batch's second chunk runs on one) shrinks its heaps as
-// they empty. So the pool takes blocks from kPoolMinBytes (n × 8 doubles
-// from 131k vertices), and any block of kAdviseMinBytes or more is advised
-// (where it lies in the heap, the advice splits the heap's mapping in up to
-// three, which costs nothing measurable). On an AMD EPYC VM where each page
-// fault was dear (its handler 14% of a profile), 32 MiB -> these limits,
-// with the solve's second buffer, a far-field continuation's fields and the
+// they empty. So any block of kAdviseMinBytes or more is advised (where it
+// lies in the heap, the advice splits the heap's mapping in up to three,
+// which costs nothing measurable). On an AMD EPYC VM where each page fault
+// was dear (its handler 14% of a profile), with the pool then from 8 MiB
+// (n × 8 doubles from 131k vertices), 32 MiB -> these limits, with the
+// solve's second buffer, a far-field continuation's fields and the
 // distances advised too: 414k vertices, batches of 16, 16.5 -> 10.4 ms a
 // set; 1.66M 196 -> 111 ms.
+//
+// Below 8 MiB, whether a block met fresh pages still depended on what the
+// process had freed before: glibc moves those thresholds as mapped blocks
+// are freed. So work memory from kMapMinBytes on is never malloc's: each
+// such block is a mapping of its own (AlignedDoubles), which the pool keeps
+// for reuse (from kPoolMinBytes, the same size) and which goes back to the
+// system only when the pool lets it go or, outside the pool, when it is
+// freed. Measured on a 2-core AMD EPYC VM (a page fault 2-9 µs there),
+// against the pool from 8 MiB with malloc's blocks below, per set, medians
+// of 40 in alternating processes, four rounds:
+//   11k vertices, batches of 16: 0.20-0.22 -> 0.14-0.18 ms, and 715-719
+//     page faults a batch -> 35 (the simplicial solve's 700 KB buffer, four
+//     a batch, had been trimmed away and faulted in again each time);
+//     batches of 64: 0.22-0.24 -> 0.14-0.17 ms (3800 -> 42 faults);
+//   26k, batches of 64: 0.22-0.28 -> 0.19-0.22 ms (1580 -> 152 faults);
+//   44k, batches of 64: 0.45-0.47 -> 0.33-0.37 ms (5600 -> 157 faults);
+//   104k, batches of 64: 1.20-1.31 -> 1.17-1.20 ms (2940 -> 420 faults);
+//   batches of 16 from 26k up, and 178k-414k (two rounds), within noise.
+// A single query now meets a few faults more (7-22 at 26k-104k): a
+// two-thread solve's buffer for the second thread (y1 in
+// cholmod_solver.cpp), touched only in its top rows, is a fresh mapping
+// each time. (The pool from 128 KiB with malloc's blocks, tried before,
+// had taken 104k batches of 64 to 4600 faults: blocks that malloc hands
+// out and the pool never frees leave glibc's thresholds where they
+// started. Mapping only the pool's blocks, with the rest malloc's as
+// before, measured about the same times, and 4560 faults there.)
 constexpr std::size_t kHugePageBytes = std::size_t{2} << 20;
 constexpr std::size_t kAdviseMinBytes = std::size_t{4} << 20;
-constexpr std::size_t kPoolMinBytes = std::size_t{8} << 20;
+constexpr std::size_t kMapMinBytes = std::size_t{128} << 10;  // glibc's own default threshold
+constexpr std::size_t kPoolMinBytes = kMapMinBytes;
 
 // Advice only (failure is harmless), for the whole 2 MiB pages inside.
 inline void adviseHugePages(void* p, std::size_t bytes) {
@@ -66,23 +94,39 @@ inline void adviseHugePages(void* p, std::size_t bytes) {
 // step 4.45 -> 3.27 ms).
 constexpr std::size_t kCacheLine = 64;
 
-// `size` uninitialized doubles from a cache line boundary.
+// `size` uninitialized doubles from a cache line boundary: from
+// kMapMinBytes a mapping of its own (page-aligned), below it malloc's.
 class AlignedDoubles {
  public:
   AlignedDoubles() = default;
-  explicit AlignedDoubles(std::size_t size)
-      : data_(static_cast<double*>(std::aligned_alloc(
-            kCacheLine, (std::max<std::size_t>(size, 1) * sizeof(double) + kCacheLine - 1) /
-                            kCacheLine * kCacheLine))),
-        size_(size) {
-    if (data_ == nullptr) throw std::bad_alloc();
+  explicit AlignedDoubles(std::size_t size) : size_(size) {
+    const std::size_t bytes = std::max<std::size_t>(size, 1) * sizeof(double);
+    void* p = nullptr;
+    if (bytes >= kMapMinBytes) {
+      const auto page = static_cast<std::size_t>(sysconf(_SC_PAGESIZE));
+      const std::size_t mapped = (bytes + page - 1) / page * page;
+      p = mmap(nullptr, mapped, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+      if (p == MAP_FAILED) throw std::bad_alloc();
+      data_ = std::unique_ptr<double[], Free>(static_cast<double*>(p), Free{mapped});
+      return;
+    }
+    p = std::aligned_alloc(kCacheLine, (bytes + kCacheLine - 1) / kCacheLine * kCacheLine);
+    if (p == nullptr) throw std::bad_alloc();
+    data_ = std::unique_ptr<double[], Free>(static_cast<double*>(p), Free{0});
   }
   double* data() const { return data_.get(); }
   std::size_t size() const { return size_; }
 
  private:
   struct Free {
-    void operator()(double* p) const noexcept { std::free(p); }
+    std::size_t mapped;  // the mapping's bytes, or 0: malloc's
+    void operator()(double* p) const noexcept {
+      if (mapped != 0) {
+        munmap(p, mapped);
+      } else {
+        std::free(p);
+      }
+    }
   };
   std::unique_ptr<double[], Free> data_;
   std::size_t size_ = 0;

@@ -3,9 +3,13 @@
 // fresh mapping), small ones are never kept, the pool holds at most
 // kWorkPoolBytes, and idle and live blocks together never take more than
 // the live ones ever did at once (what the process would have held without
-// the pool), idle ones freed oldest first. Every block starts on a cache line.
+// the pool), idle ones freed oldest first. Every block starts on a cache
+// line, and from kMapMinBytes is a mapping of its own, gone when it is freed.
 #include <gtest/gtest.h>
+#include <sys/mman.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <cstdint>
 #include <vector>
 
@@ -51,6 +55,30 @@ TEST(AlignedDoubles, EverySizeStartsOnACacheLine) {
     blocks.emplace_back(size);
     EXPECT_TRUE(onCacheLine(blocks.back().data())) << size;
     EXPECT_EQ(blocks.back().size(), size);
+  }
+}
+
+// Whether the page at p is mapped (mincore fails with ENOMEM where not).
+bool pageMapped(const double* p) {
+  unsigned char resident = 0;
+  errno = 0;
+  const int rc = mincore(const_cast<double*>(p), 1, &resident);
+  return rc == 0 || errno != ENOMEM;
+}
+
+TEST(AlignedDoubles, FromTheMapThresholdIsAMappingOfItsOwn) {
+  // Not malloc's: a malloc'd block starts 16 bytes or more into a page (its
+  // chunk header), and its memory stays in the heap when freed.
+  const auto page = static_cast<std::uintptr_t>(sysconf(_SC_PAGESIZE));
+  for (std::size_t size : {kMapMinBytes / 8, kMapMinBytes / 8 + 1, 3 * kMapMinBytes / 8 + 5}) {
+    const double* memory = nullptr;
+    {
+      AlignedDoubles block(size);
+      memory = block.data();
+      EXPECT_EQ(reinterpret_cast<std::uintptr_t>(memory) % page, 0u) << size;
+      EXPECT_TRUE(pageMapped(memory)) << size;
+    }
+    EXPECT_FALSE(pageMapped(memory)) << size;
   }
 }
 
