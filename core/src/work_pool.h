@@ -101,18 +101,14 @@ class AlignedDoubles {
   AlignedDoubles() = default;
   explicit AlignedDoubles(std::size_t size) : size_(size) {
     const std::size_t bytes = std::max<std::size_t>(size, 1) * sizeof(double);
-    void* p = nullptr;
-    if (bytes >= kMapMinBytes) {
-      const auto page = static_cast<std::size_t>(sysconf(_SC_PAGESIZE));
-      const std::size_t mapped = (bytes + page - 1) / page * page;
-      p = mmap(nullptr, mapped, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
-      if (p == MAP_FAILED) throw std::bad_alloc();
-      data_ = std::unique_ptr<double[], Free>(static_cast<double*>(p), Free{mapped});
-      return;
-    }
-    p = std::aligned_alloc(kCacheLine, (bytes + kCacheLine - 1) / kCacheLine * kCacheLine);
-    if (p == nullptr) throw std::bad_alloc();
-    data_ = std::unique_ptr<double[], Free>(static_cast<double*>(p), Free{0});
+    auto roundUp = [](std::size_t v, std::size_t to) { return (v + to - 1) / to * to; };
+    const std::size_t mapped =
+        bytes >= kMapMinBytes ? roundUp(bytes, static_cast<std::size_t>(sysconf(_SC_PAGESIZE))) : 0;
+    void* p = mapped != 0 ? mmap(nullptr, mapped, PROT_READ | PROT_WRITE,
+                                 MAP_PRIVATE | MAP_ANONYMOUS, -1, 0)
+                          : std::aligned_alloc(kCacheLine, roundUp(bytes, kCacheLine));
+    if (p == (mapped != 0 ? MAP_FAILED : nullptr)) throw std::bad_alloc();
+    data_ = std::unique_ptr<double[], Free>(static_cast<double*>(p), Free{mapped});
   }
   double* data() const { return data_.get(); }
   std::size_t size() const { return size_; }
