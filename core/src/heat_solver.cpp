@@ -2249,6 +2249,20 @@ std::vector<double> HeatSolver::distance(std::span<const Source> sources,
   return std::move(distanceBatch(one, timing)[0]);
 }
 
+// The thread budget is not wired through the query passes yet: every
+// budget gives the default schedule's results.
+std::vector<double> HeatSolver::distance(std::span<const Source> sources,
+                                         const QueryOptions& /*options*/,
+                                         QueryTiming* timing) const {
+  return distance(sources, timing);
+}
+
+std::vector<std::vector<double>> HeatSolver::distanceBatch(
+    std::span<const std::vector<Source>> sets, const QueryOptions& /*options*/,
+    QueryTiming* timing) const {
+  return distanceBatch(sets, timing);
+}
+
 double HeatSolver::evaluate(std::span<const double> field, const SurfacePoint& point) const {
   if (field.size() != impl_->num_vertices) {
     throw Error(ErrorCode::kInvalidInput, "field has the wrong length");

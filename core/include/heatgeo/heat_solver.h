@@ -54,6 +54,9 @@ enum class LaplacianKind {
 enum class Ordering { kAuto, kAmd, kMetis };
 
 struct PrepareOptions {
+  // Threads prepare may use, and the default budget of this solver's
+  // queries (QueryOptions::threads). 0: every core the hardware has.
+  unsigned threads = 0;
   double time_factor = 1.0;  // m in t = m h², h the mean edge length; must be > 0
   BoundaryCondition boundary = BoundaryCondition::kAverage;
   // kAuto by default: intrinsic Delaunay flips match cotan on Delaunay
@@ -156,6 +159,14 @@ struct QueryTiming {
   double total_ms = 0;          // all of the above plus setup and the final shift
 };
 
+// Per-query settings.
+struct QueryOptions {
+  // Threads this query may use (its solves, field steps and batch chunks).
+  // 0: the budget the solver was prepared with (PrepareOptions::threads).
+  // Results agree to round-off whatever the count.
+  unsigned threads = 0;
+};
+
 class HeatSolver {
  public:
   // Prepares the solver for `mesh` (which must pass validateMesh). Throws
@@ -174,10 +185,15 @@ class HeatSolver {
   // the mesh, Error(kInvalidInput) for an empty set or bad barycentric weights.
   std::vector<double> distance(std::span<const Source> sources,
                                QueryTiming* timing = nullptr) const;
+  std::vector<double> distance(std::span<const Source> sources, const QueryOptions& options,
+                               QueryTiming* timing = nullptr) const;
 
   // Several source sets in one multi-right-hand-side solve: cheaper per set
   // than separate calls. Result[k] is distance(sets[k]).
   std::vector<std::vector<double>> distanceBatch(std::span<const std::vector<Source>> sets,
+                                                 QueryTiming* timing = nullptr) const;
+  std::vector<std::vector<double>> distanceBatch(std::span<const std::vector<Source>> sets,
+                                                 const QueryOptions& options,
                                                  QueryTiming* timing = nullptr) const;
 
   // Throws as distance() would for these sources; does no work otherwise.
