@@ -133,30 +133,55 @@ std::string json(double x) {
   return buf;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+struct Settings {
   int num_sources = 3;
   double sliver_fraction = 0.5;
   bool slivers = true;
   bool heatgeo_only = false;
   std::size_t exact_max = 60000;
-  std::size_t cgal_max = 800000;  // CGAL's heat method above this is too slow here
+  std::size_t cgal_max = 800000;  // CGAL's heat method above this takes minutes to prepare
+};
+
+// A --gen spec as a case; false for an unknown generator.
+bool addGenerated(const std::string& g, std::vector<Case>& cases) {
+  if (g.rfind("sphere:", 0) == 0) {
+    const int level = std::atoi(g.c_str() + 7);
+    cases.push_back({"icosphere" + std::to_string(level), icosphere(level), greatCircles, {}});
+  } else if (g.rfind("strip:", 0) == 0) {
+    // A 2000:1 strip, N cells along its width.
+    const int n = std::atoi(g.c_str() + 6);
+    cases.push_back(
+        {"strip2000x1-" + std::to_string(n), grid(2000 * n, n, 2000.0, 1.0), planar, {}});
+  } else if (g.rfind("torus:", 0) == 0) {
+    int a1 = 64, b1 = 32;
+    std::sscanf(g.c_str() + 6, "%d:%d", &a1, &b1);
+    cases.push_back(
+        {"torus" + std::to_string(a1) + "x" + std::to_string(b1), torus(a1, b1), {}, {}});
+  } else {
+    return false;
+  }
+  return true;
+}
+
+// The mesh files and generators named on the command line, then a
+// sliver-heavy version of every file and torus (not of the analytic or
+// subdivided cases, whose truth would no longer hold for the new vertices).
+std::vector<Case> parseCases(int argc, char** argv, Settings& st) {
   std::vector<Case> cases;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--sources" && i + 1 < argc) {
-      num_sources = std::atoi(argv[++i]);
+      st.num_sources = std::atoi(argv[++i]);
     } else if (a == "--slivers" && i + 1 < argc) {
-      sliver_fraction = std::atof(argv[++i]);
+      st.sliver_fraction = std::atof(argv[++i]);
     } else if (a == "--no-slivers") {
-      slivers = false;
+      st.slivers = false;
     } else if (a == "--heatgeo-only") {
-      heatgeo_only = true;
+      st.heatgeo_only = true;
     } else if (a == "--exact-max-vertices" && i + 1 < argc) {
-      exact_max = std::strtoull(argv[++i], nullptr, 10);
+      st.exact_max = std::strtoull(argv[++i], nullptr, 10);
     } else if (a == "--cgal-max-vertices" && i + 1 < argc) {
-      cgal_max = std::strtoull(argv[++i], nullptr, 10);
+      st.cgal_max = std::strtoull(argv[++i], nullptr, 10);
     } else if (a == "--subdivided" && i + 1 < argc) {
       const std::string spec = argv[++i];
       const auto colon = spec.find_last_of(':');
@@ -170,123 +195,145 @@ int main(int argc, char** argv) {
       cases.push_back({name, std::move(fine), {}, std::move(coarse)});
     } else if (a == "--gen" && i + 1 < argc) {
       const std::string g = argv[++i];
-      if (g.rfind("sphere:", 0) == 0) {
-        const int level = std::atoi(g.c_str() + 7);
-        cases.push_back({"icosphere" + std::to_string(level), icosphere(level), greatCircles, {}});
-      } else if (g.rfind("strip:", 0) == 0) {
-        // A 2000:1 strip, N cells along its width.
-        const int n = std::atoi(g.c_str() + 6);
-        cases.push_back(
-            {"strip2000x1-" + std::to_string(n), grid(2000 * n, n, 2000.0, 1.0), planar, {}});
-      } else if (g.rfind("torus:", 0) == 0) {
-        int a1 = 64, b1 = 32;
-        std::sscanf(g.c_str() + 6, "%d:%d", &a1, &b1);
-        cases.push_back(
-            {"torus" + std::to_string(a1) + "x" + std::to_string(b1), torus(a1, b1), {}, {}});
-      } else {
+      if (!addGenerated(g, cases)) {
         std::fprintf(stderr, "unknown generator %s\n", g.c_str());
-        return 2;
+        std::exit(2);
       }
     } else {
       const std::string name = a.substr(a.find_last_of('/') + 1);
       cases.push_back({name, readMeshFile(a).mesh, {}, {}});
     }
   }
-  // Sliver-heavy versions of every file and torus (not of the analytic or
-  // subdivided cases, whose truth would no longer hold for the new vertices).
   const std::size_t base_count = cases.size();
-  for (std::size_t c = 0; c < base_count && slivers; ++c) {
+  for (std::size_t c = 0; c < base_count && st.slivers; ++c) {
     if (cases[c].analytic || cases[c].coarse) continue;
     cases.push_back(
-        {cases[c].name + "+slivers", addSlivers(cases[c].mesh, sliver_fraction, 7), {}, {}});
+        {cases[c].name + "+slivers", addSlivers(cases[c].mesh, st.sliver_fraction, 7), {}, {}});
   }
+  return cases;
+}
 
+// The true distances from each source: analytic, or CGAL's exact geodesics
+// on the case's truth mesh.
+std::vector<std::vector<double>> truthFor(const Case& c, const Mesh& truth_mesh,
+                                          const std::vector<std::uint32_t>& sources) {
+  std::vector<std::vector<double>> exact;
+  std::optional<ExactGeodesics> oracle;
+  if (!c.analytic) oracle.emplace(truth_mesh);
+  for (std::uint32_t s : sources) {
+    if (c.analytic) {
+      exact.push_back(c.analytic(c.mesh, s));
+    } else {
+      const Source src = Source::atVertex(s);
+      exact.push_back(oracle->distances(std::span<const Source>(&src, 1)));
+    }
+  }
+  return exact;
+}
+
+// A method to measure: make() prepares it (filling the stats where it has
+// them) and returns its query. Each is prepared, run from every source and
+// released before the next one, so that the largest meshes fit in memory.
+using Query = std::function<std::vector<double>(std::uint32_t)>;
+struct Variant {
+  std::string name;
+  std::function<Query(PrepareStats&)> make;
+};
+
+std::vector<Variant> variantsFor(const Mesh& mesh, const Settings& st) {
+  auto heatgeo = [&mesh](PrepareOptions opt) {
+    return [&mesh, opt](PrepareStats& stats) -> Query {
+      std::shared_ptr<const HeatSolver> solver = HeatSolver::prepare(mesh, opt);
+      stats = solver->stats();
+      return [solver](std::uint32_t s) {
+        const Source src = Source::atVertex(s);
+        return solver->distance(std::span<const Source>(&src, 1));
+      };
+    };
+  };
+  PrepareOptions def;  // auto (flips, refined where many faces are bad), far-field continuation
+  PrepareOptions flips_opt;
+  flips_opt.laplacian = LaplacianKind::kIntrinsicDelaunay;
+  PrepareOptions refined_opt;  // intrinsic Delaunay refinement, its default bounds
+  refined_opt.laplacian = LaplacianKind::kIntrinsicDelaunayRefined;
+  // Bounds to try (REFINE_ANGLE degrees, REFINE_SIZE × h, REFINE_BUDGET × n),
+  // and REFINE_TIME, the m of its t = m·(refined mean edge)² (0.15 m on an
+  // input of under 20k vertices, where X comes from log u): where the error
+  // is the method's smoothing (elephant-with-holes) a smaller m gains, where
+  // it is the mesh's (sphere966, blobby_3cc) it loses (docs/accuracy.md).
+  if (const char* a = std::getenv("REFINE_ANGLE")) refined_opt.refine_min_angle = std::atof(a);
+  if (const char* z = std::getenv("REFINE_SIZE")) refined_opt.refine_size = std::atof(z);
+  if (const char* b = std::getenv("REFINE_BUDGET")) refined_opt.refine_budget = std::atof(b);
+  if (const char* m = std::getenv("REFINE_TIME")) refined_opt.time_factor = std::atof(m);
+  PrepareOptions cotan_opt;
+  cotan_opt.laplacian = LaplacianKind::kCotan;
+  PrepareOptions plain_opt = cotan_opt;  // the plain method of the paper
+  plain_opt.far_field = false;
+  std::vector<Variant> variants;
+  variants.push_back({"heatgeo default", heatgeo(def)});
+  variants.push_back({"heatgeo refined", heatgeo(refined_opt)});
+  variants.push_back({"heatgeo iDT flips", heatgeo(flips_opt)});
+  variants.push_back({"heatgeo cotan", heatgeo(cotan_opt)});
+  variants.push_back({"plain heat method", heatgeo(plain_opt)});
+  auto cgal = [&mesh](CgalHeatMethod::Mode mode) {
+    return [&mesh, mode](PrepareStats&) -> Query {
+      auto method = std::make_shared<CgalHeatMethod>(mesh, mode);
+      return [method](std::uint32_t s) {
+        return method->distances(std::span<const std::uint32_t>(&s, 1));
+      };
+    };
+  };
+  if (!st.heatgeo_only && mesh.numVertices() <= st.cgal_max) {
+    variants.push_back({"CGAL direct", cgal(CgalHeatMethod::Mode::kDirect)});
+    variants.push_back({"CGAL intrinsic Delaunay", cgal(CgalHeatMethod::Mode::kIntrinsicDelaunay)});
+  }
+  return variants;
+}
+
+void printResult(const Case& c, const Variant& var, const PrepareStats& stats,
+                 const Regions& acc) {
+  const double diam = acc.all.diameter;
+  std::printf(
+      "{\"mesh\":\"%s\",\"vertices\":%zu,\"variant\":\"%s\",\"truth\":\"%s\","
+      "\"compared\":%zu,\"mean_rel\":%s,\"p99_abs_over_diam\":%s,\"max_abs_over_diam\":%s,"
+      "\"nonfinite\":%zu,\"flips\":%zu,\"inserted\":%zu,\"refined\":%s,\"prepare_ms\":%s,"
+      "\"near_mean_rel\":%s,\"near_max_abs_over_diam\":%s,"
+      "\"far_mean_rel\":%s,\"far_max_abs_over_diam\":%s}\n",
+      c.name.c_str(), c.mesh.numVertices(), var.name.c_str(),
+      c.analytic ? "analytic" : (c.coarse ? "exact on the original" : "exact"),
+      acc.all.abs.size() + acc.all.nonfinite, json(mean(acc.all.rel)).c_str(),
+      json(percentile(acc.all.abs, 0.99) / diam).c_str(), json(maxOf(acc.all.abs) / diam).c_str(),
+      acc.all.nonfinite, stats.flips, stats.inserted_vertices,
+      stats.laplacian == LaplacianKind::kIntrinsicDelaunayRefined ? "true" : "false",
+      json(stats.prepare_ms).c_str(), json(mean(acc.near.rel)).c_str(),
+      json(maxOf(acc.near.abs) / diam).c_str(), json(mean(acc.far.rel)).c_str(),
+      json(maxOf(acc.far.abs) / diam).c_str());
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Settings st;
+  const std::vector<Case> cases = parseCases(argc, argv, st);
   for (const Case& c : cases) {
-    const Mesh& mesh = c.mesh;
-    const std::size_t n = mesh.numVertices();
     // Where the truth is computed, and on how many (leading) vertices.
-    const Mesh& truth_mesh = c.coarse ? *c.coarse : mesh;
+    const Mesh& truth_mesh = c.coarse ? *c.coarse : c.mesh;
     const std::size_t truth_n = truth_mesh.numVertices();
-    if (!c.analytic && truth_n > exact_max) {
+    if (!c.analytic && truth_n > st.exact_max) {
       std::fprintf(stderr, "%s: %zu vertices, over --exact-max-vertices: skipped\n", c.name.c_str(),
                    truth_n);
       continue;
     }
     std::vector<std::uint32_t> sources;  // spread over the vertices with truth
-    for (int s = 0; s < num_sources; ++s) {
+    for (int s = 0; s < st.num_sources; ++s) {
       sources.push_back(
-          static_cast<std::uint32_t>((truth_n - 1) * (2 * s + 1) / (2 * num_sources)));
+          static_cast<std::uint32_t>((truth_n - 1) * (2 * s + 1) / (2 * st.num_sources)));
     }
-    std::vector<std::vector<double>> exact;
-    {
-      std::optional<ExactGeodesics> oracle;
-      if (!c.analytic) oracle.emplace(truth_mesh);
-      for (std::uint32_t s : sources) {
-        if (c.analytic) {
-          exact.push_back(c.analytic(mesh, s));
-        } else {
-          const Source src = Source::atVertex(s);
-          exact.push_back(oracle->distances(std::span<const Source>(&src, 1)));
-        }
-      }
-    }
-    // Each variant is prepared, run from every source and released before
-    // the next one, so that the largest meshes fit in memory.
-    struct Variant {
-      std::string name;
-      std::function<std::function<std::vector<double>(std::uint32_t)>(PrepareStats&)> make;
-    };
-    std::vector<Variant> variants;
-    auto heatgeo = [&mesh](PrepareOptions opt) {
-      return
-          [&mesh, opt](PrepareStats& stats) -> std::function<std::vector<double>(std::uint32_t)> {
-            std::shared_ptr<const HeatSolver> solver = HeatSolver::prepare(mesh, opt);
-            stats = solver->stats();
-            return [solver](std::uint32_t s) {
-              const Source src = Source::atVertex(s);
-              return solver->distance(std::span<const Source>(&src, 1));
-            };
-          };
-    };
-    PrepareOptions def;  // auto (flips, refined where many faces are bad), far-field continuation
-    PrepareOptions flips_opt;
-    flips_opt.laplacian = LaplacianKind::kIntrinsicDelaunay;
-    PrepareOptions refined_opt;  // intrinsic Delaunay refinement, its default bounds
-    refined_opt.laplacian = LaplacianKind::kIntrinsicDelaunayRefined;
-    // Bounds to try (REFINE_ANGLE degrees, REFINE_SIZE × h, REFINE_BUDGET × n),
-    // and REFINE_TIME, the m of its t = m·(refined mean edge)² (0.15 m on an
-    // input of under 20k vertices, where X comes from log u): where the
-    // error is the method's smoothing (elephant-with-holes) a smaller m gains,
-    // where it is the mesh's (sphere966, blobby_3cc) it loses (README, "Accuracy").
-    if (const char* a = std::getenv("REFINE_ANGLE")) refined_opt.refine_min_angle = std::atof(a);
-    if (const char* z = std::getenv("REFINE_SIZE")) refined_opt.refine_size = std::atof(z);
-    if (const char* b = std::getenv("REFINE_BUDGET")) refined_opt.refine_budget = std::atof(b);
-    if (const char* m = std::getenv("REFINE_TIME")) refined_opt.time_factor = std::atof(m);
-    PrepareOptions cotan_opt;
-    cotan_opt.laplacian = LaplacianKind::kCotan;
-    PrepareOptions plain_opt = cotan_opt;  // the plain method of the paper
-    plain_opt.far_field = false;
-    variants.push_back({"heatgeo default", heatgeo(def)});
-    variants.push_back({"heatgeo refined", heatgeo(refined_opt)});
-    variants.push_back({"heatgeo iDT flips", heatgeo(flips_opt)});
-    variants.push_back({"heatgeo cotan", heatgeo(cotan_opt)});
-    variants.push_back({"plain heat method", heatgeo(plain_opt)});
-    auto cgal = [&mesh](CgalHeatMethod::Mode mode) {
-      return [&mesh, mode](PrepareStats&) -> std::function<std::vector<double>(std::uint32_t)> {
-        auto method = std::make_shared<CgalHeatMethod>(mesh, mode);
-        return [method](std::uint32_t s) {
-          return method->distances(std::span<const std::uint32_t>(&s, 1));
-        };
-      };
-    };
-    if (!heatgeo_only && n <= cgal_max) {
-      variants.push_back({"CGAL direct", cgal(CgalHeatMethod::Mode::kDirect)});
-      variants.push_back(
-          {"CGAL intrinsic Delaunay", cgal(CgalHeatMethod::Mode::kIntrinsicDelaunay)});
-    }
-    for (const Variant& var : variants) {
+    const std::vector<std::vector<double>> exact = truthFor(c, truth_mesh, sources);
+    for (const Variant& var : variantsFor(c.mesh, st)) {
       PrepareStats stats;
-      std::function<std::vector<double>(std::uint32_t)> run;
+      Query run;
       try {
         run = var.make(stats);
       } catch (const std::exception& e) {
@@ -296,24 +343,7 @@ int main(int argc, char** argv) {
       Regions acc;
       for (std::size_t k = 0; k < sources.size(); ++k) accumulate(acc, run(sources[k]), exact[k]);
       run = nullptr;  // releases the prepared method
-      const double diam = acc.all.diameter;
-      std::printf(
-          "{\"mesh\":\"%s\",\"vertices\":%zu,\"variant\":\"%s\",\"truth\":\"%s\","
-          "\"compared\":%zu,\"mean_rel\":%s,\"p99_abs_over_diam\":%s,\"max_abs_over_diam\":%s,"
-          "\"nonfinite\":%zu,\"flips\":%zu,\"inserted\":%zu,\"refined\":%s,\"prepare_ms\":%s,"
-          "\"near_mean_rel\":%s,\"near_max_abs_over_diam\":%s,"
-          "\"far_mean_rel\":%s,\"far_max_abs_over_diam\":%s}\n",
-          c.name.c_str(), n, var.name.c_str(),
-          c.analytic ? "analytic" : (c.coarse ? "exact on the original" : "exact"),
-          acc.all.abs.size() + acc.all.nonfinite, json(mean(acc.all.rel)).c_str(),
-          json(percentile(acc.all.abs, 0.99) / diam).c_str(),
-          json(maxOf(acc.all.abs) / diam).c_str(), acc.all.nonfinite, stats.flips,
-          stats.inserted_vertices,
-          stats.laplacian == LaplacianKind::kIntrinsicDelaunayRefined ? "true" : "false",
-          json(stats.prepare_ms).c_str(), json(mean(acc.near.rel)).c_str(),
-          json(maxOf(acc.near.abs) / diam).c_str(), json(mean(acc.far.rel)).c_str(),
-          json(maxOf(acc.far.abs) / diam).c_str());
-      std::fflush(stdout);
+      printResult(c, var, stats, acc);
     }
   }
   return 0;

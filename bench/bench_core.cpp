@@ -275,85 +275,81 @@ class Json {
   bool after_key_ = false;
 };
 
-void benchMesh(const std::string& name, const Mesh& mesh, double load_ms, const Options& o) {
-  const std::size_t n = mesh.numVertices();
-  std::mt19937 rng(o.seed);
-  std::uniform_int_distribution<std::uint32_t> pick(0, static_cast<std::uint32_t>(n - 1));
-  std::vector<std::uint32_t> sources(static_cast<std::size_t>(std::max(o.queries, o.cgal_queries)));
-  for (auto& s : sources) s = pick(rng);
+// heatgeo's prepares, with CGAL's interleaved (see prepareBoth).
+struct Prepared {
+  std::shared_ptr<const HeatSolver> solver;
+  std::vector<double> hg_ms, cg_ms;
+  long long hg_rss = 0;
+  std::optional<long long> cg_rss;  // growth across CGAL's first prepare
+};
 
-  Json j;
-  j.open();
-  j.key("mesh");
-  j.str(name);
-  j.key("vertices");
-  j.integer(static_cast<long long>(n));
-  j.key("faces");
-  j.integer(static_cast<long long>(mesh.numFaces()));
-  j.key("load_ms");
-  j.num(load_ms);
-
-  // --- heatgeo
-  std::fprintf(stderr, "[bench_core] %s: heatgeo prepare (%zu vertices)\n", name.c_str(), n);
+// The repetitions alternate with CGAL's, so that both meet the process in
+// the same state: a process's first few prepares are slower than later ones
+// (fresh memory from the system while malloc's thresholds adapt).
+Prepared prepareBoth(const std::string& name, const Mesh& mesh, const Options& o, bool run_cgal) {
+  std::fprintf(stderr, "[bench_core] %s: heatgeo prepare (%zu vertices)\n", name.c_str(),
+               mesh.numVertices());
+  Prepared p;
   const long long rss0 = rssBytes();
   auto start = Clock::now();
-  const auto solver = HeatSolver::prepare(mesh, o.prepare);
-  std::vector<double> hg_prepares{msSince(start)};
-  const long long hg_rss = rssBytes() - rss0;
-  // The repetitions alternate with CGAL's, so that both meet the process in
-  // the same state: a process's first few prepares are slower than later
-  // ones (11k vertices, medians of the first 5 prepares 23.0-23.2 ms, of 11
-  // 17.2 ms: fresh memory from the system while malloc's thresholds adapt),
-  // and CGAL's, measured after all of heatgeo's, had met only later ones.
-  const bool run_cgal = o.cgal && n <= o.cgal_max_vertices;
-  std::vector<double> cg_prepares;
-  std::optional<long long> cg_rss;  // growth across CGAL's first prepare
+  p.solver = HeatSolver::prepare(mesh, o.prepare);
+  p.hg_ms.push_back(msSince(start));
+  p.hg_rss = rssBytes() - rss0;
   for (int r = 1; r < o.prepare_reps; ++r) {
     start = Clock::now();
     {
       const auto again = HeatSolver::prepare(mesh, o.prepare);
-      hg_prepares.push_back(msSince(start));
+      p.hg_ms.push_back(msSince(start));
     }
     if (run_cgal) {
       const long long rss = rssBytes();
       start = Clock::now();
       {
         const CgalHeatMethod again(mesh, CgalHeatMethod::Mode::kDirect);
-        cg_prepares.push_back(msSince(start));
-        if (!cg_rss) cg_rss = rssBytes() - rss;
+        p.cg_ms.push_back(msSince(start));
+        if (!p.cg_rss) p.cg_rss = rssBytes() - rss;
       }
     }
   }
-  const double hg_prepare = median(hg_prepares);
-  const auto& st = solver->stats();
+  return p;
+}
 
-  std::vector<double> hg_first;
-  std::vector<double> times, heat_ms, field_ms, poisson_ms, continuation;
-  for (int q = -1; q < o.queries; ++q) {  // q = -1: warm-up, not counted
+// Single-source queries: a warm-up (its field is kept for the accuracy
+// check) and o.queries timed ones.
+struct QueryTimes {
+  std::vector<double> first;
+  std::vector<double> total, heat, field, poisson, continuation;
+};
+
+QueryTimes timeQueries(const HeatSolver& solver, const std::vector<std::uint32_t>& sources,
+                       int queries) {
+  QueryTimes t;
+  for (int q = -1; q < queries; ++q) {  // q = -1: warm-up, not counted
     const std::uint32_t s = sources[static_cast<std::size_t>(std::max(q, 0))];
     const std::vector<Source> set{Source::atVertex(s)};
     heatgeo::core::QueryTiming timing;
-    start = Clock::now();
-    std::vector<double> d = solver->distance(set, &timing);
+    const auto start = Clock::now();
+    std::vector<double> d = solver.distance(set, &timing);
     const double ms = msSince(start);
     if (q < 0) {
-      hg_first = std::move(d);
+      t.first = std::move(d);
       continue;
     }
-    times.push_back(ms);
-    heat_ms.push_back(timing.heat_ms);
-    field_ms.push_back(timing.field_ms);
-    poisson_ms.push_back(timing.poisson_ms);
-    continuation.push_back(timing.continuation_solves);
+    t.total.push_back(ms);
+    t.heat.push_back(timing.heat_ms);
+    t.field.push_back(timing.field_ms);
+    t.poisson.push_back(timing.poisson_ms);
+    t.continuation.push_back(timing.continuation_solves);
   }
-  const double hg_query = median(times);
+  return t;
+}
 
-  j.key("heatgeo");
-  j.open();
+void writePrepareStats(Json& j, const Prepared& p, const Options& o) {
+  const auto& st = p.solver->stats();
   j.key("prepare_ms");
-  j.num(hg_prepare);
+  j.num(median(p.hg_ms));
   j.key("prepare_reps");
-  j.integer(static_cast<long long>(hg_prepares.size()));
+  j.integer(static_cast<long long>(p.hg_ms.size()));
   j.key("analyze_ms");
   j.num(st.analyze_ms);
   j.key("factor_ms");
@@ -380,25 +376,34 @@ void benchMesh(const std::string& name, const Mesh& mesh, double load_ms, const 
   j.key("time_step");
   j.num(st.time_step);
   j.key("bytes_held");
-  j.integer(static_cast<long long>(solver->bytesHeld()));
+  j.integer(static_cast<long long>(p.solver->bytesHeld()));
   j.key("rss_growth_bytes");
-  j.integer(hg_rss);
+  j.integer(p.hg_rss);
+}
+
+void writeQueryTimes(Json& j, const QueryTimes& t, int queries) {
   j.key("queries");
-  j.integer(o.queries);
+  j.integer(queries);
   j.key("query_ms");
-  j.num(hg_query);
+  j.num(median(t.total));
   j.key("query_heat_ms");
-  j.num(median(heat_ms));
+  j.num(median(t.heat));
   j.key("query_field_ms");
-  j.num(median(field_ms));
+  j.num(median(t.field));
   j.key("query_poisson_ms");
-  j.num(median(poisson_ms));
+  j.num(median(t.poisson));
   j.key("query_continuation_solves");
-  j.num(median(continuation));
+  j.num(median(t.continuation));
   j.key("query_continuation_solves_mean");
-  j.num(std::accumulate(continuation.begin(), continuation.end(), 0.0) /
-        static_cast<double>(continuation.size()));
-  double last_batch_ms = NAN;  // per set, for the largest batch (the last given)
+  j.num(std::accumulate(t.continuation.begin(), t.continuation.end(), 0.0) /
+        static_cast<double>(t.continuation.size()));
+}
+
+// Each batch size of o.batches, random single-vertex sets, the median per
+// set over o.batch_reps; returns the largest batch's (the last given).
+double timeBatches(Json& j, const std::string& name, const HeatSolver& solver, std::size_t n,
+                   std::mt19937& rng, const Options& o) {
+  double last_batch_ms = NAN;
   for (int k : o.batches) {
     std::fprintf(stderr, "[bench_core] %s: heatgeo batch of %d\n", name.c_str(), k);
     std::vector<std::vector<Source>> sets;
@@ -406,8 +411,8 @@ void benchMesh(const std::string& name, const Mesh& mesh, double load_ms, const 
     for (int i = 0; i < k; ++i) sets.push_back({Source::atVertex(pick_batch(rng))});
     std::vector<double> reps;
     for (int r = 0; r < o.batch_reps; ++r) {
-      start = Clock::now();
-      const auto result = solver->distanceBatch(sets);
+      const auto start = Clock::now();
+      const auto result = solver.distanceBatch(sets);
       reps.push_back(msSince(start) / k);
     }
     const std::string key = "batch" + std::to_string(k) + "_ms_per_set";
@@ -415,10 +420,112 @@ void benchMesh(const std::string& name, const Mesh& mesh, double load_ms, const 
     j.key(key.c_str());
     j.num(last_batch_ms);
   }
+  return last_batch_ms;
+}
+
+// CGAL Heat_method_3, Direct mode: t = h², as heatgeo's default m = 1. Its
+// constructor builds both matrices, factors both systems and solves once
+// from vertex 0: all of that is its prepare. Returns the warm-up field.
+std::vector<double> runCgal(Json& j, const std::string& name, const Mesh& mesh, Prepared& p,
+                            const std::vector<std::uint32_t>& sources, double hg_query,
+                            double last_batch_ms, const Options& o) {
+  std::fprintf(stderr, "[bench_core] %s: CGAL Heat_method_3 prepare\n", name.c_str());
+  const long long rss1 = rssBytes();
+  auto start = Clock::now();
+  CgalHeatMethod cgal(mesh, CgalHeatMethod::Mode::kDirect);
+  p.cg_ms.push_back(msSince(start));
+  if (!p.cg_rss) p.cg_rss = rssBytes() - rss1;
+  const double cg_prepare = median(p.cg_ms);
+  std::vector<double> cg_first;
+  std::vector<double> cg_times;
+  for (int q = -1; q < o.cgal_queries; ++q) {
+    const std::uint32_t s = sources[static_cast<std::size_t>(std::max(q, 0))];
+    start = Clock::now();
+    std::vector<double> d = cgal.distances(std::span(&s, 1));
+    const double ms = msSince(start);
+    if (q < 0) {
+      cg_first = std::move(d);
+      continue;
+    }
+    cg_times.push_back(ms);
+  }
+  const double cg_query = median(cg_times);
+  j.open();
+  j.key("prepare_ms");
+  j.num(cg_prepare);
+  j.key("time_step");
+  j.num(cgal.timeStep());
+  j.key("rss_growth_bytes");
+  j.integer(*p.cg_rss);
+  j.key("queries");
+  j.integer(o.cgal_queries);
+  j.key("query_ms");
+  j.num(cg_query);
+  j.close();
+  j.key("ratio_prepare_cgal_over_heatgeo");
+  j.num(cg_prepare / median(p.hg_ms));
+  j.key("ratio_query_cgal_over_heatgeo");
+  j.num(cg_query / hg_query);
+  if (std::isfinite(last_batch_ms)) {
+    // CGAL has no batched solve: its per-set cost is its per-query cost.
+    j.key("ratio_query_cgal_over_heatgeo_batched");
+    j.num(cg_query / last_batch_ms);
+  }
+  return cg_first;
+}
+
+// Accuracy against exact geodesics from one source (the warm-up one).
+void writeAccuracy(Json& j, const std::string& name, const Mesh& mesh, std::uint32_t source,
+                   const std::vector<double>& hg_first, const std::vector<double>& cg_first) {
+  std::fprintf(stderr, "[bench_core] %s: exact geodesics\n", name.c_str());
+  const auto start = Clock::now();
+  ExactGeodesics exact(mesh);
+  const std::vector<double> e = exact.distances(std::vector<Source>{Source::atVertex(source)});
+  const double exact_ms = msSince(start);
+  j.open();
+  j.key("source");
+  j.integer(source);
+  j.key("exact_ms");
+  j.num(exact_ms);
+  j.key("heatgeo_mean_relative_error");
+  j.num(compareDistances(hg_first, e).mean_relative);
+  j.key("cgal_mean_relative_error");
+  if (cg_first.empty()) {
+    j.null();
+  } else {
+    j.num(compareDistances(cg_first, e).mean_relative);
+  }
+  j.close();
+}
+
+void benchMesh(const std::string& name, const Mesh& mesh, double load_ms, const Options& o) {
+  const std::size_t n = mesh.numVertices();
+  std::mt19937 rng(o.seed);
+  std::uniform_int_distribution<std::uint32_t> pick(0, static_cast<std::uint32_t>(n - 1));
+  std::vector<std::uint32_t> sources(static_cast<std::size_t>(std::max(o.queries, o.cgal_queries)));
+  for (auto& s : sources) s = pick(rng);
+
+  Json j;
+  j.open();
+  j.key("mesh");
+  j.str(name);
+  j.key("vertices");
+  j.integer(static_cast<long long>(n));
+  j.key("faces");
+  j.integer(static_cast<long long>(mesh.numFaces()));
+  j.key("load_ms");
+  j.num(load_ms);
+
+  const bool run_cgal = o.cgal && n <= o.cgal_max_vertices;
+  Prepared prepared = prepareBoth(name, mesh, o, run_cgal);
+  const QueryTimes queries = timeQueries(*prepared.solver, sources, o.queries);
+  j.key("heatgeo");
+  j.open();
+  writePrepareStats(j, prepared, o);
+  writeQueryTimes(j, queries, o.queries);
+  const double last_batch_ms = timeBatches(j, name, *prepared.solver, n, rng, o);
   j.close();
 
-  // --- CGAL Heat_method_3, Direct mode: t = h², as heatgeo's default m = 1.
-  std::optional<double> cg_prepare, cg_query;
   std::vector<double> cg_first;
   j.key("cgal");
   if (!run_cgal) {
@@ -426,78 +533,16 @@ void benchMesh(const std::string& name, const Mesh& mesh, double load_ms, const 
     j.key("cgal_skipped");
     j.str(o.cgal ? "more than --cgal-max-vertices" : "--no-cgal");
   } else {
-    std::fprintf(stderr, "[bench_core] %s: CGAL Heat_method_3 prepare\n", name.c_str());
-    const long long rss1 = rssBytes();
-    start = Clock::now();
-    // CGAL's constructor builds both matrices, factors both systems and
-    // solves once from vertex 0: all of that is its prepare.
-    CgalHeatMethod cgal(mesh, CgalHeatMethod::Mode::kDirect);
-    cg_prepares.push_back(msSince(start));
-    if (!cg_rss) cg_rss = rssBytes() - rss1;
-    cg_prepare = median(cg_prepares);
-    std::vector<double> cg_times;
-    for (int q = -1; q < o.cgal_queries; ++q) {
-      const std::uint32_t s = sources[static_cast<std::size_t>(std::max(q, 0))];
-      start = Clock::now();
-      std::vector<double> d = cgal.distances(std::span(&s, 1));
-      const double ms = msSince(start);
-      if (q < 0) {
-        cg_first = std::move(d);
-        continue;
-      }
-      cg_times.push_back(ms);
-    }
-    cg_query = median(cg_times);
-    j.open();
-    j.key("prepare_ms");
-    j.num(*cg_prepare);
-    j.key("time_step");
-    j.num(cgal.timeStep());
-    j.key("rss_growth_bytes");
-    j.integer(*cg_rss);
-    j.key("queries");
-    j.integer(o.cgal_queries);
-    j.key("query_ms");
-    j.num(*cg_query);
-    j.close();
-    j.key("ratio_prepare_cgal_over_heatgeo");
-    j.num(*cg_prepare / hg_prepare);
-    j.key("ratio_query_cgal_over_heatgeo");
-    j.num(*cg_query / hg_query);
-    if (std::isfinite(last_batch_ms)) {
-      // CGAL has no batched solve: its per-set cost is its per-query cost.
-      j.key("ratio_query_cgal_over_heatgeo_batched");
-      j.num(*cg_query / last_batch_ms);
-    }
+    cg_first = runCgal(j, name, mesh, prepared, sources, median(queries.total), last_batch_ms, o);
   }
 
-  // --- accuracy against exact geodesics, one source (the warm-up one)
   j.key("accuracy");
   if (n > o.exact_max_vertices) {
     j.null();
     j.key("accuracy_skipped");
     j.str("more than --exact-max-vertices");
   } else {
-    std::fprintf(stderr, "[bench_core] %s: exact geodesics\n", name.c_str());
-    start = Clock::now();
-    ExactGeodesics exact(mesh);
-    const std::vector<double> e =
-        exact.distances(std::vector<Source>{Source::atVertex(sources[0])});
-    const double exact_ms = msSince(start);
-    j.open();
-    j.key("source");
-    j.integer(sources[0]);
-    j.key("exact_ms");
-    j.num(exact_ms);
-    j.key("heatgeo_mean_relative_error");
-    j.num(compareDistances(hg_first, e).mean_relative);
-    j.key("cgal_mean_relative_error");
-    if (cg_first.empty()) {
-      j.null();
-    } else {
-      j.num(compareDistances(cg_first, e).mean_relative);
-    }
-    j.close();
+    writeAccuracy(j, name, mesh, sources[0], queries.first, cg_first);
   }
   j.key("peak_rss_bytes");
   j.integer(peakRssBytes());

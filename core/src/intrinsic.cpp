@@ -10,9 +10,16 @@
 #include <utility>
 
 #include "heatgeo/topology.h"
+#include "plane.h"
 
 namespace heatgeo::core {
 namespace {
+
+using detail::apex;
+using detail::cross;
+using detail::dot;
+using detail::norm;
+using detail::Vec2;
 
 constexpr double kPi = 3.14159265358979323846;
 // Twin of a halfedge without a flippable partner.
@@ -82,9 +89,8 @@ double cotOpposite(const Halfedges& he, std::size_t h) {
 
 // cotOpposite of every halfedge, with one area per face rather than one per
 // side (triangleArea does not depend on the order of its sides, so the values
-// are cotOpposite's, bit for bit). Checking every edge with cotOpposite had
-// been a third of the flips' time on meshes that need few flips (bench
-// driver: elephant-s2, 44k vertices, 6k flips).
+// are cotOpposite's, bit for bit): the edge checks dominate the flips' time
+// on meshes that need few flips.
 std::vector<double> cotangents(const Halfedges& he) {
   std::vector<double> cot(he.tail.size());
   for (std::size_t f = 0; f < he.numFaces(); ++f) {
@@ -278,44 +284,12 @@ Halfedges flipped(const Mesh& mesh, const EdgeLengths& lengths, const SortedHalf
 
 // ---- Refinement ----
 
-struct Vec2 {
-  double x = 0, y = 0;
-};
-Vec2 operator+(Vec2 a, Vec2 b) {
-  return {a.x + b.x, a.y + b.y};
-}
-Vec2 operator-(Vec2 a, Vec2 b) {
-  return {a.x - b.x, a.y - b.y};
-}
-Vec2 operator*(double s, Vec2 a) {
-  return {s * a.x, s * a.y};
-}
-double cross(Vec2 a, Vec2 b) {
-  return a.x * b.y - a.y * b.x;
-}
-double norm(Vec2 a) {
-  return std::hypot(a.x, a.y);
-}
-double dot(Vec2 a, Vec2 b) {
-  return a.x * b.x + a.y * b.y;
-}
-
 // Corner k of face f laid out counterclockwise: corner 0 at the origin,
 // corner 1 on the +x axis.
 std::array<Vec2, 3> layout(const Halfedges& he, std::size_t f) {
   const double l01 = he.length[3 * f], l12 = he.length[3 * f + 1], l20 = he.length[3 * f + 2];
   const double x = (l01 * l01 + l20 * l20 - l12 * l12) / (2 * l01);
   return {Vec2{0, 0}, Vec2{l01, 0}, Vec2{x, std::sqrt(std::max(0.0, l20 * l20 - x * x))}};
-}
-
-// The third corner of a triangle on the left of a→b, |ca| = la, |cb| = lb.
-Vec2 apex(Vec2 a, Vec2 b, double la, double lb) {
-  const Vec2 ab = b - a;
-  const double base = norm(ab);
-  const double x = (base * base + la * la - lb * lb) / (2 * base);
-  const double y = std::sqrt(std::max(0.0, la * la - x * x));
-  const Vec2 e = (1.0 / base) * ab;
-  return a + x * e + y * Vec2{-e.y, e.x};
 }
 
 struct FaceShape {

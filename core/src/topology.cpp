@@ -57,8 +57,7 @@ SortedHalfedges sortedHalfedges(const std::vector<Triangle>& faces) {
   // Side i (slot i = 3f + k) gets key i; the two counting-sort passes of
   // keySorted then order the slots themselves (stable: ascending within an
   // edge), so that no (key, slot) records are copied around: 16 bytes a side
-  // less, three times (44k vertices: 267k sides, 16 MB of fresh memory
-  // rather than 6).
+  // less in each of the three arrays.
   std::uint32_t n = 0;
   std::vector<std::uint64_t> keys(faces.size() * 3);
   for (std::size_t f = 0; f < faces.size(); ++f) {
