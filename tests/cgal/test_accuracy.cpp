@@ -2,9 +2,8 @@
 // (Surface_mesh_shortest_path), and against CGAL's own heat method
 // (Heat_method_3, Direct mode) at the same time step, on the real meshes of
 // libcgal-demo. The heat method is an approximation: what is tested is that
-// its mean relative error stays at the level measured when these tests were
-// written, and that heatgeo is no worse than CGAL's implementation of the
-// same method (Crane et al. 2013, Sec. 3; 2017, Sec. 3.3 for boundaries).
+// its mean relative error stays within a stated bound per mesh, and that
+// heatgeo is no worse than CGAL's implementation of the same method (Crane et al. 2013, Sec. 3; 2017, Sec. 3.3 for boundaries).
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -1,7 +1,7 @@
 // Heat-method distances against analytic geodesics: great circles on spheres,
 // straight lines in the plane, unrolled prisms, and convergence under
 // refinement. Each tolerance states why it is what it is; measured values
-// are printed with the test's output (see the README, "Accuracy").
+// are printed with the test's output (docs/accuracy.md).
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -19,7 +19,7 @@ namespace heatgeo::core {
 // header of six uint32: magic "HGEO", version 1, position type (1 = float32,
 // 2 = float64), index type (1 = uint32), vertex count nv, face count nf; then
 // nv·3 positions and nf·3 0-based indices. The size must be exactly
-// 24 + 3·nv·sizeof(position) + 12·nf. (README "Mesh formats" has the rest.)
+// 24 + 3·nv·sizeof(position) + 12·nf. (docs/formats.md has the rest.)
 enum class MeshFormat { kAuto, kOff, kObj, kPly, kStl, kJson, kRaw };
 
 // "off", "obj", "ply", "stl", "json", "raw" (case-insensitive); nullopt otherwise.

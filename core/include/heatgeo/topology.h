@@ -24,13 +24,9 @@ Components connectedComponents(std::size_t num_vertices, const std::vector<Trian
 // `items` sorted by key(item), a 64-bit key whose halves (for mesh data an
 // edge's endpoints, smaller one high) are both below `bound`; stable: items
 // with equal keys keep their order. Two counting-sort passes (by the low
-// half, then by the high half), linear in the mesh: one std::sort of all
-// edge keys had been the largest single cost of a small mesh's preparation,
-// and a counting sort by the high half with a std::sort of each vertex's few
-// items still cost more than this: sortedHalfedges on an 11k-vertex mesh's
-// 67k sides 1.94 -> 1.58 ms (medians of 51, fresh memory's page faults
-// included: 0.87 -> 0.77 ms without them), and 1.15 ms sorting the slots
-// alone (see sortedHalfedges).
+// half, then by the high half), linear in the mesh: a comparison sort of all
+// edge keys is the largest single cost of a small mesh's preparation
+// (docs/performance-solver.md).
 template <class T, class Key>
 std::vector<T> keySorted(const std::vector<T>& items, std::size_t bound, Key key) {
   std::vector<std::size_t> start(bound + 1);
@@ -56,8 +52,7 @@ std::vector<std::uint64_t> sortedEdgeKeys(const std::vector<Triangle>& faces);
 // sortedEdgeKeys with each key's halfedge beside it: slot 3f + k for the side
 // from corner k to corner k + 1 of face f, ascending within an edge. One sort
 // serves prepare's uses of the input's edges (mean length, boundary) and the
-// intrinsic triangulation's twins (intrinsic.h); each sort had cost 0.7 ms at
-// 11k vertices and 3 ms at 44k, on the way to the flips.
+// intrinsic triangulation's twins (intrinsic.h), rather than a sort for each.
 struct SortedHalfedges {
   std::vector<std::uint64_t> keys;
   std::vector<std::uint32_t> slots;
