@@ -2,7 +2,8 @@
 """Holds the code to the sizes a reader can take in: no C++ source file over
 MAX_FILE_LINES lines and no function body over MAX_FUNCTION_LINES lines.
 
-usage: check_sizes.py [DIR...]   (default: core server cli bench tests fuzz)
+usage: check_sizes.py [--root REPO] [DIR...]
+  (default: this script's repository; core server cli bench tests fuzz clients)
 
 Functions are found by a brace-matching scan of the text with comments and
 string literals removed: a `{` at namespace or class scope whose preceding
@@ -95,10 +96,13 @@ def functions(text):
     return found
 
 
-def main(dirs):
+def main(args):
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    if args[:1] == ["--root"]:
+        root, args = os.path.abspath(args[1]), args[2:]
+    dirs = args
     problems = []
-    for d in dirs or ["core", "server", "cli", "bench", "tests", "fuzz"]:
+    for d in dirs or ["core", "server", "cli", "bench", "tests", "fuzz", "clients"]:
         for base, _, files in os.walk(os.path.join(root, d)):
             for f in sorted(files):
                 if not f.endswith(SUFFIXES):
