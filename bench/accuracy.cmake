@@ -2,4 +2,4 @@
 # against exact geodesics.
 include(${CMAKE_SOURCE_DIR}/tests/cgal/oracle.cmake)
 add_executable(bench_accuracy ${CMAKE_CURRENT_LIST_DIR}/bench_accuracy.cpp)
-target_link_libraries(bench_accuracy PRIVATE heatgeo_core heatgeo_cgal_oracle)
+target_link_libraries(bench_accuracy PRIVATE heatgeo_core heatgeo_process heatgeo_cgal_oracle)

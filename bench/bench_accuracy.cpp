@@ -35,6 +35,7 @@
 #include "heatgeo/generators.h"
 #include "heatgeo/heat_solver.h"
 #include "heatgeo/io.h"
+#include "heatgeo/process_init.h"
 
 namespace {
 
@@ -136,6 +137,7 @@ std::string json(double x) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  heatgeo::core::initProcessThreading();
   int num_sources = 3;
   double sliver_fraction = 0.5;
   bool slivers = true;

@@ -49,6 +49,7 @@
 #include "heatgeo/generators.h"
 #include "heatgeo/heat_solver.h"
 #include "heatgeo/io.h"
+#include "heatgeo/process_init.h"
 
 namespace {
 
@@ -509,6 +510,7 @@ void benchMesh(const std::string& name, const Mesh& mesh, double load_ms, const 
 }  // namespace
 
 int main(int argc, char** argv) {
+  heatgeo::core::initProcessThreading();
   const Options o = parseOptions(argc, argv);
   int failures = 0;
   auto run = [&](const std::string& name, auto&& load) {

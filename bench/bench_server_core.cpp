@@ -18,8 +18,10 @@
 #include "heatgeo/generators.h"
 #include "heatgeo/heat_solver.h"
 #include "heatgeo/io.h"
+#include "heatgeo/process_init.h"
 
 int main(int argc, char** argv) {
+  heatgeo::core::initProcessThreading();
   if (argc < 3) {
     std::fprintf(stderr, "usage: bench_server_core LEVEL OUT_FILE [QUERIES]\n");
     return 2;

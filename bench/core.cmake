@@ -4,7 +4,7 @@
 include(${CMAKE_SOURCE_DIR}/tests/cgal/oracle.cmake)
 
 add_executable(bench_core ${CMAKE_CURRENT_LIST_DIR}/bench_core.cpp)
-target_link_libraries(bench_core PRIVATE heatgeo_core heatgeo_cgal_oracle)
+target_link_libraries(bench_core PRIVATE heatgeo_core heatgeo_process heatgeo_cgal_oracle)
 
 add_executable(bench_subdivide ${CMAKE_CURRENT_LIST_DIR}/subdivide.cpp)
 target_link_libraries(bench_subdivide PRIVATE heatgeo_core)

@@ -2,7 +2,7 @@
 # wrk; bench_server_core writes the meshes and measures the core's own
 # per-query time in the same run, the baseline of the latency targets.
 add_executable(bench_server_core ${CMAKE_CURRENT_LIST_DIR}/bench_server_core.cpp)
-target_link_libraries(bench_server_core PRIVATE heatgeo_core)
+target_link_libraries(bench_server_core PRIVATE heatgeo_core heatgeo_process)
 
 if(TARGET heatgeo-server)
   add_custom_target(bench_server

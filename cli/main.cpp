@@ -4,8 +4,10 @@
 
 #include "commands.h"
 #include "heatgeo/error.h"
+#include "heatgeo/process_init.h"
 
 int main(int argc, char** argv) {
+  heatgeo::core::initProcessThreading();
   using namespace heatgeo::cli;
   CLI::App app{"heatgeo: geodesic distances on triangle meshes with the heat method"};
   app.require_subcommand(1);

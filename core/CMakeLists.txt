@@ -6,7 +6,18 @@ add_library(heatgeo_core
   src/generators.cpp
   src/operators.cpp
   src/intrinsic.cpp
-  src/cholmod_solver.cpp
+  # The Cholesky wrapper (cholmod_solver.h), one file per part:
+  src/cholesky/cholmod_util.cpp
+  src/cholesky/ordering.cpp
+  src/cholesky/permuted_pattern.cpp
+  src/cholesky/symbolic.cpp
+  src/cholesky/range_check.cpp
+  src/cholesky/factor_layout.cpp
+  src/cholesky/factor.cpp
+  src/cholesky/compact_kernels.cpp
+  src/cholesky/solve_schedule.cpp
+  src/cholesky/supernodal_solve.cpp
+  src/cholesky/simplicial_solve.cpp
   src/heat_solver.cpp
   # Readers and the validation report (issue 3):
   src/io.cpp
@@ -19,4 +30,11 @@ add_library(heatgeo_core
   src/report.cpp
 )
 target_include_directories(heatgeo_core PUBLIC include PRIVATE src)
-target_link_libraries(heatgeo_core PUBLIC Eigen3::Eigen PRIVATE CHOLMOD::CHOLMOD METIS::METIS BLAS::BLAS Threads::Threads ${CMAKE_DL_LIBS})
+target_link_libraries(heatgeo_core PUBLIC Eigen3::Eigen PRIVATE CHOLMOD::CHOLMOD METIS::METIS BLAS::BLAS Threads::Threads)
+
+# The process-wide threading set-up (heatgeo/process_init.h), apart from the
+# core so that embedding heatgeo_core never changes process-wide state:
+# programs link it and call initProcessThreading() first in main().
+add_library(heatgeo_process src/process_init.cpp)
+target_include_directories(heatgeo_process PUBLIC include)
+target_link_libraries(heatgeo_process PRIVATE ${CMAKE_DL_LIBS})

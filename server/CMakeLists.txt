@@ -50,5 +50,6 @@ add_custom_command(
 target_sources(heatgeo_server_lib PRIVATE ${HEATGEO_OPENAPI_CPP})
 
 add_executable(heatgeo-server src/main.cpp src/http_server.cpp)
-target_link_libraries(heatgeo-server PRIVATE heatgeo_server_lib PkgConfig::HTTPLIB Threads::Threads)
+target_link_libraries(heatgeo-server PRIVATE heatgeo_server_lib heatgeo_process PkgConfig::HTTPLIB
+                                             Threads::Threads)
 install(TARGETS heatgeo-server RUNTIME DESTINATION bin)

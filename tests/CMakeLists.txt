@@ -8,12 +8,21 @@ endif()
 
 include(GoogleTest)
 
-# heatgeo_add_test(NAME SOURCES... [LIBS ...]) — one GoogleTest executable
-# registered test by test with CTest.
+# heatgeo_add_test(NAME SOURCES... [LIBS ...] [NO_PROCESS_INIT]) — one
+# GoogleTest executable registered test by test with CTest. Its main() calls
+# initProcessThreading() first (test_main.cpp), as heatgeo's programs do;
+# with NO_PROCESS_INIT it is GoogleTest's own, as in a program that embeds
+# the core without that set-up.
 function(heatgeo_add_test name)
-  cmake_parse_arguments(arg "" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(arg "NO_PROCESS_INIT" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${arg_SOURCES})
-  target_link_libraries(${name} PRIVATE heatgeo_core GTest::gtest GTest::gtest_main ${arg_LIBS})
+  if(arg_NO_PROCESS_INIT)
+    target_link_libraries(${name} PRIVATE GTest::gtest_main)
+  else()
+    target_sources(${name} PRIVATE ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/test_main.cpp)
+    target_link_libraries(${name} PRIVATE heatgeo_process)
+  endif()
+  target_link_libraries(${name} PRIVATE heatgeo_core GTest::gtest ${arg_LIBS})
   target_compile_definitions(${name} PRIVATE HEATGEO_MESH_DIR="${HEATGEO_MESH_DIR}"
                                              HEATGEO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   if(NOT arg_TIMEOUT)

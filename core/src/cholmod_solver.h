@@ -1,7 +1,11 @@
 // A small wrapper that keeps CHOLMOD out of the algorithm code (after
 // geometry-central's PositiveDefiniteSolver), with two things it lacks:
 // one symbolic analysis can serve several numeric factorizations of matrices
-// with the same pattern, and solve() is const and thread-safe.
+// with the same pattern, and solve() is const and thread-safe. The
+// implementation lives in core/src/cholesky/ (one file per part: orderings,
+// symbolic analysis, numeric factor and its layout, range check, solve
+// kernels, solve schedule, simplicial solves). It never changes a
+// process-wide setting; see heatgeo/process_init.h for those.
 #pragma once
 
 #include <cstddef>
@@ -19,9 +23,10 @@ struct CholeskyConfig {
   // for the solves (a copy): supernodal factors fast, simplicial solves single
   // right-hand sides fast on small meshes.
   bool simplicial_solves = false;
-  // Supernodal solves on two threads when the factor is large enough (see
-  // buildSchedule in cholmod_solver.cpp).
-  bool parallel_solves = true;
+  // The most threads a supernodal solve may run on; the factor's solve
+  // schedule is built for it (cholesky/solve_schedule.h), when the factor is
+  // large enough to pay for threads. 0 or 1: serial solves only.
+  unsigned solve_threads = 1;
 };
 
 // The fill-reducing ordering and elimination structure of a sparsity pattern.
@@ -52,36 +57,12 @@ class CholeskySymbolic {
 // matrix itself is still being assembled.
 std::vector<int> fillReducingOrdering(const SparseMatrix& lower, const CholeskyConfig& config);
 
-// Makes BLAS single-threaded (and stops its idle threads) and OpenMP
-// regions serial for this process, once (see cholmod_solver.cpp): our own
-// threads are the parallelism. Called by every analysis; prepare calls it
-// first so that nothing it does shares the cores with idle BLAS threads.
-void useSingleThreadedLibraries();
-
-// While one is alive, the supernodal solves that its thread calls stay on
-// that thread (no second thread for a subtree; see buildSchedule). A batch
-// whose chunks run side by side on two threads (HeatSolver::distanceBatch)
-// holds one in each: two chunks on two cores outrun one chunk's solves
-// split over both.
-class SerialSolveScope {
- public:
-  SerialSolveScope();
-  ~SerialSolveScope();
-  SerialSolveScope(const SerialSolveScope&) = delete;
-  SerialSolveScope& operator=(const SerialSolveScope&) = delete;
-
- private:
-  bool outer_;
-};
-// Whether this thread is inside a SerialSolveScope.
-bool serialSolves();
-
 struct FactorOptions {
   // Find out whether fullRange() holds.
   bool check_range = false;
   // Supernodal factors only: the supernodes stored inverted (those of up
-  // to kInverseMaxCols columns, see cholmod_solver.cpp: nearly all of a
-  // surface mesh's factor) keep their entries from the diagonal down in 32
+  // to tuning::kInverseMaxCols columns, see cholesky/factor_layout.h:
+  // nearly all of a surface mesh's factor) keep their entries from the diagonal down in 32
   // bits each, a double's upper half rounded to nearest: the double's full
   // exponent range, 21 significant bits (relative error at most 2^-21 per
   // entry), and half the bytes that a solve reads. The factored matrix is
@@ -105,16 +86,19 @@ class CholeskyFactor {
 
   // Solves A X = B for `ncols` right-hand sides stored column-major with
   // leading dimension n (B and X may alias). Cheaper when B is sparse (see
-  // solveSupernodal in cholmod_solver.cpp). Const and safe to call from
-  // many threads at once: every call works in its own CHOLMOD workspace, and
-  // CHOLMOD only reads the factor during a solve.
-  void solve(const double* b, double* x, std::size_t ncols) const;
+  // cholesky/supernodal_solve.cpp). Const and safe to call from many threads
+  // at once: every call works in its own buffers (and CHOLMOD workspace),
+  // and only reads the factor. A supernodal solve runs on up to `threads`
+  // threads (at most solveThreads(); 0 counts as 1); results agree with the
+  // serial solve's to round-off whatever the count.
+  void solve(const double* b, double* x, std::size_t ncols, unsigned threads = 1) const;
   // The same where only the rows marked in `wanted` (n entries) are needed:
   // X is exact there and 0 on every other row. A supernodal factor's
   // backward solve then visits only the supernodes that hold a wanted row
   // and their ancestors (a far-field continuation needs the heat beyond its
   // frontier only).
-  void solve(const double* b, double* x, std::size_t ncols, const std::vector<char>& wanted) const;
+  void solve(const double* b, double* x, std::size_t ncols, const std::vector<char>& wanted,
+             unsigned threads = 1) const;
 
   // A supernodal factor's row order: row i of L is row order[i] of A. Null
   // for a simplicial factor (whose solves always take A's order).
@@ -123,18 +107,21 @@ class CholeskyFactor {
   // is row supernodalOrder()[i] of A's right-hand side): no permutation
   // passes. Supernodal factors only.
   void solveInFactorOrder(const double* b, double* x, std::size_t ncols,
-                          const std::vector<char>* wanted = nullptr) const;
+                          const std::vector<char>* wanted = nullptr, unsigned threads = 1) const;
   // solveInFactorOrder in place on right-hand sides interleaved as the
   // supernodal solve works on them: row i's ncols values at y[i ncols ..
   // i ncols + ncols). No passes in or out. With `wanted`, as solve's.
   void solveInterleavedInFactorOrder(double* y, std::size_t ncols,
-                                     const std::vector<char>* wanted = nullptr) const;
+                                     const std::vector<char>* wanted = nullptr,
+                                     unsigned threads = 1) const;
 
   std::size_t rows() const { return n_; }
   // Bytes held by the factor's arrays.
   std::size_t bytes() const { return bytes_; }
-  // Whether solves run on two threads (see buildSchedule).
-  bool parallel() const;
+  // The most threads a solve can use: the parts of the factor's solve
+  // schedule, at most CholeskyConfig::solve_threads; 1 without a schedule
+  // (simplicial, small, or solve_threads <= 1).
+  unsigned solveThreads() const;
   // Checked at construction if asked (else false): A is an M-matrix (no
   // positive entry off its diagonal beyond round-off) and no entry of the
   // stored factor that is nonzero in exact arithmetic came out zero or
@@ -150,8 +137,8 @@ class CholeskyFactor {
 
  private:
   void solveSupernodal(const double* b, double* x, std::size_t ncols,
-                       const std::vector<char>* wanted = nullptr, bool factor_order = false,
-                       bool interleaved = false) const;
+                       const std::vector<char>* wanted, bool factor_order, bool interleaved,
+                       unsigned threads) const;
   void solveSimplicialSparse(const double* b, double* x, std::size_t ncols) const;
   void solveSimplicialInterleaved(const double* b, double* x, std::size_t ncols) const;
 

@@ -205,6 +205,24 @@ constexpr std::size_t kSideBySideMaxVertices = 1'000'000;
 constexpr Eigen::Index kParallelSolveMin = 20'000;
 constexpr int kMaxContinuations = 64;
 
+// While one is alive, the factor solves and field steps that its thread
+// runs stay on that thread. A batch whose chunks run side by side on two
+// threads (HeatSolver::distanceBatch) holds one in each.
+thread_local bool serial_solves = false;
+class SerialSolveScope {
+ public:
+  SerialSolveScope() : outer_(serial_solves) { serial_solves = true; }
+  ~SerialSolveScope() { serial_solves = outer_; }
+  SerialSolveScope(const SerialSolveScope&) = delete;
+  SerialSolveScope& operator=(const SerialSolveScope&) = delete;
+
+ private:
+  bool outer_;
+};
+bool serialSolves() { return serial_solves; }
+// The threads a factor solve on this thread may use.
+unsigned solveThreadsHere() { return serial_solves ? 1 : 2; }
+
 // Flush-to-zero and denormals-are-zero for the duration of a query, on
 // this thread and the threads it starts (which inherit the floating-point
 // environment). Far from the sources the heat solution decays through the
@@ -563,7 +581,6 @@ HeatSolver::~HeatSolver() = default;
 std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
                                                       const PrepareOptions& options) {
   const auto start = Clock::now();
-  detail::useSingleThreadedLibraries();
   validateMesh(mesh);
   if (!(options.time_factor > 0) || !std::isfinite(options.time_factor)) {
     throw Error(ErrorCode::kInvalidInput, "time factor must be a finite positive number");
@@ -582,7 +599,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   config.supernodal = options.method == FactorMethod::kSupernodal ||
                       (options.method == FactorMethod::kAuto && n >= kSimplicialFactorMax);
   config.simplicial_solves = options.method == FactorMethod::kAuto && n < kSupernodalThreshold;
-  config.parallel_solves = options.parallel_solve;
+  config.solve_threads = options.parallel_solve && std::thread::hardware_concurrency() >= 2 ? 2 : 1;
   config.metis = options.ordering == Ordering::kAuto ? n >= kMetisThreshold
                                                      : options.ordering == Ordering::kMetis;
 
@@ -922,7 +939,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   impl->stats.mollify_delta = lengths.mollify_delta;
   impl->stats.supernodal = config.supernodal && !config.simplicial_solves;
   impl->stats.metis = config.metis;
-  impl->stats.parallel_solve = impl->poisson->parallel();
+  impl->stats.parallel_solve = impl->poisson->solveThreads() > 1;
 
   // Query order (see Impl::rank): every factor comes from one symbolic
   // analysis, so they share the row order (checked: a solve in query order
@@ -1269,11 +1286,11 @@ bool HeatSolver::Impl::scaleToPeak(double* column, std::ptrdiff_t stride,
 void HeatSolver::Impl::solveInQueryOrder(const CholeskyFactor& factor, const double* b, double* x,
                                          std::size_t ncols, const std::vector<char>* wanted) const {
   if (!rank.empty()) {
-    factor.solveInFactorOrder(b, x, ncols, wanted);
+    factor.solveInFactorOrder(b, x, ncols, wanted, solveThreadsHere());
   } else if (wanted) {
-    factor.solve(b, x, ncols, *wanted);
+    factor.solve(b, x, ncols, *wanted, solveThreadsHere());
   } else {
-    factor.solve(b, x, ncols);
+    factor.solve(b, x, ncols, solveThreadsHere());
   }
 }
 
@@ -1310,7 +1327,7 @@ void HeatSolver::Impl::heatSolve(Eigen::Ref<const Eigen::MatrixXd> rhs,
   // The two heat solves are independent: on large meshes run them side by
   // side (each is memory-bound on its own factor).
   if (need_neumann && rhs.rows() >= kParallelSolveMin && parallel_solve &&
-      !detail::serialSolves()) {
+      !serialSolves()) {
     std::exception_ptr failure;
     std::thread neumann([&] {
       try {
@@ -1504,7 +1521,7 @@ int HeatSolver::Impl::continueFarField(
   // The scans run on two threads on large meshes, each on half of the rows
   // or faces (at 1.66M vertices, on one they were a fifth of a far-field
   // chunk's time).
-  const bool two = parallel_solve && n >= kParallelSolveMin && !detail::serialSolves();
+  const bool two = parallel_solve && n >= kParallelSolveMin && !serialSolves();
   const bool by_rows = stage_rows != nullptr;
   const auto kc = static_cast<Eigen::Index>(kBatchChunk);  // by rows: the chunk's columns
   // Per vertex, bit i for open set i (a chunk's sets, kBatchChunk at most):
@@ -1660,7 +1677,7 @@ int HeatSolver::Impl::continueFarField(
       // In place: the chunk's other columns are zero (solving eight costs
       // what solving fewer does on compact factors: see solveSupernodal).
       heat_neumann->solveInterleavedInFactorOrder(rhs.data(), static_cast<std::size_t>(kc),
-                                                  &wanted[0]);
+                                                  &wanted[0], solveThreadsHere());
       w = rhs.data();
     } else {
       const auto solved_count = static_cast<Eigen::Index>(solved.size());
@@ -1807,14 +1824,15 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
   std::optional<PooledMatrix> u_buffer;
   if (by_rows) {
     double* y = rhs_data;
-    heat_neumann->solveInterleavedInFactorOrder(y, static_cast<std::size_t>(k));
+    heat_neumann->solveInterleavedInFactorOrder(y, static_cast<std::size_t>(k), nullptr,
+                                                solveThreadsHere());
     // The far-field test, on rows: each set's peak, then the vertices it
     // reaches below its trust threshold (untrusted: its far field).
     std::vector<FarField> far;
     std::vector<std::ptrdiff_t> far_of(static_cast<std::size_t>(k), -1);  // index in `far`
     if (far_field) {
       // Each pass on two threads, each on half of the rows.
-      const bool two = parallel_solve && !detail::serialSolves();
+      const bool two = parallel_solve && !serialSolves();
       auto rowsOf = [n](std::size_t part, std::size_t parts) { return partOf(n, part, parts); };
       // A row holds the chunk's kBatchChunk values, one cache line.
       constexpr std::size_t kc = kBatchChunk;
@@ -1897,12 +1915,13 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
       }
     }
     Eigen::MatrixXd unused;  // the columns' layout, not read with rows given
-    accumulateDivergenceFused(unused, columns, unused, parallel_solve && !detail::serialSolves(), y,
+    accumulateDivergenceFused(unused, columns, unused, parallel_solve && !serialSolves(), y,
                               div);
     timing.field_ms = msSince(field_start);
     const auto poisson_start = Clock::now();
     for (std::uint32_t p : pinned) std::fill(div + p * k, div + (p + 1) * k, 0.0);
-    poisson->solveInterleavedInFactorOrder(div, static_cast<std::size_t>(k));
+    poisson->solveInterleavedInFactorOrder(div, static_cast<std::size_t>(k), nullptr,
+                                           solveThreadsHere());
     timing.poisson_ms = msSince(poisson_start);
     return;
   }
@@ -1921,7 +1940,7 @@ void HeatSolver::Impl::solveBatch(std::span<const std::vector<Source>> sets,
   phi.emplace(n, k);        // the divergence, then φ
   WorkMatrix& div = **phi;  // = -(paper's ∇·X), integrated
   div.setZero();
-  const bool two_threads = parallel_solve && n >= kParallelSolveMin && !detail::serialSolves();
+  const bool two_threads = parallel_solve && n >= kParallelSolveMin && !serialSolves();
   // Sets whose heat is not trusted everywhere first get their far-field
   // continuation, all of them together; then all sets share one pass over
   // the faces (accumulateDivergenceFused).
@@ -2126,7 +2145,7 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
       // the solves and the field step. 1.66M vertices, per chunk of 8 sets
       // (13 MB each), on one thread 20-226 ms, on two 11-112 ms.
       const std::size_t nv = impl_->num_vertices;
-      const bool two = impl_->parallel_solve && !detail::serialSolves() &&
+      const bool two = impl_->parallel_solve && !serialSolves() &&
                        nv >= static_cast<std::size_t>(kParallelSolveMin);
       for (std::size_t c = 0; c < chunk; ++c) reserveAdvised(out[first + c], nv);
       sharedOut(two, [&](std::size_t half, std::size_t halves) {
@@ -2213,7 +2232,7 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
     std::exception_ptr failure;
     std::thread second([&] {
       try {
-        const detail::SerialSolveScope serial;
+        const SerialSolveScope serial;
         solveChunks(1, 2, second_timing);
       } catch (...) {
         failure = std::current_exception();
@@ -2221,7 +2240,7 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
     });
     std::exception_ptr first_failure;
     try {
-      const detail::SerialSolveScope serial;
+      const SerialSolveScope serial;
       solveChunks(0, 2, local);
     } catch (...) {
       first_failure = std::current_exception();  // rethrown once the second thread is joined

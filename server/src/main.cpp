@@ -3,10 +3,12 @@
 
 #include <exception>
 
+#include "heatgeo/process_init.h"
 #include "heatgeo/server/config.h"
 #include "heatgeo/server/http_server.h"
 
 int main(int argc, char** argv) {
+  heatgeo::core::initProcessThreading();
   int exit_code = 0;
   auto config = heatgeo::server::parseConfig(argc, argv, exit_code);
   if (!config) return exit_code;

@@ -1,11 +1,12 @@
 heatgeo_add_test(test_core_operators SOURCES test_operators.cpp test_topology.cpp test_generators.cpp test_cholesky.cpp
-                 test_work_pool.cpp)
+                 test_work_pool.cpp NO_PROCESS_INIT)
 # test_cholesky.cpp and test_work_pool.cpp hold internal pieces (the Cholesky
-# wrapper, the work-matrix pool) to account directly.
+# wrapper, the work-matrix pool) to account directly. Without the process
+# set-up: the factors' results must not depend on it.
 target_include_directories(test_core_operators PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
 heatgeo_add_test(test_core_heat SOURCES test_heat_solver.cpp test_heat_accuracy.cpp test_far_field.cpp test_intrinsic.cpp test_refine.cpp)
 # The Cholesky tests again on the compact kernels' SSE2 baseline (they take
-# AVX2 where the CPU has it; see compactDot in core/src/cholmod_solver.cpp).
+# AVX2 where the CPU has it; see core/src/cholesky/compact_kernels.h).
 add_test(NAME CholeskyFactor.BaselineKernels
          COMMAND test_core_operators --gtest_filter=CholeskyFactor.*)
 set_tests_properties(CholeskyFactor.BaselineKernels PROPERTIES ENVIRONMENT HEATGEO_NO_AVX2=1

@@ -1,6 +1,6 @@
 // The Cholesky wrapper's own supernodal solves. Small supernodes are stored
 // inverted ([L_d^-1; L_o L_d^-1]), so every path of that solve (one and
-// several right-hand sides, loops and BLAS, one and two threads) is held to
+// several right-hand sides, loops and BLAS, one and several threads) is held to
 // A x = b and the far field to a simplicial factor solved by CHOLMOD itself,
 // with double entries and with compact ones (FactorOptions::compact).
 // And the solves on a part of the rows: a far-field continuation asks for the
@@ -49,7 +49,7 @@ TEST(CholeskyFactor, SupernodalSolvesMatchPlainSubstitution) {
   const SparseMatrix lower = heatSystem(0.05);
   const auto n = static_cast<Eigen::Index>(lower.rows());
   const SparseMatrix full = SparseMatrix(lower.selfadjointView<Eigen::Lower>());
-  const CholeskyConfig plain_config{.supernodal = false, .parallel_solves = false};
+  const CholeskyConfig plain_config{.supernodal = false, .solve_threads = 1};
   const CholeskySymbolic plain_symbolic(lower, plain_config);
   const CholeskyFactor plain(plain_symbolic, lower);
 
@@ -78,21 +78,24 @@ TEST(CholeskyFactor, SupernodalSolvesMatchPlainSubstitution) {
        {std::pair{true, false}, {false, false}, {true, true}, {false, true}}) {
     SCOPED_TRACE(two_threads ? "two threads" : "one thread");
     SCOPED_TRACE(compact ? "compact" : "double");
-    const CholeskyConfig config{.supernodal = true, .parallel_solves = two_threads};
+    const CholeskyConfig config{.supernodal = true, .solve_threads = two_threads ? 2u : 1u};
+    const unsigned threads = two_threads ? 2 : 1;
     const CholeskySymbolic symbolic(lower, config);
     const CholeskyFactor factor(symbolic, lower, {.compact = compact});
-    ASSERT_EQ(factor.parallel(), two_threads);
+    ASSERT_EQ(factor.solveThreads(), threads);
     if (compact) {
       EXPECT_LT(static_cast<double>(factor.bytes()), 0.7 * static_cast<double>(double_bytes));
     } else {
       double_bytes = factor.bytes();
     }
     Eigen::MatrixXd batched(n, k), single(n, k), three(n, 3);
-    factor.solve(b.data(), batched.data(), static_cast<std::size_t>(k));
-    for (Eigen::Index c = 0; c < k; ++c) factor.solve(b.col(c).data(), single.col(c).data(), 1);
+    factor.solve(b.data(), batched.data(), static_cast<std::size_t>(k), threads);
+    for (Eigen::Index c = 0; c < k; ++c) {
+      factor.solve(b.col(c).data(), single.col(c).data(), 1, threads);
+    }
     // Three at once (solved as eight, five of them zero, on compact
     // blocks): the batch's first three columns, to round-off.
-    factor.solve(b.data(), three.data(), 3);
+    factor.solve(b.data(), three.data(), 3, threads);
     for (Eigen::Index c = 0; c < 3; ++c) {
       SCOPED_TRACE(c);
       EXPECT_LT((three.col(c) - batched.col(c)).norm(), 1e-12 * batched.col(c).norm());
@@ -104,9 +107,10 @@ TEST(CholeskyFactor, SupernodalSolvesMatchPlainSubstitution) {
     Eigen::MatrixXd b_ordered(n, k), batched_ordered(n, k), single_ordered(n, k);
     for (Eigen::Index i = 0; i < n; ++i) b_ordered.row(i) = b.row(order[i]);
     factor.solveInFactorOrder(b_ordered.data(), batched_ordered.data(),
-                              static_cast<std::size_t>(k));
+                              static_cast<std::size_t>(k), nullptr, threads);
     for (Eigen::Index c = 0; c < k; ++c) {
-      factor.solveInFactorOrder(b_ordered.col(c).data(), single_ordered.col(c).data(), 1);
+      factor.solveInFactorOrder(b_ordered.col(c).data(), single_ordered.col(c).data(), 1, nullptr,
+                                threads);
     }
     std::size_t differ = 0;
     for (Eigen::Index i = 0; i < n; ++i) {
@@ -166,22 +170,23 @@ TEST(CholeskyFactor, WantedRowsMatchTheFullSolve) {
   ASSERT_LT(wanted_count, n / 2);
 
   Path paths[5];
-  paths[0] = {"supernodal, two threads", {.supernodal = true, .parallel_solves = true}};
-  paths[1] = {"supernodal, one thread", {.supernodal = true, .parallel_solves = false}};
+  paths[0] = {"supernodal, two threads", {.supernodal = true, .solve_threads = 2}};
+  paths[1] = {"supernodal, one thread", {.supernodal = true, .solve_threads = 1}};
   paths[2] = {"supernodal with simplicial solves",
-              {.supernodal = true, .simplicial_solves = true, .parallel_solves = false}};
-  paths[3] = {"simplicial", {.supernodal = false, .parallel_solves = false}};
-  paths[4] = {"supernodal, compact", {.supernodal = true, .parallel_solves = true}, true};
+              {.supernodal = true, .simplicial_solves = true, .solve_threads = 1}};
+  paths[3] = {"simplicial", {.supernodal = false, .solve_threads = 1}};
+  paths[4] = {"supernodal, compact", {.supernodal = true, .solve_threads = 2}, true};
   for (const Path& path : paths) {
     SCOPED_TRACE(path.name);
     const CholeskySymbolic symbolic(lower, path.config);
     const CholeskyFactor factor(symbolic, lower, {.compact = path.compact});
-    if (path.config.supernodal && path.config.parallel_solves) {
-      ASSERT_TRUE(factor.parallel());  // the two-thread schedule is exercised
+    const unsigned threads = path.config.solve_threads;
+    if (path.config.supernodal && threads > 1) {
+      ASSERT_EQ(factor.solveThreads(), threads);  // the two-thread schedule is exercised
     }
     Eigen::MatrixXd x_full(b.rows(), b.cols()), x_part(b.rows(), b.cols());
-    factor.solve(b.data(), x_full.data(), k);
-    factor.solve(b.data(), x_part.data(), k, wanted);
+    factor.solve(b.data(), x_full.data(), k, threads);
+    factor.solve(b.data(), x_part.data(), k, wanted, threads);
 
     // The full solve is right (independent of the factor: A x = b; see
     // SupernodalSolvesMatchPlainSubstitution for compact entries)...
@@ -231,14 +236,17 @@ TEST(CholeskyFactor, FullRangeSolvesKeepPrecisionFarBelowThePeak) {
        {std::pair{true, false}, {false, false}, {true, true}, {false, true}}) {
     SCOPED_TRACE(two_threads ? "two threads" : "one thread");
     SCOPED_TRACE(compact ? "compact" : "double");
-    const CholeskyConfig config{.supernodal = true, .parallel_solves = two_threads};
+    const CholeskyConfig config{.supernodal = true, .solve_threads = two_threads ? 2u : 1u};
+    const unsigned threads = two_threads ? 2 : 1;
     const CholeskySymbolic symbolic(lower, config);
     const CholeskyFactor factor(symbolic, lower, {.check_range = true, .compact = compact});
     ASSERT_TRUE(factor.fullRange());
-    ASSERT_EQ(factor.parallel(), two_threads);
+    ASSERT_EQ(factor.solveThreads(), threads);
     Eigen::MatrixXd batched(n, k), single(n, k);
-    factor.solve(b.data(), batched.data(), static_cast<std::size_t>(k));
-    for (Eigen::Index c = 0; c < k; ++c) factor.solve(b.col(c).data(), single.col(c).data(), 1);
+    factor.solve(b.data(), batched.data(), static_cast<std::size_t>(k), threads);
+    for (Eigen::Index c = 0; c < k; ++c) {
+      factor.solve(b.col(c).data(), single.col(c).data(), 1, threads);
+    }
     for (Eigen::Index c = 0; c < k; ++c) {
       SCOPED_TRACE(c);
       Eigen::Matrix<long double, Eigen::Dynamic, 1> unit =
@@ -279,8 +287,8 @@ SparseMatrix lowerOf(int n, const std::vector<std::array<double, 3>>& entries) {
 
 TEST(CholeskyFactor, FullRangeIsCheckedNotAssumed) {
   const std::vector<int> identity3{0, 1, 2}, identity4{0, 1, 2, 3};
-  const CholeskyConfig supernodal{.supernodal = true, .parallel_solves = false};
-  const CholeskyConfig simplicial{.supernodal = false, .parallel_solves = false};
+  const CholeskyConfig supernodal{.supernodal = true, .solve_threads = 1};
+  const CholeskyConfig simplicial{.supernodal = false, .solve_threads = 1};
   auto check = [](const SparseMatrix& lower, const CholeskyConfig& config,
                   const std::vector<int>& order, bool check_range = true) {
     const CholeskySymbolic symbolic(lower, config, &order);
@@ -339,7 +347,7 @@ TEST(CholeskyFactor, FullRangeIsCheckedNotAssumed) {
 }
 
 // Each factorization reads its matrix permuted as the symbolic analysis laid
-// it out (see PermutedPattern in cholmod_solver.cpp), which holds only for
+// it out (see core/src/cholesky/permuted_pattern.h), which holds only for
 // a matrix of exactly the analyzed pattern; any other goes through
 // cholmod_factorize. Either way a factor must solve its own matrix (A x = b
 // to round-off): the analyzed heat system; the same with a tenth of its
@@ -361,7 +369,7 @@ TEST(CholeskyFactor, FactorsItsOwnMatrixWhateverThePattern) {
   const std::vector<int> identity4{0, 1, 2, 3};
   for (const bool supernodal : {false, true}) {
     SCOPED_TRACE(supernodal ? "supernodal" : "simplicial");
-    const CholeskyConfig config{.supernodal = supernodal, .parallel_solves = false};
+    const CholeskyConfig config{.supernodal = supernodal, .solve_threads = 1};
     for (const auto& [matrix, analyzed] : {std::pair{&heat, &heat},
                                            {&fewer, &heat},
                                            {&analyzed4, &analyzed4},
@@ -377,6 +385,86 @@ TEST(CholeskyFactor, FactorsItsOwnMatrixWhateverThePattern) {
       const SparseMatrix full = SparseMatrix(matrix->selfadjointView<Eigen::Lower>());
       // Diagonally dominant, entries of order 1: well conditioned.
       EXPECT_LT((full * x - b).lpNorm<Eigen::Infinity>(), 1e-12 * b.lpNorm<Eigen::Infinity>());
+    }
+  }
+}
+
+
+// Solves on any number of threads agree with the serial solve to round-off,
+// whatever the thread count the schedule was built for: the threads sum the
+// updates of the tree's top rows in another order, nothing else. Every
+// supernodal solve (plain, wanted rows, factor order, interleaved), double
+// and compact factors, one, three and eight right-hand sides.
+double relativeDifference(const Eigen::MatrixXd& x, const Eigen::MatrixXd& reference) {
+  double worst = 0;
+  for (Eigen::Index c = 0; c < x.cols(); ++c) {
+    worst = std::max(worst, (x.col(c) - reference.col(c)).norm() / reference.col(c).norm());
+  }
+  return worst;
+}
+
+TEST(CholeskyFactor, SolvesOnAnyThreadCountMatchTheSerialSolve) {
+  const SparseMatrix lower = heatSystem(1.0, grid(149, 149, 1.0, 1.0));  // 22.5k vertices
+  const auto n = static_cast<Eigen::Index>(lower.rows());
+  std::mt19937 rng(3);
+  Eigen::MatrixXd b = Eigen::MatrixXd::Zero(n, 8);
+  for (Eigen::Index c = 0; c < 4; ++c) {  // sparse: a few sources each
+    for (int i = 0; i < 5; ++i) b(static_cast<Eigen::Index>(rng() % n), c) = 1.0;
+  }
+  for (Eigen::Index c = 4; c < 8; ++c) {  // dense
+    for (Eigen::Index v = 0; v < n; ++v) b(v, c) = 0.5 + (rng() % 1000) / 1000.0;
+  }
+  std::vector<char> wanted(static_cast<std::size_t>(n));
+  for (auto& w : wanted) w = rng() % 3 == 0;
+
+  for (const bool compact : {false, true}) {
+    SCOPED_TRACE(compact ? "compact" : "double");
+    // The serial reference: a factor without a schedule.
+    const CholeskySymbolic serial_symbolic(lower, {.supernodal = true, .solve_threads = 1});
+    const CholeskyFactor serial(serial_symbolic, lower, {.compact = compact});
+    ASSERT_EQ(serial.solveThreads(), 1u);
+    const int* order = serial.supernodalOrder();
+    Eigen::MatrixXd b_ordered(n, 8);
+    for (Eigen::Index i = 0; i < n; ++i) b_ordered.row(i) = b.row(order[i]);
+    for (const unsigned built : {1u, 2u, 3u, 4u, 8u}) {
+      SCOPED_TRACE(built);
+      const CholeskySymbolic symbolic(lower, {.supernodal = true, .solve_threads = built});
+      const CholeskyFactor factor(symbolic, lower, {.compact = compact});
+      // The schedule splits the tree into as many parts as threads (at
+      // most), and into more than two where more threads are allowed.
+      ASSERT_LE(factor.solveThreads(), built);
+      ASSERT_GE(factor.solveThreads(), std::min(built, 3u));
+      ASSERT_TRUE(std::equal(order, order + n, factor.supernodalOrder()));  // one order
+      for (const Eigen::Index k : {1, 3, 8}) {
+        SCOPED_TRACE(k);
+        Eigen::MatrixXd plain(n, k), part(n, k), ordered(n, k);
+        serial.solve(b.data(), plain.data(), static_cast<std::size_t>(k));
+        serial.solve(b.data(), part.data(), static_cast<std::size_t>(k), wanted);
+        serial.solveInFactorOrder(b_ordered.data(), ordered.data(), static_cast<std::size_t>(k));
+        for (const unsigned threads : {1u, 2u, 3u, 4u, 8u}) {
+          SCOPED_TRACE(threads);
+          Eigen::MatrixXd x(n, k), x_part(n, k), x_ordered(n, k);
+          factor.solve(b.data(), x.data(), static_cast<std::size_t>(k), threads);
+          EXPECT_LT(relativeDifference(x, plain), 1e-12);
+          factor.solve(b.data(), x_part.data(), static_cast<std::size_t>(k), wanted, threads);
+          EXPECT_LT(relativeDifference(x_part, part), 1e-12);
+          std::size_t nonzero_elsewhere = 0;
+          for (Eigen::Index v = 0; v < n; ++v) {
+            for (Eigen::Index c = 0; c < k; ++c) {
+              nonzero_elsewhere += !wanted[static_cast<std::size_t>(v)] && x_part(v, c) != 0.0;
+            }
+          }
+          EXPECT_EQ(nonzero_elsewhere, 0u);
+          factor.solveInFactorOrder(b_ordered.data(), x_ordered.data(),
+                                    static_cast<std::size_t>(k), nullptr, threads);
+          EXPECT_LT(relativeDifference(x_ordered, ordered), 1e-12);
+          // Interleaved in factor order: row i's k values in a row.
+          Eigen::MatrixXd y = b_ordered.leftCols(k).transpose();  // k × n, column i = row i
+          factor.solveInterleavedInFactorOrder(y.data(), static_cast<std::size_t>(k), nullptr,
+                                               threads);
+          EXPECT_LT(relativeDifference(Eigen::MatrixXd(y.transpose()), ordered), 1e-12);
+        }
+      }
     }
   }
 }
