@@ -233,12 +233,12 @@ class SupernodalSolve {
     runParts(threads_, [&](std::size_t p, std::size_t) {
       forwardRanges(ranges[p], workOf(p), p == 0 ? nullptr : tops[p - 1].data());
     });
-    for (int sn : schedule.top) {
-      const auto [from, end] = rowsOf(sn);
-      for (std::ptrdiff_t i = from; i < end; ++i) {
-        double sum = y_[i];
-        for (const AlignedDoubles& top : tops) sum += top.data()[i];
-        y_[i] = sum;
+    for (const AlignedDoubles& top : tops) {
+      const double* const from_thread = top.data();
+      double* const y = y_;
+      for (int sn : schedule.top) {
+        const auto [from, end] = rowsOf(sn);
+        for (std::ptrdiff_t i = from; i < end; ++i) y[i] += from_thread[i];
       }
     }
     for (int sn : schedule.top) view_.forward(sn, y_, work);
