@@ -35,6 +35,7 @@
 #include "heatgeo/generators.h"
 #include "heatgeo/heat_solver.h"
 #include "heatgeo/io.h"
+#include "heatgeo/process_init.h"
 
 namespace {
 
@@ -314,6 +315,7 @@ void printResult(const Case& c, const Variant& var, const PrepareStats& stats,
 }  // namespace
 
 int main(int argc, char** argv) {
+  heatgeo::core::initProcessThreading();
   Settings st;
   const std::vector<Case> cases = parseCases(argc, argv, st);
   for (const Case& c : cases) {
