@@ -173,7 +173,7 @@ Options parseOptions(int argc, char** argv) {
     } else if (a == "--no-cgal") {
       o.cgal = false;
     } else if (a == "--serial-solve") {
-      o.prepare.parallel_solve = false;
+      o.prepare.threads = 1;
     } else if (a == "--double-factors") {
       o.prepare.compact_factors = false;
     } else if (a == "--cgal-max-vertices") {

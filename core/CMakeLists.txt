@@ -7,7 +7,15 @@ add_library(heatgeo_core
   src/operators.cpp
   src/intrinsic.cpp
   src/cholmod_solver.cpp
-  src/heat_solver.cpp
+  # The heat method (core/src/heat/solver_impl.h holds the prepared state):
+  src/heat/prepare.cpp
+  src/heat/face_order.cpp
+  src/heat/batch.cpp
+  src/heat/far_field.cpp
+  src/heat/field_step.cpp
+  src/heat/field_avx2.cpp
+  src/heat/query.cpp
+  src/heat/sources.cpp
   # Readers and the validation report (issue 3):
   src/io.cpp
   src/io_off.cpp

@@ -1039,7 +1039,7 @@ CholeskyFactor::CholeskyFactor(const CholeskySymbolic& symbolic, const SparseMat
   bytes_ = factorBytes(f) + state_->iperm.size() * sizeof(int) +
            state_->parent.size() * sizeof(int) + state_->values.offset.size() * sizeof(std::size_t);
   if (full_range_) full_range_ = countsExact(lower, f, nonzeros);
-  if (state_->factor->is_super && symbolic.config().parallel_solves &&
+  if (state_->factor->is_super && symbolic.config().solve_threads > 1 &&
       std::thread::hardware_concurrency() >= 2) {
     state_->schedule = buildSchedule(state_->factor, state_->parent);
   }
@@ -1050,16 +1050,17 @@ CholeskyFactor::~CholeskyFactor() {
   cholmod_finish(&state_->common);
 }
 
-bool CholeskyFactor::parallel() const {
-  return state_->schedule.has_value();
+unsigned CholeskyFactor::solveThreads() const {
+  return state_->schedule.has_value() ? 2 : 1;
 }
 
-void CholeskyFactor::solve(const double* b, double* x, std::size_t ncols) const {
+void CholeskyFactor::solve(const double* b, double* x, std::size_t ncols,
+                           unsigned threads) const {
   if (ncols == 0) return;
   if (state_->factor->is_super) {
     // Always ours: the values of small supernodes are stored inverted (see
     // invertSupernodes), which CHOLMOD's own solve does not know.
-    solveSupernodal(b, x, ncols);
+    solveSupernodal(b, x, ncols, nullptr, false, false, threads);
     return;
   }
   if (state_->factor->is_ll && ncols > 1) {
@@ -1078,13 +1079,13 @@ void CholeskyFactor::solve(const double* b, double* x, std::size_t ncols) const 
 }
 
 void CholeskyFactor::solve(const double* b, double* x, std::size_t ncols,
-                           const std::vector<char>& wanted) const {
+                           const std::vector<char>& wanted, unsigned threads) const {
   if (ncols == 0) return;
   if (state_->factor->is_super) {
-    solveSupernodal(b, x, ncols, &wanted);
+    solveSupernodal(b, x, ncols, &wanted, false, false, threads);
     return;
   }
-  solve(b, x, ncols);
+  solve(b, x, ncols, threads);
   for (std::size_t c = 0; c < ncols; ++c) {
     for (std::size_t i = 0; i < n_; ++i) {
       if (!wanted[i]) x[c * n_ + i] = 0;
@@ -1098,32 +1099,20 @@ const int* CholeskyFactor::supernodalOrder() const {
 }
 
 void CholeskyFactor::solveInFactorOrder(const double* b, double* x, std::size_t ncols,
-                                        const std::vector<char>* wanted) const {
+                                        const std::vector<char>* wanted, unsigned threads) const {
   if (!state_->factor->is_super) {
     throw Error(ErrorCode::kSolverFailure, "a solve in factor order needs a supernodal factor");
   }
-  if (ncols > 0) solveSupernodal(b, x, ncols, wanted, true);
-}
-
-namespace {
-thread_local bool serial_solves = false;
-}  // namespace
-SerialSolveScope::SerialSolveScope() : outer_(serial_solves) {
-  serial_solves = true;
-}
-SerialSolveScope::~SerialSolveScope() {
-  serial_solves = outer_;
-}
-bool serialSolves() {
-  return serial_solves;
+  if (ncols > 0) solveSupernodal(b, x, ncols, wanted, true, false, threads);
 }
 
 void CholeskyFactor::solveInterleavedInFactorOrder(double* y, std::size_t ncols,
-                                                   const std::vector<char>* wanted) const {
+                                                   const std::vector<char>* wanted,
+                                                   unsigned threads) const {
   if (!state_->factor->is_super) {
     throw Error(ErrorCode::kSolverFailure, "a solve in factor order needs a supernodal factor");
   }
-  if (ncols > 0) solveSupernodal(y, y, ncols, wanted, true, true);
+  if (ncols > 0) solveSupernodal(y, y, ncols, wanted, true, true, threads);
 }
 
 namespace {
@@ -1868,7 +1857,7 @@ std::optional<SolveSchedule> buildSchedule(const cholmod_factor* f,
 
 void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t ncols,
                                      const std::vector<char>* wanted, bool factor_order,
-                                     bool interleaved) const {
+                                     bool interleaved, unsigned threads) const {
   const cholmod_factor* f = state_->factor;
   // Two to seven right-hand sides on compact blocks are solved as eight,
   // the rest zero: the eight-column kernels (compactTimes8) then serve
@@ -1889,7 +1878,7 @@ void CholeskyFactor::solveSupernodal(const double* b, double* x, std::size_t nco
       (padded > 1 && state_->values.compact ? state_->values.max_inverted : 0);
 
   const SolveSchedule* schedule =
-      state_->schedule && !serialSolves() ? &*state_->schedule : nullptr;
+      state_->schedule && threads >= 2 ? &*state_->schedule : nullptr;
   // The permutations are passes of random accesses over all n rows (at 711k
   // vertices about 3 ms each for one right-hand side, 15-20 ms for 8), and
   // in factor order several right-hand sides are still interleaved and

@@ -19,9 +19,9 @@ struct CholeskyConfig {
   // for the solves (a copy): supernodal factors fast, simplicial solves single
   // right-hand sides fast on small meshes.
   bool simplicial_solves = false;
-  // Supernodal solves on two threads when the factor is large enough (see
-  // buildSchedule in cholmod_solver.cpp).
-  bool parallel_solves = true;
+  // The most threads a supernodal solve's schedule is built for (see
+  // buildSchedule in cholmod_solver.cpp); 1: the serial schedule.
+  unsigned solve_threads = 1;
 };
 
 // The fill-reducing ordering and elimination structure of a sparsity pattern.
@@ -58,24 +58,6 @@ std::vector<int> fillReducingOrdering(const SparseMatrix& lower, const CholeskyC
 // first so that nothing it does shares the cores with idle BLAS threads.
 void useSingleThreadedLibraries();
 
-// While one is alive, the supernodal solves that its thread calls stay on
-// that thread (no second thread for a subtree; see buildSchedule). A batch
-// whose chunks run side by side on two threads (HeatSolver::distanceBatch)
-// holds one in each: two chunks on two cores outrun one chunk's solves
-// split over both.
-class SerialSolveScope {
- public:
-  SerialSolveScope();
-  ~SerialSolveScope();
-  SerialSolveScope(const SerialSolveScope&) = delete;
-  SerialSolveScope& operator=(const SerialSolveScope&) = delete;
-
- private:
-  bool outer_;
-};
-// Whether this thread is inside a SerialSolveScope.
-bool serialSolves();
-
 struct FactorOptions {
   // Find out whether fullRange() holds.
   bool check_range = false;
@@ -108,13 +90,15 @@ class CholeskyFactor {
   // solveSupernodal in cholmod_solver.cpp). Const and safe to call from
   // many threads at once: every call works in its own CHOLMOD workspace, and
   // CHOLMOD only reads the factor during a solve.
-  void solve(const double* b, double* x, std::size_t ncols) const;
+  // `threads`: the most threads this call may use (at most solveThreads()).
+  void solve(const double* b, double* x, std::size_t ncols, unsigned threads = 1) const;
   // The same where only the rows marked in `wanted` (n entries) are needed:
   // X is exact there and 0 on every other row. A supernodal factor's
   // backward solve then visits only the supernodes that hold a wanted row
   // and their ancestors (a far-field continuation needs the heat beyond its
   // frontier only).
-  void solve(const double* b, double* x, std::size_t ncols, const std::vector<char>& wanted) const;
+  void solve(const double* b, double* x, std::size_t ncols, const std::vector<char>& wanted,
+             unsigned threads = 1) const;
 
   // A supernodal factor's row order: row i of L is row order[i] of A. Null
   // for a simplicial factor (whose solves always take A's order).
@@ -123,18 +107,19 @@ class CholeskyFactor {
   // is row supernodalOrder()[i] of A's right-hand side): no permutation
   // passes. Supernodal factors only.
   void solveInFactorOrder(const double* b, double* x, std::size_t ncols,
-                          const std::vector<char>* wanted = nullptr) const;
+                          const std::vector<char>* wanted = nullptr, unsigned threads = 1) const;
   // solveInFactorOrder in place on right-hand sides interleaved as the
   // supernodal solve works on them: row i's ncols values at y[i ncols ..
   // i ncols + ncols). No passes in or out. With `wanted`, as solve's.
   void solveInterleavedInFactorOrder(double* y, std::size_t ncols,
-                                     const std::vector<char>* wanted = nullptr) const;
+                                     const std::vector<char>* wanted = nullptr,
+                                     unsigned threads = 1) const;
 
   std::size_t rows() const { return n_; }
   // Bytes held by the factor's arrays.
   std::size_t bytes() const { return bytes_; }
-  // Whether solves run on two threads (see buildSchedule).
-  bool parallel() const;
+  // Threads the solve schedule splits into (see buildSchedule); 1: serial.
+  unsigned solveThreads() const;
   // Checked at construction if asked (else false): A is an M-matrix (no
   // positive entry off its diagonal beyond round-off) and no entry of the
   // stored factor that is nonzero in exact arithmetic came out zero or
@@ -151,7 +136,7 @@ class CholeskyFactor {
  private:
   void solveSupernodal(const double* b, double* x, std::size_t ncols,
                        const std::vector<char>* wanted = nullptr, bool factor_order = false,
-                       bool interleaved = false) const;
+                       bool interleaved = false, unsigned threads = 1) const;
   void solveSimplicialSparse(const double* b, double* x, std::size_t ncols) const;
   void solveSimplicialInterleaved(const double* b, double* x, std::size_t ncols) const;
 

@@ -13,7 +13,80 @@ namespace heatgeo::core::tuning {
 // (evidence: docs/performance-solver.md)
 // ---------------------------------------------------------------------------
 
+// --- Prepare: factor kind, ordering, refinement (#prepare-policy) ---
+// From here supernodal factors answer queries faster than simplicial ones
+// and hold fewer bytes; below it kAuto converts them to simplicial.
+constexpr std::size_t kSupernodalThreshold = 20'000;
+// Below this many vertices the simplicial factorization itself is faster.
+constexpr std::size_t kSimplicialFactorMax = 15'000;
+// From here METIS's smaller factors outweigh its slower, serial analysis.
+constexpr std::size_t kMetisThreshold = 300'000;
+// A refined mesh smaller than this is refined to about this many vertices:
+// more accurate on small meshes, for milliseconds (#refinement).
+constexpr double kRefineMinVertices = 20'000;
+// Such a mesh takes t scaled by this and X from ∇(log u): the flat optimum
+// of the accuracy benchmark (#refinement).
+constexpr double kRefinedTimeScale = 0.15;
+// From this many vertices prepare returns freed memory to the system, so
+// that resident memory tracks bytesHeld().
+constexpr std::size_t kTrimMin = 100'000;
 
+// --- Far field (#far-field) ---
+// A vertex's heat is trusted while above this fraction of its peak: 13
+// orders above underflow, where an M-matrix's solves still carry full
+// relative precision.
+constexpr double kTrustRatio = 1e-295;
+// Full-range heat: right-hand sides scaled to peak near this (18 orders
+// of headroom below DBL_MAX), trusted down to kTrustFloor absolute.
+constexpr double kHeatPeak = 1e290;
+constexpr double kTrustFloor = 1e-295;
+// The full-range check costs 10-30% of a heat factorization: run it from
+// this many vertices, or where the mesh's extent reaches kFullRangeCheckReach
+// √t (heat that far from a source can fall below the relative threshold).
+constexpr std::size_t kFullRangeCheckMin = 100'000;
+constexpr double kFullRangeCheckReach = 500;
+// The most continuation solves a query takes.
+constexpr int kMaxContinuations = 64;
+
+// --- Threads (#threads) ---
+// Below this many rows a query's solves, field step and scans stay on one
+// thread: a thread costs more than it saves.
+constexpr std::ptrdiff_t kParallelSolveMin = 20'000;
+// Each of two independent solves side by side (Neumann and Dirichlet heat)
+// gets half the budget, but never fewer threads than this.
+constexpr unsigned kSideBySideSolveMinThreads = 2;
+
+// --- Batches (#batches-and-chunks) ---
+// The most source sets solved together: keeps the BLAS-3 gains and the
+// chunk's work matrices closer to the caches.
+constexpr std::size_t kBatchChunk = 8;
+// Chunks run side by side (one thread each) below this many vertices; from
+// here the extra chunks' work matrices cost more memory than they save time.
+constexpr std::size_t kSideBySideMaxVertices = 1'000'000;
+// How many vertices ahead a batch's read-out prefetches its rows of φ.
+constexpr std::size_t kOutputPrefetch = 16;
+
+// --- Field step (#field-step) ---
+// Faces per block when a single query's field step deals its faces out to
+// threads in turn.
+constexpr std::size_t kFieldBlock = 4096;
+// How many faces ahead the field step prefetches its corners' rows.
+constexpr std::size_t kFieldPrefetch = 16;
+// A face split (two runs of faces on disjoint rows) needs at least this
+// share of the faces, in percent, on each side...
+constexpr std::size_t kFaceSplitMinSidePercent = 40;
+// ...and at most this share of them straddling the split row.
+constexpr double kMaxStraddling = 0.1;
+
+// --- Work memory (#work-memory; core/src/work_pool.h) ---
+// Blocks from this size are advised for transparent huge pages.
+constexpr std::size_t kAdviseMinBytes = std::size_t{4} << 20;
+// Work blocks from this size are mappings of their own (glibc's default
+// mmap threshold), and the pool keeps them for reuse.
+constexpr std::size_t kMapMinBytes = std::size_t{128} << 10;
+constexpr std::size_t kPoolMinBytes = kMapMinBytes;
+// The most idle bytes the work pool keeps.
+constexpr std::size_t kWorkPoolBytes = std::size_t{512} << 20;
 
 // ---------------------------------------------------------------------------
 // Cholesky factors: layout, compact storage, solve schedule

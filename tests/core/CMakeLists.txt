@@ -12,7 +12,7 @@ set_tests_properties(CholeskyFactor.BaselineKernels PROPERTIES ENVIRONMENT HEATG
                                                                TIMEOUT 300)
 # And the batches against single queries on the field step's scalar loop
 # (batches take AVX2 there too, far-field sets included; see fieldsAvx2 in
-# core/src/heat_solver.cpp).
+# core/src/heat/field_avx2.cpp).
 add_test(NAME HeatSolver.BaselineKernels
          COMMAND test_core_heat --gtest_filter=HeatSolver.Batch*:FarField.*MatchSingles)
 set_tests_properties(HeatSolver.BaselineKernels PROPERTIES ENVIRONMENT HEATGEO_NO_AVX2=1 TIMEOUT 300)

@@ -49,7 +49,7 @@ TEST(CholeskyFactor, SupernodalSolvesMatchPlainSubstitution) {
   const SparseMatrix lower = heatSystem(0.05);
   const auto n = static_cast<Eigen::Index>(lower.rows());
   const SparseMatrix full = SparseMatrix(lower.selfadjointView<Eigen::Lower>());
-  const CholeskyConfig plain_config{.supernodal = false, .parallel_solves = false};
+  const CholeskyConfig plain_config{.supernodal = false, .solve_threads = 1};
   const CholeskySymbolic plain_symbolic(lower, plain_config);
   const CholeskyFactor plain(plain_symbolic, lower);
 
@@ -78,10 +78,10 @@ TEST(CholeskyFactor, SupernodalSolvesMatchPlainSubstitution) {
        {std::pair{true, false}, {false, false}, {true, true}, {false, true}}) {
     SCOPED_TRACE(two_threads ? "two threads" : "one thread");
     SCOPED_TRACE(compact ? "compact" : "double");
-    const CholeskyConfig config{.supernodal = true, .parallel_solves = two_threads};
+    const CholeskyConfig config{.supernodal = true, .solve_threads = two_threads ? 2u : 1u};
     const CholeskySymbolic symbolic(lower, config);
     const CholeskyFactor factor(symbolic, lower, {.compact = compact});
-    ASSERT_EQ(factor.parallel(), two_threads);
+    ASSERT_EQ((factor.solveThreads() == 2), two_threads);
     if (compact) {
       EXPECT_LT(static_cast<double>(factor.bytes()), 0.7 * static_cast<double>(double_bytes));
     } else {
@@ -166,18 +166,18 @@ TEST(CholeskyFactor, WantedRowsMatchTheFullSolve) {
   ASSERT_LT(wanted_count, n / 2);
 
   Path paths[5];
-  paths[0] = {"supernodal, two threads", {.supernodal = true, .parallel_solves = true}};
-  paths[1] = {"supernodal, one thread", {.supernodal = true, .parallel_solves = false}};
+  paths[0] = {"supernodal, two threads", {.supernodal = true, .solve_threads = 2}};
+  paths[1] = {"supernodal, one thread", {.supernodal = true, .solve_threads = 1}};
   paths[2] = {"supernodal with simplicial solves",
-              {.supernodal = true, .simplicial_solves = true, .parallel_solves = false}};
-  paths[3] = {"simplicial", {.supernodal = false, .parallel_solves = false}};
-  paths[4] = {"supernodal, compact", {.supernodal = true, .parallel_solves = true}, true};
+              {.supernodal = true, .simplicial_solves = true, .solve_threads = 1}};
+  paths[3] = {"simplicial", {.supernodal = false, .solve_threads = 1}};
+  paths[4] = {"supernodal, compact", {.supernodal = true, .solve_threads = 2}, true};
   for (const Path& path : paths) {
     SCOPED_TRACE(path.name);
     const CholeskySymbolic symbolic(lower, path.config);
     const CholeskyFactor factor(symbolic, lower, {.compact = path.compact});
-    if (path.config.supernodal && path.config.parallel_solves) {
-      ASSERT_TRUE(factor.parallel());  // the two-thread schedule is exercised
+    if (path.config.supernodal && path.config.solve_threads > 1) {
+      ASSERT_TRUE((factor.solveThreads() == 2));  // the two-thread schedule is exercised
     }
     Eigen::MatrixXd x_full(b.rows(), b.cols()), x_part(b.rows(), b.cols());
     factor.solve(b.data(), x_full.data(), k);
@@ -231,11 +231,11 @@ TEST(CholeskyFactor, FullRangeSolvesKeepPrecisionFarBelowThePeak) {
        {std::pair{true, false}, {false, false}, {true, true}, {false, true}}) {
     SCOPED_TRACE(two_threads ? "two threads" : "one thread");
     SCOPED_TRACE(compact ? "compact" : "double");
-    const CholeskyConfig config{.supernodal = true, .parallel_solves = two_threads};
+    const CholeskyConfig config{.supernodal = true, .solve_threads = two_threads ? 2u : 1u};
     const CholeskySymbolic symbolic(lower, config);
     const CholeskyFactor factor(symbolic, lower, {.check_range = true, .compact = compact});
     ASSERT_TRUE(factor.fullRange());
-    ASSERT_EQ(factor.parallel(), two_threads);
+    ASSERT_EQ((factor.solveThreads() == 2), two_threads);
     Eigen::MatrixXd batched(n, k), single(n, k);
     factor.solve(b.data(), batched.data(), static_cast<std::size_t>(k));
     for (Eigen::Index c = 0; c < k; ++c) factor.solve(b.col(c).data(), single.col(c).data(), 1);
@@ -279,8 +279,8 @@ SparseMatrix lowerOf(int n, const std::vector<std::array<double, 3>>& entries) {
 
 TEST(CholeskyFactor, FullRangeIsCheckedNotAssumed) {
   const std::vector<int> identity3{0, 1, 2}, identity4{0, 1, 2, 3};
-  const CholeskyConfig supernodal{.supernodal = true, .parallel_solves = false};
-  const CholeskyConfig simplicial{.supernodal = false, .parallel_solves = false};
+  const CholeskyConfig supernodal{.supernodal = true, .solve_threads = 1};
+  const CholeskyConfig simplicial{.supernodal = false, .solve_threads = 1};
   auto check = [](const SparseMatrix& lower, const CholeskyConfig& config,
                   const std::vector<int>& order, bool check_range = true) {
     const CholeskySymbolic symbolic(lower, config, &order);
@@ -361,7 +361,7 @@ TEST(CholeskyFactor, FactorsItsOwnMatrixWhateverThePattern) {
   const std::vector<int> identity4{0, 1, 2, 3};
   for (const bool supernodal : {false, true}) {
     SCOPED_TRACE(supernodal ? "supernodal" : "simplicial");
-    const CholeskyConfig config{.supernodal = supernodal, .parallel_solves = false};
+    const CholeskyConfig config{.supernodal = supernodal, .solve_threads = 1};
     for (const auto& [matrix, analyzed] : {std::pair{&heat, &heat},
                                            {&fewer, &heat},
                                            {&analyzed4, &analyzed4},

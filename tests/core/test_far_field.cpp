@@ -57,7 +57,7 @@ TEST(FarField, StripOf2000To1) {
   EXPECT_LT(e_fixed.max_absolute, 0.02 * 2000.0);
   for (double x : fixed.d) ASSERT_TRUE(std::isfinite(x));
   // A stage trusts heat over ~580 orders of magnitude here (full range, see
-  // kHeatPeak in heat_solver.cpp), about 1340 edge lengths: 8000 need
+  // tuning::kHeatPeak), about 1340 edge lengths: 8000 need
   // several continuations, fewer than the 10 of the 295 orders of a
   // threshold relative to the peak (5 measured).
   EXPECT_TRUE(fixed.full_range);
@@ -168,7 +168,7 @@ TEST(FarField, NearFieldAndUnaffectedMeshesUnchanged) {
 }
 
 TEST(FarField, FullRangeOffWhereTheHeatSystemIsNotAnMMatrix) {
-  // Full-range trust (kHeatPeak in heat_solver.cpp) rests on the heat
+  // Full-range trust (tuning::kHeatPeak) rests on the heat
   // system being an M-matrix. The input's own cotan Laplacian on a strip
   // with slivers has negative weights (obtuse angles): the check turns it
   // off, and the continuation with the threshold relative to the peak still

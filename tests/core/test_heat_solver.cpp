@@ -236,11 +236,11 @@ TEST(HeatSolver, FactorMethodsAndOrderingsAgree) {
   std::vector<double> reference;
   for (FactorMethod method : {FactorMethod::kSimplicial, FactorMethod::kSupernodal}) {
     for (Ordering ordering : {Ordering::kAmd, Ordering::kMetis}) {
-      for (bool parallel : {false, true}) {
+      for (unsigned threads : {1u, 2u}) {  // factorizations one after another, side by side
         PrepareOptions opt;
         opt.method = method;
         opt.ordering = ordering;
-        opt.parallel_factor = parallel;
+        opt.threads = threads;
         opt.compact_factors = false;  // to round-off (see CompactFactorsStayCloseToDoubleOnes)
         const auto solver = HeatSolver::prepare(mesh, opt);
         EXPECT_EQ(solver->stats().supernodal, method == FactorMethod::kSupernodal);
@@ -291,7 +291,7 @@ TEST(HeatSolver, SupernodalSolvesMatchSimplicialForBatchesAndSparseRightHandSide
 // double ones, the same solver otherwise: on a sphere and a disk (two
 // components, a boundary, so both heat factors) and on the 4000 × 4 strip,
 // whose long thin Poisson system is conditioned worst of the meshes measured
-// (prepare in heat_solver.cpp). There distances moved by at most 1.6e-6 of
+// (docs/performance-solver.md#prepare-policy). There distances moved by at most 1.6e-6 of
 // the largest (4.8e-6 with cotan and no far field); the bound is 2e-5 of it,
 // against the heat method's own error of ~1e-2. Compact factors hold far
 // less memory. (This bounds their departure from double factors; their
@@ -331,11 +331,12 @@ TEST(HeatSolver, TwoThreadSolvesMatchSerialOnes) {
   PrepareOptions serial, parallel;
   serial.method = parallel.method = FactorMethod::kSupernodal;
   serial.ordering = parallel.ordering = Ordering::kMetis;
-  serial.parallel_solve = false;
+  serial.threads = 1;
+  parallel.threads = 2;
   const auto ref = HeatSolver::prepare(mesh, serial);
   const auto par = HeatSolver::prepare(mesh, parallel);
-  ASSERT_FALSE(ref->stats().parallel_solve);
-  ASSERT_TRUE(par->stats().parallel_solve);
+  ASSERT_EQ(ref->stats().solve_threads, 1u);
+  ASSERT_EQ(par->stats().solve_threads, 2u);
   const auto last = static_cast<std::uint32_t>(mesh.numVertices() - 1);
   const std::vector<std::vector<Source>> sets = {{Source::atVertex(0)},
                                                  {Source::atVertex(last)},
@@ -350,9 +351,11 @@ TEST(HeatSolver, FullChunksOnLargeMeshesMatchSingles) {
   // ninth set here is a chunk of its own, solved in columns. Two components
   // (one pinned vertex each in the Poisson system), and a point source.
   const Mesh mesh = concatenate(icosphere(6), icosphere(5));
-  const auto solver = HeatSolver::prepare(mesh);
+  PrepareOptions two_threads;
+  two_threads.threads = 2;
+  const auto solver = HeatSolver::prepare(mesh, two_threads);
   ASSERT_TRUE(solver->stats().supernodal);
-  ASSERT_TRUE(solver->stats().parallel_solve);
+  ASSERT_EQ(solver->stats().solve_threads, 2u);
   std::vector<std::vector<Source>> sets;
   for (std::uint32_t i = 0; i < 8; ++i) sets.push_back({Source::atVertex(i * 5003 + 7)});
   sets[3].push_back(Source::atVertex(45000));  // reaches the second sphere too
@@ -366,7 +369,7 @@ TEST(HeatSolver, FullChunksOnLargeMeshesMatchSingles) {
 
 TEST(HeatSolver, ConcurrentMetisPreparesAreDeterministic) {
   // METIS keeps its random state in globals: two orderings computed at once
-  // used to interleave their draws and give different factors run to run.
+  // must not interleave their draws and give different factors run to run.
   // Two prepares on two threads at once (each also running its ordering on
   // a thread of its own) must give exactly the sequential one's factor and
   // distances.

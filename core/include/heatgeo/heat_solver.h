@@ -48,57 +48,51 @@ enum class LaplacianKind {
   // kIntrinsicDelaunayRefined where more than refine_auto_fraction of the
   // flipped faces have an angle under refine_min_angle, else
   // kIntrinsicDelaunay: refinement where it pays (sliver-heavy and obtuse
-  // meshes), the flips' cost on Delaunay-quality ones (README, "Accuracy").
+  // meshes), the flips alone on Delaunay-quality ones (docs/accuracy.md).
   kAuto,
 };
 enum class Ordering { kAuto, kAmd, kMetis };
 
 struct PrepareOptions {
-  // Threads prepare may use, and the default budget of this solver's
-  // queries (QueryOptions::threads). 0: every core the hardware has.
+  // Threads prepare may use (its two factorizations side by side from 2),
+  // the most a solve's schedule is built for, and the default budget of
+  // this solver's queries (QueryOptions::threads). 0: every core the
+  // hardware has. Results agree to round-off whatever the count.
   unsigned threads = 0;
   double time_factor = 1.0;  // m in t = m h², h the mean edge length; must be > 0
   BoundaryCondition boundary = BoundaryCondition::kAverage;
   // kAuto by default: intrinsic Delaunay flips match cotan on Delaunay
   // meshes (no flips) and are far closer to exact on meshes with obtuse
-  // triangles; refinement on top beats CGAL's intrinsic mode on every
-  // sliver-heavy benchmark mesh, at 2-3x the vertices, so only where many
-  // faces are bad (bench_accuracy; README, "Accuracy").
+  // triangles; refinement on top pays on sliver-heavy meshes, at 2-3x the
+  // vertices, so only where many faces are bad (docs/accuracy.md).
   LaplacianKind laplacian = LaplacianKind::kAuto;
-  FactorMethod method = FactorMethod::kAuto;  // kAuto: chosen by size (see heat_solver.cpp)
+  FactorMethod method = FactorMethod::kAuto;  // kAuto: chosen by size (core/src/tuning.h)
   Ordering ordering = Ordering::kAuto;
-  // Run the numeric factorizations of the heat and Poisson systems in parallel.
-  bool parallel_factor = true;
-  // Large supernodal solves split the elimination tree over two threads
-  // (results equal to the serial solve up to round-off).
-  bool parallel_solve = true;
-  // Far-field continuation (see heat_solver.cpp): where the heat solution
+  // Far-field continuation (docs/algorithm.md): where the heat solution
   // underflows, continue it with further heat solves from the trusted
   // frontier. Costs nothing on meshes where it is not needed.
   bool far_field = true;
-  // Supernodal factors (from 20k vertices) keep nearly all of their entries
-  // in 32 bits (FactorOptions::compact in cholmod_solver.h): at 414k-711k
-  // vertices about half the memory held and single queries a third faster
-  // (batches about 5% slower), for distances that move by at most a few
-  // 1e-6 of the largest (see prepare in heat_solver.cpp).
+  // Supernodal factors keep nearly all of their entries in 32 bits
+  // (FactorOptions::compact in cholmod_solver.h): about half the memory
+  // held and faster single queries, for distances that move by at most a
+  // few 1e-6 of the largest (docs/accuracy.md).
   bool compact_factors = true;
   // kIntrinsicDelaunayRefined only (RefineOptions in intrinsic.h): faces
   // with an angle below refine_min_angle degrees or a circumradius above
   // refine_size × h are refined, inserting at most refine_budget × (input
   // vertices) vertices; a mesh of under 20k vertices is refined further, to
-  // about 20k (kRefineMinVertices in heat_solver.cpp), with the budget and
-  // size floor raised to match. With a size bound (refine_size > 0) h in t
-  // is the refined triangulation's mean edge length: a finer mesh is only
-  // more accurate with a proportionally smaller t. On an input of under 20k
-  // vertices t is further scaled by 0.15 and X taken from the gradient of
-  // log u, whose direction lets t go smaller still (kRefinedTimeScale in
-  // heat_solver.cpp; bench_accuracy; README, "Accuracy").
+  // about 20k (tuning::kRefineMinVertices), with the budget and size floor
+  // raised to match. With a size bound (refine_size > 0) h in t is the
+  // refined triangulation's mean edge length: a finer mesh is only more
+  // accurate with a proportionally smaller t. On an input of under 20k
+  // vertices t is further scaled by tuning::kRefinedTimeScale and X taken
+  // from the gradient of log u, whose direction lets t go smaller still
+  // (docs/algorithm.md, docs/accuracy.md).
   double refine_min_angle = 25.0;
   double refine_size = 0.5;
   double refine_budget = 4.0;
-  // kAuto: the share of bad faces (after the flips) above which it refines.
-  // Benchmark meshes after flipping: Delaunay-quality ones 0-0.1% of faces
-  // under 25° (torus96x48 8%), cow 22%, sphere966 29%, sliver-heavy 33-39%.
+  // kAuto: the share of bad faces (after the flips) above which it refines
+  // (the benchmark meshes' shares are in docs/accuracy.md).
   double refine_auto_fraction = 0.1;
 };
 
@@ -140,12 +134,13 @@ struct PrepareStats {
   double refine_ms = 0;
   bool supernodal = false;
   bool metis = false;
-  bool parallel_solve = false;  // the Poisson solve runs on two threads
+  unsigned threads = 1;        // the thread budget prepare resolved (PrepareOptions::threads)
+  unsigned solve_threads = 1;  // threads the Poisson solve's schedule splits into
   double analyze_ms = 0;
   double factor_ms = 0;
   bool far_field = true;
   // Far-field trust by an absolute floor rather than relative to the peak
-  // (the heat factors passed their range check; see heat_solver.cpp).
+  // (the heat factors passed their range check; docs/algorithm.md).
   bool full_range_heat = false;
   double prepare_ms = 0;  // total, operators included
 };
@@ -163,7 +158,8 @@ struct QueryTiming {
 struct QueryOptions {
   // Threads this query may use (its solves, field steps and batch chunks).
   // 0: the budget the solver was prepared with (PrepareOptions::threads).
-  // Results agree to round-off whatever the count.
+  // Results agree to round-off whatever the count; a solve splits into at
+  // most the threads its schedule was built for at prepare.
   unsigned threads = 0;
 };
 

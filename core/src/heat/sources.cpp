@@ -1,0 +1,78 @@
+// Source checks, evaluation at surface points, and the solver's accessors.
+#include <array>
+#include <cmath>
+#include <string>
+
+#include "heat/solver_impl.h"
+#include "heatgeo/error.h"
+
+namespace heatgeo::core {
+
+void HeatSolver::checkSources(std::span<const Source> sources) const {
+  if (sources.empty()) throw Error(ErrorCode::kInvalidInput, "source set is empty");
+  for (std::size_t s = 0; s < sources.size(); ++s) {
+    const Source& src = sources[s];
+    if (src.kind == Source::Kind::kVertex) {
+      if (src.vertex >= impl_->num_vertices) {
+        throw Error(ErrorCode::kOutOfRange, "source " + std::to_string(s) + ": vertex " +
+                                                std::to_string(src.vertex) + " is out of range (" +
+                                                std::to_string(impl_->num_vertices) + " vertices)");
+      }
+      continue;
+    }
+    if (src.point.face >= impl_->faces.size()) {
+      throw Error(ErrorCode::kOutOfRange,
+                  "source " + std::to_string(s) + ": face " + std::to_string(src.point.face) +
+                      " is out of range (" + std::to_string(impl_->faces.size()) + " faces)");
+    }
+    double sum = 0;
+    for (double b : src.point.bary) {
+      if (!std::isfinite(b) || b < 0) {
+        throw Error(
+            ErrorCode::kInvalidInput,
+            "source " + std::to_string(s) + ": barycentric weights must be finite and nonnegative");
+      }
+      sum += b;
+    }
+    if (!(sum > 0)) {
+      throw Error(ErrorCode::kInvalidInput,
+                  "source " + std::to_string(s) + ": barycentric weights sum to zero");
+    }
+  }
+}
+
+double HeatSolver::evaluate(std::span<const double> field, const SurfacePoint& point) const {
+  if (field.size() != impl_->num_vertices) {
+    throw Error(ErrorCode::kInvalidInput, "field has the wrong length");
+  }
+  checkSources(std::span<const Source>{std::array{Source{Source::Kind::kPoint, 0, point}}});
+  const Triangle& f = impl_->faces[point.face];
+  const auto& b = point.bary;
+  const double sum = b[0] + b[1] + b[2];
+  double value = 0;
+  for (int i = 0; i < 3; ++i) {
+    if (b[i] == 0) continue;
+    if (std::isinf(field[f[i]])) return heat::kInf;
+    value += b[i] * field[f[i]];
+  }
+  return value / sum;
+}
+
+std::size_t HeatSolver::numVertices() const {
+  return impl_->num_vertices;
+}
+std::size_t HeatSolver::numFaces() const {
+  return impl_->faces.size();
+}
+std::size_t HeatSolver::bytesHeld() const {
+  return impl_->bytes;
+}
+const PrepareStats& HeatSolver::stats() const {
+  return impl_->stats;
+}
+
+std::size_t workPoolIdleBytes() {
+  return detail::WorkPool::instance().idleBytes();
+}
+
+}  // namespace heatgeo::core
