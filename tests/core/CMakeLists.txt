@@ -4,6 +4,8 @@ heatgeo_add_test(test_core_operators SOURCES test_operators.cpp test_topology.cp
 # wrapper, the work-matrix pool) to account directly.
 target_include_directories(test_core_operators PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
 heatgeo_add_test(test_core_heat SOURCES test_heat_solver.cpp test_heat_accuracy.cpp test_far_field.cpp test_intrinsic.cpp test_refine.cpp)
+# Every thread budget against one thread, on meshes where every parallel path runs.
+heatgeo_add_test(test_core_threads SOURCES test_threads.cpp)
 # The Cholesky tests again on the compact kernels' SSE2 baseline (they take
 # AVX2 where the CPU has it; see compactDot in core/src/cholmod_solver.cpp).
 add_test(NAME CholeskyFactor.BaselineKernels
