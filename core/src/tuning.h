@@ -77,6 +77,9 @@ constexpr std::size_t kFieldPrefetch = 16;
 constexpr std::size_t kFaceSplitMinSidePercent = 40;
 // ...and at most this share of them straddling the split row.
 constexpr double kMaxStraddling = 0.1;
+// Nested face splits, one level per doubling of the prepare budget, at
+// most this deep (2^3 = 8 runs side by side).
+constexpr int kMaxFaceSplitLevels = 3;
 
 // --- Work memory (#work-memory; core/src/work_pool.h) ---
 // Blocks from this size are advised for transparent huge pages.

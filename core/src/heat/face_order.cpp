@@ -36,22 +36,27 @@ void sortFacesByRank(std::vector<Triangle>& faces, std::vector<Frame>& frames, s
   frames = std::move(sorted_frames);
 }
 
-// The row r with every corner below r, or every corner at or above it, for
-// at least kFaceSplitMinSidePercent of the faces on each side and the fewest
-// straddling r. Faces (and frames) are then reordered stably into those
-// three runs; returns {low_end, high_end}, or {} when more than
+namespace {
+
+// Faces [begin, end) of `faces`, all with corners in rows [lo, hi): the row
+// r with every corner below r, or every corner at or above it, for at least
+// kFaceSplitMinSidePercent of them on each side and the fewest straddling
+// r. They are then reordered stably into those three runs; returns
+// {low_end, high_end} (absolute indices), or {0, 0} when more than
 // kMaxStraddling of them straddle. In the factors' order (nested dissection
 // or minimum degree) few do.
 std::pair<std::size_t, std::size_t> bestFaceSplit(std::vector<Triangle>& faces,
-                                                  std::vector<Frame>& frames, std::size_t n) {
-  const std::size_t nf = faces.size();
+                                                  std::vector<Frame>& frames, std::size_t begin,
+                                                  std::size_t end, std::size_t lo, std::size_t hi) {
+  const std::size_t nf = end - begin, n = hi - lo;
   if (nf < 2 || n < 2) return {0, 0};
-  // below[r]: faces whose largest corner is below r; smallest_below[r]:
-  // faces whose smallest corner is below r.
+  // below[r - lo]: faces whose largest corner is below r; smallest_below[r -
+  // lo]: faces whose smallest corner is below r.
   std::vector<std::size_t> below(n + 1, 0), smallest_below(n + 1, 0);
-  for (const Triangle& t : faces) {
-    ++below[std::size_t{std::max({t[0], t[1], t[2]})} + 1];
-    ++smallest_below[std::size_t{std::min({t[0], t[1], t[2]})} + 1];
+  for (std::size_t f = begin; f < end; ++f) {
+    const Triangle& t = faces[f];
+    ++below[std::size_t{std::max({t[0], t[1], t[2]})} - lo + 1];
+    ++smallest_below[std::size_t{std::min({t[0], t[1], t[2]})} - lo + 1];
   }
   for (std::size_t r = 0; r < n; ++r) {
     below[r + 1] += below[r];
@@ -75,9 +80,9 @@ std::pair<std::size_t, std::size_t> bestFaceSplit(std::vector<Triangle>& faces,
   std::vector<Frame> sorted_frames;
   sorted_faces.reserve(nf);
   sorted_frames.reserve(nf);
-  const auto r = static_cast<std::uint32_t>(best_r);
+  const auto r = static_cast<std::uint32_t>(best_r + lo);
   for (int run = 0; run < 3; ++run) {
-    for (std::size_t f = 0; f < nf; ++f) {
+    for (std::size_t f = begin; f < end; ++f) {
       const Triangle& t = faces[f];
       const int side = std::max({t[0], t[1], t[2]}) < r    ? 0
                        : std::min({t[0], t[1], t[2]}) >= r ? 1
@@ -87,9 +92,42 @@ std::pair<std::size_t, std::size_t> bestFaceSplit(std::vector<Triangle>& faces,
       sorted_frames.push_back(frames[f]);
     }
   }
-  faces = std::move(sorted_faces);
-  frames = std::move(sorted_frames);
-  return {below[best_r], nf - best_straddling};
+  std::copy(sorted_faces.begin(), sorted_faces.end(), faces.begin() + begin);
+  std::copy(sorted_frames.begin(), sorted_frames.end(), frames.begin() + begin);
+  return {begin + below[best_r], begin + nf - best_straddling};
+}
+
+// Splits node `index` (rows [lo, hi)) and its children, `levels` deep.
+void splitNode(HeatSolver::Impl::FaceRuns& runs, std::size_t index, std::vector<Triangle>& faces,
+               std::vector<Frame>& frames, std::size_t lo, std::size_t hi, int levels) {
+  if (levels <= 0) return;
+  const std::size_t begin = runs.nodes[index].begin, end = runs.nodes[index].end;
+  const auto [low_end, high_end] = bestFaceSplit(faces, frames, begin, end, lo, hi);
+  if (high_end == 0) return;
+  // The split row: the low run's corners lie below it, the high run's at or above.
+  std::uint32_t row = static_cast<std::uint32_t>(hi);
+  for (std::size_t f = low_end; f < high_end; ++f) {
+    row = std::min({row, faces[f][0], faces[f][1], faces[f][2]});
+  }
+  const int low = static_cast<int>(runs.nodes.size());
+  runs.nodes.push_back({.begin = begin, .end = low_end, .straddle = low_end});
+  runs.nodes.push_back({.begin = low_end, .end = high_end, .straddle = high_end});
+  runs.nodes[index].low = low;
+  runs.nodes[index].high = low + 1;
+  runs.nodes[index].straddle = high_end;
+  splitNode(runs, static_cast<std::size_t>(low), faces, frames, lo, row, levels - 1);
+  splitNode(runs, static_cast<std::size_t>(low + 1), faces, frames, row, hi, levels - 1);
+}
+
+}  // namespace
+
+HeatSolver::Impl::FaceRuns splitFaces(std::vector<Triangle>& faces, std::vector<Frame>& frames,
+                                      std::size_t n, int levels) {
+  HeatSolver::Impl::FaceRuns runs;
+  runs.nodes.push_back({.begin = 0, .end = faces.size(), .straddle = faces.size()});
+  splitNode(runs, 0, faces, frames, 0, n, levels);
+  if (!runs.split()) runs.nodes.clear();
+  return runs;
 }
 
 }  // namespace heatgeo::core::heat

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <vector>
 
@@ -102,6 +103,24 @@ void copyIn(FusedLayout& lay, const std::vector<const double*>& in, double* u_ro
 
 }  // namespace
 
+void Impl::runFaceRuns(std::size_t node, unsigned threads,
+                       const std::function<void(std::size_t, std::size_t)>& range) const {
+  const FaceRuns::Node& at = face_runs.nodes[node];
+  if (threads < 2 || at.low < 0) {
+    range(at.begin, at.end);
+    return;
+  }
+  // The children side by side, the calling thread's with the larger share.
+  detail::runParts(2, [&](std::size_t part, std::size_t) {
+    if (part == 0) {
+      runFaceRuns(static_cast<std::size_t>(at.low), threads - threads / 2, range);
+    } else {
+      runFaceRuns(static_cast<std::size_t>(at.high), threads / 2, range);
+    }
+  });
+  range(at.straddle, at.end);
+}
+
 void Impl::accumulateDivergenceFused(Eigen::Ref<const Eigen::MatrixXd> u,
                                      std::span<const FieldColumn> cols,
                                      Eigen::Ref<Eigen::MatrixXd> div, unsigned threads,
@@ -127,8 +146,9 @@ void Impl::accumulateDivergenceFused(Eigen::Ref<const Eigen::MatrixXd> u,
     out[static_cast<std::size_t>(j)] = div.col(cols[static_cast<std::size_t>(j)].column).data();
   }
   // With a face split the copies run on every thread of the budget, each on
-  // its own vertices; the faces' two runs on two (see FaceSplit).
-  const bool split = threads >= 2 && face_split.valid;
+  // its own vertices, and the faces' runs as many side by side as the
+  // budget and the split allow (see FaceRuns).
+  const bool split = threads >= 2 && face_runs.split();
   const std::size_t vertex_parts = split ? threads : 1;
   auto overVertices = [&](const auto& pass) {  // pass(v0, v1) over [0, n)
     detail::runParts(vertex_parts, [&](std::size_t part, std::size_t parts) {
@@ -173,14 +193,7 @@ void Impl::accumulateDivergenceFused(Eigen::Ref<const Eigen::MatrixXd> u,
     }
   };
   if (split) {
-    detail::runParts(2, [&](std::size_t part, std::size_t) {
-      if (part == 0) {
-        faceRange(0, face_split.low_end);
-      } else {
-        faceRange(face_split.low_end, face_split.high_end);
-      }
-    });
-    faceRange(face_split.high_end, op_faces.size());
+    runFaceRuns(0, threads, faceRange);
   } else {
     faceRange(0, op_faces.size());
   }
@@ -234,7 +247,7 @@ void Impl::fieldStep(Eigen::Ref<const Eigen::MatrixXd> u, std::span<const FieldC
     for (const std::vector<double>& sum : sums) {
       div.col(cols[0].column) += Eigen::Map<const Eigen::VectorXd>(sum.data(), n);
     }
-  } else if (parallel && face_split.valid) {
+  } else if (parallel && face_runs.split()) {
     // Every thread on every column, each on its own faces and rows.
     fieldsOf(cols, threads);
   } else if (parallel) {

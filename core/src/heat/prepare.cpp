@@ -418,6 +418,14 @@ Systems factorSideBySide(const FactorJob& job, Impl& impl) {
   return systems;
 }
 
+// Levels of nested face splits for a budget: one for two threads (and for
+// one, so that both keep one face order), one more per doubling.
+int faceSplitLevels(unsigned threads) {
+  int levels = 1;
+  while (levels < tuning::kMaxFaceSplitLevels && (1u << levels) < threads) ++levels;
+  return levels;
+}
+
 // Query order (see Impl::rank): every factor comes from one symbolic
 // analysis, so they share the row order (checked: a solve in query order
 // with another factor's order would be wrong, not slow).
@@ -440,9 +448,8 @@ void setQueryOrder(Impl& impl) {
     for (std::uint32_t& v : f) v = rank[v];
   }
   heat::sortFacesByRank(impl.intrinsic_faces, impl.face_gradient, n_op);
-  const auto [low_end, high_end] =
-      heat::bestFaceSplit(impl.intrinsic_faces, impl.face_gradient, n_op);
-  impl.face_split = {high_end > 0, low_end, high_end};
+  impl.face_runs = heat::splitFaces(impl.intrinsic_faces, impl.face_gradient, n_op,
+                                    faceSplitLevels(impl.default_threads));
   std::vector<std::uint32_t> label(n_op);
   for (std::size_t v = 0; v < n_op; ++v) label[rank[v]] = impl.components.label[v];
   impl.components.label = std::move(label);

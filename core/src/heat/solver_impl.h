@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -133,16 +134,23 @@ struct HeatSolver::Impl {
     return intrinsic_faces.empty() ? faces : intrinsic_faces;
   }
 
-  // The operators' faces in three runs (see bestFaceSplit in face_order.cpp):
-  // [0, low_end) have every corner below some row, [low_end, high_end) every
-  // corner at or above it, the rest (few) corners on both sides. Two threads
-  // run the first two side by side, writing the same vectors at rows of
-  // their own.
-  struct FaceSplit {
-    bool valid = false;
-    std::size_t low_end = 0, high_end = 0;
+  // The operators' faces as nested runs on disjoint rows (see splitFaces
+  // in face_order.cpp). A node covers faces [begin, end); with children,
+  // [begin, low's end) is its low child (every corner below some row),
+  // [high's begin, straddle) its high child (every corner at or above it)
+  // and [straddle, end) the few faces with corners on both sides. Threads
+  // run the two children side by side, writing the same vectors at rows of
+  // their own, then the straddling faces. nodes[0] is the root; empty: no
+  // useful split.
+  struct FaceRuns {
+    struct Node {
+      std::size_t begin = 0, end = 0, straddle = 0;
+      int low = -1, high = -1;  // children, or -1 for a leaf
+    };
+    std::vector<Node> nodes;
+    bool split() const { return !nodes.empty() && nodes[0].low >= 0; }
   };
-  FaceSplit face_split;
+  FaceRuns face_runs;
 
   // --- Queries (every `threads` below is the budget of that call, >= 1) ---
 
@@ -194,6 +202,11 @@ struct HeatSolver::Impl {
                                  unsigned threads, double* u_rows = nullptr,
                                  double* div_rows = nullptr) const;
 
+  // range(begin, end) over node `node` of face_runs and its children, the
+  // children side by side on up to `threads`, then the straddling faces.
+  void runFaceRuns(std::size_t node, unsigned threads,
+                   const std::function<void(std::size_t, std::size_t)>& range) const;
+
   // The field step of a batch's columns of u (a set's far field as its
   // FieldColumn says) into the same columns of `div`, on up to `threads`.
   void fieldStep(Eigen::Ref<const Eigen::MatrixXd> u, std::span<const FieldColumn> cols,
@@ -228,11 +241,11 @@ namespace heat {
 // beside them) sorted by the sum of their corners' rows.
 void sortFacesByRank(std::vector<Triangle>& faces,
                      std::vector<HeatSolver::Impl::FaceFrame>& frames, std::size_t n);
-// The row that best splits the faces in two (see Impl::FaceSplit); faces
-// and frames are reordered into its three runs. {0, 0}: no good split.
-std::pair<std::size_t, std::size_t> bestFaceSplit(
-    std::vector<Triangle>& faces, std::vector<HeatSolver::Impl::FaceFrame>& frames,
-    std::size_t n);
+// Nested splits of the faces, `levels` deep (see Impl::FaceRuns); faces and
+// frames are reordered into their runs.
+HeatSolver::Impl::FaceRuns splitFaces(std::vector<Triangle>& faces,
+                                      std::vector<HeatSolver::Impl::FaceFrame>& frames,
+                                      std::size_t n, int levels);
 
 }  // namespace heat
 
