@@ -28,6 +28,14 @@ using heat::msSince;
 using tuning::kBatchChunk;
 using Impl = HeatSolver::Impl;
 
+namespace heat {
+
+unsigned sideBySideShare(unsigned threads) {
+  return std::max(threads / 2, std::min(threads, tuning::kSideBySideSolveMinThreads));
+}
+
+}  // namespace heat
+
 void Impl::solveInQueryOrder(const CholeskyFactor& factor, const double* b, double* x,
                              std::size_t ncols, unsigned threads,
                              const std::vector<char>* wanted) const {

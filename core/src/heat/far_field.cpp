@@ -38,10 +38,6 @@ double trustThreshold(double peak, bool full_range) {
   return full_range ? tuning::kTrustFloor : tuning::kTrustRatio * peak;
 }
 
-unsigned sideBySideShare(unsigned threads) {
-  return std::max(threads / 2, std::min(threads, tuning::kSideBySideSolveMinThreads));
-}
-
 }  // namespace heat
 
 bool Impl::scaleToPeak(double* column, std::ptrdiff_t stride,
@@ -87,7 +83,7 @@ class Continuation {
         n_(static_cast<Eigen::Index>(impl.num_operator_vertices)),
         nv_(impl.num_operator_vertices),
         threads_(threads),
-        parts_(threads >= 2 && n_ >= tuning::kParallelSolveMin ? threads : 1),
+        parts_(heat::partsFor(threads, nv_)),
         untrusted_bits_(nv_),
         stage_bits_(nv_),
         front_bits_(parts_),

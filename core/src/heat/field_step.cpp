@@ -219,8 +219,7 @@ void Impl::fieldStep(Eigen::Ref<const Eigen::MatrixXd> u, std::span<const FieldC
                            div.col(some[0].column).data(), 0, nf);
     }
   };
-  const bool parallel =
-      threads >= 2 && static_cast<std::ptrdiff_t>(num_operator_vertices) >= tuning::kParallelSolveMin;
+  const bool parallel = threads >= 2 && heat::partsFor(threads, num_operator_vertices) > 1;
   if (parallel && cols.size() == 1) {
     // The faces in blocks dealt out to the threads in turn: faces come in
     // about the order of their rows, and contiguous parts would give one

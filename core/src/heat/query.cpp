@@ -173,8 +173,7 @@ void solveChunks(const Impl& impl, std::span<const std::vector<Source>> sets,
     // The distances are zeroed on every thread of the budget on large
     // meshes, its share of the sets each: the zeroing is their first touch.
     const std::size_t nv = impl.num_vertices;
-    const std::size_t parts =
-        threads >= 2 && nv >= static_cast<std::size_t>(tuning::kParallelSolveMin) ? threads : 1;
+    const std::size_t parts = heat::partsFor(threads, nv);
     const auto chunk_out = out.subspan(first, chunk);
     for (std::vector<double>& d : chunk_out) reserveAdvised(d, nv);
     detail::runParts(parts, [&](std::size_t p, std::size_t count) {

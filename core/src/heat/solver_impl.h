@@ -24,6 +24,7 @@
 #include "heatgeo/heat_solver.h"
 #include "heatgeo/operators.h"
 #include "heatgeo/topology.h"
+#include "tuning.h"
 #include "work_pool.h"
 
 namespace heatgeo::core {
@@ -65,6 +66,12 @@ class FlushSubnormals {
 // The threads each of two independent solves run side by side may use,
 // out of a budget of `threads` (at least 2).
 unsigned sideBySideShare(unsigned threads);
+
+// The parts a pass over `rows` rows (or their faces) splits into on a
+// budget of `threads`: below tuning::kParallelSolveMin rows, one.
+inline std::size_t partsFor(unsigned threads, std::size_t rows) {
+  return rows >= static_cast<std::size_t>(tuning::kParallelSolveMin) ? threads : 1;
+}
 
 }  // namespace heat
 
