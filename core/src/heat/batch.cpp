@@ -163,9 +163,8 @@ void batchRhs(const Impl& impl, std::span<const std::vector<Source>> sets, bool 
 // values at y + r kBatchChunk): each set's peak, then, in one pass for every
 // set, the vertices it reaches below its trust threshold. Only sets with
 // such a vertex get stages; far_of[c] is set c's index in the result, or -1.
-std::vector<Impl::FarField> farFieldsOfRows(const Impl& impl, const BatchRhs& rhs,
-                                            const double* y, unsigned threads,
-                                            std::vector<std::ptrdiff_t>& far_of) {
+std::vector<Impl::FarField> farFieldsOfRows(const Impl& impl, const BatchRhs& rhs, const double* y,
+                                            unsigned threads, std::vector<std::ptrdiff_t>& far_of) {
   const auto n = static_cast<Eigen::Index>(impl.num_operator_vertices);
   constexpr std::size_t kc = kBatchChunk;
   const auto k = static_cast<std::ptrdiff_t>(kc);

@@ -116,9 +116,7 @@ class Continuation {
   Eigen::Index columnOf(std::size_t i) const {
     return by_rows_ ? sets_[open_[i]].column : static_cast<Eigen::Index>(i);
   }
-  double* rhsColumn(Eigen::Index col) const {
-    return rhs_->data() + (by_rows_ ? col : col * n_);
-  }
+  double* rhsColumn(Eigen::Index col) const { return rhs_->data() + (by_rows_ ? col : col * n_); }
 
   // One continuation step from stage s: false when no set solves.
   bool step(int s) {
@@ -262,7 +260,8 @@ class Continuation {
       Eigen::Index col = columnOf(i);
       if (!by_rows_) {
         col = static_cast<Eigen::Index>(solved_.size());
-        if (col != static_cast<Eigen::Index>(i)) rhs_->col(col) = rhs_->col(static_cast<Eigen::Index>(i));
+        if (col != static_cast<Eigen::Index>(i))
+          rhs_->col(col) = rhs_->col(static_cast<Eigen::Index>(i));
       }
       scaled_[solved_.size()] = scaled[i];
       solved_.push_back(open_[i]);
@@ -309,7 +308,8 @@ class Continuation {
       trust[i] = heat::trustThreshold(peak, scaled_[i] != 0);
     }
     std::array<std::uint8_t*, kBatchChunk> solved_stage{};
-    for (std::size_t i = 0; i < solved_.size(); ++i) solved_stage[i] = sets_[solved_[i]].stage.data();
+    for (std::size_t i = 0; i < solved_.size(); ++i)
+      solved_stage[i] = sets_[solved_[i]].stage.data();
     std::vector<unsigned> grew(parts_), left(parts_);  // per thread: bit i, solved set i's
     overRows([&](std::size_t part, Eigen::Index v0, Eigen::Index v1) {
       unsigned grown = 0, remaining = 0;

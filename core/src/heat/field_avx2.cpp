@@ -142,5 +142,4 @@ __attribute__((target("avx2"))) void fieldsAvx2(const std::vector<Triangle>& fac
   }
 }
 
-
 }  // namespace heatgeo::core::heat

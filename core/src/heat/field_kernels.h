@@ -75,8 +75,8 @@ inline void prefetchCorners(const Triangle& t, const double* ut, double* dt,
 
 // Column j's values at face t's corners: for a far-field set, those of the
 // field of the highest stage at its corners (false where that is untrusted).
-inline bool cornerValues(const Triangle& t, const FaceCorners& fc, const Column& col,
-                         std::size_t j, double& a, double& b, double& c) {
+inline bool cornerValues(const Triangle& t, const FaceCorners& fc, const Column& col, std::size_t j,
+                         double& a, double& b, double& c) {
   a = fc.u[0][j], b = fc.u[1][j], c = fc.u[2][j];
   if (fc.s[0] == nullptr || col.stage == nullptr) return true;
   const std::uint8_t st = std::max({fc.s[0][j], fc.s[1][j], fc.s[2][j]});

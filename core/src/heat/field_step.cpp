@@ -168,9 +168,8 @@ void Impl::accumulateDivergenceFused(Eigen::Ref<const Eigen::MatrixXd> u,
     far_columns.push_back({j, cols[j].stage->data(), cols[j].fields->data(),
                            cols[j].strides->data(), cols[j].fields->size()});
   }
-  overVertices([&](Eigen::Index v0, Eigen::Index v1) {
-    copyIn(lay, in, u_rows, far_columns, kc, v0, v1);
-  });
+  overVertices(
+      [&](Eigen::Index v0, Eigen::Index v1) { copyIn(lay, in, u_rows, far_columns, kc, v0, v1); });
   const std::vector<Triangle>& op_faces = operatorFaces();
   const std::uint8_t* stages = lay.plain ? nullptr : lay.stages.data();
   auto faceRange = [&](std::size_t face_begin, std::size_t face_end) {
@@ -183,8 +182,8 @@ void Impl::accumulateDivergenceFused(Eigen::Ref<const Eigen::MatrixXd> u,
     for (std::size_t f = face_begin; f < face_end; ++f) {
       const Triangle& t = op_faces[f];
       if (f + tuning::kFieldPrefetch < face_end) {
-        heat::prefetchCorners(op_faces[f + tuning::kFieldPrefetch], lay.ut, lay.dt, stages,
-                              nullptr, static_cast<std::size_t>(kc));
+        heat::prefetchCorners(op_faces[f + tuning::kFieldPrefetch], lay.ut, lay.dt, stages, nullptr,
+                              static_cast<std::size_t>(kc));
       }
       const FaceCorners fc(t, lay.ut, lay.dt, stages, static_cast<std::size_t>(kc));
       for (std::size_t j = 0; j < cols.size(); ++j) {

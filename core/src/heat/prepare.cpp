@@ -105,8 +105,9 @@ bool worthFullRange(const Mesh& mesh, std::size_t n_op, double t) {
 // kSimplicialFactorMax, simplicial throughout.
 CholeskyConfig factorConfig(const PrepareOptions& options, std::size_t n_op, unsigned threads) {
   CholeskyConfig config;
-  config.supernodal = options.method == FactorMethod::kSupernodal ||
-                      (options.method == FactorMethod::kAuto && n_op >= tuning::kSimplicialFactorMax);
+  config.supernodal =
+      options.method == FactorMethod::kSupernodal ||
+      (options.method == FactorMethod::kAuto && n_op >= tuning::kSimplicialFactorMax);
   config.simplicial_solves =
       options.method == FactorMethod::kAuto && n_op < tuning::kSupernodalThreshold;
   config.solve_threads = threads;
@@ -164,10 +165,10 @@ RefineOptions refineOptions(const PrepareOptions& options, std::size_t n,
 // at the input's vertices, in its order), possibly refined with vertices
 // n..n_op-1 appended (computed on, never reported).
 struct OperatorMesh {
-  Mesh intrinsic;                          // unused for cotan
-  const Mesh* mesh = nullptr;              // the input or `intrinsic`
-  EdgeLengths lengths;                     // of *mesh's faces
-  double t = 0;                            // the time step
+  Mesh intrinsic;                                   // unused for cotan
+  const Mesh* mesh = nullptr;                       // the input or `intrinsic`
+  EdgeLengths lengths;                              // of *mesh's faces
+  double t = 0;                                     // the time step
   std::vector<std::uint32_t> inserted_on_boundary;  // by a refinement
   std::vector<std::uint64_t> intrinsic_edges;       // IntrinsicTriangulation::edges
 };
@@ -333,9 +334,9 @@ std::unique_ptr<const CholeskySymbolic> analyze(const OperatorMesh& op,
                                                 const std::vector<std::uint64_t>& input_edges,
                                                 std::size_t n_op, const CholeskyConfig& config) {
   const SparseMatrix pattern =
-      op.intrinsic_edges.empty()
-          ? edgePattern(n_op, input_edges)
-          : edgePattern(n_op, keySorted(op.intrinsic_edges, n_op, [](std::uint64_t k) { return k; }));
+      op.intrinsic_edges.empty() ? edgePattern(n_op, input_edges)
+                                 : edgePattern(n_op, keySorted(op.intrinsic_edges, n_op,
+                                                               [](std::uint64_t k) { return k; }));
   return std::make_unique<const CholeskySymbolic>(pattern, config);
 }
 
@@ -478,8 +479,8 @@ std::size_t countBytes(const Impl& impl) {
 }
 
 // The statistics and settings fixed once the factors exist.
-void finish(const PrepareOptions& options, const Systems& systems, const OperatorMesh& op,
-            double h, const CholeskyConfig& config, Impl& impl) {
+void finish(const PrepareOptions& options, const Systems& systems, const OperatorMesh& op, double h,
+            const CholeskyConfig& config, Impl& impl) {
   impl.boundary_condition = systems.has_boundary ? options.boundary : BoundaryCondition::kNeumann;
   impl.stats.time_step = op.t;
   impl.stats.mean_edge_length = h;

@@ -219,8 +219,7 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
   const std::size_t runners = chunkRunners(*impl_, sets.size(), threads);
   std::vector<QueryTiming> timings(runners);
   detail::runParts(runners, [&](std::size_t p, std::size_t count) {
-    const auto share =
-        static_cast<unsigned>(threads / count + (p < threads % count ? 1 : 0));
+    const auto share = static_cast<unsigned>(threads / count + (p < threads % count ? 1 : 0));
     solveChunks(*impl_, sets, out, p, count, share, timings[p]);
   });
   // Each runner's phases ran one after another: the longest runner's sums
@@ -243,8 +242,7 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
 }
 
 std::vector<double> HeatSolver::distance(std::span<const Source> sources,
-                                         const QueryOptions& options,
-                                         QueryTiming* timing) const {
+                                         const QueryOptions& options, QueryTiming* timing) const {
   std::vector<std::vector<Source>> one(1, std::vector<Source>(sources.begin(), sources.end()));
   return std::move(distanceBatch(one, options, timing)[0]);
 }

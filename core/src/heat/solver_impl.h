@@ -51,8 +51,12 @@ double trustThreshold(double peak, bool full_range);
 class FlushSubnormals {
  public:
 #if defined(__SSE2__)
-  FlushSubnormals() : saved_(_mm_getcsr()) { _mm_setcsr(saved_ | kFlushToZero | kDenormalsAreZero); }
-  ~FlushSubnormals() { _mm_setcsr(saved_); }
+  FlushSubnormals() : saved_(_mm_getcsr()) {
+    _mm_setcsr(saved_ | kFlushToZero | kDenormalsAreZero);
+  }
+  ~FlushSubnormals() {
+    _mm_setcsr(saved_);
+  }
   FlushSubnormals(const FlushSubnormals&) = delete;
   FlushSubnormals& operator=(const FlushSubnormals&) = delete;
 
@@ -123,7 +127,7 @@ struct HeatSolver::Impl {
 
   std::vector<std::uint32_t> boundary_list;  // vertices on an edge with one face
   bool far_field = true;
-  bool log_direction = false;  // X from the gradient of log u (small refined meshes)
+  bool log_direction = false;    // X from the gradient of log u (small refined meshes)
   unsigned default_threads = 1;  // the budget of queries that do not set their own
 
   // Query order. With supernodal factors, a query's work vectors hold
@@ -237,17 +241,17 @@ struct HeatSolver::Impl {
   // columns, tuning::kBatchChunk of them, Neumann heat): each step's
   // right-hand sides and fields are kept as rows, one matrix a step
   // appended there. Returns the number of steps (solves) taken.
-  int continueFarField(std::span<FarField> sets, unsigned threads,
-                       std::vector<std::unique_ptr<detail::PooledMatrix>>* stage_rows =
-                           nullptr) const;
+  int continueFarField(
+      std::span<FarField> sets, unsigned threads,
+      std::vector<std::unique_ptr<detail::PooledMatrix>>* stage_rows = nullptr) const;
 };
 
 namespace heat {
 
 // Face orders of prepare (face_order.cpp). Faces (and their frames, kept
 // beside them) sorted by the sum of their corners' rows.
-void sortFacesByRank(std::vector<Triangle>& faces,
-                     std::vector<HeatSolver::Impl::FaceFrame>& frames, std::size_t n);
+void sortFacesByRank(std::vector<Triangle>& faces, std::vector<HeatSolver::Impl::FaceFrame>& frames,
+                     std::size_t n);
 // Nested splits of the faces, `levels` deep (see Impl::FaceRuns); faces and
 // frames are reordered into their runs.
 HeatSolver::Impl::FaceRuns splitFaces(std::vector<Triangle>& faces,
