@@ -92,7 +92,7 @@ struct PrepareOptions {
   double refine_size = 0.5;
   double refine_budget = 4.0;
   // kAuto: the share of bad faces (after the flips) above which it refines
-  // (the benchmark meshes' shares are in docs/accuracy.md).
+  // (the benchmark meshes' shares: docs/performance-solver.md#refinement).
   double refine_auto_fraction = 0.1;
 };
 
