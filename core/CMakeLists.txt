@@ -18,8 +18,16 @@ add_library(heatgeo_core
   src/cholesky/solve_schedule.cpp
   src/cholesky/supernodal_solve.cpp
   src/cholesky/simplicial_solve.cpp
-  src/heat_solver.cpp
-  # Readers and the validation report (issue 3):
+  # The heat method (core/src/heat/solver_impl.h holds the prepared state):
+  src/heat/prepare.cpp
+  src/heat/face_order.cpp
+  src/heat/batch.cpp
+  src/heat/far_field.cpp
+  src/heat/field_step.cpp
+  src/heat/field_avx2.cpp
+  src/heat/query.cpp
+  src/heat/sources.cpp
+  # Readers and the validation report:
   src/io.cpp
   src/io_off.cpp
   src/io_obj.cpp

@@ -5,6 +5,8 @@ heatgeo_add_test(test_core_operators SOURCES test_operators.cpp test_topology.cp
 # set-up: the factors' results must not depend on it.
 target_include_directories(test_core_operators PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
 heatgeo_add_test(test_core_heat SOURCES test_heat_solver.cpp test_heat_accuracy.cpp test_far_field.cpp test_intrinsic.cpp test_refine.cpp)
+# Every thread budget against one thread, on meshes where every parallel path runs.
+heatgeo_add_test(test_core_threads SOURCES test_threads.cpp)
 # The Cholesky tests again on the compact kernels' SSE2 baseline (they take
 # AVX2 where the CPU has it; see core/src/cholesky/compact_kernels.h).
 add_test(NAME CholeskyFactor.BaselineKernels
@@ -13,7 +15,7 @@ set_tests_properties(CholeskyFactor.BaselineKernels PROPERTIES ENVIRONMENT HEATG
                                                                TIMEOUT 300)
 # And the batches against single queries on the field step's scalar loop
 # (batches take AVX2 there too, far-field sets included; see fieldsAvx2 in
-# core/src/heat_solver.cpp).
+# core/src/heat/field_avx2.cpp).
 add_test(NAME HeatSolver.BaselineKernels
          COMMAND test_core_heat --gtest_filter=HeatSolver.Batch*:FarField.*MatchSingles)
 set_tests_properties(HeatSolver.BaselineKernels PROPERTIES ENVIRONMENT HEATGEO_NO_AVX2=1 TIMEOUT 300)
