@@ -67,7 +67,7 @@ struct FactorOptions {
   // exponent range, 21 significant bits (relative error at most 2^-21 per
   // entry), and half the bytes that a solve reads. The factored matrix is
   // then perturbed by about 2^-21 relative: for solutions that need a few
-  // digits only (see prepare in heat_solver.cpp for the heat method's).
+  // digits only (docs/accuracy.md has what it costs the heat method).
   bool compact = false;
 };
 
@@ -129,8 +129,7 @@ class CholeskyFactor {
   // one sign only, and every value of its result that is at least ~1e4
   // times the smallest normal double has the relative precision of the
   // stored entries (compact ones included: rounding keeps their sign and
-  // exponent), whatever its ratio to the largest (see kTrustFloor in
-  // heat_solver.cpp).
+  // exponent), whatever its ratio to the largest (see tuning::kTrustFloor).
   bool fullRange() const { return full_range_; }
 
   struct State;

@@ -437,10 +437,10 @@ TEST(Oracle, SquareWithHoleMatchesVisibilityGraph) {
 //  - elephant-with-holes+slivers (106 holes, half of its vertices on the
 //    boundary) against CGAL's exact geodesics: measured 1.17%, CGAL Direct
 //    2.77% (from these sources; bench_accuracy's give 1.21% and 2.68%).
-//    Issue 5 asks for half of CGAL Direct's error. Before the refined mesh
-//    took its directions from log u with t = 0.15 m h² (kRefinedTimeScale in
-//    heat_solver.cpp) this mesh missed it, at 1.78% here: the heat method's
-//    own smoothing near the holes, which shrinks only like √t, dominated.
+//    The bound asks for half of CGAL Direct's error, which this mesh reaches
+//    because the refined mesh takes its directions from log u with a
+//    smaller t (tuning::kRefinedTimeScale): the heat method's own smoothing
+//    near the holes shrinks only like √t.
 // The bounds hold what is reached: about 15% above the measured errors, and
 // ratios to CGAL Direct (measured 0.34 and 0.42) with the same margin, which
 // for elephant-with-holes+slivers is the issue's 0.5.

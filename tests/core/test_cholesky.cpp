@@ -208,8 +208,7 @@ TEST(CholeskyFactor, WantedRowsMatchTheFullSolve) {
   }
 }
 
-// The full-range solve (CholeskyFactor::fullRange, kHeatPeak in
-// heat_solver.cpp): a right-hand side scaled to peak near 1e290 keeps full
+// The full-range solve (CholeskyFactor::fullRange, tuning::kHeatPeak): a right-hand side scaled to peak near 1e290 keeps full
 // relative precision down to 1e-280, 570 orders of magnitude below the
 // peak, where the threshold relative to the peak stops at 295. The truth is
 // independent: Eigen's own simplicial Cholesky in long double, whose
