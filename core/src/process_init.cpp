@@ -23,8 +23,7 @@ GompParallel nextGompParallel() {
 }  // namespace
 
 // libgomp's entry for `#pragma omp parallel`, interposed (see the header).
-extern "C" void GOMP_parallel(void (*fn)(void*), void* data, unsigned num_threads,
-                              unsigned flags) {
+extern "C" void GOMP_parallel(void (*fn)(void*), void* data, unsigned num_threads, unsigned flags) {
   if (!serial_regions.load(std::memory_order_acquire)) {
     if (const GompParallel next = nextGompParallel()) {
       next(fn, data, num_threads, flags);

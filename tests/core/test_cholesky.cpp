@@ -106,8 +106,8 @@ TEST(CholeskyFactor, SupernodalSolvesMatchPlainSubstitution) {
     ASSERT_NE(order, nullptr);
     Eigen::MatrixXd b_ordered(n, k), batched_ordered(n, k), single_ordered(n, k);
     for (Eigen::Index i = 0; i < n; ++i) b_ordered.row(i) = b.row(order[i]);
-    factor.solveInFactorOrder(b_ordered.data(), batched_ordered.data(),
-                              static_cast<std::size_t>(k), nullptr, threads);
+    factor.solveInFactorOrder(b_ordered.data(), batched_ordered.data(), static_cast<std::size_t>(k),
+                              nullptr, threads);
     for (Eigen::Index c = 0; c < k; ++c) {
       factor.solveInFactorOrder(b_ordered.col(c).data(), single_ordered.col(c).data(), 1, nullptr,
                                 threads);
@@ -389,7 +389,6 @@ TEST(CholeskyFactor, FactorsItsOwnMatrixWhateverThePattern) {
   }
 }
 
-
 // Solves on any number of threads agree with the serial solve to round-off,
 // whatever the thread count the schedule was built for: the threads sum the
 // updates of the tree's top rows in another order, nothing else. Every
@@ -455,8 +454,8 @@ TEST(CholeskyFactor, SolvesOnAnyThreadCountMatchTheSerialSolve) {
             }
           }
           EXPECT_EQ(nonzero_elsewhere, 0u);
-          factor.solveInFactorOrder(b_ordered.data(), x_ordered.data(),
-                                    static_cast<std::size_t>(k), nullptr, threads);
+          factor.solveInFactorOrder(b_ordered.data(), x_ordered.data(), static_cast<std::size_t>(k),
+                                    nullptr, threads);
           EXPECT_LT(relativeDifference(x_ordered, ordered), 1e-12);
           // Interleaved in factor order: row i's k values in a row.
           Eigen::MatrixXd y = b_ordered.leftCols(k).transpose();  // k × n, column i = row i

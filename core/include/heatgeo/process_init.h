@@ -24,7 +24,8 @@
 //     changes nothing.
 // A program that embeds heatgeo_core and skips the call gets correct
 // results, perhaps slower (a factorization whose BLAS calls run on several
-// threads may round differently, within round-off). Evidence: docs/performance-factor.md#process-init.
+// threads may round differently, within round-off). Evidence:
+// docs/performance-factor.md#process-init.
 #pragma once
 
 namespace heatgeo::core {

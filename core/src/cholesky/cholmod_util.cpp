@@ -6,7 +6,6 @@
 
 namespace heatgeo::core::detail {
 
-
 cholmod_sparse viewLower(const SparseMatrix& lower) {
   cholmod_sparse a{};
   a.nrow = static_cast<std::size_t>(lower.rows());

@@ -134,8 +134,7 @@ unsigned CholeskyFactor::solveThreads() const {
   return state_->schedule ? state_->schedule->parts() : 1;
 }
 
-void CholeskyFactor::solve(const double* b, double* x, std::size_t ncols,
-                           unsigned threads) const {
+void CholeskyFactor::solve(const double* b, double* x, std::size_t ncols, unsigned threads) const {
   if (ncols == 0) return;
   if (state_->factor->is_super) {
     // Always ours: the values of small supernodes are stored inverted (see
@@ -179,8 +178,7 @@ const int* CholeskyFactor::supernodalOrder() const {
 }
 
 void CholeskyFactor::solveInFactorOrder(const double* b, double* x, std::size_t ncols,
-                                        const std::vector<char>* wanted,
-                                        unsigned threads) const {
+                                        const std::vector<char>* wanted, unsigned threads) const {
   if (!state_->factor->is_super) {
     throw Error(ErrorCode::kSolverFailure, "a solve in factor order needs a supernodal factor");
   }

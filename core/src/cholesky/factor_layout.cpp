@@ -164,7 +164,6 @@ std::size_t factorBytes(const cholmod_factor* f) {
   return bytes;
 }
 
-
 std::vector<int> supernodeParents(const cholmod_factor* f) {
   const auto nsuper = static_cast<int>(f->nsuper);
   const int* super = static_cast<const int*>(f->super);

@@ -5,7 +5,6 @@
 
 namespace heatgeo::core::detail {
 
-
 PermutedPattern permutedPattern(const SparseMatrix& lower, const cholmod_factor* f) {
   PermutedPattern out;
   const auto n = static_cast<std::size_t>(lower.cols());
