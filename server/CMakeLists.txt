@@ -1,6 +1,7 @@
-# heatgeo-server: the HTTP service over the core (issue 4). Layers, one
-# direction: http_server.cpp (the only file that includes httplib.h) →
-# service (typed requests → responses) → registry/cache/storage → core.
+# heatgeo-server: the HTTP service over the core. Layers, one direction:
+# http_server.cpp (the only file that serves with httplib.h) → service (the
+# route table's dispatcher) → upload/query/admin services (typed requests →
+# responses) → registry/cache/storage/fairness (domain errors) → core.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(prometheus-cpp CONFIG REQUIRED)
@@ -11,12 +12,19 @@ find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 find_package(ZLIB REQUIRED)
 
 add_library(heatgeo_server_lib
+  src/admin_service.cpp
   src/api_error.cpp
   src/auth.cpp
   src/config.cpp
   src/codec.cpp
+  src/file_io.cpp
   src/json_out.cpp
   src/mesh_id.cpp
+  src/query_service.cpp
+  src/responses.cpp
+  src/route_table.cpp
+  src/service_context.cpp
+  src/upload_service.cpp
   src/storage.cpp
   src/solver_cache.cpp
   src/registry.cpp

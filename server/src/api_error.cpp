@@ -1,5 +1,7 @@
 #include "heatgeo/server/api_error.h"
 
+#include <algorithm>
+#include <cmath>
 #include <new>
 #include <nlohmann/json.hpp>
 
@@ -28,23 +30,44 @@ int httpStatus(core::ErrorCode code) {
   return 500;
 }
 
+std::string_view faultName(Fault fault) {
+  return faultStatus(fault).code;
+}
+
+FaultStatus faultStatus(Fault fault) {
+  switch (fault) {
+    case Fault::kNotFound:
+      return {404, codes::kNotFound, 0, {}};
+    case Fault::kBusy:
+      return {503, codes::kOverloaded, 1, {}};
+    case Fault::kShuttingDown:
+      return {503, codes::kUnavailable, 1, {}};
+    case Fault::kTooLarge:
+      return {413, core::errorCodeName(core::ErrorCode::kTooLarge), 0, {}};
+    case Fault::kQuotaExceeded:
+      return {413, codes::kQuotaExceeded, 0, {}};
+    case Fault::kConcurrencyLimit:
+      return {429, codes::kConcurrencyLimit, 1, {}};
+    case Fault::kRateLimited:
+      return {429, codes::kRateLimited, 1, {}};
+    case Fault::kStoredMeshCorrupt:
+      // The server's copy is damaged, not the request: a server error, but one
+      // the client can act on (delete the mesh and upload it again).
+      return {500, codes::kStoredMeshCorrupt, 0,
+              "the stored copy of this mesh fails its checksum; delete it and upload it again"};
+    case Fault::kOutOfSpace:
+      return {507, codes::kInsufficientStorage, 0,
+              "the server's storage is full; nothing was stored, retry later"};
+  }
+  return {500, core::errorCodeName(core::ErrorCode::kInternal), 0, {}};
+}
+
 ApiError badRequest(const std::string& message) {
   return ApiError(400, core::errorCodeName(core::ErrorCode::kInvalidInput), message);
 }
 ApiError notFound(const std::string& message) {
   return ApiError(404, codes::kNotFound, message);
 }
-ApiError tooLargeForCache(std::size_t bytes, std::uint64_t budget) {
-  return ApiError(413, core::errorCodeName(core::ErrorCode::kTooLarge),
-                  "the prepared mesh needs " + std::to_string(bytes) +
-                      " bytes, more than the whole cache budget of " + std::to_string(budget) +
-                      " bytes (--cache-mb)");
-}
-
-ApiError overloaded(const std::string& message) {
-  return ApiError(503, codes::kOverloaded, message).withRetryAfter(1);
-}
-
 namespace {
 const char* genericMessage(int status) {
   return status == 503 ? "the service is unavailable, retry later"
@@ -61,13 +84,24 @@ MappedError toApiError(std::exception_ptr ep) {
       return {generic, e.what()};
     }
     return {e, {}};
+  } catch (const DomainError& e) {
+    const FaultStatus fs = faultStatus(e.fault());
+    int retry = fs.retry_after_s;
+    if (e.retryAfterSeconds() > 0) retry = std::max(1, static_cast<int>(std::ceil(e.retryAfterSeconds())));
+    if (!fs.public_message.empty()) {
+      return {ApiError(fs.status, fs.code, std::string(fs.public_message)).withRetryAfter(retry),
+              e.what()};
+    }
+    return {ApiError(fs.status, fs.code, e.what()).withRetryAfter(retry), {}};
   } catch (const core::Error& e) {
     const int status = httpStatus(e.code());
     const auto code = core::errorCodeName(e.code());
     if (status >= 500) return {ApiError(status, code, genericMessage(status)), e.what()};
     return {ApiError(status, code, e.what()), {}};
   } catch (const std::bad_alloc&) {
-    return {overloaded("out of memory for this request, retry later"), "std::bad_alloc"};
+    return {ApiError(503, codes::kOverloaded, "out of memory for this request, retry later")
+                .withRetryAfter(1),
+            "std::bad_alloc"};
   } catch (const std::exception& e) {
     return {ApiError(500, core::errorCodeName(core::ErrorCode::kInternal), genericMessage(500)),
             e.what()};

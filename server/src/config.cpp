@@ -44,6 +44,13 @@ std::optional<HttpEndpoint> parseHttpUrl(const std::string& url) {
   return out;
 }
 
+Config normalized(Config c) {
+  if (c.solve_threads == 0) c.solve_threads = std::max(1u, std::thread::hardware_concurrency());
+  if (c.prepare_threads == 0) c.prepare_threads = std::max<std::size_t>(1, c.solve_threads / 2);
+  if (c.query_threads == 0 || c.query_threads > c.solve_threads) c.query_threads = c.solve_threads;
+  return c;
+}
+
 std::optional<Config> parseConfig(int argc, char** argv, int& exit_code) {
   Config c;
   CLI::App app{"heatgeo-server: geodesic distances on triangle meshes over HTTP"};
@@ -65,10 +72,16 @@ std::optional<Config> parseConfig(int argc, char** argv, int& exit_code) {
       ->check(CLI::Range(2, 4096))
       ->capture_default_str();
   app.add_option("--solve-threads", c.solve_threads,
-                 "Solves and preparations at once (0: hardware threads)")
+                 "Threads of all queries together, and of all preparations together "
+                 "(0: hardware threads)")
       ->envname("HEATGEO_SOLVE_THREADS")
       ->capture_default_str();
-  app.add_option("--max-queue", c.max_queue, "Requests waiting for a solve slot before 503")
+  app.add_option("--query-threads", c.query_threads,
+                 "Most threads one query uses: as many as are free when it starts, at least "
+                 "one (0: --solve-threads)")
+      ->envname("HEATGEO_QUERY_THREADS")
+      ->capture_default_str();
+  app.add_option("--max-queue", c.max_queue, "Requests waiting for query threads before 503")
       ->envname("HEATGEO_MAX_QUEUE")
       ->capture_default_str();
   app.add_option("--max-upload-bytes", c.limits.max_upload_bytes,
@@ -181,8 +194,7 @@ std::optional<Config> parseConfig(int argc, char** argv, int& exit_code) {
     return std::nullopt;
   }
   c.cors_origins = splitList(cors);
-  if (c.solve_threads == 0) c.solve_threads = std::max(1u, std::thread::hardware_concurrency());
-  if (c.prepare_threads == 0) c.prepare_threads = std::max<std::size_t>(1, c.solve_threads / 2);
+  c = normalized(std::move(c));
   if (c.tls_cert.empty() != c.tls_key.empty()) {
     std::fprintf(stderr, "--tls-cert and --tls-key go together\n");
     exit_code = 2;

@@ -7,63 +7,58 @@
 #include <algorithm>
 #include <cerrno>
 
-#include "heatgeo/server/api_error.h"
+#include <stdexcept>
+
+#include "heatgeo/server/domain_error.h"
 
 namespace heatgeo::server {
 
-namespace {
-thread_local std::string t_client;
-thread_local bool t_on_pool_thread = false;
-}  // namespace
+ThreadBudget::ThreadBudget(std::size_t units, std::size_t max_waiting)
+    : units_(std::max<std::size_t>(1, units)), max_waiting_(max_waiting) {}
 
-const std::string& currentClient() {
-  return t_client;
-}
-
-ClientScope::ClientScope(std::string name) : previous_(std::move(t_client)) {
-  t_client = std::move(name);
-}
-ClientScope::~ClientScope() {
-  t_client = std::move(previous_);
-}
-
-FairSlots::FairSlots(std::size_t slots, std::size_t max_waiting)
-    : slots_(std::max<std::size_t>(1, slots)), max_waiting_(max_waiting) {}
-
-bool FairSlots::acquire(const std::string& key, Clock::time_point deadline) {
+std::size_t ThreadBudget::acquire(const std::string& client, std::size_t max_units,
+                                  Clock::time_point deadline) {
+  const std::size_t want = std::clamp<std::size_t>(max_units, 1, units_);
   std::unique_lock lock(mutex_);
-  if (used_ < slots_ && queue_.empty()) {
-    ++used_;
-    return true;
+  if (used_ < units_ && queue_.empty()) {
+    const std::size_t take = std::min(want, units_ - used_);
+    used_ += take;
+    return take;
   }
-  if (queue_.size() >= max_waiting_) return false;
+  if (queue_.size() >= max_waiting_) return 0;
   Waiter w;
-  queue_.push(key, &w);
-  if (!w.cv.wait_until(lock, deadline, [&] { return w.granted; })) {
-    queue_.remove(key, &w);
-    return false;
+  w.want = want;
+  queue_.push(client, &w);
+  if (!w.cv.wait_until(lock, deadline, [&] { return w.granted != 0; })) {
+    queue_.remove(client, &w);
+    return 0;
   }
-  return true;
+  return w.granted;
 }
 
-void FairSlots::release() {
+void ThreadBudget::release(std::size_t units) {
   std::lock_guard lock(mutex_);
-  if (!queue_.empty()) {
-    // The slot passes straight to the next client in turn: used_ stays.
-    Waiter* w = queue_.pop();
-    w->granted = true;
-    w->cv.notify_one();
-    return;
-  }
-  --used_;
+  used_ -= std::min(units, used_);
+  grantLocked();
 }
 
-std::size_t FairSlots::inUse() const {
+void ThreadBudget::grantLocked() {
+  // Free units pass straight to the waiters in turn, so a newcomer never
+  // overtakes a queued client.
+  while (used_ < units_ && !queue_.empty()) {
+    Waiter* w = queue_.pop();
+    w->granted = std::min(w->want, units_ - used_);
+    used_ += w->granted;
+    w->cv.notify_one();
+  }
+}
+
+std::size_t ThreadBudget::inUse() const {
   std::lock_guard lock(mutex_);
   return used_;
 }
 
-std::size_t FairSlots::waiting() const {
+std::size_t ThreadBudget::waiting() const {
   std::lock_guard lock(mutex_);
   return queue_.size();
 }
@@ -94,7 +89,6 @@ void PreparePool::loop(int nice) {
     const int current = ::getpriority(PRIO_PROCESS, tid);
     if (errno == 0) ::setpriority(PRIO_PROCESS, tid, std::min(19, current + nice));
   }
-  t_on_pool_thread = true;
   std::unique_lock lock(mutex_);
   while (true) {
     work_cv_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
@@ -120,21 +114,22 @@ void PreparePool::loop(int nice) {
 
 void PreparePool::run(const std::string& key, const std::function<void()>& work,
                       Clock::time_point deadline) {
-  // Work started from pool work (an upload job preparing its mesh) is part of
-  // that job: queueing it again could wait for the thread it runs on.
-  if (t_on_pool_thread) return work();
+  const auto self = std::this_thread::get_id();
+  for (const auto& t : workers_) {
+    if (t.get_id() == self) throw std::logic_error("PreparePool::run called from its own work");
+  }
   Job job;
   job.work = &work;
   std::unique_lock lock(mutex_);
-  if (stopping_) throw ApiError(503, codes::kUnavailable, "shutting down").withRetryAfter(1);
+  if (stopping_) throw DomainError(Fault::kShuttingDown, "shutting down");
   // Idle workers take queued jobs at once: those do not count as waiting.
   const std::size_t idle = workers_.size() - std::min(workers_.size(), running_ + queue_.size());
-  if (idle == 0 && queue_.size() >= max_queued_) throw overloaded(full_message_);
+  if (idle == 0 && queue_.size() >= max_queued_) throw DomainError(Fault::kBusy, full_message_);
   queue_.push(key, &job);
   work_cv_.notify_one();
   if (!job.cv.wait_until(lock, deadline, [&] { return job.started; })) {
     queue_.remove(key, &job);
-    throw overloaded("no preparation thread became free within the request timeout");
+    throw DomainError(Fault::kBusy, "no worker thread became free within the request timeout");
   }
   job.cv.wait(lock, [&] { return job.done; });
   if (job.error) std::rethrow_exception(job.error);

@@ -331,10 +331,11 @@ int serve(const Config& config, Service& service, Server<Base>& svr) {
 
   service.setReady(true);
   spdlog::info(
-      "listening on {}://{}:{} threads={} solve_threads={} prepare_threads={} "
+      "listening on {}://{}:{} threads={} solve_threads={} query_threads={} prepare_threads={} "
       "cache_mb={} auth={}",
       config.tls_cert.empty() ? "http" : "https", config.host, port, config.threads,
-      config.solve_threads, config.prepare_threads, config.cache_mb,
+      service.config().solve_threads, service.config().query_threads,
+      service.config().prepare_threads, config.cache_mb,
       service.authEnabled() ? "on" : "off");
   const bool ok = svr.listen_after_bind();
   // listen_after_bind returns once the pool has finished every request.

@@ -14,6 +14,7 @@
 
 #include "heatgeo/error.h"
 #include "heatgeo/server/auth.h"
+#include "heatgeo/server/file_io.h"
 
 namespace heatgeo::server {
 
@@ -25,65 +26,33 @@ constexpr std::string_view kLocalDir = "_local";
 constexpr std::string_view kPending = ".pending.";
 
 [[noreturn]] void ioFail(const std::string& what, const fs::path& path, int err = errno) {
-  throw core::Error(core::ErrorCode::kIo, what + " " + path.string() + ": " + std::strerror(err));
-}
-
-void fsyncDir(const fs::path& dir) {
-  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (fd < 0) ioFail("cannot open", dir);
-  const int rc = ::fsync(fd);
-  const int err = errno;
-  ::close(fd);
-  if (rc != 0) ioFail("cannot fsync", dir, err);
+  throwFileError(what, path, err);
 }
 
 void makeDirs(const fs::path& dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);
-  if (ec) throw core::Error(core::ErrorCode::kIo, "cannot create " + dir.string());
-}
-
-std::string uniqueSuffix() {
-  static std::atomic<std::uint64_t> counter{0};
-  static const std::uint64_t salt = std::random_device{}();
-  return std::to_string(::getpid()) + "-" + std::to_string(salt % 1000000007) + "-" +
-         std::to_string(counter.fetch_add(1));
+  if (ec) throwFileError("cannot create", dir, ec.value());
 }
 
 // Writes `bytes` to a temporary file in `tmp`, fsyncs it and renames it over
 // `target`, then fsyncs the target's directory.
-void writeAtomically(const fs::path& tmp, const fs::path& target, std::string_view bytes) {
-  const fs::path t = tmp / (target.filename().string() + "." + uniqueSuffix());
-  const int fd = ::open(t.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-  if (fd < 0) ioFail("cannot create", t);
-  std::size_t done = 0;
-  while (done < bytes.size()) {
-    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) {
-      const int err = errno;
-      ::close(fd);
-      ::unlink(t.c_str());
-      ioFail("cannot write", t, err);
-    }
-    done += static_cast<std::size_t>(n);
-  }
-  const bool synced = ::fsync(fd) == 0;
-  const int err = errno;
-  ::close(fd);
-  if (!synced || ::rename(t.c_str(), target.c_str()) != 0) {
-    const int e = synced ? errno : err;
+void writeAtomically(const FileOps& ops, const fs::path& tmp, const fs::path& target,
+                     std::string_view bytes) {
+  const fs::path t = writeTemporary(ops, tmp, target, bytes);
+  if (::rename(t.c_str(), target.c_str()) != 0) {
+    const int err = errno;
     ::unlink(t.c_str());
-    ioFail("cannot write", target, e);
+    ioFail("cannot write", target, err);
   }
-  fsyncDir(target.parent_path());
+  fsyncPath(ops, target.parent_path());
 }
 
-void touchDurably(const fs::path& path) {
+void touchDurably(const FileOps& ops, const fs::path& path) {
   const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
   if (fd < 0) ioFail("cannot create", path);
   ::close(fd);
-  fsyncDir(path.parent_path());
+  fsyncPath(ops, path.parent_path());
 }
 
 // An exclusive flock on one of 256 stripe files, chosen by the content ID's
@@ -118,8 +87,8 @@ bool dirEmpty(const fs::path& dir) {
 
 }  // namespace
 
-Namespaces::Namespaces(fs::path root, Registry& registry)
-    : root_(std::move(root)), registry_(registry) {
+Namespaces::Namespaces(fs::path root, Registry& registry, FileOps ops)
+    : root_(std::move(root)), registry_(registry), ops_(std::move(ops)) {
   makeDirs(root_ / "owners");
   makeDirs(root_ / "holders");
   makeDirs(root_ / "locks");
@@ -178,12 +147,12 @@ void Namespaces::writeRef(const MeshRef& ref) {
                          {"created_at", ref.created_at},
                          {"stored_bytes", ref.stored_bytes},
                          {"vertices", ref.vertices}};
-  writeAtomically(root_ / "tmp", refPath(ref.owner, ref.id), j.dump() + "\n");
+  writeAtomically(ops_, root_ / "tmp", refPath(ref.owner, ref.id), j.dump() + "\n");
 }
 
 void Namespaces::addHolder(const std::string& content_id, const std::string& owner) {
   makeDirs(root_ / "holders" / content_id);
-  touchDurably(holderPath(content_id, owner));
+  touchDurably(ops_, holderPath(content_id, owner));
 }
 
 void Namespaces::dropHolder(const std::string& content_id, const std::string& holder_name) {
@@ -278,12 +247,12 @@ NamespacedUpload Namespaces::upload(const std::string& owner, const core::Mesh& 
     }
     if (admit) admit(canonical.size());
     makeDirs(root_ / "holders" / cid);
-    touchDurably(root_ / "holders" / cid / pending);
+    touchDurably(ops_, root_ / "holders" / cid / pending);
   }
   NamespacedUpload out;
   try {
     if (prepare) {
-      out.content = registry_.upload(mesh, canonical, cid, options, report, deadline);
+      out.content = registry_.upload(owner, mesh, canonical, cid, options, report, deadline);
     } else {
       auto stored = registry_.store(mesh, canonical, cid, options, report);
       out.content = {std::move(stored.meta), stored.created, 0, 0};
@@ -298,8 +267,16 @@ NamespacedUpload Namespaces::upload(const std::string& owner, const core::Mesh& 
     out.ref = *existing;  // a concurrent upload of the same owner committed first
   } else {
     out.ref = {id, owner, cid, utcNow(), out.content.meta.mesh_bytes, out.content.meta.vertices};
-    addHolder(cid, owner);
-    writeRef(out.ref);  // the commit marker, last
+    try {
+      addHolder(cid, owner);
+      writeRef(out.ref);  // the commit marker, last
+    } catch (...) {
+      // A reference that could not be written (a full disk) holds nothing:
+      // the blob goes with the last holder, as after a DELETE.
+      dropHolder(cid, owner_dir);
+      dropHolder(cid, pending);
+      throw;
+    }
     out.created = true;
   }
   dropHolder(cid, pending);
@@ -318,7 +295,7 @@ bool Namespaces::remove(const std::string& owner, const std::string& id) {
     if (errno == ENOENT) return false;  // removed meanwhile
     ioFail("cannot remove", path);
   }
-  fsyncDir(path.parent_path());
+  fsyncPath(ops_, path.parent_path());
   dropHolder(ref->content_id, owner.empty() ? std::string(kLocalDir) : owner);
   return true;
 }

@@ -1,7 +1,9 @@
 #include "heatgeo/server/registry.h"
 
+#include <spdlog/spdlog.h>
+
 #include "heatgeo/error.h"
-#include "heatgeo/server/api_error.h"
+#include "heatgeo/server/domain_error.h"
 #include "heatgeo/server/metrics.h"
 
 namespace heatgeo::server {
@@ -24,8 +26,13 @@ StoredMeta newMeta(const std::string& id, const core::Mesh& mesh, const std::str
 
 }  // namespace
 
-Registry::Registry(MeshStore& store, SolverCache& cache, PrepareRunner runner, Metrics* metrics)
-    : store_(store), cache_(cache), metrics_(metrics), runner_(std::move(runner)) {}
+Registry::Registry(MeshStore& store, SolverCache& cache, PrepareRunner runner,
+                   unsigned prepare_threads, Metrics* metrics)
+    : store_(store),
+      cache_(cache),
+      metrics_(metrics),
+      runner_(std::move(runner)),
+      prepare_threads_(prepare_threads) {}
 
 std::size_t Registry::loadIndex(std::vector<std::string>* skipped) {
   auto metas = store_.list(skipped);
@@ -35,100 +42,97 @@ std::size_t Registry::loadIndex(std::vector<std::string>* skipped) {
   return index_.size();
 }
 
-SolverPtr Registry::prepareTimed(const core::Mesh& mesh, const MeshOptions& options,
-                                 std::string_view reason, Clock::time_point deadline, double* ms) {
+SolverPtr Registry::prepareTimed(const std::string& client, const core::Mesh& mesh,
+                                 const MeshOptions& options, std::string_view reason,
+                                 Clock::time_point deadline, double* ms) {
   SolverPtr solver;
   double seconds = 0;
+  core::PrepareOptions prepare_options = options.prepareOptions();
+  prepare_options.threads = prepare_threads_;
   auto work = [&] {
     const auto t0 = Clock::now();
-    solver = core::HeatSolver::prepare(mesh, options.prepareOptions());
+    solver = core::HeatSolver::prepare(mesh, prepare_options);
     seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   };
-  runner_(work, deadline);
+  runner_(client, work, deadline);
   if (metrics_ != nullptr) metrics_->observePrepare(reason, seconds);
   if (ms != nullptr) *ms = seconds * 1e3;
   return solver;
 }
 
-UploadOutcome Registry::upload(const core::Mesh& mesh, const MeshOptions& options,
-                               const nlohmann::json& report, Clock::time_point deadline) {
+UploadOutcome Registry::upload(const std::string& client, const core::Mesh& mesh,
+                               const MeshOptions& options, const nlohmann::json& report,
+                               Clock::time_point deadline) {
   const std::string canonical = canonicalMeshBytes(mesh);
-  return upload(mesh, canonical, meshId(canonical, options), options, report, deadline);
+  return upload(client, mesh, canonical, meshId(canonical, options), options, report, deadline);
 }
 
-UploadOutcome Registry::upload(const core::Mesh& mesh, const std::string& canonical,
-                               const std::string& id, const MeshOptions& options,
-                               const nlohmann::json& report, Clock::time_point deadline) {
+UploadOutcome Registry::upload(const std::string& client, const core::Mesh& mesh,
+                               const std::string& canonical, const std::string& id,
+                               const MeshOptions& options, const nlohmann::json& report,
+                               Clock::time_point deadline) {
   // find() checks the shared directory, so a mesh deleted by another replica
   // is stored again rather than reported as already there.
   if (auto existing = find(id)) return {*existing, false, cache_.bytesOf(id).value_or(0), 0};
-  std::shared_future<UploadOutcome> pending;
-  std::promise<UploadOutcome> promise;
-  {
-    std::lock_guard lock(mutex_);
-    if (auto it = index_.find(id); it != index_.end()) {
-      UploadOutcome out{it->second, false, cache_.bytesOf(id).value_or(0), 0};
-      return out;
-    }
-    if (auto it = uploading_.find(id); it != uploading_.end()) {
-      pending = it->second;
-    } else {
-      uploading_.emplace(id, promise.get_future().share());
-    }
+  auto flight = uploading_.run(
+      id,
+      [&] {
+        {
+          // Committed by a flight that landed after the find() above.
+          std::lock_guard lock(mutex_);
+          if (auto it = index_.find(id); it != index_.end()) {
+            return UploadOutcome{it->second, false, cache_.bytesOf(id).value_or(0), 0};
+          }
+        }
+        return storeNew(client, mesh, canonical, id, options, report, deadline);
+      },
+      deadline);
+  if (!flight) {
+    throw DomainError(Fault::kBusy,
+                      "the same mesh is being prepared by another upload; retry shortly");
   }
-  if (pending.valid()) {
-    if (pending.wait_until(deadline) != std::future_status::ready) {
-      throw overloaded("the same mesh is being prepared by another upload; retry shortly");
-    }
-    UploadOutcome out = pending.get();  // rethrows the first upload's failure
+  UploadOutcome out = std::move(flight->value);
+  if (!flight->ran) {
     out.created = false;
     out.prepare_ms = 0;
-    return out;
   }
+  return out;
+}
 
-  try {
-    UploadOutcome out;
-    if (auto existing = store_.getMeta(id)) {
-      // Written by another replica sharing the data directory.
-      out = {*existing, false, 0, 0};
-    } else {
-      auto solver = prepareTimed(mesh, options, "upload", deadline, &out.prepare_ms);
-      out.bytes_held = solver->bytesHeld();
-      if (out.bytes_held > cache_.budget()) {
-        throw tooLargeForCache(out.bytes_held, cache_.budget());
-      }
-      StoredMeta meta = newMeta(id, mesh, canonical, options, report);
-      // In the cache before it is committed, so a query arriving right after
-      // the commit finds it instead of preparing it a second time.
-      cache_.insert(id, std::move(solver));
-      try {
-        out.created = store_.put(meta, canonical);  // durable before the upload is acknowledged
-      } catch (...) {
-        cache_.erase(id);
-        throw;
-      }
-      if (!out.created) {
-        // Another replica committed the same ID a moment earlier: its metadata is the truth.
-        if (auto theirs = store_.getMeta(id)) meta = std::move(*theirs);
-      }
-      out.meta = std::move(meta);
+UploadOutcome Registry::storeNew(const std::string& client, const core::Mesh& mesh,
+                                 const std::string& canonical, const std::string& id,
+                                 const MeshOptions& options, const nlohmann::json& report,
+                                 Clock::time_point deadline) {
+  UploadOutcome out;
+  if (auto existing = store_.getMeta(id)) {
+    // Written by another replica sharing the data directory.
+    out = {*existing, false, 0, 0};
+  } else {
+    auto solver = prepareTimed(client, mesh, options, "upload", deadline, &out.prepare_ms);
+    out.bytes_held = solver->bytesHeld();
+    if (out.bytes_held > cache_.budget()) {
+      throw tooLargeForCache(out.bytes_held, cache_.budget());
     }
-    {
-      std::lock_guard lock(mutex_);
-      index_[id] = out.meta;
-      uploading_.erase(id);
-      if (metrics_ != nullptr) metrics_->setMeshesStored(index_.size());
+    StoredMeta meta = newMeta(id, mesh, canonical, options, report);
+    // In the cache before it is committed, so a query arriving right after
+    // the commit finds it instead of preparing it a second time.
+    cache_.insert(id, std::move(solver));
+    try {
+      out.created = store_.put(meta, canonical);  // durable before the upload is acknowledged
+    } catch (...) {
+      cache_.erase(id);
+      throw;
     }
-    promise.set_value(out);
-    return out;
-  } catch (...) {
-    {
-      std::lock_guard lock(mutex_);
-      uploading_.erase(id);
+    if (!out.created) {
+      // Another replica committed the same ID a moment earlier: its metadata is the truth.
+      if (auto theirs = store_.getMeta(id)) meta = std::move(*theirs);
     }
-    promise.set_exception(std::current_exception());
-    throw;
+    out.meta = std::move(meta);
   }
+  std::lock_guard lock(mutex_);
+  index_[id] = out.meta;
+  if (metrics_ != nullptr) metrics_->setMeshesStored(index_.size());
+  return out;
 }
 
 StoreOutcome Registry::store(const core::Mesh& mesh, const MeshOptions& options,
@@ -230,27 +234,33 @@ bool Registry::remove(const std::string& id) {
   return known || on_disk;
 }
 
-SolverCache::Lookup Registry::solver(const std::string& id, Clock::time_point deadline,
-                                     std::string_view reason) {
+std::string Registry::readVerified(const std::string& id, const MeshOptions& options) {
+  std::string bytes;
+  try {
+    bytes = store_.readMesh(id);
+  } catch (const core::Error&) {
+    // Deleted meanwhile (here or by another replica).
+    std::lock_guard lock(mutex_);
+    index_.erase(id);
+    throw DomainError(Fault::kNotFound, "no mesh with id " + id);
+  }
+  if (meshId(bytes, options) != id) {
+    const std::string file = store_.meshPath(id).string();
+    spdlog::error("stored mesh {} fails its checksum: file={}", id, file);
+    throw DomainError(Fault::kStoredMeshCorrupt, "stored mesh " + id + " fails its checksum");
+  }
+  return bytes;
+}
+
+SolverCache::Lookup Registry::solver(const std::string& client, const std::string& id,
+                                     Clock::time_point deadline, std::string_view reason) {
   auto meta = find(id);
-  if (!meta) throw notFound("no mesh with id " + id);
+  if (!meta) throw DomainError(Fault::kNotFound, "no mesh with id " + id);
   auto lookup = cache_.get(
       id,
       [&]() -> SolverPtr {
-        std::string bytes;
-        try {
-          bytes = store_.readMesh(id);
-        } catch (const core::Error&) {
-          // Deleted meanwhile (here or by another replica).
-          std::lock_guard lock(mutex_);
-          index_.erase(id);
-          throw notFound("no mesh with id " + id);
-        }
-        if (meshId(bytes, meta->options) != id) {
-          throw core::Error(core::ErrorCode::kIo, "stored mesh " + id + " fails its checksum");
-        }
-        const core::Mesh mesh = meshFromCanonicalBytes(bytes);
-        return prepareTimed(mesh, meta->options, reason, deadline, nullptr);
+        const core::Mesh mesh = meshFromCanonicalBytes(readVerified(id, meta->options));
+        return prepareTimed(client, mesh, meta->options, reason, deadline, nullptr);
       },
       deadline);
   {

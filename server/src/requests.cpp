@@ -233,4 +233,22 @@ DistanceRequest parseDistanceRequest(const HttpRequest& req, const Limits& limit
   return out;
 }
 
+void checkAgainstMesh(const DistanceRequest& req, const core::HeatSolver& solver) {
+  for (const auto& set : req.sets) solver.checkSources(set);
+  for (std::size_t i = 0; i < req.targets.size(); ++i) {
+    const auto& t = req.targets[i];
+    const std::string where = "targets[" + std::to_string(i) + "]: ";
+    if (t.kind == core::Source::Kind::kVertex && t.vertex >= solver.numVertices()) {
+      throw core::Error(core::ErrorCode::kOutOfRange,
+                        where + "vertex " + std::to_string(t.vertex) + " is out of range (" +
+                            std::to_string(solver.numVertices()) + " vertices)");
+    }
+    if (t.kind != core::Source::Kind::kVertex && t.point.face >= solver.numFaces()) {
+      throw core::Error(core::ErrorCode::kOutOfRange,
+                        where + "face " + std::to_string(t.point.face) + " is out of range (" +
+                            std::to_string(solver.numFaces()) + " faces)");
+    }
+  }
+}
+
 }  // namespace heatgeo::server

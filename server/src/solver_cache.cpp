@@ -2,7 +2,7 @@
 
 #include <condition_variable>
 
-#include "heatgeo/server/api_error.h"
+#include "heatgeo/server/domain_error.h"
 #include "heatgeo/server/metrics.h"
 
 namespace heatgeo::server {
@@ -13,50 +13,46 @@ double msSince(Clock::time_point t0) {
 }
 }  // namespace
 
+DomainError tooLargeForCache(std::size_t bytes, std::uint64_t budget) {
+  return DomainError(Fault::kTooLarge, "the prepared mesh needs " + std::to_string(bytes) +
+                                           " bytes, more than the whole cache budget of " +
+                                           std::to_string(budget) + " bytes (--cache-mb)");
+}
+
 SolverCache::SolverCache(std::uint64_t budget_bytes, Metrics* metrics)
     : budget_(budget_bytes), metrics_(metrics) {}
 
 SolverCache::Lookup SolverCache::get(const std::string& id, const Loader& load,
                                      Clock::time_point deadline) {
   const auto t0 = Clock::now();
-  std::shared_future<SolverPtr> pending;
-  std::promise<SolverPtr> promise;
-  {
-    std::lock_guard lock(mutex_);
-    if (auto it = index_.find(id); it != index_.end()) {
-      lru_.splice(lru_.begin(), lru_, it->second);
-      if (metrics_ != nullptr) metrics_->cacheHit();
-      return {it->second->solver, true, false, 0.0};
-    }
-    if (metrics_ != nullptr) metrics_->cacheMiss();
-    if (auto it = loading_.find(id); it != loading_.end()) {
-      pending = it->second;
-    } else {
-      loading_.emplace(id, promise.get_future().share());
-    }
+  if (auto cached = touch(id)) {
+    if (metrics_ != nullptr) metrics_->cacheHit();
+    return {std::move(cached), true, false, 0.0};
   }
-  if (pending.valid()) {
-    if (pending.wait_until(deadline) != std::future_status::ready) {
-      throw overloaded("the mesh is being prepared; retry shortly");
-    }
-    return {pending.get(), false, false, msSince(t0)};  // rethrows a failed load
-  }
-  SolverPtr solver;
-  try {
-    solver = load();
-  } catch (...) {
-    std::lock_guard lock(mutex_);
-    loading_.erase(id);
-    promise.set_exception(std::current_exception());
-    throw;
-  }
-  {
-    std::lock_guard lock(mutex_);
-    insertLocked(id, solver);
-    loading_.erase(id);
-  }
-  promise.set_value(solver);
-  return {solver, false, true, msSince(t0)};
+  if (metrics_ != nullptr) metrics_->cacheMiss();
+  bool loaded = false;
+  auto flight = loading_.run(
+      id,
+      [&]() -> SolverPtr {
+        // A load that landed between the miss above and this flight.
+        if (auto cached = touch(id)) return cached;
+        SolverPtr solver = load();
+        loaded = true;
+        std::lock_guard lock(mutex_);
+        insertLocked(id, solver);
+        return solver;
+      },
+      deadline);
+  if (!flight) throw DomainError(Fault::kBusy, "the mesh is being prepared; retry shortly");
+  return {std::move(flight->value), false, loaded, msSince(t0)};
+}
+
+SolverPtr SolverCache::touch(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  auto it = index_.find(id);
+  if (it == index_.end()) return nullptr;
+  lru_.splice(lru_.begin(), lru_, it->second);
+  return it->second->solver;
 }
 
 void SolverCache::insert(const std::string& id, SolverPtr solver) {
@@ -107,8 +103,7 @@ void SolverCache::publishLocked() {
 SolverCache::State SolverCache::state(const std::string& id) const {
   std::lock_guard lock(mutex_);
   if (index_.count(id) != 0) return State::kCached;
-  if (loading_.count(id) != 0) return State::kLoading;
-  return State::kAbsent;
+  return loading_.inFlight(id) ? State::kLoading : State::kAbsent;
 }
 
 std::optional<std::size_t> SolverCache::bytesOf(const std::string& id) const {
@@ -133,41 +128,6 @@ std::vector<std::string> SolverCache::cachedIds() const {
 std::size_t SolverCache::entries() const {
   std::lock_guard lock(mutex_);
   return lru_.size();
-}
-
-Slots::Slots(std::size_t slots, std::size_t max_waiting)
-    : slots_(slots == 0 ? 1 : slots), max_waiting_(max_waiting) {}
-
-bool Slots::acquire(Clock::time_point deadline) {
-  std::unique_lock lock(mutex_);
-  if (used_ < slots_) {
-    ++used_;
-    return true;
-  }
-  if (waiting_ >= max_waiting_) return false;
-  ++waiting_;
-  const bool got = cv_.wait_until(lock, deadline, [&] { return used_ < slots_; });
-  --waiting_;
-  if (got) ++used_;
-  return got;
-}
-
-void Slots::release() {
-  {
-    std::lock_guard lock(mutex_);
-    --used_;
-  }
-  cv_.notify_one();
-}
-
-std::size_t Slots::inUse() const {
-  std::lock_guard lock(mutex_);
-  return used_;
-}
-
-std::size_t Slots::waiting() const {
-  std::lock_guard lock(mutex_);
-  return waiting_;
 }
 
 }  // namespace heatgeo::server

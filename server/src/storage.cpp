@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "heatgeo/error.h"
+#include "heatgeo/server/file_io.h"
 
 namespace heatgeo::server {
 
@@ -22,16 +23,7 @@ namespace fs = std::filesystem;
 namespace {
 
 [[noreturn]] void ioFail(const std::string& what, const fs::path& path, int err = errno) {
-  throw core::Error(core::ErrorCode::kIo, what + " " + path.string() + ": " + std::strerror(err));
-}
-
-void fsyncPath(const fs::path& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) ioFail("cannot open", path);
-  const int rc = ::fsync(fd);
-  const int err = errno;
-  ::close(fd);
-  if (rc != 0) ioFail("cannot fsync", path, err);
+  throwFileError(what, path, err);
 }
 
 std::string readWhole(const fs::path& path) {
@@ -44,13 +36,6 @@ std::string readWhole(const fs::path& path) {
   in.read(data.data(), static_cast<std::streamsize>(data.size()));
   if (!in) ioFail("cannot read", path);
   return data;
-}
-
-std::string uniqueSuffix() {
-  static std::atomic<std::uint64_t> counter{0};
-  static const std::uint64_t salt = std::random_device{}();
-  return std::to_string(::getpid()) + "-" + std::to_string(salt % 1000000007) + "-" +
-         std::to_string(counter.fetch_add(1));
 }
 
 }  // namespace
@@ -99,8 +84,8 @@ StoredMeta StoredMeta::fromJson(const nlohmann::json& j) {
   return m;
 }
 
-MeshStore::MeshStore(fs::path root)
-    : root_(std::move(root)), meshes_(root_ / "meshes"), tmp_(root_ / "tmp") {
+MeshStore::MeshStore(fs::path root, FileOps ops)
+    : root_(std::move(root)), meshes_(root_ / "meshes"), tmp_(root_ / "tmp"), ops_(std::move(ops)) {
   std::error_code ec;
   fs::create_directories(meshes_, ec);
   if (!ec) fs::create_directories(tmp_, ec);
@@ -110,34 +95,8 @@ MeshStore::MeshStore(fs::path root)
   }
 }
 
-std::string MeshStore::writeTemporary(const fs::path& target, std::string_view bytes) {
-  const fs::path tmp = tmp_ / (target.filename().string() + "." + uniqueSuffix());
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-  if (fd < 0) ioFail("cannot create", tmp);
-  std::size_t done = 0;
-  while (done < bytes.size()) {
-    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      const int err = errno;
-      ::close(fd);
-      ::unlink(tmp.c_str());
-      ioFail("cannot write", tmp, err);
-    }
-    done += static_cast<std::size_t>(n);
-  }
-  if (::fsync(fd) != 0) {
-    const int err = errno;
-    ::close(fd);
-    ::unlink(tmp.c_str());
-    ioFail("cannot fsync", tmp, err);
-  }
-  ::close(fd);
-  return tmp.string();
-}
-
 void MeshStore::writeAtomically(const fs::path& target, std::string_view bytes) {
-  const std::string tmp = writeTemporary(target, bytes);
+  const fs::path tmp = writeTemporary(ops_, tmp_, target, bytes);
   // tmp/ and meshes/ are on the same file system (both under root), so
   // rename is atomic: readers see the old state or the whole new file.
   if (::rename(tmp.c_str(), target.c_str()) != 0) {
@@ -148,22 +107,34 @@ void MeshStore::writeAtomically(const fs::path& target, std::string_view bytes) 
 }
 
 bool MeshStore::put(const StoredMeta& meta, std::string_view canonical_bytes) {
+  const fs::path mesh = meshPath(meta.id);
+  try {
+    return commit(meta, canonical_bytes);
+  } catch (...) {
+    // A failed store (a full disk) leaves no orphan .mesh behind, unless
+    // another writer committed the same ID meanwhile and so owns it.
+    if (!isCommitted(meta.id)) ::unlink(mesh.c_str());
+    throw;
+  }
+}
+
+bool MeshStore::commit(const StoredMeta& meta, std::string_view canonical_bytes) {
   // Several replicas may store the same ID at once. The .mesh bytes are the
   // same for all of them, so the last rename wins harmlessly.
-  writeAtomically(meshes_ / (meta.id + ".mesh"), canonical_bytes);
+  writeAtomically(meshPath(meta.id), canonical_bytes);
   // The .mesh rename must be durable before the .json can commit it.
-  fsyncPath(meshes_);
+  fsyncPath(ops_, meshes_);
   // The .json differs between writers (created_at), and exactly one of them
   // must be told it created the mesh: link() creates the name only if it is
   // absent, atomically, also on NFS, where O_EXCL on a final name is not
   // reliable. A rename would silently replace another replica's commit.
   const fs::path json = meshes_ / (meta.id + ".json");
-  const std::string tmp = writeTemporary(json, meta.toJson().dump(2) + "\n");
+  const fs::path tmp = writeTemporary(ops_, tmp_, json, meta.toJson().dump(2) + "\n");
   const bool created = ::link(tmp.c_str(), json.c_str()) == 0;
   const int err = errno;
   ::unlink(tmp.c_str());
   if (!created && err != EEXIST) ioFail("cannot link into", json, err);
-  fsyncPath(meshes_);
+  fsyncPath(ops_, meshes_);
   return created;
 }
 
@@ -213,7 +184,11 @@ std::optional<StoredMeta> MeshStore::getMeta(const std::string& id) const {
 }
 
 std::string MeshStore::readMesh(const std::string& id) const {
-  return readWhole(meshes_ / (id + ".mesh"));
+  return readWhole(meshPath(id));
+}
+
+fs::path MeshStore::meshPath(const std::string& id) const {
+  return meshes_ / (id + ".mesh");
 }
 
 bool MeshStore::remove(const std::string& id) {
@@ -223,7 +198,7 @@ bool MeshStore::remove(const std::string& id) {
   const fs::path json = meshes_ / (id + ".json");
   const bool existed = ::unlink(json.c_str()) == 0;
   if (!existed && errno != ENOENT) ioFail("cannot remove", json);
-  fsyncPath(meshes_);
+  fsyncPath(ops_, meshes_);
   const fs::path mesh = meshes_ / (id + ".mesh");
   if (::unlink(mesh.c_str()) != 0 && errno != ENOENT) ioFail("cannot remove", mesh);
   return existed;

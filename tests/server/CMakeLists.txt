@@ -5,10 +5,16 @@
 find_package(ZLIB REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 
+# `ctest -L server` runs every test of this directory.
+set_property(DIRECTORY PROPERTY LABELS server)
+
 heatgeo_add_test(test_server_unit SOURCES test_server_unit.cpp LIBS heatgeo_server_lib ZLIB::ZLIB
                  TIMEOUT 60)
 
 heatgeo_add_test(test_auth_unit SOURCES test_auth_unit.cpp LIBS heatgeo_server_lib TIMEOUT 60)
+
+heatgeo_add_test(test_server_layers SOURCES test_server_layers.cpp LIBS heatgeo_server_lib
+                 TIMEOUT 60)
 
 heatgeo_add_test(test_server_core_equality SOURCES test_core_equality.cpp
                  LIBS nlohmann_json::nlohmann_json TIMEOUT 120)
@@ -21,17 +27,17 @@ foreach(script test_api test_durability test_static)
   add_test(NAME server_${script}
            COMMAND ${HEATGEO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/${script}.py
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-  set_tests_properties(server_${script} PROPERTIES TIMEOUT 150
+  set_tests_properties(server_${script} PROPERTIES TIMEOUT 150 LABELS server
                        ENVIRONMENT "HEATGEO_SERVER_BIN=$<TARGET_FILE:heatgeo-server>")
 endforeach()
 # Issue 8: keys, namespaces, quotas, reload, HTTPS, keygen.
 add_test(NAME server_test_auth
          COMMAND ${HEATGEO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_auth.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-set_tests_properties(server_test_auth PROPERTIES TIMEOUT 150
+set_tests_properties(server_test_auth PROPERTIES TIMEOUT 150 LABELS server
                      ENVIRONMENT "HEATGEO_SERVER_BIN=$<TARGET_FILE:heatgeo-server>;HEATGEO_CLI_BIN=$<TARGET_FILE:heatgeo>")
 add_test(NAME server_readme_curl
          COMMAND ${HEATGEO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/readme_curl.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-set_tests_properties(server_readme_curl PROPERTIES TIMEOUT 60
+set_tests_properties(server_readme_curl PROPERTIES TIMEOUT 60 LABELS server
                      ENVIRONMENT "HEATGEO_SERVER_BIN=$<TARGET_FILE:heatgeo-server>")

@@ -12,6 +12,7 @@
 
 #include "heatgeo/server/api_error.h"
 #include "heatgeo/server/auth.h"
+#include "heatgeo/server/domain_error.h"
 #include "heatgeo/server/fairness.h"
 #include "heatgeo/server/quota.h"
 
@@ -169,40 +170,40 @@ TEST(FairQueue, RoundRobinOverKeys) {
   EXPECT_EQ(q.pop(), 2);
 }
 
-TEST(FairSlots, ClientsTakeTurns) {
-  FairSlots slots(1, 100);
-  const auto far = FairSlots::Clock::now() + 30s;
-  ASSERT_TRUE(slots.acquire("holder", far));
+TEST(ThreadBudget, ClientsTakeTurns) {
+  ThreadBudget budget(1, 100);
+  const auto far = ThreadBudget::Clock::now() + 30s;
+  ASSERT_EQ(budget.acquire("holder", 1, far), 1u);
   std::mutex m;
   std::vector<std::string> order;
   std::vector<std::thread> threads;
   auto waiter = [&](std::string key) {
     threads.emplace_back([&, key] {
-      ASSERT_TRUE(slots.acquire(key, far));
+      ASSERT_EQ(budget.acquire(key, 1, far), 1u);
       {
         std::lock_guard lock(m);
         order.push_back(key);
       }
-      slots.release();
+      budget.release(1);
     });
     // Queue in a known order.
-    while (slots.waiting() < threads.size()) std::this_thread::sleep_for(1ms);
+    while (budget.waiting() < threads.size()) std::this_thread::yield();
   };
   for (int i = 0; i < 3; ++i) waiter("flood");
   waiter("victim");
-  slots.release();
+  budget.release(1);
   for (auto& t : threads) t.join();
   EXPECT_EQ(order, (std::vector<std::string>{"flood", "victim", "flood", "flood"}));
-  EXPECT_EQ(slots.inUse(), 0u);
+  EXPECT_EQ(budget.inUse(), 0u);
   // Bounded queue and deadline.
-  FairSlots none(1, 0);
-  ASSERT_TRUE(none.acquire("a", far));
-  EXPECT_FALSE(none.acquire("b", far));
-  FairSlots one(1, 1);
-  ASSERT_TRUE(one.acquire("a", far));
-  EXPECT_FALSE(one.acquire("b", FairSlots::Clock::now() + 20ms));
+  ThreadBudget none(1, 0);
+  ASSERT_EQ(none.acquire("a", 1, far), 1u);
+  EXPECT_EQ(none.acquire("b", 1, far), 0u);
+  ThreadBudget one(1, 1);
+  ASSERT_EQ(one.acquire("a", 1, far), 1u);
+  EXPECT_EQ(one.acquire("b", 1, ThreadBudget::Clock::now() + 20ms), 0u);
   EXPECT_EQ(one.waiting(), 0u);
-  one.release();
+  one.release(1);
   EXPECT_EQ(one.inUse(), 0u);
 }
 
@@ -217,16 +218,18 @@ TEST(PreparePool, RunsLowPriorityRethrowsAndBoundsTheQueue) {
   EXPECT_THROW(pool.run(
                    "a", [] { throw std::runtime_error("boom"); }, far),
                std::runtime_error);
-  // Nested runs (upload work preparing its mesh) execute inline.
+  // Work may not queue more work on its own pool: it would wait for the
+  // thread it runs on.
   bool inner = false;
-  pool.run(
-      "a",
-      [&] {
-        pool.run(
-            "a", [&] { inner = true; }, far);
-      },
-      far);
-  EXPECT_TRUE(inner);
+  EXPECT_THROW(pool.run(
+                   "a",
+                   [&] {
+                     pool.run(
+                         "a", [&] { inner = true; }, far);
+                   },
+                   far),
+               std::logic_error);
+  EXPECT_FALSE(inner);
 
   std::atomic<bool> release{false};
   std::atomic<bool> started{false};
@@ -249,8 +252,8 @@ TEST(PreparePool, RunsLowPriorityRethrowsAndBoundsTheQueue) {
     pool.run(
         "c", [] {}, far);  // the queue holds one
     ADD_FAILURE() << "no 503";
-  } catch (const ApiError& e) {
-    EXPECT_EQ(e.status(), 503);
+  } catch (const DomainError& e) {
+    EXPECT_EQ(e.fault(), Fault::kBusy);
   }
   release = true;
   busy.join();
@@ -274,7 +277,7 @@ TEST(PreparePool, RunsLowPriorityRethrowsAndBoundsTheQueue) {
   bool ran = false;
   EXPECT_THROW(slow.run(
                    "b", [&] { ran = true; }, PreparePool::Clock::now() + 20ms),
-               ApiError);
+               DomainError);
   go = true;
   holder.join();
   EXPECT_FALSE(ran);

@@ -251,18 +251,6 @@ TEST(SolverCache, LruEvictionAndSingleFlight) {
   EXPECT_EQ(cache.state("z"), SolverCache::State::kAbsent);
 }
 
-TEST(Slots, BoundedQueueAndDeadline) {
-  Slots slots(1, 0);
-  EXPECT_TRUE(slots.acquire(Clock::now()));
-  EXPECT_FALSE(slots.acquire(Clock::now() + std::chrono::seconds(5)));  // queue of 0: at once
-  slots.release();
-  Slots queued(1, 1);
-  EXPECT_TRUE(queued.acquire(Clock::now()));
-  const auto t0 = Clock::now();
-  EXPECT_FALSE(queued.acquire(Clock::now() + std::chrono::milliseconds(50)));
-  EXPECT_GE(Clock::now() - t0, std::chrono::milliseconds(45));
-}
-
 TEST(Storage, CommitMarkerAndRemoval) {
   TempDir dir;
   MeshStore store(dir.path);
@@ -337,15 +325,15 @@ TEST(ServiceHandlers, UploadAndDistanceWithoutSockets) {
   const std::string body = core::writeMesh(mesh, core::MeshFormat::kRaw);
   UploadRequest up;
   up.body = body;
-  const HttpResponse created = service.upload(up);
+  const HttpResponse created = service.uploads().handle(up);
   EXPECT_EQ(created.status, 201);
   const json cj = json::parse(created.body);
-  EXPECT_EQ(service.upload(up).status, 200);
+  EXPECT_EQ(service.uploads().handle(up).status, 200);
 
   DistanceRequest q;
   q.mesh_id = cj.at("id");
   q.sets.push_back({core::Source::atVertex(4)});
-  const HttpResponse res = service.distance(q, Clock::now());
+  const HttpResponse res = service.queries().handle(q, Clock::now());
   ASSERT_EQ(res.status, 200);
   const auto want = core::HeatSolver::prepare(mesh)->distance(q.sets[0]);
   const auto got = json::parse(res.body).at("distances").get<std::vector<double>>();
@@ -353,7 +341,7 @@ TEST(ServiceHandlers, UploadAndDistanceWithoutSockets) {
   for (std::size_t i = 0; i < got.size(); ++i) EXPECT_NEAR(got[i], want[i], 1e-12);
 
   q.sets[0] = {core::Source::atVertex(100000)};
-  EXPECT_THROW(service.distance(q, Clock::now()), core::Error);
+  EXPECT_THROW(service.queries().handle(q, Clock::now()), core::Error);
 
   // Routing: 404, 405 and an error body with the request ID.
   HttpRequest req;

@@ -1,7 +1,10 @@
 // Errors as the API reports them: an HTTP status, a stable snake_case code and
 // a message, sent as {"error": {"code": ..., "message": ...}}. Core error codes
 // keep the core's spelling (core::errorCodeName); the server adds its own.
-// toApiError() is the one place mapping core codes and exceptions to statuses.
+// toApiError() is the one place mapping exceptions to statuses: core::Error
+// codes (httpStatus) and the lower layers' DomainError faults (faultStatus).
+// ApiError itself is thrown only by the HTTP-facing code (routing, request
+// parsing, authentication), which speaks in statuses anyway.
 #pragma once
 
 #include <cstddef>
@@ -14,6 +17,7 @@
 #include <vector>
 
 #include "heatgeo/error.h"
+#include "heatgeo/server/domain_error.h"
 
 namespace heatgeo::server {
 
@@ -31,6 +35,8 @@ inline constexpr std::string_view kForbidden = "forbidden";
 inline constexpr std::string_view kQuotaExceeded = "quota_exceeded";
 inline constexpr std::string_view kRateLimited = "rate_limited";
 inline constexpr std::string_view kConcurrencyLimit = "concurrency_limit";
+inline constexpr std::string_view kInsufficientStorage = "insufficient_storage";
+inline constexpr std::string_view kStoredMeshCorrupt = "stored_mesh_corrupt";
 }  // namespace codes
 
 class ApiError : public std::runtime_error {
@@ -64,11 +70,19 @@ class ApiError : public std::runtime_error {
 // The HTTP status of a core error code.
 int httpStatus(core::ErrorCode code);
 
+// What a DomainError's fault becomes. `public_message` replaces the
+// exception's text for 5xx faults whose text may name files; empty: the
+// exception's text is safe to send.
+struct FaultStatus {
+  int status;
+  std::string_view code;
+  int retry_after_s;  // Retry-After; 0: none (kRateLimited: from the error)
+  std::string_view public_message;
+};
+FaultStatus faultStatus(Fault fault);
+
 ApiError badRequest(const std::string& message);  // 400 invalid_input
-ApiError notFound(const std::string& message);    // 404 not_found
-ApiError overloaded(const std::string& message);  // 503 overloaded, Retry-After: 1
-// 413 too_large: a prepared solver of `bytes` exceeds the whole cache budget.
-ApiError tooLargeForCache(std::size_t bytes, std::uint64_t budget);
+ApiError notFound(const std::string& message);    // 404 not_found (routing)
 
 // Maps any exception to what the client sees. For 5xx the message is a
 // generic text: the caller logs `internal_detail` (the real what()) once with

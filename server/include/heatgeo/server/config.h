@@ -28,9 +28,14 @@ struct Config {
   // HTTP worker threads: each open connection holds one while it is served
   // or kept alive, so this bounds concurrent connections, not CPU use.
   std::size_t threads = 64;
-  // Solves and preparations running at once (CPU work); 0 = hardware threads.
+  // Thread units of the queries running at once (CPU work); 0 = hardware threads.
   std::size_t solve_threads = 0;
-  // Requests allowed to wait for a solve slot before 503 Overloaded.
+  // Most units (threads) one query takes: it takes as many as are free when
+  // it starts, at least one, at most this. 0 = solve_threads, so that a
+  // query alone on the server runs with every thread the core can use, and
+  // concurrent queries share the units instead of oversubscribing the cores.
+  std::size_t query_threads = 0;
+  // Requests allowed to wait for thread units before 503 Overloaded.
   std::size_t max_queue = 256;
   Limits limits;
   // Socket-level protections (see README, "Hardening").
@@ -68,7 +73,12 @@ struct Config {
   std::uint64_t cacheBytes() const { return std::uint64_t{cache_mb} << 20; }
 };
 
-// Parses flags and HEATGEO_* variables. Returns nullopt after printing help
+// `c` with its 0 ("automatic") counts resolved: solve_threads to the
+// hardware's, prepare_threads to half of it, query_threads to solve_threads
+// (and never more than solve_threads).
+Config normalized(Config c);
+
+// Parses flags and HEATGEO_* variables (normalized). Returns nullopt after printing help
 // or an error (the exit code is then in `exit_code`).
 std::optional<Config> parseConfig(int argc, char** argv, int& exit_code);
 

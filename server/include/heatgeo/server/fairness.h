@@ -1,8 +1,13 @@
-// Fair sharing of the CPU between clients (issue 8).
+// Fair sharing of the CPU between clients. The client ("" in the auth-off
+// mode) is always passed in by the caller: nothing here knows who a thread
+// works for.
 //
-// FairSlots: the query slots. Waiters queue per client and slots are handed
-// out round-robin over the clients that wait, so a client with many queued
-// requests delays another client by at most one turn, not by its whole queue.
+// ThreadBudget: the queries' thread units (--solve-threads). A query takes
+// between one and --query-threads units and runs that many threads, so the
+// threads of all running queries never exceed the budget. Waiters queue per
+// client and are served round-robin over the clients that wait, so a client
+// with many queued requests delays another client by at most one turn, not
+// by its whole queue.
 //
 // PreparePool: bulk work on dedicated threads at a lower CPU priority (nice),
 // with the same per-client round-robin queue. The service has two: uploads
@@ -28,21 +33,6 @@
 #include <vector>
 
 namespace heatgeo::server {
-
-// The client on whose behalf this thread works ("" in the auth-off mode):
-// set by the service for the duration of a request, read by the pools to
-// queue work per client without threading a name through every layer.
-const std::string& currentClient();
-class ClientScope {
- public:
-  explicit ClientScope(std::string name);
-  ~ClientScope();
-  ClientScope(const ClientScope&) = delete;
-  ClientScope& operator=(const ClientScope&) = delete;
-
- private:
-  std::string previous_;
-};
 
 // Round-robin over per-key FIFO queues.
 template <class T>
@@ -96,33 +86,46 @@ class FairQueue {
   std::size_t size_ = 0;
 };
 
-class FairSlots {
+class ThreadBudget {
  public:
   using Clock = std::chrono::steady_clock;
-  FairSlots(std::size_t slots, std::size_t max_waiting);
-  // False when `max_waiting` requests already wait, or at the deadline.
-  bool acquire(const std::string& key, Clock::time_point deadline);
-  void release();
+  // `units` thread units (at least one); at most `max_waiting` callers wait.
+  ThreadBudget(std::size_t units, std::size_t max_waiting);
+
+  // Waits, in `client`'s turn, until a unit is free, then takes as many free
+  // units as there are, up to `max_units` (at least 1). Returns how many it
+  // took; 0 when `max_waiting` callers already wait or at the deadline.
+  std::size_t acquire(const std::string& client, std::size_t max_units,
+                      Clock::time_point deadline);
+  void release(std::size_t units);
+
+  std::size_t units() const { return units_; }
   std::size_t inUse() const;
   std::size_t waiting() const;
 
-  class Guard {
+  // Holds units taken by acquire() and gives them back.
+  class Lease {
    public:
-    explicit Guard(FairSlots& s) : s_(&s) {}
-    Guard(const Guard&) = delete;
-    Guard& operator=(const Guard&) = delete;
-    ~Guard() { s_->release(); }
+    Lease(ThreadBudget& budget, std::size_t units) : budget_(&budget), units_(units) {}
+    Lease(const Lease&) = delete;
+    Lease& operator=(const Lease&) = delete;
+    ~Lease() { budget_->release(units_); }
+    std::size_t units() const { return units_; }
 
    private:
-    FairSlots* s_;
+    ThreadBudget* budget_;
+    std::size_t units_;
   };
 
  private:
   struct Waiter {
+    std::size_t want = 1;
+    std::size_t granted = 0;
     std::condition_variable cv;
-    bool granted = false;
   };
-  const std::size_t slots_;
+  void grantLocked();
+
+  const std::size_t units_;
   const std::size_t max_waiting_;
   mutable std::mutex mutex_;
   std::size_t used_ = 0;
@@ -141,9 +144,11 @@ class PreparePool {
   PreparePool& operator=(const PreparePool&) = delete;
 
   // Runs `work` on a pool thread in `key`'s turn and waits for it. Throws
-  // ApiError 503 when the queue is full or `deadline` passes before the work
-  // starts (it is then dropped); once started it runs to the end. Rethrows
-  // the work's exception.
+  // DomainError kBusy when the queue is full or `deadline` passes before the
+  // work starts (it is then dropped), kShuttingDown when stopping; once
+  // started it runs to the end. Rethrows the work's exception. Must not be
+  // called from the pool's own work (std::logic_error): the work would wait
+  // for the thread it runs on.
   void run(const std::string& key, const std::function<void()>& work, Clock::time_point deadline);
 
   std::size_t queued() const;

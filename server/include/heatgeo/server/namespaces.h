@@ -29,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include "heatgeo/server/file_io.h"
 #include "heatgeo/server/registry.h"
 
 namespace heatgeo::server {
@@ -50,7 +51,8 @@ struct NamespacedUpload {
 
 class Namespaces {
  public:
-  Namespaces(std::filesystem::path root, Registry& registry);
+  // Files are written through `ops` (tests make them fail).
+  Namespaces(std::filesystem::path root, Registry& registry, FileOps ops = FileOps::system());
 
   static std::string apiId(const std::string& owner, const std::string& content_id);
 
@@ -73,8 +75,8 @@ class Namespaces {
 
   // Stores (or finds) the blob, then the owner's reference. When the owner
   // does not hold this mesh yet, `admit(stored_bytes)` runs first and may
-  // throw (quotas). Throws what Registry::upload throws; nothing is left held
-  // on failure. prepare = false stores without preparing (Registry::store:
+  // throw (quotas). Throws what Registry::upload throws (DomainError
+  // kOutOfSpace on a full disk); nothing is left held on failure. prepare = false stores without preparing (Registry::store:
   // behind a balancer the mesh's owner replica prepares it).
   NamespacedUpload upload(const std::string& owner, const core::Mesh& mesh,
                           const MeshOptions& options, const nlohmann::json& report,
@@ -99,6 +101,7 @@ class Namespaces {
 
   std::filesystem::path root_;
   Registry& registry_;
+  FileOps ops_;
 };
 
 }  // namespace heatgeo::server

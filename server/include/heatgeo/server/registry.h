@@ -1,10 +1,9 @@
-// The meshes this server knows: stored metadata (MeshStore), prepared solvers
-// (SolverCache), and the single-flight bookkeeping that makes concurrent
-// uploads of one mesh prepare it once. No HTTP here.
+// The meshes this server knows: stored metadata (MeshStore) and prepared
+// solvers (SolverCache); concurrent uploads of one mesh prepare and store it
+// once (SingleFlight). No HTTP here: failures are DomainError or core::Error.
 #pragma once
 
 #include <functional>
-#include <future>
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -14,6 +13,7 @@
 
 #include "heatgeo/mesh.h"
 #include "heatgeo/server/mesh_id.h"
+#include "heatgeo/server/single_flight.h"
 #include "heatgeo/server/solver_cache.h"
 #include "heatgeo/server/storage.h"
 
@@ -35,26 +35,33 @@ struct StoreOutcome {
 
 class Registry {
  public:
-  // Where preparations run (the service's prepare pool, fairness.h): `work`
-  // prepares the solver; the runner returns once it has run, or throws
-  // (ApiError 503 when no thread is free by the deadline).
-  using PrepareRunner =
-      std::function<void(const std::function<void()>& work, Clock::time_point deadline)>;
+  // Where preparations run (the service's prepare pool, fairness.h), in
+  // `client`'s turn: the runner returns once `work` has run, or throws
+  // (DomainError kBusy when no thread is free by the deadline). The runner is
+  // called from request threads only, never from inside its own work.
+  using PrepareRunner = std::function<void(const std::string& client,
+                                           const std::function<void()>& work,
+                                           Clock::time_point deadline)>;
 
-  Registry(MeshStore& store, SolverCache& cache, PrepareRunner runner, Metrics* metrics);
+  // `prepare_threads`: PrepareOptions::threads of every preparation.
+  Registry(MeshStore& store, SolverCache& cache, PrepareRunner runner, unsigned prepare_threads,
+           Metrics* metrics);
 
   // Reads the metadata of every stored mesh; returns how many.
   std::size_t loadIndex(std::vector<std::string>* skipped = nullptr);
 
   // Stores and prepares `mesh` (already read and validated) unless a mesh
-  // with the same ID exists. Concurrent uploads of one ID prepare it once:
-  // the others wait for the first and report created = false.
-  // Throws ApiError 413 when the prepared solver exceeds the whole cache
-  // budget (nothing is stored then), core::Error from preparation.
-  UploadOutcome upload(const core::Mesh& mesh, const MeshOptions& options,
-                       const nlohmann::json& report, Clock::time_point deadline);
+  // with the same ID exists; `client` queues the preparation. Concurrent
+  // uploads of one ID prepare it once: the others wait for the first and
+  // report created = false. Throws DomainError kTooLarge when the prepared
+  // solver exceeds the whole cache budget, kOutOfSpace when the disk is full
+  // (nothing is stored or recorded then), core::Error from preparation.
+  UploadOutcome upload(const std::string& client, const core::Mesh& mesh,
+                       const MeshOptions& options, const nlohmann::json& report,
+                       Clock::time_point deadline);
   // The same, with canonicalMeshBytes(mesh) and its meshId already computed.
-  UploadOutcome upload(const core::Mesh& mesh, const std::string& canonical, const std::string& id,
+  UploadOutcome upload(const std::string& client, const core::Mesh& mesh,
+                       const std::string& canonical, const std::string& id,
                        const MeshOptions& options, const nlohmann::json& report,
                        Clock::time_point deadline);
 
@@ -79,28 +86,40 @@ class Registry {
   // Removes from memory and disk; false when unknown.
   bool remove(const std::string& id);
 
-  // The prepared solver, preparing it from disk when it is not in memory
-  // (`reason` labels that preparation in the metrics: "reload" for queries,
-  // "prepare" for POST /v1/meshes/{id}/prepare).
-  // Throws ApiError 404 when the mesh is unknown, 503 at the deadline.
-  SolverCache::Lookup solver(const std::string& id, Clock::time_point deadline,
-                             std::string_view reason = "reload");
+  // The prepared solver, preparing it from disk in `client`'s turn when it
+  // is not in memory (`reason` labels that preparation in the metrics:
+  // "reload" for queries, "prepare" for POST /v1/meshes/{id}/prepare).
+  // Throws DomainError kNotFound when the mesh is unknown, kBusy at the
+  // deadline, kStoredMeshCorrupt when the stored bytes fail their checksum.
+  SolverCache::Lookup solver(const std::string& client, const std::string& id,
+                             Clock::time_point deadline, std::string_view reason = "reload");
+
+  // The stored canonical bytes of `id`, checked against the ID (a content
+  // hash). Throws DomainError kNotFound when gone, kStoredMeshCorrupt (after
+  // one error log line naming the file) when the check fails.
+  std::string readVerified(const std::string& id, const MeshOptions& options);
 
   SolverCache& cache() { return cache_; }
 
  private:
   // Drops a mesh deleted by another replica from the index and the cache.
   void forget(const std::string& id);
-  SolverPtr prepareTimed(const core::Mesh& mesh, const MeshOptions& options,
-                         std::string_view reason, Clock::time_point deadline, double* ms);
+  SolverPtr prepareTimed(const std::string& client, const core::Mesh& mesh,
+                         const MeshOptions& options, std::string_view reason,
+                         Clock::time_point deadline, double* ms);
+  UploadOutcome storeNew(const std::string& client, const core::Mesh& mesh,
+                         const std::string& canonical, const std::string& id,
+                         const MeshOptions& options, const nlohmann::json& report,
+                         Clock::time_point deadline);
 
   MeshStore& store_;
   SolverCache& cache_;
   Metrics* metrics_;
   PrepareRunner runner_;
+  unsigned prepare_threads_;
   mutable std::mutex mutex_;
   std::map<std::string, StoredMeta> index_;
-  std::map<std::string, std::shared_future<UploadOutcome>> uploading_;
+  SingleFlight<std::string, UploadOutcome> uploading_;
 };
 
 }  // namespace heatgeo::server

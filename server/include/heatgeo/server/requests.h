@@ -47,7 +47,11 @@ struct DistanceRequest {
 // Parses {"sources": [...]} or {"source_sets": [[...], ...]}, optional
 // "targets". A source or target is a vertex index or {"face": f, "bary": [a, b, c]}.
 // Checks counts against `limits`; index ranges are checked against the mesh
-// later (422). Throws ApiError.
+// by checkAgainstMesh (422). Throws ApiError.
 DistanceRequest parseDistanceRequest(const HttpRequest& req, const Limits& limits);
+
+// The one check of a query's sources and targets against its mesh: every
+// vertex and face index in range (core::Error kOutOfRange, naming where).
+void checkAgainstMesh(const DistanceRequest& req, const core::HeatSolver& solver);
 
 }  // namespace heatgeo::server

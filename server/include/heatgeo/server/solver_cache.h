@@ -5,10 +5,8 @@
 #pragma once
 
 #include <chrono>
-#include <condition_variable>
 #include <cstdint>
 #include <functional>
-#include <future>
 #include <list>
 #include <memory>
 #include <mutex>
@@ -18,6 +16,8 @@
 #include <vector>
 
 #include "heatgeo/heat_solver.h"
+#include "heatgeo/server/domain_error.h"
+#include "heatgeo/server/single_flight.h"
 
 namespace heatgeo::server {
 
@@ -25,6 +25,9 @@ class Metrics;
 
 using SolverPtr = std::shared_ptr<const core::HeatSolver>;
 using Clock = std::chrono::steady_clock;
+
+// DomainError kTooLarge: a prepared solver of `bytes` exceeds the whole budget.
+DomainError tooLargeForCache(std::size_t bytes, std::uint64_t budget);
 
 class SolverCache {
  public:
@@ -43,7 +46,7 @@ class SolverCache {
 
   // The solver for `id`: from memory, or from `load` (run by exactly one
   // caller at a time per ID). Rethrows the loader's exception to every waiter.
-  // Throws ApiError 503 when `deadline` passes while waiting for another load.
+  // Throws DomainError kBusy when `deadline` passes while waiting for another load.
   Lookup get(const std::string& id, const Loader& load, Clock::time_point deadline);
 
   // Puts a freshly prepared solver in (most recently used), evicting others.
@@ -65,6 +68,8 @@ class SolverCache {
   };
   using Lru = std::list<Entry>;  // front: most recently used
 
+  // The cached solver, marked most recently used; null when absent.
+  SolverPtr touch(const std::string& id);
   void insertLocked(const std::string& id, SolverPtr solver);
   void publishLocked();
 
@@ -73,39 +78,8 @@ class SolverCache {
   mutable std::mutex mutex_;
   Lru lru_;
   std::unordered_map<std::string, Lru::iterator> index_;
-  std::unordered_map<std::string, std::shared_future<SolverPtr>> loading_;
+  SingleFlight<std::string, SolverPtr> loading_;
   std::uint64_t bytes_ = 0;
-};
-
-// A counting semaphore with a bounded wait queue and deadlines: admission
-// control for CPU work (solves and preparations).
-class Slots {
- public:
-  Slots(std::size_t slots, std::size_t max_waiting);
-  // False when the queue is full or the deadline passes.
-  bool acquire(Clock::time_point deadline);
-  void release();
-  std::size_t inUse() const;
-  std::size_t waiting() const;
-
-  class Guard {
-   public:
-    explicit Guard(Slots& s) : s_(&s) {}
-    Guard(const Guard&) = delete;
-    Guard& operator=(const Guard&) = delete;
-    ~Guard() { s_->release(); }
-
-   private:
-    Slots* s_;
-  };
-
- private:
-  const std::size_t slots_;
-  const std::size_t max_waiting_;
-  mutable std::mutex mutex_;
-  std::condition_variable cv_;
-  std::size_t used_ = 0;
-  std::size_t waiting_ = 0;
 };
 
 }  // namespace heatgeo::server

@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "heatgeo/server/file_io.h"
 #include "heatgeo/server/mesh_id.h"
 
 namespace heatgeo::server {
@@ -39,8 +40,9 @@ struct StoredMeta {
 
 class MeshStore {
  public:
-  // Creates the directories when missing; throws core::Error(kIo) when it cannot.
-  explicit MeshStore(std::filesystem::path root);
+  // Creates the directories when missing; throws core::Error(kIo) when it
+  // cannot. Files are written through `ops` (tests make them fail).
+  explicit MeshStore(std::filesystem::path root, FileOps ops = FileOps::system());
 
   // Writes mesh and metadata durably (see above). Returns once both are on
   // disk: true when this call committed the mesh, false when another writer
@@ -56,6 +58,7 @@ class MeshStore {
   bool isCommitted(const std::string& id) const;
   // The canonical bytes; throws core::Error(kIo) when missing or unreadable.
   std::string readMesh(const std::string& id) const;
+  std::filesystem::path meshPath(const std::string& id) const;  // the .mesh file
   // Removes the mesh; false when it was not there.
   bool remove(const std::string& id);
   // Removes temporary files older than `age` (left by a crash).
@@ -64,12 +67,12 @@ class MeshStore {
   const std::filesystem::path& root() const { return root_; }
 
  private:
-  // Writes and fsyncs a new file in tmp/; returns its path.
-  std::string writeTemporary(const std::filesystem::path& target, std::string_view bytes);
+  bool commit(const StoredMeta& meta, std::string_view canonical_bytes);
   void writeAtomically(const std::filesystem::path& target, std::string_view bytes);
   std::filesystem::path root_;
   std::filesystem::path meshes_;
   std::filesystem::path tmp_;
+  FileOps ops_;
 };
 
 // The current time as RFC 3339 UTC ("2026-01-02T03:04:05Z").

@@ -1,0 +1,85 @@
+#include "heatgeo/server/query_service.h"
+
+#include "heatgeo/server/domain_error.h"
+#include "heatgeo/server/responses.h"
+
+namespace heatgeo::server {
+
+namespace {
+double msBetween(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+}  // namespace
+
+HttpResponse QueryService::handle(const DistanceRequest& req, Clock::time_point received,
+                                  const Principal& who) {
+  const MeshRef ref = ctx_.resolveOwn(req.mesh_id, who);
+  const auto deadline = ctx_.deadlineFrom(received);
+  const std::size_t inflight = who.limits.max_inflight_queries;
+  if (!ctx_.queries.tryEnter(who.name, inflight)) {
+    throw DomainError(Fault::kConcurrencyLimit,
+                      "this client already has " + std::to_string(inflight) +
+                          " queries in progress (max_inflight_queries)");
+  }
+  ClientCounters::Guard in_progress(ctx_.queries, who.name);
+  SolverCache::Lookup lookup;
+  try {
+    lookup = ctx_.registry.solver(who.name, ref.content_id, deadline);
+  } catch (const DomainError& e) {
+    // The API ID, not the content ID, is what the client knows.
+    if (e.fault() == Fault::kNotFound) throw DomainError(Fault::kNotFound, "no mesh with id " + ref.id);
+    throw;
+  }
+  const core::HeatSolver& solver = *lookup.solver;
+  checkAgainstMesh(req, solver);
+
+  DistanceFields out;
+  const auto queued = Clock::now();
+  Clock::time_point solve_start;
+  Clock::time_point solve_end;
+  auto solve = [&] {
+    const std::size_t units = ctx_.query_threads.acquire(who.name, ctx_.config.query_threads,
+                                                         deadline);
+    if (units == 0) {
+      ctx_.metrics.overloaded();
+      throw DomainError(Fault::kBusy, "too many queries in progress");
+    }
+    ThreadBudget::Lease lease(ctx_.query_threads, units);
+    const core::QueryOptions options{.threads = static_cast<unsigned>(units)};
+    solve_start = Clock::now();
+    if (req.batched) {
+      out.fields = solver.distanceBatch(req.sets, options, nullptr);
+    } else {
+      out.fields.push_back(solver.distance(req.sets.front(), options, nullptr));
+    }
+    solve_end = Clock::now();
+  };
+  if (req.sets.size() > 1) {
+    // Bulk work: on the batch pool's threads, at a lower priority than single queries.
+    ctx_.batch_pool.run(who.name, solve, deadline);
+  } else {
+    solve();
+  }
+  if (req.has_targets) {
+    for (auto& field : out.fields) {
+      std::vector<double> at;
+      at.reserve(req.targets.size());
+      for (const auto& t : req.targets) {
+        at.push_back(t.kind == core::Source::Kind::kVertex ? field[t.vertex]
+                                                           : solver.evaluate(field, t.point));
+      }
+      field = std::move(at);
+    }
+  }
+  out.id = ref.id;
+  out.vertices = solver.numVertices();
+  out.batched = req.batched;
+  out.cache_hit = lookup.hit;
+  out.prepare_ms = lookup.wait_ms;
+  out.queue_ms = msBetween(queued, solve_start);
+  out.solve_ms = msBetween(solve_start, solve_end);
+  out.total_ms = msBetween(received, Clock::now());
+  return req.binary ? binaryDistanceResponse(out) : jsonDistanceResponse(out);
+}
+
+}  // namespace heatgeo::server
