@@ -34,6 +34,15 @@ info:
     is **429** `concurrency_limit`; both 429s carry `Retry-After`. The
     operations endpoints (`/healthz`, `/readyz`, `/metrics`,
     `/v1/openapi.yaml`) and CORS preflights need no key.
+
+    **Server-side failures.** A disk that fills up while an upload is stored
+    is **507** `insufficient_storage`: nothing of that upload is kept, and
+    the same upload succeeds once there is space. A stored mesh whose bytes
+    no longer match its ID (a content hash) is **500** `stored_mesh_corrupt`
+    on every endpoint that reads it (`/distance`, `/prepare`, `/geometry`):
+    delete it and upload it again. Any other server fault is **500**
+    `internal` or `io_error` with a generic message; the detail is in the
+    server log under the response's `X-Request-Id`.
   license:
     name: MIT
 jsonSchemaDialect: https://json-schema.org/draft/2020-12/schema
@@ -163,7 +172,9 @@ paths:
         '415': {$ref: '#/components/responses/Unsupported'}
         '422': {$ref: '#/components/responses/Unprocessable'}
         '429': {$ref: '#/components/responses/TooManyRequests'}
+        '500': {$ref: '#/components/responses/ServerError'}
         '503': {$ref: '#/components/responses/Overloaded'}
+        '507': {$ref: '#/components/responses/InsufficientStorage'}
   /v1/meshes/{id}:
     parameters:
       - $ref: '#/components/parameters/MeshId'
@@ -239,6 +250,7 @@ paths:
         '415': {$ref: '#/components/responses/Unsupported'}
         '422': {$ref: '#/components/responses/Unprocessable'}
         '429': {$ref: '#/components/responses/TooManyRequests'}
+        '500': {$ref: '#/components/responses/ServerError'}
         '503': {$ref: '#/components/responses/Overloaded'}
   /v1/meshes/{id}/geometry:
     parameters:
@@ -268,6 +280,7 @@ paths:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
         '429': {$ref: '#/components/responses/TooManyRequests'}
+        '500': {$ref: '#/components/responses/ServerError'}
   /v1/meshes/{id}/prepare:
     parameters:
       - $ref: '#/components/parameters/MeshId'
@@ -296,6 +309,7 @@ paths:
         '413': {$ref: '#/components/responses/TooLarge'}
         '422': {$ref: '#/components/responses/Unprocessable'}
         '429': {$ref: '#/components/responses/TooManyRequests'}
+        '500': {$ref: '#/components/responses/ServerError'}
         '503': {$ref: '#/components/responses/Overloaded'}
   /healthz:
     get:
@@ -414,6 +428,22 @@ components:
           schema: {$ref: 'schemas/error.json'}
     Unprocessable:
       description: Invalid mesh, unfactorable system, or a source or target out of range (invalid_mesh, solver_failure, out_of_range).
+      content:
+        application/json:
+          schema: {$ref: 'schemas/error.json'}
+    ServerError:
+      description: >-
+        A stored mesh that fails its checksum (stored_mesh_corrupt: delete it
+        and upload it again), or another server fault (internal, io_error).
+        The message is generic; the server logs the detail once with the
+        request ID.
+      content:
+        application/json:
+          schema: {$ref: 'schemas/error.json'}
+    InsufficientStorage:
+      description: >-
+        The data directory's file system is full (insufficient_storage).
+        Nothing of the upload was stored; retry once there is space.
       content:
         application/json:
           schema: {$ref: 'schemas/error.json'}

@@ -113,6 +113,21 @@ TEST(ErrorMapping, EveryFaultHasItsStatusAndCode) {
   EXPECT_EQ(limited.error.retryAfter(), 3);
 }
 
+// Every code the mapping can produce is one the contract lists.
+TEST(ErrorMapping, EveryFaultCodeIsInTheErrorSchema) {
+  std::ifstream in(std::string(HEATGEO_SOURCE_DIR) + "/proto/schemas/error.json");
+  ASSERT_TRUE(in);
+  const json schema = json::parse(in);
+  const auto codes = schema["properties"]["error"]["properties"]["code"]["enum"]
+                         .get<std::vector<std::string>>();
+  for (Fault f : {Fault::kNotFound, Fault::kBusy, Fault::kShuttingDown, Fault::kTooLarge,
+                  Fault::kQuotaExceeded, Fault::kConcurrencyLimit, Fault::kRateLimited,
+                  Fault::kStoredMeshCorrupt, Fault::kOutOfSpace}) {
+    EXPECT_NE(std::find(codes.begin(), codes.end(), std::string(faultName(f))), codes.end())
+        << faultName(f);
+  }
+}
+
 TEST(SingleFlight, ConcurrentCallersShareOneRun) {
   SingleFlight<std::string, int> flight;
   const auto far = std::chrono::steady_clock::now() + 30s;
