@@ -35,13 +35,11 @@ add_library(heatgeo_server_lib
   src/requests.cpp
   src/service.cpp
   src/static_files.cpp
-  src/placement.cpp
 )
 target_include_directories(heatgeo_server_lib PUBLIC include)
 target_link_libraries(heatgeo_server_lib
   PUBLIC heatgeo_core nlohmann_json::nlohmann_json spdlog::spdlog prometheus-cpp::core
-  PRIVATE CLI11::CLI11 OpenSSL::Crypto ZLIB::ZLIB Threads::Threads
-          PkgConfig::HTTPLIB)  # placement.cpp: the client to the balancer
+  PRIVATE CLI11::CLI11 OpenSSL::Crypto ZLIB::ZLIB Threads::Threads)
 target_compile_definitions(heatgeo_server_lib PRIVATE
   HEATGEO_OPENAPI_PATH="${CMAKE_SOURCE_DIR}/proto/openapi.yaml"
   HEATGEO_BUILD_WEB_ROOT="${HEATGEO_WEB_DIST}")

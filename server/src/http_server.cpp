@@ -1,6 +1,7 @@
-// The only translation unit that serves with httplib.h (placement.cpp uses
-// its client, to the balancer). It moves bytes between cpp-httplib 0.11.4
-// and Service, and closes that version's gaps itself:
+// The only translation unit that includes httplib.h: the server, which moves
+// bytes between cpp-httplib 0.11.4 and Service, and the client that asks the
+// balancer to have a mesh prepared by its owner (placement.h). The server
+// closes that version's gaps itself:
 //  - body limits hold for chunked bodies and bodies without Content-Length
 //    (counted while streaming through the ContentReader, aborted when over);
 //  - compressed bodies are decoded by httplib chunk by chunk, and the same
@@ -26,6 +27,7 @@
 
 #include "heatgeo/error.h"
 #include "heatgeo/server/api_error.h"
+#include "heatgeo/server/placement.h"
 #include "heatgeo/server/service.h"
 
 namespace heatgeo::server {
@@ -120,6 +122,66 @@ int serve(const Config& config, Service& service, Server<Base>& svr);
 
 }  // namespace
 
+// ---- the client half of upload placement (placement.h) ----
+
+namespace {
+
+class BalancerPlacement final : public Placement {
+ public:
+  BalancerPlacement(HttpEndpoint balancer, double timeout_s)
+      : balancer_(std::move(balancer)), timeout_s_(timeout_s) {}
+
+  RemotePrepare prepare(const std::string& id, const std::string& authorization) override {
+    RemotePrepare out;
+    // One client per call: httplib's Client is not meant for concurrent use,
+    // and an upload is rare next to the preparation it waits for.
+    httplib::Client client(balancer_.host, balancer_.port);
+    client.set_connection_timeout(2, 0);
+    const auto sec = static_cast<time_t>(std::floor(timeout_s_));
+    client.set_read_timeout(sec,
+                            static_cast<time_t>((timeout_s_ - static_cast<double>(sec)) * 1e6));
+    client.set_write_timeout(5, 0);
+    httplib::Headers headers;
+    if (!authorization.empty()) headers.emplace("Authorization", authorization);
+    auto res =
+        client.Post("/v1/meshes/" + id + "/prepare", headers, std::string(), "application/json");
+    if (!res) {
+      out.detail = "no response from the balancer: " + httplib::to_string(res.error());
+      return out;
+    }
+    out.status = res->status;
+    out.body = nlohmann::json::parse(res->body, nullptr, /*allow_exceptions=*/false);
+    const bool is_error_doc = out.body.is_object() && out.body.contains("error") &&
+                              out.body["error"].is_object() &&
+                              out.body["error"].value("code", "").size() > 0;
+    const bool is_prepared_doc =
+        out.body.is_object() && out.body.value("id", "") == id && out.body.contains("bytes_held") &&
+        out.body["bytes_held"].is_number_unsigned() && out.body.contains("prepare_ms") &&
+        out.body["prepare_ms"].is_number() &&
+        (!out.body.contains("replica") || out.body["replica"].is_null() ||
+         out.body["replica"].is_string());
+    if (res->status == 200 && is_prepared_doc) {
+      out.outcome = RemotePrepare::Outcome::kPrepared;
+    } else if ((res->status == 413 || res->status == 422) && is_error_doc) {
+      out.outcome = RemotePrepare::Outcome::kRefused;
+    } else {
+      out.detail = "the balancer answered " + std::to_string(res->status);
+      if (is_error_doc) out.detail += " " + out.body["error"].value("code", "");
+    }
+    return out;
+  }
+
+ private:
+  HttpEndpoint balancer_;
+  double timeout_s_;
+};
+
+}  // namespace
+
+std::unique_ptr<Placement> makeBalancerPlacement(const HttpEndpoint& balancer, double timeout_s) {
+  return std::make_unique<BalancerPlacement>(balancer, timeout_s);
+}
+
 int runServer(const Config& config) {
   // Signals go through a self-pipe to one waiting thread. (Blocking them with
   // pthread_sigmask is not enough: libraries such as OpenBLAS start threads
@@ -134,6 +196,11 @@ int runServer(const Config& config) {
   signal(SIGPIPE, SIG_IGN);
 
   Service service(config);
+  if (!config.balancer_url.empty()) {
+    const auto endpoint = parseHttpUrl(config.balancer_url);
+    if (!endpoint) throw std::invalid_argument("bad --balancer-url " + config.balancer_url);
+    service.setPlacement(makeBalancerPlacement(*endpoint, config.balancer_timeout_s));
+  }
   if (!config.tls_cert.empty()) {
     Server<httplib::SSLServer> svr(config.tls_cert.c_str(), config.tls_key.c_str());
     if (!svr.is_valid()) {

@@ -44,11 +44,6 @@ Service::Service(Config config, FileOps ops)
     spdlog::info("authentication on: key_file={} keys={} clients={}", cfg.api_keys_file,
                  table->keys(), table->clients());
   }
-  if (!cfg.balancer_url.empty()) {
-    const auto endpoint = parseHttpUrl(cfg.balancer_url);
-    if (!endpoint) throw std::invalid_argument("bad --balancer-url " + cfg.balancer_url);
-    ctx_.placement = makeBalancerPlacement(*endpoint, cfg.balancer_timeout_s);
-  }
   const auto cleaned = ctx_.store.cleanTemporaries(std::chrono::seconds(600));
   std::vector<std::string> skipped;
   const std::size_t n = ctx_.registry.loadIndex(&skipped);

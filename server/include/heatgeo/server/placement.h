@@ -38,7 +38,8 @@ class Placement {
 };
 
 // The real client: cpp-httplib to `balancer`, connect timeout 2 s, the whole
-// call bounded by `timeout_s`.
+// call bounded by `timeout_s`. Defined in http_server.cpp, the one file that
+// includes httplib.h, and so only in the heatgeo-server executable.
 std::unique_ptr<Placement> makeBalancerPlacement(const HttpEndpoint& balancer, double timeout_s);
 
 }  // namespace heatgeo::server

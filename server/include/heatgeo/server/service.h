@@ -76,8 +76,9 @@ class Service {
   QueryService& queries() { return queries_; }
   AdminService& admin() { return admin_; }
 
-  // Replaces how uploads are placed (tests inject a fake; the constructor
-  // makes the balancer client when --balancer-url is set).
+  // Sets how uploads are placed behind a balancer (http_server.cpp makes the
+  // balancer client for --balancer-url; tests inject a fake). Unset: uploads
+  // are prepared where they arrive.
   void setPlacement(std::unique_ptr<Placement> placement) {
     ctx_.placement = std::move(placement);
   }
