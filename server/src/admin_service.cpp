@@ -61,7 +61,8 @@ HttpResponse AdminService::getMesh(const std::string& id, const Principal& who) 
 }
 
 HttpResponse AdminService::deleteMesh(const std::string& id, const Principal& who) {
-  if (!ctx_.namespaces.remove(who.name, id)) throw DomainError(Fault::kNotFound, "no mesh with id " + id);
+  if (!ctx_.namespaces.remove(who.name, id))
+    throw DomainError(Fault::kNotFound, "no mesh with id " + id);
   return noContent();
 }
 
@@ -112,7 +113,7 @@ HttpResponse AdminService::openapi() {
 }
 
 HttpResponse AdminService::prepare(const std::string& id, Clock::time_point received,
-                             const Principal& who) {
+                                   const Principal& who) {
   // Never forwards: whoever the balancer sends this to prepares, so a
   // misrouted call costs one preparation, not a loop.
   const MeshRef ref = ctx_.resolveOwn(id, who);

@@ -87,7 +87,8 @@ MappedError toApiError(std::exception_ptr ep) {
   } catch (const DomainError& e) {
     const FaultStatus fs = faultStatus(e.fault());
     int retry = fs.retry_after_s;
-    if (e.retryAfterSeconds() > 0) retry = std::max(1, static_cast<int>(std::ceil(e.retryAfterSeconds())));
+    if (e.retryAfterSeconds() > 0)
+      retry = std::max(1, static_cast<int>(std::ceil(e.retryAfterSeconds())));
     if (!fs.public_message.empty()) {
       return {ApiError(fs.status, fs.code, std::string(fs.public_message)).withRetryAfter(retry),
               e.what()};

@@ -51,10 +51,10 @@ Config normalized(Config c) {
   return c;
 }
 
-std::optional<Config> parseConfig(int argc, char** argv, int& exit_code) {
-  Config c;
-  CLI::App app{"heatgeo-server: geodesic distances on triangle meshes over HTTP"};
-  std::string cors;
+namespace {
+
+// Flags and variables by topic; each binds into `c`.
+void addServingOptions(CLI::App& app, Config& c) {
   app.add_option("--host", c.host, "Bind address")->envname("HEATGEO_HOST")->capture_default_str();
   app.add_option("--port", c.port, "TCP port (0: any free port, printed at startup)")
       ->envname("HEATGEO_PORT")
@@ -84,6 +84,9 @@ std::optional<Config> parseConfig(int argc, char** argv, int& exit_code) {
   app.add_option("--max-queue", c.max_queue, "Requests waiting for query threads before 503")
       ->envname("HEATGEO_MAX_QUEUE")
       ->capture_default_str();
+}
+
+void addLimitOptions(CLI::App& app, Config& c) {
   app.add_option("--max-upload-bytes", c.limits.max_upload_bytes,
                  "Largest mesh body, bytes after Content-Encoding is decoded")
       ->envname("HEATGEO_MAX_UPLOAD_BYTES")
@@ -106,10 +109,13 @@ std::optional<Config> parseConfig(int argc, char** argv, int& exit_code) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_option("--request-timeout", c.limits.request_timeout_s,
-                 "Seconds a request may wait for a solve slot or a preparation")
+                 "Seconds a request may wait for query threads or a preparation")
       ->envname("HEATGEO_REQUEST_TIMEOUT")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+}
+
+void addSocketOptions(CLI::App& app, Config& c) {
   app.add_option("--read-timeout", c.read_timeout_s, "Seconds a socket read may stall")
       ->envname("HEATGEO_READ_TIMEOUT")
       ->check(CLI::PositiveNumber)
@@ -127,6 +133,9 @@ std::optional<Config> parseConfig(int argc, char** argv, int& exit_code) {
       ->envname("HEATGEO_KEEP_ALIVE_MAX")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+}
+
+void addClientOptions(CLI::App& app, Config& c, std::string& cors) {
   app.add_option("--cors-origins", cors, "Allowed CORS origins, comma-separated ('*': any)")
       ->envname("HEATGEO_CORS_ORIGINS");
   app.add_option("--web-root", c.web_root,
@@ -144,6 +153,9 @@ std::optional<Config> parseConfig(int argc, char** argv, int& exit_code) {
       ->envname("HEATGEO_TLS_CERT");
   app.add_option("--tls-key", c.tls_key, "PEM private key of --tls-cert")
       ->envname("HEATGEO_TLS_KEY");
+}
+
+void addPoolOptions(CLI::App& app, Config& c) {
   app.add_option("--prepare-threads", c.prepare_threads,
                  "Preparations at once, on their own threads (0: half the solve threads)")
       ->envname("HEATGEO_PREPARE_THREADS")
@@ -157,6 +169,14 @@ std::optional<Config> parseConfig(int argc, char** argv, int& exit_code) {
       ->envname("HEATGEO_PREPARE_NICE")
       ->check(CLI::Range(0, 19))
       ->capture_default_str();
+  app.add_option("--batch-nice", c.batch_nice,
+                 "Nice value added to the threads of batched queries (0..19)")
+      ->envname("HEATGEO_BATCH_NICE")
+      ->check(CLI::Range(0, 19))
+      ->capture_default_str();
+}
+
+void addReplicaOptions(CLI::App& app, Config& c) {
   app.add_option("--replica-name", c.replica_name,
                  "This replica's name, sent as X-Heatgeo-Replica ([A-Za-z0-9._-], at most 64)")
       ->envname("HEATGEO_REPLICA_NAME")
@@ -182,11 +202,20 @@ std::optional<Config> parseConfig(int argc, char** argv, int& exit_code) {
       ->envname("HEATGEO_BALANCER_TIMEOUT")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  app.add_option("--batch-nice", c.batch_nice,
-                 "Nice value added to the threads of batched queries (0..19)")
-      ->envname("HEATGEO_BATCH_NICE")
-      ->check(CLI::Range(0, 19))
-      ->capture_default_str();
+}
+
+}  // namespace
+
+std::optional<Config> parseConfig(int argc, char** argv, int& exit_code) {
+  Config c;
+  CLI::App app{"heatgeo-server: geodesic distances on triangle meshes over HTTP"};
+  std::string cors;
+  addServingOptions(app, c);
+  addLimitOptions(app, c);
+  addSocketOptions(app, c);
+  addClientOptions(app, c, cors);
+  addPoolOptions(app, c);
+  addReplicaOptions(app, c);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

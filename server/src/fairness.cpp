@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <cerrno>
-
 #include <stdexcept>
 
 #include "heatgeo/server/domain_error.h"

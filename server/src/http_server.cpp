@@ -9,7 +9,8 @@
 //  - an exception never reaches the client (exception handler: generic 500,
 //    detail logged once with the request ID);
 //  - idle keep-alive and slow clients are bounded by read/keep-alive timeouts
-//    and a worker pool sized for open connections, apart from the CPU slots.
+//    and a worker pool sized for open connections, apart from the queries'
+//    thread budget.
 #include "heatgeo/server/http_server.h"
 
 #include <fcntl.h>
@@ -216,8 +217,9 @@ int runServer(const Config& config) {
 
 namespace {
 
+// Thread pool, timeouts and socket options from the configuration.
 template <class Base>
-int serve(const Config& config, Service& service, Server<Base>& svr) {
+void configureSockets(const Config& config, Server<Base>& svr) {
   const std::size_t pool = config.threads;
   svr.new_task_queue = [pool] { return new httplib::ThreadPool(pool); };
   {
@@ -246,7 +248,92 @@ int serve(const Config& config, Service& service, Server<Base>& svr) {
     httplib::default_socket_options(sock);
     setsockopt(sock, IPPROTO_TCP, TCP_DEFER_ACCEPT, &defer_s, sizeof defer_s);
   });
+}
 
+// POST, PUT and PATCH: the body is read here, within the route's limit, and
+// only once the caller has been admitted.
+void handleStreaming(Service& service, const httplib::Request& req, httplib::Response& res,
+                     const httplib::ContentReader& reader) {
+  const auto received = Clock::now();
+  HttpRequest r = convert(req);
+  const std::uint64_t limit = service.bodyLimit(r.method, r.path);
+  const bool chunked =
+      lowerCopy(req.get_header_value("Transfer-Encoding")).find("chunked") != std::string::npos;
+  const bool has_body = chunked || req.get_header_value<std::uint64_t>("Content-Length") > 0;
+  if (limit == 0) {
+    // No route takes a body here (404, 405): answer without reading it.
+    HttpResponse out = service.handle(r, received);
+    if (has_body) out.setHeader("Connection", "close");
+    return write(std::move(out), res);
+  }
+  // A key, rate or role refusal (or an upload over the client's
+  // concurrent uploads) costs no body: it is never read.
+  if (auto refused = service.admit(r, received)) {
+    // Small bodies are drained so the connection stays usable (and the
+    // client is not reset while still sending); larger ones are not read.
+    std::uint64_t drained = 0;
+    const bool all_read = !has_body || reader([&](const char*, size_t n) {
+      drained += n;
+      return drained <= kDrainBytes;
+    });
+    if (!all_read) refused->setHeader("Connection", "close");
+    return write(std::move(*refused), res);
+  }
+  if (!has_body) {
+    // HTTP/1.1: no Content-Length and not chunked means an empty body
+    // (httplib 0.11.4 would wait for the peer to close instead).
+    return write(service.handle(r, received), res);
+  }
+
+  auto refuse = [&](const ApiError& e) {
+    HttpResponse out = Service::errorResponse(e);
+    out.setHeader("Connection", "close");  // the rest of the body is never read
+    service.finish(r, out, matchRoute(r.method, r.path).path_template, received);
+    write(std::move(out), res);
+  };
+  const std::string encoding = lowerCopy(req.get_header_value("Content-Encoding"));
+  if (!encoding.empty() && encoding != "identity" && encoding != "gzip" && encoding != "deflate" &&
+      encoding != "br") {
+    return refuse(ApiError(
+        415, codes::kUnsupportedEncoding,
+        "Content-Encoding '" + encoding + "' is not supported (identity, gzip, deflate, br)"));
+  }
+  const std::string length = req.get_header_value("Content-Length");
+  if (!length.empty() && encoding.empty()) {
+    char* end = nullptr;
+    const unsigned long long declared = std::strtoull(length.c_str(), &end, 10);
+    if (declared > limit) {
+      return refuse(ApiError(413, core::errorCodeName(core::ErrorCode::kTooLarge),
+                             "the body of " + length + " bytes exceeds the limit of " +
+                                 std::to_string(limit) + " bytes"));
+    }
+  }
+  bool over = false;
+  const bool ok = reader([&](const char* data, size_t n) {
+    if (r.body.size() + n > limit) {
+      over = true;
+      return false;
+    }
+    r.body.append(data, n);
+    return true;
+  });
+  if (over) {
+    return refuse(ApiError(
+        413, core::errorCodeName(core::ErrorCode::kTooLarge),
+        "the body exceeds the limit of " + std::to_string(limit) + " bytes (after decoding)"));
+  }
+  if (!ok) {
+    return refuse(ApiError(400, core::errorCodeName(core::ErrorCode::kInvalidInput),
+                           "the request body could not be read (truncated, timed out or "
+                           "badly encoded)"));
+  }
+  write(service.handle(r, received), res);
+}
+
+// Every method and path goes to the Service; httplib's own errors and
+// escaped exceptions get our error bodies.
+template <class Base>
+void installHandlers(Service& service, Server<Base>& svr) {
   auto plain = [&service](const httplib::Request& req, httplib::Response& res) {
     const auto received = Clock::now();
     HttpRequest r = convert(req);
@@ -256,80 +343,7 @@ int serve(const Config& config, Service& service, Server<Base>& svr) {
 
   auto streaming = [&service](const httplib::Request& req, httplib::Response& res,
                               const httplib::ContentReader& reader) {
-    const auto received = Clock::now();
-    HttpRequest r = convert(req);
-    const std::uint64_t limit = service.bodyLimit(r.method, r.path);
-    const bool chunked =
-        lowerCopy(req.get_header_value("Transfer-Encoding")).find("chunked") != std::string::npos;
-    const bool has_body = chunked || req.get_header_value<std::uint64_t>("Content-Length") > 0;
-    if (limit == 0) {
-      // No route takes a body here (404, 405): answer without reading it.
-      HttpResponse out = service.handle(r, received);
-      if (has_body) out.setHeader("Connection", "close");
-      return write(std::move(out), res);
-    }
-    // A key, rate or role refusal (or an upload over the client's
-    // concurrent uploads) costs no body: it is never read.
-    if (auto refused = service.admit(r, received)) {
-      // Small bodies are drained so the connection stays usable (and the
-      // client is not reset while still sending); larger ones are not read.
-      std::uint64_t drained = 0;
-      const bool all_read = !has_body || reader([&](const char*, size_t n) {
-        drained += n;
-        return drained <= kDrainBytes;
-      });
-      if (!all_read) refused->setHeader("Connection", "close");
-      return write(std::move(*refused), res);
-    }
-    if (!has_body) {
-      // HTTP/1.1: no Content-Length and not chunked means an empty body
-      // (httplib 0.11.4 would wait for the peer to close instead).
-      return write(service.handle(r, received), res);
-    }
-
-    auto refuse = [&](const ApiError& e) {
-      HttpResponse out = Service::errorResponse(e);
-      out.setHeader("Connection", "close");  // the rest of the body is never read
-      service.finish(r, out, matchRoute(r.method, r.path).path_template, received);
-      write(std::move(out), res);
-    };
-    const std::string encoding = lowerCopy(req.get_header_value("Content-Encoding"));
-    if (!encoding.empty() && encoding != "identity" && encoding != "gzip" &&
-        encoding != "deflate" && encoding != "br") {
-      return refuse(ApiError(
-          415, codes::kUnsupportedEncoding,
-          "Content-Encoding '" + encoding + "' is not supported (identity, gzip, deflate, br)"));
-    }
-    const std::string length = req.get_header_value("Content-Length");
-    if (!length.empty() && encoding.empty()) {
-      char* end = nullptr;
-      const unsigned long long declared = std::strtoull(length.c_str(), &end, 10);
-      if (declared > limit) {
-        return refuse(ApiError(413, core::errorCodeName(core::ErrorCode::kTooLarge),
-                               "the body of " + length + " bytes exceeds the limit of " +
-                                   std::to_string(limit) + " bytes"));
-      }
-    }
-    bool over = false;
-    const bool ok = reader([&](const char* data, size_t n) {
-      if (r.body.size() + n > limit) {
-        over = true;
-        return false;
-      }
-      r.body.append(data, n);
-      return true;
-    });
-    if (over) {
-      return refuse(ApiError(
-          413, core::errorCodeName(core::ErrorCode::kTooLarge),
-          "the body exceeds the limit of " + std::to_string(limit) + " bytes (after decoding)"));
-    }
-    if (!ok) {
-      return refuse(ApiError(400, core::errorCodeName(core::ErrorCode::kInvalidInput),
-                             "the request body could not be read (truncated, timed out or "
-                             "badly encoded)"));
-    }
-    write(service.handle(r, received), res);
+    handleStreaming(service, req, res, reader);
   };
 
   const std::string any = ".*";
@@ -361,6 +375,12 @@ int serve(const Config& config, Service& service, Server<Base>& svr) {
         res.headers.clear();
         write(std::move(out), res);
       });
+}
+
+template <class Base>
+int serve(const Config& config, Service& service, Server<Base>& svr) {
+  configureSockets(config, svr);
+  installHandlers(service, svr);
 
   int port = config.port;
   if (port == 0) {
@@ -402,8 +422,7 @@ int serve(const Config& config, Service& service, Server<Base>& svr) {
       "cache_mb={} auth={}",
       config.tls_cert.empty() ? "http" : "https", config.host, port, config.threads,
       service.config().solve_threads, service.config().query_threads,
-      service.config().prepare_threads, config.cache_mb,
-      service.authEnabled() ? "on" : "off");
+      service.config().prepare_threads, config.cache_mb, service.authEnabled() ? "on" : "off");
   const bool ok = svr.listen_after_bind();
   // listen_after_bind returns once the pool has finished every request.
   const char wake = 0;  // wakes the waiter when listen() ended on its own

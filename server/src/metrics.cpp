@@ -63,11 +63,12 @@ Metrics::Metrics()
                          .Help("Meshes in the data directory known to this process")
                          .Register(*registry_)
                          .Add({})),
-      overloaded_(prometheus::BuildCounter()
-                      .Name("heatgeo_overloaded_total")
-                      .Help("Requests refused with 503 because no solve slot was free in time")
-                      .Register(*registry_)
-                      .Add({})),
+      overloaded_(
+          prometheus::BuildCounter()
+              .Name("heatgeo_overloaded_total")
+              .Help("Requests refused with 503 because no thread or worker was free in time")
+              .Register(*registry_)
+              .Add({})),
       in_flight_(prometheus::BuildGauge()
                      .Name("heatgeo_http_requests_in_flight")
                      .Help("HTTP requests being handled")

@@ -17,9 +17,9 @@ HttpResponse QueryService::handle(const DistanceRequest& req, Clock::time_point 
   const auto deadline = ctx_.deadlineFrom(received);
   const std::size_t inflight = who.limits.max_inflight_queries;
   if (!ctx_.queries.tryEnter(who.name, inflight)) {
-    throw DomainError(Fault::kConcurrencyLimit,
-                      "this client already has " + std::to_string(inflight) +
-                          " queries in progress (max_inflight_queries)");
+    throw DomainError(Fault::kConcurrencyLimit, "this client already has " +
+                                                    std::to_string(inflight) +
+                                                    " queries in progress (max_inflight_queries)");
   }
   ClientCounters::Guard in_progress(ctx_.queries, who.name);
   SolverCache::Lookup lookup;
@@ -27,7 +27,8 @@ HttpResponse QueryService::handle(const DistanceRequest& req, Clock::time_point 
     lookup = ctx_.registry.solver(who.name, ref.content_id, deadline);
   } catch (const DomainError& e) {
     // The API ID, not the content ID, is what the client knows.
-    if (e.fault() == Fault::kNotFound) throw DomainError(Fault::kNotFound, "no mesh with id " + ref.id);
+    if (e.fault() == Fault::kNotFound)
+      throw DomainError(Fault::kNotFound, "no mesh with id " + ref.id);
     throw;
   }
   const core::HeatSolver& solver = *lookup.solver;
@@ -38,12 +39,10 @@ HttpResponse QueryService::handle(const DistanceRequest& req, Clock::time_point 
   Clock::time_point solve_start;
   Clock::time_point solve_end;
   auto solve = [&] {
-    const std::size_t units = ctx_.query_threads.acquire(who.name, ctx_.config.query_threads,
-                                                         deadline);
-    if (units == 0) {
-      ctx_.metrics.overloaded();
-      throw DomainError(Fault::kBusy, "too many queries in progress");
-    }
+    const std::size_t units =
+        ctx_.query_threads.acquire(who.name, ctx_.config.query_threads, deadline);
+    // Counted in heatgeo_overloaded_total once, where the response is encoded.
+    if (units == 0) throw DomainError(Fault::kBusy, "too many queries in progress");
     ThreadBudget::Lease lease(ctx_.query_threads, units);
     const core::QueryOptions options{.threads = static_cast<unsigned>(units)};
     solve_start = Clock::now();

@@ -175,8 +175,8 @@ bool ResponseEncoder::originAllowed(const std::string& origin) const {
   return false;
 }
 
-void ResponseEncoder::finish(const HttpRequest& req, HttpResponse& res, std::string_view route_template,
-                     Clock::time_point received) {
+void ResponseEncoder::finish(const HttpRequest& req, HttpResponse& res,
+                             std::string_view route_template, Clock::time_point received) {
   res.setHeader("X-Request-Id", req.request_id);
   if (!config_.replica_name.empty()) res.setHeader("X-Heatgeo-Replica", config_.replica_name);
   if (auto origin = req.header("origin"); origin && originAllowed(*origin)) {

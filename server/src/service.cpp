@@ -21,8 +21,9 @@ ClientLimits builtinLimits(const Config& c) {
   d.requests_per_second = 100;
   d.burst = 200;
   d.max_concurrent_prepares = 1;
-  // No client may hold more than half of the query slots: another client's
-  // query then finds a free slot instead of waiting behind a long batch.
+  // No client may have more queries in progress than half the solve
+  // threads, so one client's burst cannot fill the budget's queue; the
+  // budget serves the clients that wait in turn.
   d.max_inflight_queries = std::max<std::size_t>(1, c.solve_threads / 2);
   return d;
 }

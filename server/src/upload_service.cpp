@@ -85,10 +85,10 @@ UploadService::Parsed UploadService::parse(const UploadRequest& req, const Princ
         const std::size_t nv = read.mesh.numVertices();
         const std::size_t quota = who.limits.max_vertices;
         if (quota != 0 && nv > quota) {
-          throw DomainError(Fault::kQuotaExceeded,
-                            "the mesh has " + std::to_string(nv) +
-                                " vertices, over this client's limit of " + std::to_string(quota) +
-                                " vertices per mesh (max_vertices)");
+          throw DomainError(Fault::kQuotaExceeded, "the mesh has " + std::to_string(nv) +
+                                                       " vertices, over this client's limit of " +
+                                                       std::to_string(quota) +
+                                                       " vertices per mesh (max_vertices)");
         }
         json report = reportJson(core::makeReport(read.mesh, read.stats));
         parsed.emplace(Parsed{std::move(read.mesh), std::move(report)});
@@ -107,18 +107,18 @@ void UploadService::admitStored(const Principal& who, std::uint64_t stored_bytes
                           " meshes, its limit (max_meshes); delete some first");
   }
   if (quota.max_stored_bytes != 0 && used.stored_bytes + stored_bytes > quota.max_stored_bytes) {
-    throw DomainError(Fault::kQuotaExceeded,
-                      "storing this mesh (" + std::to_string(stored_bytes) +
-                          " bytes) would take this client to " +
-                          std::to_string(used.stored_bytes + stored_bytes) +
-                          " bytes, over its limit of " + std::to_string(quota.max_stored_bytes) +
-                          " (max_stored_bytes)");
+    throw DomainError(Fault::kQuotaExceeded, "storing this mesh (" + std::to_string(stored_bytes) +
+                                                 " bytes) would take this client to " +
+                                                 std::to_string(used.stored_bytes + stored_bytes) +
+                                                 " bytes, over its limit of " +
+                                                 std::to_string(quota.max_stored_bytes) +
+                                                 " (max_stored_bytes)");
   }
 }
 
 HttpResponse UploadService::uploadResponse(const NamespacedUpload& out, std::size_t bytes_held,
-                                     double prepare_ms, std::string_view placement,
-                                     const json& prepared_by) const {
+                                           double prepare_ms, std::string_view placement,
+                                           const json& prepared_by) const {
   const StoredMeta& meta = out.content.meta;
   json body{{"id", out.ref.id},
             {"created", out.created},
@@ -137,7 +137,7 @@ HttpResponse UploadService::uploadResponse(const NamespacedUpload& out, std::siz
 }
 
 HttpResponse UploadService::placeUpload(const NamespacedUpload& out, const Principal& who,
-                                  const std::string& authorization, Clock::time_point start) {
+                                        const std::string& authorization, Clock::time_point start) {
   // Stored first, so that the owner (any replica) can read it from the shared
   // directory; acknowledged only once it is prepared, on the owner or here.
   // The call carries the client's own Authorization: the owner resolves the
@@ -163,8 +163,8 @@ HttpResponse UploadService::placeUpload(const NamespacedUpload& out, const Princ
   ctx_.metrics.observePlacement("fallback");
   SolverCache::Lookup lookup;
   try {
-    lookup = ctx_.registry.solver(who.name, out.ref.content_id, ctx_.deadlineFrom(start),
-                                  "fallback");
+    lookup =
+        ctx_.registry.solver(who.name, out.ref.content_id, ctx_.deadlineFrom(start), "fallback");
   } catch (const core::Error& e) {
     // A mesh that cannot be prepared is not kept. Anything else (503, I/O)
     // leaves it stored: another upload of it may already be acknowledged.

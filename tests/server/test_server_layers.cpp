@@ -94,8 +94,8 @@ TEST(ErrorMapping, EveryFaultHasItsStatusAndCode) {
     EXPECT_EQ(mapped.error.code(), row.code);
     EXPECT_EQ(faultName(row.fault), row.code);
     const HttpResponse res = errorResponse(mapped.error);
-    EXPECT_EQ(res.header("Retry-After"), row.retry_after ? std::optional<std::string>(row.retry_after)
-                                                         : std::nullopt)
+    EXPECT_EQ(res.header("Retry-After"),
+              row.retry_after ? std::optional<std::string>(row.retry_after) : std::nullopt)
         << row.code;
     const std::string message = json::parse(res.body)["error"]["message"];
     if (row.status >= 500 && row.status != 503) {
@@ -118,8 +118,8 @@ TEST(ErrorMapping, EveryFaultCodeIsInTheErrorSchema) {
   std::ifstream in(std::string(HEATGEO_SOURCE_DIR) + "/proto/schemas/error.json");
   ASSERT_TRUE(in);
   const json schema = json::parse(in);
-  const auto codes = schema["properties"]["error"]["properties"]["code"]["enum"]
-                         .get<std::vector<std::string>>();
+  const auto codes =
+      schema["properties"]["error"]["properties"]["code"]["enum"].get<std::vector<std::string>>();
   for (Fault f : {Fault::kNotFound, Fault::kBusy, Fault::kShuttingDown, Fault::kTooLarge,
                   Fault::kQuotaExceeded, Fault::kConcurrencyLimit, Fault::kRateLimited,
                   Fault::kStoredMeshCorrupt, Fault::kOutOfSpace}) {
@@ -159,9 +159,14 @@ TEST(SingleFlight, ConcurrentCallersShareOneRun) {
   EXPECT_EQ(ran, 1);
   EXPECT_FALSE(flight.inFlight("k"));
   // An exception reaches the caller, and the next call runs again.
-  EXPECT_THROW(flight.run("k", []() -> int { throw std::runtime_error("x"); }, far),
+  EXPECT_THROW(flight.run(
+                   "k", []() -> int { throw std::runtime_error("x"); }, far),
                std::runtime_error);
-  EXPECT_EQ(flight.run("k", [] { return 7; }, far)->value, 7);
+  EXPECT_EQ(flight
+                .run(
+                    "k", [] { return 7; }, far)
+                ->value,
+            7);
 }
 
 TEST(ThreadBudget, GrantsWhatIsFreeUpToTheMaximum) {
@@ -193,7 +198,8 @@ TEST(ThreadBudget, ConcurrentQueriesNeverExceedTheBudget) {
     threads.emplace_back([&, t] {
       const std::string client = "client" + std::to_string(t % 3);
       for (int i = 0; i < 300; ++i) {
-        const std::size_t got = budget.acquire(client, 1 + (t + i) % 3, ThreadBudget::Clock::now() + 30s);
+        const std::size_t got =
+            budget.acquire(client, 1 + (t + i) % 3, ThreadBudget::Clock::now() + 30s);
         if (got == 0 || got > kUnits) over = true;
         const std::size_t now = in_use += got;
         if (now > kUnits) over = true;
@@ -265,8 +271,8 @@ TEST(StoredMeshCorrupt, QueriesPreparesAndGeometryReportItAndTheLogNamesTheFile)
   std::string id;
   {
     Service service(config);
-    HttpRequest up = request("POST", "/v1/meshes",
-                             core::writeMesh(core::icosphere(1), core::MeshFormat::kOff));
+    HttpRequest up =
+        request("POST", "/v1/meshes", core::writeMesh(core::icosphere(1), core::MeshFormat::kOff));
     const HttpResponse res = service.handle(up, Clock::now());
     ASSERT_EQ(res.status, 201);
     id = json::parse(res.body)["id"];

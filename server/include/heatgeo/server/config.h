@@ -17,7 +17,7 @@ struct Limits {
   std::uint64_t max_vertices = 5'000'000;
   std::size_t max_sources = 10'000;  // per source set, and for targets
   std::size_t max_batch = 64;        // source sets per query
-  double request_timeout_s = 30.0;   // waiting for a solve slot or a preparation
+  double request_timeout_s = 30.0;   // waiting for query threads or a preparation
 };
 
 struct Config {
@@ -66,8 +66,9 @@ struct Config {
   std::string replica_name;
   std::string balancer_url;
   double balancer_timeout_s = 300.0;
-  // Batched queries (more than one source set) run on solve_threads threads
-  // of their own at this nice, apart from the single queries' slots.
+  // Batched queries (more than one source set) run on solve_threads worker
+  // threads of their own at this nice; the threads they solve with count in
+  // the same budget (solve_threads units) as single queries'.
   int batch_nice = 5;
 
   std::uint64_t cacheBytes() const { return std::uint64_t{cache_mb} << 20; }

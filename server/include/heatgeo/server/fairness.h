@@ -95,8 +95,7 @@ class ThreadBudget {
   // Waits, in `client`'s turn, until a unit is free, then takes as many free
   // units as there are, up to `max_units` (at least 1). Returns how many it
   // took; 0 when `max_waiting` callers already wait or at the deadline.
-  std::size_t acquire(const std::string& client, std::size_t max_units,
-                      Clock::time_point deadline);
+  std::size_t acquire(const std::string& client, std::size_t max_units, Clock::time_point deadline);
   void release(std::size_t units);
 
   std::size_t units() const { return units_; }

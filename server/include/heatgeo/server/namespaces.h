@@ -76,8 +76,8 @@ class Namespaces {
   // Stores (or finds) the blob, then the owner's reference. When the owner
   // does not hold this mesh yet, `admit(stored_bytes)` runs first and may
   // throw (quotas). Throws what Registry::upload throws (DomainError
-  // kOutOfSpace on a full disk); nothing is left held on failure. prepare = false stores without preparing (Registry::store:
-  // behind a balancer the mesh's owner replica prepares it).
+  // kOutOfSpace on a full disk); nothing is left held on failure. prepare = false stores without
+  // preparing (Registry::store: behind a balancer the mesh's owner replica prepares it).
   NamespacedUpload upload(const std::string& owner, const core::Mesh& mesh,
                           const MeshOptions& options, const nlohmann::json& report,
                           Clock::time_point deadline,

@@ -39,9 +39,8 @@ class Registry {
   // `client`'s turn: the runner returns once `work` has run, or throws
   // (DomainError kBusy when no thread is free by the deadline). The runner is
   // called from request threads only, never from inside its own work.
-  using PrepareRunner = std::function<void(const std::string& client,
-                                           const std::function<void()>& work,
-                                           Clock::time_point deadline)>;
+  using PrepareRunner = std::function<void(
+      const std::string& client, const std::function<void()>& work, Clock::time_point deadline)>;
 
   // `prepare_threads`: PrepareOptions::threads of every preparation.
   Registry(MeshStore& store, SolverCache& cache, PrepareRunner runner, unsigned prepare_threads,

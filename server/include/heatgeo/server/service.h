@@ -79,9 +79,7 @@ class Service {
   // Sets how uploads are placed behind a balancer (http_server.cpp makes the
   // balancer client for --balancer-url; tests inject a fake). Unset: uploads
   // are prepared where they arrive.
-  void setPlacement(std::unique_ptr<Placement> placement) {
-    ctx_.placement = std::move(placement);
-  }
+  void setPlacement(std::unique_ptr<Placement> placement) { ctx_.placement = std::move(placement); }
 
  private:
   HttpResponse route(HttpRequest& req, const RouteMatch& match, Clock::time_point received);

@@ -35,8 +35,8 @@ struct ServiceContext {
   SolverCache cache;
   Registry registry;
   Namespaces namespaces;
-  ClientCounters prepares;  // uploads in progress per client
-  ClientCounters queries;   // distance queries in progress per client
+  ClientCounters prepares;               // uploads in progress per client
+  ClientCounters queries;                // distance queries in progress per client
   std::unique_ptr<Placement> placement;  // null: uploads are prepared where they arrive
 
   Clock::time_point deadlineFrom(Clock::time_point start) const;
