@@ -61,13 +61,6 @@ SolverPtr Registry::prepareTimed(const std::string& client, const core::Mesh& me
 }
 
 UploadOutcome Registry::upload(const std::string& client, const core::Mesh& mesh,
-                               const MeshOptions& options, const nlohmann::json& report,
-                               Clock::time_point deadline) {
-  const std::string canonical = canonicalMeshBytes(mesh);
-  return upload(client, mesh, canonical, meshId(canonical, options), options, report, deadline);
-}
-
-UploadOutcome Registry::upload(const std::string& client, const core::Mesh& mesh,
                                const std::string& canonical, const std::string& id,
                                const MeshOptions& options, const nlohmann::json& report,
                                Clock::time_point deadline) {
@@ -133,12 +126,6 @@ UploadOutcome Registry::storeNew(const std::string& client, const core::Mesh& me
   index_[id] = out.meta;
   if (metrics_ != nullptr) metrics_->setMeshesStored(index_.size());
   return out;
-}
-
-StoreOutcome Registry::store(const core::Mesh& mesh, const MeshOptions& options,
-                             const nlohmann::json& report) {
-  const std::string canonical = canonicalMeshBytes(mesh);
-  return store(mesh, canonical, meshId(canonical, options), options, report);
 }
 
 StoreOutcome Registry::store(const core::Mesh& mesh, const std::string& canonical,

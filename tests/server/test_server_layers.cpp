@@ -10,6 +10,7 @@
 #include <atomic>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <future>
@@ -19,6 +20,7 @@
 #include <vector>
 
 #include "heatgeo/generators.h"
+#include "heatgeo/heat_solver.h"
 #include "heatgeo/io.h"
 #include "heatgeo/server/api_error.h"
 #include "heatgeo/server/domain_error.h"
@@ -217,6 +219,71 @@ TEST(ThreadBudget, ConcurrentQueriesNeverExceedTheBudget) {
   EXPECT_GE(peak.load(), 1u);
   EXPECT_EQ(budget.inUse(), 0u);
   EXPECT_EQ(budget.waiting(), 0u);
+}
+
+// Queries through the service: whatever the concurrency, the units in use
+// never exceed --solve-threads, and every answer is the core's.
+TEST(ThreadBudget, ConcurrentServiceQueriesStayWithinTheSolveThreads) {
+  TempDir dir;
+  Config config;
+  config.data_dir = dir.path.string();
+  config.solve_threads = 2;
+  config.query_threads = 2;
+  Service service(config);
+  const core::Mesh mesh = core::icosphere(3);
+  const std::string body = core::writeMesh(mesh, core::MeshFormat::kRaw);
+  UploadRequest up;
+  up.body = body;
+  const std::string id = json::parse(service.uploads().handle(up).body)["id"];
+  const auto reference = core::HeatSolver::prepare(mesh);
+
+  std::atomic<bool> done{false};
+  std::atomic<std::size_t> peak{0};
+  std::thread monitor([&] {
+    while (!done) {
+      peak = std::max(peak.load(), service.queryThreads().inUse());
+      std::this_thread::yield();
+    }
+  });
+  std::vector<std::thread> clients;
+  std::atomic<int> mismatches{0};
+  for (int t = 0; t < 6; ++t) {
+    clients.emplace_back([&, t] {
+      for (int i = 0; i < 4; ++i) {
+        DistanceRequest q;
+        q.mesh_id = id;
+        const auto v = static_cast<std::uint32_t>(7 * t + i);
+        q.sets.push_back({core::Source::atVertex(v)});
+        if (t % 2 == 1) {
+          q.sets.push_back({core::Source::atVertex(v + 1)});
+          q.batched = true;
+        }
+        const HttpResponse res = service.queries().handle(q, Clock::now());
+        if (res.status != 200) {
+          ++mismatches;
+          continue;
+        }
+        const json j = json::parse(res.body);
+        for (std::size_t k = 0; k < q.sets.size(); ++k) {
+          const auto got =
+              (q.batched ? j["fields"][k]["distances"] : j["distances"]).get<std::vector<double>>();
+          const auto want = reference->distance(q.sets[k]);
+          for (std::size_t n = 0; n < want.size(); ++n) {
+            if (std::abs(got[n] - want[n]) > 1e-9) {
+              ++mismatches;
+              break;
+            }
+          }
+        }
+      }
+    });
+  }
+  for (auto& c : clients) c.join();
+  done = true;
+  monitor.join();
+  EXPECT_EQ(mismatches.load(), 0);
+  EXPECT_LE(peak.load(), 2u);
+  EXPECT_EQ(service.queryThreads().inUse(), 0u);
 }
 
 // Writes fail with ENOSPC from the `fail_from`-th write on.

@@ -49,27 +49,22 @@ class Registry {
   // Reads the metadata of every stored mesh; returns how many.
   std::size_t loadIndex(std::vector<std::string>* skipped = nullptr);
 
-  // Stores and prepares `mesh` (already read and validated) unless a mesh
-  // with the same ID exists; `client` queues the preparation. Concurrent
+  // Stores and prepares `mesh` (already read and validated; `canonical` is
+  // canonicalMeshBytes(mesh), `id` its meshId) unless a mesh with the same
+  // ID exists; `client` queues the preparation. Concurrent
   // uploads of one ID prepare it once: the others wait for the first and
   // report created = false. Throws DomainError kTooLarge when the prepared
   // solver exceeds the whole cache budget, kOutOfSpace when the disk is full
   // (nothing is stored or recorded then), core::Error from preparation.
   UploadOutcome upload(const std::string& client, const core::Mesh& mesh,
-                       const MeshOptions& options, const nlohmann::json& report,
-                       Clock::time_point deadline);
-  // The same, with canonicalMeshBytes(mesh) and its meshId already computed.
-  UploadOutcome upload(const std::string& client, const core::Mesh& mesh,
                        const std::string& canonical, const std::string& id,
                        const MeshOptions& options, const nlohmann::json& report,
                        Clock::time_point deadline);
 
-  // Stores `mesh` durably without preparing it: for uploads whose solver is
-  // prepared by the mesh's owner replica (Service::uploadViaBalancer).
-  // Concurrent stores of one ID, here or on other replicas, commit it once.
-  StoreOutcome store(const core::Mesh& mesh, const MeshOptions& options,
-                     const nlohmann::json& report);
-  // The same, with canonicalMeshBytes(mesh) and its meshId already computed.
+  // Stores `mesh` durably without preparing it (arguments as for upload):
+  // for uploads whose solver is prepared by the mesh's owner replica
+  // (UploadService::placeUpload). Concurrent stores of one ID, here or on
+  // other replicas, commit it once.
   StoreOutcome store(const core::Mesh& mesh, const std::string& canonical, const std::string& id,
                      const MeshOptions& options, const nlohmann::json& report);
 

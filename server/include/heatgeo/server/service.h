@@ -75,6 +75,7 @@ class Service {
   UploadService& uploads() { return uploads_; }
   QueryService& queries() { return queries_; }
   AdminService& admin() { return admin_; }
+  const ThreadBudget& queryThreads() const { return ctx_.query_threads; }
 
   // Sets how uploads are placed behind a balancer (http_server.cpp makes the
   // balancer client for --balancer-url; tests inject a fake). Unset: uploads
