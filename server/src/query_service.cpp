@@ -13,7 +13,11 @@ double msBetween(Clock::time_point a, Clock::time_point b) {
 
 HttpResponse QueryService::handle(const DistanceRequest& req, Clock::time_point received,
                                   const Principal& who) {
-  const MeshRef ref = ctx_.resolveOwn(req.mesh_id, who);
+  return handleOn(ctx_.resolveOwn(req.mesh_id, who), req, received, who);
+}
+
+HttpResponse QueryService::handleOn(const MeshRef& ref, const DistanceRequest& req,
+                                    Clock::time_point received, const Principal& who) {
   const auto deadline = ctx_.deadlineFrom(received);
   const std::size_t inflight = who.limits.max_inflight_queries;
   if (!ctx_.queries.tryEnter(who.name, inflight)) {

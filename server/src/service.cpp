@@ -152,8 +152,8 @@ HttpResponse Service::route(HttpRequest& req, const RouteMatch& match, Clock::ti
       return admin_.deleteMesh(req.path_params.at("id"), who);
     case RouteId::kDistance: {
       // Ownership before the body: a foreign ID must look unknown whatever the body says.
-      ctx_.resolveOwn(req.path_params.at("id"), who);
-      return queries_.handle(parseDistanceRequest(req, ctx_.config.limits), received, who);
+      const MeshRef ref = ctx_.resolveOwn(req.path_params.at("id"), who);
+      return queries_.handleOn(ref, parseDistanceRequest(req, ctx_.config.limits), received, who);
     }
     case RouteId::kGeometry:
       return admin_.geometry(req.path_params.at("id"), who);

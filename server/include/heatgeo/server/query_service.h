@@ -17,6 +17,10 @@ class QueryService {
   // `who` is the authenticated client; its name is the namespace.
   HttpResponse handle(const DistanceRequest& req, Clock::time_point received,
                       const Principal& who = Principal::local());
+  // The same on a mesh already resolved in `who`'s namespace (the router
+  // resolves it before reading the body).
+  HttpResponse handleOn(const MeshRef& ref, const DistanceRequest& req, Clock::time_point received,
+                        const Principal& who);
 
  private:
   ServiceContext& ctx_;
