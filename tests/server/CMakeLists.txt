@@ -1,4 +1,4 @@
-# Server tests (issue 4). Unit tests of heatgeo_server_lib, then the real
+# Server tests. Unit tests of heatgeo_server_lib, then the real
 # binary over HTTP: C++ against the core, Python for the API contract
 # (python3-jsonschema on real responses), durability and the README's curl
 # examples. Debian's /usr/bin/python3 has jsonschema and yaml.
@@ -30,7 +30,7 @@ foreach(script test_api test_durability test_static)
   set_tests_properties(server_${script} PROPERTIES TIMEOUT 150 LABELS server
                        ENVIRONMENT "HEATGEO_SERVER_BIN=$<TARGET_FILE:heatgeo-server>")
 endforeach()
-# Issue 8: keys, namespaces, quotas, reload, HTTPS, keygen.
+# Keys, namespaces, quotas, reload, HTTPS, keygen.
 add_test(NAME server_test_auth
          COMMAND ${HEATGEO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_auth.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})

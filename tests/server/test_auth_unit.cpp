@@ -1,6 +1,6 @@
-// Unit tests of issue 8's pieces without sockets: the key table (parsing,
+// Unit tests of the client-facing pieces without sockets: the key table (parsing,
 // hashing, roles, limits), bearer tokens, the token bucket on an injected
-// clock, per-client counters, round-robin slots and the prepare pool.
+// clock, per-client counters, the round-robin thread budget and the prepare pool.
 #include <gtest/gtest.h>
 #include <sys/resource.h>
 

@@ -1,6 +1,6 @@
 // Unit tests of heatgeo_server_lib without sockets: encoders, IDs, request
-// parsing, the cache (LRU order, single flight), admission slots, storage
-// and the handlers on plain request structs.
+// parsing, the cache (LRU order, single flight), storage and the handlers on
+// plain request structs.
 #include <gtest/gtest.h>
 #include <zlib.h>
 

@@ -29,7 +29,7 @@ inline constexpr std::string_view kMethodNotAllowed = "method_not_allowed";
 inline constexpr std::string_view kUnsupportedEncoding = "unsupported_encoding";
 inline constexpr std::string_view kOverloaded = "overloaded";
 inline constexpr std::string_view kUnavailable = "unavailable";
-// Issue 8: keys, roles, quotas, rates.
+// Keys, roles, quotas, rates.
 inline constexpr std::string_view kUnauthorized = "unauthorized";
 inline constexpr std::string_view kForbidden = "forbidden";
 inline constexpr std::string_view kQuotaExceeded = "quota_exceeded";

@@ -1,4 +1,4 @@
-// API keys (issue 8). Off by default (one local user on loopback); on with
+// API keys. Off by default (one local user on loopback); on with
 // --api-keys FILE, a JSON document
 //
 //   {"clients":  [{"name": "acme", "key_sha256": "<64 hex>", "role": "read|write|admin"}, ...],

@@ -49,7 +49,7 @@ struct Config {
   // next to the executable, else the build tree's).
   std::string web_root;
   std::string log_level = "info";
-  // Issue 8: clients, keys and fairness (README, "Clients, keys and quotas").
+  // Clients, keys and fairness (README, "Clients, keys and quotas").
   std::string api_keys_file;  // empty: authentication off (one local user)
   std::string tls_cert;       // PEM; with tls_key: serve HTTPS
   std::string tls_key;

@@ -12,9 +12,11 @@
 // PreparePool: bulk work on dedicated threads at a lower CPU priority (nice),
 // with the same per-client round-robin queue. The service has two: uploads
 // and preparations (seconds of CPU on large meshes) at nice +10, and batched
-// queries at +5. Single queries, the interactive work, never wait behind
-// bulk work for a slot, and when they compete for cores the kernel gives the
-// interactive threads most of the CPU.
+// queries at +5 (which then take their units from the ThreadBudget like any
+// query). Single queries, the interactive work, never queue behind bulk work
+// for a worker, and when they compete for cores the kernel gives the
+// interactive threads most of the CPU. Work never queues more work on its
+// own pool (run() refuses it), so a pool cannot wait for itself.
 #pragma once
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// Per-client namespaces over the content-addressed store (issue 8).
+// Per-client namespaces over the content-addressed store.
 //
 // The API ID of a mesh is SHA-256("heatgeo-owner\n" + owner + "\n" +
 // content ID), 64 hex like the content ID; for the implicit local owner ""

@@ -1,4 +1,4 @@
-// Per-client request rate (token buckets) and concurrency bounds (issue 8).
+// Per-client request rate (token buckets) and concurrency bounds.
 // State is keyed by client name, so it survives key-file reloads; the limits
 // come from the current key table on every call.
 #pragma once
