@@ -1,6 +1,7 @@
-// The only translation unit that serves with httplib.h (placement.cpp uses
-// its client, to the balancer). It moves bytes between cpp-httplib 0.11.4
-// and Service, and closes that version's gaps itself:
+// The only translation unit that includes httplib.h: the server, which moves
+// bytes between cpp-httplib 0.11.4 and Service, and the client that asks the
+// balancer to have a mesh prepared by its owner (placement.h). The server
+// closes that version's gaps itself:
 //  - body limits hold for chunked bodies and bodies without Content-Length
 //    (counted while streaming through the ContentReader, aborted when over);
 //  - compressed bodies are decoded by httplib chunk by chunk, and the same
@@ -8,7 +9,8 @@
 //  - an exception never reaches the client (exception handler: generic 500,
 //    detail logged once with the request ID);
 //  - idle keep-alive and slow clients are bounded by read/keep-alive timeouts
-//    and a worker pool sized for open connections, apart from the CPU slots.
+//    and a worker pool sized for open connections, apart from the queries'
+//    thread budget.
 #include "heatgeo/server/http_server.h"
 
 #include <fcntl.h>
@@ -26,6 +28,7 @@
 
 #include "heatgeo/error.h"
 #include "heatgeo/server/api_error.h"
+#include "heatgeo/server/placement.h"
 #include "heatgeo/server/service.h"
 
 namespace heatgeo::server {
@@ -120,6 +123,66 @@ int serve(const Config& config, Service& service, Server<Base>& svr);
 
 }  // namespace
 
+// ---- the client half of upload placement (placement.h) ----
+
+namespace {
+
+class BalancerPlacement final : public Placement {
+ public:
+  BalancerPlacement(HttpEndpoint balancer, double timeout_s)
+      : balancer_(std::move(balancer)), timeout_s_(timeout_s) {}
+
+  RemotePrepare prepare(const std::string& id, const std::string& authorization) override {
+    RemotePrepare out;
+    // One client per call: httplib's Client is not meant for concurrent use,
+    // and an upload is rare next to the preparation it waits for.
+    httplib::Client client(balancer_.host, balancer_.port);
+    client.set_connection_timeout(2, 0);
+    const auto sec = static_cast<time_t>(std::floor(timeout_s_));
+    client.set_read_timeout(sec,
+                            static_cast<time_t>((timeout_s_ - static_cast<double>(sec)) * 1e6));
+    client.set_write_timeout(5, 0);
+    httplib::Headers headers;
+    if (!authorization.empty()) headers.emplace("Authorization", authorization);
+    auto res =
+        client.Post("/v1/meshes/" + id + "/prepare", headers, std::string(), "application/json");
+    if (!res) {
+      out.detail = "no response from the balancer: " + httplib::to_string(res.error());
+      return out;
+    }
+    out.status = res->status;
+    out.body = nlohmann::json::parse(res->body, nullptr, /*allow_exceptions=*/false);
+    const bool is_error_doc = out.body.is_object() && out.body.contains("error") &&
+                              out.body["error"].is_object() &&
+                              out.body["error"].value("code", "").size() > 0;
+    const bool is_prepared_doc =
+        out.body.is_object() && out.body.value("id", "") == id && out.body.contains("bytes_held") &&
+        out.body["bytes_held"].is_number_unsigned() && out.body.contains("prepare_ms") &&
+        out.body["prepare_ms"].is_number() &&
+        (!out.body.contains("replica") || out.body["replica"].is_null() ||
+         out.body["replica"].is_string());
+    if (res->status == 200 && is_prepared_doc) {
+      out.outcome = RemotePrepare::Outcome::kPrepared;
+    } else if ((res->status == 413 || res->status == 422) && is_error_doc) {
+      out.outcome = RemotePrepare::Outcome::kRefused;
+    } else {
+      out.detail = "the balancer answered " + std::to_string(res->status);
+      if (is_error_doc) out.detail += " " + out.body["error"].value("code", "");
+    }
+    return out;
+  }
+
+ private:
+  HttpEndpoint balancer_;
+  double timeout_s_;
+};
+
+}  // namespace
+
+std::unique_ptr<Placement> makeBalancerPlacement(const HttpEndpoint& balancer, double timeout_s) {
+  return std::make_unique<BalancerPlacement>(balancer, timeout_s);
+}
+
 int runServer(const Config& config) {
   // Signals go through a self-pipe to one waiting thread. (Blocking them with
   // pthread_sigmask is not enough: libraries such as OpenBLAS start threads
@@ -134,6 +197,11 @@ int runServer(const Config& config) {
   signal(SIGPIPE, SIG_IGN);
 
   Service service(config);
+  if (!config.balancer_url.empty()) {
+    const auto endpoint = parseHttpUrl(config.balancer_url);
+    if (!endpoint) throw std::invalid_argument("bad --balancer-url " + config.balancer_url);
+    service.setPlacement(makeBalancerPlacement(*endpoint, config.balancer_timeout_s));
+  }
   if (!config.tls_cert.empty()) {
     Server<httplib::SSLServer> svr(config.tls_cert.c_str(), config.tls_key.c_str());
     if (!svr.is_valid()) {
@@ -149,8 +217,9 @@ int runServer(const Config& config) {
 
 namespace {
 
+// Thread pool, timeouts and socket options from the configuration.
 template <class Base>
-int serve(const Config& config, Service& service, Server<Base>& svr) {
+void configureSockets(const Config& config, Server<Base>& svr) {
   const std::size_t pool = config.threads;
   svr.new_task_queue = [pool] { return new httplib::ThreadPool(pool); };
   {
@@ -179,7 +248,92 @@ int serve(const Config& config, Service& service, Server<Base>& svr) {
     httplib::default_socket_options(sock);
     setsockopt(sock, IPPROTO_TCP, TCP_DEFER_ACCEPT, &defer_s, sizeof defer_s);
   });
+}
 
+// POST, PUT and PATCH: the body is read here, within the route's limit, and
+// only once the caller has been admitted.
+void handleStreaming(Service& service, const httplib::Request& req, httplib::Response& res,
+                     const httplib::ContentReader& reader) {
+  const auto received = Clock::now();
+  HttpRequest r = convert(req);
+  const std::uint64_t limit = service.bodyLimit(r.method, r.path);
+  const bool chunked =
+      lowerCopy(req.get_header_value("Transfer-Encoding")).find("chunked") != std::string::npos;
+  const bool has_body = chunked || req.get_header_value<std::uint64_t>("Content-Length") > 0;
+  if (limit == 0) {
+    // No route takes a body here (404, 405): answer without reading it.
+    HttpResponse out = service.handle(r, received);
+    if (has_body) out.setHeader("Connection", "close");
+    return write(std::move(out), res);
+  }
+  // A key, rate or role refusal (or an upload over the client's
+  // concurrent uploads) costs no body: it is never read.
+  if (auto refused = service.admit(r, received)) {
+    // Small bodies are drained so the connection stays usable (and the
+    // client is not reset while still sending); larger ones are not read.
+    std::uint64_t drained = 0;
+    const bool all_read = !has_body || reader([&](const char*, size_t n) {
+      drained += n;
+      return drained <= kDrainBytes;
+    });
+    if (!all_read) refused->setHeader("Connection", "close");
+    return write(std::move(*refused), res);
+  }
+  if (!has_body) {
+    // HTTP/1.1: no Content-Length and not chunked means an empty body
+    // (httplib 0.11.4 would wait for the peer to close instead).
+    return write(service.handle(r, received), res);
+  }
+
+  auto refuse = [&](const ApiError& e) {
+    HttpResponse out = Service::errorResponse(e);
+    out.setHeader("Connection", "close");  // the rest of the body is never read
+    service.finish(r, out, matchRoute(r.method, r.path).path_template, received);
+    write(std::move(out), res);
+  };
+  const std::string encoding = lowerCopy(req.get_header_value("Content-Encoding"));
+  if (!encoding.empty() && encoding != "identity" && encoding != "gzip" && encoding != "deflate" &&
+      encoding != "br") {
+    return refuse(ApiError(
+        415, codes::kUnsupportedEncoding,
+        "Content-Encoding '" + encoding + "' is not supported (identity, gzip, deflate, br)"));
+  }
+  const std::string length = req.get_header_value("Content-Length");
+  if (!length.empty() && encoding.empty()) {
+    char* end = nullptr;
+    const unsigned long long declared = std::strtoull(length.c_str(), &end, 10);
+    if (declared > limit) {
+      return refuse(ApiError(413, core::errorCodeName(core::ErrorCode::kTooLarge),
+                             "the body of " + length + " bytes exceeds the limit of " +
+                                 std::to_string(limit) + " bytes"));
+    }
+  }
+  bool over = false;
+  const bool ok = reader([&](const char* data, size_t n) {
+    if (r.body.size() + n > limit) {
+      over = true;
+      return false;
+    }
+    r.body.append(data, n);
+    return true;
+  });
+  if (over) {
+    return refuse(ApiError(
+        413, core::errorCodeName(core::ErrorCode::kTooLarge),
+        "the body exceeds the limit of " + std::to_string(limit) + " bytes (after decoding)"));
+  }
+  if (!ok) {
+    return refuse(ApiError(400, core::errorCodeName(core::ErrorCode::kInvalidInput),
+                           "the request body could not be read (truncated, timed out or "
+                           "badly encoded)"));
+  }
+  write(service.handle(r, received), res);
+}
+
+// Every method and path goes to the Service; httplib's own errors and
+// escaped exceptions get our error bodies.
+template <class Base>
+void installHandlers(Service& service, Server<Base>& svr) {
   auto plain = [&service](const httplib::Request& req, httplib::Response& res) {
     const auto received = Clock::now();
     HttpRequest r = convert(req);
@@ -189,80 +343,7 @@ int serve(const Config& config, Service& service, Server<Base>& svr) {
 
   auto streaming = [&service](const httplib::Request& req, httplib::Response& res,
                               const httplib::ContentReader& reader) {
-    const auto received = Clock::now();
-    HttpRequest r = convert(req);
-    const std::uint64_t limit = service.bodyLimit(r.method, r.path);
-    const bool chunked =
-        lowerCopy(req.get_header_value("Transfer-Encoding")).find("chunked") != std::string::npos;
-    const bool has_body = chunked || req.get_header_value<std::uint64_t>("Content-Length") > 0;
-    if (limit == 0) {
-      // No route takes a body here (404, 405): answer without reading it.
-      HttpResponse out = service.handle(r, received);
-      if (has_body) out.setHeader("Connection", "close");
-      return write(std::move(out), res);
-    }
-    // A key, rate or role refusal (or an upload over the client's
-    // concurrent uploads) costs no body: it is never read.
-    if (auto refused = service.admit(r, received)) {
-      // Small bodies are drained so the connection stays usable (and the
-      // client is not reset while still sending); larger ones are not read.
-      std::uint64_t drained = 0;
-      const bool all_read = !has_body || reader([&](const char*, size_t n) {
-        drained += n;
-        return drained <= kDrainBytes;
-      });
-      if (!all_read) refused->setHeader("Connection", "close");
-      return write(std::move(*refused), res);
-    }
-    if (!has_body) {
-      // HTTP/1.1: no Content-Length and not chunked means an empty body
-      // (httplib 0.11.4 would wait for the peer to close instead).
-      return write(service.handle(r, received), res);
-    }
-
-    auto refuse = [&](const ApiError& e) {
-      HttpResponse out = Service::errorResponse(e);
-      out.setHeader("Connection", "close");  // the rest of the body is never read
-      service.finish(r, out, matchRoute(r.method, r.path).path_template, received);
-      write(std::move(out), res);
-    };
-    const std::string encoding = lowerCopy(req.get_header_value("Content-Encoding"));
-    if (!encoding.empty() && encoding != "identity" && encoding != "gzip" &&
-        encoding != "deflate" && encoding != "br") {
-      return refuse(ApiError(
-          415, codes::kUnsupportedEncoding,
-          "Content-Encoding '" + encoding + "' is not supported (identity, gzip, deflate, br)"));
-    }
-    const std::string length = req.get_header_value("Content-Length");
-    if (!length.empty() && encoding.empty()) {
-      char* end = nullptr;
-      const unsigned long long declared = std::strtoull(length.c_str(), &end, 10);
-      if (declared > limit) {
-        return refuse(ApiError(413, core::errorCodeName(core::ErrorCode::kTooLarge),
-                               "the body of " + length + " bytes exceeds the limit of " +
-                                   std::to_string(limit) + " bytes"));
-      }
-    }
-    bool over = false;
-    const bool ok = reader([&](const char* data, size_t n) {
-      if (r.body.size() + n > limit) {
-        over = true;
-        return false;
-      }
-      r.body.append(data, n);
-      return true;
-    });
-    if (over) {
-      return refuse(ApiError(
-          413, core::errorCodeName(core::ErrorCode::kTooLarge),
-          "the body exceeds the limit of " + std::to_string(limit) + " bytes (after decoding)"));
-    }
-    if (!ok) {
-      return refuse(ApiError(400, core::errorCodeName(core::ErrorCode::kInvalidInput),
-                             "the request body could not be read (truncated, timed out or "
-                             "badly encoded)"));
-    }
-    write(service.handle(r, received), res);
+    handleStreaming(service, req, res, reader);
   };
 
   const std::string any = ".*";
@@ -294,6 +375,12 @@ int serve(const Config& config, Service& service, Server<Base>& svr) {
         res.headers.clear();
         write(std::move(out), res);
       });
+}
+
+template <class Base>
+int serve(const Config& config, Service& service, Server<Base>& svr) {
+  configureSockets(config, svr);
+  installHandlers(service, svr);
 
   int port = config.port;
   if (port == 0) {
@@ -331,11 +418,11 @@ int serve(const Config& config, Service& service, Server<Base>& svr) {
 
   service.setReady(true);
   spdlog::info(
-      "listening on {}://{}:{} threads={} solve_threads={} prepare_threads={} "
+      "listening on {}://{}:{} threads={} solve_threads={} query_threads={} prepare_threads={} "
       "cache_mb={} auth={}",
       config.tls_cert.empty() ? "http" : "https", config.host, port, config.threads,
-      config.solve_threads, config.prepare_threads, config.cache_mb,
-      service.authEnabled() ? "on" : "off");
+      service.config().solve_threads, service.config().query_threads,
+      service.config().prepare_threads, config.cache_mb, service.authEnabled() ? "on" : "off");
   const bool ok = svr.listen_after_bind();
   // listen_after_bind returns once the pool has finished every request.
   const char wake = 0;  // wakes the waiter when listen() ended on its own

@@ -17,7 +17,7 @@ struct Limits {
   std::uint64_t max_vertices = 5'000'000;
   std::size_t max_sources = 10'000;  // per source set, and for targets
   std::size_t max_batch = 64;        // source sets per query
-  double request_timeout_s = 30.0;   // waiting for a solve slot or a preparation
+  double request_timeout_s = 30.0;   // waiting for query threads or a preparation
 };
 
 struct Config {
@@ -28,9 +28,14 @@ struct Config {
   // HTTP worker threads: each open connection holds one while it is served
   // or kept alive, so this bounds concurrent connections, not CPU use.
   std::size_t threads = 64;
-  // Solves and preparations running at once (CPU work); 0 = hardware threads.
+  // Thread units of the queries running at once (CPU work); 0 = hardware threads.
   std::size_t solve_threads = 0;
-  // Requests allowed to wait for a solve slot before 503 Overloaded.
+  // Most units (threads) one query takes: it takes as many as are free when
+  // it starts, at least one, at most this. 0 = solve_threads, so that a
+  // query alone on the server runs with every thread the core can use, and
+  // concurrent queries share the units instead of oversubscribing the cores.
+  std::size_t query_threads = 0;
+  // Requests allowed to wait for thread units before 503 Overloaded.
   std::size_t max_queue = 256;
   Limits limits;
   // Socket-level protections (see README, "Hardening").
@@ -44,7 +49,7 @@ struct Config {
   // next to the executable, else the build tree's).
   std::string web_root;
   std::string log_level = "info";
-  // Issue 8: clients, keys and fairness (README, "Clients, keys and quotas").
+  // Clients, keys and fairness (README, "Clients, keys and quotas").
   std::string api_keys_file;  // empty: authentication off (one local user)
   std::string tls_cert;       // PEM; with tls_key: serve HTTPS
   std::string tls_key;
@@ -61,14 +66,20 @@ struct Config {
   std::string replica_name;
   std::string balancer_url;
   double balancer_timeout_s = 300.0;
-  // Batched queries (more than one source set) run on solve_threads threads
-  // of their own at this nice, apart from the single queries' slots.
+  // Batched queries (more than one source set) run on solve_threads worker
+  // threads of their own at this nice; the threads they solve with count in
+  // the same budget (solve_threads units) as single queries'.
   int batch_nice = 5;
 
   std::uint64_t cacheBytes() const { return std::uint64_t{cache_mb} << 20; }
 };
 
-// Parses flags and HEATGEO_* variables. Returns nullopt after printing help
+// `c` with its 0 ("automatic") counts resolved: solve_threads to the
+// hardware's, prepare_threads to half of it, query_threads to solve_threads
+// (and never more than solve_threads).
+Config normalized(Config c);
+
+// Parses flags and HEATGEO_* variables (normalized). Returns nullopt after printing help
 // or an error (the exit code is then in `exit_code`).
 std::optional<Config> parseConfig(int argc, char** argv, int& exit_code);
 
