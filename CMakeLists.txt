@@ -10,7 +10,11 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 
-option(HEATGEO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# HEATGEO_SANITIZE: OFF, `address` (AddressSanitizer + UBSan; ON means the
+# same) or `thread` (ThreadSanitizer). scripts/test.sh runs both, with the
+# runtime options and suppressions of tests/sanitizers/.
+set(HEATGEO_SANITIZE OFF CACHE STRING "Sanitizers: OFF, address (ASan + UBSan; ON) or thread (TSan)")
+set_property(CACHE HEATGEO_SANITIZE PROPERTY STRINGS OFF address thread)
 option(HEATGEO_BUILD_TESTS "Build the test suite" ON)
 option(HEATGEO_BUILD_BENCH "Build the benchmarks (needs CGAL)" ON)
 option(HEATGEO_BUILD_SERVER "Build the HTTP server" ON)
@@ -18,9 +22,15 @@ option(HEATGEO_WITH_CGAL "Build the tests that compare against CGAL" ON)
 option(HEATGEO_BUILD_WEB "Build the web viewer (needs node and npm)" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow)
-if(HEATGEO_SANITIZE)
+string(TOLOWER "${HEATGEO_SANITIZE}" sanitize)
+if(sanitize MATCHES "^(address|on|yes|true|y|1)$")
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+elseif(sanitize STREQUAL "thread")
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+elseif(NOT sanitize MATCHES "^(off|no|false|n|0|)$")
+  message(FATAL_ERROR "HEATGEO_SANITIZE=${HEATGEO_SANITIZE}: expected OFF, address (or ON) or thread")
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
