@@ -6,10 +6,29 @@ if(NOT mesh_rc EQUAL 0)
   message(FATAL_ERROR "could not extract the libcgal-demo meshes (is libcgal-demo installed?)")
 endif()
 
+# CTest labels: every test carries its folder's name (core, io, cgal, server,
+# cluster, browser), so a stage runs a set of folders with `ctest -L`. Tests
+# that exercise threads also carry `concurrency`; the ThreadSanitizer stage of
+# scripts/test.sh runs those. They are named here by GoogleTest name
+# ("Suite.Test", matched as regular expressions), so a case joins the label
+# when it lands in any file, and a pattern that matches nothing is harmless.
+set(HEATGEO_CONCURRENCY_TESTS
+  # tests/core/test_work_pool.cpp: the work-matrix pool shared by queries.
+  "^(WorkPool|PooledMatrix|AlignedDoubles)\\."
+  # The server's slots, fair queues, prepare pool, registry and solver cache.
+  "^[A-Za-z]*(Slots|Fair[A-Za-z]*|Pool|Registry|Cache)\\."
+  # tests/core/test_threads.cpp, the threaded cases of test_cholesky.cpp and
+  # any other case about threads, fork-join or concurrent queries.
+  "[Tt]hread" "[Pp]arallel" "ForkJoin" "[Cc]oncurren")
+list(JOIN HEATGEO_CONCURRENCY_TESTS "|" HEATGEO_CONCURRENCY_REGEX)
+# Built by the ThreadSanitizer stage: every test executable of the folders
+# whose tests the pattern above can name (core, server).
+add_custom_target(heatgeo_concurrency_tests)
+
 include(GoogleTest)
 
-# heatgeo_add_test(NAME SOURCES... [LIBS ...]) — one GoogleTest executable
-# registered test by test with CTest.
+# heatgeo_add_test(NAME SOURCES... [LIBS ...] [TIMEOUT s]) — one GoogleTest
+# executable registered test by test with CTest, labelled as described above.
 function(heatgeo_add_test name)
   cmake_parse_arguments(arg "" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${arg_SOURCES})
@@ -19,7 +38,23 @@ function(heatgeo_add_test name)
   if(NOT arg_TIMEOUT)
     set(arg_TIMEOUT 300)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${arg_TIMEOUT})
+  get_filename_component(area "${CMAKE_CURRENT_SOURCE_DIR}" NAME)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_LIST ${name}_TESTS
+                       PROPERTIES TIMEOUT ${arg_TIMEOUT} LABELS ${area})
+  # Runs in CTest after the discovered tests are defined (TEST_LIST names
+  # them); empty when the executable is not built, so nothing is labelled.
+  set(script "${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake")
+  file(CONFIGURE OUTPUT "${script}" @ONLY CONTENT [=[
+foreach(test IN LISTS @name@_TESTS)
+  if(test MATCHES [==[@HEATGEO_CONCURRENCY_REGEX@]==])
+    set_tests_properties("${test}" PROPERTIES LABELS "@area@;concurrency")
+  endif()
+endforeach()
+]=])
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${script}")
+  if(area MATCHES "^(core|server)$")
+    add_dependencies(heatgeo_concurrency_tests ${name})
+  endif()
 endfunction()
 
 foreach(area core io cgal server cluster browser)

@@ -14,5 +14,5 @@ foreach(name viewer cors auth install)
   add_test(NAME browser_${name}
            COMMAND ${HEATGEO_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/${name}.test.js
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-  set_tests_properties(browser_${name} PROPERTIES TIMEOUT 120 ENVIRONMENT "${browser_env}")
+  set_tests_properties(browser_${name} PROPERTIES TIMEOUT 120 LABELS browser ENVIRONMENT "${browser_env}")
 endforeach()

@@ -9,10 +9,11 @@ heatgeo_add_test(test_core_heat SOURCES test_heat_solver.cpp test_heat_accuracy.
 add_test(NAME CholeskyFactor.BaselineKernels
          COMMAND test_core_operators --gtest_filter=CholeskyFactor.*)
 set_tests_properties(CholeskyFactor.BaselineKernels PROPERTIES ENVIRONMENT HEATGEO_NO_AVX2=1
-                                                               TIMEOUT 300)
+                                                               TIMEOUT 300 LABELS core)
 # And the batches against single queries on the field step's scalar loop
 # (batches take AVX2 there too, far-field sets included; see fieldsAvx2 in
 # core/src/heat_solver.cpp).
 add_test(NAME HeatSolver.BaselineKernels
          COMMAND test_core_heat --gtest_filter=HeatSolver.Batch*:FarField.*MatchSingles)
-set_tests_properties(HeatSolver.BaselineKernels PROPERTIES ENVIRONMENT HEATGEO_NO_AVX2=1 TIMEOUT 300)
+set_tests_properties(HeatSolver.BaselineKernels PROPERTIES ENVIRONMENT HEATGEO_NO_AVX2=1 TIMEOUT 300
+                                                          LABELS core)

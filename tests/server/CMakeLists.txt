@@ -21,17 +21,17 @@ foreach(script test_api test_durability test_static)
   add_test(NAME server_${script}
            COMMAND ${HEATGEO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/${script}.py
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-  set_tests_properties(server_${script} PROPERTIES TIMEOUT 150
+  set_tests_properties(server_${script} PROPERTIES TIMEOUT 150 LABELS server
                        ENVIRONMENT "HEATGEO_SERVER_BIN=$<TARGET_FILE:heatgeo-server>")
 endforeach()
 # Issue 8: keys, namespaces, quotas, reload, HTTPS, keygen.
 add_test(NAME server_test_auth
          COMMAND ${HEATGEO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_auth.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-set_tests_properties(server_test_auth PROPERTIES TIMEOUT 150
+set_tests_properties(server_test_auth PROPERTIES TIMEOUT 150 LABELS server
                      ENVIRONMENT "HEATGEO_SERVER_BIN=$<TARGET_FILE:heatgeo-server>;HEATGEO_CLI_BIN=$<TARGET_FILE:heatgeo>")
 add_test(NAME server_readme_curl
          COMMAND ${HEATGEO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/readme_curl.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-set_tests_properties(server_readme_curl PROPERTIES TIMEOUT 60
+set_tests_properties(server_readme_curl PROPERTIES TIMEOUT 60 LABELS server
                      ENVIRONMENT "HEATGEO_SERVER_BIN=$<TARGET_FILE:heatgeo-server>")
