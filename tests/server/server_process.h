@@ -101,14 +101,25 @@ class ServerProcess {
     if (posix_spawn(&pid_, argv[0], nullptr, nullptr, argv.data(), environ) != 0) {
       throw std::runtime_error("cannot start " + args[0]);
     }
-    for (int i = 0; i < 300; ++i) {
+    // Polled up to a deadline: a sanitizer build starts several times slower.
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (std::chrono::steady_clock::now() < deadline) {
+      int status = 0;
+      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = 0;
+        throw std::runtime_error("the server exited before it was ready");
+      }
       try {
         if (httpRequest(port_, "GET", "/readyz").status == 200) return;
       } catch (const std::exception&) {
+        // not listening yet
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
-    throw std::runtime_error("server did not become ready");
+    ::kill(pid_, SIGKILL);
+    ::waitpid(pid_, nullptr, 0);
+    pid_ = 0;
+    throw std::runtime_error("the server did not answer /readyz within 30 s");
   }
   ~ServerProcess() {
     if (pid_ > 0) {

@@ -14,11 +14,13 @@
 #include "heatgeo/server/auth.h"
 #include "heatgeo/server/fairness.h"
 #include "heatgeo/server/quota.h"
+#include "wait_until.h"
 
 namespace heatgeo::server {
 namespace {
 
 using namespace std::chrono_literals;
+using test::waitUntil;
 
 TEST(Sha256, KnownVector) {
   // FIPS 180-2, appendix B.1.
@@ -186,7 +188,8 @@ TEST(FairSlots, ClientsTakeTurns) {
       slots.release();
     });
     // Queue in a known order.
-    while (slots.waiting() < threads.size()) std::this_thread::sleep_for(1ms);
+    ASSERT_TRUE(waitUntil([&] { return slots.waiting() >= threads.size(); }))
+        << key << " never queued for the slot";
   };
   for (int i = 0; i < 3; ++i) waiter("flood");
   waiter("victim");
@@ -235,16 +238,17 @@ TEST(PreparePool, RunsLowPriorityRethrowsAndBoundsTheQueue) {
         "a",
         [&] {
           started = true;
-          while (!release) std::this_thread::sleep_for(1ms);
+          // Holds the pool's only thread until the queue checks are done.
+          EXPECT_TRUE(waitUntil([&] { return release.load(); })) << "never released";
         },
         far);
   });
-  while (!started) std::this_thread::sleep_for(1ms);
+  ASSERT_TRUE(waitUntil([&] { return started.load(); })) << "the first run never started";
   std::thread queued([&] {
     pool.run(
         "b", [] {}, far);
   });
-  while (pool.queued() < 1) std::this_thread::sleep_for(1ms);
+  ASSERT_TRUE(waitUntil([&] { return pool.queued() >= 1; })) << "the second run never queued";
   try {
     pool.run(
         "c", [] {}, far);  // the queue holds one
@@ -266,11 +270,11 @@ TEST(PreparePool, RunsLowPriorityRethrowsAndBoundsTheQueue) {
         "a",
         [&] {
           started = true;
-          while (!go) std::this_thread::sleep_for(1ms);
+          EXPECT_TRUE(waitUntil([&] { return go.load(); })) << "never released";
         },
         far);
   });
-  while (!started) std::this_thread::sleep_for(1ms);
+  ASSERT_TRUE(waitUntil([&] { return started.load(); })) << "the holder never started";
   bool ran = false;
   EXPECT_THROW(slow.run(
                    "b", [&] { ran = true; }, PreparePool::Clock::now() + 20ms),

@@ -22,6 +22,7 @@
 #include "heatgeo/server/service.h"
 #include "heatgeo/server/solver_cache.h"
 #include "heatgeo/server/storage.h"
+#include "wait_until.h"
 
 namespace heatgeo::server {
 namespace {
@@ -223,23 +224,36 @@ TEST(SolverCache, LruEvictionAndSingleFlight) {
   EXPECT_EQ(cache.state("c"), SolverCache::State::kCached);
   EXPECT_LE(cache.bytesHeld(), budget);
 
+  // Single flight: the first get's load is held until seven more gets for
+  // the same ID have been issued while it is in flight.
   std::atomic<int> loads{0};
   std::vector<std::thread> threads;
   std::atomic<int> loaded_here{0};
-  for (int i = 0; i < 8; ++i) {
+  std::atomic<int> issued{0};
+  std::atomic<bool> release{false};
+  auto getB = [&] {
+    auto r = cache.get(
+        "b",
+        [&] {
+          ++loads;
+          EXPECT_TRUE(test::waitUntil([&] { return release.load(); })) << "load never released";
+          return b;
+        },
+        deadline);
+    EXPECT_EQ(r.solver, b);
+    loaded_here += r.loaded;
+  };
+  threads.emplace_back(getB);
+  ASSERT_TRUE(test::waitUntil([&] { return cache.state("b") == SolverCache::State::kLoading; }))
+      << "the first get never started loading";
+  for (int i = 1; i < 8; ++i) {
     threads.emplace_back([&] {
-      auto r = cache.get(
-          "b",
-          [&] {
-            ++loads;
-            std::this_thread::sleep_for(std::chrono::milliseconds(100));
-            return b;
-          },
-          deadline);
-      EXPECT_EQ(r.solver, b);
-      loaded_here += r.loaded;
+      ++issued;
+      getB();
     });
   }
+  ASSERT_TRUE(test::waitUntil([&] { return issued.load() == 7; })) << "the other gets never ran";
+  release = true;
   for (auto& t : threads) t.join();
   EXPECT_EQ(loads.load(), 1);
   EXPECT_EQ(loaded_here.load(), 1);
