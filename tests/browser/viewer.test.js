@@ -189,8 +189,13 @@ run('browser_viewer', async (cleanup) => {
   await page.click('#clear');
   await page.mouse.move(box.x + 5, box.y + 5);
   await page.waitForFunction(() => !window.heatgeoViewer.state.field);
-  await page.waitForTimeout(100);
-  const cleared = colourStats(before, decodePng(await canvas.screenshot()));
+  // The canvas repaints on a later animation frame: poll its pixels.
+  const clearDeadline = Date.now() + 10000;
+  let cleared = colourStats(before, decodePng(await canvas.screenshot()));
+  while (cleared.grey <= 0.97 && Date.now() < clearDeadline) {
+    await new Promise((r) => setTimeout(r, 50));
+    cleared = colourStats(before, decodePng(await canvas.screenshot()));
+  }
   assert.ok(cleared.grey > 0.97, `cleared render is grey again: ${JSON.stringify(cleared)}`);
 
   // ---- a broken file shows the server's reason

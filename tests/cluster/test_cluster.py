@@ -9,13 +9,12 @@ import json
 import secrets
 import tempfile
 import threading
-import time
 import unittest
 
 import pathlib
 
 from cluster import Cluster
-from harness import Server, concatenate, grid, icosphere, to_obj, to_off, validate
+from harness import Server, concatenate, grid, icosphere, to_obj, to_off, validate, wait_until
 
 MESHES = [
     icosphere(3),
@@ -130,13 +129,13 @@ class ClusterTest(unittest.TestCase):
         # Restart it on the same port: once nginx's fail_timeout (5 s) has
         # passed, it tries the replica again and the hash sends its meshes back.
         victim.start()
-        deadline = time.time() + 30
-        while time.time() < deadline:
+
+        def back_on_victim():
             r = self.nginx.distance(self.ids[0], QUERIES[0])
             self.assertEqual(r.status, 200, r)
-            if r.headers["x-heatgeo-replica"] == victim.name:
-                break
-            time.sleep(0.5)
+            return r.headers["x-heatgeo-replica"] == victim.name
+        wait_until(back_on_victim, "nginx to send the restarted replica its meshes again",
+                   timeout=30, interval=0.5)
         self.query_all(lambda mid: owner[mid])
         self.assertEqual(prepares(victim)["reload"], len(lost))  # a fresh process: one each
 

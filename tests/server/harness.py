@@ -125,6 +125,38 @@ def free_port():
         return s.getsockname()[1]
 
 
+def wait_until(condition, what, timeout=15.0, interval=0.02):
+    """Polls condition() until it returns a true value, and returns that value;
+    fails with `what` (the state waited for) once `timeout` seconds pass. The
+    tests' way to wait for another thread or process, never a fixed sleep."""
+    deadline = time.monotonic() + timeout
+    while True:
+        value = condition()
+        if value:
+            return value
+        if time.monotonic() >= deadline:
+            raise AssertionError(f"gave up after {timeout} s waiting for {what}")
+        time.sleep(interval)
+
+
+def accepted_by_server(sock):
+    """Whether the server has accept()ed the connection behind our socket
+    `sock`: in /proc/net/tcp, the server's end of it (local port = the
+    server's, remote port = ours) has an inode once a process holds it; in the
+    kernel's accept queue it shows inode 0. IPv4 loopback only."""
+    our_port = sock.getsockname()[1]
+    server_port = sock.getpeername()[1]
+    with open("/proc/net/tcp") as f:
+        next(f)
+        for line in f:
+            fields = line.split()
+            local, remote, inode = fields[1], fields[2], int(fields[9])
+            if (int(local.rsplit(":", 1)[1], 16) == server_port
+                    and int(remote.rsplit(":", 1)[1], 16) == our_port):
+                return inode != 0
+    return False
+
+
 class Response:
     def __init__(self, status, headers, body):
         self.status = status
@@ -181,9 +213,18 @@ class Server:
                 if self.request("GET", "/readyz").status == 200:
                     return self
             except OSError:
-                pass
+                pass  # not listening yet
             time.sleep(0.05)
-        raise RuntimeError("server did not become ready: " + self.read_log())
+        raise RuntimeError(f"server did not become ready within {timeout} s: " + self.read_log())
+
+    def wait_log(self, text, timeout=15.0):
+        """Waits until the server's log holds `text`."""
+        def logged():
+            try:
+                return text in self.log_path.read_text(errors="replace")
+            except OSError:
+                return False
+        wait_until(logged, f"{text!r} in the server log", timeout)
 
     def read_log(self):
         try:

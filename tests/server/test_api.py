@@ -15,7 +15,8 @@ import unittest
 import zlib
 from concurrent.futures import ThreadPoolExecutor
 
-from harness import (Server, concatenate, grid, icosphere, openapi, to_obj, to_off, validate)
+from harness import (Server, accepted_by_server, concatenate, grid, icosphere, openapi, to_obj,
+                     to_off, validate, wait_until)
 
 SPHERE = icosphere(2)            # 162 vertices
 SPHERE_OFF = to_off(SPHERE)
@@ -342,8 +343,7 @@ class Endpoints(unittest.TestCase):
         self.assertNotEqual(a, b)
         # Every log line of a request carries its ID.
         self.server.request("GET", "/healthz", headers={"X-Request-Id": "trace-me-7"})
-        time.sleep(0.1)
-        self.assertIn("request_id=trace-me-7", self.server.read_log())
+        self.server.wait_log("request_id=trace-me-7")
 
     def test_cors(self):
         origin = "https://app.example"
@@ -537,7 +537,9 @@ class LimitsAndHardening(unittest.TestCase):
         t = threading.Thread(target=drip)
         t.start()
         try:
-            time.sleep(0.5)
+            # The trickling clients hold server threads while the others ask.
+            for s in trickle:
+                wait_until(lambda s=s: accepted_by_server(s), "the server to accept a trickling client")
             latencies = []
             for k in range(10):
                 t0 = time.time()
@@ -545,16 +547,17 @@ class LimitsAndHardening(unittest.TestCase):
                 latencies.append(time.time() - t0)
                 self.assertEqual(r.status, 200)
             self.assertLess(max(latencies), 1.0, latencies)
-            # The server drops clients that stay silent past the read timeout.
-            time.sleep(3.5)
-            closed = 0
+            # The server drops clients that stay silent past the read timeout
+            # (2 s): each silent socket is closed by its end well before 15 s.
+            deadline = time.monotonic() + 15
             for s in socks:
-                s.settimeout(0.5)
+                s.settimeout(max(0.01, deadline - time.monotonic()))
                 try:
-                    closed += s.recv(1) == b""
-                except OSError:
-                    closed += 1
-            self.assertEqual(closed, len(socks))
+                    self.assertEqual(s.recv(1), b"", "a silent client got data")
+                except socket.timeout:
+                    self.fail("a silent client is still connected after 15 s")
+                except ConnectionResetError:
+                    pass  # closed with a reset: dropped too
         finally:
             stop.set()
             t.join()

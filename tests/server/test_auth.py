@@ -17,11 +17,10 @@ import struct
 import subprocess
 import tempfile
 import threading
-import time
 import unittest
 from concurrent.futures import ThreadPoolExecutor
 
-from harness import Server, grid, icosphere, to_obj, to_off, validate
+from harness import Server, grid, icosphere, to_obj, to_off, validate, wait_until
 
 CLI_BIN = os.environ.get("HEATGEO_CLI_BIN", "")
 SPHERE = icosphere(2)  # 162 vertices
@@ -359,25 +358,23 @@ class KeyReload(unittest.TestCase):
             for t in threads:
                 t.start()
             try:
-                time.sleep(0.2)
+                wait_until(lambda: len(statuses) >= 5, "the first answers to the hammering")
                 # Drop the read key, add carol's client; then a broken file.
                 kf.write({"clients": [entry("alice", writer, "write"), entry("carol", carol, "read")],
                           "defaults": unlimited})
                 s.proc.send_signal(signal.SIGHUP)
-                deadline = time.time() + 10
-                while s.request("GET", "/v1/meshes", None, bearer(carol)).status != 200:
-                    self.assertLess(time.time(), deadline, "carol's key never became valid")
-                    time.sleep(0.05)
+                wait_until(lambda: s.request("GET", "/v1/meshes", None, bearer(carol)).status == 200,
+                           "carol's key to become valid", timeout=10)
                 expect_error(self, s.request("GET", "/v1/meshes", None, bearer(old_read)), 401,
                              "unauthorized")
                 kf.write('{"clients": [{"name": "x", "key_sha256": "nothex"}]}')
                 s.proc.send_signal(signal.SIGHUP)
-                deadline = time.time() + 10
-                while "key file not reloaded" not in s.log_path.read_text(errors="replace"):
-                    self.assertLess(time.time(), deadline)
-                    time.sleep(0.05)
+                s.wait_log("key file not reloaded", timeout=10)
                 self.assertEqual(s.request("GET", "/v1/meshes", None, bearer(carol)).status, 200)
-                time.sleep(0.2)
+                # The hammering goes on after the refused reload.
+                answered = len(statuses)
+                wait_until(lambda: len(statuses) >= answered + 5,
+                           "answers after the refused reload")
             finally:
                 stop.set()
                 for t in threads:

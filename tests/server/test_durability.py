@@ -11,7 +11,7 @@ import threading
 import time
 import unittest
 
-from harness import Server, grid, icosphere, to_off
+from harness import Server, accepted_by_server, grid, icosphere, to_off, wait_until
 
 
 class Durability(unittest.TestCase):
@@ -80,6 +80,8 @@ class Durability(unittest.TestCase):
                 threads = [threading.Thread(target=uploader) for _ in range(2)]
                 for t in threads:
                     t.start()
+                # The kill point itself is what is tested: SIGKILL at a
+                # random moment of the upload stream, not at a known state.
                 time.sleep(rng.uniform(0.3, 1.2))
                 server.kill9()
                 stop.set()
@@ -107,12 +109,19 @@ class Durability(unittest.TestCase):
             s = socket.create_connection(("127.0.0.1", server.port), timeout=20)
             s.sendall(b"POST /v1/meshes HTTP/1.1\r\nHost: test\r\nContent-Type: application/off\r\n"
                       + f"Content-Length: {len(body)}\r\n\r\n".encode() + body[:len(body) // 2])
-            time.sleep(0.3)
+            # In flight once the server holds the connection (not just the
+            # kernel's accept queue, which closing the listener resets).
+            wait_until(lambda: accepted_by_server(s), "the server to accept the upload")
             server.proc.send_signal(signal.SIGTERM)
-            time.sleep(0.5)
+
+            def refused():
+                try:
+                    socket.create_connection(("127.0.0.1", server.port), timeout=2).close()
+                    return False
+                except OSError:
+                    return True
+            wait_until(refused, "the server to stop accepting connections after SIGTERM")
             self.assertIsNone(server.proc.poll(), "exited with a request in flight")
-            with self.assertRaises(OSError):  # no longer accepting
-                socket.create_connection(("127.0.0.1", server.port), timeout=2).close()
             s.sendall(body[len(body) // 2:])
             reply = b""
             while b"\r\n\r\n" not in reply or not reply.rstrip().endswith(b"}"):
