@@ -1,39 +1,90 @@
 #!/usr/bin/env bash
 # Builds and runs the whole test suite, as CI does (.ci/run calls this):
-#   1. the Release build and every CTest test (unit, CGAL comparisons, server);
-#   2. the core and reader tests again under AddressSanitizer + UBSan;
-#   3. each reader's libFuzzer target for a bounded time.
-# Installs missing Debian packages first. Exits non-zero on any failure.
+#   1. the Release build and every CTest test (unit, CGAL comparisons, server,
+#      cluster, browser);
+#   2. the core, reader and server tests again under AddressSanitizer + UBSan:
+#      the C++ unit tests and the Python API tests, which launch the
+#      instrumented server binary;
+#   3. the tests labelled `concurrency` (threads, pools, queues, caches) under
+#      ThreadSanitizer, with tests/sanitizers/tsan.supp for the uninstrumented
+#      libraries;
+#   4. each reader's libFuzzer target for a bounded time.
+# Each sanitizer build compiles only what its tests run (no CGAL, no viewer).
+# Installs missing Debian packages first. Prints the time of each stage and
+# one closing line "N passed, 0 failed"; exits non-zero on any failure.
 set -euo pipefail
+shopt -s inherit_errexit
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 jobs="${JOBS:-$(nproc)}"
 "$root/scripts/install-deps.sh"
 
-echo "== Release build"
+log="$(mktemp)"
+trap 'rm -f "$log"' EXIT
+stage_times=()
+stage_start=0
+begin() {  # begin <title>
+  echo "== $1"
+  stage_start=$SECONDS
+}
+end() {  # end <short name>
+  stage_times+=("$1 $((SECONDS - stage_start))s")
+}
+# run_ctest <build dir> [ctest arguments]: runs the tests, with the
+# variables in test_env, output to stderr; prints the number that passed.
+# --no-tests=error: a label that selects nothing is a failure.
+test_env=()
+run_ctest() {
+  local dir="$1"
+  shift
+  (cd "$dir" && env "${test_env[@]}" ctest --output-on-failure --no-tests=error -j"$jobs" "$@") 2>&1 |
+    tee "$log" >&2 || return 1
+  sed -n 's/.*tests passed, 0 tests failed out of \([0-9]*\).*/\1/p' "$log"
+}
+# Sanitizer builds: no CGAL, bench or viewer; RelWithDebInfo for the stacks.
+sanitizer_configure() {  # sanitizer_configure <build dir> <HEATGEO_SANITIZE value>
+  cmake -S "$root" -B "$1" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHEATGEO_SANITIZE="$2" \
+    -DHEATGEO_BUILD_TESTS=ON -DHEATGEO_BUILD_SERVER=ON -DHEATGEO_WITH_CGAL=OFF \
+    -DHEATGEO_BUILD_BENCH=OFF -DHEATGEO_BUILD_WEB=OFF >/dev/null
+}
+
+begin "Release build"
 cmake -S "$root" -B "$root/build" -DCMAKE_BUILD_TYPE=Release -DHEATGEO_BUILD_TESTS=ON \
   -DHEATGEO_BUILD_SERVER=ON -DHEATGEO_WITH_CGAL=ON -DHEATGEO_BUILD_BENCH=OFF >/dev/null
 cmake --build "$root/build" -j"$jobs"
-echo "== Release tests"
-log="$(mktemp)"
-trap 'rm -f "$log"' EXIT
-(cd "$root/build" && ctest --output-on-failure -j"$jobs" --timeout 600) | tee "$log"
-release_tests=$(sed -n 's/.*tests passed, 0 tests failed out of \([0-9]*\).*/\1/p' "$log")
+end "release-build"
+begin "Release tests"
+release_tests=$(run_ctest "$root/build" --timeout 600)
+end "release-tests"
 
-echo "== AddressSanitizer + UndefinedBehaviorSanitizer build (core and readers)"
-cmake -S "$root" -B "$root/build-asan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHEATGEO_SANITIZE=ON \
-  -DHEATGEO_BUILD_SERVER=OFF -DHEATGEO_WITH_CGAL=OFF -DHEATGEO_BUILD_BENCH=OFF >/dev/null
+begin "AddressSanitizer + UndefinedBehaviorSanitizer build (core, readers, server)"
+sanitizer_configure "$root/build-asan" address
 cmake --build "$root/build-asan" -j"$jobs"
-echo "== Sanitizer tests"
-(cd "$root/build-asan" &&
-  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --output-on-failure -j"$jobs" --timeout 900) | tee "$log"
-asan_tests=$(sed -n 's/.*tests passed, 0 tests failed out of \([0-9]*\).*/\1/p' "$log")
+end "asan-build"
+begin "AddressSanitizer + UndefinedBehaviorSanitizer tests"
+# Leaks are checked in every process, the server's included (at its exit);
+# the first error aborts, so a test cannot pass over a report.
+test_env=(ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1)
+asan_tests=$(run_ctest "$root/build-asan" -L '^(core|io|server)$' --timeout 900)
+end "asan-tests"
 
-echo "== Fuzzing the readers"
+begin "ThreadSanitizer build (the concurrency tests)"
+sanitizer_configure "$root/build-tsan" thread
+cmake --build "$root/build-tsan" -j"$jobs" --target heatgeo_concurrency_tests
+end "tsan-build"
+begin "ThreadSanitizer tests"
+# A report fails its test through the exit code (66) when the process ends.
+test_env=("TSAN_OPTIONS=suppressions=$root/tests/sanitizers/tsan.supp:second_deadlock_stack=1")
+tsan_tests=$(run_ctest "$root/build-tsan" -L '^concurrency$' --timeout 900)
+end "tsan-tests"
+
+begin "Fuzzing the readers"
 "$root/scripts/fuzz.sh" "${FUZZ_SECONDS:-30}" | tee "$log"
 fuzz_targets=$(grep -c '^== fuzz_' "$log")
+end "fuzz"
 
-# One closing line for the whole suite: CTest tests of both builds plus the
+# One closing line for the whole suite: CTest tests of every build plus the
 # fuzz targets that ran clean (any failure above has already stopped us).
-echo "test.sh: ${release_tests:-0} Release tests, ${asan_tests:-0} sanitizer tests, ${fuzz_targets} fuzz targets"
-echo "$(( ${release_tests:-0} + ${asan_tests:-0} + fuzz_targets )) passed, 0 failed"
+echo "test.sh: stage times: ${stage_times[*]}"
+echo "test.sh: ${release_tests:-0} Release tests, ${asan_tests:-0} AddressSanitizer tests," \
+  "${tsan_tests:-0} ThreadSanitizer tests, ${fuzz_targets} fuzz targets"
+echo "$(( ${release_tests:-0} + ${asan_tests:-0} + ${tsan_tests:-0} + fuzz_targets )) passed, 0 failed"
