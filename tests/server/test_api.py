@@ -532,7 +532,7 @@ class LimitsAndHardening(unittest.TestCase):
                     except OSError:
                         pass
                 i += 1
-                stop.wait(0.5)
+                stop.wait(0.5)  # the slow pace is what these clients test
 
         t = threading.Thread(target=drip)
         t.start()
