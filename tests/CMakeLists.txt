@@ -15,14 +15,16 @@ endif()
 set(HEATGEO_CONCURRENCY_TESTS
   # tests/core/test_work_pool.cpp: the work-matrix pool shared by queries.
   "^(WorkPool|PooledMatrix|AlignedDoubles)\\."
-  # The server's slots, fair queues, prepare pool, registry and solver cache.
-  "^[A-Za-z]*(Slots|Fair[A-Za-z]*|Pool|Registry|Cache)\\."
+  # The server's slots, thread budget, fair queues, prepare pool, registry,
+  # single flight and solver cache.
+  "^[A-Za-z]*(Slots|Budget|Fair[A-Za-z]*|Pool|Registry|SingleFlight|Cache)\\."
   # tests/core/test_threads.cpp, the threaded cases of test_cholesky.cpp and
   # any other case about threads, fork-join or concurrent queries.
   "[Tt]hread" "[Pp]arallel" "ForkJoin" "[Cc]oncurren")
 list(JOIN HEATGEO_CONCURRENCY_TESTS "|" HEATGEO_CONCURRENCY_REGEX)
-# Built by the ThreadSanitizer stage: every test executable of the folders
-# whose tests the pattern above can name (core, server).
+# Every test of an executable named for threads (test_core_threads) carries
+# it too. Built by the ThreadSanitizer stage: every test executable of the
+# folders whose tests the label can name (core, server).
 add_custom_target(heatgeo_concurrency_tests)
 
 include(GoogleTest)
@@ -43,10 +45,14 @@ function(heatgeo_add_test name)
                        PROPERTIES TIMEOUT ${arg_TIMEOUT} LABELS ${area})
   # Runs in CTest after the discovered tests are defined (TEST_LIST names
   # them); empty when the executable is not built, so nothing is labelled.
+  set(concurrency_regex "${HEATGEO_CONCURRENCY_REGEX}")
+  if(name MATCHES "thread")
+    set(concurrency_regex ".")
+  endif()
   set(script "${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake")
   file(CONFIGURE OUTPUT "${script}" @ONLY CONTENT [=[
 foreach(test IN LISTS @name@_TESTS)
-  if(test MATCHES [==[@HEATGEO_CONCURRENCY_REGEX@]==])
+  if(test MATCHES [==[@concurrency_regex@]==])
     set_tests_properties("${test}" PROPERTIES LABELS "@area@;concurrency")
   endif()
 endforeach()
