@@ -3,13 +3,17 @@
 # subdividing two real ones, runs bench_core on each size and writes
 #   bench/out/core.jsonl           heatgeo beside CGAL Heat_method_3, one line per mesh
 #   bench/out/core-variants.jsonl  heatgeo's factorization/ordering choices, larger meshes
-#   bench/out/core.md              the Markdown tables (bench/table.py) for README.md
+#   bench/out/machine.md           the machine, read at run time (bench/machine.py)
+#   bench/out/core.md              the Markdown tables (bench/table.py)
+#   docs/benchmarks.md             the generated page: machine, command, tables
+#   README.md                      its headline table, between the headline markers
+# Run it on a quiet machine: the numbers are only as good as the machine is idle.
 #
 # Environment:
 #   MAX_VERTICES=1700000      skip meshes above this size
 #   CGAL_MAX_VERTICES=800000  no CGAL Heat_method_3 above this size (flagged in the table):
-#                             at 1.66M vertices its constructor (Eigen SimplicialLDLT) had
-#                             not finished after 16 minutes and 8.3 GB on this 2-core box
+#                             at 1.66M vertices its constructor (Eigen SimplicialLDLT)
+#                             takes over 16 minutes and 8 GB on 2 cores
 #   EXACT_MAX_VERTICES=50000  no exact geodesics above this size (time and memory grow ~n^2)
 #   QUERIES=21                single-source queries per method (median reported)
 #   PREPARE_REPS=9            prepares per method, heatgeo's and CGAL's alternating
@@ -35,12 +39,18 @@ PREPARE_REPS_MAX_VERTICES="${PREPARE_REPS_MAX_VERTICES:-200000}"
 BATCH_REPS="${BATCH_REPS:-15}"
 JOBS="${JOBS:-2}"
 
+# The exact command, every setting spelled out, for the generated page.
+command="MAX_VERTICES=$MAX_VERTICES CGAL_MAX_VERTICES=$CGAL_MAX_VERTICES"
+command+=" EXACT_MAX_VERTICES=$EXACT_MAX_VERTICES QUERIES=$QUERIES PREPARE_REPS=$PREPARE_REPS"
+command+=" PREPARE_REPS_MAX_VERTICES=$PREPARE_REPS_MAX_VERTICES BATCH_REPS=$BATCH_REPS"
+command+=" VARIANTS=$VARIANTS bench/run.sh"
+
 mkdir -p "$out"
-# The commit measured (the tree as built now), for the README.
-git -C "$repo" rev-parse --short HEAD >"$out/commit"
 cmake -S "$repo" -B "$build" -DCMAKE_BUILD_TYPE=Release -DHEATGEO_BUILD_TESTS=OFF \
   -DHEATGEO_BUILD_SERVER=OFF -DHEATGEO_BUILD_BENCH=ON -DHEATGEO_WITH_CGAL=ON >/dev/null
 cmake --build "$build" -j"$JOBS" --target bench_core bench_subdivide
+# Described before the runs, so that the load average is the one they start under.
+/usr/bin/python3 "$here/machine.py" "$build" >"$out/machine.md"
 
 mkdir -p "$out/meshes"
 "$repo/scripts/cgal-meshes.sh" "$out/meshes"
@@ -63,9 +73,8 @@ done < <(for f in "$out"/meshes/*-s[1-4].ply; do echo "$(vertices_of "$f") $f"; 
 for m in "${meshes[@]}"; do
   echo "== $(basename "$m")" >&2
   # Prepare times are medians of PREPARE_REPS runs per method, and batch
-  # times of BATCH_REPS, up to PREPARE_REPS_MAX_VERTICES vertices (small
-  # meshes vary most run to run: with 3 batch repetitions the per-set time at
-  # 26k vertices read 0.44-0.47 of a single query, with 300 0.29).
+  # times of BATCH_REPS, up to PREPARE_REPS_MAX_VERTICES vertices: small
+  # meshes vary most from run to run, and their repetitions are cheap.
   reps=1
   batch_reps=3
   if (($(vertices_of "$m") <= PREPARE_REPS_MAX_VERTICES)); then
@@ -78,8 +87,8 @@ for m in "${meshes[@]}"; do
     echo "bench_core failed on $m" >&2
 done
 
+: >"$out/core-variants.jsonl"
 if [[ "$VARIANTS" == 1 ]]; then
-  : >"$out/core-variants.jsonl"
   for m in "${meshes[@]}"; do
     [[ "$(vertices_of "$m")" -ge 40000 ]] || continue
     for method in simplicial supernodal; do
@@ -99,5 +108,7 @@ if [[ "$VARIANTS" == 1 ]]; then
   done
 fi
 
-/usr/bin/python3 "$here/table.py" "$out/core.jsonl" "$out/core-variants.jsonl" >"$out/core.md"
+/usr/bin/python3 "$here/table.py" "$out/core.jsonl" "$out/core-variants.jsonl" \
+  --machine "$out/machine.md" --command "$command" \
+  --doc "$repo/docs/benchmarks.md" --readme "$repo/README.md" >"$out/core.md"
 cat "$out/core.md"
