@@ -114,14 +114,15 @@ def variants_table(rows):
 def headline_table(rows):
     """The README's one table: heatgeo against CGAL Heat_method_3, per mesh size."""
     out = [
-        "| mesh | vertices | prepare ms heatgeo / CGAL | query ms heatgeo / CGAL"
-        " | batch of 64, ms per set | query speed-up single (batched) | mean rel. error heatgeo / CGAL |",
-        "|---|---:|---:|---:|---:|---:|---|",
+        "| mesh | vertices | prepare ms heatgeo / CGAL | prepare speed-up | query ms heatgeo / CGAL"
+        " | query speed-up (batched) | batch of 64, ms per set | mean rel. error heatgeo / CGAL |",
+        "|---|---:|---:|---:|---:|---:|---:|---|",
     ]
     for r in sorted(rows, key=lambda r: r["vertices"]):
         h, c = r["heatgeo"], r.get("cgal")
         if c:
             prep = f"{fmt(h['prepare_ms'])} / {fmt(c['prepare_ms'])}"
+            prep_speed = ratio(r["ratio_prepare_cgal_over_heatgeo"])
             query = f"{fmt(h['query_ms'])} / {fmt(c['query_ms'])}"
             batched = r.get("ratio_query_cgal_over_heatgeo_batched")
             speed = ratio(r["ratio_query_cgal_over_heatgeo"]) + (
@@ -129,17 +130,17 @@ def headline_table(rows):
         else:
             prep = f"{fmt(h['prepare_ms'])} / not run"
             query = f"{fmt(h['query_ms'])} / not run"
-            speed = "–"
+            prep_speed = speed = "–"
         out.append("| " + " | ".join([
-            r["mesh"], fmt(r["vertices"]), prep, query, fmt(h.get("batch64_ms_per_set")), speed,
-            error_cell(r)]) + " |")
+            r["mesh"], fmt(r["vertices"]), prep, prep_speed, query, speed,
+            fmt(h.get("batch64_ms_per_set")), error_cell(r)]) + " |")
     return "\n".join(out)
 
 
 def machine_summary(machine):
-    """The CPU and date lines of machine.py's list, for the README's one-line credit."""
-    keep = [l[2:] for l in machine.splitlines() if l.startswith(("- CPU:", "- Date:"))]
-    return "; ".join(keep)
+    """The CPU and date of machine.py's list, for the README's one-line credit."""
+    fields = dict(l[2:].split(": ", 1) for l in machine.splitlines() if l.startswith("- ") and ": " in l)
+    return ", on ".join(v for v in (fields.get("CPU"), fields.get("Date")) if v) or "an undescribed machine"
 
 
 INTRO = """
@@ -198,7 +199,8 @@ def main():
         gendoc.replace_block(args.readme, "headline", "\n".join([
             headline_table(rows), "",
             f"Measured on {machine_summary(machine)}, by `{args.command}`. "
-            "The machine, every column and the variants: [docs/benchmarks.md](docs/benchmarks.md).",
+            "The whole machine, every column and the factorization variants: "
+            "[docs/benchmarks.md](docs/benchmarks.md).",
         ]))
 
 
