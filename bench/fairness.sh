@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Fairness benchmark (issue 8): a victim client's single-source query latency
+# Fairness benchmark: a victim client's single-source query latency
 # on an idle server, then while a flooder uploads large meshes and fires batch
 # queries as fast as it can; with the server's protections, then without them
 # (for the flooder). Writes bench/out/fairness-{on,off}.json.

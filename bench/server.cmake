@@ -1,4 +1,4 @@
-# Server benchmark (issue 4): bench/server_load.sh drives heatgeo-server with
+# Server benchmark: bench/server_load.sh drives heatgeo-server with
 # wrk; bench_server_core writes the meshes and measures the core's own
 # per-query time in the same run, the baseline of the latency targets.
 add_executable(bench_server_core ${CMAKE_CURRENT_LIST_DIR}/bench_server_core.cpp)
