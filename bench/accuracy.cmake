@@ -1,4 +1,4 @@
-# Accuracy benchmark (issue 5): heatgeo's variants and CGAL's heat method
+# Accuracy benchmark (bench/accuracy.sh): heatgeo's variants and CGAL's heat method
 # against exact geodesics.
 include(${CMAKE_SOURCE_DIR}/tests/cgal/oracle.cmake)
 add_executable(bench_accuracy ${CMAKE_CURRENT_LIST_DIR}/bench_accuracy.cpp)

@@ -1,5 +1,5 @@
 // bench_accuracy: how close each heat-method variant comes to exact
-// geodesics, mesh by mesh (issue 5). For every mesh and a few spread source
+// geodesics, mesh by mesh (docs/accuracy.md). For every mesh and a few spread source
 // vertices it compares, against CGAL's exact Surface_mesh_shortest_path (or
 // the analytic distance where one exists):
 //   heatgeo default (auto: intrinsic Delaunay, refined where many faces are
@@ -141,7 +141,7 @@ int main(int argc, char** argv) {
   bool slivers = true;
   bool heatgeo_only = false;
   std::size_t exact_max = 60000;
-  std::size_t cgal_max = 800000;  // CGAL's heat method above this is too slow here
+  std::size_t cgal_max = 800000;  // CGAL's heat method above this does not finish in reasonable time
   std::vector<Case> cases;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -257,7 +257,7 @@ int main(int argc, char** argv) {
     // and REFINE_TIME, the m of its t = m·(refined mean edge)² (0.15 m on an
     // input of under 20k vertices, where X comes from log u): where the
     // error is the method's smoothing (elephant-with-holes) a smaller m gains,
-    // where it is the mesh's (sphere966, blobby_3cc) it loses (README, "Accuracy").
+    // where it is the mesh's (sphere966, blobby_3cc) it loses (docs/accuracy.md).
     if (const char* a = std::getenv("REFINE_ANGLE")) refined_opt.refine_min_angle = std::atof(a);
     if (const char* z = std::getenv("REFINE_SIZE")) refined_opt.refine_size = std::atof(z);
     if (const char* b = std::getenv("REFINE_BUDGET")) refined_opt.refine_budget = std::atof(b);

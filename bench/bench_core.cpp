@@ -21,7 +21,7 @@
 //                          (PrepareOptions::compact_factors)
 //     --cgal-max-vertices N   skip CGAL's heat method above N vertices (default 2,000,000)
 //     --exact-max-vertices N  exact geodesics only up to N vertices (default 50,000:
-//                             CGAL's exact method took 183 s and 16 GB at 104k vertices)
+//                             CGAL's exact method needs about 3 minutes and 16 GB at 104k vertices)
 //     --seed N             seed for the random sources (default 1)
 #include <sys/resource.h>
 #include <unistd.h>
@@ -302,9 +302,8 @@ void benchMesh(const std::string& name, const Mesh& mesh, double load_ms, const 
   const long long hg_rss = rssBytes() - rss0;
   // The repetitions alternate with CGAL's, so that both meet the process in
   // the same state: a process's first few prepares are slower than later
-  // ones (11k vertices, medians of the first 5 prepares 23.0-23.2 ms, of 11
-  // 17.2 ms: fresh memory from the system while malloc's thresholds adapt),
-  // and CGAL's, measured after all of heatgeo's, had met only later ones.
+  // ones (fresh memory from the system while malloc's thresholds adapt), so
+  // running one method's repetitions first would favour the other.
   const bool run_cgal = o.cgal && n <= o.cgal_max_vertices;
   std::vector<double> cg_prepares;
   std::optional<long long> cg_rss;  // growth across CGAL's first prepare

@@ -1,4 +1,4 @@
-"""Fairness benchmark (issue 8): does a flooding client starve another one?
+"""Fairness benchmark: does a flooding client starve another one?
 
 A victim client runs single-source queries, one at a time, on a prepared
 mesh, in windows that alternate between an idle server and one flooded by
@@ -178,8 +178,8 @@ def main():
            "defaults": {"requests_per_second": 0}}
     extra = []
     if args.protections == "off":
-        # What the server did before issue 8, for the flooder: no per-client
-        # bounds, and preparations at the queries' priority.
+        # The protections off, for the flooder alone: no per-client bounds, and
+        # preparations at the queries' priority.
         doc["limits"] = {"flood": {"max_inflight_queries": 0, "max_concurrent_prepares": 0}}
         extra = ["--prepare-nice", "0"]
     (wd / "keys.json").write_text(json.dumps(doc))

@@ -1,4 +1,4 @@
-// heatgeo keygen: a new API key for the server's --api-keys file (issue 8).
+// heatgeo keygen: a new API key for the server's --api-keys file (docs/security.md).
 #include <openssl/evp.h>
 #include <openssl/rand.h>
 

@@ -1,5 +1,6 @@
-# heatgeo on Debian 12, in three stages (README, "Replicas: nginx, Docker and Kubernetes"):
-#   build     the README's own commands: scripts/install-deps.sh, then cmake
+# heatgeo on Debian 12, in three stages (docs/deployment.md):
+#   build     the README's build commands (its Deployment section):
+#             scripts/install-deps.sh, then cmake
 #             (the server and the web viewer; npm ci fetches the viewer's pinned packages)
 #   balancer  Debian's nginx with docker/nginx.conf, as a non-root user
 #   runtime   (the default target) heatgeo-server and the viewer on

@@ -1,5 +1,5 @@
 # Three heatgeo replicas sharing one volume behind Debian's nginx
-# (README, "Replicas: nginx, Docker and Kubernetes"). From the repository root:
+# (docs/deployment.md). From the repository root:
 #   docker compose -f docker/compose.yaml up --build
 # then http://127.0.0.1:8080 is the balancer. Every replica reaches the
 # balancer at http://balancer:8080 to have uploads prepared on their owner.

@@ -1,4 +1,4 @@
-# The web viewer (issue 7): static files plus three.js, copied into
+# The web viewer (docs/viewer.md): static files plus three.js, copied into
 # ${HEATGEO_WEB_DIST} by build.mjs, no bundler. npm ci installs the pinned
 # packages of package-lock.json into the build tree (web/deps/node_modules),
 # so the source tree stays clean and several build folders do not collide.

@@ -1,4 +1,4 @@
-# heatgeo on Kubernetes (README, "Replicas: nginx, Docker and Kubernetes"): three replicas of
+# heatgeo on Kubernetes (docs/deployment.md): three replicas of
 # one Deployment sharing a ReadWriteMany volume, a Service, and an Ingress
 # for ingress-nginx that hashes on the mesh ID. Needs the map in
 # ingress-nginx-configmap.yaml merged into the controller's ConfigMap.

@@ -87,8 +87,8 @@ export function uploadMesh(file, { onProgress, onSent } = {}) {
   });
 }
 
-// The stored mesh as typed arrays: the raw framing (README, "Raw buffer
-// framing") with float32 positions. Face i of `indices` is the server's face
+// The stored mesh as typed arrays: the raw framing (docs/formats.md,
+// "Raw buffer framing") with float32 positions. Face i of `indices` is the server's face
 // i, so a ray hit's triangle index is what /distance takes as "face".
 export async function getGeometry(id) {
   const buffer = await (await call(`v1/meshes/${id}/geometry`)).arrayBuffer();
