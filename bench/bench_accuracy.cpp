@@ -141,7 +141,7 @@ int main(int argc, char** argv) {
   bool slivers = true;
   bool heatgeo_only = false;
   std::size_t exact_max = 60000;
-  std::size_t cgal_max = 800000;  // CGAL's heat method above this does not finish in reasonable time
+  std::size_t cgal_max = 800000;  // CGAL's heat method above this takes too long
   std::vector<Case> cases;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
