@@ -6,7 +6,7 @@ another client: it uploads large meshes (each one new, so each is parsed,
 hashed and prepared) and fires 64-set batch queries from several
 connections, as fast as the server answers (10 ms pause after a refusal; it
 ignores Retry-After). Alternating windows expose both to the same drift of
-the shared machine's load. The victim's p50/p90/p99 under flood are
+the machine's load. The victim's p50/p90/p99 under flood are
 compared with idle.
 
 Run twice by bench/fairness.sh: with the server's protections (defaults:
