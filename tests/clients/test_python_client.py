@@ -1,0 +1,259 @@
+"""The Python client (clients/python) against the real heatgeo-server: uploads,
+queries in JSON and binary, with and without numpy, errors as ApiError, and
+the bounded retries of 429/503 against a scripted stand-in server. Also that
+`pip install ./clients/python` works offline."""
+
+import hashlib
+import http.server
+import json
+import math
+import os
+import pathlib
+import secrets
+import subprocess
+import sys
+import tempfile
+import threading
+import unittest
+
+HERE = pathlib.Path(__file__).resolve().parent
+ROOT = HERE.parents[1]
+sys.path.insert(0, str(ROOT / "tests" / "server"))
+sys.path.insert(0, str(ROOT / "clients" / "python"))
+
+import numpy  # noqa: E402  (deps/debian-packages.txt: python3-numpy)
+
+import heatgeo  # noqa: E402
+from heatgeo import _client  # noqa: E402
+from harness import Server, concatenate, grid, icosphere, to_obj, to_off  # noqa: E402
+
+
+def great_circle(verts, s):
+    """Analytic geodesic distance on the unit sphere from vertex s."""
+    p = verts[s]
+    return [math.acos(max(-1.0, min(1.0, sum(a * b for a, b in zip(p, q))))) for q in verts]
+
+
+class LiveServer(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.server = Server().__enter__()
+        cls.client = heatgeo.Client(cls.server.url)
+        cls.sphere = icosphere(3)
+        cls.mesh = cls.client.upload(to_off(cls.sphere))
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.server.__exit__(None, None, None)
+
+    def test_upload_returns_the_record_and_is_idempotent_across_formats(self):
+        self.assertRegex(self.mesh.id, r"^[0-9a-f]{64}$")
+        self.assertEqual(self.mesh.vertices, len(self.sphere[0]))
+        self.assertEqual(self.mesh.faces, len(self.sphere[1]))
+        again = self.client.upload(to_obj(self.sphere), format="obj")
+        self.assertEqual(again.id, self.mesh.id)
+        self.assertFalse(again.created)
+        with tempfile.NamedTemporaryFile(suffix=".off") as f:
+            f.write(to_off(self.sphere))
+            f.flush()
+            self.assertEqual(self.client.upload(f.name).id, self.mesh.id)
+
+    def test_options_give_another_mesh(self):
+        other = self.client.upload(to_off(self.sphere), time_factor=2, boundary="neumann")
+        self.assertNotEqual(other.id, self.mesh.id)
+        self.assertEqual(self.client.mesh(other.id).record["options"]["time_factor"], 2)
+
+    def test_json_distances_follow_great_circles(self):
+        d = self.client.distance(self.mesh.id, [0], binary=False)
+        self.assertIsInstance(d, list)
+        truth = great_circle(self.sphere[0], 0)
+        self.assertEqual(d[0], 0.0)
+        mean_rel = sum(abs(a - b) / b for a, b in zip(d, truth) if b > 0.3) / sum(
+            1 for b in truth if b > 0.3)
+        self.assertLess(mean_rel, 0.03)  # level 3: 642 vertices, the method's error is ~1%
+
+    def test_binary_equals_json_to_float32(self):
+        js = self.client.distance(self.mesh.id, [5], binary=False)
+        arr = self.client.distance(self.mesh.id, [5], binary=True)
+        self.assertIsInstance(arr, numpy.ndarray)
+        self.assertEqual(arr.shape, (len(js),))
+        for a, b in zip(arr, js):
+            self.assertAlmostEqual(float(a), b, delta=1e-6 * max(1.0, b))
+
+    def test_binary_without_numpy_is_a_list(self):
+        js = self.client.distance(self.mesh.id, [7], binary=False)
+        saved = _client._np
+        _client._np = None
+        try:
+            values = self.client.distance(self.mesh.id, [7])  # default: JSON without numpy
+            self.assertEqual(values, js)
+            flat = self.client.distance(self.mesh.id, [7], binary=True)
+        finally:
+            _client._np = saved
+        self.assertIsInstance(flat, list)
+        for a, b in zip(flat, js):
+            self.assertAlmostEqual(a, b, delta=1e-6 * max(1.0, b))
+
+    def test_batch_equals_separate_queries(self):
+        sets = [[0], [10, 20], [heatgeo.SurfacePoint(3, (0.2, 0.3, 0.5))]]
+        fields = self.client.distance_batch(self.mesh.id, sets, binary=False)
+        self.assertEqual(len(fields), 3)
+        for s, field in zip(sets, fields):
+            single = self.client.distance(self.mesh.id, s, binary=False)
+            for a, b in zip(field, single):
+                self.assertAlmostEqual(a, b, delta=1e-9 * max(1.0, b))
+        arr = self.client.distance_batch(self.mesh.id, sets)
+        self.assertEqual(arr.shape, (3, self.mesh.vertices))
+
+    def test_targets_and_surface_points(self):
+        full = self.client.distance(self.mesh.id, [0], binary=False)
+        at = self.client.distance(self.mesh.id, [0], targets=[4, 9, numpy.int64(11)], binary=False)
+        self.assertEqual(at, [full[4], full[9], full[11]])
+        corner = self.client.distance(self.mesh.id, [0], targets=[{"face": 0, "bary": [1, 0, 0]}],
+                                      binary=False)
+        v0 = self.client.geometry(self.mesh.id)[1][0][0]
+        self.assertAlmostEqual(corner[0], full[v0], delta=1e-9)
+
+    def test_unreachable_is_infinity(self):
+        two = concatenate(grid(4, 4), grid(4, 4, offset=(5.0, 0.0, 0.0)))
+        m = self.client.upload(to_off(two))
+        for binary in (False, True):
+            d = list(self.client.distance(m.id, [0], binary=binary))
+            self.assertTrue(all(math.isfinite(x) for x in d[:25]))
+            self.assertTrue(all(x == math.inf for x in d[25:]))
+
+    def test_geometry_round_trips(self):
+        verts, faces = self.client.geometry(self.mesh.id)
+        self.assertEqual(len(verts), self.mesh.vertices)
+        self.assertEqual(sorted(map(sorted, faces)), sorted(map(sorted, self.sphere[1])))
+
+    def test_errors_carry_status_and_code(self):
+        with self.assertRaises(heatgeo.ApiError) as e:
+            self.client.mesh("0" * 64)
+        self.assertEqual((e.exception.status, e.exception.code), (404, "not_found"))
+        self.assertTrue(e.exception.request_id)
+        with self.assertRaises(heatgeo.ApiError) as e:
+            self.client.distance(self.mesh.id, [10**6])
+        self.assertEqual((e.exception.status, e.exception.code), (422, "out_of_range"))
+        with self.assertRaises(heatgeo.ApiError) as e:
+            self.client.upload(b"OFF\n3 1 0\n0 0 0\n1 0 0\n", format="off")
+        self.assertEqual(e.exception.status, 400)
+        self.assertIn("invalid", e.exception.code)
+        with self.assertRaises(TypeError):
+            self.client.distance(self.mesh.id, [1.5])
+
+    def test_list_and_delete(self):
+        m = self.client.upload(to_off(grid(3, 3)))
+        self.assertIn(m.id, [x.id for x in self.client.meshes()])
+        self.client.delete(m.id)
+        self.assertNotIn(m.id, [x.id for x in self.client.meshes()])
+        with self.assertRaises(heatgeo.ApiError) as e:
+            self.client.delete(m.id)
+        self.assertEqual(e.exception.status, 404)
+
+    def test_prepare_and_health(self):
+        self.assertEqual(self.client.prepare(self.mesh.id)["cache"], "hit")
+        self.assertTrue(self.client.healthy())
+        self.assertTrue(self.client.ready())
+        self.assertFalse(heatgeo.Client("http://127.0.0.1:9", timeout=2).healthy())
+
+
+class WithKeys(unittest.TestCase):
+    def test_api_key_and_rate_limit(self):
+        key = "hg_" + secrets.token_urlsafe(32)
+        with tempfile.TemporaryDirectory() as tmp:
+            keys = pathlib.Path(tmp) / "keys.json"
+            keys.write_text(json.dumps({
+                "clients": [{"name": "alice", "role": "write",
+                             "key_sha256": hashlib.sha256(key.encode()).hexdigest()}],
+                "limits": {"alice": {"requests_per_second": 0.5, "burst": 2}}}))
+            with Server("--api-keys", str(keys)) as s:
+                with self.assertRaises(heatgeo.ApiError) as e:
+                    heatgeo.Client(s.url).meshes()
+                self.assertEqual(e.exception.status, 401)
+                impatient = heatgeo.Client(s.url, api_key=key, retries=0)
+                impatient.meshes()
+                impatient.meshes()  # the burst is spent
+                with self.assertRaises(heatgeo.ApiError) as e:
+                    impatient.meshes()
+                self.assertEqual(e.exception.status, 429)
+                self.assertGreater(e.exception.retry_after, 0)
+                # A patient client waits Retry-After and gets through.
+                patient = heatgeo.Client(s.url, api_key=key, retries=3, max_retry_wait=5)
+                self.assertEqual(patient.meshes(), [])
+
+
+class _Scripted(http.server.BaseHTTPRequestHandler):
+    """Answers each request with the next status of `script` (then 200)."""
+
+    script = []
+    seen = 0
+
+    def do_GET(self):  # noqa: N802 (http.server's name)
+        type(self).seen += 1
+        status = self.script.pop(0) if self.script else 200
+        body = (json.dumps({"error": {"code": "overloaded", "message": "busy"}}) if status >= 400
+                else json.dumps({"meshes": [], "count": 0, "cache": {}})).encode()
+        self.send_response(status)
+        if status >= 400:
+            self.send_header("Retry-After", "0")
+        self.send_header("Content-Type", "application/json")
+        self.send_header("Content-Length", str(len(body)))
+        self.end_headers()
+        self.wfile.write(body)
+
+    def log_message(self, *args):
+        pass
+
+
+class Retries(unittest.TestCase):
+    def setUp(self):
+        self.httpd = http.server.HTTPServer(("127.0.0.1", 0), _Scripted)
+        self.thread = threading.Thread(target=self.httpd.serve_forever, daemon=True)
+        self.thread.start()
+        self.url = f"http://127.0.0.1:{self.httpd.server_address[1]}"
+        _Scripted.seen = 0
+
+    def tearDown(self):
+        self.httpd.shutdown()
+        self.httpd.server_close()
+        self.thread.join(timeout=10)
+
+    def test_503_and_429_are_retried_then_succeed(self):
+        _Scripted.script = [503, 429]
+        self.assertEqual(heatgeo.Client(self.url, retries=2).meshes(), [])
+        self.assertEqual(_Scripted.seen, 3)
+
+    def test_retries_are_bounded(self):
+        _Scripted.script = [503] * 5
+        with self.assertRaises(heatgeo.ApiError) as e:
+            heatgeo.Client(self.url, retries=2).meshes()
+        self.assertEqual((e.exception.status, e.exception.code), (503, "overloaded"))
+        self.assertEqual(_Scripted.seen, 3)
+
+    def test_other_errors_are_not_retried(self):
+        _Scripted.script = [500]
+        with self.assertRaises(heatgeo.ApiError):
+            heatgeo.Client(self.url, retries=3).meshes()
+        self.assertEqual(_Scripted.seen, 1)
+
+
+class Install(unittest.TestCase):
+    def test_pip_installs_offline(self):
+        with tempfile.TemporaryDirectory() as target:
+            build = pathlib.Path(target) / "src"
+            # A copy of the package, so that no build files land in the tree.
+            subprocess.run(["cp", "-r", str(ROOT / "clients" / "python"), str(build)], check=True)
+            subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-index",
+                            "--no-build-isolation", "--no-deps", "--target",
+                            str(pathlib.Path(target) / "site"), str(build)], check=True,
+                           env=dict(os.environ, PIP_DISABLE_PIP_VERSION_CHECK="1"))
+            out = subprocess.run([sys.executable, "-c", "import heatgeo; print(heatgeo.__file__)"],
+                                 check=True, capture_output=True, text=True,
+                                 env=dict(os.environ, PYTHONPATH=str(pathlib.Path(target) / "site")),
+                                 cwd=target)
+            self.assertTrue(out.stdout.strip().startswith(str(pathlib.Path(target) / "site")))
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
