@@ -25,6 +25,7 @@ add_custom_command(
           --out ${HEATGEO_WEB_DIST}
   COMMAND ${CMAKE_COMMAND} -E touch ${CMAKE_CURRENT_BINARY_DIR}/dist.stamp
   DEPENDS ${deps}/npm-ci.stamp ${CMAKE_CURRENT_SOURCE_DIR}/build.mjs ${web_sources}
+          ${CMAKE_SOURCE_DIR}/clients/js/heatgeo.js
   COMMENT "Building the web viewer into ${HEATGEO_WEB_DIST}")
 add_custom_target(heatgeo_web ALL DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/dist.stamp)
 

@@ -26,6 +26,8 @@ const vendored = [
 rmSync(out, { recursive: true, force: true });
 mkdirSync(out, { recursive: true });
 cpSync(join(here, 'src'), out, { recursive: true });
+// The JavaScript client, which api.js imports from beside it.
+cpSync(join(here, '..', 'clients', 'js', 'heatgeo.js'), join(out, 'heatgeo.js'));
 for (const [from, to] of vendored) {
   mkdirSync(dirname(join(out, to)), { recursive: true });
   cpSync(join(modules, from), join(out, to));
