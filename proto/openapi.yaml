@@ -36,6 +36,7 @@ info:
     `/v1/openapi.yaml`) and CORS preflights need no key.
   license:
     name: MIT
+    identifier: MIT
 jsonSchemaDialect: https://json-schema.org/draft/2020-12/schema
 servers:
   - url: http://127.0.0.1:8080
@@ -46,9 +47,13 @@ security:
   - apiKey: []
 tags:
   - name: meshes
+    description: Upload, list, inspect, prepare and remove meshes.
   - name: queries
+    description: Geodesic distances on a stored mesh.
   - name: operations
+    description: Liveness, readiness, metrics and this document.
   - name: viewer
+    description: The web viewer's static files.
 paths:
   /v1/meshes:
     get:
@@ -226,7 +231,7 @@ paths:
           headers:
             X-Heatgeo-Count: {schema: {type: integer}, description: values per field (binary only)}
             X-Heatgeo-Fields: {schema: {type: integer}, description: number of fields (binary only)}
-            X-Heatgeo-Max-Distance: {schema: {type: string}, description: per field, comma-separated (binary only)}
+            X-Heatgeo-Max-Distance: {schema: {type: string}, description: 'per field, comma-separated (binary only)'}
           content:
             application/json:
               schema: {$ref: 'schemas/distance_response.json'}
@@ -248,7 +253,7 @@ paths:
       operationId: getGeometry
       summary: The stored mesh's vertices and triangles, for display.
       description: |
-        The raw buffer framing of uploads (README, "Raw buffer framing") with
+        The raw buffer framing of uploads (docs/formats.md, "Raw buffer framing") with
         float32 positions: `HGEO`, then uint32 version 1, position type 1
         (float32), index type 1 (uint32), vertex count nv, face count nf, all
         little-endian; then nv × 3 float32 x y z and nf × 3 uint32 corners.
@@ -278,7 +283,7 @@ paths:
       description: |
         Idempotent: a mesh already prepared here answers at once with
         `cache: hit`; concurrent calls wait for one preparation. No body.
-        Uploads call it through the balancer (README, "Replicas"), whose hash
+        Uploads call it through the balancer (docs/deployment.md), whose hash
         on the ID in the path delivers it to the mesh's owner; it is never
         forwarded further. 413 when the prepared solver exceeds the whole
         cache budget (it is then not kept). With `--api-keys` it needs a key

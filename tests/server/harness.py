@@ -26,11 +26,13 @@ SERVER_BIN = os.environ.get("HEATGEO_SERVER_BIN", "")
 # ---------------------------------------------------------------- schemas
 
 def _load_schemas():
+    """Every schema by file name and by file URI: their $refs name files
+    beside them, so a schema's base URI is its own file's."""
     store = {}
     for path in SCHEMA_DIR.glob("*.json"):
         schema = json.loads(path.read_text())
-        store[schema["$id"]] = schema
         store[path.name] = schema
+        store[path.resolve().as_uri()] = schema
     return store
 
 
@@ -40,7 +42,8 @@ SCHEMAS = _load_schemas()
 def validate(instance, schema_name):
     """Raises jsonschema.ValidationError when `instance` breaks proto/schemas/<schema_name>."""
     schema = SCHEMAS[schema_name]
-    resolver = jsonschema.RefResolver(base_uri=schema["$id"], referrer=schema,
+    resolver = jsonschema.RefResolver(base_uri=(SCHEMA_DIR / schema_name).resolve().as_uri(),
+                                      referrer=schema,
                                       store={k: v for k, v in SCHEMAS.items() if "/" in k})
     jsonschema.Draft202012Validator(schema, resolver=resolver,
                                     format_checker=jsonschema.FormatChecker()).validate(instance)
