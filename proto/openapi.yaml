@@ -37,6 +37,9 @@ info:
   license:
     name: MIT
     identifier: MIT
+# Headers on every response, whatever the operation (the description above
+# says what each means); tests/server/test_contract.py reads this list.
+x-heatgeo-common-headers: [X-Request-Id, X-Heatgeo-Replica, X-Content-Type-Options]
 jsonSchemaDialect: https://json-schema.org/draft/2020-12/schema
 servers:
   - url: http://127.0.0.1:8080
@@ -158,6 +161,8 @@ paths:
               schema: {$ref: 'schemas/upload_response.json'}
         '200':
           description: Already stored under this ID (created is false).
+          headers:
+            Location: {schema: {type: string}, description: '/v1/meshes/{id}'}
           content:
             application/json:
               schema: {$ref: 'schemas/upload_response.json'}
@@ -232,6 +237,8 @@ paths:
             X-Heatgeo-Count: {schema: {type: integer}, description: values per field (binary only)}
             X-Heatgeo-Fields: {schema: {type: integer}, description: number of fields (binary only)}
             X-Heatgeo-Max-Distance: {schema: {type: string}, description: 'per field, comma-separated (binary only)'}
+            X-Heatgeo-Cache: {schema: {type: string, enum: [hit, miss]}, description: 'whether the solver was in memory (binary only; JSON has cache)'}
+            X-Heatgeo-Solve-Ms: {schema: {type: number}, description: 'the solve time in milliseconds (binary only; JSON has timing)'}
           content:
             application/json:
               schema: {$ref: 'schemas/distance_response.json'}
