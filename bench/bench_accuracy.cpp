@@ -1,5 +1,5 @@
 // bench_accuracy: how close each heat-method variant comes to exact
-// geodesics, mesh by mesh (issue 5). For every mesh and a few spread source
+// geodesics, mesh by mesh (docs/accuracy.md). For every mesh and a few spread source
 // vertices it compares, against CGAL's exact Surface_mesh_shortest_path (or
 // the analytic distance where one exists):
 //   heatgeo default (auto: intrinsic Delaunay, refined where many faces are

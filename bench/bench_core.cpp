@@ -21,7 +21,7 @@
 //                          (PrepareOptions::compact_factors)
 //     --cgal-max-vertices N   skip CGAL's heat method above N vertices (default 2,000,000)
 //     --exact-max-vertices N  exact geodesics only up to N vertices (default 50,000:
-//                             CGAL's exact method took 183 s and 16 GB at 104k vertices)
+//                             CGAL's exact method needs about 3 minutes and 16 GB at 104k vertices)
 //     --seed N             seed for the random sources (default 1)
 #include <sys/resource.h>
 #include <unistd.h>

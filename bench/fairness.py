@@ -1,4 +1,4 @@
-"""Fairness benchmark (issue 8): does a flooding client starve another one?
+"""Fairness benchmark: does a flooding client starve another one?
 
 A victim client runs single-source queries, one at a time, on a prepared
 mesh, in windows that alternate between an idle server and one flooded by
@@ -6,7 +6,7 @@ another client: it uploads large meshes (each one new, so each is parsed,
 hashed and prepared) and fires 64-set batch queries from several
 connections, as fast as the server answers (10 ms pause after a refusal; it
 ignores Retry-After). Alternating windows expose both to the same drift of
-the shared machine's load. The victim's p50/p90/p99 under flood are
+the machine's load. The victim's p50/p90/p99 under flood are
 compared with idle.
 
 Run twice by bench/fairness.sh: with the server's protections (defaults:
@@ -178,8 +178,8 @@ def main():
            "defaults": {"requests_per_second": 0}}
     extra = []
     if args.protections == "off":
-        # What the server did before issue 8, for the flooder: no per-client
-        # bounds, and preparations at the queries' priority.
+        # The protections off, for the flooder alone: no per-client bounds, and
+        # preparations at the queries' priority.
         doc["limits"] = {"flood": {"max_inflight_queries": 0, "max_concurrent_prepares": 0}}
         extra = ["--prepare-nice", "0"]
     (wd / "keys.json").write_text(json.dumps(doc))
