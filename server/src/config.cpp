@@ -114,6 +114,16 @@ std::optional<Config> parseConfig(int argc, char** argv, int& exit_code) {
       ->envname("HEATGEO_KEEP_ALIVE_MAX")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  app.add_option("--drain-seconds", c.drain_seconds,
+                 "After SIGTERM/SIGINT: seconds /readyz answers 503 while requests are served")
+      ->envname("HEATGEO_DRAIN_SECONDS")
+      ->check(CLI::Range(0.0, 3600.0))
+      ->capture_default_str();
+  app.add_option("--stop-timeout", c.stop_timeout_s,
+                 "Seconds requests in flight may take once the listener is closed")
+      ->envname("HEATGEO_STOP_TIMEOUT")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--cors-origins", cors, "Allowed CORS origins, comma-separated ('*': any)")
       ->envname("HEATGEO_CORS_ORIGINS");
   app.add_option("--web-root", c.web_root,

@@ -15,13 +15,18 @@
 #include <httplib.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
+#include <poll.h>
 #include <signal.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <cstdlib>
 #include <thread>
 
 #include "heatgeo/error.h"
@@ -113,6 +118,28 @@ int g_signal_pipe[2] = {-1, -1};
 extern "C" void onSignal(int sig) {
   const char byte = static_cast<char>(sig);
   [[maybe_unused]] auto n = ::write(g_signal_pipe[1], &byte, 1);  // async-signal-safe
+}
+
+// The next byte on the signal pipe (a signal number, or 0: listen() ended),
+// or -1 when `timeout_s` passes first (negative: no timeout).
+int nextSignal(double timeout_s) {
+  using Clock = std::chrono::steady_clock;
+  const auto deadline = Clock::now() + std::chrono::duration<double>(std::max(0.0, timeout_s));
+  while (true) {
+    int wait_ms = -1;
+    if (timeout_s >= 0) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+      wait_ms = static_cast<int>(std::max<std::int64_t>(0, left.count()));
+    }
+    pollfd p{g_signal_pipe[0], POLLIN, 0};
+    const int r = ::poll(&p, 1, wait_ms);
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) return -1;
+    char sig = 0;
+    const auto n = ::read(g_signal_pipe[0], &sig, 1);
+    if (n < 0 && errno == EINTR) continue;
+    return n == 1 ? sig : -1;
+  }
 }
 
 template <class Base>
@@ -310,23 +337,44 @@ int serve(const Config& config, Service& service, Server<Base>& svr) {
   svr.raiseBacklog(SOMAXCONN);
 
   std::thread waiter([&] {
-    char sig = 0;
-    while (true) {
-      const auto n = ::read(g_signal_pipe[0], &sig, 1);
-      if (n < 0 && errno == EINTR) continue;
-      if (n == 1 && sig == SIGHUP) {
-        // The key table is swapped whole; requests in flight keep theirs.
-        service.reloadKeys();
-        continue;
-      }
-      break;
+    int sig = 0;
+    while ((sig = nextSignal(-1)) == SIGHUP) {
+      // The key table is swapped whole; requests in flight keep theirs.
+      service.reloadKeys();
     }
-    if (sig != 0) {
-      spdlog::info("signal={} stopping: no new connections, finishing requests in flight",
-                   sig == SIGTERM ? "SIGTERM" : "SIGINT");
+    if (sig <= 0) {  // listen() ended on its own
+      service.setDraining();
+      svr.stop();
+      return;
     }
+    // The drain: not ready, still serving, until the period ends or a second
+    // SIGTERM/SIGINT cuts it short.
     service.setDraining();
+    spdlog::info("signal={} draining for {} s: /readyz answers 503, requests are served",
+                 sig == SIGTERM ? "SIGTERM" : "SIGINT", config.drain_seconds);
+    // Waits `seconds` for listen() to end (0), a signal (>0) or neither (-1);
+    // SIGHUP still reloads the keys on the way.
+    const auto waitFor = [&](double seconds, bool stop_at_signal) {
+      const auto start = std::chrono::steady_clock::now();
+      while (true) {
+        const std::chrono::duration<double> spent = std::chrono::steady_clock::now() - start;
+        const int got = nextSignal(std::max(0.0, seconds - spent.count()));
+        if (got == SIGHUP) {
+          service.reloadKeys();
+        } else if (got <= 0 || stop_at_signal) {
+          return got;
+        }
+      }
+    };
+    const int next = waitFor(config.drain_seconds, true);
+    spdlog::info("closing the listener, finishing requests in flight");
     svr.stop();
+    if (next == 0) return;  // listen() had already ended
+    if (waitFor(config.stop_timeout_s, false) < 0) {
+      spdlog::error("requests still in flight after {} s: exiting", config.stop_timeout_s);
+      spdlog::shutdown();
+      std::_Exit(1);
+    }
   });
 
   service.setReady(true);

@@ -169,6 +169,9 @@ class Server:
         self.port = self.fixed_port or free_port()
         self.log = open(self.log_path, "ab")
         env = dict(os.environ)
+        # No shutdown drain unless a test asks for one (--drain-seconds or
+        # this variable): a stop is then as quick as the requests in flight.
+        env.setdefault("HEATGEO_DRAIN_SECONDS", "0")
         env.update(self.env or {})
         self.proc = subprocess.Popen(
             [SERVER_BIN, "--port", str(self.port), "--data-dir", str(self.data_dir), *self.args],

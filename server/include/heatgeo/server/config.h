@@ -38,6 +38,12 @@ struct Config {
   double write_timeout_s = 5.0;
   double keep_alive_timeout_s = 2.0;
   std::size_t keep_alive_max = 100;
+  // Shutdown on SIGTERM or SIGINT: for drain_seconds /readyz answers 503
+  // while every request is still served (balancers and endpoints stop
+  // sending), then the listener closes and requests in flight get up to
+  // stop_timeout_s to finish.
+  double drain_seconds = 5.0;
+  double stop_timeout_s = 60.0;
   // Origins allowed by CORS; "*" allows any. Empty: no CORS headers.
   std::vector<std::string> cors_origins;
   // The web viewer's files, served at /. Empty: defaultWebRoot() (installed
