@@ -2,7 +2,8 @@
 #   build     the README's build commands (its Deployment section):
 #             scripts/install-deps.sh, then cmake
 #             (the server and the web viewer; npm ci fetches the viewer's pinned packages)
-#   balancer  Debian's nginx with docker/nginx.conf, as a non-root user
+#   balancer  Debian's nginx with docker/nginx.conf and compose's
+#             replicas.conf (docker/nginx-replicas.conf), as a non-root user
 #   runtime   (the default target) heatgeo-server and the viewer on
 #             debian:12-slim with only the shared libraries it links, non-root
 # Build from the repository root:
@@ -23,10 +24,13 @@ FROM debian:12-slim AS balancer
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends nginx \
  && rm -rf /var/lib/apt/lists/* \
- && useradd --system --uid 10002 --user-group --home-dir /var/lib/heatgeo-nginx --create-home heatgeo-nginx \
+ && groupadd --gid 10002 heatgeo-nginx \
+ && useradd --uid 10002 --gid 10002 --no-log-init --home-dir /var/lib/heatgeo-nginx --create-home heatgeo-nginx \
  && install -d -o heatgeo-nginx -g heatgeo-nginx /var/lib/heatgeo-nginx/temp
 COPY docker/nginx.conf /etc/heatgeo/nginx.conf
-USER heatgeo-nginx
+COPY docker/nginx-replicas.conf /etc/heatgeo/replicas.conf
+# Numeric, so that Kubernetes can verify runAsNonRoot (docker/k8s/base).
+USER 10002:10002
 EXPOSE 8080
 STOPSIGNAL SIGQUIT
 ENTRYPOINT ["nginx", "-p", "/var/lib/heatgeo-nginx/", "-c", "/etc/heatgeo/nginx.conf", "-e", "stderr"]
@@ -40,12 +44,13 @@ RUN apt-get update \
       libcholmod3 libmetis5 libopenblas0-pthread libcpp-httplib0.11 libspdlog1.10 \
       libprometheus-cpp-core1.0 libssl3 libbrotli1 zlib1g curl \
  && rm -rf /var/lib/apt/lists/* \
- && useradd --system --uid 10001 --user-group --home-dir /var/lib/heatgeo --create-home heatgeo \
+ && groupadd --gid 10001 heatgeo \
+ && useradd --uid 10001 --gid 10001 --no-log-init --home-dir /var/lib/heatgeo --create-home heatgeo \
  && install -d -o heatgeo -g heatgeo /var/lib/heatgeo/data
 COPY --from=build /src/build/server/heatgeo-server /usr/local/bin/heatgeo-server
 # The web viewer, where the server looks for it: <exe>/../share/heatgeo/web.
 COPY --from=build /src/build/web/dist /usr/local/share/heatgeo/web
-USER heatgeo
+USER 10001:10001
 # Listen on every interface inside the container; data on the shared volume.
 ENV HEATGEO_HOST=0.0.0.0 \
     HEATGEO_PORT=8080 \

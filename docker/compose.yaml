@@ -10,11 +10,15 @@ x-replica: &replica
     context: ..
     dockerfile: docker/Dockerfile
     target: runtime
-  image: heatgeo-server:local
+  # The README's `docker build -t heatgeo-server` names the same image.
+  image: heatgeo-server:latest
   volumes:
     - meshes:/var/lib/heatgeo/data
   restart: unless-stopped
-  # SIGTERM finishes requests in flight; a large prepare can take tens of seconds.
+  # SIGTERM: the replica keeps serving for its drain (HEATGEO_DRAIN_SECONDS,
+  # 5 s) while nginx moves to the next replica on its first refused
+  # connection, then finishes the requests in flight; a large prepare can
+  # take tens of seconds.
   stop_grace_period: 60s
   expose:
     - "8080"
@@ -49,11 +53,12 @@ services:
       context: ..
       dockerfile: docker/Dockerfile
       target: balancer
-    image: heatgeo-balancer:local
+    image: heatgeo-balancer:latest
     ports:
       - "8080:8080"
     restart: unless-stopped
-    # nginx resolves heatgeo-1..3 once, at startup: start it after them.
+    # nginx resolves heatgeo-1..3 at request time (docker/nginx-replicas.conf),
+    # so replicas may restart on their own; at first start it waits for them.
     depends_on:
       heatgeo-1: {condition: service_healthy}
       heatgeo-2: {condition: service_healthy}

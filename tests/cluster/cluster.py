@@ -19,26 +19,35 @@ from harness import SOURCE_DIR, Server, free_port  # noqa: E402
 
 NGINX_CONF = SOURCE_DIR / "docker" / "nginx.conf"
 NGINX_BIN = shutil.which("nginx") or "/usr/sbin/nginx"
-REPLICA_LINE = re.compile(r"server heatgeo-(\d+):8080")
+NGINX_REPLICAS_CONF = SOURCE_DIR / "docker" / "nginx-replicas.conf"
+RING_PORT = re.compile(r"\b808([1-3])\b")
+REPLICA_LINE = re.compile(r"^(\s*)808(\d) heatgeo-(\d+):8080;", re.M)
 LISTEN_LINE = re.compile(r"^(\s*)listen 8080;", re.M)
 
 
-def render_nginx_conf(listen_port, replica_ports):
-    """docker/nginx.conf with loopback addresses: the three `server
-    heatgeo-N:8080` lines and `listen 8080` are the only text replaced, and
-    it fails loudly if the file no longer has exactly those. With fewer than
-    three replicas, the missing ones repeat the last port."""
+def render_nginx_conf(listen_port, replica_ports, ring_ports=(18081, 18082, 18083)):
+    """(nginx.conf, replicas.conf): docker/nginx.conf with `listen 8080` and
+    its three ring ports 8081..8083 moved to the given loopback ports, and
+    docker/nginx-replicas.conf with the same ring ports relaying to the
+    replicas on loopback. It fails loudly if the files no longer have exactly
+    those lines. With fewer than three replicas, the missing ones repeat the
+    last port."""
     text = NGINX_CONF.read_text()
-    names = REPLICA_LINE.findall(text)
-    if names != ["1", "2", "3"]:
-        raise AssertionError(f"docker/nginx.conf lists replicas {names}, expected heatgeo-1..3")
     ports = list(replica_ports) + [replica_ports[-1]] * (3 - len(replica_ports))
-    text = REPLICA_LINE.sub(lambda m: f"server 127.0.0.1:{ports[int(m.group(1)) - 1]}", text)
+    text, n = RING_PORT.subn(lambda m: str(ring_ports[int(m.group(1)) - 1]), text)
+    if n != 6:
+        raise AssertionError(f"docker/nginx.conf names the ring ports {n} times, expected 6")
     text, n = LISTEN_LINE.subn(rf"\g<1>listen 127.0.0.1:{listen_port};", text)
     if n != 1:
         raise AssertionError("docker/nginx.conf must have exactly one `listen 8080;`")
-    return text
-
+    replicas = NGINX_REPLICAS_CONF.read_text()
+    lines = REPLICA_LINE.findall(replicas)
+    if [(r, n) for _, r, n in lines] != [("1", "1"), ("2", "2"), ("3", "3")]:
+        raise AssertionError(f"docker/nginx-replicas.conf maps {lines}, expected 8081..8083 to heatgeo-1..3")
+    replicas = REPLICA_LINE.sub(
+        lambda m: f"{m.group(1)}{ring_ports[int(m.group(2)) - 1]} 127.0.0.1:{ports[int(m.group(3)) - 1]};",
+        replicas)
+    return text, replicas
 
 class Nginx:
     """Debian's nginx in the foreground, as the current user, everything in a
@@ -51,7 +60,10 @@ class Nginx:
         os.chmod(self.prefix, 0o755)
         (self.prefix / "temp").mkdir()
         self.conf = self.prefix / "nginx.conf"
-        self.conf.write_text(render_nginx_conf(listen_port, replica_ports))
+        conf, replicas = render_nginx_conf(listen_port, replica_ports,
+                                           [free_port() for _ in range(3)])
+        self.conf.write_text(conf)
+        (self.prefix / "replicas.conf").write_text(replicas)
         self.log_path = self.prefix / "nginx.log"
         self.proc = None
         self.tls_ca = None  # plain HTTP (the harness's client asks)

@@ -1,18 +1,21 @@
-"""What can be checked of docker/ without a Docker engine or a Kubernetes
-cluster (README, "Replicas: nginx, Docker and Kubernetes"): nginx -t on docker/nginx.conf,
-compose.yaml and the manifests parse as YAML and agree with each other, with
-nginx.conf and with the server's real flags, the Dockerfile's build steps are
-the README's commands, and its slim runtime installs every package that the
-built binary's shared libraries come from.
+"""What can be checked of docker/ without a Docker engine (docs/deployment.md,
+"What the tests check"): nginx -t on docker/nginx.conf with compose's
+replicas.conf, compose.yaml parses and agrees with nginx.conf, the Dockerfile
+and the server's real flags, the Dockerfile's build steps are the README's
+commands, and its slim runtime installs every package that the built
+binary's shared libraries come from. The Kubernetes manifests are checked by
+test_k8s_manifests.py.
   HEATGEO_SERVER_BIN=build/server/heatgeo-server /usr/bin/python3 tests/cluster/test_deploy_files.py"""
 
+import pathlib
 import re
 import subprocess
+import tempfile
 import unittest
 
 import yaml
 
-from cluster import NGINX_CONF, Nginx, render_nginx_conf
+from cluster import NGINX_BIN, NGINX_CONF, NGINX_REPLICAS_CONF, Nginx, render_nginx_conf
 from harness import SERVER_BIN, SOURCE_DIR
 
 DOCKER = SOURCE_DIR / "docker"
@@ -40,12 +43,6 @@ def server_env_vars():
     return set(re.findall(r"HEATGEO_[A-Z_]+", out))
 
 
-def nginx_maps(text):
-    """The maps that define the hash key, whitespace-normalized."""
-    maps = re.findall(r"map \$\S+ \$heatgeo_(?:mesh_id|affinity) \{[^}]*\}", text)
-    return [re.sub(r"\s+", " ", m) for m in maps]
-
-
 class NginxConfig(unittest.TestCase):
     def test_nginx_accepts_the_configuration(self):
         nginx = Nginx(18080, [18081, 18082, 18083])
@@ -56,18 +53,48 @@ class NginxConfig(unittest.TestCase):
         finally:
             nginx.cleanup()
 
+    def test_compose_configuration_verbatim(self):
+        # The files as the balancer image holds them: nginx.conf and
+        # nginx-replicas.conf as /etc/heatgeo/replicas.conf beside it.
+        with tempfile.TemporaryDirectory() as prefix:
+            p = pathlib.Path(prefix)
+            (p / "temp").mkdir()
+            (p / "nginx.conf").write_text(NGINX_CONF.read_text())
+            (p / "replicas.conf").write_text(NGINX_REPLICAS_CONF.read_text())
+            r = subprocess.run([NGINX_BIN, "-p", prefix + "/", "-c", str(p / "nginx.conf"), "-e", "stderr",
+                                "-t"], capture_output=True, text=True)
+            self.assertEqual(r.returncode, 0, r.stderr)
+
     def test_rendering_replaces_only_addresses(self):
         original = NGINX_CONF.read_text()
-        rendered = render_nginx_conf(9000, [9001, 9002, 9003])
+        rendered, replicas = render_nginx_conf(9000, [9001, 9002, 9003], [9101, 9102, 9103])
         changed = [(a, b) for a, b in zip(original.splitlines(), rendered.splitlines()) if a != b]
         self.assertEqual(len(original.splitlines()), len(rendered.splitlines()))
         self.assertEqual([b.strip() for _, b in changed],
-                         ["server 127.0.0.1:9001 max_fails=1 fail_timeout=5s;",
-                          "server 127.0.0.1:9002 max_fails=1 fail_timeout=5s;",
-                          "server 127.0.0.1:9003 max_fails=1 fail_timeout=5s;",
+                         ["server 127.0.0.1:9101 max_fails=1 fail_timeout=5s;",
+                          "server 127.0.0.1:9102 max_fails=1 fail_timeout=5s;",
+                          "server 127.0.0.1:9103 max_fails=1 fail_timeout=5s;",
+                          "listen 127.0.0.1:9101;",
+                          "listen 127.0.0.1:9102;",
+                          "listen 127.0.0.1:9103;",
                           "listen 127.0.0.1:9000;"])
-        self.assertIn("hash $heatgeo_affinity consistent;", original)
-        self.assertIn("proxy_next_upstream error timeout non_idempotent;", original)
+        original = NGINX_REPLICAS_CONF.read_text()
+        changed = [(a, b) for a, b in zip(original.splitlines(), replicas.splitlines()) if a != b]
+        self.assertEqual([b.strip() for _, b in changed],
+                         ["9101 127.0.0.1:9001;", "9102 127.0.0.1:9002;", "9103 127.0.0.1:9003;"])
+        self.assertIn("hash $heatgeo_affinity consistent;", NGINX_CONF.read_text())
+        self.assertIn("proxy_next_upstream error timeout non_idempotent;", NGINX_CONF.read_text())
+        self.assertIn("include replicas.conf;", NGINX_CONF.read_text())
+
+    def test_a_dead_replica_is_skipped_fast(self):
+        text = NGINX_CONF.read_text()
+        relay = text[text.index("listen 127.0.0.1:8081;"):]
+        relay = relay[:relay.index("\n  }\n")]
+        timeout = re.search(r"proxy_connect_timeout (\d+)ms;", relay)
+        self.assertTrue(timeout and int(timeout.group(1)) <= 500, "the relay's connect timeout")
+        self.assertIn("proxy_pass http://$heatgeo_replica;", relay)  # resolved per request
+        self.assertIn("return 444;", relay)  # unreachable: an error the ring fails over on
+        self.assertRegex(NGINX_REPLICAS_CONF.read_text(), r"(?m)^resolver 127\.0\.0\.11 valid=1s")
 
 
 class Compose(unittest.TestCase):
@@ -78,8 +105,8 @@ class Compose(unittest.TestCase):
     def test_three_replicas_one_balancer_one_shared_volume(self):
         replicas = sorted(n for n in self.services if n.startswith("heatgeo-"))
         self.assertEqual(replicas, ["heatgeo-1", "heatgeo-2", "heatgeo-3"])
-        # nginx.conf's upstream names exactly these services, on their port.
-        self.assertEqual(re.findall(r"server (heatgeo-\d+):8080", NGINX_CONF.read_text()), replicas)
+        # The balancer relays to exactly these services, on their port.
+        self.assertEqual(re.findall(r"(heatgeo-\d+):8080;", NGINX_REPLICAS_CONF.read_text()), replicas)
         data_dir = next(l for l in dockerfile_stages()["runtime"]["lines"] if "HEATGEO_DATA_DIR=" in l)
         data_dir = re.search(r"HEATGEO_DATA_DIR=(\S+)", data_dir).group(1)
         self.assertIn("meshes", self.doc["volumes"])
@@ -102,50 +129,6 @@ class Compose(unittest.TestCase):
         for name, s in self.services.items():
             for var in s.get("environment", {}):
                 self.assertIn(var, known, name)
-
-
-class Kubernetes(unittest.TestCase):
-    def setUp(self):
-        self.docs = {}
-        for path in sorted((DOCKER / "k8s").glob("*.yaml")):
-            for d in yaml.safe_load_all(path.read_text()):
-                self.docs[d["kind"]] = d
-
-    def test_manifests(self):
-        self.assertEqual(set(self.docs), {"PersistentVolumeClaim", "Deployment", "Service", "Ingress",
-                                          "ConfigMap"})
-        pvc, dep, svc, ing = (self.docs[k] for k in ("PersistentVolumeClaim", "Deployment", "Service",
-                                                     "Ingress"))
-        self.assertEqual(pvc["spec"]["accessModes"], ["ReadWriteMany"])
-        spec = dep["spec"]
-        self.assertEqual(spec["replicas"], 3)
-        pod = spec["template"]["spec"]
-        (container,) = pod["containers"]
-        self.assertEqual(container["readinessProbe"]["httpGet"]["path"], "/readyz")
-        self.assertEqual(container["livenessProbe"]["httpGet"]["path"], "/healthz")
-        port = container["ports"][0]
-        self.assertEqual(port["containerPort"], 8080)  # the image's HEATGEO_PORT
-        self.assertEqual(container["readinessProbe"]["httpGet"]["port"], port["name"])
-        (volume,) = pod["volumes"]
-        self.assertEqual(volume["persistentVolumeClaim"]["claimName"], pvc["metadata"]["name"])
-        self.assertEqual(container["volumeMounts"][0]["mountPath"], "/var/lib/heatgeo/data")
-        self.assertTrue(pod["securityContext"]["runAsNonRoot"])
-        known = server_env_vars()
-        for env in container["env"]:
-            self.assertIn(env["name"], known)
-        labels = spec["template"]["metadata"]["labels"]
-        self.assertEqual(spec["selector"]["matchLabels"], labels)
-        self.assertEqual(svc["spec"]["selector"], labels)
-        backend = ing["spec"]["rules"][0]["http"]["paths"][0]["backend"]["service"]
-        self.assertEqual(backend["name"], svc["metadata"]["name"])
-        annotations = ing["metadata"]["annotations"]
-        self.assertEqual(annotations["nginx.ingress.kubernetes.io/upstream-hash-by"], "$heatgeo_affinity")
-        self.assertEqual(annotations["nginx.ingress.kubernetes.io/proxy-next-upstream"],
-                         "error timeout non_idempotent")
-        # The controller's maps are docker/nginx.conf's, character for character.
-        snippet = self.docs["ConfigMap"]["data"]["http-snippet"]
-        self.assertEqual(nginx_maps(snippet), nginx_maps(NGINX_CONF.read_text()))
-        self.assertEqual(len(nginx_maps(snippet)), 2)
 
 
 class Dockerfile(unittest.TestCase):
