@@ -6,6 +6,9 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 mapfile -t wanted < <(sed -e 's/#.*//' -e '/^[[:space:]]*$/d' "$here/deps/debian-packages.txt")
 missing=()
 for pkg in "${wanted[@]}"; do
+  if [[ $pkg == kubernetes-client ]] && command -v kubectl >/dev/null 2>&1; then
+    continue  # any kubectl with kustomize will do (deps/debian-packages.txt)
+  fi
   if ! dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q 'install ok installed'; then
     missing+=("$pkg")
   fi
