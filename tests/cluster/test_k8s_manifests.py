@@ -181,13 +181,13 @@ class Rendered(unittest.TestCase):
             self.assertTrue(0.25 * limit <= cache_mib * 2**20 <= 0.75 * limit, cache_mib)
             # Guaranteed QoS: the CPU limit the threads come from is reserved.
             self.assertEqual(c["resources"]["requests"], c["resources"]["limits"])
-            # The drain: readiness fails at once, the pod keeps serving for the
-            # drain, and the grace period covers it with room for requests in flight.
+            # The drain: longer than the balancer's DNS cache (valid=), and the
+            # grace period covers it with room for requests in flight.
             drain = int(env["HEATGEO_DRAIN_SECONDS"]["value"])
             self.assertGreaterEqual(drain, 5)
             self.assertGreaterEqual(pod["terminationGracePeriodSeconds"], drain + 30)
-            probe = c["readinessProbe"]
-            self.assertLess(probe["periodSeconds"] * probe["failureThreshold"], drain)
+            valid = re.search(r"valid=(\d+)s", (K8S / "base" / "balancer-replicas.conf").read_text())
+            self.assertGreater(drain, 2 * int(valid.group(1)))
             # A rolling update waits until nginx retries the restarted pod.
             fail_timeout = int(re.search(r"fail_timeout=(\d+)s", NGINX_CONF.read_text()).group(1))
             self.assertGreater(sts["spec"]["minReadySeconds"], fail_timeout)

@@ -103,12 +103,14 @@ spec:
             periodSeconds: 2
             timeoutSeconds: 2
             failureThreshold: 30
+          # A terminating pod leaves the endpoints at once, whatever this
+          # probe says; the probe only takes out a replica that stops
+          # answering, and not on one slow answer (its meshes would move).
           readinessProbe:
             httpGet: {path: /readyz, port: http}
-            periodSeconds: 2
+            periodSeconds: 5
             timeoutSeconds: 2
-            failureThreshold: 1
-            successThreshold: 1
+            failureThreshold: 3
           livenessProbe:
             httpGet: {path: /healthz, port: http}
             periodSeconds: 10
