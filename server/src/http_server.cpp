@@ -128,7 +128,8 @@ int nextSignal(double timeout_s) {
   while (true) {
     int wait_ms = -1;
     if (timeout_s >= 0) {
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+      const auto left =
+          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
       wait_ms = static_cast<int>(std::max<std::int64_t>(0, left.count()));
     }
     pollfd p{g_signal_pipe[0], POLLIN, 0};
@@ -144,6 +145,52 @@ int nextSignal(double timeout_s) {
 
 template <class Base>
 int serve(const Config& config, Service& service, Server<Base>& svr);
+
+// The signal thread: SIGHUP reloads the keys; SIGTERM or SIGINT drains
+// (not ready, still serving) for config.drain_seconds or until a second
+// signal, then stops the listener and waits up to config.stop_timeout_s for
+// the requests in flight; listen() ending on its own stops at once.
+template <class Base>
+void handleSignals(const Config& config, Service& service, Server<Base>& svr) {
+  int sig = 0;
+  while ((sig = nextSignal(-1)) == SIGHUP) {
+    // The key table is swapped whole; requests in flight keep theirs.
+    service.reloadKeys();
+  }
+  if (sig <= 0) {  // listen() ended on its own
+    service.setDraining();
+    svr.stop();
+    return;
+  }
+  // The drain: not ready, still serving, until the period ends or a second
+  // SIGTERM/SIGINT cuts it short.
+  service.setDraining();
+  spdlog::info("signal={} draining for {} s: /readyz answers 503, requests are served",
+               sig == SIGTERM ? "SIGTERM" : "SIGINT", config.drain_seconds);
+  // Waits `seconds` for listen() to end (0), a signal (>0) or neither (-1);
+  // SIGHUP still reloads the keys on the way.
+  const auto waitFor = [&](double seconds, bool stop_at_signal) {
+    const auto start = std::chrono::steady_clock::now();
+    while (true) {
+      const std::chrono::duration<double> spent = std::chrono::steady_clock::now() - start;
+      const int got = nextSignal(std::max(0.0, seconds - spent.count()));
+      if (got == SIGHUP) {
+        service.reloadKeys();
+      } else if (got <= 0 || stop_at_signal) {
+        return got;
+      }
+    }
+  };
+  const int next = waitFor(config.drain_seconds, true);
+  spdlog::info("closing the listener, finishing requests in flight");
+  svr.stop();
+  if (next == 0) return;  // listen() had already ended
+  if (waitFor(config.stop_timeout_s, false) < 0) {
+    spdlog::error("requests still in flight after {} s: exiting", config.stop_timeout_s);
+    spdlog::shutdown();
+    std::_Exit(1);
+  }
+}
 
 }  // namespace
 
@@ -336,46 +383,7 @@ int serve(const Config& config, Service& service, Server<Base>& svr) {
 
   svr.raiseBacklog(SOMAXCONN);
 
-  std::thread waiter([&] {
-    int sig = 0;
-    while ((sig = nextSignal(-1)) == SIGHUP) {
-      // The key table is swapped whole; requests in flight keep theirs.
-      service.reloadKeys();
-    }
-    if (sig <= 0) {  // listen() ended on its own
-      service.setDraining();
-      svr.stop();
-      return;
-    }
-    // The drain: not ready, still serving, until the period ends or a second
-    // SIGTERM/SIGINT cuts it short.
-    service.setDraining();
-    spdlog::info("signal={} draining for {} s: /readyz answers 503, requests are served",
-                 sig == SIGTERM ? "SIGTERM" : "SIGINT", config.drain_seconds);
-    // Waits `seconds` for listen() to end (0), a signal (>0) or neither (-1);
-    // SIGHUP still reloads the keys on the way.
-    const auto waitFor = [&](double seconds, bool stop_at_signal) {
-      const auto start = std::chrono::steady_clock::now();
-      while (true) {
-        const std::chrono::duration<double> spent = std::chrono::steady_clock::now() - start;
-        const int got = nextSignal(std::max(0.0, seconds - spent.count()));
-        if (got == SIGHUP) {
-          service.reloadKeys();
-        } else if (got <= 0 || stop_at_signal) {
-          return got;
-        }
-      }
-    };
-    const int next = waitFor(config.drain_seconds, true);
-    spdlog::info("closing the listener, finishing requests in flight");
-    svr.stop();
-    if (next == 0) return;  // listen() had already ended
-    if (waitFor(config.stop_timeout_s, false) < 0) {
-      spdlog::error("requests still in flight after {} s: exiting", config.stop_timeout_s);
-      spdlog::shutdown();
-      std::_Exit(1);
-    }
-  });
+  std::thread waiter([&] { handleSignals(config, service, svr); });
 
   service.setReady(true);
   spdlog::info(
