@@ -138,7 +138,12 @@ class RollingRestart(unittest.TestCase):
         with Cluster(3, extra_args=("--drain-seconds", "1")) as cluster:
             nginx = cluster.nginx
             owner, want = {}, {}
-            for mesh in MESHES:
+            # The ring's members are the test's random ports, so which
+            # replica owns what varies: more meshes until each owns some.
+            extra = (grid(9 + i, 7) for i in range(40))
+            for mesh in MESHES + list(extra):
+                if len(owner) >= len(MESHES) and len(set(owner.values())) == 3:
+                    break
                 doc = nginx.upload(to_off(mesh)).json()
                 owner[doc["id"]] = doc["prepared_by"]
                 want[doc["id"]] = nginx.distance(doc["id"], QUERY).json()["distances"]
@@ -174,7 +179,11 @@ class RollingRestart(unittest.TestCase):
             for t, mid, by in load.answers:
                 if by != owner[mid]:
                     start, back = away[owner[mid]]
-                    self.assertTrue(start <= t <= back + FAIL_TIMEOUT_S + 1, (mid, by, t - start))
+                    # nginx keeps a failed replica out for fail_timeout, counted
+                    # in whole seconds from its last failure, which is before
+                    # the replica is back.
+                    self.assertTrue(start <= t <= back + FAIL_TIMEOUT_S + 2,
+                                    (mid, by, t - start, back - start))
                 if t > away[by][1]:
                     served_since_restart[by].add(mid)
             # Each replica prepared, since its restart, exactly the meshes it
