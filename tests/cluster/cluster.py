@@ -49,6 +49,7 @@ def render_nginx_conf(listen_port, replica_ports, ring_ports=(18081, 18082, 1808
         replicas)
     return text, replicas
 
+
 class Nginx:
     """Debian's nginx in the foreground, as the current user, everything in a
     temporary prefix directory."""
