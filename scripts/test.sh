@@ -8,7 +8,9 @@
 #   3. the tests labelled `concurrency` (threads, pools, queues, caches) under
 #      ThreadSanitizer, with tests/sanitizers/tsan.supp for the uninstrumented
 #      libraries;
-#   4. each reader's libFuzzer target for a bounded time.
+#   4. each reader's libFuzzer target for a bounded time;
+# and, first, scripts/check_sizes.py (no file over 800 lines, no function
+# over 120).
 # Each sanitizer build compiles only what its tests run (no CGAL, no viewer).
 # Installs missing Debian packages first. Prints the time of each stage and
 # one closing line "N passed, 0 failed"; exits non-zero on any failure.
@@ -47,6 +49,10 @@ sanitizer_configure() {  # sanitizer_configure <build dir> <HEATGEO_SANITIZE val
     -DHEATGEO_BUILD_BENCH=OFF -DHEATGEO_BUILD_WEB=OFF >/dev/null
 }
 
+begin "File and function sizes"
+/usr/bin/python3 "$root/scripts/check_sizes.py"
+end "sizes"
+
 begin "Release build"
 cmake -S "$root" -B "$root/build" -DCMAKE_BUILD_TYPE=Release -DHEATGEO_BUILD_TESTS=ON \
   -DHEATGEO_BUILD_SERVER=ON -DHEATGEO_WITH_CGAL=ON -DHEATGEO_BUILD_BENCH=OFF >/dev/null
@@ -82,9 +88,10 @@ begin "Fuzzing the readers"
 fuzz_targets=$(grep -c '^== fuzz_' "$log")
 end "fuzz"
 
-# One closing line for the whole suite: CTest tests of every build plus the
-# fuzz targets that ran clean (any failure above has already stopped us).
+# One closing line for the whole suite: the size check, the CTest tests of
+# every build and the fuzz targets that ran clean (any failure above has
+# already stopped us).
 echo "test.sh: stage times: ${stage_times[*]}"
 echo "test.sh: ${release_tests:-0} Release tests, ${asan_tests:-0} AddressSanitizer tests," \
   "${tsan_tests:-0} ThreadSanitizer tests, ${fuzz_targets} fuzz targets"
-echo "$(( ${release_tests:-0} + ${asan_tests:-0} + ${tsan_tests:-0} + fuzz_targets )) passed, 0 failed"
+echo "$(( 1 + ${release_tests:-0} + ${asan_tests:-0} + ${tsan_tests:-0} + fuzz_targets )) passed, 0 failed"

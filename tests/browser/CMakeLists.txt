@@ -1,4 +1,4 @@
-# Browser tests (issue 7), and the installed layout: Debian's chromium driven by playwright-core (from
+# Browser tests, and the installed layout: Debian's chromium driven by playwright-core (from
 # web/package-lock.json, installed by npm ci into the build tree) against the
 # real heatgeo-server serving the built viewer. Each test starts its own
 # server on a free port with a temporary data directory.

@@ -1,4 +1,4 @@
-// The viewer against a server with API keys (issue 8's --api-keys): the page
+// The viewer against a server with API keys (--api-keys): the page
 // asks for a key when the API answers 401, says so when the key is wrong, and
 // with the right one uploads and queries, sending it on every call.
 'use strict';

@@ -1,4 +1,4 @@
-// CORS from a real browser (issue 7): a page on another loopback origin calls
+// CORS from a real browser: a page on another loopback origin calls
 // the API. Allowed when its origin is in --cors-origins (simple GET, a JSON
 // POST that needs a preflight, and the exposed X-Heatgeo-* headers of a
 // float32 answer); refused by the browser when its origin is not.

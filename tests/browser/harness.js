@@ -30,8 +30,10 @@ async function startServer(args = [], bin = kServerBin) {
   assert.ok(bin, 'set HEATGEO_SERVER_BIN to the heatgeo-server binary');
   const dataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'heatgeo-browser-'));
   const port = await freePort();
+  // No drain after SIGTERM unless a test asks for one: stops stay quick.
+  const env = { HEATGEO_DRAIN_SECONDS: '0', ...process.env };
   const proc = spawn(bin, ['--port', String(port), '--data-dir', dataDir, ...args],
-    { stdio: ['ignore', 'pipe', 'pipe'] });
+    { stdio: ['ignore', 'pipe', 'pipe'], env });
   let log = '';
   proc.stdout.on('data', (d) => (log += d));
   proc.stderr.on('data', (d) => (log += d));

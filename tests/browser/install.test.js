@@ -1,4 +1,4 @@
-// The installed layout (issue 7): `cmake --install` puts the viewer in
+// The installed layout: `cmake --install` puts the viewer in
 // <prefix>/share/heatgeo/web, and the installed heatgeo-server serves it with
 // no flags, byte for byte what the build made.
 'use strict';

@@ -1,4 +1,4 @@
-// The web viewer in a real browser (issue 7): upload through the file input,
+// The web viewer in a real browser: upload through the file input,
 // click the surface, and check what reaches the API and the screen against
 // independent truth (the test's own copy of the mesh, great-circle distances
 // on the unit sphere, the API asked directly, the screenshot's pixels).

@@ -66,7 +66,7 @@ async function startServer() {
   assert.ok(SERVER_BIN, 'set HEATGEO_SERVER_BIN to the heatgeo-server binary');
   const dir = mkdtempSync(join(tmpdir(), 'heatgeo-js-'));
   const proc = spawn(SERVER_BIN, ['--port', '0', '--data-dir', join(dir, 'data')],
-    { stdio: ['ignore', 'pipe', 'pipe'] });
+    { stdio: ['ignore', 'pipe', 'pipe'], env: { HEATGEO_DRAIN_SECONDS: '0', ...process.env } });
   let log = '';
   const port = await new Promise((resolve, reject) => {
     const deadline = setTimeout(() => reject(new Error('no port within 15 s:\n' + log)), 15000);

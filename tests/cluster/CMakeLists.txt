@@ -1,4 +1,4 @@
-# Cluster tests (issue 6), label `cluster`: nginx with docker/nginx.conf in
+# Cluster tests, label `cluster`: nginx with docker/nginx.conf in
 # front of three real heatgeo-server replicas sharing one data directory, the
 # upload-placement protocol against a fake balancer, and the checks of
 # docker/ that need no Docker engine or Kubernetes cluster. Debian's nginx

@@ -1,4 +1,4 @@
-"""Clients sharing one server (issue 8): API keys and roles, per-client
+"""Clients sharing one server: API keys and roles, per-client
 namespaces (the whole isolation matrix), quotas, rate and concurrency limits,
 key reload on SIGHUP, HTTPS, and `heatgeo keygen`. Keys are made here with
 Python's own CSPRNG and hashlib; expected IDs are computed here from the

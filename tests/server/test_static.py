@@ -1,4 +1,4 @@
-"""The web viewer's static files and the geometry endpoint (issue 7), over
+"""The web viewer's static files and the geometry endpoint, over
 real HTTP: Content-Type by extension, cache validators, no way out of the
 web root (raw request lines, so nothing normalizes the path first), API routes
 still first, and GET /v1/meshes/{id}/geometry against the uploaded file.
