@@ -174,6 +174,16 @@ for the cotan Laplacian with the engine's own choice. See
 """
 
 
+def memory_line(rows):
+    """What a replica needs per million vertices, from the held column."""
+    per = [(r["heatgeo"]["bytes_held"] / 2**20) / (r["vertices"] / 1e6)
+           for r in rows if r["vertices"] >= 100000]
+    if not per:
+        return ""
+    return (f"Held per million vertices (meshes from 100k vertices): "
+            f"{min(per):,.0f} to {max(per):,.0f} MiB.")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("core")
@@ -187,7 +197,7 @@ def main():
     if not rows:
         sys.exit(f"{args.core}: no benchmark rows")
     variants = load(args.variants)
-    tables = main_table(rows)
+    tables = main_table(rows) + "\n\n" + memory_line(rows)
     if variants:
         tables += "\n\nPrepare ms (query ms) by factorization and ordering:\n\n" + variants_table(variants)
     print(tables)

@@ -6,17 +6,10 @@ find_program(HEATGEO_NODE node REQUIRED)
 find_program(HEATGEO_NPM npm REQUIRED)
 
 set(deps ${CMAKE_CURRENT_BINARY_DIR}/deps)
-file(MAKE_DIRECTORY ${deps})
 set(HEATGEO_NODE_MODULES ${deps}/node_modules CACHE INTERNAL "the viewer's installed npm packages")
-add_custom_command(
-  OUTPUT ${deps}/npm-ci.stamp
-  COMMAND ${CMAKE_COMMAND} -E copy ${CMAKE_CURRENT_SOURCE_DIR}/package.json
-          ${CMAKE_CURRENT_SOURCE_DIR}/package-lock.json ${deps}
-  COMMAND ${HEATGEO_NPM} ci --no-audit --no-fund --loglevel=error
-  COMMAND ${CMAKE_COMMAND} -E touch ${deps}/npm-ci.stamp
-  WORKING_DIRECTORY ${deps}
-  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/package.json ${CMAKE_CURRENT_SOURCE_DIR}/package-lock.json
-  COMMENT "npm ci (web viewer packages, pinned by web/package-lock.json)")
+include(NpmCi)
+heatgeo_npm_ci(TARGET heatgeo_web_packages PACKAGE_DIR ${CMAKE_CURRENT_SOURCE_DIR} OUT_DIR ${deps}
+               COMMENT "npm ci (web viewer packages, pinned by web/package-lock.json)")
 
 file(GLOB web_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*)
 add_custom_command(

@@ -7,25 +7,14 @@
 find_program(HEATGEO_NGINX nginx PATHS /usr/sbin REQUIRED)
 find_program(HEATGEO_KUBECTL kubectl REQUIRED)
 find_program(HEATGEO_NODE node REQUIRED)
-find_program(HEATGEO_NPM npm REQUIRED)
 set(HEATGEO_PYTHON /usr/bin/python3)
 
-# The Kubernetes API schemas the manifests are validated against: npm ci
-# installs the pinned packages of schema/package-lock.json into the build
-# tree, as web/CMakeLists.txt does for the viewer.
+# The Kubernetes API schemas the manifests are validated against.
 set(schema_deps ${CMAKE_CURRENT_BINARY_DIR}/schema)
-file(MAKE_DIRECTORY ${schema_deps})
-add_custom_command(
-  OUTPUT ${schema_deps}/npm-ci.stamp
-  COMMAND ${CMAKE_COMMAND} -E copy ${CMAKE_CURRENT_SOURCE_DIR}/schema/package.json
-          ${CMAKE_CURRENT_SOURCE_DIR}/schema/package-lock.json ${schema_deps}
-  COMMAND ${HEATGEO_NPM} ci --no-audit --no-fund --loglevel=error
-  COMMAND ${CMAKE_COMMAND} -E touch ${schema_deps}/npm-ci.stamp
-  WORKING_DIRECTORY ${schema_deps}
-  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/schema/package.json
-          ${CMAKE_CURRENT_SOURCE_DIR}/schema/package-lock.json
-  COMMENT "npm ci (Kubernetes API schemas, pinned by tests/cluster/schema/package-lock.json)")
-add_custom_target(heatgeo_k8s_schema ALL DEPENDS ${schema_deps}/npm-ci.stamp)
+include(NpmCi)
+heatgeo_npm_ci(TARGET heatgeo_k8s_schema PACKAGE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/schema
+               OUT_DIR ${schema_deps}
+               COMMENT "npm ci (Kubernetes API schemas, pinned by tests/cluster/schema/package-lock.json)")
 
 foreach(script test_cluster test_placement test_deploy_files test_k8s_manifests test_drain)
   add_test(NAME cluster_${script}
