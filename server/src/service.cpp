@@ -12,7 +12,7 @@ namespace heatgeo::server {
 namespace {
 
 // Server-wide defaults for authenticated clients; the key file's "defaults"
-// and "limits" override them (README, "Clients, keys and quotas").
+// and "limits" override them (docs/security.md).
 ClientLimits builtinLimits(const Config& c) {
   ClientLimits d;
   d.max_meshes = 1000;

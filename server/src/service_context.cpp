@@ -40,7 +40,7 @@ MeshRef ServiceContext::resolveOwn(const std::string& id, const Principal& who) 
   auto ref = namespaces.resolve(who.name, id);
   if (!ref) {
     // Perhaps deleted through another replica sharing the directory: if so,
-    // release its solver here now rather than at eviction (README, "Replicas").
+    // release its solver here now rather than at eviction (docs/deployment.md).
     registry.dropDeleted();
     throw DomainError(Fault::kNotFound, "no mesh with id " + id);
   }

@@ -223,7 +223,7 @@ class ClusterWithKeys(unittest.TestCase):
             self.assertEqual(r.status, 201, r)
             doc = r.json()
             validate(doc, "upload_response.json")
-            # README "Clients, keys and quotas": SHA-256 of the owner and the content ID.
+            # docs/security.md: SHA-256 of the owner and the content ID.
             self.assertEqual(doc["id"], hashlib.sha256(
                 f"heatgeo-owner\n{name}\n{content_id}".encode()).hexdigest())
             self.assertEqual(doc["placement"], "owner")

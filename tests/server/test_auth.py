@@ -41,7 +41,7 @@ def bearer(key):
 
 
 def content_id(mesh, time_factor="1", boundary="average", laplacian="auto"):
-    """The server's content ID, from README "IDs and storage": SHA-256 of the
+    """The server's content ID, from docs/deployment.md: SHA-256 of the
     canonical binary form followed by the options."""
     verts, faces = mesh
     out = b"HGMESH01" + struct.pack("<QQ", len(verts), len(faces))

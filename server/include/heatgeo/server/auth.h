@@ -29,7 +29,7 @@ enum class Role { kRead = 0, kWrite = 1, kAdmin = 2 };
 std::string_view roleName(Role role);
 std::optional<Role> parseRole(std::string_view name);
 
-// Per-client limits; 0 means unlimited. See README, "Clients, keys and quotas".
+// Per-client limits; 0 means unlimited. See docs/security.md.
 struct ClientLimits {
   std::uint64_t max_meshes = 0;             // meshes held
   std::uint64_t max_stored_bytes = 0;       // canonical bytes of the meshes held

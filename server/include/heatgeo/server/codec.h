@@ -19,7 +19,7 @@ std::string gzipCompress(std::string_view data);
 // Appends `values` as IEEE-754 float32, little-endian (+inf stays +inf).
 void appendFloat32Le(std::string& out, std::span<const double> values);
 
-// The mesh in the raw upload framing (README, "Raw buffer framing") with
+// The mesh in the raw upload framing (docs/formats.md) with
 // float32 positions: what a browser puts straight into typed arrays, and a
 // valid upload body itself. Faces are the mesh's triangles in its own order,
 // so face i here is face i of every surface point the API takes.

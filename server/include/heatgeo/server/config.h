@@ -38,7 +38,7 @@ struct Config {
   // Requests allowed to wait for thread units before 503 Overloaded.
   std::size_t max_queue = 256;
   Limits limits;
-  // Socket-level protections (see README, "Hardening").
+  // Socket-level protections (see docs/security.md).
   double read_timeout_s = 5.0;
   double write_timeout_s = 5.0;
   double keep_alive_timeout_s = 2.0;
@@ -55,7 +55,7 @@ struct Config {
   // next to the executable, else the build tree's).
   std::string web_root;
   std::string log_level = "info";
-  // Clients, keys and fairness (README, "Clients, keys and quotas").
+  // Clients, keys and fairness (docs/security.md).
   std::string api_keys_file;  // empty: authentication off (one local user)
   std::string tls_cert;       // PEM; with tls_key: serve HTTPS
   std::string tls_key;
@@ -64,7 +64,7 @@ struct Config {
   std::size_t prepare_threads = 0;
   std::size_t max_prepare_queue = 64;
   int prepare_nice = 10;
-  // Several replicas behind a balancer (README, "Replicas"). replica_name is
+  // Several replicas behind a balancer (docs/deployment.md). replica_name is
   // sent as X-Heatgeo-Replica on every response (empty: no header).
   // balancer_url ("http://host:port", empty: none) is where an upload asks
   // for POST /v1/meshes/{id}/prepare, so that the balancer's hash sends it to

@@ -1,5 +1,5 @@
 // Where an upload is prepared when several replicas share one data directory
-// behind a balancer that hashes the mesh ID in the URL (README, "Replicas").
+// behind a balancer that hashes the mesh ID in the URL (docs/deployment.md).
 // An upload's ID is unknown until its body is read, so the balancer cannot
 // route the upload itself to the mesh's owner. The replica that receives it
 // stores the mesh and then asks the balancer for POST

@@ -21,7 +21,7 @@ struct UploadRequest {
   core::MeshFormat format = core::MeshFormat::kAuto;  // kAuto: sniff
   MeshOptions options;
   // The client's Authorization header, passed on when the mesh's owner is
-  // asked to prepare it through the balancer (README, "Replicas").
+  // asked to prepare it through the balancer (docs/deployment.md).
   std::string authorization;
 };
 

@@ -1,6 +1,6 @@
 // POST /v1/meshes: reads, validates, stores and prepares an uploaded mesh in
 // the client's namespace; behind a balancer, asks the mesh's owner replica
-// to prepare it (README, "Replicas").
+// to prepare it (docs/deployment.md).
 #pragma once
 
 #include <cstddef>
