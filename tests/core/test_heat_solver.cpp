@@ -58,6 +58,18 @@ TEST(HeatSolver, ZeroAtSourceAndPositiveElsewhere) {
   }
 }
 
+// The solver keeps the input as given, even when it solves on an intrinsic
+// or refined triangulation: paths and closest points are on the input.
+TEST(HeatSolver, KeepsTheInputMesh) {
+  const Mesh mesh = torus(12, 8);
+  PrepareOptions options;
+  options.laplacian = LaplacianKind::kIntrinsicDelaunayRefined;
+  const auto solver = HeatSolver::prepare(mesh, options);
+  EXPECT_GT(solver->stats().inserted_vertices, 0u);
+  EXPECT_EQ(solver->mesh().vertices, mesh.vertices);
+  EXPECT_EQ(solver->mesh().faces, mesh.faces);
+}
+
 TEST(HeatSolver, ApproximatelySymmetric) {
   // The heat method is not exactly symmetric; on a fine regular mesh
   // d(a,b) and d(b,a) agree to within the discretization error (~1%).

@@ -203,6 +203,8 @@ class HeatSolver {
   // solves on more, internally).
   std::size_t numVertices() const;
   std::size_t numFaces() const;
+  // The input mesh as prepared (positions and faces, in the caller's order).
+  const Mesh& mesh() const;
   // Bytes held by factors, operators and the mesh copy (inserted vertices
   // included): what a cache budgets.
   std::size_t bytesHeld() const;

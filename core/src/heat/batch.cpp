@@ -143,7 +143,7 @@ void batchRhs(const Impl& impl, std::span<const std::vector<Source>> sets, bool 
       } else {
         const auto& bary = src.point.bary;
         const double sum = bary[0] + bary[1] + bary[2];
-        const Triangle& f = impl.faces[src.point.face];
+        const Triangle& f = impl.input.faces[src.point.face];
         for (int i = 0; i < 3; ++i) {
           const std::uint32_t r = impl.rowOf(f[i]);
           rhsAt(r, c) += bary[i] / sum;

@@ -444,7 +444,7 @@ void setQueryOrder(Impl& impl) {
   for (std::size_t i = 0; i < n_op; ++i) {
     rank[static_cast<std::size_t>(order[i])] = static_cast<std::uint32_t>(i);
   }
-  if (impl.intrinsic_faces.empty()) impl.intrinsic_faces = impl.faces;
+  if (impl.intrinsic_faces.empty()) impl.intrinsic_faces = impl.input.faces;
   for (Triangle& f : impl.intrinsic_faces) {
     for (std::uint32_t& v : f) v = rank[v];
   }
@@ -469,7 +469,8 @@ std::size_t countBytes(const Impl& impl) {
   std::size_t bytes = impl.heat_neumann->bytes() + impl.poisson->bytes();
   if (impl.heat_dirichlet) bytes += impl.heat_dirichlet->bytes();
   bytes += impl.face_gradient.size() * sizeof(Impl::FaceFrame);
-  bytes += (impl.faces.size() + impl.intrinsic_faces.size()) * sizeof(Triangle);
+  bytes += (impl.input.faces.size() + impl.intrinsic_faces.size()) * sizeof(Triangle);
+  bytes += impl.input.vertices.size() * sizeof(Vec3);
   bytes += impl.num_operator_vertices * sizeof(std::uint32_t);  // component labels
   bytes += impl.boundary_list.size() * sizeof(std::uint32_t);
   bytes += impl.pinned.size() * sizeof(std::uint32_t);
@@ -513,7 +514,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   }
   auto impl = std::make_unique<Impl>();
   const std::size_t n = mesh.vertices.size();
-  impl->faces = mesh.faces;
+  impl->input = mesh;
   impl->num_vertices = n;
   impl->default_threads = detail::resolveThreads(options.threads);
 

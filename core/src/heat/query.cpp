@@ -58,7 +58,7 @@ struct SourceShift {
           row = impl.rowOf(src.vertex);
           value = phi.at(row, c);
         } else {
-          const Triangle& f = impl.faces[src.point.face];
+          const Triangle& f = impl.input.faces[src.point.face];
           const auto& b = src.point.bary;
           const double sum = b[0] + b[1] + b[2];
           const std::uint32_t r0 = impl.rowOf(f[0]), r1 = impl.rowOf(f[1]), r2 = impl.rowOf(f[2]);

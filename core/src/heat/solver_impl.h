@@ -80,7 +80,9 @@ inline std::size_t partsFor(unsigned threads, std::size_t rows) {
 }  // namespace heat
 
 struct HeatSolver::Impl {
-  std::vector<Triangle> faces;  // the input's: surface points refer to these
+  // The input mesh, positions and faces: surface points refer to its faces,
+  // and paths, closest points and exact distances read its geometry.
+  Mesh input;
   // The operators' faces, in query order, when they differ from `faces`
   // (intrinsic Delaunay, or the input's relabeled).
   std::vector<Triangle> intrinsic_faces;
@@ -142,7 +144,7 @@ struct HeatSolver::Impl {
 
   // The faces the operators (and face_gradient) are built on, in query order.
   const std::vector<Triangle>& operatorFaces() const {
-    return intrinsic_faces.empty() ? faces : intrinsic_faces;
+    return intrinsic_faces.empty() ? input.faces : intrinsic_faces;
   }
 
   // The operators' faces as nested runs on disjoint rows (see splitFaces

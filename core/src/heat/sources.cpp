@@ -20,10 +20,10 @@ void HeatSolver::checkSources(std::span<const Source> sources) const {
       }
       continue;
     }
-    if (src.point.face >= impl_->faces.size()) {
+    if (src.point.face >= impl_->input.faces.size()) {
       throw Error(ErrorCode::kOutOfRange,
                   "source " + std::to_string(s) + ": face " + std::to_string(src.point.face) +
-                      " is out of range (" + std::to_string(impl_->faces.size()) + " faces)");
+                      " is out of range (" + std::to_string(impl_->input.faces.size()) + " faces)");
     }
     double sum = 0;
     for (double b : src.point.bary) {
@@ -46,7 +46,7 @@ double HeatSolver::evaluate(std::span<const double> field, const SurfacePoint& p
     throw Error(ErrorCode::kInvalidInput, "field has the wrong length");
   }
   checkSources(std::span<const Source>{std::array{Source{Source::Kind::kPoint, 0, point}}});
-  const Triangle& f = impl_->faces[point.face];
+  const Triangle& f = impl_->input.faces[point.face];
   const auto& b = point.bary;
   const double sum = b[0] + b[1] + b[2];
   double value = 0;
@@ -62,8 +62,10 @@ std::size_t HeatSolver::numVertices() const {
   return impl_->num_vertices;
 }
 std::size_t HeatSolver::numFaces() const {
-  return impl_->faces.size();
+  return impl_->input.faces.size();
 }
+
+const Mesh& HeatSolver::mesh() const { return impl_->input; }
 std::size_t HeatSolver::bytesHeld() const {
   return impl_->bytes;
 }
