@@ -42,9 +42,12 @@ run_ctest() {
     tee "$log" >&2 || return 1
   sed -n 's/.*tests passed, 0 tests failed out of \([0-9]*\).*/\1/p' "$log"
 }
-# Sanitizer builds: no CGAL, bench or viewer; RelWithDebInfo for the stacks.
+# Sanitizer builds: no CGAL, bench or viewer. -O1 with small functions
+# inlined and line tables only (-g1): half the compile time of -O2 -g on the
+# Eigen-heavy files, with stacks that still name every file and line.
 sanitizer_configure() {  # sanitizer_configure <build dir> <HEATGEO_SANITIZE value>
   cmake -S "$root" -B "$1" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHEATGEO_SANITIZE="$2" \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -finline-small-functions -DNDEBUG" \
     -DHEATGEO_BUILD_TESTS=ON -DHEATGEO_BUILD_SERVER=ON -DHEATGEO_WITH_CGAL=OFF \
     -DHEATGEO_BUILD_BENCH=OFF -DHEATGEO_BUILD_WEB=OFF >/dev/null
 }
