@@ -20,6 +20,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
@@ -52,6 +53,26 @@ enum class LaplacianKind {
   kAuto,
 };
 enum class Ordering { kAuto, kAmd, kMetis };
+
+// The steps of HeatSolver::prepare, in the order they run (kIntrinsic only
+// for a Laplacian other than kCotan).
+enum class PreparePhase {
+  kOperators,  // edge lengths and the input's edges
+  kIntrinsic,  // intrinsic Delaunay flips (and refinement)
+  kAnalyze,    // the systems' assembly and the fill-reducing ordering
+  kFactor,     // the Cholesky factorizations
+  kDone,
+};
+// "operators", "intrinsic_triangulation", "analysis", "factorization", "done".
+const char* preparePhaseName(PreparePhase phase);
+
+// Progress of a preparation: the phase just entered (or still running) and
+// the estimated share of the whole preparation done, in [0, 1],
+// nondecreasing, 1 with kDone. Called on the thread that called prepare(),
+// never concurrently, at each phase's start and between the factorizations;
+// exceptions it throws are ignored. The estimate's phase weights are
+// tuning::kProgress* (core/src/tuning.h).
+using PrepareProgress = std::function<void(PreparePhase phase, double fraction)>;
 
 struct PrepareOptions {
   // Threads prepare may use (its two factorizations side by side from 2),
@@ -94,6 +115,9 @@ struct PrepareOptions {
   // kAuto: the share of bad faces (after the flips) above which it refines
   // (the benchmark meshes' shares: docs/performance-solver.md#refinement).
   double refine_auto_fraction = 0.1;
+  // Told of each phase as it starts (PrepareProgress); unset: no calls, no
+  // cost. Results do not depend on it.
+  PrepareProgress progress;
 };
 
 // A point on the surface: a face and barycentric weights on its three

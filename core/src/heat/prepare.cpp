@@ -30,6 +30,49 @@ using heat::Clock;
 using heat::msSince;
 using Impl = HeatSolver::Impl;
 
+// Calls PrepareOptions::progress, when set, with the share of the whole
+// preparation done: the weights of the phases before `phase` plus `within`
+// of its own (tuning::kProgress*), over the phases that run.
+class ProgressReporter {
+ public:
+  ProgressReporter(const PrepareProgress& callback, bool intrinsic)
+      : callback_(callback), intrinsic_(intrinsic) {}
+
+  void operator()(PreparePhase phase, double within = 0) const {
+    if (!callback_) return;
+    const double ops = tuning::kProgressOperators;
+    const double idt = intrinsic_ ? tuning::kProgressIntrinsic : 0.0;
+    const double analyze = tuning::kProgressAnalyze;
+    const double factor = tuning::kProgressFactor;
+    double done = ops + idt + analyze + factor;  // kDone
+    switch (phase) {
+      case PreparePhase::kOperators:
+        done = within * ops;
+        break;
+      case PreparePhase::kIntrinsic:
+        done = ops + within * idt;
+        break;
+      case PreparePhase::kAnalyze:
+        done = ops + idt + within * analyze;
+        break;
+      case PreparePhase::kFactor:
+        done = ops + idt + analyze + within * factor;
+        break;
+      case PreparePhase::kDone:
+        break;
+    }
+    try {
+      callback_(phase, std::clamp(done / (ops + idt + analyze + factor), 0.0, 1.0));
+    } catch (...) {
+      // A progress display must not abort a preparation (heat_solver.h).
+    }
+  }
+
+ private:
+  const PrepareProgress& callback_;
+  bool intrinsic_;
+};
+
 // Vertices on an edge with exactly one incident face, from the mesh's
 // sortedEdgeKeys.
 std::vector<char> boundaryVertices(std::size_t num_vertices,
@@ -346,20 +389,24 @@ struct FactorJob {
   std::function<Systems()> assemble;
   std::function<std::unique_ptr<const CholeskySymbolic>()> analyze;
   FactorOptions heat, poisson;
+  const ProgressReporter* progress = nullptr;  // called on the preparing thread only
 };
 
 // Serial: assemble, analyze, factor the heat system(s), then the Poisson one.
 Systems factorSerial(const FactorJob& job, Impl& impl) {
   const auto analyze_start = Clock::now();
+  (*job.progress)(PreparePhase::kAnalyze);
   Systems systems = job.assemble();
   const std::unique_ptr<const CholeskySymbolic> symbolic = job.analyze();
   impl.stats.analyze_ms = msSince(analyze_start);
   const auto factor_start = Clock::now();
+  (*job.progress)(PreparePhase::kFactor);
   impl.heat_neumann = std::make_unique<CholeskyFactor>(*symbolic, systems.heat, job.heat);
   if (systems.want_dirichlet) {
     impl.heat_dirichlet =
         std::make_unique<CholeskyFactor>(*symbolic, systems.heat_dirichlet, job.heat);
   }
+  (*job.progress)(PreparePhase::kFactor, 0.5);
   impl.poisson = std::make_unique<CholeskyFactor>(*symbolic, systems.poisson, job.poisson);
   impl.stats.factor_ms = msSince(factor_start);
   return systems;
@@ -375,6 +422,7 @@ Systems factorSideBySide(const FactorJob& job, Impl& impl) {
   std::unique_ptr<const CholeskySymbolic> symbolic;
   std::exception_ptr analyze_failure, failure, worker_failure;
   const auto analyze_start = Clock::now();
+  (*job.progress)(PreparePhase::kAnalyze);
   std::latch assembled(1), analyzed(1);
   std::thread worker([&] {
     try {
@@ -401,6 +449,7 @@ Systems factorSideBySide(const FactorJob& job, Impl& impl) {
   assembled.wait();
   const auto factor_start = Clock::now();
   if (symbolic && !worker_failure) {
+    (*job.progress)(PreparePhase::kFactor);
     try {
       impl.heat_neumann = std::make_unique<CholeskyFactor>(*symbolic, systems.heat, job.heat);
       if (systems.want_dirichlet) {
@@ -410,6 +459,7 @@ Systems factorSideBySide(const FactorJob& job, Impl& impl) {
     } catch (...) {
       failure = std::current_exception();
     }
+    (*job.progress)(PreparePhase::kFactor, 0.5);
   }
   worker.join();
   impl.stats.factor_ms = msSince(factor_start);
@@ -502,6 +552,22 @@ void finish(const PrepareOptions& options, const Systems& systems, const Operato
 
 }  // namespace
 
+const char* preparePhaseName(PreparePhase phase) {
+  switch (phase) {
+    case PreparePhase::kOperators:
+      return "operators";
+    case PreparePhase::kIntrinsic:
+      return "intrinsic_triangulation";
+    case PreparePhase::kAnalyze:
+      return "analysis";
+    case PreparePhase::kFactor:
+      return "factorization";
+    case PreparePhase::kDone:
+      return "done";
+  }
+  return "unknown";
+}
+
 HeatSolver::HeatSolver(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 HeatSolver::~HeatSolver() = default;
 
@@ -512,6 +578,8 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   if (!(options.time_factor > 0) || !std::isfinite(options.time_factor)) {
     throw Error(ErrorCode::kInvalidInput, "time factor must be a finite positive number");
   }
+  const ProgressReporter progress(options.progress, options.laplacian != LaplacianKind::kCotan);
+  progress(PreparePhase::kOperators);
   auto impl = std::make_unique<Impl>();
   const std::size_t n = mesh.vertices.size();
   impl->input = mesh;
@@ -532,6 +600,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   op.t = options.time_factor * h * h;
   impl->stats.laplacian = options.laplacian;
   if (options.laplacian != LaplacianKind::kCotan) {
+    progress(PreparePhase::kIntrinsic);
     intrinsicStep(mesh, options, input_halfedges, h, op, *impl);
   }
   // From here on every per-vertex quantity covers the operators' vertices.
@@ -547,6 +616,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
       .analyze = [&] { return analyze(op, input_edges, n_op, config); },
       .heat = {.check_range = check_range, .compact = options.compact_factors},
       .poisson = {.compact = options.compact_factors},
+      .progress = &progress,
   };
   // The heat and Poisson factorizations are two pieces: side by side on a
   // budget of two threads or more.
@@ -561,7 +631,9 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   // memory tracks bytesHeld(), which the server's cache budgets by.
   if (n_op >= tuning::kTrimMin) malloc_trim(0);
   impl->stats.prepare_ms = msSince(start);
-  return std::shared_ptr<const HeatSolver>(new HeatSolver(std::move(impl)));
+  auto solver = std::shared_ptr<const HeatSolver>(new HeatSolver(std::move(impl)));
+  progress(PreparePhase::kDone);
+  return solver;
 }
 
 }  // namespace heatgeo::core
