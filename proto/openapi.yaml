@@ -113,7 +113,20 @@ paths:
         already stored meshes too. If the call fails the mesh is prepared
         here (`placement: fallback`); if the owner refuses it (413, 422) the
         mesh is removed again and that error is the answer.
+
+        With `Prefer: respond-async` (RFC 7240; no balancer) the answer is
+        **202** as soon as the mesh is read, validated and stored: a malformed
+        file is still its 4xx at once. The body is the mesh record
+        (`GET /v1/meshes/{id}`) with `state: preparing` (or `ready` when it was
+        prepared already), `Location` names it, and `Preference-Applied:
+        respond-async` says the preference was honoured. Poll `Location` until
+        `state` is `ready` or `failed` (docs/clients.md). The preparation
+        counts against the client's `max_concurrent_prepares` until it ends.
       parameters:
+        - name: Prefer
+          in: header
+          description: '`respond-async`: answer 202 once stored and prepare in the background.'
+          schema: {type: string, example: respond-async}
         - name: format
           in: query
           schema: {type: string, enum: [off, obj, ply, stl, json, raw, auto]}
@@ -175,6 +188,14 @@ paths:
           content:
             application/json:
               schema: {$ref: 'schemas/upload_response.json'}
+        '202':
+          description: Stored; being prepared (Prefer respond-async). Poll Location.
+          headers:
+            Location: {schema: {type: string}, description: '/v1/meshes/{id}'}
+            Preference-Applied: {schema: {type: string, enum: [respond-async]}}
+          content:
+            application/json:
+              schema: {$ref: 'schemas/mesh.json'}
         '400': {$ref: '#/components/responses/BadRequest'}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
@@ -191,7 +212,7 @@ paths:
     get:
       tags: [meshes]
       operationId: getMesh
-      summary: A stored mesh's options, report and cache state.
+      summary: A stored mesh's options, report, cache and preparation state.
       responses:
         '200':
           description: The mesh.
@@ -460,7 +481,7 @@ components:
         application/json:
           schema: {$ref: 'schemas/error.json'}
     Overloaded:
-      description: No capacity within the request deadline, or shutting down (overloaded, unavailable). Retry-After says when to retry.
+      description: No capacity within the request deadline, the mesh's preparation not finished by then (mesh_preparing), or shutting down (overloaded, unavailable). Retry-After says when to retry.
       headers:
         Retry-After: {schema: {type: integer}}
       content:

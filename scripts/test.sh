@@ -70,7 +70,7 @@ begin "AddressSanitizer + UndefinedBehaviorSanitizer tests"
 # Leaks are checked in every process, the server's included (at its exit);
 # the first error aborts, so a test cannot pass over a report.
 test_env=(ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1)
-asan_tests=$(run_ctest "$root/build-asan" -L '^(core|io|server)$' --timeout 900)
+asan_tests=$(run_ctest "$root/build-asan" -L '^(core|io|server)$' -LE '^slow$' --timeout 900)
 end "asan-tests"
 
 begin "ThreadSanitizer build (the concurrency tests)"

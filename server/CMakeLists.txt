@@ -28,6 +28,9 @@ add_library(heatgeo_server_lib
   src/storage.cpp
   src/solver_cache.cpp
   src/registry.cpp
+  src/prepare_status.cpp
+  src/background_jobs.cpp
+  src/mesh_record.cpp
   src/namespaces.cpp
   src/quota.cpp
   src/fairness.cpp

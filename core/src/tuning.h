@@ -139,12 +139,12 @@ constexpr std::size_t kSimplicialInterleave = 8;
 
 // The shares of a preparation's wall time that PrepareProgress reports for
 // each phase (operators, intrinsic flips and refinement, assembly and
-// ordering, the factorizations), about what a 1M-vertex icosphere and the
-// 700k-vertex benchmark mesh spend on 2 threads; only an estimate for the
-// user, never used by the numerics. Phases that do not run are skipped.
+// ordering, the factorizations): about what a 1M-vertex grid spent on 2
+// shared cores (under 5%, 5%, 55%, 35%). Only an estimate for the user,
+// never used by the numerics; phases that do not run are skipped.
 constexpr double kProgressOperators = 0.05;
-constexpr double kProgressIntrinsic = 0.35;
-constexpr double kProgressAnalyze = 0.2;
-constexpr double kProgressFactor = 0.4;
+constexpr double kProgressIntrinsic = 0.1;
+constexpr double kProgressAnalyze = 0.5;
+constexpr double kProgressFactor = 0.35;
 
 }  // namespace heatgeo::core::tuning

@@ -3,6 +3,7 @@
 #include "heatgeo/error.h"
 #include "heatgeo/server/codec.h"
 #include "heatgeo/server/domain_error.h"
+#include "heatgeo/server/mesh_record.h"
 #include "heatgeo/server/responses.h"
 
 namespace heatgeo::server {
@@ -10,17 +11,6 @@ namespace heatgeo::server {
 extern const std::string_view kOpenApiYaml;  // generated from proto/openapi.yaml
 
 using nlohmann::json;
-
-namespace {
-json cacheJson(SolverCache& cache, const std::string& id) {
-  const auto state = cache.state(id);
-  const auto bytes = cache.bytesOf(id);
-  return {{"state", state == SolverCache::State::kCached    ? "cached"
-                    : state == SolverCache::State::kLoading ? "preparing"
-                                                            : "on_disk"},
-          {"bytes_held", bytes ? json(*bytes) : json(nullptr)}};
-}
-}  // namespace
 
 HttpResponse AdminService::listMeshes(const Principal& who, bool all) {
   ctx_.registry.dropDeleted();  // the listing is what other replicas left
@@ -33,7 +23,8 @@ HttpResponse AdminService::listMeshes(const Principal& who, bool all) {
               {"faces", meta->faces},
               {"options", optionsJson(meta->options)},
               {"created_at", r.created_at},
-              {"cache", cacheJson(ctx_.cache, r.content_id)}};
+              {"cache", cacheStateJson(ctx_.cache, r.content_id)}};
+    addPrepareState(item, ctx_.registry.status().get(r.content_id));
     if (all) item["owner"] = r.owner;
     items.push_back(std::move(item));
   }
@@ -50,14 +41,7 @@ HttpResponse AdminService::getMesh(const std::string& id, const Principal& who) 
   const MeshRef ref = ctx_.resolveOwn(id, who);
   auto meta = ctx_.registry.find(ref.content_id);
   if (!meta) throw DomainError(Fault::kNotFound, "no mesh with id " + id);
-  return jsonResponse(200, {{"id", ref.id},
-                            {"vertices", meta->vertices},
-                            {"faces", meta->faces},
-                            {"options", optionsJson(meta->options)},
-                            {"report", meta->report},
-                            {"stored_bytes", meta->mesh_bytes},
-                            {"created_at", ref.created_at},
-                            {"cache", cacheJson(ctx_.cache, ref.content_id)}});
+  return jsonResponse(200, meshRecordJson(ref, *meta, ctx_.cache, ctx_.registry.status()));
 }
 
 HttpResponse AdminService::deleteMesh(const std::string& id, const Principal& who) {

@@ -58,6 +58,8 @@ FaultStatus faultStatus(Fault fault) {
     case Fault::kOutOfSpace:
       return {507, codes::kInsufficientStorage, 0,
               "the server's storage is full; nothing was stored, retry later"};
+    case Fault::kMeshPreparing:
+      return {503, codes::kMeshPreparing, 1, {}};
   }
   return {500, core::errorCodeName(core::ErrorCode::kInternal), 0, {}};
 }

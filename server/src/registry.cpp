@@ -42,13 +42,17 @@ std::size_t Registry::loadIndex(std::vector<std::string>* skipped) {
   return index_.size();
 }
 
-SolverPtr Registry::prepareTimed(const std::string& client, const core::Mesh& mesh,
-                                 const MeshOptions& options, std::string_view reason,
-                                 Clock::time_point deadline, double* ms) {
+SolverPtr Registry::prepareTimed(const std::string& client, const std::string& id,
+                                 const core::Mesh& mesh, const MeshOptions& options,
+                                 std::string_view reason, Clock::time_point deadline, double* ms) {
   SolverPtr solver;
   double seconds = 0;
   core::PrepareOptions prepare_options = options.prepareOptions();
   prepare_options.threads = prepare_threads_;
+  status_.update(id, "queued", 0.0);
+  prepare_options.progress = [this, &id](core::PreparePhase phase, double fraction) {
+    status_.update(id, core::preparePhaseName(phase), fraction);
+  };
   auto work = [&] {
     const auto t0 = Clock::now();
     solver = core::HeatSolver::prepare(mesh, prepare_options);
@@ -101,7 +105,14 @@ UploadOutcome Registry::storeNew(const std::string& client, const core::Mesh& me
     // Written by another replica sharing the data directory.
     out = {*existing, false, 0, 0};
   } else {
-    auto solver = prepareTimed(client, mesh, options, "upload", deadline, &out.prepare_ms);
+    SolverPtr solver;
+    try {
+      solver = prepareTimed(client, id, mesh, options, "upload", deadline, &out.prepare_ms);
+    } catch (...) {
+      status_.clear(id);  // nothing is stored: no state to show
+      throw;
+    }
+    status_.clear(id);
     out.bytes_held = solver->bytesHeld();
     if (out.bytes_held > cache_.budget()) {
       throw tooLargeForCache(out.bytes_held, cache_.budget());
@@ -144,6 +155,7 @@ StoreOutcome Registry::store(const core::Mesh& mesh, const std::string& canonica
 }
 
 void Registry::forget(const std::string& id) {
+  status_.clear(id);
   {
     std::lock_guard lock(mutex_);
     index_.erase(id);
@@ -210,6 +222,7 @@ std::size_t Registry::dropDeleted() {
 }
 
 bool Registry::remove(const std::string& id) {
+  status_.clear(id);
   bool known = false;
   {
     std::lock_guard lock(mutex_);
@@ -219,6 +232,14 @@ bool Registry::remove(const std::string& id) {
   cache_.erase(id);
   const bool on_disk = store_.remove(id);
   return known || on_disk;
+}
+
+void Registry::markQueued(const std::string& id) {
+  status_.update(id, "queued", 0.0);
+}
+
+void Registry::failPreparation(const std::string& id, std::exception_ptr failure) {
+  status_.fail(id, std::move(failure));
 }
 
 std::string Registry::readVerified(const std::string& id, const MeshOptions& options) {
@@ -243,13 +264,31 @@ SolverCache::Lookup Registry::solver(const std::string& client, const std::strin
                                      Clock::time_point deadline, std::string_view reason) {
   auto meta = find(id);
   if (!meta) throw DomainError(Fault::kNotFound, "no mesh with id " + id);
-  auto lookup = cache_.get(
-      id,
-      [&]() -> SolverPtr {
-        const core::Mesh mesh = meshFromCanonicalBytes(readVerified(id, meta->options));
-        return prepareTimed(client, mesh, meta->options, reason, deadline, nullptr);
-      },
-      deadline);
+  if (auto failure = status_.stickyFailure(id); failure && cache_.state(id) != SolverCache::State::kCached) {
+    std::rethrow_exception(failure);
+  }
+  SolverCache::Lookup lookup;
+  try {
+    lookup = cache_.get(
+        id,
+        [&]() -> SolverPtr {
+          try {
+            status_.update(id, "reading", 0.0);
+            const core::Mesh mesh = meshFromCanonicalBytes(readVerified(id, meta->options));
+            SolverPtr solver = prepareTimed(client, id, mesh, meta->options, reason, deadline, nullptr);
+            status_.clear(id);
+            return solver;
+          } catch (...) {
+            status_.fail(id, std::current_exception());
+            throw;
+          }
+        },
+        deadline);
+  } catch (const DomainError& e) {
+    if (e.fault() != Fault::kMeshPreparing) throw;
+    // Waited for another call's preparation: when to come back, from its progress.
+    throw DomainError(Fault::kMeshPreparing, e.what(), status_.retryAfterSeconds(id));
+  }
   {
     // Deleted while it was being prepared: do not keep it in memory.
     std::lock_guard lock(mutex_);

@@ -1,5 +1,6 @@
 #include "heatgeo/server/requests.h"
 
+#include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
@@ -110,6 +111,23 @@ std::vector<core::Source> parseSourceList(const json& j, const std::string& wher
   return out;
 }
 
+// Whether a Prefer header (RFC 7240: comma-separated preferences, each a
+// token with optional "=value" and ";" parameters) asks for respond-async.
+bool prefersRespondAsync(std::string_view header) {
+  std::size_t start = 0;
+  while (start <= header.size()) {
+    const std::size_t comma = std::min(header.find(',', start), header.size());
+    std::string_view item = header.substr(start, comma - start);
+    item = item.substr(0, std::min(item.find(';'), item.size()));
+    item = item.substr(0, std::min(item.find('='), item.size()));
+    while (!item.empty() && (item.front() == ' ' || item.front() == '\t')) item.remove_prefix(1);
+    while (!item.empty() && (item.back() == ' ' || item.back() == '\t')) item.remove_suffix(1);
+    if (lower(item) == "respond-async") return true;
+    start = comma + 1;
+  }
+  return false;
+}
+
 }  // namespace
 
 std::optional<core::MeshFormat> formatFromContentType(std::string_view content_type) {
@@ -135,6 +153,7 @@ UploadRequest parseUploadRequest(const HttpRequest& req) {
   UploadRequest out;
   out.body = req.body;
   out.authorization = req.header("authorization").value_or("");
+  if (auto prefer = req.header("prefer")) out.respond_async = prefersRespondAsync(*prefer);
   if (auto name = queryValue(req, "format")) {
     if (lower(*name) == "auto") {
       out.format = core::MeshFormat::kAuto;

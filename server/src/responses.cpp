@@ -162,7 +162,7 @@ HttpResponse ResponseEncoder::preflight(const HttpRequest& req, const RouteMatch
     res.setHeader("Access-Control-Allow-Methods", allow);
     res.setHeader("Access-Control-Allow-Headers",
                   "Authorization, Content-Type, Accept, Accept-Encoding, Content-Encoding, "
-                  "X-Request-Id");
+                  "X-Request-Id, Prefer");
     res.setHeader("Access-Control-Max-Age", "600");
   }
   return res;
@@ -186,7 +186,7 @@ void ResponseEncoder::finish(const HttpRequest& req, HttpResponse& res,
     if (!any) res.setHeader("Vary", "Origin");
     res.setHeader("Access-Control-Expose-Headers",
                   "X-Request-Id, Retry-After, Location, WWW-Authenticate, X-Heatgeo-Count, "
-                  "X-Heatgeo-Fields, X-Heatgeo-Max-Distance, X-Heatgeo-Replica");
+                  "X-Heatgeo-Fields, X-Heatgeo-Max-Distance, X-Heatgeo-Replica, Preference-Applied");
   }
   if (res.body.size() >= 1024 && !res.header("Content-Encoding") && req.method != "HEAD") {
     if (auto ae = req.header("accept-encoding"); ae && acceptsGzip(*ae)) {

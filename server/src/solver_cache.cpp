@@ -43,7 +43,10 @@ SolverCache::Lookup SolverCache::get(const std::string& id, const Loader& load,
         return solver;
       },
       deadline);
-  if (!flight) throw DomainError(Fault::kBusy, "the mesh is being prepared; retry shortly");
+  if (!flight) {
+    throw DomainError(Fault::kMeshPreparing,
+                      "the mesh is still being prepared; retry shortly");
+  }
   return {std::move(flight->value), false, loaded, msSince(t0)};
 }
 

@@ -6,6 +6,7 @@
 #include "heatgeo/io.h"
 #include "heatgeo/report.h"
 #include "heatgeo/server/domain_error.h"
+#include "heatgeo/server/mesh_record.h"
 #include "heatgeo/server/responses.h"
 
 namespace heatgeo::server {
@@ -35,6 +36,33 @@ json reportJson(const core::MeshReport& r) {
           {"mean_edge_length", r.mean_edge_length}};
 }
 
+// How long an asynchronous upload's preparation may wait for a prepare pool
+// thread: far longer than any queue of preparations, short of a clock overflow.
+constexpr auto kBackgroundWait = std::chrono::hours(24);
+
+// An asynchronous upload's preparation, on a BackgroundJobs thread: through
+// Registry::solver, so it shares the single flight, the prepare pool's
+// fairness and the status board with every other preparation. Its failure
+// is on the board (solver() records it). Takes only the context: the job
+// may outlive the UploadService, never the context.
+void prepareInBackground(ServiceContext& ctx, const std::string& client,
+                         const std::string& content_id) {
+  try {
+    const auto lookup =
+        ctx.registry.solver(client, content_id, Clock::now() + kBackgroundWait, "upload");
+    const std::size_t bytes = lookup.solver->bytesHeld();
+    if (bytes > ctx.cache.budget()) {
+      // Kept stored (a later DELETE removes it); its state says why it cannot be queried.
+      ctx.registry.failPreparation(content_id,
+                                   std::make_exception_ptr(tooLargeForCache(bytes, ctx.cache.budget())));
+    } else if (lookup.loaded) {
+      ctx.metrics.observePlacement("local");
+    }
+  } catch (const std::exception& e) {
+    spdlog::warn("mesh={} async prepare failed: {}", content_id, sanitizeForLog(e.what()));
+  }
+}
+
 }  // namespace
 
 struct UploadService::Parsed {
@@ -51,6 +79,7 @@ HttpResponse UploadService::handle(const UploadRequest& req, const Principal& wh
                       "this client already has " + std::to_string(most) +
                           " upload(s) in progress (max_concurrent_prepares)");
   }
+  if (req.respond_async && !ctx_.placement) return handleAsync(req, who, deadline);
   ClientCounters::Guard in_progress(ctx_.prepares, who.name);
   const Parsed parsed = parse(req, who, deadline);
   // Stored here, on the request thread; the preparation is a job of its own
@@ -66,6 +95,47 @@ HttpResponse UploadService::handle(const UploadRequest& req, const Principal& wh
   return uploadResponse(out, out.content.bytes_held, out.content.prepare_ms,
                         out.content.created ? "local" : "none",
                         out.content.created ? ctx_.replicaName() : json());
+}
+
+HttpResponse UploadService::handleAsync(const UploadRequest& req, const Principal& who,
+                                        Clock::time_point deadline) {
+  // The prepare slot handle() entered: left here unless the job takes it.
+  bool slot_passed = false;
+  struct Leave {
+    ClientCounters& counters;
+    const std::string& name;
+    const bool& passed;
+    ~Leave() {
+      if (!passed) counters.leave(name);
+    }
+  } leave{ctx_.prepares, who.name, slot_passed};
+  // Read, validated and stored before the answer: a malformed file is its
+  // 4xx at once, and an accepted upload is on disk (fsync'd), so a restart
+  // loses nothing; only the preparation is left to do.
+  const Parsed parsed = parse(req, who, deadline);
+  const NamespacedUpload out = ctx_.namespaces.upload(
+      who.name, parsed.mesh, req.options, parsed.report, deadline,
+      [&](std::uint64_t stored_bytes) { admitStored(who, stored_bytes); },
+      /*prepare=*/false);
+  const std::string& cid = out.ref.content_id;
+  const auto status = ctx_.registry.status().get(cid);
+  const bool doomed = status.state == PrepareStatusBoard::State::kFailed && !status.transient;
+  if (ctx_.cache.state(cid) == SolverCache::State::kAbsent && !doomed) {
+    ctx_.registry.markQueued(cid);
+    ServiceContext& ctx = ctx_;
+    ctx_.background.start([&ctx, client = who.name, cid] {
+      prepareInBackground(ctx, client, cid);
+      ctx.prepares.leave(client);
+    });
+    slot_passed = true;
+  }
+  nlohmann::json body =
+      meshRecordJson(out.ref, out.content.meta, ctx_.cache, ctx_.registry.status());
+  body["created"] = out.created;
+  HttpResponse res = jsonResponse(202, body);
+  res.setHeader("Location", "/v1/meshes/" + out.ref.id);
+  res.setHeader("Preference-Applied", "respond-async");
+  return res;
 }
 
 UploadService::Parsed UploadService::parse(const UploadRequest& req, const Principal& who,

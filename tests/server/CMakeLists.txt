@@ -37,6 +37,13 @@ add_test(NAME server_test_auth
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(server_test_auth PROPERTIES TIMEOUT 150 LABELS server
                      ENVIRONMENT "HEATGEO_SERVER_BIN=$<TARGET_FILE:heatgeo-server>;HEATGEO_CLI_BIN=$<TARGET_FILE:heatgeo>")
+# Asynchronous uploads, a 1M-vertex mesh among them: about 30 s in the
+# Release build, too slow for the sanitizer stage (label slow).
+add_test(NAME server_test_async
+         COMMAND ${HEATGEO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_async.py
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(server_test_async PROPERTIES TIMEOUT 240 LABELS "server;slow"
+                     ENVIRONMENT "HEATGEO_SERVER_BIN=$<TARGET_FILE:heatgeo-server>;HEATGEO_CLI_BIN=$<TARGET_FILE:heatgeo>")
 add_test(NAME server_readme_curl
          COMMAND ${HEATGEO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/readme_curl.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})

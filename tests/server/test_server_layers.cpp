@@ -88,6 +88,7 @@ TEST(ErrorMapping, EveryFaultHasItsStatusAndCode) {
       {Fault::kRateLimited, 429, "rate_limited", "1"},
       {Fault::kStoredMeshCorrupt, 500, "stored_mesh_corrupt", nullptr},
       {Fault::kOutOfSpace, 507, "insufficient_storage", nullptr},
+      {Fault::kMeshPreparing, 503, "mesh_preparing", "1"},
   };
   for (const auto& row : rows) {
     const auto mapped =
@@ -124,7 +125,7 @@ TEST(ErrorMapping, EveryFaultCodeIsInTheErrorSchema) {
       schema["properties"]["error"]["properties"]["code"]["enum"].get<std::vector<std::string>>();
   for (Fault f : {Fault::kNotFound, Fault::kBusy, Fault::kShuttingDown, Fault::kTooLarge,
                   Fault::kQuotaExceeded, Fault::kConcurrencyLimit, Fault::kRateLimited,
-                  Fault::kStoredMeshCorrupt, Fault::kOutOfSpace}) {
+                  Fault::kStoredMeshCorrupt, Fault::kOutOfSpace, Fault::kMeshPreparing}) {
     EXPECT_NE(std::find(codes.begin(), codes.end(), std::string(faultName(f))), codes.end())
         << faultName(f);
   }

@@ -37,6 +37,7 @@ inline constexpr std::string_view kRateLimited = "rate_limited";
 inline constexpr std::string_view kConcurrencyLimit = "concurrency_limit";
 inline constexpr std::string_view kInsufficientStorage = "insufficient_storage";
 inline constexpr std::string_view kStoredMeshCorrupt = "stored_mesh_corrupt";
+inline constexpr std::string_view kMeshPreparing = "mesh_preparing";
 }  // namespace codes
 
 class ApiError : public std::runtime_error {
@@ -76,7 +77,7 @@ int httpStatus(core::ErrorCode code);
 struct FaultStatus {
   int status;
   std::string_view code;
-  int retry_after_s;  // Retry-After; 0: none (kRateLimited: from the error)
+  int retry_after_s;  // Retry-After; 0: none (kRateLimited, kMeshPreparing: from the error)
   std::string_view public_message;
 };
 FaultStatus faultStatus(Fault fault);

@@ -20,6 +20,7 @@ enum class Fault {
   kRateLimited,        // a client's requests per second
   kStoredMeshCorrupt,  // a stored mesh fails its checksum
   kOutOfSpace,         // the data directory's file system is full (ENOSPC, EDQUOT)
+  kMeshPreparing,      // the mesh's preparation did not finish by the deadline: retry
 };
 
 class DomainError : public std::runtime_error {
@@ -27,7 +28,8 @@ class DomainError : public std::runtime_error {
   DomainError(Fault fault, const std::string& message, double retry_after_s = 0)
       : std::runtime_error(message), fault_(fault), retry_after_s_(retry_after_s) {}
   Fault fault() const noexcept { return fault_; }
-  // When the condition is expected to clear (kRateLimited), in seconds; 0: unknown.
+  // When the condition is expected to clear (kRateLimited, kMeshPreparing), in
+  // seconds; 0: unknown.
   double retryAfterSeconds() const noexcept { return retry_after_s_; }
 
  private:

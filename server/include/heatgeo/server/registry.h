@@ -13,6 +13,7 @@
 
 #include "heatgeo/mesh.h"
 #include "heatgeo/server/mesh_id.h"
+#include "heatgeo/server/prepare_status.h"
 #include "heatgeo/server/single_flight.h"
 #include "heatgeo/server/solver_cache.h"
 #include "heatgeo/server/storage.h"
@@ -82,9 +83,14 @@ class Registry {
 
   // The prepared solver, preparing it from disk in `client`'s turn when it
   // is not in memory (`reason` labels that preparation in the metrics:
-  // "reload" for queries, "prepare" for POST /v1/meshes/{id}/prepare).
-  // Throws DomainError kNotFound when the mesh is unknown, kBusy at the
-  // deadline, kStoredMeshCorrupt when the stored bytes fail their checksum.
+  // "reload" for queries, "prepare" for POST /v1/meshes/{id}/prepare,
+  // "upload" for asynchronous uploads). The preparation's phase and
+  // progress are on status(); its failure is recorded there and, unless
+  // transient, rethrown to later calls instead of preparing again.
+  // Throws DomainError kNotFound when the mesh is unknown, kBusy when no
+  // prepare thread is free by the deadline, kMeshPreparing when another
+  // call's preparation has not finished by then, kStoredMeshCorrupt when
+  // the stored bytes fail their checksum.
   SolverCache::Lookup solver(const std::string& client, const std::string& id,
                              Clock::time_point deadline, std::string_view reason = "reload");
 
@@ -94,11 +100,18 @@ class Registry {
   std::string readVerified(const std::string& id, const MeshOptions& options);
 
   SolverCache& cache() { return cache_; }
+  const PrepareStatusBoard& status() const { return status_; }
+  // Records a failure found after the preparation itself (a solver too
+  // large for the cache), as solver() records its own.
+  void failPreparation(const std::string& id, std::exception_ptr failure);
+  // Shows `id` as preparing ("queued") before its preparation is started
+  // elsewhere (an asynchronous upload's, which then calls solver()).
+  void markQueued(const std::string& id);
 
  private:
   // Drops a mesh deleted by another replica from the index and the cache.
   void forget(const std::string& id);
-  SolverPtr prepareTimed(const std::string& client, const core::Mesh& mesh,
+  SolverPtr prepareTimed(const std::string& client, const std::string& id, const core::Mesh& mesh,
                          const MeshOptions& options, std::string_view reason,
                          Clock::time_point deadline, double* ms);
   UploadOutcome storeNew(const std::string& client, const core::Mesh& mesh,
@@ -114,6 +127,7 @@ class Registry {
   mutable std::mutex mutex_;
   std::map<std::string, StoredMeta> index_;
   SingleFlight<std::string, UploadOutcome> uploading_;
+  PrepareStatusBoard status_;
 };
 
 }  // namespace heatgeo::server

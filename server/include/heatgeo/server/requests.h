@@ -23,6 +23,8 @@ struct UploadRequest {
   // The client's Authorization header, passed on when the mesh's owner is
   // asked to prepare it through the balancer (docs/deployment.md).
   std::string authorization;
+  // Prefer: respond-async (RFC 7240): answer 202 once stored, prepare after.
+  bool respond_async = false;
 };
 
 // Format from the `format` query parameter, else Content-Type, else sniffing;

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "heatgeo/server/auth.h"
+#include "heatgeo/server/background_jobs.h"
 #include "heatgeo/server/config.h"
 #include "heatgeo/server/fairness.h"
 #include "heatgeo/server/file_io.h"
@@ -38,6 +39,9 @@ struct ServiceContext {
   ClientCounters prepares;               // uploads in progress per client
   ClientCounters queries;                // distance queries in progress per client
   std::unique_ptr<Placement> placement;  // null: uploads are prepared where they arrive
+  // Asynchronous uploads' preparations. Last: destroyed first, it waits for
+  // them while the pools and the registry they use still exist.
+  BackgroundJobs background;
 
   Clock::time_point deadlineFrom(Clock::time_point start) const;
   // The caller's mesh; DomainError kNotFound (the same as for an ID that

@@ -46,7 +46,8 @@ class SolverCache {
 
   // The solver for `id`: from memory, or from `load` (run by exactly one
   // caller at a time per ID). Rethrows the loader's exception to every waiter.
-  // Throws DomainError kBusy when `deadline` passes while waiting for another load.
+  // Throws DomainError kMeshPreparing when `deadline` passes while waiting for
+  // another load.
   Lookup get(const std::string& id, const Loader& load, Clock::time_point deadline);
 
   // Puts a freshly prepared solver in (most recently used), evicting others.

@@ -1,6 +1,8 @@
 // POST /v1/meshes: reads, validates, stores and prepares an uploaded mesh in
 // the client's namespace; behind a balancer, asks the mesh's owner replica
-// to prepare it (docs/deployment.md).
+// to prepare it (docs/deployment.md). With Prefer: respond-async (and no
+// balancer) it answers 202 once the mesh is read and stored, and prepares
+// it in the background (docs/clients.md#asynchronous-uploads).
 #pragma once
 
 #include <cstddef>
@@ -26,6 +28,10 @@ class UploadService {
   // Reading the mesh file, on a prepare pool thread: the mesh and its report.
   struct Parsed;
   Parsed parse(const UploadRequest& req, const Principal& who, Clock::time_point deadline);
+  // Reads and stores the mesh, answers 202 and leaves the preparation to a
+  // background job, which takes over `who`'s prepare slot (entered by handle()).
+  HttpResponse handleAsync(const UploadRequest& req, const Principal& who,
+                           Clock::time_point deadline);
   // Throws DomainError kQuotaExceeded when storing `stored_bytes` more would
   // take `who` over its mesh or byte limit.
   void admitStored(const Principal& who, std::uint64_t stored_bytes);
