@@ -7,10 +7,12 @@
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "heatgeo/error.h"
 #include "heatgeo/generators.h"
 #include "heatgeo/report.h"
+#include "progress.h"
 
 namespace heatgeo::cli {
 namespace {
@@ -72,8 +74,12 @@ core::BoundaryCondition parseBoundary(const std::string& name) {
 }
 
 int runInfo(const InfoArgs& args) {
+  std::optional<ProgressLine> progress(std::in_place, ProgressLine::stderrIsTerminal());
+  progress->set("reading");
   const core::ReadResult read = load(args.mesh, args.format);
+  progress->set("checking");
   const core::MeshReport r = core::makeReport(read.mesh, read.stats);
+  progress.reset();
   nlohmann::ordered_json j;
   j["format"] = std::string(core::formatName(r.format));
   j["vertices"] = r.vertices;
@@ -103,8 +109,12 @@ int runDistance(const DistanceArgs& args) {
   if (sources.empty()) {
     throw Error(ErrorCode::kInvalidInput, "give at least one --source or --point");
   }
+  // Reading, preparing and the query, on one line while they run (progress.h).
+  std::optional<ProgressLine> progress(std::in_place, ProgressLine::stderrIsTerminal());
+  progress->set("reading");
   const core::ReadResult read = load(args.mesh, args.format);
   core::PrepareOptions options;
+  options.progress = progress->prepareCallback();
   options.time_factor = args.time_factor;
   options.boundary = parseBoundary(args.boundary);
   options.laplacian = core::LaplacianKind::kCotan;
@@ -116,7 +126,9 @@ int runDistance(const DistanceArgs& args) {
     options.laplacian = core::LaplacianKind::kAuto;
   }
   const auto solver = core::HeatSolver::prepare(read.mesh, options);
+  progress->set("solving");
   const std::vector<double> d = solver->distance(sources);
+  progress.reset();  // cleared before any output
 
   const bool binary = args.out.size() >= 4 && args.out.ends_with(".bin");
   if (binary) {
@@ -151,6 +163,8 @@ int runDistance(const DistanceArgs& args) {
 }
 
 int runGenerate(const GenerateArgs& args) {
+  std::optional<ProgressLine> progress(std::in_place, ProgressLine::stderrIsTerminal());
+  progress->set("generating");
   core::Mesh mesh;
   const int n = args.level;
   if (args.kind == "icosphere") {
@@ -167,10 +181,12 @@ int runGenerate(const GenerateArgs& args) {
   const auto format = core::formatFromExtension(args.out);
   if (!format)
     throw Error(ErrorCode::kUnsupportedFormat, "unknown extension of '" + args.out + "'");
+  progress->set("writing");
   const std::string bytes = core::writeMesh(mesh, *format);
   std::ofstream out(args.out, std::ios::binary);
   out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
   if (!out) throw Error(ErrorCode::kIo, "cannot write " + args.out);
+  progress.reset();
   std::fprintf(stderr, "wrote %s: %zu vertices, %zu faces\n", args.out.c_str(), mesh.numVertices(),
                mesh.numFaces());
   return 0;

@@ -72,7 +72,7 @@ endforeach()
   endif()
 endfunction()
 
-foreach(area core io cgal server clients cluster browser contract)
+foreach(area core io cgal cli server clients cluster browser contract)
   if(area MATCHES "^(server|clients|cluster)$" AND NOT TARGET heatgeo-server)
     continue()  # configured without the server (-DHEATGEO_BUILD_SERVER=OFF)
   endif()
