@@ -183,6 +183,78 @@ class WithKeys(unittest.TestCase):
                 self.assertEqual(patient.meshes(), [])
 
 
+class AsyncUploads(unittest.TestCase):
+    """upload(wait=False), wait_until_ready, and large files taking the
+    asynchronous path, against the real server."""
+
+    def test_upload_without_waiting_then_wait_until_ready(self):
+        with Server() as s:
+            client = heatgeo.Client(s.url)
+            sphere = icosphere(4)
+            mesh = client.upload(to_off(sphere), wait=False)
+            self.assertIn(mesh.state, ("preparing", "ready"))
+            self.assertTrue(mesh.created)
+            ready = client.wait_until_ready(mesh.id, timeout=60, poll=0.05)
+            self.assertEqual((ready.id, ready.state, ready.phase), (mesh.id, "ready", None))
+            d = client.distance(mesh.id, [0], binary=False)
+            truth = great_circle(sphere[0], 0)
+            self.assertLess(max(abs(a - b) for a, b in zip(d, truth)), 0.05)
+
+    def test_large_files_go_asynchronously_and_return_prepared(self):
+        saved = _client.ASYNC_UPLOAD_BYTES
+        _client.ASYNC_UPLOAD_BYTES = 1  # every file is "large"
+        try:
+            with Server() as s:
+                mesh = heatgeo.Client(s.url).upload(to_off(icosphere(3)))
+        finally:
+            _client.ASYNC_UPLOAD_BYTES = saved
+        self.assertEqual(mesh.state, "ready")
+        self.assertTrue(mesh.created)
+        # The mesh record (GET), not the synchronous upload's answer.
+        self.assertIn("created_at", mesh.record)
+        self.assertNotIn("placement", mesh.record)
+
+    def test_a_failed_preparation_raises_its_error(self):
+        with Server("--cache-mb", "1") as s:
+            client = heatgeo.Client(s.url)
+            mesh = client.upload(to_off(icosphere(4)), wait=False)  # solver over 1 MiB
+            with self.assertRaises(heatgeo.ApiError) as e:
+                client.wait_until_ready(mesh.id, timeout=60, poll=0.05)
+            self.assertEqual((e.exception.status, e.exception.code), (413, "too_large"))
+
+
+class _Preparing(http.server.BaseHTTPRequestHandler):
+    """A mesh that never finishes preparing."""
+
+    def do_GET(self):  # noqa: N802 (http.server's name)
+        body = json.dumps({"id": "a" * 64, "vertices": 3, "faces": 1, "state": "preparing",
+                           "phase": "factorization", "progress": 0.5}).encode()
+        self.send_response(200)
+        self.send_header("Content-Type", "application/json")
+        self.send_header("Content-Length", str(len(body)))
+        self.end_headers()
+        self.wfile.write(body)
+
+    def log_message(self, *args):
+        pass
+
+
+class WaitTimeout(unittest.TestCase):
+    def test_wait_until_ready_gives_up_at_its_timeout(self):
+        httpd = http.server.HTTPServer(("127.0.0.1", 0), _Preparing)
+        thread = threading.Thread(target=httpd.serve_forever, daemon=True)
+        thread.start()
+        try:
+            client = heatgeo.Client(f"http://127.0.0.1:{httpd.server_address[1]}")
+            with self.assertRaises(TimeoutError) as e:
+                client.wait_until_ready("a" * 64, timeout=0.3, poll=0.05)
+            self.assertIn("factorization", str(e.exception))
+        finally:
+            httpd.shutdown()
+            httpd.server_close()
+            thread.join(timeout=10)
+
+
 class _Scripted(http.server.BaseHTTPRequestHandler):
     """Answers each request with the next status of `script` (then 200)."""
 

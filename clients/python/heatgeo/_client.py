@@ -28,6 +28,16 @@ DEFAULT_RETRIES = 3
 DEFAULT_MAX_RETRY_WAIT = 30.0
 _RETRY_STATUSES = (429, 503)
 
+# Files at least this large are uploaded with Prefer: respond-async and then
+# polled until prepared: about 300k vertices in binary PLY, whose preparation
+# can take longer than a proxy or the server's request timeout lets a
+# connection sit idle.
+ASYNC_UPLOAD_BYTES = 16 << 20
+# wait_until_ready's polling: the first interval, growing by half each time
+# up to the longest.
+DEFAULT_POLL = 0.2
+MAX_POLL = 5.0
+
 
 class ApiError(Exception):
     """An error answered by the server (or a response the client cannot read).
@@ -73,6 +83,22 @@ class Mesh:
     faces: int
     created: Optional[bool] = None  # uploads only: whether this call stored it
     record: Dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def state(self) -> str:
+        """``ready``, ``preparing`` or ``failed`` (records without the field: ready)."""
+        return str(self.record.get("state", "ready"))
+
+    @property
+    def phase(self) -> Optional[str]:
+        """While preparing: the step it is in (``queued``, ``analysis``, ...)."""
+        return self.record.get("phase")
+
+    @property
+    def progress(self) -> Optional[float]:
+        """While preparing: the estimated share done, 0 to 1."""
+        p = self.record.get("progress")
+        return None if p is None else float(p)
 
     @classmethod
     def from_json(cls, j: Mapping[str, Any]) -> "Mesh":
@@ -136,7 +162,7 @@ class Client:
     # ------------------------------------------------------------ meshes
 
     def upload(self, path_or_bytes: Union[str, os.PathLike, bytes], format: Optional[str] = None,
-               **options: Any) -> Mesh:
+               wait: bool = True, timeout: Optional[float] = None, **options: Any) -> Mesh:
         """Stores and prepares a mesh file (OFF, OBJ, PLY, STL, JSON or raw);
         returns its record. The same mesh with the same options gets the same
         ID whatever the file format (``created`` is False the second time).
@@ -145,6 +171,13 @@ class Client:
         extension is sent when it names one). options: ``time_factor``,
         ``boundary`` (neumann | dirichlet | average), ``laplacian`` (auto |
         cotan | intrinsic_delaunay | intrinsic_delaunay_refined).
+
+        wait=True returns once the mesh is prepared; a file of
+        ``ASYNC_UPLOAD_BYTES`` (16 MiB) or more then goes asynchronously and
+        is polled (``wait_until_ready``, with ``timeout``), so no connection
+        sits through a long preparation. wait=False always uploads
+        asynchronously and returns as soon as the mesh is stored: its
+        ``state`` is then usually ``preparing``.
         """
         if isinstance(path_or_bytes, (bytes, bytearray, memoryview)):
             body = bytes(path_or_bytes)
@@ -160,8 +193,44 @@ class Client:
         if format is not None:
             query["format"] = format
         path = "/v1/meshes" + ("?" + urllib.parse.urlencode(query) if query else "")
-        r = self._call("POST", path, body, {"Content-Type": "application/octet-stream"})
-        return Mesh.from_json(r.json())
+        headers = {"Content-Type": "application/octet-stream"}
+        asynchronous = not wait or len(body) >= ASYNC_UPLOAD_BYTES
+        if asynchronous:
+            headers["Prefer"] = "respond-async"
+        r = self._call("POST", path, body, headers)
+        mesh = Mesh.from_json(r.json())
+        if not (asynchronous and wait) or mesh.state == "ready":
+            return mesh
+        ready = self.wait_until_ready(mesh.id, timeout=timeout)
+        return Mesh(ready.id, ready.vertices, ready.faces, mesh.created, ready.record)
+
+    def wait_until_ready(self, id: Union[str, Mesh], timeout: Optional[float] = None,
+                         poll: float = DEFAULT_POLL) -> Mesh:
+        """Polls the mesh's record until its preparation ends; returns the
+        record once ``ready``. The interval starts at ``poll`` seconds and
+        grows by half each time, up to 5 s.
+
+        Raises ApiError (the failure's status and code) when it ``failed``,
+        and TimeoutError when ``timeout`` seconds pass first (None: no limit).
+        """
+        deadline = None if timeout is None else time.monotonic() + timeout
+        interval = max(poll, 0.01)
+        while True:
+            mesh = self.mesh(id)
+            if mesh.state == "failed":
+                e = mesh.record.get("error") or {}
+                raise ApiError(int(mesh.record.get("error_status", 0)),
+                               str(e.get("code", "failed")), str(e.get("message", "")))
+            if mesh.state != "preparing":
+                return mesh
+            if deadline is not None:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    raise TimeoutError(f"mesh {mesh.id} still preparing after {timeout} s "
+                                       f"({mesh.phase}, {100 * (mesh.progress or 0):.0f}%)")
+                interval = min(interval, left)
+            time.sleep(interval)
+            interval = min(interval * 1.5, MAX_POLL)
 
     def meshes(self) -> List[Mesh]:
         """The caller's stored meshes."""
