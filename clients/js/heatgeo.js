@@ -13,6 +13,14 @@
 const DEFAULT_RETRIES = 3;
 const DEFAULT_MAX_RETRY_WAIT = 30;
 const KNOWN_FORMATS = ['off', 'obj', 'ply', 'stl', 'json', 'raw'];
+// Files at least this large are uploaded with Prefer: respond-async and then
+// polled until prepared (about 300k vertices in binary PLY), so no
+// connection sits idle through a preparation longer than a proxy allows.
+export const ASYNC_UPLOAD_BYTES = 16 << 20;
+// waitUntilReady's polling (seconds): the first interval, growing by half
+// each time up to the longest.
+const DEFAULT_POLL = 0.2;
+const MAX_POLL = 5;
 
 /**
  * An error answered by the server, or code 'unreachable' (status 0) when no
@@ -35,10 +43,19 @@ export class ApiError extends Error {
   }
 }
 
+/** waitUntilReady's timeout passed with the mesh still preparing. */
+export class TimeoutError extends Error {
+  constructor(message) {
+    super(message);
+    this.name = 'TimeoutError';
+  }
+}
+
 /**
  * @typedef {number | {face: number, bary: number[]}} Source
  *   a vertex index, or a surface point: a face and barycentric weights on its corners
  * @typedef {{id: string, vertices: number, faces: number, created?: boolean,
+ *            state?: 'ready'|'preparing'|'failed', phase?: string, progress?: number,
  *            [key: string]: any}} MeshRecord
  * @typedef {{field: Float32Array, max: number|null, solveMs: number}} DistanceField
  */
@@ -88,10 +105,13 @@ export class Client {
    * @param {string} [baseUrl] the server, e.g. 'http://127.0.0.1:8080'; '' (a
    *   browser page served by heatgeo): paths relative to the page
    * @param {{apiKey?: string|null, retries?: number, maxRetryWait?: number,
-   *          fetch?: typeof fetch}} [options]
+   *          asyncUploadBytes?: number, fetch?: typeof fetch}} [options]
+   *   asyncUploadBytes: the size from which upload() goes asynchronously
    */
   constructor(baseUrl = '', { apiKey = null, retries = DEFAULT_RETRIES,
-    maxRetryWait = DEFAULT_MAX_RETRY_WAIT, fetch: fetchImpl = undefined } = {}) {
+    maxRetryWait = DEFAULT_MAX_RETRY_WAIT, asyncUploadBytes = ASYNC_UPLOAD_BYTES,
+    fetch: fetchImpl = undefined } = {}) {
+    this.asyncUploadBytes = asyncUploadBytes;
     this.base = baseUrl ? baseUrl.replace(/\/?$/, '/') : '';
     this.apiKey = apiKey;
     this.retries = Math.max(0, retries);
@@ -104,27 +124,76 @@ export class Client {
   /**
    * Stores and prepares a mesh file. The same mesh with the same options gets
    * the same ID in any format (created: false the second time).
+   *
+   * wait (default true) resolves once the mesh is prepared; a file of
+   * asyncUploadBytes (16 MiB by default) or more then goes with Prefer: respond-async
+   * and is polled (waitUntilReady, with `timeout`). wait: false always
+   * uploads asynchronously and resolves once the mesh is stored (state
+   * 'preparing', usually).
    * @param {Blob|ArrayBuffer|Uint8Array|string} body the file's bytes (a File's
    *   name gives the format when `format` is not set)
    * @param {{format?: string, time_factor?: number, boundary?: string, laplacian?: string,
+   *          wait?: boolean, timeout?: number|null,
    *          onProgress?: (sent: number, total: number) => void, onSent?: () => void,
    *          signal?: AbortSignal}} [options] onProgress and onSent (upload
    *   progress) need a browser's XMLHttpRequest; elsewhere they are not called
    * @returns {Promise<MeshRecord>}
    */
-  async upload(body, { format, onProgress, onSent, signal, ...options } = {}) {
+  async upload(body, { format, onProgress, onSent, signal, wait = true, timeout = null, ...options } = {}) {
+    const size = body?.size ?? body?.byteLength ?? body?.length ?? 0;
+    const asynchronous = !wait || size >= this.asyncUploadBytes;
+    const record = await this.#upload(body, { format, onProgress, onSent, signal, asynchronous, options });
+    if (!(asynchronous && wait) || (record?.state ?? 'ready') === 'ready') return record;
+    const ready = await this.waitUntilReady(record.id, { timeout, signal });
+    return { ...ready, created: record.created };
+  }
+
+  /**
+   * Polls the mesh's record until its preparation ends; resolves with the
+   * record once 'ready'. The interval starts at `poll` seconds and grows by
+   * half each time, up to 5 s. Rejects with ApiError (the failure's status
+   * and code) when it 'failed', with TimeoutError once `timeout` seconds
+   * pass first (null: no limit).
+   * @param {{timeout?: number|null, poll?: number, signal?: AbortSignal}} [options]
+   * @returns {Promise<MeshRecord>}
+   */
+  async waitUntilReady(id, { timeout = null, poll = DEFAULT_POLL, signal } = {}) {
+    const deadline = timeout === null ? null : Date.now() + timeout * 1000;
+    let interval = Math.max(poll, 0.01);
+    for (;;) {
+      const record = await (await this.#call(`v1/meshes/${encodeURIComponent(id)}`, { signal })).json();
+      const state = record.state ?? 'ready';
+      if (state === 'failed') {
+        throw new ApiError(record.error_status ?? 0, record.error?.code ?? 'failed',
+          record.error?.message ?? 'the preparation failed');
+      }
+      if (state !== 'preparing') return record;
+      if (deadline !== null) {
+        const left = (deadline - Date.now()) / 1000;
+        if (left <= 0) {
+          throw new TimeoutError(`mesh ${id} still preparing after ${timeout} s ` +
+            `(${record.phase}, ${Math.round(100 * (record.progress ?? 0))}%)`);
+        }
+        interval = Math.min(interval, left);
+      }
+      await sleep(interval);
+      interval = Math.min(interval * 1.5, MAX_POLL);
+    }
+  }
+
+  async #upload(body, { format, onProgress, onSent, signal, asynchronous, options }) {
     const query = new URLSearchParams();
     const fmt = formatOf(body, format);
     if (fmt) query.set('format', fmt);
     for (const [k, v] of Object.entries(options)) if (v !== undefined && v !== null) query.set(k, String(v));
     const qs = query.toString();
     const path = 'v1/meshes' + (qs ? '?' + qs : '');
+    const headers = { 'Content-Type': 'application/octet-stream' };
+    if (asynchronous) headers.Prefer = 'respond-async';
     if ((onProgress || onSent) && typeof XMLHttpRequest !== 'undefined') {
-      return this.#uploadWithProgress(path, body, onProgress, onSent);
+      return this.#uploadWithProgress(path, body, headers, onProgress, onSent);
     }
-    const response = await this.#call(path, {
-      method: 'POST', body, signal, headers: { 'Content-Type': 'application/octet-stream' },
-    });
+    const response = await this.#call(path, { method: 'POST', body, signal, headers });
     return response.json();
   }
 
@@ -280,11 +349,12 @@ export class Client {
   // XMLHttpRequest rather than fetch: only it reports upload progress.
   // onProgress(sent, total) while the body goes out, then onSent() once it is
   // all sent and the server is validating and preparing.
-  #uploadWithProgress(path, body, onProgress, onSent) {
+  #uploadWithProgress(path, body, headers, onProgress, onSent) {
     return new Promise((resolve, reject) => {
       const xhr = new XMLHttpRequest();
       xhr.open('POST', this.base + path);
       xhr.responseType = 'text';
+      for (const [name, value] of Object.entries(headers)) xhr.setRequestHeader(name, value);
       if (this.apiKey) xhr.setRequestHeader('Authorization', `Bearer ${this.apiKey}`);
       const size = body?.size ?? body?.byteLength ?? 0;
       xhr.upload.onprogress = (e) => onProgress?.(e.loaded, e.lengthComputable ? e.total : size);
@@ -297,7 +367,7 @@ export class Client {
         } catch {
           // handled below
         }
-        if (xhr.status === 200 || xhr.status === 201) return resolve(parsed);
+        if (xhr.status >= 200 && xhr.status <= 202) return resolve(parsed);
         const e = parsed?.error;
         const retry = Number(xhr.getResponseHeader('Retry-After'));
         reject(new ApiError(xhr.status, e?.code ?? 'http_' + xhr.status, e?.message ?? xhr.statusText, {

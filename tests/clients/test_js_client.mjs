@@ -10,7 +10,7 @@ import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { after, before, describe, test } from 'node:test';
 
-import { ApiError, Client } from '../../clients/js/heatgeo.js';
+import { ApiError, Client, TimeoutError } from '../../clients/js/heatgeo.js';
 
 const SERVER_BIN = process.env.HEATGEO_SERVER_BIN;
 
@@ -62,10 +62,10 @@ function twoGrids() {
   return { verts, faces };
 }
 
-async function startServer() {
+async function startServer(...args) {
   assert.ok(SERVER_BIN, 'set HEATGEO_SERVER_BIN to the heatgeo-server binary');
   const dir = mkdtempSync(join(tmpdir(), 'heatgeo-js-'));
-  const proc = spawn(SERVER_BIN, ['--port', '0', '--data-dir', join(dir, 'data')],
+  const proc = spawn(SERVER_BIN, ['--port', '0', '--data-dir', join(dir, 'data'), ...args],
     { stdio: ['ignore', 'pipe', 'pipe'], env: { HEATGEO_DRAIN_SECONDS: '0', ...process.env } });
   let log = '';
   const port = await new Promise((resolve, reject) => {
@@ -189,6 +189,69 @@ describe('against the real server', () => {
     assert.ok(!(await client.meshes()).some((x) => x.id === m.id));
     assert.equal((await client.prepare(mesh.id)).cache, 'hit');
     assert.ok(await client.healthy());
+  });
+});
+
+describe('asynchronous uploads', () => {
+  test('upload without waiting, then waitUntilReady', async () => {
+    const server = await startServer();
+    try {
+      const client = new Client(server.url);
+      const record = await client.upload(toOff(icosphere(4)), { format: 'off', wait: false });
+      assert.ok(['preparing', 'ready'].includes(record.state), record.state);
+      assert.equal(record.created, true);
+      const ready = await client.waitUntilReady(record.id, { timeout: 60, poll: 0.05 });
+      assert.equal(ready.state, 'ready');
+      const d = await client.distance(record.id, [0]);
+      assert.equal(d[0], 0);
+      assert.equal(d.length, 2562);
+    } finally {
+      server.proc.kill('SIGTERM');
+      rmSync(server.dir, { recursive: true, force: true });
+    }
+  });
+
+  test('large files go asynchronously and resolve prepared', async () => {
+    const server = await startServer();
+    try {
+      const client = new Client(server.url, { asyncUploadBytes: 1 });  // every file is large
+      const mesh = await client.upload(toOff(icosphere(3)), { format: 'off' });
+      assert.equal(mesh.state, 'ready');
+      assert.equal(mesh.created, true);
+      assert.ok('created_at' in mesh && !('placement' in mesh));  // the record, not a sync answer
+    } finally {
+      server.proc.kill('SIGTERM');
+      rmSync(server.dir, { recursive: true, force: true });
+    }
+  });
+
+  test('a failed preparation rejects with its error', async () => {
+    const server = await startServer('--cache-mb', '1');
+    try {
+      const client = new Client(server.url);
+      const record = await client.upload(toOff(icosphere(4)), { format: 'off', wait: false });
+      await assert.rejects(client.waitUntilReady(record.id, { timeout: 60, poll: 0.05 }),
+        (e) => e instanceof ApiError && e.status === 413 && e.code === 'too_large');
+    } finally {
+      server.proc.kill('SIGTERM');
+      rmSync(server.dir, { recursive: true, force: true });
+    }
+  });
+
+  test('waitUntilReady gives up at its timeout', async () => {
+    const stub = createServer((req, res) => {
+      res.writeHead(200, { 'Content-Type': 'application/json' });
+      res.end(JSON.stringify({ id: 'a'.repeat(64), vertices: 3, faces: 1, state: 'preparing',
+        phase: 'factorization', progress: 0.5 }));
+    });
+    await new Promise((r) => stub.listen(0, '127.0.0.1', r));
+    try {
+      const client = new Client(`http://127.0.0.1:${stub.address().port}`);
+      await assert.rejects(client.waitUntilReady('a'.repeat(64), { timeout: 0.3, poll: 0.05 }),
+        (e) => e instanceof TimeoutError && e.message.includes('factorization'));
+    } finally {
+      stub.close();
+    }
   });
 });
 
