@@ -41,8 +41,7 @@ const char* prepareStateName(PrepareStatusBoard::State state) {
   return "ready";
 }
 
-void PrepareStatusBoard::update(const std::string& id, const std::string& phase,
-                                double progress) {
+void PrepareStatusBoard::update(const std::string& id, const std::string& phase, double progress) {
   std::lock_guard lock(mutex_);
   Entry& e = entries_[id];
   if (e.status.state != State::kPreparing) {

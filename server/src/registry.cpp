@@ -264,7 +264,8 @@ SolverCache::Lookup Registry::solver(const std::string& client, const std::strin
                                      Clock::time_point deadline, std::string_view reason) {
   auto meta = find(id);
   if (!meta) throw DomainError(Fault::kNotFound, "no mesh with id " + id);
-  if (auto failure = status_.stickyFailure(id); failure && cache_.state(id) != SolverCache::State::kCached) {
+  if (auto failure = status_.stickyFailure(id);
+      failure && cache_.state(id) != SolverCache::State::kCached) {
     std::rethrow_exception(failure);
   }
   SolverCache::Lookup lookup;
@@ -275,7 +276,8 @@ SolverCache::Lookup Registry::solver(const std::string& client, const std::strin
           try {
             status_.update(id, "reading", 0.0);
             const core::Mesh mesh = meshFromCanonicalBytes(readVerified(id, meta->options));
-            SolverPtr solver = prepareTimed(client, id, mesh, meta->options, reason, deadline, nullptr);
+            SolverPtr solver =
+                prepareTimed(client, id, mesh, meta->options, reason, deadline, nullptr);
             status_.clear(id);
             return solver;
           } catch (...) {

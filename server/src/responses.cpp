@@ -184,9 +184,10 @@ void ResponseEncoder::finish(const HttpRequest& req, HttpResponse& res,
                      config_.cors_origins.end();
     res.setHeader("Access-Control-Allow-Origin", any ? "*" : *origin);
     if (!any) res.setHeader("Vary", "Origin");
-    res.setHeader("Access-Control-Expose-Headers",
-                  "X-Request-Id, Retry-After, Location, WWW-Authenticate, X-Heatgeo-Count, "
-                  "X-Heatgeo-Fields, X-Heatgeo-Max-Distance, X-Heatgeo-Replica, Preference-Applied");
+    res.setHeader(
+        "Access-Control-Expose-Headers",
+        "X-Request-Id, Retry-After, Location, WWW-Authenticate, X-Heatgeo-Count, "
+        "X-Heatgeo-Fields, X-Heatgeo-Max-Distance, X-Heatgeo-Replica, Preference-Applied");
   }
   if (res.body.size() >= 1024 && !res.header("Content-Encoding") && req.method != "HEAD") {
     if (auto ae = req.header("accept-encoding"); ae && acceptsGzip(*ae)) {

@@ -44,8 +44,7 @@ SolverCache::Lookup SolverCache::get(const std::string& id, const Loader& load,
       },
       deadline);
   if (!flight) {
-    throw DomainError(Fault::kMeshPreparing,
-                      "the mesh is still being prepared; retry shortly");
+    throw DomainError(Fault::kMeshPreparing, "the mesh is still being prepared; retry shortly");
   }
   return {std::move(flight->value), false, loaded, msSince(t0)};
 }

@@ -53,8 +53,8 @@ void prepareInBackground(ServiceContext& ctx, const std::string& client,
     const std::size_t bytes = lookup.solver->bytesHeld();
     if (bytes > ctx.cache.budget()) {
       // Kept stored (a later DELETE removes it); its state says why it cannot be queried.
-      ctx.registry.failPreparation(content_id,
-                                   std::make_exception_ptr(tooLargeForCache(bytes, ctx.cache.budget())));
+      ctx.registry.failPreparation(
+          content_id, std::make_exception_ptr(tooLargeForCache(bytes, ctx.cache.budget())));
     } else if (lookup.loaded) {
       ctx.metrics.observePlacement("local");
     }

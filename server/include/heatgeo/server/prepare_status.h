@@ -19,8 +19,8 @@ class PrepareStatusBoard {
   enum class State { kReady, kPreparing, kFailed };
   struct Status {
     State state = State::kReady;
-    std::string phase;     // kPreparing: "queued", "reading" or a core::preparePhaseName
-    double progress = 0;   // kPreparing: estimated share done, [0, 1]
+    std::string phase;           // kPreparing: "queued", "reading" or a core::preparePhaseName
+    double progress = 0;         // kPreparing: estimated share done, [0, 1]
     std::exception_ptr failure;  // kFailed
     // kFailed: the failure passes (the pool was full, the server stopping,
     // memory ran out), so the next query prepares again; otherwise queries
