@@ -16,9 +16,10 @@ bool isTransient(const std::exception_ptr& failure) {
   try {
     std::rethrow_exception(failure);
   } catch (const DomainError& e) {
-    // The mesh itself is at fault only when its solver is too large or its
-    // stored copy damaged; the rest (a full pool, stopping, a full disk) passes.
-    return e.fault() != Fault::kTooLarge && e.fault() != Fault::kStoredMeshCorrupt;
+    // Of the lower layers' faults only a solver too large for the cache is
+    // the mesh's own; the rest (a full pool, stopping, a full disk, a
+    // damaged stored copy an operator may restore) is worth another try.
+    return e.fault() != Fault::kTooLarge;
   } catch (const core::Error& e) {
     return e.code() == core::ErrorCode::kIo || e.code() == core::ErrorCode::kInternal;
   } catch (const std::bad_alloc&) {

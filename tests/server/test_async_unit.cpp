@@ -68,11 +68,13 @@ TEST(PrepareStatusBoard, PassingFailuresAreNotSticky) {
   PrepareStatusBoard board;
   board.fail("busy", std::make_exception_ptr(DomainError(Fault::kBusy, "full")));
   board.fail("oom", std::make_exception_ptr(std::bad_alloc()));
+  board.fail("damaged", std::make_exception_ptr(DomainError(Fault::kStoredMeshCorrupt, "x")));
   board.fail("big", std::make_exception_ptr(DomainError(Fault::kTooLarge, "too large")));
   board.fail("bad", std::make_exception_ptr(core::Error(core::ErrorCode::kInvalidMesh, "x")));
   EXPECT_TRUE(board.get("busy").transient);
   EXPECT_TRUE(board.get("oom").transient);
   EXPECT_FALSE(board.stickyFailure("busy"));
+  EXPECT_FALSE(board.stickyFailure("damaged"));
   EXPECT_TRUE(board.stickyFailure("big"));
   EXPECT_TRUE(board.stickyFailure("bad"));
 }

@@ -22,9 +22,11 @@ class PrepareStatusBoard {
     std::string phase;           // kPreparing: "queued", "reading" or a core::preparePhaseName
     double progress = 0;         // kPreparing: estimated share done, [0, 1]
     std::exception_ptr failure;  // kFailed
-    // kFailed: the failure passes (the pool was full, the server stopping,
-    // memory ran out), so the next query prepares again; otherwise queries
-    // answer with the failure itself rather than repeat a doomed preparation.
+    // kFailed: the failure may pass (the pool was full, the server stopping,
+    // memory ran out, the stored copy damaged), so the next query prepares
+    // again; otherwise (the mesh's own: a failed factorization, a solver
+    // over the cache budget) queries answer with the failure itself rather
+    // than repeat a doomed preparation.
     bool transient = false;
   };
 
