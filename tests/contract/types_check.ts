@@ -17,6 +17,7 @@ declare const answer: {
   mesh: Json<'getMesh', 200>;
   uploaded: Json<'uploadMesh', 201>;
   again: Json<'uploadMesh', 200>;
+  accepted: Json<'uploadMesh', 202>;
   list: Json<'listMeshes', 200>;
   prepared: Json<'prepareMesh', 200>;
   error: Schemas['error'];
@@ -26,6 +27,9 @@ declare const answer: {
 export const mesh: Returns<Client['mesh']> = answer.mesh;
 export const uploaded: Returns<Client['upload']> = answer.uploaded;
 export const again: Returns<Client['upload']> = answer.again;
+export const accepted: Returns<Client['upload']> = answer.accepted;
+export const ready: Returns<Client['waitUntilReady']> = answer.mesh;
+export const acceptedState: 'ready' | 'preparing' | 'failed' | undefined = answer.accepted.state;
 export const listed: Returns<Client['meshes']> = answer.list.meshes;
 export const viewerList: Returns<typeof viewer.listMeshes> = answer.list;
 export const viewerMesh: Returns<typeof viewer.getMesh> = answer.mesh;

@@ -79,7 +79,7 @@ TEST(PrepareStatusBoard, PassingFailuresAreNotSticky) {
   EXPECT_TRUE(board.stickyFailure("bad"));
 }
 
-TEST(BackgroundJobs, RunAndAreWaitedForAtDestruction) {
+TEST(BackgroundJobs, RunConcurrentlyAndAreWaitedForAtDestruction) {
   std::atomic<int> ran{0};
   std::latch started(2);
   std::latch release(1);
