@@ -123,10 +123,16 @@ HttpResponse UploadService::handleAsync(const UploadRequest& req, const Principa
   if (ctx_.cache.state(cid) == SolverCache::State::kAbsent && !doomed) {
     ctx_.registry.markQueued(cid);
     ServiceContext& ctx = ctx_;
-    ctx_.background.start([&ctx, client = who.name, cid] {
-      prepareInBackground(ctx, client, cid);
-      ctx.prepares.leave(client);
-    });
+    try {
+      ctx_.background.start([&ctx, client = who.name, cid] {
+        prepareInBackground(ctx, client, cid);
+        ctx.prepares.leave(client);
+      });
+    } catch (...) {
+      // No thread (resources exhausted): stored, not preparing; a query prepares it.
+      ctx_.registry.failPreparation(cid, std::current_exception());
+      throw;
+    }
     slot_passed = true;
   }
   nlohmann::json body =
