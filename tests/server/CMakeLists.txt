@@ -12,6 +12,7 @@ heatgeo_add_test(test_server_unit SOURCES test_server_unit.cpp LIBS heatgeo_serv
                  TIMEOUT 60)
 
 heatgeo_add_test(test_auth_unit SOURCES test_auth_unit.cpp LIBS heatgeo_server_lib TIMEOUT 60)
+heatgeo_add_test(test_async_unit SOURCES test_async_unit.cpp LIBS heatgeo_server_lib TIMEOUT 60)
 heatgeo_add_test(test_openapi_routes SOURCES test_openapi_routes.cpp LIBS heatgeo_server_lib)
 
 heatgeo_add_test(test_server_layers SOURCES test_server_layers.cpp LIBS heatgeo_server_lib
@@ -36,6 +37,13 @@ add_test(NAME server_test_auth
          COMMAND ${HEATGEO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_auth.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(server_test_auth PROPERTIES TIMEOUT 150 LABELS server
+                     ENVIRONMENT "HEATGEO_SERVER_BIN=$<TARGET_FILE:heatgeo-server>;HEATGEO_CLI_BIN=$<TARGET_FILE:heatgeo>")
+# Asynchronous uploads, a 1M-vertex mesh among them: about 30 s in the
+# Release build, too slow for the sanitizer stage (label slow).
+add_test(NAME server_test_async
+         COMMAND ${HEATGEO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_async.py
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(server_test_async PROPERTIES TIMEOUT 240 LABELS "server;slow"
                      ENVIRONMENT "HEATGEO_SERVER_BIN=$<TARGET_FILE:heatgeo-server>;HEATGEO_CLI_BIN=$<TARGET_FILE:heatgeo>")
 add_test(NAME server_readme_curl
          COMMAND ${HEATGEO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/readme_curl.py
