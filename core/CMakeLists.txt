@@ -27,6 +27,9 @@ add_library(heatgeo_core
   src/heat/field_avx2.cpp
   src/heat/query.cpp
   src/heat/sources.cpp
+  # Exact geodesics by window propagation (heatgeo/exact_geodesics.h):
+  src/exact/prepare.cpp
+  src/exact/propagate.cpp
   # Readers and the validation report:
   src/io.cpp
   src/io_off.cpp

@@ -137,4 +137,30 @@ constexpr std::ptrdiff_t kPermuteRowBlock = 64;
 // doubles, one cache line a row. (docs/performance-factor.md#simplicial-solves)
 constexpr std::size_t kSimplicialInterleave = 8;
 
+// ---------------------------------------------------------------------------
+// Exact geodesics (core/src/exact/; evidence: docs/algorithm.md#exact-geodesics)
+// ---------------------------------------------------------------------------
+// A face whose height is below this fraction of its longest edge is flat:
+// no window enters it (the unfolding would divide by its height).
+constexpr double kExactFlatFace = 1e-12;
+// A vertex is a saddle (a pseudo-source) when its angle sum exceeds 2π by
+// more than this fraction: far above the sum's round-off (1e-15), so the
+// flat vertices of subdivided meshes are not; a saddle below it shades a
+// wedge too thin to hide a vertex from kExactVertexSlack.
+constexpr double kExactFlatVertex = 1e-12;
+// A window is pruned only when a vertex beats it by this fraction of its
+// distance: round-off never drops a window that carries the shortest path.
+constexpr double kExactPruneSlack = 1e-12;
+// A window shorter than this fraction of its edge is dropped (it carries a
+// single ray, which only a vertex could continue).
+constexpr double kExactEdgeSlack = 1e-12;
+// A vertex within this fraction of the edge length beyond a window's end is
+// reached through it: the straight distance then undercounts the true one by
+// the square of the miss, under 1e-14 of the edge, and a ray through a flat
+// vertex reaches what lies behind it from either side.
+constexpr double kExactVertexSlack = 1e-7;
+// ExactOptions::poll is called every this many window events: about a
+// millisecond of work, so a time limit is kept to within that.
+constexpr std::size_t kExactPollEvents = 4096;
+
 }  // namespace heatgeo::core::tuning

@@ -6,3 +6,6 @@ if(HEATGEO_WITH_CGAL)
     LIBS heatgeo_cgal_oracle
     TIMEOUT 300)
 endif()
+if(HEATGEO_WITH_CGAL)
+  heatgeo_add_test(test_cgal_exact SOURCES test_exact.cpp LIBS heatgeo_cgal_oracle TIMEOUT 300)
+endif()

@@ -1,0 +1,58 @@
+// The prepared state of ExactGeodesics (heatgeo/exact_geodesics.h): a
+// halfedge structure with each triangle's planar layout, and the vertex
+// flags that decide which vertices become pseudo-sources.
+//
+// Halfedge 3f + k runs from corner k to corner k + 1 of face f. Its frame
+// puts its tail at (0, 0), its head at (len, 0) and the face's third corner
+// at apex = (x, y), y > 0: a window on halfedge h lives on that edge, has
+// its (unfolded) source at y <= 0 and propagates into face(h). Frames use
+// edge lengths only, so they do not depend on the faces' orientation.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "heatgeo/exact_geodesics.h"
+#include "heatgeo/mesh.h"
+
+namespace heatgeo::core::exact {
+
+constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+struct Point2 {
+  double x = 0, y = 0;
+};
+
+}  // namespace heatgeo::core::exact
+
+namespace heatgeo::core {
+
+struct ExactGeodesics::Impl {
+  Mesh mesh;
+  std::vector<std::uint32_t> twin;     // per halfedge: the other face's halfedge, or kNone
+  std::vector<double> len;             // per halfedge
+  std::vector<exact::Point2> apex;     // per halfedge: the third corner in its frame
+  std::vector<std::uint8_t> pseudo;    // per vertex: saddle, boundary or degenerate-face vertex
+  std::vector<std::uint8_t> flat_face; // per face: zero area, windows do not enter
+  // Per vertex, the halfedges opposite it (one per incident face), CSR.
+  std::vector<std::uint32_t> opp_start;
+  std::vector<std::uint32_t> opp;
+
+  std::uint32_t from(std::uint32_t h) const { return mesh.faces[h / 3][h % 3]; }
+  std::uint32_t to(std::uint32_t h) const { return mesh.faces[h / 3][(h % 3 + 1) % 3]; }
+  std::uint32_t third(std::uint32_t h) const { return mesh.faces[h / 3][(h % 3 + 2) % 3]; }
+  static std::uint32_t next(std::uint32_t h) { return h - h % 3 + (h % 3 + 1) % 3; }
+  static std::uint32_t prev(std::uint32_t h) { return h - h % 3 + (h % 3 + 2) % 3; }
+};
+
+namespace exact {
+// Builds the prepared state (prepare.cpp).
+void prepare(const Mesh& mesh, ExactGeodesics::Impl& impl);
+// One query (propagate.cpp); sources already checked.
+std::vector<double> propagate(const ExactGeodesics::Impl& impl, std::span<const Source> sources,
+                              const ExactOptions& options, ExactStats* stats);
+}  // namespace exact
+
+}  // namespace heatgeo::core

@@ -1,0 +1,317 @@
+// One exact query: windows from a priority queue, least distance first
+// (Xin & Wang 2009, Sec. 4), each unfolded into the face across its edge and
+// split at that face's third corner into at most two children (Chen & Han
+// 1990). A window carries its source unfolded into its edge's frame, so
+// every distance is one straight segment in the plane plus the source's own
+// distance: no error accumulates beyond that of the frame changes.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <vector>
+
+#include "exact/exact_impl.h"
+#include "tuning.h"
+
+namespace heatgeo::core::exact {
+namespace {
+
+using Impl = ExactGeodesics::Impl;
+
+struct Window {
+  double key;     // least distance over the interval: sigma + |S, [b0, b1]|
+  double b0, b1;  // the interval on halfedge h, 0 <= b0 <= b1 <= len[h]
+  double sx, sy;  // the unfolded source in h's frame, sy <= 0
+  double sigma;   // the source's own distance from the nearest real source
+  std::uint32_t h;    // kNone: a vertex event (src emits when its distance is final)
+  std::uint32_t src;  // the pseudo-source vertex, kNone for a surface-point source
+};
+
+struct Later {
+  bool operator()(const Window& a, const Window& b) const { return a.key > b.key; }
+};
+
+Point2 sub(Point2 a, Point2 b) { return {a.x - b.x, a.y - b.y}; }
+double dot(Point2 a, Point2 b) { return a.x * b.x + a.y * b.y; }
+double cross(Point2 a, Point2 b) { return a.x * b.y - a.y * b.x; }
+double norm(Point2 a) { return std::hypot(a.x, a.y); }
+
+// Where the ray from s through (x, 0) meets segment pq (clamped to it).
+Point2 hit(Point2 s, double x, Point2 p, Point2 q) {
+  const Point2 d{x - s.x, -s.y};
+  const Point2 e = sub(q, p);
+  const double den = cross(e, d);
+  double u = den != 0 ? cross(sub(s, p), d) / den : 0.0;
+  u = std::clamp(u, 0.0, 1.0);
+  return {p.x + u * e.x, p.y + u * e.y};
+}
+
+// Distance from s to the segment [b0, b1] of the x axis.
+double segmentDistance(double sx, double sy, double b0, double b1) {
+  const double x = std::clamp(sx, b0, b1);
+  return std::hypot(x - sx, sy);
+}
+
+// The current face in some frame: the positions of its corners.
+struct Layout {
+  std::uint32_t face;
+  Point2 corner[3];  // corner k of the face
+};
+
+class Run {
+ public:
+  Run(const Impl& impl, const ExactOptions& options)
+      : m_(impl), options_(options), dist_(impl.mesh.vertices.size(), kInf) {}
+
+  void addSource(const Source& src);
+  void run();
+  std::vector<double> take() { return std::move(dist_); }
+  ExactStats stats;
+
+ private:
+  void relax(std::uint32_t v, double d);
+  void emitFromVertex(std::uint32_t v, double sigma);
+  void emitFromPoint(const Layout& at, Point2 p, std::uint32_t skip_corner);
+  void child(const Layout& at, int k, Point2 x0, Point2 x1, Point2 s, double sigma,
+             std::uint32_t src);
+  bool prunable(const Window& w, const Point2* other, std::uint32_t other_vertex) const;
+  void propagate(const Window& w);
+  void push(const Window& w);
+  Layout faceLayout(std::uint32_t h) const;
+
+  const Impl& m_;
+  const ExactOptions& options_;
+  std::vector<double> dist_;
+  std::vector<Window> heap_;
+};
+
+void Run::push(const Window& w) {
+  heap_.push_back(w);
+  std::push_heap(heap_.begin(), heap_.end(), Later{});
+  if (heap_.size() > stats.peak_queue) {
+    stats.peak_queue = heap_.size();
+    stats.peak_bytes = heap_.capacity() * sizeof(Window) + dist_.capacity() * sizeof(double);
+  }
+}
+
+void Run::relax(std::uint32_t v, double d) {
+  if (!(d < dist_[v])) return;
+  dist_[v] = d;
+  if (m_.pseudo[v]) push(Window{d, 0, 0, 0, 0, d, kNone, v});
+}
+
+// Face h / 3 laid out in halfedge h's frame.
+Layout Run::faceLayout(std::uint32_t h) const {
+  Layout at{h / 3, {}};
+  const int k = static_cast<int>(h % 3);
+  at.corner[k] = Point2{0, 0};
+  at.corner[(k + 1) % 3] = Point2{m_.len[h], 0};
+  at.corner[(k + 2) % 3] = m_.apex[h];
+  return at;
+}
+
+// A child window on the far side of side k of the laid-out face: the part
+// [x0, x1] of that side (points in the layout's frame), source s.
+void Run::child(const Layout& at, int k, Point2 x0, Point2 x1, Point2 s, double sigma,
+                std::uint32_t src) {
+  const std::uint32_t side = 3 * at.face + static_cast<std::uint32_t>(k);
+  const std::uint32_t t = m_.twin[side];
+  if (t == kNone || m_.flat_face[t / 3]) return;
+  // t's frame: its tail is one end of side k, its head the other; the laid
+  // out face is on the negative side.
+  const bool same = m_.from(t) == m_.from(side);
+  const Point2 o = at.corner[same ? k : (k + 1) % 3];
+  const Point2 q = at.corner[same ? (k + 1) % 3 : k];
+  const Point2 w = at.corner[(k + 2) % 3];
+  const double len = m_.len[t];
+  const Point2 e{(q.x - o.x) / len, (q.y - o.y) / len};
+  Point2 n{-e.y, e.x};
+  if (dot(n, sub(w, o)) > 0) n = Point2{-n.x, -n.y};
+  const auto frame = [&](Point2 p) { return Point2{dot(sub(p, o), e), dot(sub(p, o), n)}; };
+  const Point2 sf = frame(s);
+  double b0 = std::clamp(dot(sub(x0, o), e), 0.0, len);
+  double b1 = std::clamp(dot(sub(x1, o), e), 0.0, len);
+  if (b0 > b1) std::swap(b0, b1);
+  if (b1 - b0 <= tuning::kExactEdgeSlack * len && b0 > 0 && b1 < len) return;
+  Window c{0, b0, b1, sf.x, std::min(sf.y, 0.0), sigma, t, src};
+  c.key = sigma + segmentDistance(c.sx, c.sy, b0, b1);
+  const Point2 wf = frame(w);
+  if (prunable(c, &wf, m_.mesh.faces[at.face][(k + 2) % 3])) {
+    ++stats.windows_pruned;
+    return;
+  }
+  ++stats.windows_created;
+  push(c);
+}
+
+// True when a vertex of the faces beside w's edge reaches every point of w
+// by a shorter path: the vertex's distance plus the straight segment to the
+// point (Xin & Wang 2009, Sec. 4.2). For the edge's ends the difference of
+// the two distances is monotone along the edge, so one end decides; for the
+// faces' third corners the bound takes the far end against w's least distance.
+bool Run::prunable(const Window& w, const Point2* other, std::uint32_t other_vertex) const {
+  const double len = m_.len[w.h];
+  const double d0 = w.sigma + std::hypot(w.b0 - w.sx, w.sy);
+  const double d1 = w.sigma + std::hypot(w.b1 - w.sx, w.sy);
+  const double slack = tuning::kExactPruneSlack * std::max(d0, d1);
+  if (dist_[m_.from(w.h)] + w.b1 < d1 - slack) return true;
+  if (dist_[m_.to(w.h)] + (len - w.b0) < d0 - slack) return true;
+  const auto corner = [&](Point2 c, std::uint32_t v) {
+    const double far = std::max(std::hypot(c.x - w.b0, c.y), std::hypot(c.x - w.b1, c.y));
+    return dist_[v] + far < w.key - slack;
+  };
+  if (corner(m_.apex[w.h], m_.third(w.h))) return true;
+  return other != nullptr && corner(*other, other_vertex);
+}
+
+void Run::propagate(const Window& w) {
+  const std::uint32_t h = w.h;
+  const double len = m_.len[h];
+  const double edge_slack = tuning::kExactEdgeSlack * len;
+  const double vertex_slack = tuning::kExactVertexSlack * len;
+  const Point2 s{w.sx, w.sy};
+  const Point2 a{0, 0}, b{len, 0}, c = m_.apex[h];
+  if (w.b0 <= vertex_slack) relax(m_.from(h), w.sigma + norm(s));
+  if (w.b1 >= len - vertex_slack) relax(m_.to(h), w.sigma + norm(sub(s, b)));
+  // A source on the edge's line sends its geodesics along the edge: they
+  // reach its ends (above) and nothing in the face.
+  if (!(w.sy < -edge_slack)) return;
+  const double xs = w.sx + (c.x - w.sx) * (-w.sy) / (c.y - w.sy);  // the ray through c
+  if (xs >= w.b0 - vertex_slack && xs <= w.b1 + vertex_slack) {
+    relax(m_.third(h), w.sigma + norm(sub(s, c)));
+  }
+  const Layout at = faceLayout(h);
+  const int k = static_cast<int>(h % 3);
+  if (w.b0 < xs) {  // rays left of c leave through side c -> a
+    const double hi = std::min(w.b1, xs);
+    const Point2 p0 = hit(s, w.b0, a, c);
+    const Point2 p1 = hi >= xs ? c : hit(s, hi, a, c);
+    child(at, (k + 2) % 3, p0, p1, s, w.sigma, w.src);
+  }
+  if (w.b1 > xs) {  // rays right of c leave through side b -> c
+    const double lo = std::max(w.b0, xs);
+    const Point2 p0 = lo <= xs ? c : hit(s, lo, c, b);
+    const Point2 p1 = hit(s, w.b1, c, b);
+    child(at, (k + 1) % 3, p0, p1, s, w.sigma, w.src);
+  }
+}
+
+// Windows on the edges opposite v, one per face around it, each the whole
+// edge, plus v's neighbours along the edges (reached even past a boundary).
+void Run::emitFromVertex(std::uint32_t v, double sigma) {
+  ++stats.pseudo_sources;
+  for (std::uint32_t i = m_.opp_start[v]; i < m_.opp_start[v + 1]; ++i) {
+    const std::uint32_t h = m_.opp[i];
+    relax(m_.from(h), sigma + m_.len[Impl::prev(h)]);
+    relax(m_.to(h), sigma + m_.len[Impl::next(h)]);
+    if (m_.flat_face[h / 3]) continue;
+    const Layout at = faceLayout(h);
+    const int k = static_cast<int>(h % 3);
+    child(at, k, at.corner[k], at.corner[(k + 1) % 3], m_.apex[h], sigma, v);
+  }
+}
+
+// Windows from a point p of the laid-out face through its sides, all but the
+// side opposite corner `skip_corner` (kNone: all three).
+void Run::emitFromPoint(const Layout& at, Point2 p, std::uint32_t skip_corner) {
+  for (int k = 0; k < 3; ++k) {
+    relax(m_.mesh.faces[at.face][k], norm(sub(at.corner[k], p)));
+    if (static_cast<std::uint32_t>((k + 2) % 3) == skip_corner) continue;
+    child(at, k, at.corner[k], at.corner[(k + 1) % 3], p, 0.0, kNone);
+  }
+}
+
+void Run::addSource(const Source& src) {
+  if (src.kind == Source::Kind::kVertex) {
+    if (dist_[src.vertex] == 0) return;
+    dist_[src.vertex] = 0;
+    push(Window{0, 0, 0, 0, 0, 0, kNone, src.vertex});
+    return;
+  }
+  const auto& bw = src.point.bary;
+  const double sum = bw[0] + bw[1] + bw[2];
+  std::array<double, 3> w{bw[0] / sum, bw[1] / sum, bw[2] / sum};
+  const std::uint32_t f = src.point.face;
+  for (int i = 0; i < 3; ++i) {
+    if (w[i] >= 1 - tuning::kExactEdgeSlack) {
+      addSource(Source::atVertex(m_.mesh.faces[f][i]));
+      return;
+    }
+  }
+  const Layout at = faceLayout(3 * f);
+  if (m_.flat_face[f]) {  // no frame to unfold in: its corners only
+    for (int i = 0; i < 3; ++i) {
+      const Vec3& q = m_.mesh.vertices[m_.mesh.faces[f][i]];
+      double d = 0;
+      for (int j = 0; j < 3; ++j) {
+        double pj = 0;
+        for (int c = 0; c < 3; ++c) pj += w[c] * m_.mesh.vertices[m_.mesh.faces[f][c]][j];
+        d += (pj - q[j]) * (pj - q[j]);
+      }
+      relax(m_.mesh.faces[f][i], std::sqrt(d));
+    }
+    return;
+  }
+  Point2 p{0, 0};
+  for (int i = 0; i < 3; ++i) {
+    p.x += w[i] * at.corner[i].x;
+    p.y += w[i] * at.corner[i].y;
+  }
+  std::uint32_t on_side = kNone;  // the corner whose weight is zero: p is on the side opposite
+  for (int i = 0; i < 3; ++i) {
+    if (w[i] <= tuning::kExactEdgeSlack) on_side = static_cast<std::uint32_t>(i);
+  }
+  emitFromPoint(at, p, on_side);
+  if (on_side == kNone) return;
+  // p is on side k (opposite corner on_side): it sends windows through the
+  // face across that side as well.
+  const int k = static_cast<int>((on_side + 1) % 3);
+  const std::uint32_t side = 3 * f + static_cast<std::uint32_t>(k);
+  const std::uint32_t t = m_.twin[side];
+  if (t == kNone || m_.flat_face[t / 3]) return;
+  const double along = w[(k + 1) % 3] / (w[k] + w[(k + 1) % 3]);  // from corner k
+  const double x = m_.from(t) == m_.from(side) ? along * m_.len[t] : (1 - along) * m_.len[t];
+  emitFromPoint(faceLayout(t), Point2{x, 0}, (t % 3 + 2) % 3);
+}
+
+void Run::run() {
+  std::size_t events = 0;
+  if (options_.poll) options_.poll();
+  while (!heap_.empty()) {
+    if (++events % tuning::kExactPollEvents == 0 && options_.poll) options_.poll();
+    std::pop_heap(heap_.begin(), heap_.end(), Later{});
+    const Window w = heap_.back();
+    heap_.pop_back();
+    if (w.h == kNone) {
+      // A vertex's distance is final when it leaves the queue (every key
+      // left is at least as large); a later event of it replaced this one.
+      if (dist_[w.src] == w.key) emitFromVertex(w.src, w.key);
+      continue;
+    }
+    // Obsolete: its pseudo-source was reached more quickly since.
+    if (w.src != kNone && dist_[w.src] < w.sigma) continue;
+    if (prunable(w, nullptr, kNone)) {
+      ++stats.windows_pruned;
+      continue;
+    }
+    ++stats.windows_propagated;
+    propagate(w);
+  }
+}
+
+}  // namespace
+
+std::vector<double> propagate(const ExactGeodesics::Impl& impl, std::span<const Source> sources,
+                              const ExactOptions& options, ExactStats* stats) {
+  const auto start = std::chrono::steady_clock::now();
+  Run run(impl, options);
+  for (const Source& s : sources) run.addSource(s);
+  run.run();
+  if (stats != nullptr) {
+    *stats = run.stats;
+    stats->total_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  }
+  return run.take();
+}
+
+}  // namespace heatgeo::core::exact
