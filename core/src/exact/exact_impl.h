@@ -32,6 +32,8 @@ namespace heatgeo::core {
 struct ExactGeodesics::Impl {
   Mesh mesh;
   std::vector<std::uint32_t> twin;     // per halfedge: the other face's halfedge, or kNone
+  std::vector<std::uint32_t> edge;     // per halfedge: its edge (twins share one)
+  std::vector<std::uint32_t> edge_half;  // per edge: the halfedge whose frame it is kept in
   std::vector<double> len;             // per halfedge
   std::vector<exact::Point2> apex;     // per halfedge: the third corner in its frame
   std::vector<std::uint8_t> pseudo;    // per vertex: saddle, boundary or degenerate-face vertex

@@ -34,6 +34,14 @@ void pairTwins(const Mesh& mesh, ExactGeodesics::Impl& impl) {
     }
     i = j;
   }
+  impl.edge.assign(impl.twin.size(), kNone);
+  impl.edge_half.clear();
+  for (std::uint32_t h = 0; h < impl.twin.size(); ++h) {
+    if (impl.edge[h] != kNone) continue;
+    impl.edge[h] = static_cast<std::uint32_t>(impl.edge_half.size());
+    if (impl.twin[h] != kNone) impl.edge[impl.twin[h]] = impl.edge[h];
+    impl.edge_half.push_back(h);
+  }
 }
 
 void layOut(const Mesh& mesh, ExactGeodesics::Impl& impl) {
@@ -106,7 +114,7 @@ std::size_t ExactGeodesics::numFaces() const { return impl_->mesh.faces.size(); 
 std::size_t ExactGeodesics::bytesHeld() const {
   const Impl& m = *impl_;
   return m.mesh.vertices.capacity() * sizeof(Vec3) + m.mesh.faces.capacity() * sizeof(Triangle) +
-         m.twin.capacity() * 4 + m.len.capacity() * 8 + m.apex.capacity() * sizeof(exact::Point2) +
+         m.twin.capacity() * 4 + m.edge.capacity() * 4 + m.edge_half.capacity() * 4 + m.len.capacity() * 8 + m.apex.capacity() * sizeof(exact::Point2) +
          m.pseudo.capacity() + m.flat_face.capacity() + m.opp_start.capacity() * 4 +
          m.opp.capacity() * 4 + sizeof(Impl);
 }

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "exact/exact_impl.h"
+#include "exact/trim.h"
 #include "tuning.h"
 
 namespace heatgeo::core::exact {
@@ -24,6 +25,16 @@ struct Window {
   double sigma;   // the source's own distance from the nearest real source
   std::uint32_t h;    // kNone: a vertex event (src emits when its distance is final)
   std::uint32_t src;  // the pseudo-source vertex, kNone for a surface-point source
+  std::uint32_t id;   // its record on the edge (Stored)
+};
+
+// A window as its edge keeps it, in the frame of the edge's own halfedge
+// (Impl::edge_half), whole as it was created: each is a real path to every
+// point of its interval, so it may cut any later window there.
+struct Stored {
+  Front front;
+  double b0, b1;
+  std::uint32_t next;  // the edge's next older record
 };
 
 struct Later {
@@ -33,7 +44,8 @@ struct Later {
 Point2 sub(Point2 a, Point2 b) { return {a.x - b.x, a.y - b.y}; }
 double dot(Point2 a, Point2 b) { return a.x * b.x + a.y * b.y; }
 double cross(Point2 a, Point2 b) { return a.x * b.y - a.y * b.x; }
-double norm(Point2 a) { return std::hypot(a.x, a.y); }
+double hypot2(double x, double y) { return std::sqrt(x * x + y * y); }
+double norm(Point2 a) { return std::sqrt(a.x * a.x + a.y * a.y); }
 
 // Where the ray from s through (x, 0) meets segment pq (clamped to it).
 Point2 hit(Point2 s, double x, Point2 p, Point2 q) {
@@ -48,7 +60,7 @@ Point2 hit(Point2 s, double x, Point2 p, Point2 q) {
 // Distance from s to the segment [b0, b1] of the x axis.
 double segmentDistance(double sx, double sy, double b0, double b1) {
   const double x = std::clamp(sx, b0, b1);
-  return std::hypot(x - sx, sy);
+  return hypot2(x - sx, sy);
 }
 
 // The current face in some frame: the positions of its corners.
@@ -76,27 +88,102 @@ class Run {
   bool prunable(const Window& w, const Point2* other, std::uint32_t other_vertex) const;
   void propagate(const Window& w);
   void push(const Window& w);
+  void admit(const Window& w);
+  Front canonical(const Window& w, Interval& span) const;
+  Window fromCanonical(const Window& w, Interval span) const;
+  void cutByEdge(const Front& f, std::uint32_t edge, std::uint32_t newer_than,
+                 Pieces& pieces) const;
   Layout faceLayout(std::uint32_t h) const;
 
   const Impl& m_;
   const ExactOptions& options_;
   std::vector<double> dist_;
   std::vector<Window> heap_;
+  std::vector<Stored> stored_;
+  std::vector<std::uint32_t> head_ = std::vector<std::uint32_t>(m_.edge_half.size(), kNone);
 };
+
+// w's front and interval in its edge's frame (the twin's frame mirrors
+// y, and x too when the twins run in opposite directions).
+Front Run::canonical(const Window& w, Interval& span) const {
+  const std::uint32_t h0 = m_.edge_half[m_.edge[w.h]];
+  if (h0 == w.h) {
+    span = Interval{w.b0, w.b1};
+    return Front{w.sx, w.sy, w.sigma};
+  }
+  const double len = m_.len[w.h];
+  if (m_.from(h0) == m_.from(w.h)) {
+    span = Interval{w.b0, w.b1};
+    return Front{w.sx, -w.sy, w.sigma};
+  }
+  span = Interval{len - w.b1, len - w.b0};
+  return Front{len - w.sx, -w.sy, w.sigma};
+}
+
+// w cut down to `span` (in its edge's frame).
+Window Run::fromCanonical(const Window& w, Interval span) const {
+  Window out = w;
+  const std::uint32_t h0 = m_.edge_half[m_.edge[w.h]];
+  if (h0 == w.h || m_.from(h0) == m_.from(w.h)) {
+    out.b0 = span.lo;
+    out.b1 = span.hi;
+  } else {
+    out.b0 = m_.len[w.h] - span.hi;
+    out.b1 = m_.len[w.h] - span.lo;
+  }
+  out.key = w.sigma + segmentDistance(w.sx, w.sy, out.b0, out.b1);
+  return out;
+}
+
+// Cuts `pieces` of front f by every record of `edge` newer than newer_than.
+void Run::cutByEdge(const Front& f, std::uint32_t edge, std::uint32_t newer_than,
+                    Pieces& pieces) const {
+  for (std::uint32_t r = head_[edge]; r != kNone && pieces.count > 0; r = stored_[r].next) {
+    if (newer_than != kNone && r <= newer_than) break;
+    const Stored& o = stored_[r];
+    cutPieces(f, o.front, o.b0, o.b1, tuning::kExactPruneSlack, pieces);
+  }
+}
+
+// Cuts a new window by the windows its edge already has; records it and
+// queues what is left (up to Pieces::kMaxPieces windows).
+void Run::admit(const Window& w) {
+  Interval span{};
+  const Front f = canonical(w, span);
+  Pieces pieces;
+  pieces.item[0] = span;
+  pieces.count = 1;
+  const std::uint32_t e = m_.edge[w.h];
+  cutByEdge(f, e, kNone, pieces);
+  if (pieces.count == 0) {
+    ++stats.windows_pruned;
+    return;
+  }
+  const auto id = static_cast<std::uint32_t>(stored_.size());
+  stored_.push_back(Stored{f, span.lo, span.hi, head_[e]});
+  head_[e] = id;
+  for (std::size_t i = 0; i < pieces.count; ++i) {
+    Window piece = fromCanonical(w, pieces.item[i]);
+    piece.id = id;
+    ++stats.windows_created;
+    push(piece);
+  }
+}
 
 void Run::push(const Window& w) {
   heap_.push_back(w);
   std::push_heap(heap_.begin(), heap_.end(), Later{});
   if (heap_.size() > stats.peak_queue) {
     stats.peak_queue = heap_.size();
-    stats.peak_bytes = heap_.capacity() * sizeof(Window) + dist_.capacity() * sizeof(double);
+    stats.peak_bytes = heap_.capacity() * sizeof(Window) + dist_.capacity() * sizeof(double) +
+                       stored_.capacity() * sizeof(Stored) + head_.capacity() * sizeof(std::uint32_t);
   }
 }
 
 void Run::relax(std::uint32_t v, double d) {
   if (!(d < dist_[v])) return;
   dist_[v] = d;
-  if (m_.pseudo[v]) push(Window{d, 0, 0, 0, 0, d, kNone, v});
+  if (m_.pseudo[v]) push(Window{d, 0, 0, 0, 0, d, kNone, v, kNone});
 }
 
 // Face h / 3 laid out in halfedge h's frame.
@@ -132,15 +219,14 @@ void Run::child(const Layout& at, int k, Point2 x0, Point2 x1, Point2 s, double 
   double b1 = std::clamp(dot(sub(x1, o), e), 0.0, len);
   if (b0 > b1) std::swap(b0, b1);
   if (b1 - b0 <= tuning::kExactEdgeSlack * len && b0 > 0 && b1 < len) return;
-  Window c{0, b0, b1, sf.x, std::min(sf.y, 0.0), sigma, t, src};
+  Window c{0, b0, b1, sf.x, std::min(sf.y, 0.0), sigma, t, src, kNone};
   c.key = sigma + segmentDistance(c.sx, c.sy, b0, b1);
   const Point2 wf = frame(w);
   if (prunable(c, &wf, m_.mesh.faces[at.face][(k + 2) % 3])) {
     ++stats.windows_pruned;
     return;
   }
-  ++stats.windows_created;
-  push(c);
+  admit(c);
 }
 
 // True when a vertex of the faces beside w's edge reaches every point of w
@@ -150,13 +236,13 @@ void Run::child(const Layout& at, int k, Point2 x0, Point2 x1, Point2 s, double 
 // faces' third corners the bound takes the far end against w's least distance.
 bool Run::prunable(const Window& w, const Point2* other, std::uint32_t other_vertex) const {
   const double len = m_.len[w.h];
-  const double d0 = w.sigma + std::hypot(w.b0 - w.sx, w.sy);
-  const double d1 = w.sigma + std::hypot(w.b1 - w.sx, w.sy);
+  const double d0 = w.sigma + hypot2(w.b0 - w.sx, w.sy);
+  const double d1 = w.sigma + hypot2(w.b1 - w.sx, w.sy);
   const double slack = tuning::kExactPruneSlack * std::max(d0, d1);
   if (dist_[m_.from(w.h)] + w.b1 < d1 - slack) return true;
   if (dist_[m_.to(w.h)] + (len - w.b0) < d0 - slack) return true;
   const auto corner = [&](Point2 c, std::uint32_t v) {
-    const double far = std::max(std::hypot(c.x - w.b0, c.y), std::hypot(c.x - w.b1, c.y));
+    const double far = std::max(hypot2(c.x - w.b0, c.y), hypot2(c.x - w.b1, c.y));
     return dist_[v] + far < w.key - slack;
   };
   if (corner(m_.apex[w.h], m_.third(w.h))) return true;
@@ -224,7 +310,7 @@ void Run::addSource(const Source& src) {
   if (src.kind == Source::Kind::kVertex) {
     if (dist_[src.vertex] == 0) return;
     dist_[src.vertex] = 0;
-    push(Window{0, 0, 0, 0, 0, 0, kNone, src.vertex});
+    push(Window{0, 0, 0, 0, 0, 0, kNone, src.vertex, kNone});
     return;
   }
   const auto& bw = src.point.bary;
@@ -293,8 +379,20 @@ void Run::run() {
       ++stats.windows_pruned;
       continue;
     }
-    ++stats.windows_propagated;
-    propagate(w);
+    // Windows recorded on its edge since it was queued may cut it further.
+    Interval span{};
+    const Front f = canonical(w, span);
+    Pieces pieces;
+    pieces.item[0] = span;
+    pieces.count = 1;
+    cutByEdge(f, m_.edge[w.h], w.id, pieces);
+    if (pieces.count == 0) ++stats.windows_pruned;
+    for (std::size_t i = 0; i < pieces.count; ++i) {
+      ++stats.windows_propagated;
+      propagate(pieces.count == 1 && pieces.item[0].lo == span.lo && pieces.item[0].hi == span.hi
+                    ? w
+                    : fromCanonical(w, pieces.item[i]));
+    }
   }
 }
 
