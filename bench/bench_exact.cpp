@@ -3,7 +3,7 @@
 // same sources: query time (medians over --runs), memory, and the largest
 // relative difference between the two at any vertex.
 //
-//   bench_exact [--runs 3] [--sources 1] MESH...
+//   bench_exact [--runs 3] [--sources 1] [--no-cgal] MESH...
 //
 // prints one JSON line per mesh. Memory: heatgeo's prepared arrays
 // (bytesHeld) plus the query's peak queue (ExactStats::peak_bytes); CGAL's is
@@ -56,7 +56,7 @@ double worstRelative(const std::vector<double>& a, const std::vector<double>& e)
   return worst;
 }
 
-void benchMesh(const std::string& path, int runs, std::size_t count) {
+void benchMesh(const std::string& path, int runs, std::size_t count, bool with_cgal) {
   const heatgeo::core::Mesh mesh = heatgeo::core::readMeshFile(path).mesh;
   std::vector<Source> sources;
   for (std::size_t i = 0; i < count; ++i) {
@@ -76,13 +76,15 @@ void benchMesh(const std::string& path, int runs, std::size_t count) {
   }
   std::size_t cgal_bytes = 0;
   double cgal_build_ms = 0;
-  for (int r = 0; r < runs; ++r) {
+  for (int r = 0; with_cgal && r < runs; ++r) {
     const std::size_t before = heapBytes();
     std::unique_ptr<heatgeo::cgal_oracle::ExactGeodesics> oracle;
     cgal_build_ms = timeMs([&] { oracle = std::make_unique<heatgeo::cgal_oracle::ExactGeodesics>(mesh); });
     cgal_ms.push_back(timeMs([&] { cgal = oracle->distances(sources); }));
     cgal_bytes = std::max(cgal_bytes, heapBytes() - before);
   }
+  if (!with_cgal) cgal_ms.push_back(0);
+  if (!with_cgal) cgal = ours;
   const double ours_med = median(ours_ms), cgal_med = median(cgal_ms);
   std::printf(
       "{\"mesh\": \"%s\", \"vertices\": %zu, \"faces\": %zu, \"sources\": %zu, \"runs\": %d, "
@@ -103,11 +105,14 @@ int main(int argc, char** argv) {
   heatgeo::core::initProcessThreading();
   int runs = 3;
   std::size_t count = 1;
+  bool with_cgal = true;
   std::vector<std::string> meshes;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--runs" && i + 1 < argc) {
       runs = std::max(1, std::atoi(argv[++i]));
+    } else if (a == "--no-cgal") {
+      with_cgal = false;
     } else if (a == "--sources" && i + 1 < argc) {
       count = static_cast<std::size_t>(std::max(1, std::atoi(argv[++i])));
     } else {
@@ -115,11 +120,11 @@ int main(int argc, char** argv) {
     }
   }
   if (meshes.empty()) {
-    std::fprintf(stderr, "usage: bench_exact [--runs 3] [--sources 1] MESH...\n");
+    std::fprintf(stderr, "usage: bench_exact [--runs 3] [--sources 1] [--no-cgal] MESH...\n");
     return 2;
   }
   try {
-    for (const std::string& m : meshes) benchMesh(m, runs, count);
+    for (const std::string& m : meshes) benchMesh(m, runs, count, with_cgal);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_exact: %s\n", e.what());
     return 1;

@@ -55,6 +55,11 @@ FaultStatus faultStatus(Fault fault) {
       // the client can act on (delete the mesh and upload it again).
       return {500, codes::kStoredMeshCorrupt, 0,
               "the stored copy of this mesh fails its checksum; delete it and upload it again"};
+    case Fault::kExactTimeout:
+      // Retrying the same query cannot help: no Retry-After.
+      return {504, codes::kExactTimeout, 0,
+              "the exact computation ran past this server's time limit (--exact-timeout-ms); "
+              "use method heat, or a smaller mesh"};
     case Fault::kOutOfSpace:
       return {507, codes::kInsufficientStorage, 0,
               "the server's storage is full; nothing was stored, retry later"};

@@ -108,6 +108,16 @@ void addLimitOptions(CLI::App& app, Config& c) {
       ->envname("HEATGEO_MAX_BATCH")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  app.add_option("--exact-max-vertices", c.limits.exact_max_vertices,
+                 "Most vertices of a mesh queried with method exact")
+      ->envname("HEATGEO_EXACT_MAX_VERTICES")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--exact-timeout-ms", c.limits.exact_timeout_ms,
+                 "Milliseconds an exact query may compute before 504 exact_timeout")
+      ->envname("HEATGEO_EXACT_TIMEOUT_MS")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--request-timeout", c.limits.request_timeout_s,
                  "Seconds a request may wait for query threads or a preparation")
       ->envname("HEATGEO_REQUEST_TIMEOUT")

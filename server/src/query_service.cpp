@@ -1,6 +1,9 @@
 #include "heatgeo/server/query_service.h"
 
+#include "heatgeo/error.h"
+#include "heatgeo/exact_geodesics.h"
 #include "heatgeo/server/domain_error.h"
+#include "heatgeo/server/mesh_id.h"
 #include "heatgeo/server/responses.h"
 
 namespace heatgeo::server {
@@ -8,6 +11,28 @@ namespace heatgeo::server {
 namespace {
 double msBetween(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+// Exact distances for each set, one thread, within `timeout_ms` for all of
+// them together. The ExactGeodesics is built per request rather than cached:
+// its preparation is O(F) (about 40 ms at 44k vertices), a few percent of
+// the query it serves, and it then holds no cache bytes.
+std::vector<std::vector<double>> exactFields(const core::Mesh& mesh,
+                                             const std::vector<std::vector<core::Source>>& sets,
+                                             double timeout_ms) {
+  const auto stop_at = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                          std::chrono::duration<double, std::milli>(timeout_ms));
+  core::ExactOptions options;
+  options.poll = [stop_at, timeout_ms] {
+    if (Clock::now() > stop_at) {
+      throw DomainError(Fault::kExactTimeout, "exact query ran past --exact-timeout-ms (" +
+                                                  std::to_string(timeout_ms) + " ms)");
+    }
+  };
+  const core::ExactGeodesics exact(mesh);
+  std::vector<std::vector<double>> out;
+  for (const auto& set : sets) out.push_back(exact.distance(set, options));
+  return out;
 }
 }  // namespace
 
@@ -37,20 +62,31 @@ HttpResponse QueryService::handleOn(const MeshRef& ref, const DistanceRequest& r
   }
   const core::HeatSolver& solver = *lookup.solver;
   checkAgainstMesh(req, solver);
+  const bool exact = req.method == DistanceMethod::kExact;
+  const Limits& limits = ctx_.config.limits;
+  if (exact && solver.numVertices() > limits.exact_max_vertices) {
+    throw core::Error(core::ErrorCode::kTooLarge,
+                      "method exact: the mesh has " + std::to_string(solver.numVertices()) +
+                          " vertices, more than the limit of " +
+                          std::to_string(limits.exact_max_vertices) + " (--exact-max-vertices)");
+  }
 
   DistanceFields out;
   const auto queued = Clock::now();
   Clock::time_point solve_start;
   Clock::time_point solve_end;
   auto solve = [&] {
+    // An exact run is single-threaded: it takes one unit.
     const std::size_t units =
-        ctx_.query_threads.acquire(who.name, ctx_.config.query_threads, deadline);
+        ctx_.query_threads.acquire(who.name, exact ? 1 : ctx_.config.query_threads, deadline);
     // Counted in heatgeo_overloaded_total once, where the response is encoded.
     if (units == 0) throw DomainError(Fault::kBusy, "too many queries in progress");
     ThreadBudget::Lease lease(ctx_.query_threads, units);
     const core::QueryOptions options{.threads = static_cast<unsigned>(units)};
     solve_start = Clock::now();
-    if (req.batched) {
+    if (exact) {
+      out.fields = exactFields(solver.mesh(), req.sets, limits.exact_timeout_ms);
+    } else if (req.batched) {
       out.fields = solver.distanceBatch(req.sets, options, nullptr);
     } else {
       out.fields.push_back(solver.distance(req.sets.front(), options, nullptr));
@@ -73,6 +109,11 @@ HttpResponse QueryService::handleOn(const MeshRef& ref, const DistanceRequest& r
       }
       field = std::move(at);
     }
+  }
+  out.method.exact = exact;
+  if (!exact) {
+    out.method.laplacian = std::string(laplacianName(solver.stats().laplacian));
+    out.method.time_step = solver.stats().time_step;
   }
   out.id = ref.id;
   out.vertices = solver.numVertices();

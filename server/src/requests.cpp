@@ -200,8 +200,17 @@ DistanceRequest parseDistanceRequest(const HttpRequest& req, const Limits& limit
   }
   if (!body.is_object()) throw badRequest("the body must be a JSON object");
   for (const auto& [key, value] : body.items()) {
-    if (key != "sources" && key != "source_sets" && key != "targets") {
-      throw badRequest("unknown key '" + key + "' (expected sources, source_sets, targets)");
+    if (key != "sources" && key != "source_sets" && key != "targets" && key != "method") {
+      throw badRequest("unknown key '" + key +
+                       "' (expected sources, source_sets, targets, method)");
+    }
+  }
+  if (body.contains("method")) {
+    const json& m = body["method"];
+    if (m == "exact") {
+      out.method = DistanceMethod::kExact;
+    } else if (m != "heat") {
+      throw badRequest("method must be \"heat\" or \"exact\", got " + m.dump());
     }
   }
   const bool has_sources = body.contains("sources");

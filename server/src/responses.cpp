@@ -23,6 +23,18 @@ HttpResponse jsonResponse(int status, const json& body) {
   return res;
 }
 
+json methodJson(const MethodInfo& m) {
+  if (m.exact) return {{"name", "exact"}};
+  return {{"name", "heat"}, {"laplacian", m.laplacian}, {"time_step", m.time_step}};
+}
+
+std::string methodHeader(const MethodInfo& m) {
+  if (m.exact) return "exact";
+  std::string t;
+  appendNumber(t, m.time_step);
+  return "heat; laplacian=" + m.laplacian + "; time_step=" + t;
+}
+
 HttpResponse binaryDistanceResponse(const DistanceFields& d) {
   HttpResponse res;
   const std::size_t count = d.fields.front().size();
@@ -41,6 +53,7 @@ HttpResponse binaryDistanceResponse(const DistanceFields& d) {
   res.setHeader("X-Heatgeo-Max-Distance", maxes);
   res.setHeader("X-Heatgeo-Solve-Ms", std::to_string(d.solve_ms));
   res.setHeader("X-Heatgeo-Cache", d.cache_hit ? "hit" : "miss");
+  res.setHeader("X-Heatgeo-Method", methodHeader(d.method));
   return res;
 }
 
@@ -71,6 +84,8 @@ HttpResponse jsonDistanceResponse(const DistanceFields& d) {
     out += ",";
     appendField(d.fields.front());
   }
+  out += ",\"method\":";
+  out += methodJson(d.method).dump();
   out += ",\"cache\":";
   out += d.cache_hit ? "\"hit\"" : "\"miss\"";
   out += ",\"timing\":{\"prepare_ms\":";
@@ -186,7 +201,7 @@ void ResponseEncoder::finish(const HttpRequest& req, HttpResponse& res,
     if (!any) res.setHeader("Vary", "Origin");
     res.setHeader("Access-Control-Expose-Headers",
                   "X-Request-Id, Retry-After, Location, WWW-Authenticate, X-Heatgeo-Count, "
-                  "X-Heatgeo-Fields, X-Heatgeo-Max-Distance, X-Heatgeo-Replica");
+                  "X-Heatgeo-Fields, X-Heatgeo-Max-Distance, X-Heatgeo-Replica, X-Heatgeo-Method");
   }
   if (res.body.size() >= 1024 && !res.header("Content-Encoding") && req.method != "HEAD") {
     if (auto ae = req.header("accept-encoding"); ae && acceptsGzip(*ae)) {

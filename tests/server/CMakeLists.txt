@@ -42,3 +42,5 @@ add_test(NAME server_readme_curl
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(server_readme_curl PROPERTIES TIMEOUT 60 LABELS server
                      ENVIRONMENT "HEATGEO_SERVER_BIN=$<TARGET_FILE:heatgeo-server>")
+# "method": "exact" on /distance and the method every response reports.
+heatgeo_add_test(test_server_exact SOURCES test_exact_query.cpp LIBS heatgeo_server_lib TIMEOUT 60)

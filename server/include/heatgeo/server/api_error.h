@@ -37,6 +37,7 @@ inline constexpr std::string_view kRateLimited = "rate_limited";
 inline constexpr std::string_view kConcurrencyLimit = "concurrency_limit";
 inline constexpr std::string_view kInsufficientStorage = "insufficient_storage";
 inline constexpr std::string_view kStoredMeshCorrupt = "stored_mesh_corrupt";
+inline constexpr std::string_view kExactTimeout = "exact_timeout";
 }  // namespace codes
 
 class ApiError : public std::runtime_error {

@@ -18,6 +18,11 @@ struct Limits {
   std::size_t max_sources = 10'000;  // per source set, and for targets
   std::size_t max_batch = 64;        // source sets per query
   double request_timeout_s = 30.0;   // waiting for query threads or a preparation
+  // Exact queries ("method": "exact") cost O(n^1.5) or more: their own
+  // bounds. A larger mesh is refused (413); a run past the time is stopped
+  // (504 exact_timeout). Defaults: about 10 s of work on one core.
+  std::uint64_t exact_max_vertices = 200'000;
+  double exact_timeout_ms = 10'000;
 };
 
 struct Config {

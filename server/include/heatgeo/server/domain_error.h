@@ -20,6 +20,7 @@ enum class Fault {
   kRateLimited,        // a client's requests per second
   kStoredMeshCorrupt,  // a stored mesh fails its checksum
   kOutOfSpace,         // the data directory's file system is full (ENOSPC, EDQUOT)
+  kExactTimeout,       // an exact query ran past --exact-timeout-ms
 };
 
 class DomainError : public std::runtime_error {

@@ -33,8 +33,13 @@ UploadRequest parseUploadRequest(const HttpRequest& req);
 // (application/octet-stream, text/plain, none), nullopt for unknown ones.
 std::optional<core::MeshFormat> formatFromContentType(std::string_view content_type);
 
+// How distances are computed: the heat method on the prepared solver, or
+// exact polyhedral geodesics (core/include/heatgeo/exact_geodesics.h).
+enum class DistanceMethod { kHeat, kExact };
+
 struct DistanceRequest {
   std::string mesh_id;
+  DistanceMethod method = DistanceMethod::kHeat;  // "method": "heat" | "exact"
   // One set for "sources"; several for "source_sets" (batched).
   std::vector<std::vector<core::Source>> sets;
   bool batched = false;
@@ -45,7 +50,7 @@ struct DistanceRequest {
 };
 
 // Parses {"sources": [...]} or {"source_sets": [[...], ...]}, optional
-// "targets". A source or target is a vertex index or {"face": f, "bary": [a, b, c]}.
+// "targets" and "method" ("heat", the default, or "exact"). A source or target is a vertex index or {"face": f, "bary": [a, b, c]}.
 // Checks counts against `limits`; index ranges are checked against the mesh
 // by checkAgainstMesh (422). Throws ApiError.
 DistanceRequest parseDistanceRequest(const HttpRequest& req, const Limits& limits);

@@ -29,8 +29,21 @@ nlohmann::json optionsJson(const MeshOptions& o);
 // A 204 without a body.
 HttpResponse noContent();
 
+// Which method produced a query's distances, as responses report it:
+// {"name": "heat", "laplacian": ..., "time_step": t} or {"name": "exact"}.
+struct MethodInfo {
+  bool exact = false;
+  std::string laplacian;  // heat only: the Laplacian used (kAuto resolved)
+  double time_step = 0;   // heat only: t
+};
+// The JSON object, and the X-Heatgeo-Method header's value
+// ("heat; laplacian=intrinsic_delaunay; time_step=0.0012" or "exact").
+nlohmann::json methodJson(const MethodInfo& m);
+std::string methodHeader(const MethodInfo& m);
+
 // The distances of one query, and where its time went, for encoding.
 struct DistanceFields {
+  MethodInfo method;
   std::string id;  // the API ID
   std::size_t vertices = 0;
   std::vector<std::vector<double>> fields;  // one per source set (at the targets, if given)
