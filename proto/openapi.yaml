@@ -232,6 +232,13 @@ paths:
         points are +inf (0x7f800000) where JSON has null.
         `X-Heatgeo-Max-Distance` lists each field's largest finite distance,
         comma-separated (`null` when none).
+
+        `"method": "exact"` computes exact polyhedral geodesic distances
+        instead of the heat method's (docs/algorithm.md#exact-geodesics):
+        slower, on one thread, within the server's `--exact-max-vertices`
+        (413 above it) and `--exact-timeout-ms` (504 `exact_timeout` past it).
+        Every response says which method produced it: `method` in JSON,
+        `X-Heatgeo-Method` in binary responses.
       requestBody:
         required: true
         content:
@@ -241,6 +248,7 @@ paths:
               vertices: {value: {sources: [0, 17]}}
               point: {value: {sources: [{face: 3, bary: [0.2, 0.3, 0.5]}], targets: [5, 9]}}
               batch: {value: {source_sets: [[0], [42]]}}
+              exact: {value: {sources: [0], method: exact}}
       responses:
         '200':
           description: Distances.
@@ -250,6 +258,7 @@ paths:
             X-Heatgeo-Max-Distance: {schema: {type: string}, description: 'per field, comma-separated (binary only)'}
             X-Heatgeo-Cache: {schema: {type: string, enum: [hit, miss]}, description: 'whether the solver was in memory (binary only; JSON has cache)'}
             X-Heatgeo-Solve-Ms: {schema: {type: number}, description: 'the solve time in milliseconds (binary only; JSON has timing)'}
+            X-Heatgeo-Method: {schema: {type: string}, description: '`heat; laplacian=L; time_step=t` or `exact` (binary only; JSON has method)'}
           content:
             application/json:
               schema: {$ref: 'schemas/distance_response.json'}
@@ -264,6 +273,7 @@ paths:
         '429': {$ref: '#/components/responses/TooManyRequests'}
         '500': {$ref: '#/components/responses/ServerError'}
         '503': {$ref: '#/components/responses/Overloaded'}
+        '504': {$ref: '#/components/responses/ExactTimeout'}
   /v1/meshes/{id}/geometry:
     parameters:
       - $ref: '#/components/parameters/MeshId'
@@ -456,6 +466,14 @@ components:
       description: >-
         The data directory's file system is full (insufficient_storage).
         Nothing of the upload was stored; retry once there is space.
+      content:
+        application/json:
+          schema: {$ref: 'schemas/error.json'}
+    ExactTimeout:
+      description: >-
+        An exact query ran past the server's --exact-timeout-ms
+        (exact_timeout). Retrying the same query does not help: use the heat
+        method or a smaller mesh.
       content:
         application/json:
           schema: {$ref: 'schemas/error.json'}

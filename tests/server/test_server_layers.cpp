@@ -88,6 +88,7 @@ TEST(ErrorMapping, EveryFaultHasItsStatusAndCode) {
       {Fault::kRateLimited, 429, "rate_limited", "1"},
       {Fault::kStoredMeshCorrupt, 500, "stored_mesh_corrupt", nullptr},
       {Fault::kOutOfSpace, 507, "insufficient_storage", nullptr},
+      {Fault::kExactTimeout, 504, "exact_timeout", nullptr},
   };
   for (const auto& row : rows) {
     const auto mapped =
