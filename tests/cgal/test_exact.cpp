@@ -6,11 +6,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
+#include <set>
 #include <limits>
 #include <string>
 #include <vector>
 
+#include "../core/exact_meshes.h"
 #include "exact_geodesics.h"
 #include "heatgeo/exact_geodesics.h"
 #include "heatgeo/generators.h"
@@ -59,7 +62,13 @@ void expectMatchesCgal(const Mesh& mesh, const std::vector<std::vector<Source>>&
     const std::vector<double> want = oracle.distances(sets[k]);
     ASSERT_EQ(got.size(), want.size());
     EXPECT_TRUE(std::none_of(got.begin(), got.end(), [](double x) { return std::isnan(x); }));
-    EXPECT_LE(worstDifference(got, want), kTolerance) << "source set " << k;
+    const double worst = worstDifference(got, want);
+    EXPECT_LE(worst, kTolerance) << "source set " << k;
+    // Not a vacuous comparison: most vertices are reached and compared.
+    const auto finite = std::count_if(want.begin(), want.end(), [](double x) { return x > 0 && std::isfinite(x); });
+    EXPECT_GT(finite, static_cast<std::ptrdiff_t>(want.size() / 4)) << "source set " << k;
+    std::printf("  set %zu: %zu vertices, %td compared, largest relative difference %.3g, %zu windows\n",
+                k, want.size(), finite, worst, stats.windows_propagated);
   }
 }
 
@@ -84,4 +93,55 @@ TEST(ExactVsCgal, ElephantSurfacePoints) {
   expectMatchesCgal(mesh, {{Source::atPoint(7, {0.2, 0.3, 0.5})},
                            {Source::atPoint(nf / 2, {0.5, 0.5, 0.0})},  // on an edge
                            {Source::atPoint(nf / 3, {0.6, 0.1, 0.3}), Source::atVertex(5)}});
+}
+
+TEST(ExactVsCgal, FandiskCreases) {
+  const Mesh mesh = loadMesh("fandisk.off");
+  const auto n = static_cast<std::uint32_t>(mesh.numVertices());
+  expectMatchesCgal(mesh, {vertices({n / 5}), vertices({0, n / 2, n - 1})});
+}
+
+TEST(ExactVsCgal, BoundaryHoles) {
+  // Boundary vertices are pseudo-sources; geodesics wrap around the holes.
+  const Mesh mesh = loadMesh("elephant-with-holes.off");
+  const auto n = static_cast<std::uint32_t>(mesh.numVertices());
+  expectMatchesCgal(mesh, {vertices({n / 3}), {Source::atPoint(11, {0.1, 0.8, 0.1})}});
+}
+
+TEST(ExactVsCgal, FlatGridWithHoles) {
+  // A nonconvex flat domain: paths bend at the holes' corners.
+  const Mesh grid = heatgeo::core::grid(24, 24);
+  Mesh mesh;
+  mesh.vertices = grid.vertices;
+  for (std::size_t f = 0; f < grid.numFaces(); ++f) {
+    const std::size_t cell = f / 2, x = cell % 24, y = cell / 24;
+    const bool hole = (x >= 5 && x < 9 && y >= 3 && y < 18) || (x >= 14 && x < 20 && y >= 8);
+    if (!hole) mesh.faces.push_back(grid.faces[f]);
+  }
+  expectMatchesCgal(mesh, {vertices({0}), vertices({24, 600}), {Source::atPoint(3, {1, 2, 3})}});
+}
+
+TEST(ExactVsCgal, SliversAndObtuseTriangles) {
+  const Mesh mesh = heatgeo::core::addSlivers(loadMesh("elephant.off"), 0.5, 7);
+  const auto n = static_cast<std::uint32_t>(mesh.numVertices());
+  expectMatchesCgal(mesh, {vertices({n / 7}), {Source::atPoint(100, {0.05, 0.9, 0.05})}});
+}
+
+TEST(ExactVsCgal, NonconvexPolyhedronSaddles) {
+  // The L-shaped prism and a cube with a notch cut out of one edge: saddle
+  // vertices along the reflex edges.
+  const Mesh prism = heatgeo::core::subdivide(heatgeo::core::subdivide(heatgeo::test::lPrism()));
+  expectMatchesCgal(prism, {vertices({0}), vertices({5, 40}), {Source::atPoint(17, {1, 1, 1})}});
+  std::set<heatgeo::test::Cell> notched;
+  for (int x = 0; x < 3; ++x)
+    for (int y = 0; y < 3; ++y)
+      for (int z = 0; z < 3; ++z)
+        if (!(x == 2 && z == 2)) notched.insert({x, y, z});
+  const Mesh notch = heatgeo::core::subdivide(heatgeo::test::voxelSurface(notched, 0.5));
+  expectMatchesCgal(notch, {vertices({3}), vertices({1, 77, 150})});
+}
+
+TEST(ExactVsCgal, SeveralComponents) {
+  const Mesh mesh = loadMesh("blobby_3cc.off");
+  expectMatchesCgal(mesh, {vertices({0}), {Source::atPoint(50, {0.3, 0.3, 0.4})}});
 }
