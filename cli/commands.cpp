@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "heatgeo/error.h"
+#include "heatgeo/exact_geodesics.h"
 #include "heatgeo/generators.h"
 #include "heatgeo/report.h"
 
@@ -96,14 +97,10 @@ int runInfo(const InfoArgs& args) {
   return 0;
 }
 
-int runDistance(const DistanceArgs& args) {
-  std::vector<core::Source> sources;
-  for (std::uint32_t v : args.vertex_sources) sources.push_back(core::Source::atVertex(v));
-  for (const std::string& p : args.point_sources) sources.push_back(parsePointSource(p));
-  if (sources.empty()) {
-    throw Error(ErrorCode::kInvalidInput, "give at least one --source or --point");
-  }
-  const core::ReadResult read = load(args.mesh, args.format);
+namespace {
+
+std::vector<double> heatDistance(const core::Mesh& mesh, std::span<const core::Source> sources,
+                                 const DistanceArgs& args) {
   core::PrepareOptions options;
   options.time_factor = args.time_factor;
   options.boundary = parseBoundary(args.boundary);
@@ -115,17 +112,20 @@ int runDistance(const DistanceArgs& args) {
   } else if (args.laplacian == "auto") {
     options.laplacian = core::LaplacianKind::kAuto;
   }
-  const auto solver = core::HeatSolver::prepare(read.mesh, options);
-  const std::vector<double> d = solver->distance(sources);
+  return core::HeatSolver::prepare(mesh, options)->distance(sources);
+}
 
-  const bool binary = args.out.size() >= 4 && args.out.ends_with(".bin");
+// One distance a line (inf where unreachable), or float64 little-endian to
+// a *.bin path; stdout when `path` is empty.
+int writeDistances(const std::vector<double>& d, const std::string& path) {
+  const bool binary = path.size() >= 4 && path.ends_with(".bin");
   if (binary) {
     static_assert(std::endian::native == std::endian::little,
                   "float64 output assumes little-endian");
-    std::ofstream out(args.out, std::ios::binary);
+    std::ofstream out(path, std::ios::binary);
     out.write(reinterpret_cast<const char*>(d.data()),
               static_cast<std::streamsize>(d.size() * sizeof(double)));
-    if (!out) throw Error(ErrorCode::kIo, "cannot write " + args.out);
+    if (!out) throw Error(ErrorCode::kIo, "cannot write " + path);
     return 0;
   }
   std::string text;
@@ -140,14 +140,30 @@ int runDistance(const DistanceArgs& args) {
     text.append(buf, end);
     text += '\n';
   }
-  if (args.out.empty()) {
+  if (path.empty()) {
     std::fwrite(text.data(), 1, text.size(), stdout);
     return std::ferror(stdout) ? 1 : 0;
   }
-  std::ofstream out(args.out, std::ios::binary);
+  std::ofstream out(path, std::ios::binary);
   out << text;
-  if (!out) throw Error(ErrorCode::kIo, "cannot write " + args.out);
+  if (!out) throw Error(ErrorCode::kIo, "cannot write " + path);
   return 0;
+}
+
+}  // namespace
+
+int runDistance(const DistanceArgs& args) {
+  std::vector<core::Source> sources;
+  for (std::uint32_t v : args.vertex_sources) sources.push_back(core::Source::atVertex(v));
+  for (const std::string& p : args.point_sources) sources.push_back(parsePointSource(p));
+  if (sources.empty()) {
+    throw Error(ErrorCode::kInvalidInput, "give at least one --source or --point");
+  }
+  const core::ReadResult read = load(args.mesh, args.format);
+  const std::vector<double> d = args.method == "exact"
+                                    ? core::ExactGeodesics(read.mesh).distance(sources)
+                                    : heatDistance(read.mesh, sources, args);
+  return writeDistances(d, args.out);
 }
 
 int runGenerate(const GenerateArgs& args) {

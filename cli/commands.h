@@ -25,6 +25,7 @@ struct DistanceArgs {
   double time_factor = 1.0;
   std::string boundary = "average";
   std::string laplacian = "auto";
+  std::string method = "heat";  // heat | exact (heatgeo/exact_geodesics.h)
   std::string out;  // empty: stdout; *.bin: float64 little-endian
 };
 

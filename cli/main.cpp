@@ -34,6 +34,11 @@ int main(int argc, char** argv) {
       ->add_option("--laplacian", dist.laplacian,
                    "auto | cotan | intrinsic_delaunay | intrinsic_delaunay_refined")
       ->check(CLI::IsMember({"auto", "cotan", "intrinsic_delaunay", "intrinsic_delaunay_refined"}));
+  dist_cmd
+      ->add_option("--method", dist.method,
+                   "heat (the heat method) | exact (exact polyhedral geodesics: slower; "
+                   "--time-factor, --boundary and --laplacian do not apply)")
+      ->check(CLI::IsMember({"heat", "exact"}));
   dist_cmd->add_option("--out", dist.out,
                        "Output file: one distance per line ('inf' if unreachable), or float64 "
                        "little-endian if it ends in .bin; default stdout");

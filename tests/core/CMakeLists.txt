@@ -21,3 +21,9 @@ add_test(NAME HeatSolver.BaselineKernels
          COMMAND test_core_heat --gtest_filter=HeatSolver.Batch*:FarField.*MatchSingles)
 set_tests_properties(HeatSolver.BaselineKernels PROPERTIES ENVIRONMENT HEATGEO_NO_AVX2=1 TIMEOUT 300
                                                           LABELS core)
+# The CLI's --method exact on a flat grid (Euclidean distances).
+if(TARGET heatgeo)
+  add_test(NAME cli_distance_exact COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli_exact.py)
+  set_tests_properties(cli_distance_exact PROPERTIES TIMEOUT 60 LABELS core
+                       ENVIRONMENT "HEATGEO_CLI_BIN=$<TARGET_FILE:heatgeo>")
+endif()
