@@ -34,6 +34,7 @@ struct Window {
 struct Stored {
   Front front;
   double b0, b1;
+  double least;        // its least distance over [b0, b1]
   std::uint32_t next;  // the edge's next older record
 };
 
@@ -138,9 +139,13 @@ Window Run::fromCanonical(const Window& w, Interval span) const {
 // Cuts `pieces` of front f by every record of `edge` newer than newer_than.
 void Run::cutByEdge(const Front& f, std::uint32_t edge, std::uint32_t newer_than,
                     Pieces& pieces) const {
+  // f is convex along the edge: its largest value is at an end of the span.
+  const double most =
+      std::max(f.at(pieces.item[0].lo), f.at(pieces.item[pieces.count - 1].hi));
   for (std::uint32_t r = head_[edge]; r != kNone && pieces.count > 0; r = stored_[r].next) {
     if (newer_than != kNone && r <= newer_than) break;
     const Stored& o = stored_[r];
+    if (o.least >= most) continue;  // nowhere shorter than f
     cutPieces(f, o.front, o.b0, o.b1, tuning::kExactPruneSlack, pieces);
   }
 }
@@ -160,7 +165,7 @@ void Run::admit(const Window& w) {
     return;
   }
   const auto id = static_cast<std::uint32_t>(stored_.size());
-  stored_.push_back(Stored{f, span.lo, span.hi, head_[e]});
+  stored_.push_back(Stored{f, span.lo, span.hi, w.key, head_[e]});
   head_[e] = id;
   for (std::size_t i = 0; i < pieces.count; ++i) {
     Window piece = fromCanonical(w, pieces.item[i]);
