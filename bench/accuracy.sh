@@ -7,6 +7,7 @@
 #   bench/out/accuracy.jsonl        one line per (mesh, variant)
 #   bench/out/accuracy-machine.md   the machine, read at run time (bench/machine.py)
 #   bench/out/accuracy.md           the Markdown tables (bench/accuracy_table.py)
+#   bench/out/exact.jsonl           exact geodesics against CGAL's (bench_exact), EXACT=1
 #   docs/accuracy-results.md        the generated page: machine, command, tables
 #
 # Environment:
@@ -15,6 +16,9 @@
 #             original surface, near and far from the source (heatgeo only: CGAL's
 #             heat method does not finish at these sizes in reasonable time).
 #             About 10 minutes and 8 GB on 2 cores.
+#   EXACT=1   0: skip the exact-geodesics speed comparison (fandisk 6.5k,
+#             elephant subdivided to 44k, fandisk subdivided to 104k; 3 runs each,
+#             about 5 minutes and 4 GB on 2 cores, nearly all of it CGAL's)
 #   EXTRA=    further bench_accuracy arguments (e.g. "--gen sphere:6")
 #   JOBS=2    build parallelism
 set -euo pipefail
@@ -23,11 +27,12 @@ repo="$(dirname "$here")"
 build="$repo/build-bench"
 out="$here/out"
 LARGE="${LARGE:-0}"
-command="LARGE=$LARGE${EXTRA:+ EXTRA=\"$EXTRA\"} bench/accuracy.sh"
+EXACT="${EXACT:-1}"
+command="EXACT=$EXACT LARGE=$LARGE${EXTRA:+ EXTRA=\"$EXTRA\"} bench/accuracy.sh"
 
 cmake -S "$repo" -B "$build" -DCMAKE_BUILD_TYPE=Release -DHEATGEO_BUILD_TESTS=OFF \
   -DHEATGEO_BUILD_SERVER=OFF -DHEATGEO_BUILD_BENCH=ON -DHEATGEO_WITH_CGAL=ON >/dev/null
-cmake --build "$build" -j"${JOBS:-2}" --target bench_accuracy
+cmake --build "$build" -j"${JOBS:-2}" --target bench_accuracy bench_exact bench_subdivide
 mkdir -p "$out/meshes"
 "$repo/scripts/cgal-meshes.sh" "$out/meshes"
 /usr/bin/python3 "$here/machine.py" "$build" >"$out/accuracy-machine.md"
@@ -46,4 +51,13 @@ fi
 /usr/bin/python3 "$here/accuracy_table.py" "$out/accuracy.jsonl" "${large[@]}" \
   --machine "$out/accuracy-machine.md" --command "$command" \
   --doc "$repo/docs/accuracy-results.md" >"$out/accuracy.md"
+
+if [[ "$EXACT" == 1 ]]; then
+  "$build/bench/bench_subdivide" "$m/elephant.off" "$m" --levels 2 --format ply >/dev/null
+  "$build/bench/bench_subdivide" "$m/fandisk.off" "$m" --levels 2 --format ply >/dev/null
+  "$build/bench/bench_exact" --runs 3 "$m/fandisk.off" "$m/elephant-s2.ply" "$m/fandisk-s2.ply" \
+    >"$out/exact.jsonl"
+  /usr/bin/python3 "$here/exact_table.py" "$out/exact.jsonl" | tee -a "$out/accuracy.md" \
+    >>"$repo/docs/accuracy-results.md"
+fi
 cat "$out/accuracy.md"

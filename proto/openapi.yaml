@@ -234,7 +234,7 @@ paths:
         comma-separated (`null` when none).
 
         `"method": "exact"` computes exact polyhedral geodesic distances
-        instead of the heat method's (docs/algorithm.md#exact-geodesics):
+        instead of the heat method's (docs/algorithm.md#exact-geodesics-method-exact):
         slower, on one thread, within the server's `--exact-max-vertices`
         (413 above it) and `--exact-timeout-ms` (504 `exact_timeout` past it).
         Every response says which method produced it: `method` in JSON,

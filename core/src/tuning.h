@@ -138,7 +138,7 @@ constexpr std::ptrdiff_t kPermuteRowBlock = 64;
 constexpr std::size_t kSimplicialInterleave = 8;
 
 // ---------------------------------------------------------------------------
-// Exact geodesics (core/src/exact/; evidence: docs/algorithm.md#exact-geodesics)
+// Exact geodesics (core/src/exact/; evidence: docs/algorithm.md#exact-geodesics-method-exact)
 // ---------------------------------------------------------------------------
 // A face whose height is below this fraction of its longest edge is flat:
 // no window enters it (the unfolding would divide by its height).

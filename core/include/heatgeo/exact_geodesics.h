@@ -7,7 +7,7 @@
 // reaches every point of it by a shorter path. Saddle vertices (angle sum of
 // 2π or more) and boundary vertices become pseudo-sources. Distances are
 // those of the straight lines in the unfolded triangle strips: exact up to
-// floating-point round-off (docs/algorithm.md#exact-geodesics).
+// floating-point round-off (docs/algorithm.md#exact-geodesics-method-exact).
 //
 // A prepared ExactGeodesics is immutable: distance() is const and safe to
 // call from many threads at once (each call has its own queue; one thread
