@@ -25,17 +25,18 @@ struct Window {
   double sigma;   // the source's own distance from the nearest real source
   std::uint32_t h;    // kNone: a vertex event (src emits when its distance is final)
   std::uint32_t src;  // the pseudo-source vertex, kNone for a surface-point source
-  std::uint32_t id;   // its record on the edge (Stored)
+  std::uint32_t id;   // its record's place in its edge's records (Stored)
 };
 
 // A window as its edge keeps it, in the frame of the edge's own halfedge
 // (Impl::edge_half), whole as it was created: each is a real path to every
-// point of its interval, so it may cut any later window there.
+// point of its interval, so it may cut any later window there. An edge's
+// records are contiguous, oldest first: a comparison scans them in order
+// rather than chasing links through the whole run's records.
 struct Stored {
   Front front;
   double b0, b1;
-  double least;        // its least distance over [b0, b1]
-  std::uint32_t next;  // the edge's next older record
+  double least;  // its least distance over [b0, b1]
 };
 
 struct Later {
@@ -100,8 +101,9 @@ class Run {
   const ExactOptions& options_;
   std::vector<double> dist_;
   std::vector<Window> heap_;
-  std::vector<Stored> stored_;
-  std::vector<std::uint32_t> head_ = std::vector<std::uint32_t>(m_.edge_half.size(), kNone);
+  std::vector<std::vector<Stored>> records_ =
+      std::vector<std::vector<Stored>>(m_.edge_half.size());
+  std::size_t record_bytes_ = 0;
 };
 
 // w's front and interval in its edge's frame (the twin's frame mirrors
@@ -136,15 +138,17 @@ Window Run::fromCanonical(const Window& w, Interval span) const {
   return out;
 }
 
-// Cuts `pieces` of front f by every record of `edge` newer than newer_than.
+// Cuts `pieces` of front f by every record of `edge` newer than newer_than
+// (kNone: all of them).
 void Run::cutByEdge(const Front& f, std::uint32_t edge, std::uint32_t newer_than,
                     Pieces& pieces) const {
   // f is convex along the edge: its largest value is at an end of the span.
   const double most =
       std::max(f.at(pieces.item[0].lo), f.at(pieces.item[pieces.count - 1].hi));
-  for (std::uint32_t r = head_[edge]; r != kNone && pieces.count > 0; r = stored_[r].next) {
-    if (newer_than != kNone && r <= newer_than) break;
-    const Stored& o = stored_[r];
+  const std::vector<Stored>& list = records_[edge];
+  const std::size_t first = newer_than == kNone ? 0 : std::size_t{newer_than} + 1;
+  for (std::size_t r = first; r < list.size() && pieces.count > 0; ++r) {
+    const Stored& o = list[r];
     if (o.least >= most) continue;  // nowhere shorter than f
     cutPieces(f, o.front, o.b0, o.b1, tuning::kExactPruneSlack, pieces);
   }
@@ -164,9 +168,11 @@ void Run::admit(const Window& w) {
     ++stats.windows_pruned;
     return;
   }
-  const auto id = static_cast<std::uint32_t>(stored_.size());
-  stored_.push_back(Stored{f, span.lo, span.hi, w.key, head_[e]});
-  head_[e] = id;
+  std::vector<Stored>& list = records_[e];
+  const auto id = static_cast<std::uint32_t>(list.size());
+  const std::size_t held = list.capacity();
+  list.push_back(Stored{f, span.lo, span.hi, w.key});
+  record_bytes_ += (list.capacity() - held) * sizeof(Stored);
   for (std::size_t i = 0; i < pieces.count; ++i) {
     Window piece = fromCanonical(w, pieces.item[i]);
     piece.id = id;
@@ -181,7 +187,7 @@ void Run::push(const Window& w) {
   if (heap_.size() > stats.peak_queue) {
     stats.peak_queue = heap_.size();
     stats.peak_bytes = heap_.capacity() * sizeof(Window) + dist_.capacity() * sizeof(double) +
-                       stored_.capacity() * sizeof(Stored) + head_.capacity() * sizeof(std::uint32_t);
+                       record_bytes_ + records_.capacity() * sizeof(std::vector<Stored>);
   }
 }
 
