@@ -178,24 +178,28 @@ export class Client {
    * Geodesic distance from the nearest source to every vertex (vertex order)
    * or to each target; Infinity where no source reaches.
    * @param {Source[]} sources
-   * @param {{targets?: Source[], binary?: boolean, signal?: AbortSignal}} [options]
+   * @param {{targets?: Source[], binary?: boolean, method?: 'heat'|'exact', signal?: AbortSignal}} [options]
    *   binary (default true): float32 transfer, a Float32Array; false: JSON, an
-   *   Array of numbers in double precision
+   *   Array of numbers in double precision. method: 'heat' (the server's
+   *   default) or 'exact' (exact polyhedral geodesics: slower, within the
+   *   server's exact limits)
    * @returns {Promise<Float32Array|number[]>}
    */
-  async distance(id, sources, { targets, binary = true, signal } = {}) {
-    const payload = { sources, ...(targets ? { targets } : {}) };
+  async distance(id, sources, { targets, binary = true, method, signal } = {}) {
+    const payload = { sources, ...(targets ? { targets } : {}), ...(method ? { method } : {}) };
     return (await this.#distances(id, payload, binary, signal)).fields[0];
   }
 
   /**
    * One field per source set, in one batched solve.
    * @param {Source[][]} sourceSets
-   * @param {{targets?: Source[], binary?: boolean, signal?: AbortSignal}} [options]
+   * @param {{targets?: Source[], binary?: boolean, method?: 'heat'|'exact', signal?: AbortSignal}} [options]
    * @returns {Promise<Array<Float32Array|number[]>>}
    */
-  async distanceBatch(id, sourceSets, { targets, binary = true, signal } = {}) {
-    const payload = { source_sets: sourceSets, ...(targets ? { targets } : {}) };
+  async distanceBatch(id, sourceSets, { targets, binary = true, method, signal } = {}) {
+    const payload = {
+      source_sets: sourceSets, ...(targets ? { targets } : {}), ...(method ? { method } : {}),
+    };
     return (await this.#distances(id, payload, binary, signal)).fields;
   }
 

@@ -132,6 +132,20 @@ describe('against the real server', () => {
     assert.ok(sum / n < 0.03, `mean relative error ${sum / n}`);
   });
 
+  test('method exact gives the edge lengths to the neighbours', async () => {
+    // On a convex polyhedron the geodesic between adjacent vertices is their edge.
+    const d = await client.distance(mesh.id, [0], { binary: false, method: 'exact' });
+    const p = sphere.verts[0];
+    const neighbours = new Set(sphere.faces.filter((f) => f.includes(0)).flat().filter((v) => v !== 0));
+    for (const v of neighbours) {
+      const q = sphere.verts[v];
+      const edge = Math.hypot(p[0] - q[0], p[1] - q[1], p[2] - q[2]);
+      assert.ok(Math.abs(d[v] - edge) <= 1e-12, `vertex ${v}: ${d[v]} against ${edge}`);
+    }
+    const [first] = await client.distanceBatch(mesh.id, [[0]], { binary: false, method: 'exact' });
+    assert.deepEqual(first, d);
+  });
+
   test('JSON equals float32 to float32 precision', async () => {
     const bin = await client.distance(mesh.id, [5]);
     const json = await client.distance(mesh.id, [5], { binary: false });

@@ -72,6 +72,19 @@ class LiveServer(unittest.TestCase):
             1 for b in truth if b > 0.3)
         self.assertLess(mean_rel, 0.03)  # level 3: 642 vertices, the method's error is ~1%
 
+    def test_exact_method_gives_edge_lengths_to_neighbours(self):
+        # On a convex polyhedron the geodesic between adjacent vertices is their edge.
+        verts, faces = self.sphere
+        d = self.client.distance(self.mesh.id, [0], binary=False, method="exact")
+        neighbours = {v for f in faces if 0 in f for v in f if v != 0}
+        for v in neighbours:
+            self.assertAlmostEqual(d[v], math.dist(verts[0], verts[v]), delta=1e-12)
+        fields = self.client.distance_batch(self.mesh.id, [[0], [3]], binary=False, method="exact")
+        self.assertEqual(fields[0], d)
+        with self.assertRaises(heatgeo.ApiError) as e:
+            self.client.distance(self.mesh.id, [0], method="fast")
+        self.assertEqual(e.exception.status, 400)
+
     def test_binary_equals_json_to_float32(self):
         js = self.client.distance(self.mesh.id, [5], binary=False)
         arr = self.client.distance(self.mesh.id, [5], binary=True)

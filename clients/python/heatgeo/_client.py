@@ -198,7 +198,7 @@ class Client:
     # ------------------------------------------------------------ queries
 
     def distance(self, id: str, sources: Sequence[Source], targets: Optional[Sequence[Source]] = None,
-                 binary: Optional[bool] = None) -> Any:
+                 binary: Optional[bool] = None, method: Optional[str] = None) -> Any:
         """Geodesic distance from the nearest of ``sources`` to every vertex (in
         vertex order) or to each of ``targets``; ``math.inf`` where no source
         reaches (another component).
@@ -206,8 +206,12 @@ class Client:
         binary: transfer float32 instead of JSON (default: when numpy is
         installed, which then returns a numpy array; otherwise a list of
         floats in double precision).
+        method: ``"heat"`` (the server's default) or ``"exact"`` (exact
+        polyhedral geodesics: slower, within the server's exact limits).
         """
         payload: Dict[str, Any] = {"sources": _sources_json(sources)}
+        if method is not None:
+            payload["method"] = method
         if targets is not None:
             payload["targets"] = _sources_json(targets)
         fields = self._distances(id, payload, binary)
@@ -215,11 +219,13 @@ class Client:
 
     def distance_batch(self, id: str, source_sets: Sequence[Sequence[Source]],
                        targets: Optional[Sequence[Source]] = None,
-                       binary: Optional[bool] = None) -> Any:
+                       binary: Optional[bool] = None, method: Optional[str] = None) -> Any:
         """One distance field per source set, in one batched solve on the server
         (cheaper per set than separate calls). A list of fields (or, binary
-        with numpy, a 2-D array with one row per set)."""
+        with numpy, a 2-D array with one row per set). method: as distance()."""
         payload: Dict[str, Any] = {"source_sets": [_sources_json(s) for s in source_sets]}
+        if method is not None:
+            payload["method"] = method
         if targets is not None:
             payload["targets"] = _sources_json(targets)
         return self._distances(id, payload, binary)
