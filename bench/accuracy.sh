@@ -55,8 +55,9 @@ fi
 if [[ "$EXACT" == 1 ]]; then
   "$build/bench/bench_subdivide" "$m/elephant.off" "$m" --levels 2 --format ply >/dev/null
   "$build/bench/bench_subdivide" "$m/fandisk.off" "$m" --levels 2 --format ply >/dev/null
-  "$build/bench/bench_exact" --runs 3 "$m/fandisk.off" "$m/elephant-s2.ply" "$m/fandisk-s2.ply" \
-    >"$out/exact.jsonl"
+  "$build/bench/bench_exact" --runs 3 "$m/fandisk.off" "$m/elephant-s2.ply" >"$out/exact.jsonl"
+  # One run at 104k: CGAL's alone takes minutes and gigabytes there.
+  "$build/bench/bench_exact" --runs 1 "$m/fandisk-s2.ply" >>"$out/exact.jsonl"
   /usr/bin/python3 "$here/exact_table.py" "$out/exact.jsonl" | tee -a "$out/accuracy.md" \
     >>"$repo/docs/accuracy-results.md"
 fi

@@ -39,7 +39,7 @@ struct ExactStats {
   std::size_t windows_pruned = 0;      // windows dropped by the vertex tests
   std::size_t pseudo_sources = 0;      // vertices that emitted windows (sources included)
   std::size_t peak_queue = 0;          // most windows on the queue at once
-  std::size_t peak_bytes = 0;          // the queue's and distance arrays' bytes at that point
+  std::size_t peak_bytes = 0;          // the queue, edge records and distances at that point
   double total_ms = 0;
 };
 

@@ -184,11 +184,11 @@ void Run::admit(const Window& w) {
 void Run::push(const Window& w) {
   heap_.push_back(w);
   std::push_heap(heap_.begin(), heap_.end(), Later{});
-  if (heap_.size() > stats.peak_queue) {
-    stats.peak_queue = heap_.size();
-    stats.peak_bytes = heap_.capacity() * sizeof(Window) + dist_.capacity() * sizeof(double) +
-                       record_bytes_ + records_.capacity() * sizeof(std::vector<Stored>);
-  }
+  stats.peak_queue = std::max(stats.peak_queue, heap_.size());
+  // Records only grow and the queue's capacity only grows: the sum now is
+  // the most held so far.
+  stats.peak_bytes = heap_.capacity() * sizeof(Window) + dist_.capacity() * sizeof(double) +
+                     record_bytes_ + records_.capacity() * sizeof(std::vector<Stored>);
 }
 
 void Run::relax(std::uint32_t v, double d) {
