@@ -27,7 +27,7 @@ struct Interval {
 // would need more, the piece is kept whole (a window kept is never wrong).
 struct Pieces {
   static constexpr std::size_t kMaxPieces = 8;
-  std::array<Interval, kMaxPieces> item{};
+  std::array<Interval, kMaxPieces> item;  // the first `count` are set
   std::size_t count = 0;
 };
 
