@@ -17,8 +17,8 @@
 #             heat method does not finish at these sizes in reasonable time).
 #             About 10 minutes and 8 GB on 2 cores.
 #   EXACT=1   0: skip the exact-geodesics speed comparison (fandisk 6.5k,
-#             elephant subdivided to 44k, fandisk subdivided to 104k; 3 runs each,
-#             about 5 minutes and 4 GB on 2 cores, nearly all of it CGAL's)
+#             elephant subdivided to 44k: 3 runs each; fandisk subdivided to 104k:
+#             one run, where CGAL alone takes about 4 minutes and 11 GB)
 #   EXTRA=    further bench_accuracy arguments (e.g. "--gen sphere:6")
 #   JOBS=2    build parallelism
 set -euo pipefail
