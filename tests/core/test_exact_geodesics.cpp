@@ -74,6 +74,14 @@ TEST(ExactGeodesics, JitteredAndSliverSquaresAreEuclidean) {
   }
 }
 
+TEST(ExactGeodesics, FaceOrientationDoesNotMatter) {
+  // Frames come from edge lengths alone: flipping faces changes nothing.
+  Mesh mesh = heatgeo::core::irregularSquare(10, 1.0, 0.3, 9);
+  for (std::size_t f = 0; f < mesh.numFaces(); f += 3) std::swap(mesh.faces[f][0], mesh.faces[f][1]);
+  const ExactGeodesics exact(mesh);
+  expectEuclidean(mesh, exact.distance(std::vector{Source::atVertex(17)}), mesh.vertices[17]);
+}
+
 TEST(ExactGeodesics, SeveralSourcesTakeTheNearest) {
   const Mesh mesh = heatgeo::core::grid(10, 10);
   const ExactGeodesics exact(mesh);
