@@ -39,8 +39,14 @@ struct Stored {
   double least;  // its least distance over [b0, b1]
 };
 
+// The queue orders small entries; the windows wait in slots of a pool
+// (reused once taken), so a heap step moves 16 bytes, not a whole window.
+struct Entry {
+  double key;
+  std::uint32_t slot;
+};
 struct Later {
-  bool operator()(const Window& a, const Window& b) const { return a.key > b.key; }
+  bool operator()(const Entry& a, const Entry& b) const { return a.key > b.key; }
 };
 
 Point2 sub(Point2 a, Point2 b) { return {a.x - b.x, a.y - b.y}; }
@@ -100,7 +106,9 @@ class Run {
   const Impl& m_;
   const ExactOptions& options_;
   std::vector<double> dist_;
-  std::vector<Window> heap_;
+  std::vector<Entry> heap_;
+  std::vector<Window> pool_;
+  std::vector<std::uint32_t> free_;
   std::vector<std::vector<Stored>> records_ =
       std::vector<std::vector<Stored>>(m_.edge_half.size());
   std::size_t record_bytes_ = 0;
@@ -182,12 +190,22 @@ void Run::admit(const Window& w) {
 }
 
 void Run::push(const Window& w) {
-  heap_.push_back(w);
+  std::uint32_t slot;
+  if (free_.empty()) {
+    slot = static_cast<std::uint32_t>(pool_.size());
+    pool_.push_back(w);
+  } else {
+    slot = free_.back();
+    free_.pop_back();
+    pool_[slot] = w;
+  }
+  heap_.push_back(Entry{w.key, slot});
   std::push_heap(heap_.begin(), heap_.end(), Later{});
   stats.peak_queue = std::max(stats.peak_queue, heap_.size());
   // Records only grow and the queue's capacity only grows: the sum now is
   // the most held so far.
-  stats.peak_bytes = heap_.capacity() * sizeof(Window) + dist_.capacity() * sizeof(double) +
+  stats.peak_bytes = heap_.capacity() * sizeof(Entry) + pool_.capacity() * sizeof(Window) +
+                     free_.capacity() * sizeof(std::uint32_t) + dist_.capacity() * sizeof(double) +
                      record_bytes_ + records_.capacity() * sizeof(std::vector<Stored>);
 }
 
@@ -376,8 +394,10 @@ void Run::run() {
   while (!heap_.empty()) {
     if (++events % tuning::kExactPollEvents == 0 && options_.poll) options_.poll();
     std::pop_heap(heap_.begin(), heap_.end(), Later{});
-    const Window w = heap_.back();
+    const std::uint32_t slot = heap_.back().slot;
     heap_.pop_back();
+    const Window w = pool_[slot];
+    free_.push_back(slot);
     if (w.h == kNone) {
       // A vertex's distance is final when it leaves the queue (every key
       // left is at least as large); a later event of it replaced this one.
