@@ -10,6 +10,7 @@
 #include <optional>
 
 #include "heatgeo/error.h"
+#include "heatgeo/exact_geodesics.h"
 #include "heatgeo/generators.h"
 #include "heatgeo/report.h"
 #include "progress.h"
@@ -102,19 +103,12 @@ int runInfo(const InfoArgs& args) {
   return 0;
 }
 
-int runDistance(const DistanceArgs& args) {
-  std::vector<core::Source> sources;
-  for (std::uint32_t v : args.vertex_sources) sources.push_back(core::Source::atVertex(v));
-  for (const std::string& p : args.point_sources) sources.push_back(parsePointSource(p));
-  if (sources.empty()) {
-    throw Error(ErrorCode::kInvalidInput, "give at least one --source or --point");
-  }
-  // Reading, preparing and the query, on one line while they run (progress.h).
-  std::optional<ProgressLine> progress(std::in_place, ProgressLine::stderrIsTerminal());
-  progress->set("reading");
-  const core::ReadResult read = load(args.mesh, args.format);
+namespace {
+
+std::vector<double> heatDistance(const core::Mesh& mesh, std::span<const core::Source> sources,
+                                 const DistanceArgs& args, ProgressLine& progress) {
   core::PrepareOptions options;
-  options.progress = progress->prepareCallback();
+  options.progress = progress.prepareCallback();
   options.time_factor = args.time_factor;
   options.boundary = parseBoundary(args.boundary);
   options.laplacian = core::LaplacianKind::kCotan;
@@ -125,19 +119,22 @@ int runDistance(const DistanceArgs& args) {
   } else if (args.laplacian == "auto") {
     options.laplacian = core::LaplacianKind::kAuto;
   }
-  const auto solver = core::HeatSolver::prepare(read.mesh, options);
-  progress->set("solving");
-  const std::vector<double> d = solver->distance(sources);
-  progress.reset();  // cleared before any output
+  const auto solver = core::HeatSolver::prepare(mesh, options);
+  progress.set("solving");
+  return solver->distance(sources);
+}
 
-  const bool binary = args.out.size() >= 4 && args.out.ends_with(".bin");
+// One distance a line (inf where unreachable), or float64 little-endian to
+// a *.bin path; stdout when `path` is empty.
+int writeDistances(const std::vector<double>& d, const std::string& path) {
+  const bool binary = path.size() >= 4 && path.ends_with(".bin");
   if (binary) {
     static_assert(std::endian::native == std::endian::little,
                   "float64 output assumes little-endian");
-    std::ofstream out(args.out, std::ios::binary);
+    std::ofstream out(path, std::ios::binary);
     out.write(reinterpret_cast<const char*>(d.data()),
               static_cast<std::streamsize>(d.size() * sizeof(double)));
-    if (!out) throw Error(ErrorCode::kIo, "cannot write " + args.out);
+    if (!out) throw Error(ErrorCode::kIo, "cannot write " + path);
     return 0;
   }
   std::string text;
@@ -152,14 +149,35 @@ int runDistance(const DistanceArgs& args) {
     text.append(buf, end);
     text += '\n';
   }
-  if (args.out.empty()) {
+  if (path.empty()) {
     std::fwrite(text.data(), 1, text.size(), stdout);
     return std::ferror(stdout) ? 1 : 0;
   }
-  std::ofstream out(args.out, std::ios::binary);
+  std::ofstream out(path, std::ios::binary);
   out << text;
-  if (!out) throw Error(ErrorCode::kIo, "cannot write " + args.out);
+  if (!out) throw Error(ErrorCode::kIo, "cannot write " + path);
   return 0;
+}
+
+}  // namespace
+
+int runDistance(const DistanceArgs& args) {
+  std::vector<core::Source> sources;
+  for (std::uint32_t v : args.vertex_sources) sources.push_back(core::Source::atVertex(v));
+  for (const std::string& p : args.point_sources) sources.push_back(parsePointSource(p));
+  if (sources.empty()) {
+    throw Error(ErrorCode::kInvalidInput, "give at least one --source or --point");
+  }
+  // Reading, preparing and the query, on one line while they run (progress.h).
+  std::optional<ProgressLine> progress(std::in_place, ProgressLine::stderrIsTerminal());
+  progress->set("reading");
+  const core::ReadResult read = load(args.mesh, args.format);
+  if (args.method == "exact") progress->set("exact propagation");
+  const std::vector<double> d = args.method == "exact"
+                                    ? core::ExactGeodesics(read.mesh).distance(sources)
+                                    : heatDistance(read.mesh, sources, args, *progress);
+  progress.reset();  // cleared before any output
+  return writeDistances(d, args.out);
 }
 
 int runGenerate(const GenerateArgs& args) {

@@ -6,6 +6,7 @@ heatgeo_add_test(test_core_operators SOURCES test_operators.cpp test_topology.cp
 target_include_directories(test_core_operators PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
 heatgeo_add_test(test_core_heat SOURCES test_heat_solver.cpp test_heat_accuracy.cpp test_far_field.cpp test_intrinsic.cpp test_refine.cpp
                  test_prepare_progress.cpp)
+heatgeo_add_test(test_core_exact SOURCES test_exact_geodesics.cpp)
 # Every thread budget against one thread, on meshes where every parallel path runs.
 heatgeo_add_test(test_core_threads SOURCES test_threads.cpp)
 # The Cholesky tests again on the compact kernels' SSE2 baseline (they take
@@ -21,3 +22,9 @@ add_test(NAME HeatSolver.BaselineKernels
          COMMAND test_core_heat --gtest_filter=HeatSolver.Batch*:FarField.*MatchSingles)
 set_tests_properties(HeatSolver.BaselineKernels PROPERTIES ENVIRONMENT HEATGEO_NO_AVX2=1 TIMEOUT 300
                                                           LABELS core)
+# The CLI's --method exact on a flat grid (Euclidean distances).
+if(TARGET heatgeo)
+  add_test(NAME cli_distance_exact COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli_exact.py)
+  set_tests_properties(cli_distance_exact PROPERTIES TIMEOUT 60 LABELS core
+                       ENVIRONMENT "HEATGEO_CLI_BIN=$<TARGET_FILE:heatgeo>")
+endif()

@@ -89,6 +89,7 @@ TEST(ErrorMapping, EveryFaultHasItsStatusAndCode) {
       {Fault::kStoredMeshCorrupt, 500, "stored_mesh_corrupt", nullptr},
       {Fault::kOutOfSpace, 507, "insufficient_storage", nullptr},
       {Fault::kMeshPreparing, 503, "mesh_preparing", "1"},
+      {Fault::kExactTimeout, 504, "exact_timeout", nullptr},
   };
   for (const auto& row : rows) {
     const auto mapped =

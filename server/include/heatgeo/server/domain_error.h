@@ -21,6 +21,7 @@ enum class Fault {
   kStoredMeshCorrupt,  // a stored mesh fails its checksum
   kOutOfSpace,         // the data directory's file system is full (ENOSPC, EDQUOT)
   kMeshPreparing,      // the mesh's preparation did not finish by the deadline: retry
+  kExactTimeout,       // an exact query ran past --exact-timeout-ms
 };
 
 class DomainError : public std::runtime_error {
