@@ -27,6 +27,11 @@ add_library(heatgeo_core
   src/heat/field_avx2.cpp
   src/heat/query.cpp
   src/heat/sources.cpp
+  # Geodesic paths (heatgeo/geodesic_path.h):
+  src/path/topology.cpp
+  src/path/trace.cpp
+  src/path/strip.cpp
+  src/path/geodesic_path.cpp
   # Readers and the validation report:
   src/io.cpp
   src/io_off.cpp

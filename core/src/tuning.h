@@ -137,4 +137,15 @@ constexpr std::ptrdiff_t kPermuteRowBlock = 64;
 // doubles, one cache line a row. (docs/performance-factor.md#simplicial-solves)
 constexpr std::size_t kSimplicialInterleave = 8;
 
+// ---------------------------------------------------------------------------
+// Geodesic paths (core/src/path/; docs/algorithm.md#paths)
+// ---------------------------------------------------------------------------
+// Rounds of rerouting a path's strip around vertices it wrongly wraps: each
+// round shortens the path; far above what the test meshes need, a bound
+// against round-off cycling.
+constexpr std::size_t kPathMaxReroutes = 10'000;
+// A bend is rerouted when the vertex's angle on its other side is below π by
+// more than this (radians): round-off in an angle sum, not a real shortcut.
+constexpr double kPathAngleSlack = 1e-9;
+
 }  // namespace heatgeo::core::tuning

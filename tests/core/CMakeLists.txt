@@ -20,3 +20,5 @@ add_test(NAME HeatSolver.BaselineKernels
          COMMAND test_core_heat --gtest_filter=HeatSolver.Batch*:FarField.*MatchSingles)
 set_tests_properties(HeatSolver.BaselineKernels PROPERTIES ENVIRONMENT HEATGEO_NO_AVX2=1 TIMEOUT 300
                                                           LABELS core)
+# Geodesic paths on analytic surfaces (heatgeo/geodesic_path.h).
+heatgeo_add_test(test_core_paths SOURCES test_geodesic_path.cpp)

@@ -1,0 +1,121 @@
+// Geodesic paths (geodesic_path.h): ends checked and normalized, then the
+// trace (trace.cpp) and the straightening (strip.cpp) for each target.
+#include "heatgeo/geodesic_path.h"
+
+#include <algorithm>
+#include <string>
+
+#include "heatgeo/error.h"
+#include "parallel.h"
+#include "path/path_internal.h"
+
+namespace heatgeo::core {
+
+struct PathTracer::Impl {
+  explicit Impl(const Mesh& mesh) : topo(mesh) {}
+  path::Topology topo;
+};
+
+namespace {
+
+// The end as a face and weights; a vertex end takes the first face around
+// it. nullopt for a vertex no face holds.
+std::optional<path::Endpoint> endpoint(const path::Topology& topo, const Source& s) {
+  path::Endpoint e;
+  if (s.kind == Source::Kind::kVertex) {
+    const auto around = topo.facesAround(s.vertex);
+    if (around.empty()) return std::nullopt;
+    e.vertex = s.vertex;
+    e.face = around[0];
+    e.bary = {0, 0, 0};
+    e.bary[static_cast<std::size_t>(topo.cornerOf(e.face, s.vertex))] = 1;
+    return e;
+  }
+  e.face = s.point.face;
+  const double sum = s.point.bary[0] + s.point.bary[1] + s.point.bary[2];
+  for (int k = 0; k < 3; ++k) e.bary[k] = s.point.bary[k] / sum;
+  for (int k = 0; k < 3; ++k) {
+    if (e.bary[k] >= 1 - 1e-12) {  // on a corner: a vertex end
+      e.vertex = topo.mesh.faces[e.face][k];
+      e.bary = {0, 0, 0};
+      e.bary[k] = 1;
+    }
+  }
+  return e;
+}
+
+bool reachable(const path::Topology& topo, std::span<const double> field,
+               const path::Endpoint& e) {
+  if (e.vertex != path::kNone) return std::isfinite(field[e.vertex]);
+  return std::all_of(topo.mesh.faces[e.face].begin(), topo.mesh.faces[e.face].end(),
+                     [&](std::uint32_t v) { return std::isfinite(field[v]); });
+}
+
+}  // namespace
+
+PathTracer::PathTracer(const Mesh& mesh) : impl_(std::make_unique<Impl>(mesh)) {}
+PathTracer::~PathTracer() = default;
+
+std::optional<GeodesicPath> PathTracer::path(std::span<const double> field, const Source& source,
+                                             const Source& target) const {
+  const path::Topology& topo = impl_->topo;
+  if (field.size() != topo.mesh.vertices.size()) {
+    throw Error(ErrorCode::kInvalidInput, "path: the field has " + std::to_string(field.size()) +
+                                              " values for " +
+                                              std::to_string(topo.mesh.vertices.size()) +
+                                              " vertices");
+  }
+  const std::optional<path::Endpoint> s = endpoint(topo, source);
+  const std::optional<path::Endpoint> t = endpoint(topo, target);
+  const bool same_vertex = s && t && s->vertex != path::kNone && s->vertex == t->vertex;
+  if (source.kind == Source::Kind::kVertex && target.kind == Source::Kind::kVertex &&
+      source.vertex == target.vertex) {
+    // One point, also for a vertex no face holds.
+    GeodesicPath one;
+    PathPoint p;
+    if (s) p.point = SurfacePoint{s->face, s->bary};
+    p.xyz = topo.mesh.vertices[source.vertex];
+    one.points.push_back(p);
+    return one;
+  }
+  if (!s || !t || !reachable(topo, field, *t) || !reachable(topo, field, *s)) return std::nullopt;
+  const Vec3 ps = topo.position(s->face, s->bary), pt = topo.position(t->face, t->bary);
+  if (same_vertex || path::norm(path::sub(ps, pt)) <= 1e-14 * (1 + path::norm(ps))) {
+    GeodesicPath one;
+    one.points.push_back({SurfacePoint{s->face, s->bary}, ps});
+    return one;
+  }
+  std::vector<std::uint32_t> strip = path::traceStrip(topo, field, *s, *t);
+  if (strip.empty()) return std::nullopt;  // apart but for a nonmanifold vertex
+  std::reverse(strip.begin(), strip.end());
+  return path::straighten(topo, std::move(strip), *s, *t);
+}
+
+std::vector<std::optional<GeodesicPath>> PathTracer::paths(std::span<const double> field,
+                                                           const Source& source,
+                                                           std::span<const Source> targets,
+                                                           unsigned threads) const {
+  std::vector<std::optional<GeodesicPath>> out(targets.size());
+  const std::size_t parts =
+      std::min<std::size_t>(detail::resolveThreads(threads), std::max<std::size_t>(1, targets.size()));
+  detail::runParts(parts, [&](std::size_t part, std::size_t count) {
+    const auto [begin, end] = detail::partOf(targets.size(), part, count);
+    for (std::size_t i = begin; i < end; ++i) out[i] = path(field, source, targets[i]);
+  });
+  return out;
+}
+
+std::vector<std::optional<GeodesicPath>> geodesicPaths(const HeatSolver& solver,
+                                                       const Source& source,
+                                                       std::span<const Source> targets,
+                                                       const QueryOptions& options) {
+  if (targets.empty()) throw Error(ErrorCode::kInvalidInput, "path: no targets");
+  solver.checkSources(std::span<const Source>(&source, 1));
+  solver.checkSources(targets);
+  const std::vector<double> field = solver.distance(std::span<const Source>(&source, 1), options);
+  const PathTracer tracer(solver.mesh());
+  return tracer.paths(field, source, targets,
+                      options.threads != 0 ? options.threads : solver.stats().threads);
+}
+
+}  // namespace heatgeo::core
