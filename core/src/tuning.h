@@ -147,5 +147,9 @@ constexpr std::size_t kPathMaxReroutes = 10'000;
 // A bend is rerouted when the vertex's angle on its other side is below π by
 // more than this (radians): round-off in an angle sum, not a real shortcut.
 constexpr double kPathAngleSlack = 1e-9;
+// Rounds of trying the other side of a path's saddle vertices (each round
+// keeps the first shorter path found): a geodesic caught on a saddle is
+// rarely more than one or two saddles from the shortest.
+constexpr std::size_t kPathSaddleRounds = 8;
 
 }  // namespace heatgeo::core::tuning

@@ -6,3 +6,10 @@ if(HEATGEO_WITH_CGAL)
     LIBS heatgeo_cgal_oracle
     TIMEOUT 300)
 endif()
+# Geodesic path lengths against CGAL's exact distances.
+if(HEATGEO_WITH_CGAL)
+  heatgeo_add_test(test_cgal_paths
+    SOURCES test_paths.cpp
+    LIBS heatgeo_cgal_oracle
+    TIMEOUT 300)
+endif()

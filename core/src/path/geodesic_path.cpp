@@ -56,9 +56,14 @@ bool reachable(const path::Topology& topo, std::span<const double> field,
 PathTracer::PathTracer(const Mesh& mesh) : impl_(std::make_unique<Impl>(mesh)) {}
 PathTracer::~PathTracer() = default;
 
-std::optional<GeodesicPath> PathTracer::path(std::span<const double> field, const Source& source,
-                                             const Source& target) const {
-  const path::Topology& topo = impl_->topo;
+namespace {
+
+// The shorter of the straightened heat trace and the straightened edge-tree
+// route: each is a geodesic, and either can be caught on the wrong side of
+// a saddle vertex where the other is not (docs/algorithm.md#paths).
+std::optional<GeodesicPath> pathBetween(const path::Topology& topo, std::span<const double> field,
+                                        const Source& source, const Source& target,
+                                        const path::VertexTree* shared_tree) {
   if (field.size() != topo.mesh.vertices.size()) {
     throw Error(ErrorCode::kInvalidInput, "path: the field has " + std::to_string(field.size()) +
                                               " values for " +
@@ -85,22 +90,58 @@ std::optional<GeodesicPath> PathTracer::path(std::span<const double> field, cons
     one.points.push_back({SurfacePoint{s->face, s->bary}, ps});
     return one;
   }
-  std::vector<std::uint32_t> strip = path::traceStrip(topo, field, *s, *t);
-  if (strip.empty()) return std::nullopt;  // apart but for a nonmanifold vertex
-  std::reverse(strip.begin(), strip.end());
-  return path::straighten(topo, std::move(strip), *s, *t);
+  std::optional<GeodesicPath> best;
+  auto consider = [&](std::vector<std::uint32_t> strip) {
+    if (strip.empty()) return;
+    std::reverse(strip.begin(), strip.end());
+    GeodesicPath p = path::straighten(topo, std::move(strip), *s, *t);
+    if (!best || p.length < best->length) best = std::move(p);
+  };
+  consider(path::traceStrip(topo, field, *s, *t));
+  // Near a cut locus the heat field's error can send the descent the wrong
+  // way round an obstacle: descents from the target's neighbours, some of
+  // them across that locus, give the other routes.
+  std::vector<std::uint32_t> seen;
+  const std::span<const std::uint32_t> around =
+      t->vertex != path::kNone ? topo.facesAround(t->vertex)
+                               : std::span<const std::uint32_t>(&t->face, 1);
+  for (std::uint32_t f : around) {
+    for (std::uint32_t w : topo.mesh.faces[f]) {
+      if (w == t->vertex || std::find(seen.begin(), seen.end(), w) != seen.end()) continue;
+      seen.push_back(w);
+      consider(path::traceStrip(topo, field, *s, *t, w, f));
+    }
+  }
+  if (shared_tree != nullptr) {
+    consider(path::treeStrip(topo, *shared_tree, *s, *t));
+  } else {
+    consider(path::treeStrip(topo, path::edgeTree(topo, *s), *s, *t));
+  }
+  return best;  // nullopt: apart but for a nonmanifold vertex
+}
+
+}  // namespace
+
+std::optional<GeodesicPath> PathTracer::path(std::span<const double> field, const Source& source,
+                                             const Source& target) const {
+  return pathBetween(impl_->topo, field, source, target, nullptr);
 }
 
 std::vector<std::optional<GeodesicPath>> PathTracer::paths(std::span<const double> field,
                                                            const Source& source,
                                                            std::span<const Source> targets,
                                                            unsigned threads) const {
+  const path::Topology& topo = impl_->topo;
   std::vector<std::optional<GeodesicPath>> out(targets.size());
+  std::optional<path::VertexTree> tree;
+  if (const std::optional<path::Endpoint> s = endpoint(topo, source)) tree = path::edgeTree(topo, *s);
   const std::size_t parts =
       std::min<std::size_t>(detail::resolveThreads(threads), std::max<std::size_t>(1, targets.size()));
   detail::runParts(parts, [&](std::size_t part, std::size_t count) {
     const auto [begin, end] = detail::partOf(targets.size(), part, count);
-    for (std::size_t i = begin; i < end; ++i) out[i] = path(field, source, targets[i]);
+    for (std::size_t i = begin; i < end; ++i) {
+      out[i] = pathBetween(topo, field, source, targets[i], tree ? &*tree : nullptr);
+    }
   });
   return out;
 }

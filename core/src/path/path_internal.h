@@ -64,8 +64,23 @@ struct Topology {
 // The strip of faces from the target's face to the source's, each sharing
 // an edge with the next, traced down `field` (trace.cpp). Falls back to a
 // shortest path in the face-adjacency graph where the descent stalls.
+// With `via` (a vertex of `via_face`, a face holding the target), the trace
+// starts from that neighbour of the target instead, and is empty if it stalls.
 std::vector<std::uint32_t> traceStrip(const Topology& topo, std::span<const double> field,
-                                      const Endpoint& source, const Endpoint& target);
+                                      const Endpoint& source, const Endpoint& target,
+                                      std::uint32_t via = kNone, std::uint32_t via_face = kNone);
+
+// Shortest paths along mesh edges from the source (Dijkstra): a second
+// guess at a path's route, independent of the heat field's errors.
+struct VertexTree {
+  std::vector<double> dist;
+  std::vector<std::uint32_t> parent;  // kNone at the source's vertices
+};
+VertexTree edgeTree(const Topology& topo, const Endpoint& source);
+// The strip along the tree's chain from the target to the source (target's
+// face first); empty when the chain cannot be followed.
+std::vector<std::uint32_t> treeStrip(const Topology& topo, const VertexTree& tree,
+                                     const Endpoint& source, const Endpoint& target);
 
 // The locally shortest path from source to target through `strip` (source's
 // face first), rerouting the strip around vertices it wrongly wraps

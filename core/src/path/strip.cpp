@@ -296,21 +296,33 @@ GeodesicPath assemble(const Topology& topo, const std::vector<std::uint32_t>& st
 
 }  // namespace
 
-GeodesicPath straighten(const Topology& topo, std::vector<std::uint32_t> strip,
-                        const Endpoint& source_in, const Endpoint& target_in) {
+namespace {
+
+struct Relaxed {
+  Endpoint source, target;
+  Unfolded u;
+  std::vector<Corner> corners;
+  double length = 0;  // of the funnel path, in the unfolding
+};
+
+// Reroutes `strip` around every bend whose vertex leaves less than π on the
+// other side until none is left: a locally shortest path.
+Relaxed relax(const Topology& topo, std::vector<std::uint32_t>& strip, const Endpoint& source_in,
+              const Endpoint& target_in) {
   for (std::size_t round = 0;; ++round) {
     tidy(topo, strip, source_in, target_in);
-    const Endpoint source = onFace(topo, source_in, strip.front());
-    const Endpoint target = onFace(topo, target_in, strip.back());
-    const Unfolded u = unfold(topo, strip, source, target);
-    const std::vector<Corner> corners = funnel(u.portals);
+    Relaxed r;
+    r.source = onFace(topo, source_in, strip.front());
+    r.target = onFace(topo, target_in, strip.back());
+    r.u = unfold(topo, strip, r.source, r.target);
+    r.corners = funnel(r.u.portals);
     bool changed = false;
     if (round < tuning::kPathMaxReroutes) {
       // From the end backwards, so that a reroute leaves earlier indices be;
       // runs that overlap one already rerouted wait for the next round.
       std::size_t limit = strip.size();
-      for (std::size_t k = corners.size() - 1; k-- > 1;) {
-        const Bend bend = bendAt(topo, strip, u, corners, k);
+      for (std::size_t k = r.corners.size() - 1; k-- > 1;) {
+        const Bend bend = bendAt(topo, strip, r.u, r.corners, k);
         if (bend.b > limit || topo.open_fan[bend.vertex] ||
             !(bend.other_side < std::numbers::pi - tuning::kPathAngleSlack)) {
           continue;
@@ -326,8 +338,45 @@ GeodesicPath straighten(const Topology& topo, std::vector<std::uint32_t> strip,
         changed = true;
       }
     }
-    if (!changed) return assemble(topo, strip, u, corners, source, target);
+    if (!changed) {
+      for (std::size_t k = 0; k + 1 < r.corners.size(); ++k) {
+        const V2 d = r.corners[k + 1].node.p - r.corners[k].node.p;
+        r.length += std::hypot(d.x, d.y);
+      }
+      return r;
+    }
   }
+}
+
+}  // namespace
+
+GeodesicPath straighten(const Topology& topo, std::vector<std::uint32_t> strip,
+                        const Endpoint& source, const Endpoint& target) {
+  Relaxed best = relax(topo, strip, source, target);
+  // A geodesic through or around a saddle vertex is only locally shortest:
+  // try the other side of each such vertex, keep what is shorter.
+  for (std::size_t round = 0; round < tuning::kPathSaddleRounds; ++round) {
+    bool improved = false;
+    for (std::size_t k = 1; k + 1 < best.corners.size() && !improved; ++k) {
+      const Bend bend = bendAt(topo, strip, best.u, best.corners, k);
+      if (topo.open_fan[bend.vertex]) continue;
+      std::vector<std::uint32_t> fan =
+          topo.fanWalk(bend.vertex, strip[bend.a], bend.keep, strip[bend.b]);
+      if (fan.empty()) continue;
+      std::vector<std::uint32_t> trial(strip.begin(),
+                                       strip.begin() + static_cast<std::ptrdiff_t>(bend.a + 1));
+      trial.insert(trial.end(), fan.begin(), fan.end());
+      trial.insert(trial.end(), strip.begin() + static_cast<std::ptrdiff_t>(bend.b + 1), strip.end());
+      Relaxed r = relax(topo, trial, source, target);
+      if (r.length < best.length * (1 - 1e-12)) {
+        best = std::move(r);
+        strip = std::move(trial);
+        improved = true;
+      }
+    }
+    if (!improved) break;
+  }
+  return assemble(topo, strip, best.u, best.corners, best.source, best.target);
 }
 
 }  // namespace heatgeo::core::path

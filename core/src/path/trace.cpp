@@ -11,6 +11,7 @@
 #include <functional>
 #include <limits>
 #include <queue>
+#include <unordered_set>
 
 #include "path/path_internal.h"
 
@@ -57,9 +58,16 @@ class Tracer {
       : topo_(topo), field_(field), source_(source) {}
 
   // True with strip_ filled (target's face first), false where it stalls.
-  bool run(const Endpoint& target) {
+  // With `via` (a vertex of `via_face`, a face holding the target) the
+  // descent starts there instead of at the target.
+  bool run(const Endpoint& target, std::uint32_t via = kNone, std::uint32_t via_face = kNone) {
     std::uint32_t face = target.face, vertex = target.vertex, from = kNone;
     std::array<double, 3> b = target.bary;
+    if (via != kNone) {
+      strip_.push_back(via_face);
+      vertex = via;
+      from = via_face;
+    }
     const std::size_t limit = 4 * topo_.mesh.faces.size() + 64;
     for (std::size_t step = 0; step < limit; ++step) {
       if (vertex == kNone) {
@@ -68,12 +76,34 @@ class Tracer {
         if (!faceStep(face, b, vertex, from)) return false;
       } else {
         if (sourceVertex(vertex)) return finish(vertex, from);
-        if (std::find(visited_.begin(), visited_.end(), vertex) != visited_.end()) return false;
-        visited_.push_back(vertex);
+        if (!visited_.insert(vertex).second) return false;
         if (!vertexStep(vertex, from, face, b)) return false;
       }
     }
     return false;
+  }
+
+  // The strip along a chain of mesh edges: `chain` from a vertex of the
+  // target's face (or the target vertex) to the source's vertex or a vertex
+  // of its face.
+  bool follow(const Endpoint& target, const std::vector<std::uint32_t>& chain) {
+    std::uint32_t from = kNone;
+    if (target.vertex == kNone) {
+      strip_.push_back(target.face);
+      from = target.face;
+    }
+    for (std::size_t i = 0; i + 1 < chain.size(); ++i) {
+      std::uint32_t g = kNone;
+      for (std::uint32_t f : topo_.facesAround(chain[i])) {
+        if (topo_.cornerOf(f, chain[i + 1]) >= 0) {
+          g = f;
+          if (f == from) break;
+        }
+      }
+      if (g == kNone || !connect(chain[i], from, g)) return false;
+      from = g;
+    }
+    return finish(chain.back(), from);
   }
 
   std::vector<std::uint32_t> strip_;
@@ -227,7 +257,7 @@ class Tracer {
   const Topology& topo_;
   std::span<const double> field_;
   const Endpoint& source_;
-  std::vector<std::uint32_t> visited_;
+  std::unordered_set<std::uint32_t> visited_;
 };
 
 // Dijkstra over faces (across manifold edges, weighted by centroid
@@ -271,10 +301,69 @@ std::vector<std::uint32_t> adjacencyStrip(const Topology& topo, const Endpoint& 
 
 }  // namespace
 
+VertexTree edgeTree(const Topology& topo, const Endpoint& source) {
+  const Mesh& m = topo.mesh;
+  VertexTree tree;
+  tree.dist.assign(m.vertices.size(), std::numeric_limits<double>::infinity());
+  tree.parent.assign(m.vertices.size(), kNone);
+  using Item = std::pair<double, std::uint32_t>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+  if (source.vertex != kNone) {
+    tree.dist[source.vertex] = 0;
+    queue.push({0.0, source.vertex});
+  } else {
+    const Vec3 p = topo.position(source.face, source.bary);
+    for (std::uint32_t v : m.faces[source.face]) {
+      tree.dist[v] = norm(sub(m.vertices[v], p));
+      queue.push({tree.dist[v], v});
+    }
+  }
+  while (!queue.empty()) {
+    const auto [d, v] = queue.top();
+    queue.pop();
+    if (d > tree.dist[v]) continue;
+    for (std::uint32_t f : topo.facesAround(v)) {
+      for (std::uint32_t w : m.faces[f]) {
+        const double nd = d + norm(sub(m.vertices[w], m.vertices[v]));
+        if (nd < tree.dist[w]) {
+          tree.dist[w] = nd;
+          tree.parent[w] = v;
+          queue.push({nd, w});
+        }
+      }
+    }
+  }
+  return tree;
+}
+
+std::vector<std::uint32_t> treeStrip(const Topology& topo, const VertexTree& tree,
+                                     const Endpoint& source, const Endpoint& target) {
+  std::uint32_t start = target.vertex;
+  if (start == kNone) {  // the corner of the target's face nearest the source along the tree
+    const Vec3 p = topo.position(target.face, target.bary);
+    double best = std::numeric_limits<double>::infinity();
+    for (std::uint32_t v : topo.mesh.faces[target.face]) {
+      const double d = tree.dist[v] + norm(sub(topo.mesh.vertices[v], p));
+      if (d < best) {
+        best = d;
+        start = v;
+      }
+    }
+  }
+  if (start == kNone || !std::isfinite(tree.dist[start])) return {};
+  std::vector<std::uint32_t> chain;
+  for (std::uint32_t v = start; v != kNone; v = tree.parent[v]) chain.push_back(v);
+  Tracer tracer(topo, {}, source);
+  if (!tracer.follow(target, chain)) return {};
+  return std::move(tracer.strip_);
+}
+
 std::vector<std::uint32_t> traceStrip(const Topology& topo, std::span<const double> field,
-                                      const Endpoint& source, const Endpoint& target) {
+                                      const Endpoint& source, const Endpoint& target,
+                                      std::uint32_t via, std::uint32_t via_face) {
   Tracer tracer(topo, field, source);
-  if (tracer.run(target)) return std::move(tracer.strip_);
+  if (tracer.run(target, via, via_face)) return std::move(tracer.strip_);
+  if (via != kNone) return {};
   return adjacencyStrip(topo, source, target);
 }
 
