@@ -147,6 +147,12 @@ constexpr std::size_t kPathMaxReroutes = 10'000;
 // A bend is rerouted when the vertex's angle on its other side is below π by
 // more than this (radians): round-off in an angle sum, not a real shortcut.
 constexpr double kPathAngleSlack = 1e-9;
+// Rings of the target's neighbours a path's descent also starts from: a
+// target near the source's cut locus has neighbours across it, whose descents
+// take the other route where the heat field's error chose wrongly (on the
+// CGAL demo meshes: paths over 0.5% above exact from 8 of 1830 with one
+// ring to 6 with two).
+constexpr int kPathStartRings = 2;
 // Rounds of trying the other side of a path's saddle vertices (each round
 // keeps the first shorter path found): a geodesic caught on a saddle is
 // rarely more than one or two saddles from the shortest.

@@ -4,10 +4,12 @@
 
 #include <algorithm>
 #include <string>
+#include <unordered_set>
 
 #include "heatgeo/error.h"
 #include "parallel.h"
 #include "path/path_internal.h"
+#include "tuning.h"
 
 namespace heatgeo::core {
 
@@ -42,6 +44,42 @@ std::optional<path::Endpoint> endpoint(const path::Topology& topo, const Source&
     }
   }
   return e;
+}
+
+// Edge chains from the target (its vertex, or a corner of its face) to the
+// vertices of its first rings (a point's face corners are its first ring),
+// one chain a vertex.
+std::vector<std::vector<std::uint32_t>> leads(const path::Topology& topo, const path::Endpoint& t) {
+  std::vector<std::vector<std::uint32_t>> out;
+  std::unordered_set<std::uint32_t> seen;
+  std::vector<std::vector<std::uint32_t>> ring;
+  if (t.vertex != path::kNone) {
+    ring.push_back({t.vertex});
+    seen.insert(t.vertex);
+  } else {
+    for (std::uint32_t c : topo.mesh.faces[t.face]) {
+      ring.push_back({c});
+      out.push_back({c});
+      seen.insert(c);
+    }
+  }
+  const int rings = t.vertex != path::kNone ? tuning::kPathStartRings : tuning::kPathStartRings - 1;
+  for (int depth = 0; depth < rings; ++depth) {
+    std::vector<std::vector<std::uint32_t>> next;
+    for (const std::vector<std::uint32_t>& chain : ring) {
+      for (std::uint32_t f : topo.facesAround(chain.back())) {
+        for (std::uint32_t w : topo.mesh.faces[f]) {
+          if (!seen.insert(w).second) continue;
+          std::vector<std::uint32_t> longer = chain;
+          longer.push_back(w);
+          out.push_back(longer);
+          next.push_back(std::move(longer));
+        }
+      }
+    }
+    ring = std::move(next);
+  }
+  return out;
 }
 
 bool reachable(const path::Topology& topo, std::span<const double> field,
@@ -97,20 +135,12 @@ std::optional<GeodesicPath> pathBetween(const path::Topology& topo, std::span<co
     GeodesicPath p = path::straighten(topo, std::move(strip), *s, *t);
     if (!best || p.length < best->length) best = std::move(p);
   };
-  consider(path::traceStrip(topo, field, *s, *t));
   // Near a cut locus the heat field's error can send the descent the wrong
-  // way round an obstacle: descents from the target's neighbours, some of
-  // them across that locus, give the other routes.
-  std::vector<std::uint32_t> seen;
-  const std::span<const std::uint32_t> around =
-      t->vertex != path::kNone ? topo.facesAround(t->vertex)
-                               : std::span<const std::uint32_t>(&t->face, 1);
-  for (std::uint32_t f : around) {
-    for (std::uint32_t w : topo.mesh.faces[f]) {
-      if (w == t->vertex || std::find(seen.begin(), seen.end(), w) != seen.end()) continue;
-      seen.push_back(w);
-      consider(path::traceStrip(topo, field, *s, *t, w, f));
-    }
+  // way round an obstacle: descents from the target's neighbours (two rings
+  // of them), some across that locus, give the other routes.
+  consider(path::traceStrip(topo, field, *s, *t));
+  for (const std::vector<std::uint32_t>& lead : leads(topo, *t)) {
+    consider(path::traceStrip(topo, field, *s, *t, lead));
   }
   if (shared_tree != nullptr) {
     consider(path::treeStrip(topo, *shared_tree, *s, *t));

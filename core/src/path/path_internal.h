@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <span>
+#include <unordered_set>
 #include <vector>
 
 #include "heatgeo/geodesic_path.h"
@@ -64,11 +65,12 @@ struct Topology {
 // The strip of faces from the target's face to the source's, each sharing
 // an edge with the next, traced down `field` (trace.cpp). Falls back to a
 // shortest path in the face-adjacency graph where the descent stalls.
-// With `via` (a vertex of `via_face`, a face holding the target), the trace
-// starts from that neighbour of the target instead, and is empty if it stalls.
+// With a `lead` (a chain of mesh edges from a vertex of the target's face,
+// or the target vertex) the descent starts at the lead's last vertex, and the
+// strip is empty where it stalls.
 std::vector<std::uint32_t> traceStrip(const Topology& topo, std::span<const double> field,
                                       const Endpoint& source, const Endpoint& target,
-                                      std::uint32_t via = kNone, std::uint32_t via_face = kNone);
+                                      std::span<const std::uint32_t> lead = {});
 
 // Shortest paths along mesh edges from the source (Dijkstra): a second
 // guess at a path's route, independent of the heat field's errors.

@@ -58,15 +58,14 @@ class Tracer {
       : topo_(topo), field_(field), source_(source) {}
 
   // True with strip_ filled (target's face first), false where it stalls.
-  // With `via` (a vertex of `via_face`, a face holding the target) the
-  // descent starts there instead of at the target.
-  bool run(const Endpoint& target, std::uint32_t via = kNone, std::uint32_t via_face = kNone) {
+  // With a `lead` (a chain of mesh edges from the target's face, as in
+  // follow) the descent starts at its last vertex instead of the target.
+  bool run(const Endpoint& target, std::span<const std::uint32_t> lead = {}) {
     std::uint32_t face = target.face, vertex = target.vertex, from = kNone;
     std::array<double, 3> b = target.bary;
-    if (via != kNone) {
-      strip_.push_back(via_face);
-      vertex = via;
-      from = via_face;
+    if (!lead.empty()) {
+      if (!walk(target, lead, from)) return false;
+      vertex = lead.back();
     }
     const std::size_t limit = 4 * topo_.mesh.faces.size() + 64;
     for (std::size_t step = 0; step < limit; ++step) {
@@ -88,6 +87,13 @@ class Tracer {
   // of its face.
   bool follow(const Endpoint& target, const std::vector<std::uint32_t>& chain) {
     std::uint32_t from = kNone;
+    return walk(target, chain, from) && finish(chain.back(), from);
+  }
+
+  std::vector<std::uint32_t> strip_;
+
+ private:
+  bool walk(const Endpoint& target, std::span<const std::uint32_t> chain, std::uint32_t& from) {
     if (target.vertex == kNone) {
       strip_.push_back(target.face);
       from = target.face;
@@ -103,12 +109,9 @@ class Tracer {
       if (g == kNone || !connect(chain[i], from, g)) return false;
       from = g;
     }
-    return finish(chain.back(), from);
+    return true;
   }
 
-  std::vector<std::uint32_t> strip_;
-
- private:
   bool sourceFace(std::uint32_t f) const {
     return source_.vertex != kNone ? topo_.cornerOf(f, source_.vertex) >= 0 : f == source_.face;
   }
@@ -360,10 +363,10 @@ std::vector<std::uint32_t> treeStrip(const Topology& topo, const VertexTree& tre
 
 std::vector<std::uint32_t> traceStrip(const Topology& topo, std::span<const double> field,
                                       const Endpoint& source, const Endpoint& target,
-                                      std::uint32_t via, std::uint32_t via_face) {
+                                      std::span<const std::uint32_t> lead) {
   Tracer tracer(topo, field, source);
-  if (tracer.run(target, via, via_face)) return std::move(tracer.strip_);
-  if (via != kNone) return {};
+  if (tracer.run(target, lead)) return std::move(tracer.strip_);
+  if (!lead.empty()) return {};
   return adjacencyStrip(topo, source, target);
 }
 
