@@ -264,6 +264,56 @@ paths:
         '429': {$ref: '#/components/responses/TooManyRequests'}
         '500': {$ref: '#/components/responses/ServerError'}
         '503': {$ref: '#/components/responses/Overloaded'}
+  /v1/meshes/{id}/path:
+    parameters:
+      - $ref: '#/components/parameters/MeshId'
+    post:
+      tags: [queries]
+      operationId: path
+      summary: Geodesic paths from a source to targets.
+      description: |
+        For each target, a shortest path on the surface from the source to it
+        (docs/algorithm.md#paths): its length and its points from source to
+        target, each a face with barycentric weights and its position; every
+        two consecutive points lie on one face. One distance query from the
+        source serves every target. A target in another component than the
+        source gets null. A source equal to the target gives a one-point
+        path of length 0.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: 'schemas/path_request.json'}
+            examples:
+              vertices: {value: {source: 0, targets: [17, 42]}}
+              point: {value: {source: {face: 3, bary: [0.2, 0.3, 0.5]}, targets: [5]}}
+      responses:
+        '200':
+          description: Paths, one per target.
+          content:
+            application/json:
+              schema: {$ref: 'schemas/path_response.json'}
+              examples:
+                one:
+                  value:
+                    id: 3f2a9c0e1b4d5a6f7e8d9c0b1a2f3e4d5c6b7a8f9e0d1c2b3a4f5e6d7c8b9a0f
+                    count: 1
+                    paths:
+                      - length: 0.5
+                        points:
+                          - {face: 0, bary: [1, 0, 0], xyz: [0, 0, 0]}
+                          - {face: 0, bary: [0, 1, 0], xyz: [0.5, 0, 0]}
+                    cache: hit
+                    timing: {prepare_ms: 0, queue_ms: 0.01, solve_ms: 1.2, trace_ms: 0.3, total_ms: 1.6}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '413': {$ref: '#/components/responses/TooLarge'}
+        '415': {$ref: '#/components/responses/Unsupported'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
+        '500': {$ref: '#/components/responses/ServerError'}
+        '503': {$ref: '#/components/responses/Overloaded'}
   /v1/meshes/{id}/geometry:
     parameters:
       - $ref: '#/components/parameters/MeshId'

@@ -104,6 +104,10 @@ void addLimitOptions(CLI::App& app, Config& c) {
       ->envname("HEATGEO_MAX_SOURCES")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  app.add_option("--max-path-targets", c.limits.max_path_targets, "Most targets per path query")
+      ->envname("HEATGEO_MAX_PATH_TARGETS")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--max-batch", c.limits.max_batch, "Most source sets per query")
       ->envname("HEATGEO_MAX_BATCH")
       ->check(CLI::PositiveNumber)

@@ -233,6 +233,48 @@ DistanceRequest parseDistanceRequest(const HttpRequest& req, const Limits& limit
   return out;
 }
 
+PathRequest parsePathRequest(const HttpRequest& req, const Limits& limits) {
+  rejectUnknownQuery(req, {});
+  PathRequest out;
+  if (auto it = req.path_params.find("id"); it != req.path_params.end()) out.mesh_id = it->second;
+  if (auto ct = req.header("content-type")) {
+    const std::string type = lower(ct->substr(0, ct->find(';')));
+    if (type != "application/json" && type != "application/x-www-form-urlencoded" &&
+        type != "text/plain") {
+      throw unsupported("query bodies are JSON (Content-Type: application/json), got '" + *ct +
+                        "'");
+    }
+  }
+  json body;
+  try {
+    body = json::parse(req.body);
+  } catch (const json::parse_error& e) {
+    throw badRequest(std::string("malformed JSON: ") + e.what());
+  }
+  if (!body.is_object()) throw badRequest("the body must be a JSON object");
+  for (const auto& [key, value] : body.items()) {
+    if (key != "source" && key != "targets") {
+      throw badRequest("unknown key '" + key + "' (expected source, targets)");
+    }
+  }
+  if (!body.contains("source")) throw badRequest("\"source\" is required");
+  if (!body.contains("targets")) throw badRequest("\"targets\" is required");
+  out.source = parseSource(body["source"], "source");
+  const json& targets = body["targets"];
+  if (!targets.is_array()) throw badRequest("targets: expected an array");
+  if (targets.empty()) throw badRequest("targets: must not be empty");
+  if (targets.size() > limits.max_path_targets) {
+    throw tooLarge("targets: " + std::to_string(targets.size()) +
+                   " entries, more than the limit of " + std::to_string(limits.max_path_targets) +
+                   " (--max-path-targets)");
+  }
+  out.targets.reserve(targets.size());
+  for (std::size_t i = 0; i < targets.size(); ++i) {
+    out.targets.push_back(parseSource(targets[i], "targets[" + std::to_string(i) + "]"));
+  }
+  return out;
+}
+
 void checkAgainstMesh(const DistanceRequest& req, const core::HeatSolver& solver) {
   for (const auto& set : req.sets) solver.checkSources(set);
   for (std::size_t i = 0; i < req.targets.size(); ++i) {

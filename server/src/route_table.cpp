@@ -57,6 +57,7 @@ const std::vector<RouteSpec>& routeTable() {
       {RouteId::kDistance, "POST", "/v1/meshes/{id}/distance"},
       {RouteId::kGeometry, "GET", "/v1/meshes/{id}/geometry"},
       {RouteId::kPrepare, "POST", "/v1/meshes/{id}/prepare"},
+      {RouteId::kPath, "POST", "/v1/meshes/{id}/path"},
   };
   return table;
 }

@@ -17,6 +17,8 @@ struct Limits {
   std::uint64_t max_vertices = 5'000'000;
   std::size_t max_sources = 10'000;  // per source set, and for targets
   std::size_t max_batch = 64;        // source sets per query
+  // Targets per path query: each costs a trace (milliseconds on large meshes).
+  std::size_t max_path_targets = 1'000;
   double request_timeout_s = 30.0;   // waiting for query threads or a preparation
 };
 

@@ -54,4 +54,14 @@ DistanceRequest parseDistanceRequest(const HttpRequest& req, const Limits& limit
 // vertex and face index in range (core::Error kOutOfRange, naming where).
 void checkAgainstMesh(const DistanceRequest& req, const core::HeatSolver& solver);
 
+// POST /v1/meshes/{id}/path: {"source": S, "targets": [T, ...]}, each a
+// vertex index or {"face": f, "bary": [a, b, c]}; at most
+// limits.max_path_targets targets (413), at least one (400).
+struct PathRequest {
+  std::string mesh_id;
+  core::Source source;
+  std::vector<core::Source> targets;
+};
+PathRequest parsePathRequest(const HttpRequest& req, const Limits& limits);
+
 }  // namespace heatgeo::server

@@ -22,6 +22,7 @@ enum class RouteId {
   kDistance,
   kGeometry,
   kPrepare,
+  kPath,
 };
 
 struct RouteSpec {

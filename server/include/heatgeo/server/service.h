@@ -17,6 +17,7 @@
 #include "heatgeo/server/config.h"
 #include "heatgeo/server/file_io.h"
 #include "heatgeo/server/http_types.h"
+#include "heatgeo/server/path_service.h"
 #include "heatgeo/server/query_service.h"
 #include "heatgeo/server/quota.h"
 #include "heatgeo/server/responses.h"
@@ -95,6 +96,7 @@ class Service {
   ResponseEncoder encoder_;
   UploadService uploads_;
   QueryService queries_;
+  PathService paths_;
   AdminService admin_;
   std::unique_ptr<Authenticator> auth_;  // null: authentication off
   RateLimiter rate_;

@@ -1,0 +1,126 @@
+#include "heatgeo/server/path_service.h"
+
+#include <optional>
+#include <span>
+#include <string>
+
+#include "heatgeo/error.h"
+#include "heatgeo/geodesic_path.h"
+#include "heatgeo/server/domain_error.h"
+#include "heatgeo/server/json_out.h"
+
+namespace heatgeo::server {
+
+namespace {
+
+double msBetween(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+// Indices against the mesh, named as in the request (422).
+void checkPathAgainstMesh(const PathRequest& req, const core::HeatSolver& solver) {
+  auto check = [&](const core::Source& s, const std::string& where) {
+    if (s.kind == core::Source::Kind::kVertex && s.vertex >= solver.numVertices()) {
+      throw core::Error(core::ErrorCode::kOutOfRange,
+                        where + ": vertex " + std::to_string(s.vertex) + " is out of range (" +
+                            std::to_string(solver.numVertices()) + " vertices)");
+    }
+    if (s.kind == core::Source::Kind::kPoint && s.point.face >= solver.numFaces()) {
+      throw core::Error(core::ErrorCode::kOutOfRange,
+                        where + ": face " + std::to_string(s.point.face) + " is out of range (" +
+                            std::to_string(solver.numFaces()) + " faces)");
+    }
+  };
+  check(req.source, "source");
+  for (std::size_t i = 0; i < req.targets.size(); ++i) {
+    check(req.targets[i], "targets[" + std::to_string(i) + "]");
+  }
+}
+
+void appendPath(std::string& out, const std::optional<core::GeodesicPath>& path) {
+  if (!path) {
+    out += "null";
+    return;
+  }
+  out += "{\"length\":";
+  appendNumber(out, path->length);
+  out += ",\"points\":[";
+  for (std::size_t k = 0; k < path->points.size(); ++k) {
+    const core::PathPoint& p = path->points[k];
+    out += k == 0 ? "{\"face\":" : ",{\"face\":";
+    out += std::to_string(p.point.face);
+    out += ",\"bary\":";
+    appendNumberArray(out, p.point.bary);
+    out += ",\"xyz\":";
+    appendNumberArray(out, p.xyz);
+    out += "}";
+  }
+  out += "]}";
+}
+
+}  // namespace
+
+HttpResponse PathService::handleOn(const MeshRef& ref, const PathRequest& req,
+                                   Clock::time_point received, const Principal& who) {
+  const auto deadline = ctx_.deadlineFrom(received);
+  const std::size_t inflight = who.limits.max_inflight_queries;
+  if (!ctx_.queries.tryEnter(who.name, inflight)) {
+    throw DomainError(Fault::kConcurrencyLimit, "this client already has " +
+                                                    std::to_string(inflight) +
+                                                    " queries in progress (max_inflight_queries)");
+  }
+  ClientCounters::Guard in_progress(ctx_.queries, who.name);
+  SolverCache::Lookup lookup;
+  try {
+    lookup = ctx_.registry.solver(who.name, ref.content_id, deadline);
+  } catch (const DomainError& e) {
+    if (e.fault() == Fault::kNotFound)
+      throw DomainError(Fault::kNotFound, "no mesh with id " + ref.id);
+    throw;
+  }
+  const core::HeatSolver& solver = *lookup.solver;
+  checkPathAgainstMesh(req, solver);
+  solver.checkSources(std::span<const core::Source>(&req.source, 1));
+  solver.checkSources(req.targets);
+
+  const auto queued = Clock::now();
+  const std::size_t units = ctx_.query_threads.acquire(who.name, ctx_.config.query_threads, deadline);
+  if (units == 0) throw DomainError(Fault::kBusy, "too many queries in progress");
+  ThreadBudget::Lease lease(ctx_.query_threads, units);
+  const core::QueryOptions options{.threads = static_cast<unsigned>(units)};
+  const auto solve_start = Clock::now();
+  const std::vector<double> field =
+      solver.distance(std::span<const core::Source>(&req.source, 1), options, nullptr);
+  const auto trace_start = Clock::now();
+  const core::PathTracer tracer(solver.mesh());
+  const auto paths =
+      tracer.paths(field, req.source, req.targets, static_cast<unsigned>(units));
+  const auto trace_end = Clock::now();
+
+  HttpResponse res;
+  std::string& out = res.body;
+  out += "{\"id\":";
+  appendString(out, ref.id);
+  out += ",\"count\":" + std::to_string(paths.size());
+  out += ",\"paths\":[";
+  for (std::size_t i = 0; i < paths.size(); ++i) {
+    if (i > 0) out += ",";
+    appendPath(out, paths[i]);
+  }
+  out += "],\"cache\":";
+  out += lookup.hit ? "\"hit\"" : "\"miss\"";
+  out += ",\"timing\":{\"prepare_ms\":";
+  appendNumber(out, lookup.wait_ms);
+  out += ",\"queue_ms\":";
+  appendNumber(out, msBetween(queued, solve_start));
+  out += ",\"solve_ms\":";
+  appendNumber(out, msBetween(solve_start, trace_start));
+  out += ",\"trace_ms\":";
+  appendNumber(out, msBetween(trace_start, trace_end));
+  out += ",\"total_ms\":";
+  appendNumber(out, msBetween(received, Clock::now()));
+  out += "}}\n";
+  return res;
+}
+
+}  // namespace heatgeo::server
