@@ -39,7 +39,17 @@ struct KeygenArgs {
   std::string role = "read";  // read | write | admin
 };
 
+// `heatgeo path`: geodesic paths (heatgeo/geodesic_path.h) as JSON.
+struct PathArgs {
+  std::string mesh;
+  std::string format;
+  std::string source;                // a vertex index or F:b0,b1,b2
+  std::vector<std::string> targets;  // each a vertex index or F:b0,b1,b2
+  std::string out;                   // empty: stdout
+};
+
 int runInfo(const InfoArgs& args);
+int runPath(const PathArgs& args);
 int runKeygen(const KeygenArgs& args);
 int runDistance(const DistanceArgs& args);
 int runGenerate(const GenerateArgs& args);

@@ -38,6 +38,17 @@ int main(int argc, char** argv) {
                        "Output file: one distance per line ('inf' if unreachable), or float64 "
                        "little-endian if it ends in .bin; default stdout");
 
+  PathArgs path;
+  auto* path_cmd =
+      app.add_subcommand("path", "Geodesic paths on the surface from a source to targets, as JSON");
+  path_cmd->add_option("mesh", path.mesh, "Mesh file")->required();
+  path_cmd->add_option("--format", path.format, "Format name; default: from the extension");
+  path_cmd->add_option("--source", path.source, "Vertex index or surface point F:b0,b1,b2")
+      ->required();
+  path_cmd->add_option("--target", path.targets, "Vertex index or F:b0,b1,b2 (repeatable)")
+      ->required();
+  path_cmd->add_option("--out", path.out, "Output JSON file; default stdout");
+
   GenerateArgs gen;
   auto* gen_cmd = app.add_subcommand("generate", "Write a procedural mesh");
   gen_cmd->add_option("kind", gen.kind, "icosphere | torus | grid | cylinder | disk")
@@ -60,6 +71,7 @@ int main(int argc, char** argv) {
   try {
     if (*info_cmd) return runInfo(info);
     if (*dist_cmd) return runDistance(dist);
+    if (*path_cmd) return runPath(path);
     if (*gen_cmd) return runGenerate(gen);
     if (*keygen_cmd) return runKeygen(keygen);
   } catch (const heatgeo::core::Error& e) {

@@ -182,7 +182,13 @@ std::vector<std::optional<GeodesicPath>> geodesicPaths(const HeatSolver& solver,
                                                        const QueryOptions& options) {
   if (targets.empty()) throw Error(ErrorCode::kInvalidInput, "path: no targets");
   solver.checkSources(std::span<const Source>(&source, 1));
-  solver.checkSources(targets);
+  for (std::size_t i = 0; i < targets.size(); ++i) {
+    try {
+      solver.checkSources(targets.subspan(i, 1));
+    } catch (const Error& e) {
+      throw Error(e.code(), "target " + std::to_string(i) + ": " + e.what());
+    }
+  }
   const std::vector<double> field = solver.distance(std::span<const Source>(&source, 1), options);
   const PathTracer tracer(solver.mesh());
   return tracer.paths(field, source, targets,
