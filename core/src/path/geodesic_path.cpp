@@ -129,11 +129,19 @@ std::optional<GeodesicPath> pathBetween(const path::Topology& topo, std::span<co
     return one;
   }
   std::optional<GeodesicPath> best;
+  std::vector<std::uint32_t> best_strip;
+  std::unordered_set<std::uint64_t> tried;  // strips already straightened, by hash
   auto consider = [&](std::vector<std::uint32_t> strip) {
     if (strip.empty()) return;
     std::reverse(strip.begin(), strip.end());
-    GeodesicPath p = path::straighten(topo, std::move(strip), *s, *t);
-    if (!best || p.length < best->length) best = std::move(p);
+    std::uint64_t h = 1469598103934665603ull;
+    for (std::uint32_t f : strip) h = (h ^ f) * 1099511628211ull;
+    if (!tried.insert(h).second) return;
+    GeodesicPath p = path::straighten(topo, strip, *s, *t, false);
+    if (!best || p.length < best->length) {
+      best = std::move(p);
+      best_strip = std::move(strip);
+    }
   };
   // Near a cut locus the heat field's error can send the descent the wrong
   // way round an obstacle: descents from the target's neighbours (two rings
@@ -147,7 +155,10 @@ std::optional<GeodesicPath> pathBetween(const path::Topology& topo, std::span<co
   } else {
     consider(path::treeStrip(topo, path::edgeTree(topo, *s), *s, *t));
   }
-  return best;  // nullopt: apart but for a nonmanifold vertex
+  if (!best) return best;  // apart but for a nonmanifold vertex
+  GeodesicPath p = path::straighten(topo, best_strip, *s, *t, true);
+  if (p.length < best->length) best = std::move(p);
+  return best;
 }
 
 }  // namespace

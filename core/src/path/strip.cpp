@@ -78,7 +78,7 @@ Unfolded unfold(const Topology& topo, const std::vector<std::uint32_t>& strip,
     const int ga = topo.cornerOf(strip[i + 1], f[ia]), gb = topo.cornerOf(strip[i + 1], f[ib]);
     const int gd = 3 - ga - gb;
     const V2 a = u.pos[i][ia], b = u.pos[i][ib], c = u.pos[i][ic];
-    const double lab = std::hypot(b.x - a.x, b.y - a.y);
+    const double lab = std::sqrt((b.x - a.x) * (b.x - a.x) + (b.y - a.y) * (b.y - a.y));
     const double la = length3(m, g[gd], f[ia]), lb = length3(m, g[gd], f[ib]);
     V2 d = a;
     if (lab > 0) {
@@ -189,9 +189,13 @@ Bend bendAt(const Topology& topo, const std::vector<std::uint32_t>& strip, const
 // faces beyond the last (source side) or first (target side) face holding it.
 void tidy(const Topology& topo, std::vector<std::uint32_t>& strip, const Endpoint& source,
           const Endpoint& target) {
+  std::vector<std::uint32_t> sorted = strip;
+  std::sort(sorted.begin(), sorted.end());
+  const bool loops = std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end();
   std::vector<std::uint32_t> out;
   std::unordered_map<std::uint32_t, std::size_t> where;
-  for (std::uint32_t f : strip) {
+  if (!loops) out = strip;
+  for (std::uint32_t f : loops ? strip : std::vector<std::uint32_t>{}) {
     const auto it = where.find(f);
     if (it != where.end()) {
       while (out.size() > it->second + 1) {
@@ -341,7 +345,7 @@ Relaxed relax(const Topology& topo, std::vector<std::uint32_t>& strip, const End
     if (!changed) {
       for (std::size_t k = 0; k + 1 < r.corners.size(); ++k) {
         const V2 d = r.corners[k + 1].node.p - r.corners[k].node.p;
-        r.length += std::hypot(d.x, d.y);
+        r.length += std::sqrt(d.x * d.x + d.y * d.y);
       }
       return r;
     }
@@ -350,9 +354,10 @@ Relaxed relax(const Topology& topo, std::vector<std::uint32_t>& strip, const End
 
 }  // namespace
 
-GeodesicPath straighten(const Topology& topo, std::vector<std::uint32_t> strip,
-                        const Endpoint& source, const Endpoint& target) {
+GeodesicPath straighten(const Topology& topo, std::vector<std::uint32_t>& strip,
+                        const Endpoint& source, const Endpoint& target, bool saddles) {
   Relaxed best = relax(topo, strip, source, target);
+  if (!saddles) return assemble(topo, strip, best.u, best.corners, best.source, best.target);
   // A geodesic through or around a saddle vertex is only locally shortest:
   // try the other side of each such vertex, keep what is shorter.
   for (std::size_t round = 0; round < tuning::kPathSaddleRounds; ++round) {
