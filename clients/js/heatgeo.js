@@ -210,6 +210,25 @@ export class Client {
     return { field: r.fields[0], max: r.max[0], solveMs: r.solveMs };
   }
 
+  /**
+   * A geodesic path on the surface from `source` to each target (one distance
+   * query serves them all): {length, points: [{face, bary, xyz}, ...]} from
+   * source to target, or null where no path reaches (another component).
+   * @param {Source} source
+   * @param {Source[]} targets
+   * @param {{signal?: AbortSignal}} [options]
+   * @returns {Promise<Array<{length: number, points: Array<{face: number, bary: number[], xyz: number[]}>}|null>>}
+   */
+  async path(id, source, targets, { signal } = {}) {
+    const response = await this.#call(`v1/meshes/${encodeURIComponent(id)}/path`, {
+      method: 'POST',
+      headers: { 'Content-Type': 'application/json' },
+      body: JSON.stringify({ source, targets }),
+      signal,
+    });
+    return (await response.json()).paths;
+  }
+
   async #distances(id, payload, binary, signal) {
     const headers = { 'Content-Type': 'application/json' };
     if (binary) headers.Accept = 'application/octet-stream';

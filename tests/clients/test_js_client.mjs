@@ -132,6 +132,20 @@ describe('against the real server', () => {
     assert.ok(sum / n < 0.03, `mean relative error ${sum / n}`);
   });
 
+  test('paths: surface curves near great circles, null across components', async () => {
+    const paths = await client.path(mesh.id, 0, [100, 300, 0]);
+    assert.equal(paths.length, 3);
+    for (const [k, t] of [[0, 100], [1, 300]]) {
+      const p = sphere.verts[0], q = sphere.verts[t];
+      const truth = Math.acos(Math.max(-1, Math.min(1, p[0] * q[0] + p[1] * q[1] + p[2] * q[2])));
+      assert.ok(Math.abs(paths[k].length - truth) / truth < 0.02, `length ${paths[k].length}`);
+      const last = paths[k].points.at(-1).xyz;
+      assert.ok(Math.hypot(last[0] - q[0], last[1] - q[1], last[2] - q[2]) < 1e-9);
+    }
+    assert.equal(paths[2].length, 0);
+    await assert.rejects(client.path(mesh.id, 0, []), (e) => e.status === 400);
+  });
+
   test('JSON equals float32 to float32 precision', async () => {
     const bin = await client.distance(mesh.id, [5]);
     const json = await client.distance(mesh.id, [5], { binary: false });

@@ -114,6 +114,24 @@ class LiveServer(unittest.TestCase):
         v0 = self.client.geometry(self.mesh.id)[1][0][0]
         self.assertAlmostEqual(corner[0], full[v0], delta=1e-9)
 
+    def test_paths_are_surface_curves_near_great_circles(self):
+        verts = self.sphere[0]
+        paths = self.client.path(self.mesh.id, 0, [100, 300, {"face": 7, "bary": [1, 1, 1]}, 0])
+        self.assertEqual(len(paths), 4)
+        for t, p in zip((100, 300), paths):
+            truth = great_circle(verts, 0)[t]
+            self.assertLess(abs(p["length"] - truth) / truth, 0.02)
+            self.assertEqual(p["points"][0]["xyz"], list(verts[0]))
+            for a, b in zip(p["points"][-1]["xyz"], verts[t]):
+                self.assertAlmostEqual(a, b, places=9)
+        self.assertEqual(paths[3]["length"], 0)
+        two = concatenate(grid(4, 4), grid(4, 4, offset=(5.0, 0.0, 0.0)))
+        m = self.client.upload(to_off(two))
+        self.assertEqual(self.client.path(m.id, 0, [30, 24])[0], None)
+        with self.assertRaises(heatgeo.ApiError) as e:
+            self.client.path(self.mesh.id, 0, [])
+        self.assertEqual(e.exception.status, 400)
+
     def test_unreachable_is_infinity(self):
         two = concatenate(grid(4, 4), grid(4, 4, offset=(5.0, 0.0, 0.0)))
         m = self.client.upload(to_off(two))
