@@ -148,6 +148,33 @@ run('browser_viewer', async (cleanup) => {
   await page.waitForSelector('body[data-field-version="2"]');
   assert.equal(await page.textContent('#source-count'), '2 sources');
 
+  // ---- Alt-click sets a target: the path from the first source is drawn on
+  // the surface and its length shown, close to the great circle
+  const pathRequest = page.waitForRequest((r) => r.url().endsWith(`/v1/meshes/${meshId}/path`));
+  await page.keyboard.down('Alt');
+  await page.mouse.click(centre.x + box.height * 0.25, centre.y + box.height * 0.1);
+  await page.keyboard.up('Alt');
+  const pathSent = (await pathRequest).postDataJSON();
+  assert.deepEqual(pathSent.source, source);
+  assert.equal(pathSent.targets.length, 1);
+  await page.waitForSelector('#path-info[data-length]');
+  const drawn = await page.evaluate(() => {
+    const { scene, state } = window.heatgeoViewer;
+    const line = scene.children.find((c) => c.isLine);
+    return {
+      length: Number(document.getElementById('path-info').dataset.length),
+      text: document.getElementById('path-info').textContent,
+      points: state.path.points.length,
+      drawnPoints: line.geometry.getAttribute('position').count,
+    };
+  });
+  assert.ok(drawn.points >= 2, `path of ${drawn.points} points`);
+  assert.equal(drawn.drawnPoints, drawn.points);
+  assert.match(drawn.text, /^Path length [0-9.]+ \(\d+ points\)$/);
+  const arc = angle(pointOf(sphere, source), pointOf(sphere, pathSent.targets[0]));
+  assert.ok(arc > 0.2 && Math.abs(drawn.length - arc) / arc < 0.03, `path ${drawn.length}, arc ${arc}`);
+  assert.equal(await page.textContent('#source-count'), '2 sources');
+
   // ---- hovering shows the distance the API returns there
   const hoverAt = { x: centre.x + box.height * 0.2, y: centre.y - box.height * 0.15 };
   await page.mouse.move(hoverAt.x, hoverAt.y);

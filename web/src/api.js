@@ -35,3 +35,7 @@ export const getGeometry = (id) => client.geometry(id);
 // vertex as a Float32Array (+Infinity: unreachable), with the largest finite
 // distance and the server's solve time.
 export const distanceField = (id, sources, signal) => client.distanceField(id, sources, { signal });
+
+// Geodesic paths from one surface point to others: [{length, points: [{face,
+// bary, xyz}, ...]} or null (unreachable), ...], one per target.
+export const paths = (id, source, targets, signal) => client.path(id, source, targets, { signal });

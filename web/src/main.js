@@ -15,6 +15,7 @@ const ui = {
   legendMax: $('legend-max'), hover: $('hover-distance'), tooltip: $('tooltip'), empty: $('empty'),
   keySection: $('key-section'), keyForm: $('key-form'), key: $('api-key'),
   error: $('error'), errorText: document.querySelector('#error .error-text'), dropzone: $('dropzone'),
+  pathInfo: $('path-info'),
 };
 
 // ---------------------------------------------------------------- messages
@@ -204,6 +205,9 @@ const state = {
   radius: 1,       // bounding sphere radius
   request: 0,      // sequence number of the latest distance request
   fieldVersion: 0, // bumped once a new field is on screen (tests wait on it)
+  target: null,    // the Alt-clicked path target {face, bary, point}, or null
+  path: null,      // the path on screen: {length, points}, or null
+  pathRequest: 0,  // sequence number of the latest path request
 };
 const markers = new THREE.Group();
 scene.add(markers);
@@ -242,7 +246,8 @@ function showMesh(id, positions, indices, meta) {
   const mesh = new THREE.Mesh(geometry, material);
   mesh.raycast = acceleratedRaycast;
   scene.add(mesh);
-  Object.assign(state, { id, mesh, positions, indices, field: null, sources: [] });
+  Object.assign(state, { id, mesh, positions, indices, field: null, sources: [], target: null });
+  showPath(null);
   material.uniforms.hasField.value = false;
   markers.clear();
 
@@ -475,7 +480,63 @@ ui.clear.addEventListener('click', () => {
   state.sources = [];
   updateSources();
   solve();
+  tracePath();
 });
+
+// ---------------------------------------------------------------- paths
+
+const pathLine = new THREE.Line(new THREE.BufferGeometry(),
+  new THREE.LineBasicMaterial({ color: 0xffffff, depthTest: true }));
+pathLine.renderOrder = 1;
+scene.add(pathLine);
+
+// Draws `path` ({length, points} from the API, or null) as a line lifted a
+// little off the surface along the interpolated vertex normals, so that the
+// surface does not hide it, and shows its length.
+function showPath(path, text = 'No path') {
+  state.path = path;
+  const normals = state.mesh?.geometry.getAttribute('normal');
+  const lift = state.radius * 0.004;
+  const xyz = [];
+  for (const p of path?.points ?? []) {
+    const n = new THREE.Vector3();
+    for (let k = 0; k < 3; k++) {
+      const v = state.indices[3 * p.face + k];
+      n.x += p.bary[k] * normals.getX(v);
+      n.y += p.bary[k] * normals.getY(v);
+      n.z += p.bary[k] * normals.getZ(v);
+    }
+    n.normalize().multiplyScalar(lift);
+    xyz.push(p.xyz[0] + n.x, p.xyz[1] + n.y, p.xyz[2] + n.z);
+  }
+  pathLine.geometry.dispose();
+  pathLine.geometry = new THREE.BufferGeometry();
+  pathLine.geometry.setAttribute('position', new THREE.Float32BufferAttribute(xyz, 3));
+  ui.pathInfo.textContent = path ? `Path length ${fmt(path.length)} (${path.points.length} points)` : text;
+  if (path) ui.pathInfo.dataset.length = String(path.length);
+  else delete ui.pathInfo.dataset.length;
+  requestRender();
+}
+
+// The path from the first source to the Alt-clicked target.
+async function tracePath() {
+  const seq = ++state.pathRequest;
+  if (!state.id || !state.target) return showPath(null);
+  if (state.sources.length === 0) return showPath(null, 'Place a source first');
+  const id = state.id;
+  const strip = ({ face, bary: b }) => ({ face, bary: b });
+  ui.pathInfo.textContent = 'Tracing…';
+  try {
+    const [path] = await api.paths(id, strip(state.sources[0]), [strip(state.target)]);
+    if (seq !== state.pathRequest || id !== state.id) return;  // overtaken
+    showPath(path, 'The target is not reachable from the source');
+    document.body.dataset.pathVersion = String(seq);
+  } catch (e) {
+    if (seq !== state.pathRequest) return;
+    showPath(null);
+    showError(describe(e, 'Tracing the path'));
+  }
+}
 
 let down = null;
 ui.canvas.addEventListener('pointerdown', (e) => {
@@ -489,10 +550,16 @@ ui.canvas.addEventListener('pointerup', (e) => {
   const hit = pick(e.clientX, e.clientY);
   if (!hit) return;
   clearError();
+  if (e.altKey) {
+    state.target = hit;
+    tracePath();
+    return;
+  }
   if (e.shiftKey) state.sources.push(hit);
   else state.sources = [hit];
   updateSources();
   solve();
+  if (state.target) tracePath();
 });
 
 // Hover: at most one pick per frame.
