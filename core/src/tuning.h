@@ -153,9 +153,5 @@ constexpr double kPathAngleSlack = 1e-9;
 // CGAL demo meshes: paths over 0.5% above exact from 8 of 1830 with one
 // ring to 6 with two).
 constexpr int kPathStartRings = 2;
-// Rounds of trying the other side of a path's saddle vertices (each round
-// keeps the first shorter path found): a geodesic caught on a saddle is
-// rarely more than one or two saddles from the shortest.
-constexpr std::size_t kPathSaddleRounds = 8;
 
 }  // namespace heatgeo::core::tuning

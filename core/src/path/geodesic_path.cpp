@@ -96,9 +96,10 @@ PathTracer::~PathTracer() = default;
 
 namespace {
 
-// The shorter of the straightened heat trace and the straightened edge-tree
-// route: each is a geodesic, and either can be caught on the wrong side of
-// a saddle vertex where the other is not (docs/algorithm.md#paths).
+// The shortest of the straightened candidate routes (the heat descents from
+// the target and its neighbours, the edge-tree route): each is a geodesic,
+// and any can be the wrong way round where another is not
+// (docs/algorithm.md#paths).
 std::optional<GeodesicPath> pathBetween(const path::Topology& topo, std::span<const double> field,
                                         const Source& source, const Source& target,
                                         const path::VertexTree* shared_tree) {
@@ -129,7 +130,6 @@ std::optional<GeodesicPath> pathBetween(const path::Topology& topo, std::span<co
     return one;
   }
   std::optional<GeodesicPath> best;
-  std::vector<std::uint32_t> best_strip;
   std::unordered_set<std::uint64_t> tried;  // strips already straightened, by hash
   auto consider = [&](std::vector<std::uint32_t> strip) {
     if (strip.empty()) return;
@@ -137,11 +137,8 @@ std::optional<GeodesicPath> pathBetween(const path::Topology& topo, std::span<co
     std::uint64_t h = 1469598103934665603ull;
     for (std::uint32_t f : strip) h = (h ^ f) * 1099511628211ull;
     if (!tried.insert(h).second) return;
-    GeodesicPath p = path::straighten(topo, strip, *s, *t, false);
-    if (!best || p.length < best->length) {
-      best = std::move(p);
-      best_strip = std::move(strip);
-    }
+    GeodesicPath p = path::straighten(topo, strip, *s, *t);
+    if (!best || p.length < best->length) best = std::move(p);
   };
   // Near a cut locus the heat field's error can send the descent the wrong
   // way round an obstacle: descents from the target's neighbours (two rings
@@ -155,10 +152,7 @@ std::optional<GeodesicPath> pathBetween(const path::Topology& topo, std::span<co
   } else {
     consider(path::treeStrip(topo, path::edgeTree(topo, *s), *s, *t));
   }
-  if (!best) return best;  // apart but for a nonmanifold vertex
-  GeodesicPath p = path::straighten(topo, best_strip, *s, *t, true);
-  if (p.length < best->length) best = std::move(p);
-  return best;
+  return best;  // nullopt: apart but for a nonmanifold vertex
 }
 
 }  // namespace

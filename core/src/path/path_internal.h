@@ -87,10 +87,8 @@ std::vector<std::uint32_t> treeStrip(const Topology& topo, const VertexTree& tre
 // The locally shortest path from source to target through `strip` (source's
 // face first), rerouting the strip around vertices it wrongly wraps
 // (strip.cpp).
-// `strip` is left as the path's final strip. With `saddles`, the other side
-// of each saddle vertex the path passes is tried too (a full straightening
-// each), and the shortest kept.
+// `strip` is left as the path's final strip.
 GeodesicPath straighten(const Topology& topo, std::vector<std::uint32_t>& strip,
-                        const Endpoint& source, const Endpoint& target, bool saddles);
+                        const Endpoint& source, const Endpoint& target);
 
 }  // namespace heatgeo::core::path

@@ -306,7 +306,6 @@ struct Relaxed {
   Endpoint source, target;
   Unfolded u;
   std::vector<Corner> corners;
-  double length = 0;  // of the funnel path, in the unfolding
 };
 
 // Reroutes `strip` around every bend whose vertex leaves less than π on the
@@ -342,46 +341,16 @@ Relaxed relax(const Topology& topo, std::vector<std::uint32_t>& strip, const End
         changed = true;
       }
     }
-    if (!changed) {
-      for (std::size_t k = 0; k + 1 < r.corners.size(); ++k) {
-        const V2 d = r.corners[k + 1].node.p - r.corners[k].node.p;
-        r.length += std::sqrt(d.x * d.x + d.y * d.y);
-      }
-      return r;
-    }
+    if (!changed) return r;
   }
 }
 
 }  // namespace
 
 GeodesicPath straighten(const Topology& topo, std::vector<std::uint32_t>& strip,
-                        const Endpoint& source, const Endpoint& target, bool saddles) {
-  Relaxed best = relax(topo, strip, source, target);
-  if (!saddles) return assemble(topo, strip, best.u, best.corners, best.source, best.target);
-  // A geodesic through or around a saddle vertex is only locally shortest:
-  // try the other side of each such vertex, keep what is shorter.
-  for (std::size_t round = 0; round < tuning::kPathSaddleRounds; ++round) {
-    bool improved = false;
-    for (std::size_t k = 1; k + 1 < best.corners.size() && !improved; ++k) {
-      const Bend bend = bendAt(topo, strip, best.u, best.corners, k);
-      if (topo.open_fan[bend.vertex]) continue;
-      std::vector<std::uint32_t> fan =
-          topo.fanWalk(bend.vertex, strip[bend.a], bend.keep, strip[bend.b]);
-      if (fan.empty()) continue;
-      std::vector<std::uint32_t> trial(strip.begin(),
-                                       strip.begin() + static_cast<std::ptrdiff_t>(bend.a + 1));
-      trial.insert(trial.end(), fan.begin(), fan.end());
-      trial.insert(trial.end(), strip.begin() + static_cast<std::ptrdiff_t>(bend.b + 1), strip.end());
-      Relaxed r = relax(topo, trial, source, target);
-      if (r.length < best.length * (1 - 1e-12)) {
-        best = std::move(r);
-        strip = std::move(trial);
-        improved = true;
-      }
-    }
-    if (!improved) break;
-  }
-  return assemble(topo, strip, best.u, best.corners, best.source, best.target);
+                        const Endpoint& source, const Endpoint& target) {
+  const Relaxed r = relax(topo, strip, source, target);
+  return assemble(topo, strip, r.u, r.corners, r.source, r.target);
 }
 
 }  // namespace heatgeo::core::path
