@@ -34,7 +34,8 @@ int runPath(const PathArgs& args) {
   if (!args.format.empty()) {
     const auto parsed = core::formatFromName(args.format);
     if (!parsed) {
-      throw core::Error(core::ErrorCode::kUnsupportedFormat, "unknown format '" + args.format + "'");
+      throw core::Error(core::ErrorCode::kUnsupportedFormat,
+                        "unknown format '" + args.format + "'");
     }
     fmt = *parsed;
   }

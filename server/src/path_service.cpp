@@ -84,7 +84,8 @@ HttpResponse PathService::handleOn(const MeshRef& ref, const PathRequest& req,
   solver.checkSources(req.targets);
 
   const auto queued = Clock::now();
-  const std::size_t units = ctx_.query_threads.acquire(who.name, ctx_.config.query_threads, deadline);
+  const std::size_t units =
+      ctx_.query_threads.acquire(who.name, ctx_.config.query_threads, deadline);
   if (units == 0) throw DomainError(Fault::kBusy, "too many queries in progress");
   ThreadBudget::Lease lease(ctx_.query_threads, units);
   const core::QueryOptions options{.threads = static_cast<unsigned>(units)};
@@ -93,8 +94,7 @@ HttpResponse PathService::handleOn(const MeshRef& ref, const PathRequest& req,
       solver.distance(std::span<const core::Source>(&req.source, 1), options, nullptr);
   const auto trace_start = Clock::now();
   const core::PathTracer tracer(solver.mesh());
-  const auto paths =
-      tracer.paths(field, req.source, req.targets, static_cast<unsigned>(units));
+  const auto paths = tracer.paths(field, req.source, req.targets, static_cast<unsigned>(units));
   const auto trace_end = Clock::now();
 
   HttpResponse res;

@@ -29,9 +29,9 @@ using heatgeo::core::HeatSolver;
 using heatgeo::core::Mesh;
 using heatgeo::core::Source;
 
-constexpr double kTarget = 1.005;      // 0.5% above exact
-constexpr double kOverShare = 0.015;   // at most this share of the paths above kTarget
-constexpr double kLongest = 1.015;     // and none above this
+constexpr double kTarget = 1.005;       // 0.5% above exact
+constexpr double kOverShare = 0.015;    // at most this share of the paths above kTarget
+constexpr double kLongest = 1.015;      // and none above this
 constexpr double kShortest = 1 - 1e-9;  // round-off
 
 Mesh loadMesh(const std::string& name) {
@@ -58,7 +58,8 @@ void checkMesh(const std::string& name) {
                                       {0.2, 0.5, 0.3}));
   }
   std::vector<Source> targets;
-  for (std::size_t v = 0; v < m.numVertices(); v += std::max<std::size_t>(1, m.numVertices() / 60)) {
+  for (std::size_t v = 0; v < m.numVertices();
+       v += std::max<std::size_t>(1, m.numVertices() / 60)) {
     targets.push_back(Source::atVertex(static_cast<std::uint32_t>(v)));
   }
   double worst = 0, sum = 0;
@@ -91,10 +92,20 @@ void checkMesh(const std::string& name) {
   EXPECT_LE(static_cast<double>(over), kOverShare * static_cast<double>(compared)) << name;
 }
 
-TEST(PathsVsExact, Elephant) { checkMesh("elephant.off"); }
-TEST(PathsVsExact, Fandisk) { checkMesh("fandisk.off"); }
-TEST(PathsVsExact, ElephantWithHoles) { checkMesh("elephant-with-holes.off"); }
-TEST(PathsVsExact, Sphere966) { checkMesh("sphere966.off"); }
-TEST(PathsVsExact, Cow) { checkMesh("cow.off"); }
+TEST(PathsVsExact, Elephant) {
+  checkMesh("elephant.off");
+}
+TEST(PathsVsExact, Fandisk) {
+  checkMesh("fandisk.off");
+}
+TEST(PathsVsExact, ElephantWithHoles) {
+  checkMesh("elephant-with-holes.off");
+}
+TEST(PathsVsExact, Sphere966) {
+  checkMesh("sphere966.off");
+}
+TEST(PathsVsExact, Cow) {
+  checkMesh("cow.off");
+}
 
 }  // namespace

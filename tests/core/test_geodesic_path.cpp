@@ -39,9 +39,10 @@ Vec3 endXyz(const Mesh& m, const Source& s) {
 // Random surface points and vertices of `m`, `count` of each.
 std::vector<Source> randomEnds(const Mesh& m, int count, std::uint32_t seed) {
   std::mt19937 rng(seed);
-  std::uniform_int_distribution<std::uint32_t> face(0, static_cast<std::uint32_t>(m.numFaces() - 1));
-  std::uniform_int_distribution<std::uint32_t> vertex(0,
-                                                      static_cast<std::uint32_t>(m.numVertices() - 1));
+  std::uniform_int_distribution<std::uint32_t> face(0,
+                                                    static_cast<std::uint32_t>(m.numFaces() - 1));
+  std::uniform_int_distribution<std::uint32_t> vertex(
+      0, static_cast<std::uint32_t>(m.numVertices() - 1));
   std::uniform_real_distribution<double> w(0.0, 1.0);
   std::vector<Source> out;
   for (int i = 0; i < count; ++i) {
@@ -70,7 +71,9 @@ void expectStraight(const Mesh& m, double scale, std::uint32_t seed) {
   }
 }
 
-TEST(GeodesicPath, StraightOnAGrid) { expectStraight(heatgeo::core::grid(24, 12, 2.0, 1.0), 0.08, 1); }
+TEST(GeodesicPath, StraightOnAGrid) {
+  expectStraight(heatgeo::core::grid(24, 12, 2.0, 1.0), 0.08, 1);
+}
 
 TEST(GeodesicPath, StraightOnAnIrregularSquare) {
   expectStraight(heatgeo::core::irregularSquare(30, 1.0, 0.35, 3), 0.03, 2);
@@ -122,7 +125,8 @@ TEST(GeodesicPath, SphereGreatCircles) {
     const auto solver = HeatSolver::prepare(m);
     const std::uint32_t source = 0;
     std::vector<Source> targets;
-    for (std::uint32_t v = 1; v < m.numVertices(); v += static_cast<std::uint32_t>(m.numVertices() / 40)) {
+    for (std::uint32_t v = 1; v < m.numVertices();
+         v += static_cast<std::uint32_t>(m.numVertices() / 40)) {
       targets.push_back(Source::atVertex(v));
     }
     const auto paths = geodesicPaths(*solver, Source::atVertex(source), targets);
@@ -162,9 +166,9 @@ TEST(GeodesicPath, OtherComponentIsUnreachable) {
   const Mesh m = heatgeo::core::concatenate(heatgeo::core::grid(5, 5), b);
   const auto solver = HeatSolver::prepare(m);
   const std::uint32_t far = static_cast<std::uint32_t>(m.numVertices() - 1);
-  const std::vector<Source> targets{Source::atVertex(far), Source::atVertex(7),
-                                    Source::atPoint(static_cast<std::uint32_t>(m.numFaces() - 1),
-                                                    {1, 1, 1})};
+  const std::vector<Source> targets{
+      Source::atVertex(far), Source::atVertex(7),
+      Source::atPoint(static_cast<std::uint32_t>(m.numFaces() - 1), {1, 1, 1})};
   const auto paths = geodesicPaths(*solver, Source::atVertex(0), targets);
   EXPECT_FALSE(paths[0].has_value());
   ASSERT_TRUE(paths[1].has_value());
@@ -184,11 +188,14 @@ TEST(GeodesicPath, BadInputThrows) {
     }
     return ErrorCode::kInternal;
   };
-  EXPECT_EQ(code([&] { geodesicPaths(*solver, Source::atVertex(0), none); }), ErrorCode::kInvalidInput);
+  EXPECT_EQ(code([&] { geodesicPaths(*solver, Source::atVertex(0), none); }),
+            ErrorCode::kInvalidInput);
   const std::vector<Source> bad{Source::atVertex(1000)};
-  EXPECT_EQ(code([&] { geodesicPaths(*solver, Source::atVertex(0), bad); }), ErrorCode::kOutOfRange);
+  EXPECT_EQ(code([&] { geodesicPaths(*solver, Source::atVertex(0), bad); }),
+            ErrorCode::kOutOfRange);
   const std::vector<Source> ok{Source::atVertex(3)};
-  EXPECT_EQ(code([&] { geodesicPaths(*solver, Source::atVertex(1000), ok); }), ErrorCode::kOutOfRange);
+  EXPECT_EQ(code([&] { geodesicPaths(*solver, Source::atVertex(1000), ok); }),
+            ErrorCode::kOutOfRange);
 }
 
 // Threads split the targets only: every count gives the same paths.

@@ -37,8 +37,8 @@ struct PathPoint {
 };
 
 struct GeodesicPath {
-  double length = 0;               // sum of the 3D segment lengths
-  std::vector<PathPoint> points;   // source first, target last; one point if they coincide
+  double length = 0;              // sum of the 3D segment lengths
+  std::vector<PathPoint> points;  // source first, target last; one point if they coincide
 };
 
 // The mesh topology paths need (face neighbours, vertex angle sums),

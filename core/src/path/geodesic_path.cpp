@@ -82,8 +82,7 @@ std::vector<std::vector<std::uint32_t>> leads(const path::Topology& topo, const 
   return out;
 }
 
-bool reachable(const path::Topology& topo, std::span<const double> field,
-               const path::Endpoint& e) {
+bool reachable(const path::Topology& topo, std::span<const double> field, const path::Endpoint& e) {
   if (e.vertex != path::kNone) return std::isfinite(field[e.vertex]);
   return std::all_of(topo.mesh.faces[e.face].begin(), topo.mesh.faces[e.face].end(),
                      [&](std::uint32_t v) { return std::isfinite(field[v]); });
@@ -104,10 +103,9 @@ std::optional<GeodesicPath> pathBetween(const path::Topology& topo, std::span<co
                                         const Source& source, const Source& target,
                                         const path::VertexTree* shared_tree) {
   if (field.size() != topo.mesh.vertices.size()) {
-    throw Error(ErrorCode::kInvalidInput, "path: the field has " + std::to_string(field.size()) +
-                                              " values for " +
-                                              std::to_string(topo.mesh.vertices.size()) +
-                                              " vertices");
+    throw Error(ErrorCode::kInvalidInput,
+                "path: the field has " + std::to_string(field.size()) + " values for " +
+                    std::to_string(topo.mesh.vertices.size()) + " vertices");
   }
   const std::optional<path::Endpoint> s = endpoint(topo, source);
   const std::optional<path::Endpoint> t = endpoint(topo, target);
@@ -169,9 +167,10 @@ std::vector<std::optional<GeodesicPath>> PathTracer::paths(std::span<const doubl
   const path::Topology& topo = impl_->topo;
   std::vector<std::optional<GeodesicPath>> out(targets.size());
   std::optional<path::VertexTree> tree;
-  if (const std::optional<path::Endpoint> s = endpoint(topo, source)) tree = path::edgeTree(topo, *s);
-  const std::size_t parts =
-      std::min<std::size_t>(detail::resolveThreads(threads), std::max<std::size_t>(1, targets.size()));
+  if (const std::optional<path::Endpoint> s = endpoint(topo, source))
+    tree = path::edgeTree(topo, *s);
+  const std::size_t parts = std::min<std::size_t>(detail::resolveThreads(threads),
+                                                  std::max<std::size_t>(1, targets.size()));
   detail::runParts(parts, [&](std::size_t part, std::size_t count) {
     const auto [begin, end] = detail::partOf(targets.size(), part, count);
     for (std::size_t i = begin; i < end; ++i) {

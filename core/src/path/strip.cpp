@@ -15,9 +15,15 @@ namespace {
 struct V2 {
   double x = 0, y = 0;
 };
-V2 operator-(V2 a, V2 b) { return {a.x - b.x, a.y - b.y}; }
-double cross2(V2 a, V2 b) { return a.x * b.y - a.y * b.x; }
-double angle2(V2 a, V2 b) { return std::atan2(std::abs(cross2(a, b)), a.x * b.x + a.y * b.y); }
+V2 operator-(V2 a, V2 b) {
+  return {a.x - b.x, a.y - b.y};
+}
+double cross2(V2 a, V2 b) {
+  return a.x * b.y - a.y * b.x;
+}
+double angle2(V2 a, V2 b) {
+  return std::atan2(std::abs(cross2(a, b)), a.x * b.x + a.y * b.y);
+}
 
 // A point of the unfolded strip: a mesh vertex (or kStart/kEnd) at a place.
 constexpr std::uint32_t kStart = kNone - 1, kEnd = kNone - 2;
@@ -25,7 +31,9 @@ struct Node {
   V2 p;
   std::uint32_t id = kNone;
 };
-bool same(const Node& a, const Node& b) { return a.id == b.id && a.p.x == b.p.x && a.p.y == b.p.y; }
+bool same(const Node& a, const Node& b) {
+  return a.id == b.id && a.p.x == b.p.x && a.p.y == b.p.y;
+}
 
 struct Portal {
   Node left, right;
@@ -246,8 +254,8 @@ PathPoint vertexPoint(const Topology& topo, std::uint32_t f, std::uint32_t v) {
 // The surface points of the funnel path: the source, where it crosses each
 // strip edge (a vertex where it bends or touches one), the target.
 GeodesicPath assemble(const Topology& topo, const std::vector<std::uint32_t>& strip,
-                      const Unfolded& u, const std::vector<Corner>& corners,
-                      const Endpoint& source, const Endpoint& target) {
+                      const Unfolded& u, const std::vector<Corner>& corners, const Endpoint& source,
+                      const Endpoint& target) {
   std::vector<PathPoint> pts;
   pts.push_back({SurfacePoint{source.face, source.bary}, topo.position(source.face, source.bary)});
   for (std::size_t k = 0; k + 1 < corners.size(); ++k) {
@@ -255,8 +263,8 @@ GeodesicPath assemble(const Topology& topo, const std::vector<std::uint32_t>& st
     const Node& q = corners[k + 1].node;
     for (std::size_t i = corners[k].portal + 1; i <= corners[k + 1].portal; ++i) {
       if (i + 1 == u.portals.size()) {
-        pts.push_back({SurfacePoint{target.face, target.bary},
-                       topo.position(target.face, target.bary)});
+        pts.push_back(
+            {SurfacePoint{target.face, target.bary}, topo.position(target.face, target.bary)});
         continue;
       }
       const Portal& portal = u.portals[i];

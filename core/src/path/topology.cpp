@@ -1,9 +1,10 @@
 // The topology geodesic paths walk: face neighbours across manifold edges,
 // corner angles and the faces around each vertex.
+#include "heatgeo/topology.h"
+
 #include <algorithm>
 #include <numbers>
 
-#include "heatgeo/topology.h"
 #include "path/path_internal.h"
 
 namespace heatgeo::core::path {
@@ -43,8 +44,8 @@ Topology::Topology(const Mesh& m) : mesh(m) {
   for (std::size_t f = 0; f < nf; ++f) {
     const Triangle& t = m.faces[f];
     for (int k = 0; k < 3; ++k) {
-      const double a = angleAt(m.vertices[t[k]], m.vertices[t[(k + 1) % 3]],
-                               m.vertices[t[(k + 2) % 3]]);
+      const double a =
+          angleAt(m.vertices[t[k]], m.vertices[t[(k + 1) % 3]], m.vertices[t[(k + 2) % 3]]);
       corner_angle[f][k] = a;
       angle_sum[t[k]] += a;
       ++vertex_face_start[t[k] + 1];
