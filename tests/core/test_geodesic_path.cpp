@@ -146,6 +146,78 @@ TEST(GeodesicPath, SphereGreatCircles) {
   }
 }
 
+// An L-shaped flat domain: a path between the two arms wraps the reflex
+// boundary corner, so its length is the two straight pieces through it.
+TEST(GeodesicPath, AroundABoundaryCorner) {
+  const Mesh full = heatgeo::core::grid(20, 20, 2.0, 2.0);
+  Mesh m;
+  std::vector<std::uint32_t> index(full.numVertices(), 0xffffffffu);
+  for (const auto& t : full.faces) {
+    const Vec3 c{(full.vertices[t[0]][0] + full.vertices[t[1]][0] + full.vertices[t[2]][0]) / 3,
+                 (full.vertices[t[0]][1] + full.vertices[t[1]][1] + full.vertices[t[2]][1]) / 3, 0};
+    if (c[0] > 1 && c[1] > 1) continue;  // the removed quadrant
+    heatgeo::core::Triangle out;
+    for (int k = 0; k < 3; ++k) {
+      if (index[t[k]] == 0xffffffffu) {
+        index[t[k]] = static_cast<std::uint32_t>(m.vertices.size());
+        m.vertices.push_back(full.vertices[t[k]]);
+      }
+      out[k] = index[t[k]];
+    }
+    m.faces.push_back(out);
+  }
+  auto at = [&](int i, int j) { return index[static_cast<std::size_t>(j * 21 + i)]; };
+  const auto solver = HeatSolver::prepare(m);
+  const Vec3 corner{1, 1, 0};
+  const std::vector<std::pair<int, int>> ends{{18, 5}, {12, 2}, {19, 9}, {14, 0}};
+  std::vector<Source> targets;
+  for (auto [i, j] : ends) targets.push_back(Source::atVertex(at(i, j)));
+  for (auto [si, sj] : std::vector<std::pair<int, int>>{{5, 18}, {2, 12}, {9, 19}}) {
+    const Source source = Source::atVertex(at(si, sj));
+    const auto paths = geodesicPaths(*solver, source, targets);
+    for (std::size_t k = 0; k < targets.size(); ++k) {
+      ASSERT_TRUE(paths[k].has_value());
+      const Vec3& a = m.vertices[source.vertex];
+      const Vec3& b = m.vertices[targets[k].vertex];
+      expectValidPath(m, *paths[k], a, b, 0.1);
+      // Straight where the segment stays in the L, else through the corner:
+      // min(x - 1, y - 1) is concave along it, so its largest value is at an
+      // end or where x = y.
+      auto inside = [&](double t) {
+        return std::min(a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])) - 1;
+      };
+      double reach = std::max(inside(0), inside(1));
+      const double den = (b[0] - a[0]) - (b[1] - a[1]);
+      if (den != 0) {
+        const double t = (a[1] - a[0]) / den;
+        if (t > 0 && t < 1) reach = std::max(reach, inside(t));
+      }
+      const double exact = reach > 0 ? dist3(a, corner) + dist3(corner, b) : dist3(a, b);
+      EXPECT_NEAR(paths[k]->length, exact, 1e-9 * exact) << si << "," << sj << " to " << k;
+    }
+  }
+}
+
+// Slivers, a zero-area face and coincident corners: paths still end where
+// asked, lie on the faces and are never shorter than the straight line. The
+// face on coincident corners makes the grid edge (12, 13) nonmanifold, which
+// paths do not cross: a path the straight line would take across it goes
+// round its ends instead, a little longer (at most 0.2% here).
+TEST(GeodesicPath, DegenerateFacesDoNotBreakPaths) {
+  const Mesh m = heatgeo::test::degenerateSliverGrid();
+  const auto solver = HeatSolver::prepare(m);
+  const std::vector<Source> ends = randomEnds(m, 15, 11);
+  const auto paths = geodesicPaths(*solver, Source::atVertex(0), ends);
+  for (std::size_t k = 0; k < ends.size(); ++k) {
+    ASSERT_TRUE(paths[k].has_value());
+    const Vec3 a = m.vertices[0], b = endXyz(m, ends[k]);
+    expectValidPath(m, *paths[k], a, b, 0.1);
+    EXPECT_TRUE(std::isfinite(paths[k]->length));
+    EXPECT_GE(paths[k]->length, dist3(a, b) * (1 - 1e-12));
+    EXPECT_LE(paths[k]->length, dist3(a, b) * 1.005);
+  }
+}
+
 TEST(GeodesicPath, CoincidentEndsGiveOnePoint) {
   const Mesh m = heatgeo::core::grid(6, 6);
   const auto solver = HeatSolver::prepare(m);

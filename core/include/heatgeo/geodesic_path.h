@@ -15,7 +15,8 @@
 //       at least π on both sides) or around a boundary vertex is kept.
 //
 // Every segment of the result lies on one input face, so its length is a
-// true surface length: never below the exact polyhedral distance.
+// true surface length: never below the exact polyhedral distance. Paths do
+// not cross nonmanifold edges (three or more faces): they go round them.
 #pragma once
 
 #include <cstdint>
