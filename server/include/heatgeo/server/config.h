@@ -17,8 +17,10 @@ struct Limits {
   std::uint64_t max_vertices = 5'000'000;
   std::size_t max_sources = 10'000;  // per source set, and for targets
   std::size_t max_batch = 64;        // source sets per query
-  // Targets per path query: each costs a trace (milliseconds on large meshes).
-  std::size_t max_path_targets = 1'000;
+  // Targets per path query: each costs a trace, about 80 ms on one thread on
+  // a 400k-vertex mesh (bench/paths.sh), so 100 stay well inside the
+  // request timeout there.
+  std::size_t max_path_targets = 100;
   double request_timeout_s = 30.0;   // waiting for query threads or a preparation
 };
 
