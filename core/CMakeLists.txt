@@ -30,6 +30,11 @@ add_library(heatgeo_core
   # Exact geodesics by window propagation (heatgeo/exact_geodesics.h):
   src/exact/prepare.cpp
   src/exact/propagate.cpp
+  # Geodesic paths (heatgeo/geodesic_path.h):
+  src/path/topology.cpp
+  src/path/trace.cpp
+  src/path/strip.cpp
+  src/path/geodesic_path.cpp
   # Readers and the validation report:
   src/io.cpp
   src/io_off.cpp

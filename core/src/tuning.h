@@ -146,6 +146,7 @@ constexpr double kProgressOperators = 0.05;
 constexpr double kProgressIntrinsic = 0.1;
 constexpr double kProgressAnalyze = 0.5;
 constexpr double kProgressFactor = 0.35;
+
 // ---------------------------------------------------------------------------
 // Exact geodesics (core/src/exact/; evidence: docs/algorithm.md#exact-geodesics-method-exact)
 // ---------------------------------------------------------------------------
@@ -171,5 +172,21 @@ constexpr double kExactVertexSlack = 1e-7;
 // ExactOptions::poll is called every this many window events: about a
 // millisecond of work, so a time limit is kept to within that.
 constexpr std::size_t kExactPollEvents = 4096;
+// ---------------------------------------------------------------------------
+// Geodesic paths (core/src/path/; docs/algorithm.md#paths)
+// ---------------------------------------------------------------------------
+// Rounds of rerouting a path's strip around vertices it wrongly wraps: each
+// round shortens the path; far above what the test meshes need, a bound
+// against round-off cycling.
+constexpr std::size_t kPathMaxReroutes = 10'000;
+// A bend is rerouted when the vertex's angle on its other side is below π by
+// more than this (radians): round-off in an angle sum, not a real shortcut.
+constexpr double kPathAngleSlack = 1e-9;
+// Rings of the target's neighbours a path's descent also starts from: a
+// target near the source's cut locus has neighbours across it, whose descents
+// take the other route where the heat field's error chose wrongly (on the
+// CGAL demo meshes: paths over 0.5% above exact from 8 of 1830 with one
+// ring to 6 with two).
+constexpr int kPathStartRings = 2;
 
 }  // namespace heatgeo::core::tuning

@@ -28,3 +28,5 @@ if(TARGET heatgeo)
   set_tests_properties(cli_distance_exact PROPERTIES TIMEOUT 60 LABELS core
                        ENVIRONMENT "HEATGEO_CLI_BIN=$<TARGET_FILE:heatgeo>")
 endif()
+# Geodesic paths on analytic surfaces (heatgeo/geodesic_path.h).
+heatgeo_add_test(test_core_paths SOURCES test_geodesic_path.cpp)
