@@ -114,6 +114,8 @@ int runDistance(const DistanceArgs& args) {
     options.laplacian = core::LaplacianKind::kIntrinsicDelaunayRefined;
   } else if (args.laplacian == "auto") {
     options.laplacian = core::LaplacianKind::kAuto;
+  } else if (args.laplacian == "tufted") {
+    options.laplacian = core::LaplacianKind::kTufted;
   }
   const auto solver = core::HeatSolver::prepare(read.mesh, options);
   const std::vector<double> d = solver->distance(sources);

@@ -32,8 +32,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"neumann", "dirichlet", "average"}));
   dist_cmd
       ->add_option("--laplacian", dist.laplacian,
-                   "auto | cotan | intrinsic_delaunay | intrinsic_delaunay_refined")
-      ->check(CLI::IsMember({"auto", "cotan", "intrinsic_delaunay", "intrinsic_delaunay_refined"}));
+                   "auto | cotan | intrinsic_delaunay | intrinsic_delaunay_refined | tufted")
+      ->check(CLI::IsMember({"auto", "cotan", "intrinsic_delaunay", "intrinsic_delaunay_refined", "tufted"}));
   dist_cmd->add_option("--out", dist.out,
                        "Output file: one distance per line ('inf' if unreachable), or float64 "
                        "little-endian if it ends in .bin; default stdout");

@@ -6,6 +6,8 @@ add_library(heatgeo_core
   src/generators.cpp
   src/operators.cpp
   src/intrinsic.cpp
+  src/tufted/tufted_cover.cpp
+  src/tufted/glued_flips.cpp
   # The Cholesky wrapper (cholmod_solver.h), one file per part:
   src/cholesky/cholmod_util.cpp
   src/cholesky/ordering.cpp

@@ -142,9 +142,11 @@ paths:
             vertices, so slower to prepare and query), or auto (the
             default): refined where more than 10% of the flipped faces have
             an angle under 25° (sliver-heavy and very obtuse meshes), else
-            intrinsic_delaunay. Results are at the input's vertices in every
-            case.
-          schema: {type: string, enum: [auto, cotan, intrinsic_delaunay, intrinsic_delaunay_refined], default: auto}
+            intrinsic_delaunay; auto takes tufted (the intrinsic Delaunay
+            triangulation of the tufted cover, Sharp & Crane 2020) where an
+            edge has three or more faces or two inconsistently oriented ones.
+            Results are at the input's vertices in every case.
+          schema: {type: string, enum: [auto, cotan, intrinsic_delaunay, intrinsic_delaunay_refined, tufted], default: auto}
       requestBody:
         required: true
         content:

@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "heatgeo/topology.h"
+#include "intrinsic_halfedges.h"
 #include "plane.h"
 
 namespace heatgeo::core {
@@ -18,32 +19,21 @@ namespace {
 using detail::apex;
 using detail::cross;
 using detail::dot;
+using detail::finished;
+using detail::flipAll;
+using detail::Halfedges;
+using detail::kBlocked;
+using detail::kBoundary;
 using detail::norm;
+using detail::unglued;
 using detail::Vec2;
 
 constexpr double kPi = 3.14159265358979323846;
-// Twin of a halfedge without a flippable partner.
-constexpr std::int64_t kBoundary = -1;  // on an edge of exactly one face: may be split
-constexpr std::int64_t kBlocked = -2;   // nonmanifold or inconsistently oriented: left alone
-
-// Halfedges of face f occupy slots 3f, 3f+1, 3f+2 in cyclic order; slot
-// 3f+k runs from corner k to corner k+1 of the face.
-struct Halfedges {
-  std::vector<std::uint32_t> tail;
-  std::vector<std::int64_t> twin;  // kBoundary, kBlocked, or the opposite halfedge
-  std::vector<double> length;
-  // While refining: per vertex, the slot of a boundary halfedge leaving it
-  // (-1 if none), kept up to date by put().
-  std::vector<std::int64_t> boundary_out;
-
-  static std::size_t next(std::size_t h) { return h - h % 3 + (h % 3 + 1) % 3; }
-  std::uint32_t head(std::size_t h) const { return tail[next(h)]; }
-  std::size_t numFaces() const { return tail.size() / 3; }
-};
 
 // `sorted`: sortedHalfedges(faces), if the caller has it.
-Halfedges build(const std::vector<Triangle>& faces, const EdgeLengths& lengths,
-                const SortedHalfedges* sorted = nullptr) {
+}  // namespace
+
+Halfedges detail::unglued(const std::vector<Triangle>& faces, const EdgeLengths& lengths) {
   Halfedges he;
   const std::size_t nh = faces.size() * 3;
   he.tail.resize(nh);
@@ -55,6 +45,14 @@ Halfedges build(const std::vector<Triangle>& faces, const EdgeLengths& lengths,
       he.length[3 * f + k] = lengths.lengths[f][(k + 2) % 3];
     }
   }
+  return he;
+}
+
+namespace {
+
+Halfedges build(const std::vector<Triangle>& faces, const EdgeLengths& lengths,
+                const SortedHalfedges* sorted = nullptr) {
+  Halfedges he = unglued(faces, lengths);
   // Halfedges grouped by edge, each group by slot.
   SortedHalfedges own;
   if (sorted == nullptr) {
@@ -197,7 +195,8 @@ class Flipper {
     const std::size_t h1 = Halfedges::next(h), h2 = Halfedges::next(h1);
     const std::size_t t1 = Halfedges::next(t), t2 = Halfedges::next(t1);
     const std::uint32_t k = he.tail[h2], l = he.tail[t2];
-    if (k == l) return false;  // the new edge would be a loop: refuse
+    if (k == l) return false;          // the new edge would be a loop: refuse
+    if (h / 3 == t / 3) return false;  // a face glued to itself (a tufted cover can have them)
     // Lay the two triangles out in the plane and measure the diagonal kl.
     const double c = he.length[h];
     const double a = he.length[h1], b = he.length[h2];  // |jk|, |ki|
@@ -270,17 +269,37 @@ IntrinsicTriangulation output(const Halfedges& he, const EdgeLengths& lengths) {
   return out;
 }
 
-Halfedges flipped(const Mesh& mesh, const EdgeLengths& lengths, const SortedHalfedges* sorted,
-                  std::size_t& flips) {
-  Halfedges he = build(mesh.faces, lengths, sorted);
+}  // namespace
+
+void detail::flipAll(Halfedges& he, std::size_t& flips) {
   Flipper flipper(he);
   flipper.cacheCotangents();
   for (std::size_t h = 0; h < he.tail.size(); ++h) {
     if (he.twin[h] >= 0 && static_cast<std::size_t>(he.twin[h]) > h) flipper.push(h);
   }
   flipper.run(flipBudget(he), flips, nullptr);
+}
+
+namespace {
+
+Halfedges flipped(const Mesh& mesh, const EdgeLengths& lengths, const SortedHalfedges* sorted,
+                  std::size_t& flips) {
+  Halfedges he = build(mesh.faces, lengths, sorted);
+  flipAll(he, flips);
   return he;
 }
+
+}  // namespace
+
+IntrinsicTriangulation detail::finished(const Halfedges& he, const EdgeLengths& lengths,
+                                        std::size_t flips, std::size_t num_vertices) {
+  IntrinsicTriangulation out = output(he, lengths);
+  out.flips = flips;
+  out.num_vertices = num_vertices;
+  return out;
+}
+
+namespace {
 
 // ---- Refinement ----
 
@@ -707,10 +726,7 @@ IntrinsicTriangulation intrinsicDelaunay(const Mesh& mesh, const EdgeLengths& le
                                          const SortedHalfedges* sorted) {
   std::size_t flips = 0;
   const Halfedges he = flipped(mesh, lengths, sorted, flips);
-  IntrinsicTriangulation out = output(he, lengths);
-  out.flips = flips;
-  out.num_vertices = mesh.vertices.size();
-  return out;
+  return finished(he, lengths, flips, mesh.vertices.size());
 }
 
 IntrinsicTriangulation intrinsicDelaunayRefined(const Mesh& mesh, const EdgeLengths& lengths,
@@ -732,9 +748,7 @@ IntrinsicTriangulation intrinsicDelaunayRefined(const Mesh& mesh, const EdgeLeng
   const double bad_fraction =
       he.numFaces() ? static_cast<double>(bad) / static_cast<double>(he.numFaces()) : 0.0;
   if (options.min_bad_fraction > 0 && !(bad_fraction > options.min_bad_fraction)) {
-    IntrinsicTriangulation out = output(he, lengths);
-    out.flips = flips;
-    out.num_vertices = mesh.vertices.size();
+    IntrinsicTriangulation out = finished(he, lengths, flips, mesh.vertices.size());
     out.bad_fraction = bad_fraction;
     return out;
   }

@@ -50,13 +50,16 @@ std::string_view laplacianName(core::LaplacianKind k) {
       return "intrinsic_delaunay_refined";
     case core::LaplacianKind::kAuto:
       return "auto";
+    case core::LaplacianKind::kTufted:
+      return "tufted";
   }
   return "intrinsic_delaunay";
 }
 
 bool parseLaplacian(std::string_view name, core::LaplacianKind& out) {
   for (auto k : {core::LaplacianKind::kCotan, core::LaplacianKind::kIntrinsicDelaunay,
-                 core::LaplacianKind::kIntrinsicDelaunayRefined, core::LaplacianKind::kAuto}) {
+                 core::LaplacianKind::kIntrinsicDelaunayRefined, core::LaplacianKind::kAuto,
+                 core::LaplacianKind::kTufted}) {
     if (name == laplacianName(k)) {
       out = k;
       return true;

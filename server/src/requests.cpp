@@ -169,7 +169,8 @@ UploadRequest parseUploadRequest(const HttpRequest& req) {
   if (auto l = queryValue(req, "laplacian")) {
     if (!parseLaplacian(*l, out.options.laplacian)) {
       throw badRequest(
-          "laplacian must be auto, cotan, intrinsic_delaunay or intrinsic_delaunay_refined, got '" +
+          "laplacian must be auto, cotan, intrinsic_delaunay, "
+          "intrinsic_delaunay_refined or tufted, got '" +
           *l + "'");
     }
   }

@@ -5,4 +5,8 @@ if(HEATGEO_WITH_CGAL)
     SOURCES test_accuracy.cpp
     LIBS heatgeo_cgal_oracle
     TIMEOUT 300)
+  heatgeo_add_test(test_cgal_soup
+    SOURCES test_soup_accuracy.cpp
+    LIBS heatgeo_cgal_oracle
+    TIMEOUT 300)
 endif()

@@ -50,6 +50,10 @@ enum class LaplacianKind {
   // kIntrinsicDelaunay: refinement where it pays (sliver-heavy and obtuse
   // meshes), the flips alone on Delaunay-quality ones (docs/accuracy.md).
   kAuto,
+  // The intrinsic Delaunay triangulation of the mesh's tufted cover
+  // (tufted.h): for nonmanifold meshes and soups. kAuto takes it wherever
+  // an edge has three or more faces or two inconsistently oriented ones.
+  kTufted,
 };
 enum class Ordering { kAuto, kAmd, kMetis };
 

@@ -100,6 +100,17 @@ IntrinsicTriangulation intrinsicDelaunayRefined(const Mesh& mesh, const EdgeLeng
                                                 const RefineOptions& options = {},
                                                 const SortedHalfedges* sorted = nullptr);
 
+// Flips to intrinsic Delaunay on a triangulation whose gluing is given
+// rather than read from shared vertex pairs: twins[3f + k] is the halfedge
+// glued to the side from corner k to corner k + 1 of face f (a tufted cover,
+// tufted.h). A side whose twin is negative, out of range, not glued back,
+// in its own face or running the same way is never flipped. Terminates as
+// intrinsicDelaunay; num_vertices is copied to the result.
+IntrinsicTriangulation intrinsicDelaunayGlued(const std::vector<Triangle>& faces,
+                                              const EdgeLengths& lengths,
+                                              const std::vector<std::int64_t>& twins,
+                                              std::size_t num_vertices);
+
 // The smallest corner angle of each face, in radians (for tests).
 std::vector<double> minimumAngles(const EdgeLengths& lengths);
 

@@ -16,6 +16,7 @@
 #include "heat/solver_impl.h"
 #include "heatgeo/error.h"
 #include "heatgeo/intrinsic.h"
+#include "heatgeo/tufted.h"
 #include "parallel.h"
 #include "tuning.h"
 
@@ -175,14 +176,17 @@ struct OperatorMesh {
 
 // Flips (and refines) the input's triangulation as options.laplacian asks,
 // into `op`; records the flips' statistics and whether X takes ∇(log u).
-void intrinsicStep(const Mesh& mesh, const PrepareOptions& options, SortedHalfedges& halfedges,
-                   double h, OperatorMesh& op, Impl& impl) {
+void intrinsicStep(const Mesh& mesh, const PrepareOptions& options, bool tufted,
+                   SortedHalfedges& halfedges, double h, OperatorMesh& op, Impl& impl) {
   const auto idt_start = Clock::now();
   const std::size_t n = mesh.vertices.size();
   IntrinsicTriangulation idt;
   bool small_mesh = false;  // under kRefineMinVertices vertices, with a size bound
-  if (options.laplacian == LaplacianKind::kIntrinsicDelaunayRefined ||
-      options.laplacian == LaplacianKind::kAuto) {
+  if (tufted) {
+    idt = tuftedDelaunay(mesh, op.lengths, &halfedges);
+    impl.stats.laplacian = LaplacianKind::kTufted;
+  } else if (options.laplacian == LaplacianKind::kIntrinsicDelaunayRefined ||
+             options.laplacian == LaplacianKind::kAuto) {
     const RefineOptions refine = refineOptions(options, n, op.lengths, h, small_mesh);
     idt = intrinsicDelaunayRefined(mesh, op.lengths, refine, &halfedges);
     impl.stats.refine_ms = idt.refine_ms;
@@ -531,8 +535,11 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   // refinement takes its own (intrinsicStep).
   op.t = options.time_factor * h * h;
   impl->stats.laplacian = options.laplacian;
+  const bool tufted =
+      options.laplacian == LaplacianKind::kTufted ||
+      (options.laplacian == LaplacianKind::kAuto && needsTufted(mesh, input_halfedges));
   if (options.laplacian != LaplacianKind::kCotan) {
-    intrinsicStep(mesh, options, input_halfedges, h, op, *impl);
+    intrinsicStep(mesh, options, tufted, input_halfedges, h, op, *impl);
   }
   // From here on every per-vertex quantity covers the operators' vertices.
   const std::size_t n_op = op.mesh->vertices.size();
