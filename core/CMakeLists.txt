@@ -8,6 +8,7 @@ add_library(heatgeo_core
   src/intrinsic.cpp
   src/tufted/tufted_cover.cpp
   src/tufted/glued_flips.cpp
+  src/pointcloud/local_triangulation.cpp  # nanoflann, header-only, private to this file
   # The Cholesky wrapper (cholmod_solver.h), one file per part:
   src/cholesky/cholmod_util.cpp
   src/cholesky/ordering.cpp

@@ -13,6 +13,14 @@ namespace heatgeo::core::tuning {
 // (evidence: docs/performance-solver.md)
 // ---------------------------------------------------------------------------
 
+// --- Point clouds (docs/point-clouds.md) ---
+// Neighbours of each point for its tangent plane and local Delaunay
+// triangulation: Sharp & Crane 2020's 30. Fewer help on coarse thin parts and
+// creases (elephant's vertices 3.34% at 20 vs 3.46%, fandisk 1.43% vs 2.07%
+// mean relative error) but cost on random samples (a nonuniform sphere: 3.25%
+// at 20 vs 2.07%) and irregular ones (sphere966 at 12: 2.90% vs 1.92%).
+constexpr std::size_t kCloudNeighbors = 30;
+
 // --- Prepare: factor kind, ordering, refinement (#prepare-policy) ---
 // From here supernodal factors answer queries faster than simplicial ones
 // and hold fewer bytes; below it kAuto converts them to simplicial.

@@ -6,7 +6,7 @@ if(HEATGEO_WITH_CGAL)
     LIBS heatgeo_cgal_oracle
     TIMEOUT 300)
   heatgeo_add_test(test_cgal_soup
-    SOURCES test_soup_accuracy.cpp
+    SOURCES test_soup_accuracy.cpp test_cloud_accuracy.cpp
     LIBS heatgeo_cgal_oracle
     TIMEOUT 300)
 endif()

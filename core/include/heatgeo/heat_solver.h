@@ -169,7 +169,11 @@ struct QueryOptions {
 
 class HeatSolver {
  public:
-  // Prepares the solver for `mesh` (which must pass validateMesh). Throws
+  // Prepares the solver for `mesh` (which must pass validateMesh), or for a
+  // point cloud: a Mesh with no faces (which must pass validatePointCloud,
+  // point_cloud.h), on the tufted Laplacian of its local triangulations,
+  // whatever options.laplacian says, with no boundary; h in t is then the
+  // local triangles' mean edge length, about the mean spacing. Throws
   // Error(kInvalidMesh) for an invalid mesh or options and
   // Error(kSolverFailure) when a factorization fails.
   static std::shared_ptr<const HeatSolver> prepare(const Mesh& mesh,
@@ -218,6 +222,8 @@ class HeatSolver {
 
  private:
   explicit HeatSolver(std::unique_ptr<Impl> impl);
+  static std::shared_ptr<HeatSolver> prepareOn(const Mesh& input, const Mesh& mesh,
+                                               const PrepareOptions& options);
   std::unique_ptr<Impl> impl_;
 };
 

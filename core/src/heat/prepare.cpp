@@ -16,6 +16,7 @@
 #include "heat/solver_impl.h"
 #include "heatgeo/error.h"
 #include "heatgeo/intrinsic.h"
+#include "heatgeo/point_cloud.h"
 #include "heatgeo/tufted.h"
 #include "parallel.h"
 #include "tuning.h"
@@ -511,6 +512,26 @@ HeatSolver::~HeatSolver() = default;
 
 std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
                                                       const PrepareOptions& options) {
+  if (!mesh.faces.empty()) return prepareOn(mesh, mesh, options);
+  // A point cloud: the tufted Laplacian of its local triangulations.
+  const auto start = Clock::now();
+  validatePointCloud(mesh);
+  const Mesh soup = localTriangulationSoup(mesh.vertices, tuning::kCloudNeighbors,
+                                           detail::resolveThreads(options.threads));
+  if (soup.faces.empty()) {
+    throw Error(ErrorCode::kInvalidMesh,
+                "point cloud spans no surface (its points are collinear or coincident)");
+  }
+  auto solver = prepareOn(mesh, soup, options);
+  solver->impl_->stats.prepare_ms = msSince(start);
+  return solver;
+}
+
+// `mesh`: what the operators are built on; `input`: what the caller gave
+// (a point cloud's points, or `mesh` itself).
+std::shared_ptr<HeatSolver> HeatSolver::prepareOn(const Mesh& input, const Mesh& mesh,
+                                                  const PrepareOptions& options) {
+  const bool cloud = input.faces.empty();
   const auto start = Clock::now();
   validateMesh(mesh);
   if (!(options.time_factor > 0) || !std::isfinite(options.time_factor)) {
@@ -518,7 +539,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   }
   auto impl = std::make_unique<Impl>();
   const std::size_t n = mesh.vertices.size();
-  impl->input = mesh;
+  impl->input = input;
   impl->num_vertices = n;
   impl->default_threads = detail::resolveThreads(options.threads);
 
@@ -536,9 +557,9 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   op.t = options.time_factor * h * h;
   impl->stats.laplacian = options.laplacian;
   const bool tufted =
-      options.laplacian == LaplacianKind::kTufted ||
+      cloud || options.laplacian == LaplacianKind::kTufted ||
       (options.laplacian == LaplacianKind::kAuto && needsTufted(mesh, input_halfedges));
-  if (options.laplacian != LaplacianKind::kCotan) {
+  if (tufted || options.laplacian != LaplacianKind::kCotan) {
     intrinsicStep(mesh, options, tufted, input_halfedges, h, op, *impl);
   }
   // From here on every per-vertex quantity covers the operators' vertices.
@@ -550,7 +571,12 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   const CholeskyConfig config = factorConfig(options, n_op, impl->default_threads);
   FactorJob job{
       .assemble =
-          [&] { return assembleSystems(op, input_edges, n, check_range, options.boundary, *impl); },
+          [&] {
+            // A cloud's soup has edges of one face everywhere: no boundary.
+            const std::vector<std::uint64_t> none;
+            return assembleSystems(op, cloud ? none : input_edges, n, check_range, options.boundary,
+                                   *impl);
+          },
       .analyze = [&] { return analyze(op, input_edges, n_op, config); },
       .heat = {.check_range = check_range, .compact = options.compact_factors},
       .poisson = {.compact = options.compact_factors},
@@ -568,7 +594,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   // memory tracks bytesHeld(), which the server's cache budgets by.
   if (n_op >= tuning::kTrimMin) malloc_trim(0);
   impl->stats.prepare_ms = msSince(start);
-  return std::shared_ptr<const HeatSolver>(new HeatSolver(std::move(impl)));
+  return std::shared_ptr<HeatSolver>(new HeatSolver(std::move(impl)));
 }
 
 }  // namespace heatgeo::core

@@ -1,0 +1,51 @@
+// Point clouds: a Mesh with vertices and no faces. The heat method runs on
+// the point-cloud Laplacian of Sharp & Crane, "A Laplacian for Nonmanifold
+// Triangle Meshes", SGP 2020, Sec. 5: each point's k nearest neighbours
+// give a tangent plane (PCA), the neighbours projected onto it a planar
+// Delaunay triangulation, and that triangulation's triangles at the point
+// the point's local triangles. Their union is a triangle soup over the
+// points, nonmanifold everywhere, whose tufted Laplacian (tufted.h) is the
+// cloud's. HeatSolver::prepare does all of this for a Mesh without faces.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "heatgeo/mesh.h"
+
+namespace heatgeo::core {
+
+// Checks a point cloud: no faces, at least 3 points, at most 2^32 - 1,
+// finite coordinates. Throws Error(kInvalidMesh) naming the first offending
+// point (Error(kTooLarge) for the count).
+void validatePointCloud(const Mesh& cloud);
+
+// The k nearest neighbours of every point (itself excluded; fewer when the
+// cloud has fewer points), by nanoflann's k-d tree: neighbours[i] nearest
+// first. `threads`: the budget (0: the hardware's).
+std::vector<std::vector<std::uint32_t>> nearestNeighbors(const std::vector<Vec3>& points,
+                                                         std::size_t k, unsigned threads = 1);
+
+// The local triangulations' soup (Sec. 5.1): for each point, the triangles
+// (point, a, b) of the Delaunay triangulation of its k nearest neighbours
+// mapped to its PCA tangent plane that have the point as a corner (the cell
+// of the point in their Voronoi diagram, by clipping). A neighbour is mapped
+// along its tangent direction at its 3D distance from the point, not
+// orthographically: projection pulls points from across thin parts and
+// creases in as false Delaunay neighbours (elephant's vertices as a cloud:
+// 5.8% mean relative error projected, 3.5% mapped, k = 30). Neighbours
+// within 1e-9 of the k-th neighbour's distance of the point are
+// skipped (coincident points get no triangle together). Faces index
+// `points`; a triangle appears once from each corner that finds it.
+Mesh localTriangulationSoup(const std::vector<Vec3>& points, std::size_t k, unsigned threads = 1);
+
+struct PointSpacing {
+  double mean = 0;  // mean distance from a point to its nearest other point
+  double min = 0;
+  double max = 0;
+};
+// Nearest-neighbour spacing of a cloud of at least 2 points.
+PointSpacing pointSpacing(const std::vector<Vec3>& points, unsigned threads = 1);
+
+}  // namespace heatgeo::core

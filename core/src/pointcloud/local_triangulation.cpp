@@ -1,0 +1,207 @@
+// The point-cloud Laplacian's local triangulations (point_cloud.h).
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <nanoflann.hpp>
+#include <string>
+
+#include "../parallel.h"
+#include "heatgeo/error.h"
+#include "heatgeo/point_cloud.h"
+
+namespace heatgeo::core {
+namespace {
+
+struct CloudAdaptor {
+  const std::vector<Vec3>& points;
+  std::size_t kdtree_get_point_count() const { return points.size(); }
+  double kdtree_get_pt(std::size_t i, std::size_t d) const { return points[i][d]; }
+  template <class Box>
+  bool kdtree_get_bbox(Box& /*box*/) const {
+    return false;
+  }
+};
+
+using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, CloudAdaptor>,
+                                                 CloudAdaptor, 3, std::uint32_t>;
+
+// Runs visit(i, neighbours, squared distances) for every point with its k
+// nearest others, nearest first, split over `threads`.
+template <class Visit>
+void forEachNeighborhood(const std::vector<Vec3>& points, std::size_t k, unsigned threads,
+                         const Visit& visit) {
+  const CloudAdaptor adaptor{points};
+  const Tree tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+  const std::size_t n = points.size();
+  const std::size_t want = std::min(k + 1, n);
+  const std::size_t parts = std::min<std::size_t>(detail::resolveThreads(threads), 1 + n / 4096);
+  detail::runParts(parts, [&](std::size_t part, std::size_t count) {
+    const auto [begin, end] = detail::partOf(n, part, count);
+    std::vector<std::uint32_t> index(want), others;
+    std::vector<double> dist2(want), other_dist2;
+    for (std::size_t i = begin; i < end; ++i) {
+      const std::size_t found = tree.knnSearch(points[i].data(), want, index.data(), dist2.data());
+      others.clear();
+      other_dist2.clear();
+      for (std::size_t j = 0; j < found; ++j) {
+        if (index[j] == i) continue;
+        others.push_back(index[j]);
+        other_dist2.push_back(dist2[j]);
+      }
+      if (others.size() > k) {  // i itself was not among the results (ties)
+        others.resize(k);
+        other_dist2.resize(k);
+      }
+      visit(i, others, other_dist2);
+    }
+  });
+}
+
+struct Vertex2 {
+  double x, y;
+  int label;  // the neighbour whose bisector the edge from here lies on; -1: the box
+};
+
+// The Voronoi cell of the origin among `q` (Sutherland-Hodgman clipping of a
+// box by each bisector), then the Delaunay triangles at the origin: one for
+// each cell corner between the bisectors of two neighbours, counterclockwise.
+void delaunayStar(const std::vector<std::array<double, 2>>& q, double box,
+                  std::vector<std::pair<int, int>>& out) {
+  std::vector<Vertex2> cell{{-box, -box, -1}, {box, -box, -1}, {box, box, -1}, {-box, box, -1}};
+  std::vector<Vertex2> next;
+  for (std::size_t j = 0; j < q.size(); ++j) {
+    const double qx = q[j][0], qy = q[j][1], c = 0.5 * (qx * qx + qy * qy);
+    // Inside: points nearer the origin than q_j (x·q <= |q|²/2).
+    auto side = [&](const Vertex2& v) { return v.x * qx + v.y * qy - c; };
+    next.clear();
+    for (std::size_t i = 0; i < cell.size(); ++i) {
+      const Vertex2& p = cell[i];
+      const Vertex2& r = cell[(i + 1) % cell.size()];
+      const double sp = side(p), sr = side(r);
+      if (sp <= 0) next.push_back(p);
+      if ((sp <= 0) != (sr <= 0)) {
+        const double t = sp / (sp - sr);
+        const Vertex2 cut{p.x + t * (r.x - p.x), p.y + t * (r.y - p.y), 0};
+        // Leaving: the edge from the cut runs along the bisector; entering:
+        // along p → r's own edge.
+        next.push_back({cut.x, cut.y, sp <= 0 ? static_cast<int>(j) : p.label});
+      }
+    }
+    cell.swap(next);
+    if (cell.size() < 3) return;  // the origin's cell vanished (coincident points)
+  }
+  for (std::size_t i = 0; i < cell.size(); ++i) {
+    const int a = cell[(i + cell.size() - 1) % cell.size()].label, b = cell[i].label;
+    if (a >= 0 && b >= 0 && a != b) out.emplace_back(a, b);
+  }
+}
+
+}  // namespace
+
+void validatePointCloud(const Mesh& cloud) {
+  if (!cloud.faces.empty()) throw Error(ErrorCode::kInvalidMesh, "a point cloud has no faces");
+  if (cloud.vertices.size() < 3) {
+    throw Error(ErrorCode::kInvalidMesh, "point cloud has fewer than 3 points");
+  }
+  if (cloud.vertices.size() > std::size_t{UINT32_MAX}) {
+    throw Error(ErrorCode::kTooLarge, "point cloud has more than 2^32-1 points");
+  }
+  for (std::size_t v = 0; v < cloud.vertices.size(); ++v) {
+    for (double c : cloud.vertices[v]) {
+      if (!std::isfinite(c)) {
+        throw Error(ErrorCode::kInvalidMesh,
+                    "point " + std::to_string(v) + " has a non-finite coordinate");
+      }
+    }
+  }
+}
+
+std::vector<std::vector<std::uint32_t>> nearestNeighbors(const std::vector<Vec3>& points,
+                                                         std::size_t k, unsigned threads) {
+  std::vector<std::vector<std::uint32_t>> out(points.size());
+  forEachNeighborhood(points, k, threads,
+                      [&](std::size_t i, const std::vector<std::uint32_t>& nb,
+                          const std::vector<double>&) { out[i] = nb; });
+  return out;
+}
+
+Mesh localTriangulationSoup(const std::vector<Vec3>& points, std::size_t k, unsigned threads) {
+  const std::size_t n = points.size();
+  // Faces per point, gathered per point so that threads write apart.
+  std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> star(n);
+  forEachNeighborhood(
+      points, k, threads,
+      [&](std::size_t i, const std::vector<std::uint32_t>& nb, const std::vector<double>& dist2) {
+        if (nb.empty()) return;
+        const Eigen::Vector3d p(points[i][0], points[i][1], points[i][2]);
+        const double far2 = dist2.back();
+        const std::size_t nn = nb.size();
+        Eigen::Vector3d mean = p;
+        for (std::size_t jj = 0; jj < nn; ++jj) {
+          const auto j = nb[jj];
+          mean += Eigen::Vector3d(points[j][0], points[j][1], points[j][2]);
+        }
+        mean /= static_cast<double>(nn + 1);
+        Eigen::Matrix3d cov = (p - mean) * (p - mean).transpose();
+        for (std::size_t jj = 0; jj < nn; ++jj) {
+          const auto j = nb[jj];
+          const Eigen::Vector3d d =
+              Eigen::Vector3d(points[j][0], points[j][1], points[j][2]) - mean;
+          cov += d * d.transpose();
+        }
+        // The eigenvalues come in increasing order: the normal is the first.
+        const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+        const Eigen::Vector3d u = eig.eigenvectors().col(2), w = eig.eigenvectors().col(1);
+        std::vector<std::array<double, 2>> q;
+        std::vector<std::uint32_t> which;
+        q.reserve(nb.size());
+        for (std::size_t j = 0; j < nb.size(); ++j) {
+          if (!(dist2[j] > 1e-18 * far2)) continue;  // coincident with the point
+          const Eigen::Vector3d d =
+              Eigen::Vector3d(points[nb[j]][0], points[nb[j]][1], points[nb[j]][2]) - p;
+          {
+            const double x = d.dot(u), y = d.dot(w), r = std::hypot(x, y);
+            if (!(r > 1e-9 * d.norm())) continue;
+            // Along the tangent direction, at the point's 3D distance.
+            const double scale = d.norm() / r;
+            q.push_back({x * scale, y * scale});
+          }
+          which.push_back(nb[j]);
+        }
+        if (q.size() < 2) return;
+        std::vector<std::pair<int, int>> tris;
+        delaunayStar(q, 1e3 * std::sqrt(far2), tris);
+        for (const auto& [a, b] : tris) star[i].emplace_back(which[a], which[b]);
+      });
+  Mesh soup;
+  soup.vertices = points;
+  std::size_t total = 0;
+  for (const auto& s : star) total += s.size();
+  soup.faces.reserve(total);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (const auto& [a, b] : star[i]) {
+      if (a != b) soup.faces.push_back({static_cast<std::uint32_t>(i), a, b});
+    }
+  }
+  return soup;
+}
+
+PointSpacing pointSpacing(const std::vector<Vec3>& points, unsigned threads) {
+  if (points.size() < 2) {
+    throw Error(ErrorCode::kInvalidMesh, "spacing needs at least 2 points");
+  }
+  std::vector<double> nearest(points.size());
+  forEachNeighborhood(points, 1, threads,
+                      [&](std::size_t i, const std::vector<std::uint32_t>&,
+                          const std::vector<double>& dist2) { nearest[i] = std::sqrt(dist2[0]); });
+  PointSpacing s;
+  s.min = *std::min_element(nearest.begin(), nearest.end());
+  s.max = *std::max_element(nearest.begin(), nearest.end());
+  double sum = 0;
+  for (double d : nearest) sum += d;
+  s.mean = sum / static_cast<double>(nearest.size());
+  return s;
+}
+
+}  // namespace heatgeo::core
