@@ -38,6 +38,7 @@ add_library(heatgeo_core
   src/io_stl.cpp
   src/io_json.cpp  # nlohmann-json, header-only, private to this file
   src/io_raw.cpp
+  src/io_xyz.cpp
   src/report.cpp
 )
 target_include_directories(heatgeo_core PUBLIC include PRIVATE src)

@@ -27,12 +27,13 @@ add_library(heatgeo_io_fuzz STATIC
   ${root}/core/src/io_ply.cpp
   ${root}/core/src/io_stl.cpp
   ${root}/core/src/io_json.cpp
-  ${root}/core/src/io_raw.cpp)
+  ${root}/core/src/io_raw.cpp
+  ${root}/core/src/io_xyz.cpp)
 target_include_directories(heatgeo_io_fuzz PUBLIC ${root}/core/include PRIVATE ${root}/core/src)
 target_compile_options(heatgeo_io_fuzz PUBLIC ${sanitizers} PRIVATE -fsanitize=fuzzer-no-link)
 target_link_options(heatgeo_io_fuzz PUBLIC -fsanitize=address,undefined)
 
-foreach(format off obj ply stl json raw auto)
+foreach(format off obj ply stl json raw xyz auto)
   add_executable(fuzz_${format} fuzz_${format}.cpp)
   target_link_libraries(fuzz_${format} PRIVATE heatgeo_io_fuzz)
   target_compile_options(fuzz_${format} PRIVATE -fsanitize=fuzzer)

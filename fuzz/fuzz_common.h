@@ -23,9 +23,10 @@ using namespace heatgeo::core;
   std::abort();
 }
 
-inline void checkMesh(const ReadResult& r) {
+inline void checkMesh(const ReadResult& r, bool point_clouds) {
   const Mesh& m = r.mesh;
-  if (m.faces.empty()) broken("a mesh without faces was accepted");
+  if (m.faces.empty() && !point_clouds) broken("a mesh without faces was accepted");
+  if (m.faces.empty() && m.vertices.size() < 3) broken("a cloud of under 3 points was accepted");
   for (const Vec3& v : m.vertices)
     for (double c : v)
       if (!std::isfinite(c)) broken("a non-finite coordinate was accepted");
@@ -38,12 +39,15 @@ inline void checkMesh(const ReadResult& r) {
 
 // Reads `data` as `format`; on success checks the mesh and that writing it back
 // in the same format reads back identically (STL: float32, so counts only).
-inline int fuzzOne(const std::uint8_t* data, std::size_t size, MeshFormat format) {
+// `point_clouds`: inputs without faces are accepted (ReadLimits::point_clouds).
+inline int fuzzOne(const std::uint8_t* data, std::size_t size, MeshFormat format,
+                   bool point_clouds = false) {
   // Small limits keep each execution fast; the limit paths get exercised too.
   ReadLimits limits;
   limits.max_bytes = 1 << 20;
   limits.max_vertices = 100'000;
   limits.max_faces = 200'000;
+  limits.point_clouds = point_clouds;
   const std::string_view bytes(reinterpret_cast<const char*>(data), size);
   ReadResult r;
   try {
@@ -61,7 +65,7 @@ inline int fuzzOne(const std::uint8_t* data, std::size_t size, MeshFormat format
     if (std::string_view(e.what()).empty()) broken("an error without a message");
     return 0;
   }
-  checkMesh(r);
+  checkMesh(r, point_clouds);
   if (format != MeshFormat::kAuto && r.stats.format != format) broken("stats.format is wrong");
   const MeshFormat written = r.stats.format;
   std::string rewritten;
@@ -72,7 +76,9 @@ inline int fuzzOne(const std::uint8_t* data, std::size_t size, MeshFormat format
     if (written == MeshFormat::kStl && e.code() == ErrorCode::kInvalidMesh) return 0;
     throw;
   }
-  ReadResult back = readMesh(rewritten, written);
+  ReadLimits back_limits;
+  back_limits.point_clouds = point_clouds;
+  ReadResult back = readMesh(rewritten, written, back_limits);
   if (back.mesh.faces.size() != r.mesh.faces.size()) broken("round trip changed the face count");
   if (written != MeshFormat::kStl &&
       (back.mesh.vertices != r.mesh.vertices || back.mesh.faces != r.mesh.faces))

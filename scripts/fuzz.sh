@@ -13,7 +13,7 @@ set -euo pipefail
 seconds="${1:-20}"
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="$root/build-fuzz"
-targets=(${FUZZ_TARGETS:-off obj ply stl json raw auto})
+targets=(${FUZZ_TARGETS:-off obj ply stl json raw xyz auto})
 jobs="${FUZZ_BUILD_JOBS:-2}"
 
 if ! command -v clang++ >/dev/null; then

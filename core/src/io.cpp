@@ -132,6 +132,15 @@ void MeshBuilder::addPolygon(const std::int64_t* indices, std::size_t n, std::ui
 }
 
 ReadResult MeshBuilder::finish(MeshFormat format) {
+  if (mesh_.faces.empty() && limits_.point_clouds && stats_.dropped_faces == 0) {
+    if (mesh_.vertices.size() < 3) {
+      fail(ErrorCode::kInvalidMesh, Where{},
+           "the point cloud has " + std::to_string(mesh_.vertices.size()) +
+               " points (at least 3 needed)");
+    }
+    stats_.format = format;
+    return ReadResult{std::move(mesh_), stats_};
+  }
   if (mesh_.faces.empty()) {
     std::string message = "the mesh has no faces";
     if (stats_.dropped_faces != 0)
@@ -208,6 +217,7 @@ std::optional<MeshFormat> formatFromName(std::string_view name) {
   if (n == "stl") return MeshFormat::kStl;
   if (n == "json") return MeshFormat::kJson;
   if (n == "raw") return MeshFormat::kRaw;
+  if (n == "xyz" || n == "pts") return MeshFormat::kXyz;
   return std::nullopt;
 }
 
@@ -233,6 +243,8 @@ std::string_view formatName(MeshFormat format) {
       return "json";
     case MeshFormat::kRaw:
       return "raw";
+    case MeshFormat::kXyz:
+      return "xyz";
   }
   return "unknown";
 }
@@ -259,9 +271,12 @@ MeshFormat sniffFormat(std::string_view bytes) {
     std::string_view token = detail::Tokens(line).next();
     if (detail::isOffKeyword(token)) return MeshFormat::kOff;
     if (isObjKeyword(token)) return MeshFormat::kObj;
+    double number = 0;
+    if (detail::parseDouble(token, number)) return MeshFormat::kXyz;  // a line of numbers
   }
-  throw Error(ErrorCode::kUnsupportedFormat,
-              "the content matches no mesh format heatgeo reads (off, obj, ply, stl, json, raw)");
+  throw Error(
+      ErrorCode::kUnsupportedFormat,
+      "the content matches no mesh format heatgeo reads (off, obj, ply, stl, json, raw, xyz)");
 }
 
 ReadResult readMesh(std::string_view bytes, MeshFormat format, const ReadLimits& limits) {
@@ -284,6 +299,8 @@ ReadResult readMesh(std::string_view bytes, MeshFormat format, const ReadLimits&
       return detail::readJson(bytes, limits);
     case MeshFormat::kRaw:
       return detail::readRaw(bytes, limits);
+    case MeshFormat::kXyz:
+      return detail::readXyz(bytes, limits);
     case MeshFormat::kAuto:
       break;
   }
@@ -328,6 +345,8 @@ std::string writeMesh(const Mesh& mesh, MeshFormat format) {
       return detail::writeJson(mesh);
     case MeshFormat::kRaw:
       return detail::writeRaw(mesh);
+    case MeshFormat::kXyz:
+      return detail::writeXyz(mesh);
     case MeshFormat::kAuto:
       break;
   }

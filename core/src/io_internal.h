@@ -214,7 +214,9 @@ class MeshBuilder {
 
   ReadStats& stats() { return stats_; }
 
-  // Throws kInvalidMesh when no face survived; else hands the mesh over.
+  // Throws kInvalidMesh when no face survived (unless the input had no faces
+  // to drop, point clouds are allowed and it has at least 3 points); else
+  // hands the mesh over.
   ReadResult finish(MeshFormat format);
 
   [[noreturn]] void fail(ErrorCode code, Where where, std::string_view message) const {
@@ -273,6 +275,7 @@ ReadResult readPly(std::string_view bytes, const ReadLimits& limits);
 ReadResult readStl(std::string_view bytes, const ReadLimits& limits);
 ReadResult readJson(std::string_view bytes, const ReadLimits& limits);
 ReadResult readRaw(std::string_view bytes, const ReadLimits& limits);
+ReadResult readXyz(std::string_view bytes, const ReadLimits& limits);
 
 std::string writeOff(const Mesh& mesh);
 std::string writeObj(const Mesh& mesh);
@@ -280,6 +283,7 @@ std::string writePly(const Mesh& mesh);  // binary little-endian, double positio
 std::string writeStl(const Mesh& mesh);  // binary, float32 positions (lossy)
 std::string writeJson(const Mesh& mesh);
 std::string writeRaw(const Mesh& mesh);  // float64 positions
+std::string writeXyz(const Mesh& mesh);  // the vertices only
 
 // Sniffing helpers shared with io.cpp.
 bool isOffKeyword(std::string_view token);

@@ -1,6 +1,7 @@
 // JSON meshes, in one of two shapes:
 //   {"vertices": [[x, y, z], ...], "faces": [[i, j, k, ...], ...]}  (polygons allowed)
 //   {"positions": [x0, y0, z0, ...], "indices": [i0, j0, k0, ...]}  (triangles)
+//   {"points": [[x, y, z], ...]}  (a point cloud, where ReadLimits allow one)
 // Other top-level keys are skipped. Parsed with nlohmann-json's SAX interface,
 // so no DOM is built: memory stays a small multiple of the numbers read.
 // nlohmann-json stays private to this file.
@@ -54,6 +55,14 @@ class Handler : public nlohmann::json_sax<nlohmann::json> {
   }
   bool key(string_t& k) override {
     if (skip_ > 0) return true;
+    // {"points": [[x, y, z], ...]}: a point cloud, read as vertices alone.
+    if (k == "points" || (k == "vertices" && points_)) {
+      if (points_ || seen_[static_cast<int>(Key::kVertices)])
+        fail(ErrorCode::kInvalidInput, "\"points\" appears twice or with \"vertices\"");
+      points_ = true;
+      key_ = Key::kVertices;
+      return true;
+    }
     Key parsed = k == "vertices"    ? Key::kVertices
                  : k == "faces"     ? Key::kFaces
                  : k == "positions" ? Key::kPositions
@@ -126,6 +135,13 @@ class Handler : public nlohmann::json_sax<nlohmann::json> {
   }
 
   void finish() {
+    if (points_) {
+      for (Key k : {Key::kFaces, Key::kPositions, Key::kIndices}) {
+        if (seen_[static_cast<int>(k)])
+          fail(ErrorCode::kInvalidInput, "\"points\" is a point cloud: it takes no faces");
+      }
+      return;
+    }
     const bool nested =
         seen_[static_cast<int>(Key::kVertices)] || seen_[static_cast<int>(Key::kFaces)];
     const bool flat =
@@ -233,6 +249,7 @@ class Handler : public nlohmann::json_sax<nlohmann::json> {
   std::size_t skip_ = 0;  // nesting depth inside a skipped value
   Key key_ = Key::kNone;
   bool seen_[6] = {};
+  bool points_ = false;        // the "points" key was read
   std::size_t items_ = 0;      // items completed in the current array
   std::size_t item_size_ = 0;  // numbers in the current item (flat: mod 3)
   double pending_[3] = {0, 0, 0};

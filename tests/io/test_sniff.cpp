@@ -19,14 +19,16 @@ TEST(FormatNames, NamesAndExtensionsAreCaseInsensitive) {
   EXPECT_EQ(formatFromName("stl"), MeshFormat::kStl);
   EXPECT_EQ(formatFromName("json"), MeshFormat::kJson);
   EXPECT_EQ(formatFromName("raw"), MeshFormat::kRaw);
-  EXPECT_EQ(formatFromName("xyz"), std::nullopt);
+  EXPECT_EQ(formatFromName("XYZ"), MeshFormat::kXyz);
+  EXPECT_EQ(formatFromName("pts"), MeshFormat::kXyz);
+  EXPECT_EQ(formatFromName("vrml"), std::nullopt);
   EXPECT_EQ(formatFromName(""), std::nullopt);
   EXPECT_EQ(formatFromExtension("a/b/mesh.OFF"), MeshFormat::kOff);
   EXPECT_EQ(formatFromExtension("mesh.stl"), MeshFormat::kStl);
   EXPECT_EQ(formatFromExtension("mesh"), std::nullopt);
   EXPECT_EQ(formatFromExtension("mesh.txt"), std::nullopt);
   for (MeshFormat f : {MeshFormat::kOff, MeshFormat::kObj, MeshFormat::kPly, MeshFormat::kStl,
-                       MeshFormat::kJson, MeshFormat::kRaw})
+                       MeshFormat::kJson, MeshFormat::kRaw, MeshFormat::kXyz})
     EXPECT_EQ(formatFromName(formatName(f)), f);
 }
 

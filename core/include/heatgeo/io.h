@@ -20,9 +20,13 @@ namespace heatgeo::core {
 // 2 = float64), index type (1 = uint32), vertex count nv, face count nf; then
 // nv·3 positions and nf·3 0-based indices. The size must be exactly
 // 24 + 3·nv·sizeof(position) + 12·nf. (docs/formats.md has the rest.)
-enum class MeshFormat { kAuto, kOff, kObj, kPly, kStl, kJson, kRaw };
+// kXyz is a point cloud as text: one point a line, x y z first (further
+// numeric columns, such as normals or colours, are ignored), '#' comments,
+// and optionally a first line holding only the point count (.pts).
+enum class MeshFormat { kAuto, kOff, kObj, kPly, kStl, kJson, kRaw, kXyz };
 
-// "off", "obj", "ply", "stl", "json", "raw" (case-insensitive); nullopt otherwise.
+// "off", "obj", "ply", "stl", "json", "raw", "xyz" or "pts" (case-insensitive);
+// nullopt otherwise.
 std::optional<MeshFormat> formatFromName(std::string_view name);
 // From a path's extension (".off", ".OBJ", ...); nullopt when unknown.
 std::optional<MeshFormat> formatFromExtension(const std::filesystem::path& path);
@@ -35,6 +39,11 @@ struct ReadLimits {
   std::uint64_t max_bytes = std::uint64_t{2} << 30;
   std::uint64_t max_vertices = 50'000'000;
   std::uint64_t max_faces = 100'000'000;
+  // Accept an input without faces (a PLY with no face element, xyz, JSON
+  // {"points": ...}, raw with nf = 0) as a point cloud: a Mesh of at least 3
+  // points and no faces (point_cloud.h). Off: such an input is refused as a
+  // mesh without faces.
+  bool point_clouds = false;
 };
 
 struct ReadStats {
@@ -49,7 +58,8 @@ struct ReadResult {
   ReadStats stats;
 };
 
-// Parses `bytes` as `format` (kAuto: sniff). The result passes validateMesh.
+// Parses `bytes` as `format` (kAuto: sniff). The result passes validateMesh,
+// or with limits.point_clouds is a point cloud of at least 3 finite points.
 // Throws Error with kInvalidInput (malformed, truncated, trailing garbage),
 // kInvalidMesh (NaN/Inf, index out of range, no faces), kTooLarge (over a
 // limit) or kUnsupportedFormat.
