@@ -25,7 +25,9 @@ core::ReadResult load(const std::string& path, const std::string& format) {
     if (!parsed) throw Error(ErrorCode::kUnsupportedFormat, "unknown format '" + format + "'");
     fmt = *parsed;
   }
-  return core::readMeshFile(path, fmt);
+  core::ReadLimits limits;
+  limits.point_clouds = true;  // a file without faces is a point cloud
+  return core::readMeshFile(path, fmt, limits);
 }
 
 double parseDouble(std::string_view s, const std::string& what) {
@@ -76,6 +78,10 @@ int runInfo(const InfoArgs& args) {
   const core::MeshReport r = core::makeReport(read.mesh, read.stats);
   nlohmann::ordered_json j;
   j["format"] = std::string(core::formatName(r.format));
+  j["kind"] = r.point_cloud ? "point_cloud" : "mesh";
+  if (r.point_cloud) {
+    j["spacing"] = {{"mean", r.spacing.mean}, {"min", r.spacing.min}, {"max", r.spacing.max}};
+  }
   j["vertices"] = r.vertices;
   j["faces"] = r.faces;
   j["components"] = r.topology.components;

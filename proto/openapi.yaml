@@ -98,6 +98,13 @@ paths:
         `application/json`, `x-`/`vnd.` prefixes accepted), else it is sniffed
         from the bytes (`application/octet-stream`, `text/plain`, none).
 
+        A body without faces is a point cloud (a PLY with no face element,
+        xyz / pts text, JSON `{"points": [[x, y, z], ...]}`, raw with nf = 0):
+        the report says `kind: point_cloud` with its nearest-neighbour
+        spacing, sources and distances are its point indices, and it is
+        solved on the tufted Laplacian of its local triangulations
+        (docs/point-clouds.md).
+
         The mesh ID is the SHA-256 of the parsed mesh in a canonical binary form
         and the options, so the same mesh with the same options gets the same
         ID in any file format. The mesh is on disk (fsync'd) before the answer.
@@ -116,7 +123,7 @@ paths:
       parameters:
         - name: format
           in: query
-          schema: {type: string, enum: [off, obj, ply, stl, json, raw, auto]}
+          schema: {type: string, enum: [off, obj, ply, stl, json, raw, xyz, pts, auto]}
         - name: time_factor
           in: query
           description: >-

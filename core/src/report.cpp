@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "tuning.h"
+
 namespace heatgeo::core {
 namespace {
 
@@ -23,16 +25,23 @@ Vec3 cross(const Vec3& a, const Vec3& b) {
 }  // namespace
 
 MeshReport makeReport(const Mesh& mesh, const ReadStats& stats) {
-  validateMesh(mesh);  // a public precondition: always checked
-
   MeshReport r;
+  if (mesh.faces.empty()) {
+    validatePointCloud(mesh);
+    r.point_cloud = true;
+    r.spacing = pointSpacing(mesh.vertices);
+    const Mesh soup = localTriangulationSoup(mesh.vertices, tuning::kCloudNeighbors);
+    r.topology.components = connectedComponents(mesh.vertices.size(), soup.faces).count;
+  } else {
+    validateMesh(mesh);  // a public precondition: always checked
+    r.topology = analyzeTopology(mesh);
+  }
   r.format = stats.format;
   r.vertices = mesh.numVertices();
   r.faces = mesh.numFaces();
   r.welded_vertices = stats.welded_vertices;
   r.dropped_faces = stats.dropped_faces;
   r.polygons_triangulated = stats.polygons_triangulated;
-  r.topology = analyzeTopology(mesh);
 
   const BoundingBox box = boundingBox(mesh);
   r.bbox_min = box.min;

@@ -141,7 +141,8 @@ UploadRequest parseUploadRequest(const HttpRequest& req) {
     } else if (auto f = core::formatFromName(*name)) {
       out.format = *f;
     } else {
-      throw unsupported("unknown format '" + *name + "' (known: off, obj, ply, stl, json, raw)");
+      throw unsupported("unknown format '" + *name +
+                        "' (known: off, obj, ply, stl, json, raw, xyz)");
     }
   } else if (auto ct = req.header("content-type")) {
     auto f = formatFromContentType(*ct);

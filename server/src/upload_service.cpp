@@ -16,7 +16,13 @@ using nlohmann::json;
 
 json reportJson(const core::MeshReport& r) {
   const auto& t = r.topology;
+  json spacing;  // null for a mesh
+  if (r.point_cloud) {
+    spacing = {{"mean", r.spacing.mean}, {"min", r.spacing.min}, {"max", r.spacing.max}};
+  }
   return {{"format", core::formatName(r.format)},
+          {"kind", r.point_cloud ? "point_cloud" : "mesh"},
+          {"spacing", spacing},
           {"vertices", r.vertices},
           {"faces", r.faces},
           {"welded_vertices", r.welded_vertices},
@@ -81,6 +87,7 @@ UploadService::Parsed UploadService::parse(const UploadRequest& req, const Princ
         limits.max_bytes = server.max_upload_bytes;
         limits.max_vertices = server.max_vertices;
         limits.max_faces = std::min<std::uint64_t>(limits.max_faces, 4 * server.max_vertices);
+        limits.point_clouds = true;
         auto read = core::readMesh(req.body, req.format, limits);
         const std::size_t nv = read.mesh.numVertices();
         const std::size_t quota = who.limits.max_vertices;

@@ -160,7 +160,7 @@ class Endpoints(unittest.TestCase):
         sniffed = self.server.upload(to_off(mesh))  # no Content-Type: sniffed
         self.assertIn(sniffed.status, (200, 201), sniffed)
         self.assertEqual(sniffed.json()["id"], r.json()["id"])
-        expect_error(self, self.server.upload(to_off(mesh), "?format=xyz"), 415, "unsupported_format")
+        expect_error(self, self.server.upload(to_off(mesh), "?format=vrml"), 415, "unsupported_format")
         expect_error(self, self.server.upload(to_off(mesh), headers={"Content-Type": "image/png"}),
                      415, "unsupported_format")
         expect_error(self, self.server.upload(b"\x00\x01garbage that is no mesh at all" * 4,

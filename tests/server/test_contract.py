@@ -110,7 +110,7 @@ class Contract(unittest.TestCase):
         mid = self.call("POST", "/v1/meshes", to_off(grid(3, 3)), expect=201).json()["id"]
         q = {"Content-Type": "application/json"}
         self.call("POST", "/v1/meshes", b"OFF\n3 1 0\n0 0 0\n", expect=400)
-        self.call("POST", "/v1/meshes?format=xyz", b"1 2 3", expect=415)
+        self.call("POST", "/v1/meshes?format=vrml", b"1 2 3", expect=415)
         self.call("POST", "/v1/meshes", b"OFF\n3 1 0\n0 0 0\n1 0 0\nnan 1 0\n3 0 1 2\n",
                   {"Content-Type": "application/off"})
         self.call("GET", "/v1/meshes/" + "0" * 64, expect=404)

@@ -6,6 +6,7 @@
 
 #include "heatgeo/io.h"
 #include "heatgeo/mesh.h"
+#include "heatgeo/point_cloud.h"
 #include "heatgeo/topology.h"
 
 namespace heatgeo::core {
@@ -21,13 +22,19 @@ struct MeshReport {
   TopologyReport topology;
   Vec3 bbox_min{0, 0, 0};
   Vec3 bbox_max{0, 0, 0};
-  double mean_edge_length = 0;
+  double mean_edge_length = 0;  // 0 for a point cloud
+  // A point cloud (no faces): its nearest-neighbour spacing, and in
+  // topology.components the components of its local triangulations (those
+  // the heat method sees; point_cloud.h). Its other topology counts are 0.
+  bool point_cloud = false;
+  PointSpacing spacing;
 };
 
 // A face is degenerate when its area is below this fraction of its longest
 // edge squared (so the test is scale-invariant).
 inline constexpr double kDegenerateAreaRatio = 1e-12;
 
+// For a mesh (validateMesh) or a point cloud (validatePointCloud).
 MeshReport makeReport(const Mesh& mesh, const ReadStats& stats = {});
 
 }  // namespace heatgeo::core

@@ -1,0 +1,100 @@
+"""Point-cloud uploads over real HTTP: xyz and JSON {"points": ...} bodies
+are prepared as clouds (report kind point_cloud, spacing, components), their
+distances match great circles on a sampled sphere, separated clouds give
+null, and bad clouds get a clear 4xx. Run: HEATGEO_SERVER_BIN=... python3 test_point_cloud_api.py"""
+
+import json
+import math
+import unittest
+
+from harness import Server, validate
+
+
+def fibonacci_sphere(n, offset=(0.0, 0.0, 0.0)):
+    golden = math.pi * (3.0 - math.sqrt(5.0))
+    points = []
+    for i in range(n):
+        z = 1.0 - 2.0 * (i + 0.5) / n
+        r = math.sqrt(1.0 - z * z)
+        a = golden * i
+        points.append((r * math.cos(a) + offset[0], r * math.sin(a) + offset[1], z + offset[2]))
+    return points
+
+
+def to_xyz(points):
+    return "".join(f"{x!r} {y!r} {z!r}\n" for x, y, z in points).encode()
+
+
+def great_circle(p, q):
+    c = sum(a * b for a, b in zip(p, q))
+    return math.acos(max(-1.0, min(1.0, c)))
+
+
+class PointClouds(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.server = Server().start()
+
+    @classmethod
+    def tearDownClass(cls):
+        rc = cls.server.stop()
+        assert rc == 0, f"exit code {rc}: {cls.server.read_log()[-1500:]}"
+
+    def test_xyz_upload_and_distance(self):
+        points = fibonacci_sphere(1500)
+        up = self.server.upload(to_xyz(points))
+        self.assertEqual(up.status, 201, up)
+        body = up.json()
+        validate(body, "upload_response.json")
+        report = body["report"]
+        self.assertEqual((report["format"], report["kind"]), ("xyz", "point_cloud"))
+        self.assertEqual((body["vertices"], body["faces"]), (1500, 0))
+        self.assertEqual(report["topology"]["components"], 1)
+        spacing = report["spacing"]
+        self.assertLessEqual(spacing["min"], spacing["mean"])
+        self.assertLessEqual(spacing["mean"], spacing["max"])
+        # n points on the unit sphere: about sqrt(4 pi / n) apart.
+        self.assertLess(abs(spacing["mean"] - math.sqrt(4 * math.pi / 1500)) / spacing["mean"], 0.3)
+
+        r = self.server.distance(body["id"], {"sources": [0]})
+        self.assertEqual(r.status, 200, r)
+        validate(r.json(), "distance_response.json")
+        d = r.json()["distances"]
+        self.assertEqual(len(d), 1500)
+        self.assertEqual(d[0], 0)
+        errors = [abs(d[v] - great_circle(points[0], points[v])) / great_circle(points[0], points[v])
+                  for v in range(1, 1500) if great_circle(points[0], points[v]) > 0.2]
+        # The core's tests hold 4000 points within 2.5%; 1500 within 4%.
+        self.assertLess(sum(errors) / len(errors), 0.04)
+
+    def test_json_points_and_separated_clouds(self):
+        points = fibonacci_sphere(300) + fibonacci_sphere(300, offset=(10.0, 0.0, 0.0))
+        up = self.server.upload(json.dumps({"points": points}).encode(),
+                                headers={"Content-Type": "application/json"})
+        self.assertEqual(up.status, 201, up)
+        self.assertEqual(up.json()["report"]["kind"], "point_cloud")
+        self.assertEqual(up.json()["report"]["topology"]["components"], 2)
+        r = self.server.distance(up.json()["id"], {"sources": [0]})
+        self.assertEqual(r.status, 200, r)
+        d = r.json()["distances"]
+        self.assertTrue(all(x is not None for x in d[:300]))
+        self.assertTrue(all(x is None for x in d[300:]))
+
+    def test_bad_clouds(self):
+        cases = [
+            (b"0 0 0\n1 0 0\n0 1 nan\n", 422, "invalid_mesh"),
+            (b"0 0 0\n1 0 0\n", 422, "invalid_mesh"),
+            (b"0 0 0\n1 0 zero\n0 1 0\n", 400, "invalid_input"),
+            (b"99999999999\n0 0 0\n", 413, "too_large"),
+            (to_xyz([(float(i), 0.0, 0.0) for i in range(20)]), 422, "invalid_mesh"),
+        ]
+        for payload, status, code in cases:
+            r = self.server.upload(payload, "?format=xyz")
+            self.assertEqual(r.status, status, (payload[:40], r.body[:200]))
+            body = r.json()
+            validate(body, "error.json")
+            self.assertEqual(body["error"]["code"], code, body)
+
+
+if __name__ == "__main__":
+    unittest.main()
