@@ -10,7 +10,7 @@ set(browser_env
   "HEATGEO_SCREENSHOT=${CMAKE_CURRENT_BINARY_DIR}/viewer.png"
   "HEATGEO_BUILD_DIR=${CMAKE_BINARY_DIR}"
   "HEATGEO_WEB_DIST=${HEATGEO_WEB_DIST}")
-foreach(name viewer cors auth install)
+foreach(name viewer cors auth install cloud)
   add_test(NAME browser_${name}
            COMMAND ${HEATGEO_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/${name}.test.js
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})

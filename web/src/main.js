@@ -104,6 +104,20 @@ const controls = new OrbitControls(camera, ui.canvas);
 controls.enableDamping = false;
 controls.addEventListener('change', requestRender);
 
+// matplotlib's viridis as a polynomial, shared by the mesh and point shaders.
+const VIRIDIS = `
+    vec3 viridis(float t) {  // polynomial fit of matplotlib's viridis (CC0, mattz)
+      const vec3 c0 = vec3(0.2777273272234177, 0.005407344544966578, 0.3340998053353061);
+      const vec3 c1 = vec3(0.1050930431085774, 1.404613529898575, 1.384590162594685);
+      const vec3 c2 = vec3(-0.3308618287255563, 0.214847559468213, 0.09509516302823659);
+      const vec3 c3 = vec3(-4.634230498983486, -5.799100973351585, -19.33244095627987);
+      const vec3 c4 = vec3(6.228269936347081, 14.17993336680509, 56.69055260068105);
+      const vec3 c5 = vec3(4.776384997670288, -13.74514537774601, -65.35303263337234);
+      const vec3 c6 = vec3(-5.435455855934631, 4.645852612178535, 26.3124352495832);
+      return c0 + t * (c1 + t * (c2 + t * (c3 + t * (c4 + t * (c5 + t * c6)))));
+    }
+`;
+
 // One shader: Lambert light from the viewer's upper left (so the mesh is lit
 // whichever way it is turned), the colormap of the distance, and isolines
 // drawn at constant screen width with fwidth. Distances < 0 mean "no field".
@@ -133,17 +147,7 @@ const material = new THREE.ShaderMaterial({
     uniform vec3 baseColor;
     varying float vDistance;
     varying vec3 vNormal;
-    vec3 viridis(float t) {  // polynomial fit of matplotlib's viridis (CC0, mattz)
-      const vec3 c0 = vec3(0.2777273272234177, 0.005407344544966578, 0.3340998053353061);
-      const vec3 c1 = vec3(0.1050930431085774, 1.404613529898575, 1.384590162594685);
-      const vec3 c2 = vec3(-0.3308618287255563, 0.214847559468213, 0.09509516302823659);
-      const vec3 c3 = vec3(-4.634230498983486, -5.799100973351585, -19.33244095627987);
-      const vec3 c4 = vec3(6.228269936347081, 14.17993336680509, 56.69055260068105);
-      const vec3 c5 = vec3(4.776384997670288, -13.74514537774601, -65.35303263337234);
-      const vec3 c6 = vec3(-5.435455855934631, 4.645852612178535, 26.3124352495832);
-      return c0 + t * (c1 + t * (c2 + t * (c3 + t * (c4 + t * (c5 + t * c6)))));
-    }
-    void main() {
+    ${VIRIDIS}    void main() {
       vec3 n = normalize(vNormal);
       if (!gl_FrontFacing) n = -n;
       vec3 l = normalize(vec3(-0.35, 0.55, 1.0));
@@ -162,6 +166,39 @@ const material = new THREE.ShaderMaterial({
         }
       }
       gl_FragColor = vec4(color * light, 1.0);
+    }`,
+});
+
+// Point clouds: round splats of a fixed size in world units (about the mean
+// spacing, so neighbours touch), coloured as the mesh is, without lighting
+// (a cloud has no normals) or isolines (the field is only at the points).
+const pointsMaterial = new THREE.ShaderMaterial({
+  uniforms: { ...material.uniforms, splat: { value: 0.01 }, viewHeight: { value: 800 } },
+  vertexShader: `
+    attribute float distance;
+    uniform float splat;
+    uniform float viewHeight;
+    varying float vDistance;
+    void main() {
+      vDistance = distance;
+      vec4 mv = modelViewMatrix * vec4(position, 1.0);
+      gl_Position = projectionMatrix * mv;
+      gl_PointSize = max(2.0, splat * projectionMatrix[1][1] * 0.5 * viewHeight / -mv.z);
+    }`,
+  fragmentShader: `
+    uniform bool hasField;
+    uniform float maxDistance;
+    uniform vec3 baseColor;
+    varying float vDistance;
+    ${VIRIDIS}
+    void main() {
+      vec2 c = 2.0 * gl_PointCoord - 1.0;
+      if (dot(c, c) > 1.0) discard;
+      vec3 color = baseColor * (0.75 + 0.25 * sqrt(1.0 - dot(c, c)));
+      if (hasField && vDistance >= 0.0) {
+        color = viridis(1.0 - clamp(vDistance / max(maxDistance, 1e-30), 0.0, 1.0));
+      }
+      gl_FragColor = vec4(color, 1.0);
     }`,
 });
 
@@ -185,6 +222,7 @@ function resize() {
   const { clientWidth: w, clientHeight: h } = ui.canvas;
   if (w === 0 || h === 0) return;
   renderer.setSize(w, h, false);
+  pointsMaterial.uniforms.viewHeight.value = h * renderer.getPixelRatio();  // splats in buffer pixels
   camera.aspect = w / h;
   camera.updateProjectionMatrix();
   requestRender();
@@ -231,18 +269,28 @@ function showMesh(id, positions, indices, meta) {
   }
   const geometry = new THREE.BufferGeometry();
   geometry.setAttribute('position', new THREE.BufferAttribute(positions, 3));
-  geometry.setIndex(new THREE.BufferAttribute(indices, 1));
   geometry.setAttribute('distance', new THREE.BufferAttribute(new Float32Array(positions.length / 3).fill(-1), 1));
-  geometry.computeVertexNormals();
-  geometry.computeBoundingSphere();
-  // A BVH for picking: three's own ray cast tests every triangle (seconds a
-  // hover on a million faces). Indirect, so the index buffer keeps the
-  // server's face order and faceIndex stays the server's face.
-  computeBoundsTree.call(geometry, { indirect: true });
-  const mesh = new THREE.Mesh(geometry, material);
-  mesh.raycast = acceleratedRaycast;
+  const cloud = indices.length === 0;  // a point cloud: no faces
+  let mesh;
+  if (cloud) {
+    geometry.computeBoundingSphere();
+    const spacing = meta.report?.spacing?.mean || geometry.boundingSphere.radius / 100;
+    pointsMaterial.uniforms.splat.value = 1.5 * spacing;
+    mesh = new THREE.Points(geometry, pointsMaterial);
+  } else {
+    geometry.setIndex(new THREE.BufferAttribute(indices, 1));
+    geometry.computeVertexNormals();
+    geometry.computeBoundingSphere();
+    // A BVH for picking: three's own ray cast tests every triangle (seconds a
+    // hover on a million faces). Indirect, so the index buffer keeps the
+    // server's face order and faceIndex stays the server's face.
+    computeBoundsTree.call(geometry, { indirect: true });
+    mesh = new THREE.Mesh(geometry, material);
+    mesh.raycast = acceleratedRaycast;
+  }
   scene.add(mesh);
-  Object.assign(state, { id, mesh, positions, indices, field: null, sources: [] });
+  Object.assign(state, { id, mesh, positions, indices, cloud, field: null, sources: [] });
+  raycaster.params.Points.threshold = cloud ? pointsMaterial.uniforms.splat.value : 1;
   material.uniforms.hasField.value = false;
   markers.clear();
 
@@ -416,6 +464,10 @@ function pick(clientX, clientY) {
   raycaster.setFromCamera(ndc, camera);
   const hit = raycaster.intersectObject(state.mesh, false)[0];
   if (!hit) return null;
+  if (state.cloud) {  // the nearest point along the ray: a point index source
+    const v = hit.index;
+    return { vertex: v, point: new THREE.Vector3().fromArray(state.positions, 3 * v) };
+  }
   const f = hit.faceIndex;
   const p = state.positions;
   const [a, b, c] = [state.indices[3 * f], state.indices[3 * f + 1], state.indices[3 * f + 2]];
@@ -442,7 +494,8 @@ async function solve() {
   }
   ui.solveInfo.textContent = 'Solving…';
   try {
-    const sources = state.sources.map(({ face, bary: b }) => ({ face, bary: b }));
+    const sources = state.sources.map(({ vertex, face, bary: b }) =>
+      (vertex !== undefined ? vertex : { face, bary: b }));
     const t0 = performance.now();
     const { field, max, solveMs } = await api.distanceField(id, sources);
     if (seq !== state.request || id !== state.id) return;  // a newer request is under way
@@ -512,13 +565,18 @@ function refreshHover() {
     }
     // The field is linear on each triangle: what the API's targets return.
     let d = 0;
-    for (let k = 0; k < 3; k++) {
-      if (hit.bary[k] === 0) continue;
-      d += hit.bary[k] * state.field[hit.vertices[k]];
+    if (hit.vertex !== undefined) {
+      d = state.field[hit.vertex];
+      ui.hover.dataset.vertex = String(hit.vertex);
+    } else {
+      for (let k = 0; k < 3; k++) {
+        if (hit.bary[k] === 0) continue;
+        d += hit.bary[k] * state.field[hit.vertices[k]];
+      }
+      ui.hover.dataset.face = String(hit.face);
+      ui.hover.dataset.bary = hit.bary.join(',');
     }
     ui.hover.textContent = fmt(d);
-    ui.hover.dataset.face = String(hit.face);
-    ui.hover.dataset.bary = hit.bary.join(',');
     const rect = ui.canvas.getBoundingClientRect();
     ui.tooltip.textContent = fmt(d);
     ui.tooltip.style.left = `${hoverAt.x - rect.left}px`;
