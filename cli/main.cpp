@@ -33,7 +33,8 @@ int main(int argc, char** argv) {
   dist_cmd
       ->add_option("--laplacian", dist.laplacian,
                    "auto | cotan | intrinsic_delaunay | intrinsic_delaunay_refined | tufted")
-      ->check(CLI::IsMember({"auto", "cotan", "intrinsic_delaunay", "intrinsic_delaunay_refined", "tufted"}));
+      ->check(CLI::IsMember(
+          {"auto", "cotan", "intrinsic_delaunay", "intrinsic_delaunay_refined", "tufted"}));
   dist_cmd->add_option("--out", dist.out,
                        "Output file: one distance per line ('inf' if unreachable), or float64 "
                        "little-endian if it ends in .bin; default stdout");
