@@ -32,8 +32,9 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"neumann", "dirichlet", "average"}));
   dist_cmd
       ->add_option("--laplacian", dist.laplacian,
-                   "auto | cotan | intrinsic_delaunay | intrinsic_delaunay_refined")
-      ->check(CLI::IsMember({"auto", "cotan", "intrinsic_delaunay", "intrinsic_delaunay_refined"}));
+                   "auto | cotan | intrinsic_delaunay | intrinsic_delaunay_refined | tufted")
+      ->check(CLI::IsMember(
+          {"auto", "cotan", "intrinsic_delaunay", "intrinsic_delaunay_refined", "tufted"}));
   dist_cmd
       ->add_option("--method", dist.method,
                    "heat (the heat method) | exact (exact polyhedral geodesics: slower; "

@@ -6,6 +6,9 @@ add_library(heatgeo_core
   src/generators.cpp
   src/operators.cpp
   src/intrinsic.cpp
+  src/tufted/tufted_cover.cpp
+  src/tufted/glued_flips.cpp
+  src/pointcloud/local_triangulation.cpp  # nanoflann, header-only, private to this file
   # The Cholesky wrapper (cholmod_solver.h), one file per part:
   src/cholesky/cholmod_util.cpp
   src/cholesky/ordering.cpp
@@ -43,6 +46,7 @@ add_library(heatgeo_core
   src/io_stl.cpp
   src/io_json.cpp  # nlohmann-json, header-only, private to this file
   src/io_raw.cpp
+  src/io_xyz.cpp
   src/report.cpp
 )
 target_include_directories(heatgeo_core PUBLIC include PRIVATE src)

@@ -160,7 +160,8 @@ UploadRequest parseUploadRequest(const HttpRequest& req) {
     } else if (auto f = core::formatFromName(*name)) {
       out.format = *f;
     } else {
-      throw unsupported("unknown format '" + *name + "' (known: off, obj, ply, stl, json, raw)");
+      throw unsupported("unknown format '" + *name +
+                        "' (known: off, obj, ply, stl, json, raw, xyz)");
     }
   } else if (auto ct = req.header("content-type")) {
     auto f = formatFromContentType(*ct);
@@ -188,7 +189,8 @@ UploadRequest parseUploadRequest(const HttpRequest& req) {
   if (auto l = queryValue(req, "laplacian")) {
     if (!parseLaplacian(*l, out.options.laplacian)) {
       throw badRequest(
-          "laplacian must be auto, cotan, intrinsic_delaunay or intrinsic_delaunay_refined, got '" +
+          "laplacian must be auto, cotan, intrinsic_delaunay, "
+          "intrinsic_delaunay_refined or tufted, got '" +
           *l + "'");
     }
   }

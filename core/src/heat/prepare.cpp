@@ -16,6 +16,8 @@
 #include "heat/solver_impl.h"
 #include "heatgeo/error.h"
 #include "heatgeo/intrinsic.h"
+#include "heatgeo/point_cloud.h"
+#include "heatgeo/tufted.h"
 #include "parallel.h"
 #include "tuning.h"
 
@@ -218,14 +220,17 @@ struct OperatorMesh {
 
 // Flips (and refines) the input's triangulation as options.laplacian asks,
 // into `op`; records the flips' statistics and whether X takes ∇(log u).
-void intrinsicStep(const Mesh& mesh, const PrepareOptions& options, SortedHalfedges& halfedges,
-                   double h, OperatorMesh& op, Impl& impl) {
+void intrinsicStep(const Mesh& mesh, const PrepareOptions& options, bool tufted,
+                   SortedHalfedges& halfedges, double h, OperatorMesh& op, Impl& impl) {
   const auto idt_start = Clock::now();
   const std::size_t n = mesh.vertices.size();
   IntrinsicTriangulation idt;
   bool small_mesh = false;  // under kRefineMinVertices vertices, with a size bound
-  if (options.laplacian == LaplacianKind::kIntrinsicDelaunayRefined ||
-      options.laplacian == LaplacianKind::kAuto) {
+  if (tufted) {
+    idt = tuftedDelaunay(mesh, op.lengths, &halfedges);
+    impl.stats.laplacian = LaplacianKind::kTufted;
+  } else if (options.laplacian == LaplacianKind::kIntrinsicDelaunayRefined ||
+             options.laplacian == LaplacianKind::kAuto) {
     const RefineOptions refine = refineOptions(options, n, op.lengths, h, small_mesh);
     idt = intrinsicDelaunayRefined(mesh, op.lengths, refine, &halfedges);
     impl.stats.refine_ms = idt.refine_ms;
@@ -573,16 +578,37 @@ HeatSolver::~HeatSolver() = default;
 
 std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
                                                       const PrepareOptions& options) {
+  if (!mesh.faces.empty()) return prepareOn(mesh, mesh, options);
+  // A point cloud: the tufted Laplacian of its local triangulations.
+  const auto start = Clock::now();
+  validatePointCloud(mesh);
+  const Mesh soup = localTriangulationSoup(mesh.vertices, tuning::kCloudNeighbors,
+                                           detail::resolveThreads(options.threads));
+  if (soup.faces.empty()) {
+    throw Error(ErrorCode::kInvalidMesh,
+                "point cloud spans no surface (its points are collinear or coincident)");
+  }
+  auto solver = prepareOn(mesh, soup, options);
+  solver->impl_->stats.prepare_ms = msSince(start);
+  return solver;
+}
+
+// `mesh`: what the operators are built on; `input`: what the caller gave
+// (a point cloud's points, or `mesh` itself).
+std::shared_ptr<HeatSolver> HeatSolver::prepareOn(const Mesh& input, const Mesh& mesh,
+                                                  const PrepareOptions& options) {
+  const bool cloud = input.faces.empty();
   const auto start = Clock::now();
   validateMesh(mesh);
   if (!(options.time_factor > 0) || !std::isfinite(options.time_factor)) {
     throw Error(ErrorCode::kInvalidInput, "time factor must be a finite positive number");
   }
-  const ProgressReporter progress(options.progress, options.laplacian != LaplacianKind::kCotan);
+  const ProgressReporter progress(options.progress,
+                                  cloud || options.laplacian != LaplacianKind::kCotan);
   progress(PreparePhase::kOperators);
   auto impl = std::make_unique<Impl>();
   const std::size_t n = mesh.vertices.size();
-  impl->input = mesh;
+  impl->input = input;
   impl->num_vertices = n;
   impl->default_threads = detail::resolveThreads(options.threads);
 
@@ -599,9 +625,12 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   // refinement takes its own (intrinsicStep).
   op.t = options.time_factor * h * h;
   impl->stats.laplacian = options.laplacian;
-  if (options.laplacian != LaplacianKind::kCotan) {
+  const bool tufted =
+      cloud || options.laplacian == LaplacianKind::kTufted ||
+      (options.laplacian == LaplacianKind::kAuto && needsTufted(mesh, input_halfedges));
+  if (tufted || options.laplacian != LaplacianKind::kCotan) {
     progress(PreparePhase::kIntrinsic);
-    intrinsicStep(mesh, options, input_halfedges, h, op, *impl);
+    intrinsicStep(mesh, options, tufted, input_halfedges, h, op, *impl);
   }
   // From here on every per-vertex quantity covers the operators' vertices.
   const std::size_t n_op = op.mesh->vertices.size();
@@ -612,7 +641,12 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   const CholeskyConfig config = factorConfig(options, n_op, impl->default_threads);
   FactorJob job{
       .assemble =
-          [&] { return assembleSystems(op, input_edges, n, check_range, options.boundary, *impl); },
+          [&] {
+            // A cloud's soup has edges of one face everywhere: no boundary.
+            const std::vector<std::uint64_t> none;
+            return assembleSystems(op, cloud ? none : input_edges, n, check_range, options.boundary,
+                                   *impl);
+          },
       .analyze = [&] { return analyze(op, input_edges, n_op, config); },
       .heat = {.check_range = check_range, .compact = options.compact_factors},
       .poisson = {.compact = options.compact_factors},
@@ -631,7 +665,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   // memory tracks bytesHeld(), which the server's cache budgets by.
   if (n_op >= tuning::kTrimMin) malloc_trim(0);
   impl->stats.prepare_ms = msSince(start);
-  auto solver = std::shared_ptr<const HeatSolver>(new HeatSolver(std::move(impl)));
+  auto solver = std::shared_ptr<HeatSolver>(new HeatSolver(std::move(impl)));
   progress(PreparePhase::kDone);
   return solver;
 }
