@@ -1,4 +1,7 @@
 find_package(BLAS REQUIRED)  # the dense kernels of our supernodal solve
+# The closest-point BVH (docs/nearest.md); TBB for the arena its build runs in.
+find_package(embree 3 REQUIRED)
+find_package(TBB REQUIRED)
 add_library(heatgeo_core
   src/error.cpp
   src/mesh.cpp
@@ -27,6 +30,9 @@ add_library(heatgeo_core
   src/heat/field_avx2.cpp
   src/heat/query.cpp
   src/heat/sources.cpp
+  # Closest surface points (heatgeo/surface_locator.h), on Embree:
+  src/locate/surface_locator.cpp
+  src/locate/closest_triangle.cpp
   # Readers and the validation report:
   src/io.cpp
   src/io_off.cpp
@@ -38,7 +44,8 @@ add_library(heatgeo_core
   src/report.cpp
 )
 target_include_directories(heatgeo_core PUBLIC include PRIVATE src)
-target_link_libraries(heatgeo_core PUBLIC Eigen3::Eigen PRIVATE CHOLMOD::CHOLMOD METIS::METIS BLAS::BLAS Threads::Threads)
+target_link_libraries(heatgeo_core PUBLIC Eigen3::Eigen PRIVATE CHOLMOD::CHOLMOD METIS::METIS BLAS::BLAS Threads::Threads
+                                    embree TBB::tbb)
 
 # The process-wide threading set-up (heatgeo/process_init.h), apart from the
 # core so that embedding heatgeo_core never changes process-wide state:

@@ -137,4 +137,16 @@ constexpr std::ptrdiff_t kPermuteRowBlock = 64;
 // doubles, one cache line a row. (docs/performance-factor.md#simplicial-solves)
 constexpr std::size_t kSimplicialInterleave = 8;
 
+// ---------------------------------------------------------------------------
+// Closest surface points (SurfaceLocator; evidence: docs/nearest.md)
+// ---------------------------------------------------------------------------
+
+// The search radius's margin over the best distance so far, in
+// single-precision units of the mesh's extent: covers the rounding of
+// Embree's float bounds and query point (under 2 units) several times over.
+constexpr double kLocatorMargin = 16;
+// Queries per thread below which a batch of closest points runs on fewer
+// threads: a query takes microseconds, a thread's start about ten.
+constexpr std::size_t kLocatorPartMin = 256;
+
 }  // namespace heatgeo::core::tuning

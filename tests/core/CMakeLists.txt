@@ -4,7 +4,7 @@ heatgeo_add_test(test_core_operators SOURCES test_operators.cpp test_topology.cp
 # wrapper, the work-matrix pool) to account directly. Without the process
 # set-up: the factors' results must not depend on it.
 target_include_directories(test_core_operators PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
-heatgeo_add_test(test_core_heat SOURCES test_heat_solver.cpp test_heat_accuracy.cpp test_far_field.cpp test_intrinsic.cpp test_refine.cpp)
+heatgeo_add_test(test_core_heat SOURCES test_heat_solver.cpp test_locator.cpp test_heat_accuracy.cpp test_far_field.cpp test_intrinsic.cpp test_refine.cpp)
 # Every thread budget against one thread, on meshes where every parallel path runs.
 heatgeo_add_test(test_core_threads SOURCES test_threads.cpp)
 # The Cholesky tests again on the compact kernels' SSE2 baseline (they take

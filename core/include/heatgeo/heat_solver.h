@@ -26,6 +26,8 @@
 #include <vector>
 
 #include "heatgeo/mesh.h"
+#include "heatgeo/surface_locator.h"
+#include "heatgeo/surface_point.h"
 
 namespace heatgeo::core {
 
@@ -96,25 +98,20 @@ struct PrepareOptions {
   double refine_auto_fraction = 0.1;
 };
 
-// A point on the surface: a face and barycentric weights on its three
-// corners, in the order of the face's vertices. Weights must be finite and
-// nonnegative; they are normalized to sum to 1.
-struct SurfacePoint {
-  std::uint32_t face = 0;
-  std::array<double, 3> bary{1.0, 0.0, 0.0};
-};
-
-// A source is a vertex or a surface point.
+// A source is a vertex, a surface point, or a position in space that
+// stands for the surface point closest to it (SurfaceLocator::closest).
 struct Source {
-  enum class Kind { kVertex, kPoint };
+  enum class Kind { kVertex, kPoint, kPosition };
   Kind kind = Kind::kVertex;
   std::uint32_t vertex = 0;
   SurfacePoint point;
+  Vec3 position{0, 0, 0};  // kPosition only
 
-  static Source atVertex(std::uint32_t v) { return Source{Kind::kVertex, v, {}}; }
+  static Source atVertex(std::uint32_t v) { return Source{Kind::kVertex, v, {}, {}}; }
   static Source atPoint(std::uint32_t face, std::array<double, 3> bary) {
-    return Source{Kind::kPoint, 0, SurfacePoint{face, bary}};
+    return Source{Kind::kPoint, 0, SurfacePoint{face, bary}, {}};
   }
+  static Source atPosition(const Vec3& xyz) { return Source{Kind::kPosition, 0, {}, xyz}; }
 };
 
 struct PrepareStats {
@@ -143,6 +140,7 @@ struct PrepareStats {
   // (the heat factors passed their range check; docs/algorithm.md).
   bool full_range_heat = false;
   double prepare_ms = 0;  // total, operators included
+  double locator_ms = 0;  // building the closest-point index (SurfaceLocator)
 };
 
 // Where a query's time went, in milliseconds of wall time.
@@ -193,7 +191,19 @@ class HeatSolver {
                                                  QueryTiming* timing = nullptr) const;
 
   // Throws as distance() would for these sources; does no work otherwise.
+  // A position must have finite coordinates (Error(kInvalidInput)).
   void checkSources(std::span<const Source> sources) const;
+
+  // `sources` with every position (Source::kPosition) replaced by its
+  // closest surface point, the others as given: the form algorithms other
+  // than this solver's queries (paths, exact distances) take. Checks as
+  // checkSources does.
+  std::vector<Source> resolve(std::span<const Source> sources) const;
+
+  // The closest surface point to each of `points`, exactly (to round-off;
+  // see surface_locator.h), on up to `threads` threads (0: the solver's
+  // budget). Throws Error(kInvalidInput) for a non-finite coordinate.
+  std::vector<ClosestPoint> nearest(std::span<const Vec3> points, unsigned threads = 0) const;
 
   // The value of a per-vertex field at a surface point (barycentric
   // interpolation; +inf if any corner is +inf).

@@ -476,6 +476,7 @@ std::size_t countBytes(const Impl& impl) {
   bytes += impl.pinned.size() * sizeof(std::uint32_t);
   bytes += impl.heat_mass.size() * sizeof(double);
   bytes += impl.rank.size() * sizeof(std::uint32_t);
+  bytes += impl.locator->bytesHeld();
   return bytes + sizeof(Impl);
 }
 
@@ -517,6 +518,9 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   impl->input = mesh;
   impl->num_vertices = n;
   impl->default_threads = detail::resolveThreads(options.threads);
+  const auto locator_start = Clock::now();
+  impl->locator = std::make_unique<SurfaceLocator>(impl->input, impl->default_threads);
+  impl->stats.locator_ms = msSince(locator_start);
 
   // The input's edges sorted once, for h here, its boundary and the flips.
   SortedHalfedges input_halfedges = sortedHalfedges(mesh.faces);

@@ -210,6 +210,17 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
   const auto start = Clock::now();
   const heat::FlushSubnormals flush;
   for (const auto& set : sets) checkSources(set);
+  // Positions become surface points first; the chunks see no positions.
+  std::vector<std::vector<Source>> resolved;
+  const auto hasPosition = [](const std::vector<Source>& set) {
+    return std::any_of(set.begin(), set.end(),
+                       [](const Source& s) { return s.kind == Source::Kind::kPosition; });
+  };
+  if (std::any_of(sets.begin(), sets.end(), hasPosition)) {
+    resolved.reserve(sets.size());
+    for (const auto& set : sets) resolved.push_back(resolve(set));
+    sets = resolved;
+  }
   std::vector<std::vector<double>> out(sets.size());
   if (sets.empty()) return out;
   const unsigned threads = options.threads != 0 ? options.threads : impl_->default_threads;

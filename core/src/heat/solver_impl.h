@@ -23,6 +23,7 @@
 #include "cholmod_solver.h"
 #include "heatgeo/heat_solver.h"
 #include "heatgeo/operators.h"
+#include "heatgeo/surface_locator.h"
 #include "heatgeo/topology.h"
 #include "tuning.h"
 #include "work_pool.h"
@@ -83,6 +84,8 @@ struct HeatSolver::Impl {
   // The input mesh, positions and faces: surface points refer to its faces,
   // and paths, closest points and exact distances read its geometry.
   Mesh input;
+  // Closest surface points on `input` (Source::kPosition, nearest()).
+  std::unique_ptr<SurfaceLocator> locator;
   // The operators' faces, in query order, when they differ from `faces`
   // (intrinsic Delaunay, or the input's relabeled).
   std::vector<Triangle> intrinsic_faces;

@@ -12,6 +12,16 @@ void HeatSolver::checkSources(std::span<const Source> sources) const {
   if (sources.empty()) throw Error(ErrorCode::kInvalidInput, "source set is empty");
   for (std::size_t s = 0; s < sources.size(); ++s) {
     const Source& src = sources[s];
+    if (src.kind == Source::Kind::kPosition) {
+      for (double x : src.position) {
+        if (!std::isfinite(x) || std::abs(x) > SurfaceLocator::kMaxCoordinate) {
+          throw Error(ErrorCode::kInvalidInput,
+                      "source " + std::to_string(s) +
+                          ": point coordinates must be finite numbers of magnitude at most 1e30");
+        }
+      }
+      continue;
+    }
     if (src.kind == Source::Kind::kVertex) {
       if (src.vertex >= impl_->num_vertices) {
         throw Error(ErrorCode::kOutOfRange, "source " + std::to_string(s) + ": vertex " +
@@ -41,11 +51,27 @@ void HeatSolver::checkSources(std::span<const Source> sources) const {
   }
 }
 
+std::vector<Source> HeatSolver::resolve(std::span<const Source> sources) const {
+  checkSources(sources);
+  std::vector<Source> out(sources.begin(), sources.end());
+  for (Source& src : out) {
+    if (src.kind != Source::Kind::kPosition) continue;
+    const ClosestPoint c = impl_->locator->closest(src.position);
+    src = Source::atPoint(c.point.face, c.point.bary);
+  }
+  return out;
+}
+
+std::vector<ClosestPoint> HeatSolver::nearest(std::span<const Vec3> points,
+                                              unsigned threads) const {
+  return impl_->locator->closest(points, threads != 0 ? threads : impl_->default_threads);
+}
+
 double HeatSolver::evaluate(std::span<const double> field, const SurfacePoint& point) const {
   if (field.size() != impl_->num_vertices) {
     throw Error(ErrorCode::kInvalidInput, "field has the wrong length");
   }
-  checkSources(std::span<const Source>{std::array{Source{Source::Kind::kPoint, 0, point}}});
+  checkSources(std::span<const Source>{std::array{Source{Source::Kind::kPoint, 0, point, {}}}});
   const Triangle& f = impl_->input.faces[point.face];
   const auto& b = point.bary;
   const double sum = b[0] + b[1] + b[2];
