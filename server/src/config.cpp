@@ -115,6 +115,30 @@ void addLimitOptions(CLI::App& app, Config& c) {
       ->capture_default_str();
 }
 
+void addTableOptions(CLI::App& app, Config& c) {
+  app.add_option("--max-nearest-points", c.limits.max_nearest_points,
+                 "Most points per /nearest request")
+      ->envname("HEATGEO_MAX_NEAREST_POINTS")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--max-table-rows", c.limits.max_table_rows, "Most sources (rows) per /table")
+      ->envname("HEATGEO_MAX_TABLE_ROWS")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--max-table-cols", c.limits.max_table_cols, "Most targets (columns) per /table")
+      ->envname("HEATGEO_MAX_TABLE_COLS")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--max-table-cells", c.limits.max_table_cells, "Most rows x columns per /table")
+      ->envname("HEATGEO_MAX_TABLE_CELLS")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--table-chunk", c.limits.table_chunk, "Table rows solved together per chunk")
+      ->envname("HEATGEO_TABLE_CHUNK")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+}
+
 void addSocketOptions(CLI::App& app, Config& c) {
   app.add_option("--read-timeout", c.read_timeout_s, "Seconds a socket read may stall")
       ->envname("HEATGEO_READ_TIMEOUT")
@@ -222,6 +246,7 @@ std::optional<Config> parseConfig(int argc, char** argv, int& exit_code) {
   std::string cors;
   addServingOptions(app, c);
   addLimitOptions(app, c);
+  addTableOptions(app, c);
   addSocketOptions(app, c);
   addClientOptions(app, c, cors);
   addPoolOptions(app, c);

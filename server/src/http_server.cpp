@@ -70,6 +70,17 @@ void write(HttpResponse&& from, httplib::Response& to) {
   to.status = from.status;
   for (const auto& [name, value] : from.headers) to.set_header(name, value);
   if (!from.content_type.empty()) to.set_header("Content-Type", from.content_type);
+  if (from.stream) {
+    to.set_chunked_content_provider(
+        from.content_type, [stream = std::move(from.stream)](size_t, httplib::DataSink& sink) {
+          const bool ok = stream([&sink](std::string_view piece) {
+            return piece.empty() || sink.write(piece.data(), piece.size());
+          });
+          if (ok) sink.done();
+          return ok;
+        });
+    return;
+  }
   to.body = std::move(from.body);
 }
 

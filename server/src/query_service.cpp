@@ -64,10 +64,11 @@ HttpResponse QueryService::handleOn(const MeshRef& ref, const DistanceRequest& r
     solve();
   }
   if (req.has_targets) {
+    const std::vector<core::Source> targets = solver.resolve(req.targets);  // positions snapped
     for (auto& field : out.fields) {
       std::vector<double> at;
-      at.reserve(req.targets.size());
-      for (const auto& t : req.targets) {
+      at.reserve(targets.size());
+      for (const auto& t : targets) {
         at.push_back(t.kind == core::Source::Kind::kVertex ? field[t.vertex]
                                                            : solver.evaluate(field, t.point));
       }

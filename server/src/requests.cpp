@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "heatgeo/error.h"
+#include "heatgeo/surface_locator.h"
 #include "heatgeo/server/api_error.h"
 
 namespace heatgeo::server {
@@ -67,7 +68,13 @@ std::uint32_t parseIndex(const json& j, const std::string& where, const char* wh
 core::Source parseSource(const json& j, const std::string& where) {
   if (j.is_number()) return core::Source::atVertex(parseIndex(j, where, "vertex index"));
   if (!j.is_object()) {
-    throw badRequest(where + ": expected a vertex index or {\"face\": f, \"bary\": [a, b, c]}");
+    throw badRequest(where +
+                     ": expected a vertex index, {\"face\": f, \"bary\": [a, b, c]} or "
+                     "{\"point\": [x, y, z]}");
+  }
+  if (j.contains("point")) {
+    if (j.size() != 1) throw badRequest(where + ": a point source has the one key \"point\"");
+    return core::Source::atPosition(parsePoint(j.at("point"), where + ".point"));
   }
   for (const auto& [key, value] : j.items()) {
     if (key != "face" && key != "bary") throw badRequest(where + ": unknown key '" + key + "'");
@@ -94,13 +101,31 @@ core::Source parseSource(const json& j, const std::string& where) {
   return core::Source::atPoint(face, bary);
 }
 
+}  // namespace
+
+core::Vec3 parsePoint(const json& j, const std::string& where) {
+  if (!j.is_array() || j.size() != 3) throw badRequest(where + ": expected [x, y, z]");
+  core::Vec3 p{};
+  for (std::size_t k = 0; k < 3; ++k) {
+    if (!j[k].is_number()) {
+      throw badRequest(where + "[" + std::to_string(k) + "]: not a number");
+    }
+    p[k] = j[k].get<double>();
+    if (!std::isfinite(p[k]) || std::abs(p[k]) > core::SurfaceLocator::kMaxCoordinate) {
+      throw badRequest(where + "[" + std::to_string(k) +
+                       "]: coordinates must be finite numbers of magnitude at most 1e30");
+    }
+  }
+  return p;
+}
+
 std::vector<core::Source> parseSourceList(const json& j, const std::string& where,
-                                          std::size_t max_count) {
+                                          std::size_t max_count, std::string_view flag) {
   if (!j.is_array()) throw badRequest(where + ": expected an array");
   if (j.empty()) throw badRequest(where + ": must not be empty");
   if (j.size() > max_count) {
     throw tooLarge(where + ": " + std::to_string(j.size()) + " entries, more than the limit of " +
-                   std::to_string(max_count) + " (--max-sources)");
+                   std::to_string(max_count) + " (" + std::string(flag) + ")");
   }
   std::vector<core::Source> out;
   out.reserve(j.size());
@@ -109,8 +134,6 @@ std::vector<core::Source> parseSourceList(const json& j, const std::string& wher
   }
   return out;
 }
-
-}  // namespace
 
 std::optional<core::MeshFormat> formatFromContentType(std::string_view content_type) {
   std::string type = lower(content_type.substr(0, content_type.find(';')));
@@ -195,7 +218,7 @@ DistanceRequest parseDistanceRequest(const HttpRequest& req, const Limits& limit
   json body;
   try {
     body = json::parse(req.body);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     throw badRequest(std::string("malformed JSON: ") + e.what());
   }
   if (!body.is_object()) throw badRequest("the body must be a JSON object");
@@ -243,6 +266,7 @@ void checkAgainstMesh(const DistanceRequest& req, const core::HeatSolver& solver
                         where + "vertex " + std::to_string(t.vertex) + " is out of range (" +
                             std::to_string(solver.numVertices()) + " vertices)");
     }
+    if (t.kind == core::Source::Kind::kPosition) continue;  // checked when parsed
     if (t.kind != core::Source::Kind::kVertex && t.point.face >= solver.numFaces()) {
       throw core::Error(core::ErrorCode::kOutOfRange,
                         where + "face " + std::to_string(t.point.face) + " is out of range (" +

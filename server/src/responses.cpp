@@ -186,7 +186,8 @@ void ResponseEncoder::finish(const HttpRequest& req, HttpResponse& res,
     if (!any) res.setHeader("Vary", "Origin");
     res.setHeader("Access-Control-Expose-Headers",
                   "X-Request-Id, Retry-After, Location, WWW-Authenticate, X-Heatgeo-Count, "
-                  "X-Heatgeo-Fields, X-Heatgeo-Max-Distance, X-Heatgeo-Replica");
+                  "X-Heatgeo-Fields, X-Heatgeo-Max-Distance, X-Heatgeo-Replica, X-Heatgeo-Rows, "
+                  "X-Heatgeo-Cols");
   }
   if (res.body.size() >= 1024 && !res.header("Content-Encoding") && req.method != "HEAD") {
     if (auto ae = req.header("accept-encoding"); ae && acceptsGzip(*ae)) {

@@ -57,6 +57,8 @@ const std::vector<RouteSpec>& routeTable() {
       {RouteId::kDistance, "POST", "/v1/meshes/{id}/distance"},
       {RouteId::kGeometry, "GET", "/v1/meshes/{id}/geometry"},
       {RouteId::kPrepare, "POST", "/v1/meshes/{id}/prepare"},
+      {RouteId::kNearest, "POST", "/v1/meshes/{id}/nearest"},
+      {RouteId::kTable, "POST", "/v1/meshes/{id}/table"},
   };
   return table;
 }

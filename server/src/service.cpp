@@ -35,6 +35,7 @@ Service::Service(Config config, FileOps ops)
       encoder_(ctx_.config, ctx_.metrics),
       uploads_(ctx_),
       queries_(ctx_),
+      tables_(ctx_),
       admin_(ctx_),
       web_(ctx_.config.web_root.empty() ? defaultWebRoot()
                                         : std::filesystem::path(ctx_.config.web_root)) {
@@ -79,7 +80,10 @@ std::uint64_t Service::bodyLimit(std::string_view method, std::string_view path)
   const auto m = matchRoute(method, path);
   if (m.route == nullptr) return 0;
   if (m.route->id == RouteId::kUpload) return ctx_.config.limits.max_upload_bytes;
-  if (m.route->id == RouteId::kDistance) return ctx_.config.limits.max_query_bytes;
+  if (m.route->id == RouteId::kDistance || m.route->id == RouteId::kNearest ||
+      m.route->id == RouteId::kTable) {
+    return ctx_.config.limits.max_query_bytes;
+  }
   return 0;
 }
 
@@ -159,6 +163,14 @@ HttpResponse Service::route(HttpRequest& req, const RouteMatch& match, Clock::ti
       return admin_.geometry(req.path_params.at("id"), who);
     case RouteId::kPrepare:
       return admin_.prepare(req.path_params.at("id"), received, who);
+    case RouteId::kNearest: {
+      const MeshRef ref = ctx_.resolveOwn(req.path_params.at("id"), who);
+      return tables_.nearest(ref, parseNearestRequest(req, ctx_.config.limits), received, who);
+    }
+    case RouteId::kTable: {
+      const MeshRef ref = ctx_.resolveOwn(req.path_params.at("id"), who);
+      return tables_.table(ref, parseTableRequest(req, ctx_.config.limits), received, who);
+    }
     default:
       break;
   }
@@ -170,7 +182,10 @@ std::optional<HttpResponse> Service::admit(HttpRequest& req, Clock::time_point r
   const RouteMatch match = matchRoute(req.method, req.path);
   if (match.route == nullptr) return std::nullopt;
   const RouteId rid = match.route->id;
-  if (rid != RouteId::kUpload && rid != RouteId::kDistance) return std::nullopt;
+  if (rid != RouteId::kUpload && rid != RouteId::kDistance && rid != RouteId::kNearest &&
+      rid != RouteId::kTable) {
+    return std::nullopt;
+  }
   HttpResponse res;
   try {
     auto who = std::make_shared<const Principal>(authorize(req, rid, false));

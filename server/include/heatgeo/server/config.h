@@ -17,6 +17,18 @@ struct Limits {
   std::uint64_t max_vertices = 5'000'000;
   std::size_t max_sources = 10'000;  // per source set, and for targets
   std::size_t max_batch = 64;        // source sets per query
+  // /nearest and /table (docs/nearest.md): points per nearest request, and a
+  // table's rows (sources), columns (targets) and cells (rows × columns).
+  std::size_t max_nearest_points = 100'000;
+  std::size_t max_table_rows = 10'000;
+  std::size_t max_table_cols = 100'000;
+  std::size_t max_table_cells = 50'000'000;
+  // Table rows solved per chunk (one distanceBatch, its fields freed before
+  // the next): bench/bench_table.cpp's per-row time flattens out by here.
+  std::size_t table_chunk = 64;
+  // ...and fewer on large meshes, so that a chunk's fields (8 bytes a vertex
+  // a row) stay under this: 47 rows of a 700k-vertex mesh.
+  std::uint64_t table_chunk_bytes = std::uint64_t{256} << 20;
   double request_timeout_s = 30.0;   // waiting for query threads or a preparation
 };
 

@@ -3,10 +3,12 @@
 // and to cpp-httplib's types.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -39,6 +41,13 @@ struct HttpResponse {
   std::string content_type = "application/json";
   std::string body;
   std::vector<std::pair<std::string, std::string>> headers;
+  // A body produced piece by piece after the status and headers are sent
+  // (chunked transfer), instead of `body`: it calls `sink` with each piece
+  // and returns false to abort the response (the sink returns false once
+  // the client is gone). Computed while it is sent, so it must own what it
+  // reads.
+  using Sink = std::function<bool(std::string_view)>;
+  std::function<bool(const Sink& sink)> stream;
 
   void setHeader(std::string name, std::string value) {
     for (auto& [n, v] : headers) {

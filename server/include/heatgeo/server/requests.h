@@ -3,6 +3,7 @@
 // malformed input, 415 for an unknown format, 422 for indices out of range).
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -49,6 +50,15 @@ struct DistanceRequest {
 // Checks counts against `limits`; index ranges are checked against the mesh
 // by checkAgainstMesh (422). Throws ApiError.
 DistanceRequest parseDistanceRequest(const HttpRequest& req, const Limits& limits);
+
+// A point [x, y, z]: three finite numbers (400 otherwise), `where` naming it
+// in errors.
+core::Vec3 parsePoint(const nlohmann::json& j, const std::string& where);
+// A nonempty array of sources (as above, or {"point": [x, y, z]}) of at
+// most `max_count` (413 naming `flag` beyond it). Throws ApiError.
+std::vector<core::Source> parseSourceList(const nlohmann::json& j, const std::string& where,
+                                          std::size_t max_count,
+                                          std::string_view flag = "--max-sources");
 
 // The one check of a query's sources and targets against its mesh: every
 // vertex and face index in range (core::Error kOutOfRange, naming where).

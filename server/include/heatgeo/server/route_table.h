@@ -22,6 +22,8 @@ enum class RouteId {
   kDistance,
   kGeometry,
   kPrepare,
+  kNearest,
+  kTable,
 };
 
 struct RouteSpec {

@@ -23,6 +23,7 @@
 #include "heatgeo/server/route_table.h"
 #include "heatgeo/server/service_context.h"
 #include "heatgeo/server/static_files.h"
+#include "heatgeo/server/table_service.h"
 #include "heatgeo/server/upload_service.h"
 
 namespace heatgeo::server {
@@ -95,6 +96,7 @@ class Service {
   ResponseEncoder encoder_;
   UploadService uploads_;
   QueryService queries_;
+  TableService tables_;
   AdminService admin_;
   std::unique_ptr<Authenticator> auth_;  // null: authentication off
   RateLimiter rate_;

@@ -1,0 +1,332 @@
+// /nearest and /table: see table_service.h.
+#include "heatgeo/server/table_service.h"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+#include <string>
+
+#include "heatgeo/error.h"
+#include "heatgeo/server/api_error.h"
+#include "heatgeo/server/codec.h"
+#include "heatgeo/server/domain_error.h"
+#include "heatgeo/server/json_out.h"
+#include "heatgeo/server/quota.h"
+#include "heatgeo/server/requests.h"
+
+namespace heatgeo::server {
+
+namespace {
+
+using nlohmann::json;
+
+ApiError tooLarge(const std::string& message) {
+  return ApiError(413, core::errorCodeName(core::ErrorCode::kTooLarge), message);
+}
+
+// The body as a JSON object whose keys are all in `known`; no query string.
+json parseBody(const HttpRequest& req, std::initializer_list<std::string_view> known) {
+  if (!req.query.empty()) throw badRequest("unknown query parameter '" + req.query.begin()->first + "'");
+  if (auto ct = req.header("content-type")) {
+    std::string type = ct->substr(0, ct->find(';'));
+    std::transform(type.begin(), type.end(), type.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if (type != "application/json" && type != "application/x-www-form-urlencoded" &&
+        type != "text/plain") {
+      throw ApiError(415, core::errorCodeName(core::ErrorCode::kUnsupportedFormat),
+                     "query bodies are JSON (Content-Type: application/json), got '" + *ct + "'");
+    }
+  }
+  json body;
+  try {
+    body = json::parse(req.body);
+  } catch (const json::exception& e) {
+    throw badRequest(std::string("malformed JSON: ") + e.what());
+  }
+  if (!body.is_object()) throw badRequest("the body must be a JSON object");
+  for (const auto& [key, value] : body.items()) {
+    if (std::find(known.begin(), known.end(), key) == known.end()) {
+      std::string list;
+      for (auto k : known) list += (list.empty() ? "" : ", ") + std::string(k);
+      throw badRequest("unknown key '" + key + "' (expected " + list + ")");
+    }
+  }
+  return body;
+}
+
+bool wantsBinary(const HttpRequest& req) {
+  auto accept = req.header("accept");
+  if (!accept) return false;
+  std::string a = *accept;
+  std::transform(a.begin(), a.end(), a.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return a.find("application/octet-stream") != std::string::npos;
+}
+
+// The caller's prepared solver, a slot among its queries in progress held.
+struct Admitted {
+  std::shared_ptr<ClientCounters::Guard> in_progress;
+  SolverCache::Lookup lookup;
+};
+
+Admitted admit(ServiceContext& ctx, const MeshRef& ref, const Principal& who,
+               Clock::time_point deadline) {
+  const std::size_t inflight = who.limits.max_inflight_queries;
+  if (!ctx.queries.tryEnter(who.name, inflight)) {
+    throw DomainError(Fault::kConcurrencyLimit, "this client already has " +
+                                                    std::to_string(inflight) +
+                                                    " queries in progress (max_inflight_queries)");
+  }
+  Admitted out;
+  out.in_progress = std::make_shared<ClientCounters::Guard>(ctx.queries, who.name);
+  try {
+    out.lookup = ctx.registry.solver(who.name, ref.content_id, deadline);
+  } catch (const DomainError& e) {
+    if (e.fault() == Fault::kNotFound) throw DomainError(Fault::kNotFound, "no mesh with id " + ref.id);
+    throw;
+  }
+  return out;
+}
+
+// checkSources with errors naming the list.
+void checkList(const core::HeatSolver& solver, std::span<const core::Source> list,
+               const std::string& name) {
+  try {
+    solver.checkSources(list);
+  } catch (const core::Error& e) {
+    throw core::Error(e.code(), name + ": " + e.what());
+  }
+}
+
+// A table target, ready to read off a field as HeatSolver::evaluate does.
+struct Column {
+  std::array<std::uint32_t, 3> corner{};
+  std::array<double, 3> weight{1, 0, 0};
+  double sum = 1;
+  bool vertex = true;
+
+  double at(const std::vector<double>& field) const {
+    if (vertex) return field[corner[0]];
+    double value = 0;
+    for (int i = 0; i < 3; ++i) {
+      if (weight[i] == 0) continue;
+      if (std::isinf(field[corner[i]])) return INFINITY;
+      value += weight[i] * field[corner[i]];
+    }
+    return value / sum;
+  }
+};
+
+// A table in progress: the rows left, solved a chunk at a time.
+class TableJob {
+ public:
+  TableJob(ServiceContext& ctx, Admitted admitted, std::vector<core::Source> rows,
+           std::vector<Column> cols, std::string client, bool binary, std::size_t chunk)
+      : ctx_(ctx),
+        admitted_(std::move(admitted)),
+        rows_(std::move(rows)),
+        cols_(std::move(cols)),
+        client_(std::move(client)),
+        binary_(binary),
+        chunk_(chunk) {}
+
+  bool done() const { return next_ >= rows_.size(); }
+
+  // The next chunk's rows, encoded (the JSON opening before the first, its
+  // closing after the last).
+  std::string nextPiece(Clock::time_point deadline) {
+    const std::size_t begin = next_, end = std::min(rows_.size(), next_ + chunk_);
+    std::vector<std::vector<core::Source>> sets;
+    sets.reserve(end - begin);
+    for (std::size_t i = begin; i < end; ++i) sets.push_back({rows_[i]});
+    std::vector<std::vector<double>> fields;
+    const core::HeatSolver& solver = *admitted_.lookup.solver;
+    ctx_.batch_pool.run(
+        client_,
+        [&] {
+          const std::size_t units =
+              ctx_.query_threads.acquire(client_, ctx_.config.query_threads, deadline);
+          if (units == 0) throw DomainError(Fault::kBusy, "too many queries in progress");
+          ThreadBudget::Lease lease(ctx_.query_threads, units);
+          fields = solver.distanceBatch(sets, {.threads = static_cast<unsigned>(units)});
+        },
+        deadline);
+    std::string out;
+    std::vector<double> row(cols_.size());
+    if (!binary_) {
+      out.reserve(fields.size() * (cols_.size() * 20 + 4) + 64);
+      if (begin == 0) {
+        out += "{\"rows\":" + std::to_string(rows_.size()) +
+               ",\"cols\":" + std::to_string(cols_.size()) + ",\"distances\":[";
+      }
+    }
+    for (std::size_t r = 0; r < fields.size(); ++r) {
+      for (std::size_t c = 0; c < cols_.size(); ++c) row[c] = cols_[c].at(fields[r]);
+      if (binary_) {
+        appendFloat32Le(out, row);
+      } else {
+        if (begin + r > 0) out += ',';
+        appendNumberArray(out, row);
+      }
+    }
+    next_ = end;
+    if (!binary_ && done()) out += "]}\n";
+    return out;
+  }
+
+ private:
+  ServiceContext& ctx_;
+  Admitted admitted_;
+  std::vector<core::Source> rows_;
+  std::vector<Column> cols_;
+  std::string client_;
+  bool binary_;
+  std::size_t chunk_;
+  std::size_t next_ = 0;
+};
+
+std::vector<Column> columnsOf(const core::HeatSolver& solver,
+                              const std::vector<core::Source>& targets) {
+  std::vector<Column> cols(targets.size());
+  for (std::size_t i = 0; i < targets.size(); ++i) {
+    const core::Source& t = targets[i];
+    if (t.kind == core::Source::Kind::kVertex) {
+      cols[i].corner[0] = t.vertex;
+      continue;
+    }
+    cols[i].vertex = false;
+    cols[i].corner = solver.mesh().faces[t.point.face];
+    cols[i].weight = t.point.bary;
+    cols[i].sum = t.point.bary[0] + t.point.bary[1] + t.point.bary[2];
+  }
+  return cols;
+}
+
+}  // namespace
+
+NearestRequest parseNearestRequest(const HttpRequest& req, const Limits& limits) {
+  const json body = parseBody(req, {"points"});
+  if (!body.contains("points")) throw badRequest("\"points\" is required");
+  const json& points = body["points"];
+  if (!points.is_array() || points.empty()) {
+    throw badRequest("points: expected a nonempty array of [x, y, z]");
+  }
+  if (points.size() > limits.max_nearest_points) {
+    throw tooLarge("points: " + std::to_string(points.size()) + " points, more than the limit of " +
+                   std::to_string(limits.max_nearest_points) + " (--max-nearest-points)");
+  }
+  NearestRequest out;
+  out.points.reserve(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    out.points.push_back(parsePoint(points[i], "points[" + std::to_string(i) + "]"));
+  }
+  return out;
+}
+
+TableRequest parseTableRequest(const HttpRequest& req, const Limits& limits) {
+  const json body = parseBody(req, {"sources", "targets"});
+  if (!body.contains("sources")) throw badRequest("\"sources\" is required");
+  TableRequest out;
+  out.binary = wantsBinary(req);
+  out.sources = parseSourceList(body["sources"], "sources", limits.max_table_rows,
+                                "--max-table-rows");
+  if (body.contains("targets")) {
+    out.targets = parseSourceList(body["targets"], "targets", limits.max_table_cols,
+                                  "--max-table-cols");
+  } else if (out.sources.size() > limits.max_table_cols) {
+    throw tooLarge("targets (the sources): " + std::to_string(out.sources.size()) +
+                   " entries, more than the limit of " + std::to_string(limits.max_table_cols) +
+                   " (--max-table-cols)");
+  } else {
+    out.targets = out.sources;
+  }
+  const std::size_t cells = out.sources.size() * out.targets.size();
+  if (cells > limits.max_table_cells) {
+    throw tooLarge("the table has " + std::to_string(out.sources.size()) + " x " +
+                   std::to_string(out.targets.size()) + " = " + std::to_string(cells) +
+                   " cells, more than the limit of " + std::to_string(limits.max_table_cells) +
+                   " (--max-table-cells)");
+  }
+  return out;
+}
+
+HttpResponse TableService::nearest(const MeshRef& ref, const NearestRequest& req,
+                                   Clock::time_point received, const Principal& who) {
+  const auto deadline = ctx_.deadlineFrom(received);
+  const Admitted admitted = admit(ctx_, ref, who, deadline);
+  const core::HeatSolver& solver = *admitted.lookup.solver;
+  const std::size_t units = ctx_.query_threads.acquire(who.name, ctx_.config.query_threads, deadline);
+  if (units == 0) throw DomainError(Fault::kBusy, "too many queries in progress");
+  std::vector<core::ClosestPoint> found;
+  {
+    ThreadBudget::Lease lease(ctx_.query_threads, units);
+    found = solver.nearest(req.points, static_cast<unsigned>(units));
+  }
+  HttpResponse res;
+  std::string& out = res.body;
+  out.reserve(64 + found.size() * 160);
+  out += "{\"id\":";
+  appendString(out, ref.id);
+  out += ",\"points\":[";
+  for (std::size_t i = 0; i < found.size(); ++i) {
+    const core::ClosestPoint& c = found[i];
+    out += i == 0 ? "{\"face\":" : ",{\"face\":";
+    out += std::to_string(c.point.face);
+    out += ",\"bary\":";
+    appendNumberArray(out, c.point.bary);
+    out += ",\"xyz\":";
+    appendNumberArray(out, c.xyz);
+    out += ",\"distance\":";
+    appendNumber(out, c.distance);
+    out += '}';
+  }
+  out += "]}\n";
+  return res;
+}
+
+HttpResponse TableService::table(const MeshRef& ref, const TableRequest& req,
+                                 Clock::time_point received, const Principal& who) {
+  const auto deadline = ctx_.deadlineFrom(received);
+  Admitted admitted = admit(ctx_, ref, who, deadline);
+  const core::HeatSolver& solver = *admitted.lookup.solver;
+  checkList(solver, req.sources, "sources");
+  checkList(solver, req.targets, "targets");
+  std::vector<core::Source> rows = solver.resolve(req.sources);
+  std::vector<Column> cols = columnsOf(solver, solver.resolve(req.targets));
+  const std::uint64_t row_bytes = std::uint64_t{8} * std::max<std::size_t>(solver.numVertices(), 1);
+  const std::size_t chunk = static_cast<std::size_t>(std::clamp<std::uint64_t>(
+      ctx_.config.limits.table_chunk_bytes / row_bytes, 1, ctx_.config.limits.table_chunk));
+  const std::size_t num_rows = rows.size(), num_cols = cols.size();
+  auto job = std::make_shared<TableJob>(ctx_, std::move(admitted), std::move(rows),
+                                        std::move(cols), who.name, req.binary, chunk);
+  // The first chunk before the status is sent: a busy server or a failed
+  // solve is still an error response. Later failures end the stream early.
+  auto first = std::make_shared<std::string>(job->nextPiece(deadline));
+  HttpResponse res;
+  res.content_type = req.binary ? "application/octet-stream" : "application/json";
+  res.setHeader("X-Heatgeo-Rows", std::to_string(num_rows));
+  res.setHeader("X-Heatgeo-Cols", std::to_string(num_cols));
+  const double timeout_s = ctx_.config.limits.request_timeout_s;
+  res.stream = [job, first, timeout_s](const HttpResponse::Sink& sink) {
+    if (!sink(*first)) return false;
+    first->clear();
+    first->shrink_to_fit();
+    while (!job->done()) {
+      const auto chunk_deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                               std::chrono::duration<double>(timeout_s));
+      try {
+        if (!sink(job->nextPiece(chunk_deadline))) return false;
+      } catch (const std::exception& e) {
+        // The status is sent: the client sees a truncated body.
+        spdlog::warn("table stream ended early: {}", e.what());
+        return false;
+      }
+    }
+    return true;
+  };
+  return res;
+}
+
+}  // namespace heatgeo::server
