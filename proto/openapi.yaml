@@ -241,6 +241,7 @@ paths:
               vertices: {value: {sources: [0, 17]}}
               point: {value: {sources: [{face: 3, bary: [0.2, 0.3, 0.5]}], targets: [5, 9]}}
               batch: {value: {source_sets: [[0], [42]]}}
+              position: {value: {sources: [{point: [0.1, 0.9, 0.2]}], targets: [{point: [-1.0, 0.0, 0.0]}]}}
       responses:
         '200':
           description: Distances.
@@ -319,6 +320,85 @@ paths:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
         '413': {$ref: '#/components/responses/TooLarge'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
+        '500': {$ref: '#/components/responses/ServerError'}
+        '503': {$ref: '#/components/responses/Overloaded'}
+  /v1/meshes/{id}/nearest:
+    parameters:
+      - $ref: '#/components/parameters/MeshId'
+    post:
+      tags: [queries]
+      operationId: nearest
+      summary: The closest surface point to each point in space.
+      description: |
+        Exact to round-off (a BVH over the faces, each candidate measured in
+        double precision; docs/nearest.md). `{"point": [x, y, z]}` as a source
+        or target of `/distance` and `/table` snaps to the same point. 413
+        beyond --max-nearest-points points.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: 'schemas/nearest_request.json'}
+            examples:
+              two: {value: {points: [[0.0, 0.0, 2.0], [0.5, 0.1, 0.0]]}}
+      responses:
+        '200':
+          description: One closest point per query point, in order.
+          content:
+            application/json:
+              schema: {$ref: 'schemas/nearest_response.json'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '413': {$ref: '#/components/responses/TooLarge'}
+        '415': {$ref: '#/components/responses/Unsupported'}
+        '429': {$ref: '#/components/responses/TooManyRequests'}
+        '500': {$ref: '#/components/responses/ServerError'}
+        '503': {$ref: '#/components/responses/Overloaded'}
+  /v1/meshes/{id}/table:
+    parameters:
+      - $ref: '#/components/parameters/MeshId'
+    post:
+      tags: [queries]
+      operationId: table
+      summary: Distances from each source alone to every target.
+      description: |
+        Solved in chunks of rows through the batched solve and streamed
+        (chunked transfer) as they are computed, so a large table needs one
+        chunk's memory. 413 beyond --max-table-rows, --max-table-cols or
+        --max-table-cells. Errors found before the first rows are sent get
+        their status; a failure later (the server stopping) ends the body
+        early, which the client sees as a truncated table.
+
+        With `Accept: application/octet-stream` the body is `X-Heatgeo-Rows`
+        × `X-Heatgeo-Cols` IEEE-754 float32 values, little-endian, row-major;
+        unreachable targets are +inf (0x7f800000) where JSON has null.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: 'schemas/table_request.json'}
+            examples:
+              square: {value: {sources: [0, 17, {point: [0.0, 0.0, 2.0]}]}}
+              rectangle: {value: {sources: [0, 17], targets: [3, {face: 3, bary: [0.2, 0.3, 0.5]}]}}
+      responses:
+        '200':
+          description: The table.
+          headers:
+            X-Heatgeo-Rows: {schema: {type: integer}, description: rows (sources)}
+            X-Heatgeo-Cols: {schema: {type: integer}, description: columns (targets)}
+          content:
+            application/json:
+              schema: {$ref: 'schemas/table_response.json'}
+            application/octet-stream:
+              schema: {type: string, format: binary}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '413': {$ref: '#/components/responses/TooLarge'}
+        '415': {$ref: '#/components/responses/Unsupported'}
         '422': {$ref: '#/components/responses/Unprocessable'}
         '429': {$ref: '#/components/responses/TooManyRequests'}
         '500': {$ref: '#/components/responses/ServerError'}

@@ -24,7 +24,7 @@ target_compile_definitions(test_server_core_equality PRIVATE
 add_dependencies(test_server_core_equality heatgeo-server)
 
 set(HEATGEO_PYTHON /usr/bin/python3)
-foreach(script test_api test_contract test_durability test_static)
+foreach(script test_api test_contract test_durability test_static test_nearest_table)
   add_test(NAME server_${script}
            COMMAND ${HEATGEO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/${script}.py
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
