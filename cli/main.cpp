@@ -3,6 +3,7 @@
 #include <exception>
 
 #include "commands.h"
+#include "table_commands.h"
 #include "heatgeo/error.h"
 #include "heatgeo/process_init.h"
 
@@ -56,8 +57,12 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"read", "write", "admin"}))
       ->capture_default_str();
 
+  TableCommands tables;
+  addTableCommands(app, tables);
+
   CLI11_PARSE(app, argc, argv);
   try {
+    if (auto rc = tables.run()) return *rc;
     if (*info_cmd) return runInfo(info);
     if (*dist_cmd) return runDistance(dist);
     if (*gen_cmd) return runGenerate(gen);

@@ -42,3 +42,9 @@ add_test(NAME server_readme_curl
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(server_readme_curl PROPERTIES TIMEOUT 60 LABELS server
                      ENVIRONMENT "HEATGEO_SERVER_BIN=$<TARGET_FILE:heatgeo-server>")
+# `heatgeo nearest` and `heatgeo table`.
+add_test(NAME cli_nearest_table
+         COMMAND ${HEATGEO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_tables.py
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(cli_nearest_table PROPERTIES TIMEOUT 60 LABELS server
+                     ENVIRONMENT "HEATGEO_CLI_BIN=$<TARGET_FILE:heatgeo>")
