@@ -233,6 +233,53 @@ export class Client {
     return { fields: floats(await response.arrayBuffer(), count, nfields), max, solveMs };
   }
 
+  /**
+   * The closest surface point to each of `points` ([x, y, z] each).
+   * @param {string} id
+   * @param {number[][]} points
+   * @returns {Promise<Array<{face: number, bary: number[], xyz: number[], distance: number}>>}
+   */
+  async nearest(id, points, { signal } = {}) {
+    const response = await this.#call(`v1/meshes/${encodeURIComponent(id)}/nearest`, {
+      method: 'POST', headers: { 'Content-Type': 'application/json' },
+      body: JSON.stringify({ points }), signal,
+    });
+    return (await response.json()).points;
+  }
+
+  /**
+   * Row i: the distances from sources[i] alone to every target (targets
+   * default to the sources); Infinity where unreachable. A source or target
+   * may also be {point: [x, y, z]}, snapped to the closest surface point.
+   * @param {string} id
+   * @param {Source[]} sources
+   * @param {{targets?: Source[], binary?: boolean, signal?: AbortSignal}} [options]
+   *   binary (default true): float32 transfer, one Float32Array row-major;
+   *   false: JSON, an array of rows.
+   * @returns {Promise<{rows: number, cols: number, distances: Float32Array|number[][]}>}
+   */
+  async table(id, sources, { targets, binary = true, signal } = {}) {
+    const headers = { 'Content-Type': 'application/json' };
+    if (binary) headers.Accept = 'application/octet-stream';
+    const payload = { sources, ...(targets ? { targets } : {}) };
+    const response = await this.#call(`v1/meshes/${encodeURIComponent(id)}/table`, {
+      method: 'POST', headers, body: JSON.stringify(payload), signal,
+    });
+    const rows = Number(response.headers.get('X-Heatgeo-Rows'));
+    const cols = Number(response.headers.get('X-Heatgeo-Cols'));
+    if (!binary) {
+      const j = await response.json();
+      const distances = j.distances.map((row) => row.map((x) => (x === null ? Infinity : x)));
+      return { rows, cols, distances };
+    }
+    const buffer = await response.arrayBuffer();
+    if (buffer.byteLength !== 4 * rows * cols) {
+      throw new ApiError(response.status, 'bad_response',
+        `expected ${rows * cols} distances, got ${buffer.byteLength / 4}`);
+    }
+    return { rows, cols, distances: new Float32Array(buffer) };
+  }
+
   // ---------------------------------------------------------------- operations
 
   /** Whether /healthz answers 200. */

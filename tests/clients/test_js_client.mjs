@@ -156,6 +156,29 @@ describe('against the real server', () => {
     assert.ok(f.solveMs >= 0);
   });
 
+  test('nearest and table', async () => {
+    const near = await client.nearest(mesh.id, [[0, 0, 3], [0.1, 0.2, 0.1]]);
+    assert.equal(near.length, 2);
+    assert.ok(near[0].distance >= 2 - 1e-12 && near[0].distance < 2.02, `${near[0].distance}`);
+    const sources = [0, 10, { face: 3, bary: [0.2, 0.3, 0.5] }, { point: [0, 0, 1.5] }];
+    const targets = [4, 9, 11];
+    const json = await client.table(mesh.id, sources, { targets, binary: false });
+    assert.equal(json.rows, 4);
+    assert.equal(json.cols, 3);
+    const bin = await client.table(mesh.id, sources, { targets });
+    assert.ok(bin.distances instanceof Float32Array);
+    assert.equal(bin.distances.length, 12);
+    for (let i = 0; i < 4; i++) {
+      const single = await client.distance(mesh.id, [sources[i]], { targets, binary: false });
+      for (let j = 0; j < 3; j++) {
+        assert.ok(Math.abs(json.distances[i][j] - single[j]) <= 1e-9 * Math.max(1, single[j]));
+        assert.ok(Math.abs(bin.distances[3 * i + j] - single[j]) <= 1e-6 * Math.max(1, single[j]));
+      }
+    }
+    await assert.rejects(client.table(mesh.id, [0], { targets: [] }),
+      (e) => e instanceof ApiError && e.status === 400 && e.code === 'invalid_input');
+  });
+
   test('unreachable is Infinity', async () => {
     const m = await client.upload(toOff(twoGrids()), { format: 'off' });
     for (const binary of [true, false]) {

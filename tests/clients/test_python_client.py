@@ -114,6 +114,39 @@ class LiveServer(unittest.TestCase):
         v0 = self.client.geometry(self.mesh.id)[1][0][0]
         self.assertAlmostEqual(corner[0], full[v0], delta=1e-9)
 
+    def test_nearest_and_table(self):
+        got = self.client.nearest(self.mesh.id, [[0.0, 0.0, 3.0], [0.1, 0.2, 0.1]])
+        self.assertEqual(len(got), 2)
+        # The icosphere's vertices lie on the unit sphere: a point outside it
+        # is at least |p| - 1 away, and the closest point is within the mesh.
+        self.assertGreaterEqual(got[0]["distance"], 2.0 - 1e-12)
+        self.assertLess(got[0]["distance"], 2.0 + 0.02)
+        sources = [0, 10, heatgeo.SurfacePoint(3, (0.2, 0.3, 0.5)), heatgeo.Position(0.0, 0.0, 1.5)]
+        targets = [4, 9, 11]
+        rows = self.client.table(self.mesh.id, sources, targets, binary=False)
+        self.assertEqual(len(rows), 4)
+        for s, row in zip(sources, rows):
+            single = self.client.distance(self.mesh.id, [s], targets=targets, binary=False)
+            for a, b in zip(row, single):
+                self.assertAlmostEqual(a, b, delta=1e-9 * max(1.0, b))
+        arr = self.client.table(self.mesh.id, sources, targets)
+        self.assertEqual(arr.shape, (4, 3))
+        self.assertTrue(numpy.allclose(arr, numpy.array(rows), rtol=1e-6, atol=1e-6))
+        square = self.client.table(self.mesh.id, [0, 10], binary=False)
+        self.assertEqual(len(square), 2)
+        self.assertEqual(square[0][0], 0)
+        saved = _client._np
+        _client._np = None
+        try:
+            flat = self.client.table(self.mesh.id, sources, targets, binary=True)
+        finally:
+            _client._np = saved
+        self.assertIsInstance(flat, list)
+        self.assertEqual(len(flat[0]), 3)
+        with self.assertRaises(heatgeo.ApiError) as e:
+            self.client.table(self.mesh.id, [0], [])
+        self.assertEqual((e.exception.status, e.exception.code), (400, "invalid_input"))
+
     def test_unreachable_is_infinity(self):
         two = concatenate(grid(4, 4), grid(4, 4, offset=(5.0, 0.0, 0.0)))
         m = self.client.upload(to_off(two))

@@ -10,7 +10,7 @@ Only the standard library is needed; with numpy installed, binary transfers
 return numpy arrays.
 """
 
-from ._client import ApiError, Client, Mesh, SurfacePoint
+from ._client import ApiError, Client, Mesh, Position, SurfacePoint
 
-__all__ = ["ApiError", "Client", "Mesh", "SurfacePoint"]
+__all__ = ["ApiError", "Client", "Mesh", "Position", "SurfacePoint"]
 __version__ = "0.1.0"

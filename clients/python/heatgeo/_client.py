@@ -19,7 +19,7 @@ try:  # numpy is optional: binary transfers then return arrays
 except ImportError:  # pragma: no cover - exercised where numpy is absent
     _np = None
 
-__all__ = ["ApiError", "Client", "Mesh", "SurfacePoint"]
+__all__ = ["ApiError", "Client", "Mesh", "Position", "SurfacePoint"]
 
 # How many times a 429 or 503 is retried, and the longest wait honoured from
 # one Retry-After: a client that waits minutes for an overloaded server is
@@ -61,7 +61,19 @@ class SurfacePoint:
         return {"face": int(self.face), "bary": [float(b) for b in self.bary]}
 
 
-Source = Union[int, SurfacePoint, Mapping[str, Any]]
+@dataclass(frozen=True)
+class Position:
+    """A point in space as a source or target: it stands for the closest
+    point of the surface (as ``Client.nearest`` finds it)."""
+    x: float
+    y: float
+    z: float
+
+    def to_json(self) -> Dict[str, Any]:
+        return {"point": [float(self.x), float(self.y), float(self.z)]}
+
+
+Source = Union[int, SurfacePoint, Position, Mapping[str, Any]]
 
 
 @dataclass(frozen=True)
@@ -81,7 +93,7 @@ class Mesh:
 
 
 def _source_json(s: Source) -> Any:
-    if isinstance(s, SurfacePoint):
+    if isinstance(s, (SurfacePoint, Position)):
         return s.to_json()
     if isinstance(s, Mapping):
         return dict(s)
@@ -247,6 +259,51 @@ class Client:
             return _np.frombuffer(r.body, dtype="<f4").reshape(nfields, count).astype(_np.float64)
         values = struct.unpack(f"<{count * nfields}f", r.body)
         return [list(values[k * count:(k + 1) * count]) for k in range(nfields)]
+
+    def nearest(self, id: str, points: Sequence[Sequence[float]]) -> List[Dict[str, Any]]:
+        """The closest surface point to each of ``points`` ([x, y, z] each):
+        a list of ``{"face", "bary", "xyz", "distance"}``, in order."""
+        payload = {"points": [[float(c) for c in p] for p in points]}
+        r = self._call("POST", f"/v1/meshes/{_mesh_id(id)}/nearest", json.dumps(payload).encode(),
+                       {"Content-Type": "application/json"})
+        return r.json()["points"]
+
+    def table(self, id: str, sources: Sequence[Source],
+              targets: Optional[Sequence[Source]] = None, binary: Optional[bool] = None) -> Any:
+        """Row i: the distances from ``sources[i]`` alone to every target
+        (``targets`` defaults to ``sources``); ``math.inf`` where unreachable.
+
+        binary: transfer float32 instead of JSON (default: when numpy is
+        installed, which then returns a 2-D numpy array; otherwise a list of
+        rows).
+        """
+        if binary is None:
+            binary = _np is not None
+        payload: Dict[str, Any] = {"sources": _sources_json(sources)}
+        if targets is not None:
+            payload["targets"] = _sources_json(targets)
+        headers = {"Content-Type": "application/json"}
+        if binary:
+            headers["Accept"] = "application/octet-stream"
+        r = self._call("POST", f"/v1/meshes/{_mesh_id(id)}/table", json.dumps(payload).encode(),
+                       headers)
+        try:
+            rows = int(r.headers["x-heatgeo-rows"])
+            cols = int(r.headers["x-heatgeo-cols"])
+        except (KeyError, ValueError):
+            raise ApiError(r.status, "bad_response", "a table without its shape") from None
+        if not binary:
+            try:
+                j = r.json()
+            except ValueError:
+                raise ApiError(r.status, "bad_response", "a truncated table") from None
+            return [[math.inf if x is None else float(x) for x in row] for row in j["distances"]]
+        if len(r.body) != 4 * rows * cols:
+            raise ApiError(r.status, "bad_response", "a truncated table")
+        if _np is not None:
+            return _np.frombuffer(r.body, dtype="<f4").reshape(rows, cols).astype(_np.float64)
+        values = struct.unpack(f"<{rows * cols}f", r.body)
+        return [list(values[i * cols:(i + 1) * cols]) for i in range(rows)]
 
     # ------------------------------------------------------------ operations
 
