@@ -47,7 +47,7 @@ class SurfaceLocator {
   std::vector<ClosestPoint> closest(std::span<const Vec3> queries, unsigned threads) const;
 
   // Bytes held: the BVH (as Embree reports its allocations) and the
-  // single-precision vertex copy it is built on.
+  // single-precision vertices and face indices it is built on.
   std::size_t bytesHeld() const;
 
   // Coordinates beyond this lie outside single precision's range once

@@ -22,7 +22,10 @@ struct SurfaceLocator::Impl {
   const Mesh* mesh = nullptr;
   Vec3 center{0, 0, 0};  // Embree's single-precision copy is relative to it
   double extent = 0;     // the largest coordinate of that copy, in magnitude
-  std::vector<float> vertices;  // x, y, z a vertex, padded as Embree reads 16 bytes
+  // Embree's copies of the mesh, each padded by one element's last 4 bytes:
+  // Embree reads a buffer's last element with a 16-byte load.
+  std::vector<float> vertices;       // x, y, z a vertex, relative to `center`
+  std::vector<std::uint32_t> faces;  // the mesh's faces
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
   std::atomic<std::ptrdiff_t> embree_bytes{0};
@@ -95,7 +98,11 @@ SurfaceLocator::SurfaceLocator(const Mesh& mesh, unsigned threads) : impl_(std::
   im.mesh = &mesh;
   const BoundingBox box = boundingBox(mesh);
   for (int i = 0; i < 3; ++i) im.center[i] = 0.5 * (box.min[i] + box.max[i]);
-  im.vertices.resize(3 * mesh.vertices.size() + 1);  // + 1: Embree's 16-byte reads
+  im.vertices.resize(3 * mesh.vertices.size() + 1);
+  im.faces.resize(3 * mesh.faces.size() + 1);
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    for (int i = 0; i < 3; ++i) im.faces[3 * f + i] = mesh.faces[f][i];
+  }
   for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
     for (int i = 0; i < 3; ++i) {
       const double x = mesh.vertices[v][i] - im.center[i];
@@ -113,9 +120,8 @@ SurfaceLocator::SurfaceLocator(const Mesh& mesh, unsigned threads) : impl_(std::
   RTCGeometry geometry = rtcNewGeometry(im.device, RTC_GEOMETRY_TYPE_TRIANGLE);
   rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                              im.vertices.data(), 0, 3 * sizeof(float), mesh.vertices.size());
-  // Triangle is three uint32s: the faces are Embree's index buffer as they are.
   rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                             mesh.faces.data(), 0, sizeof(Triangle), mesh.faces.size());
+                             im.faces.data(), 0, 3 * sizeof(std::uint32_t), mesh.faces.size());
   rtcCommitGeometry(geometry);
   rtcAttachGeometry(im.scene, geometry);
   rtcReleaseGeometry(geometry);
@@ -175,6 +181,7 @@ std::vector<ClosestPoint> SurfaceLocator::closest(std::span<const Vec3> queries,
 std::size_t SurfaceLocator::bytesHeld() const {
   const std::ptrdiff_t embree = impl_->embree_bytes.load();
   return sizeof(Impl) + impl_->vertices.size() * sizeof(float) +
+         impl_->faces.size() * sizeof(std::uint32_t) +
          static_cast<std::size_t>(std::max<std::ptrdiff_t>(embree, 0));
 }
 
