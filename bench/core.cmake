@@ -8,3 +8,8 @@ target_link_libraries(bench_core PRIVATE heatgeo_core heatgeo_process heatgeo_cg
 
 add_executable(bench_subdivide ${CMAKE_CURRENT_LIST_DIR}/subdivide.cpp)
 target_link_libraries(bench_subdivide PRIVATE heatgeo_core)
+
+# Distance tables per row beside single queries and CGAL, and the two
+# closest-point indexes (Embree in the core, nanoflann here only).
+add_executable(bench_table ${CMAKE_CURRENT_LIST_DIR}/bench_table.cpp)
+target_link_libraries(bench_table PRIVATE heatgeo_core heatgeo_process heatgeo_cgal_oracle)

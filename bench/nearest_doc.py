@@ -1,0 +1,78 @@
+#!/usr/bin/env python3
+"""Turns bench_table's JSON lines into the measured block of docs/nearest.md.
+
+usage: nearest_doc.py RESULTS.jsonl --machine MACHINE.md --command CMD --doc docs/nearest.md
+"""
+import argparse
+import json
+
+from gendoc import replace_block
+
+
+def fmt(x, digits=3):
+    return "–" if x is None else f"{x:.{digits}g}" if abs(x) < 1000 else f"{x:.0f}"
+
+
+def tables(runs):
+    out = ["### Distance tables", "",
+           "Per row of a square table (the sources are the targets), solved as /table solves "
+           "it, against our own single query and CGAL Heat_method_3's per-query time measured "
+           "in the same run; the ratio is the median over repetitions of a table against single "
+           "queries timed just before it.", "",
+           "| mesh | vertices | rows | chunk | per row (ms) | our single query (ms) | "
+           "per row / single | CGAL query (ms) | per row / CGAL |",
+           "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in runs:
+        for t in r["tables"]:
+            out.append(f"| {r['mesh']} | {r['vertices']} | {t['rows']} | {t['chunk']} | "
+                       f"{fmt(t['per_row_ms'])} | {fmt(r['single_query_ms'])} | "
+                       f"{fmt(t['ratio_to_single'], 2)} | {fmt(r.get('cgal_query_ms'))} | "
+                       f"{fmt(t.get('ratio_to_cgal'), 2)} |")
+    out += ["", "Rows per distanceBatch (the server's `--table-chunk`), per row in ms:", "",
+            "| mesh | rows | " + " | ".join(f"chunk {c['chunk']}" for c in runs[0]["chunks"]) + " |",
+            "|---|---:|" + "---:|" * len(runs[0]["chunks"])]
+    for r in runs:
+        out.append(f"| {r['mesh']} | {r['chunks'][0]['rows']} | " +
+                   " | ".join(fmt(c["per_row_ms"]) for c in r["chunks"]) + " |")
+    return out
+
+
+def locators(runs):
+    out = ["", "### Closest points", "",
+           "Random points in the bounding box grown by a fifth on each side, one thread. "
+           "nanoflann: a kd-tree over face centroids, searched exactly (the nearest centroid, "
+           "then every centroid within that face's distance plus the largest centroid-to-corner "
+           "radius); `mismatches` counts answers that differ from Embree's.", "",
+           "| mesh | faces | Embree build (ms) | Embree query (µs) | Embree bytes | "
+           "nanoflann build (ms) | nanoflann query (µs) | nanoflann bytes | candidates | "
+           "mismatches |",
+           "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in runs:
+        e, k = r["locator"]["embree"], r["locator"]["nanoflann"]
+        out.append(f"| {r['mesh']} | {r['faces']} | {fmt(e['build_ms'])} | {fmt(e['query_us'])} | "
+                   f"{e['bytes']} | {fmt(k['build_ms'])} | {fmt(k['query_us'])} | {k['bytes']} | "
+                   f"{fmt(k['mean_candidates'])} | {r['locator']['mismatches']} |")
+    out += ["", "Prepare beside the locator's share of it (built in prepare, counted in "
+            "bytesHeld):", "",
+            "| mesh | prepare (ms) | locator (ms) | bytes held |", "|---|---:|---:|---:|"]
+    for r in runs:
+        out.append(f"| {r['mesh']} | {fmt(r['prepare_ms'])} | {fmt(r['locator_ms'])} | "
+                   f"{r['bytes_held']} |")
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("results")
+    ap.add_argument("--machine", required=True)
+    ap.add_argument("--command", required=True)
+    ap.add_argument("--doc", required=True)
+    a = ap.parse_args()
+    runs = [json.loads(line) for line in open(a.results) if line.strip()]
+    body = ["Machine:", "", open(a.machine).read().strip(), "", "Command:", "", "```sh",
+            a.command, "```", ""] + tables(runs) + locators(runs)
+    replace_block(a.doc, "nearest-results", "\n".join(body))
+
+
+if __name__ == "__main__":
+    main()
