@@ -154,17 +154,32 @@ double faceDistance(const Mesh& m, std::uint32_t f, const Vec3& p) {
   return std::sqrt(d2);
 }
 
-void benchLocators(const Mesh& mesh, std::size_t count, std::string& json) {
+// Query points: `near` ones within 1% of the bounding box's diagonal of a
+// random vertex (snapping a click or a sample to the surface), else uniform
+// in the box grown by a fifth on each side.
+std::vector<Vec3> queryPoints(const Mesh& mesh, std::size_t count, bool near) {
   std::mt19937 rng(3);
   const auto box = heatgeo::core::boundingBox(mesh);
+  double diagonal = 0;
+  for (int k = 0; k < 3; ++k) diagonal += std::pow(box.max[k] - box.min[k], 2);
+  diagonal = std::sqrt(diagonal);
+  std::uniform_int_distribution<std::size_t> vertex(0, mesh.numVertices() - 1);
+  std::uniform_real_distribution<double> jitter(-0.01 * diagonal, 0.01 * diagonal);
   std::vector<Vec3> points(count);
   for (auto& p : points) {
+    const Vec3& v = mesh.vertices[vertex(rng)];
     for (int k = 0; k < 3; ++k) {
       const double span = box.max[k] - box.min[k];
-      p[k] = std::uniform_real_distribution<double>(box.min[k] - 0.2 * span,
-                                                    box.max[k] + 0.2 * span)(rng);
+      p[k] = near ? v[k] + jitter(rng)
+                  : std::uniform_real_distribution<double>(box.min[k] - 0.2 * span,
+                                                           box.max[k] + 0.2 * span)(rng);
     }
   }
+  return points;
+}
+
+void benchLocators(const Mesh& mesh, std::size_t count, bool near, std::string& json) {
+  const std::vector<Vec3> points = queryPoints(mesh, count, near);
   auto start = Clock::now();
   const heatgeo::core::SurfaceLocator locator(mesh, 1);
   const double embree_build = msSince(start);
@@ -206,12 +221,12 @@ void benchLocators(const Mesh& mesh, std::size_t count, std::string& json) {
   }
   const double kd_us = 1000 * msSince(start) / static_cast<double>(count);
   const std::size_t kd_bytes = tree.usedMemory(tree) + cents.c.size() * sizeof(Vec3);
-  char buf[512];
+  char buf[640];
   std::snprintf(buf, sizeof buf,
-                ",\"locator\":{\"points\":%zu,\"embree\":{\"build_ms\":%.3f,\"query_us\":%.3f,"
+                ",\"%s\":{\"points\":%zu,\"embree\":{\"build_ms\":%.3f,\"query_us\":%.3f,"
                 "\"bytes\":%zu},\"nanoflann\":{\"build_ms\":%.3f,\"query_us\":%.3f,\"bytes\":%zu,"
                 "\"mean_candidates\":%.1f},\"mismatches\":%zu}",
-                count, embree_build, embree_us, locator.bytesHeld(), kd_build, kd_us, kd_bytes,
+                near ? "locator_near" : "locator", count, embree_build, embree_us, locator.bytesHeld(), kd_build, kd_us, kd_bytes,
                 static_cast<double>(candidates) / static_cast<double>(count), mismatches);
   json += buf;
 }
@@ -301,7 +316,8 @@ int main(int argc, char** argv) try {
   }
   json += "]";
   std::fprintf(stderr, "[bench_table] %s: closest points\n", name.c_str());
-  benchLocators(mesh, o.points, json);
+  benchLocators(mesh, o.points, false, json);
+  benchLocators(mesh, o.points, true, json);
   std::printf("%s}\n", json.c_str());
   return 0;
 } catch (const std::exception& e) {

@@ -39,19 +39,25 @@ def tables(runs):
 
 def locators(runs):
     out = ["", "### Closest points", "",
-           "Random points in the bounding box grown by a fifth on each side, one thread. "
+           "One thread. `box`: random points in the bounding box grown by a fifth on each side "
+           "(many far inside the body, where the nearest sphere touches much of the surface); "
+           "`near`: within 1% of the diagonal of a random vertex, as when snapping clicks or "
+           "samples to the surface. "
            "nanoflann: a kd-tree over face centroids, searched exactly (the nearest centroid, "
            "then every centroid within that face's distance plus the largest centroid-to-corner "
            "radius); `mismatches` counts answers that differ from Embree's.", "",
-           "| mesh | faces | Embree build (ms) | Embree query (µs) | Embree bytes | "
+           "| mesh | points | faces | Embree build (ms) | Embree query (µs) | Embree bytes | "
            "nanoflann build (ms) | nanoflann query (µs) | nanoflann bytes | candidates | "
            "mismatches |",
-           "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+           "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in runs:
-        e, k = r["locator"]["embree"], r["locator"]["nanoflann"]
-        out.append(f"| {r['mesh']} | {r['faces']} | {fmt(e['build_ms'])} | {fmt(e['query_us'])} | "
-                   f"{e['bytes']} | {fmt(k['build_ms'])} | {fmt(k['query_us'])} | {k['bytes']} | "
-                   f"{fmt(k['mean_candidates'])} | {r['locator']['mismatches']} |")
+        for key, label in (("locator", "box"), ("locator_near", "near")):
+            loc = r[key]
+            e, k = loc["embree"], loc["nanoflann"]
+            out.append(f"| {r['mesh']} | {label} | {r['faces']} | {fmt(e['build_ms'])} | "
+                       f"{fmt(e['query_us'])} | {e['bytes']} | {fmt(k['build_ms'])} | "
+                       f"{fmt(k['query_us'])} | {k['bytes']} | {fmt(k['mean_candidates'])} | "
+                       f"{loc['mismatches']} |")
     out += ["", "Prepare beside the locator's share of it (built in prepare, counted in "
             "bytesHeld):", "",
             "| mesh | prepare (ms) | locator (ms) | bytes held |", "|---|---:|---:|---:|"]
