@@ -116,6 +116,7 @@ SurfaceLocator::SurfaceLocator(const Mesh& mesh, unsigned threads) : impl_(std::
   if (!im.device) throw Error(ErrorCode::kInternal, "Embree could not create a device");
   rtcSetDeviceMemoryMonitorFunction(im.device, countBytes, &im);
   im.scene = rtcNewScene(im.device);
+  rtcSetSceneFlags(im.scene, RTC_SCENE_FLAG_COMPACT);
   rtcSetSceneBuildQuality(im.scene, RTC_BUILD_QUALITY_MEDIUM);
   RTCGeometry geometry = rtcNewGeometry(im.device, RTC_GEOMETRY_TYPE_TRIANGLE);
   rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
