@@ -16,13 +16,12 @@
 // SurfaceLocator (Embree BVH) beside a nanoflann kd-tree over face centroids
 // searched exactly (nearest centroid, then every centroid within that face's
 // distance plus the largest centroid-to-corner radius).
-#include <nanoflann.hpp>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <nanoflann.hpp>
 #include <random>
 #include <sstream>
 #include <string>
@@ -78,16 +77,26 @@ Options parse(int argc, char** argv) {
       if (i + 1 >= argc) throw std::runtime_error(a + " needs a value");
       return argv[++i];
     };
-    if (a == "--rows") o.rows = parseList(next());
-    else if (a == "--chunks") o.chunks = parseList(next());
-    else if (a == "--chunk") o.chunk = std::stoul(next());
-    else if (a == "--reps") o.reps = std::stoi(next());
-    else if (a == "--queries") o.queries = std::stoi(next());
-    else if (a == "--points") o.points = std::stoul(next());
-    else if (a == "--no-cgal") o.cgal = false;
-    else if (a == "--threads") o.threads = static_cast<unsigned>(std::stoul(next()));
-    else if (o.mesh.empty()) o.mesh = a;
-    else throw std::runtime_error("unknown argument " + a);
+    if (a == "--rows")
+      o.rows = parseList(next());
+    else if (a == "--chunks")
+      o.chunks = parseList(next());
+    else if (a == "--chunk")
+      o.chunk = std::stoul(next());
+    else if (a == "--reps")
+      o.reps = std::stoi(next());
+    else if (a == "--queries")
+      o.queries = std::stoi(next());
+    else if (a == "--points")
+      o.points = std::stoul(next());
+    else if (a == "--no-cgal")
+      o.cgal = false;
+    else if (a == "--threads")
+      o.threads = static_cast<unsigned>(std::stoul(next()));
+    else if (o.mesh.empty())
+      o.mesh = a;
+    else
+      throw std::runtime_error("unknown argument " + a);
   }
   if (o.mesh.empty()) throw std::runtime_error("usage: bench_table MESH [options]");
   return o;
@@ -143,12 +152,12 @@ using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<
 
 double faceDistance(const Mesh& m, std::uint32_t f, const Vec3& p) {
   const auto& t = m.faces[f];
-  const auto w = heatgeo::core::closestOnTriangle(p, m.vertices[t[0]], m.vertices[t[1]],
-                                                  m.vertices[t[2]]);
+  const auto w =
+      heatgeo::core::closestOnTriangle(p, m.vertices[t[0]], m.vertices[t[1]], m.vertices[t[2]]);
   double d2 = 0;
   for (int k = 0; k < 3; ++k) {
-    const double x = w[0] * m.vertices[t[0]][k] + w[1] * m.vertices[t[1]][k] +
-                     w[2] * m.vertices[t[2]][k] - p[k];
+    const double x =
+        w[0] * m.vertices[t[0]][k] + w[1] * m.vertices[t[1]][k] + w[2] * m.vertices[t[2]][k] - p[k];
     d2 += x * x;
   }
   return std::sqrt(d2);
@@ -194,7 +203,8 @@ void benchLocators(const Mesh& mesh, std::size_t count, bool near, std::string& 
   for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
     const auto& t = mesh.faces[f];
     for (int k = 0; k < 3; ++k) {
-      cents.c[f][k] = (mesh.vertices[t[0]][k] + mesh.vertices[t[1]][k] + mesh.vertices[t[2]][k]) / 3;
+      cents.c[f][k] =
+          (mesh.vertices[t[0]][k] + mesh.vertices[t[1]][k] + mesh.vertices[t[2]][k]) / 3;
     }
     for (int i = 0; i < 3; ++i) {
       double d2 = 0;
@@ -226,7 +236,8 @@ void benchLocators(const Mesh& mesh, std::size_t count, bool near, std::string& 
                 ",\"%s\":{\"points\":%zu,\"embree\":{\"build_ms\":%.3f,\"query_us\":%.3f,"
                 "\"bytes\":%zu},\"nanoflann\":{\"build_ms\":%.3f,\"query_us\":%.3f,\"bytes\":%zu,"
                 "\"mean_candidates\":%.1f},\"mismatches\":%zu}",
-                near ? "locator_near" : "locator", count, embree_build, embree_us, locator.bytesHeld(), kd_build, kd_us, kd_bytes,
+                near ? "locator_near" : "locator", count, embree_build, embree_us,
+                locator.bytesHeld(), kd_build, kd_us, kd_bytes,
                 static_cast<double>(candidates) / static_cast<double>(count), mismatches);
   json += buf;
 }
@@ -242,7 +253,8 @@ int main(int argc, char** argv) try {
   const auto solver = HeatSolver::prepare(mesh, {.threads = o.threads});
   const unsigned threads = solver->stats().threads;
   std::mt19937 rng(1);
-  std::uniform_int_distribution<std::uint32_t> pick(0, static_cast<std::uint32_t>(mesh.numVertices() - 1));
+  std::uniform_int_distribution<std::uint32_t> pick(
+      0, static_cast<std::uint32_t>(mesh.numVertices() - 1));
   const std::size_t most = *std::max_element(o.rows.begin(), o.rows.end());
   std::vector<std::uint32_t> sources(most);
   for (auto& s : sources) s = pick(rng);
@@ -257,17 +269,18 @@ int main(int argc, char** argv) try {
   const double single_ms = median(single);
   char buf[512];
   std::string json;
-  std::snprintf(buf, sizeof buf,
-                "{\"mesh\":\"%s\",\"vertices\":%zu,\"faces\":%zu,\"threads\":%u,\"prepare_ms\":%.1f,"
-                "\"locator_ms\":%.2f,\"bytes_held\":%zu,\"single_query_ms\":%.3f",
-                name.c_str(), mesh.numVertices(), mesh.numFaces(), threads,
-                solver->stats().prepare_ms, solver->stats().locator_ms, solver->bytesHeld(),
-                single_ms);
+  std::snprintf(
+      buf, sizeof buf,
+      "{\"mesh\":\"%s\",\"vertices\":%zu,\"faces\":%zu,\"threads\":%u,\"prepare_ms\":%.1f,"
+      "\"locator_ms\":%.2f,\"bytes_held\":%zu,\"single_query_ms\":%.3f",
+      name.c_str(), mesh.numVertices(), mesh.numFaces(), threads, solver->stats().prepare_ms,
+      solver->stats().locator_ms, solver->bytesHeld(), single_ms);
   json += buf;
   double cgal_ms = NAN;
   if (o.cgal) {
     std::fprintf(stderr, "[bench_table] %s: CGAL Heat_method_3\n", name.c_str());
-    heatgeo::cgal_oracle::CgalHeatMethod cgal(mesh, heatgeo::cgal_oracle::CgalHeatMethod::Mode::kDirect);
+    heatgeo::cgal_oracle::CgalHeatMethod cgal(mesh,
+                                              heatgeo::cgal_oracle::CgalHeatMethod::Mode::kDirect);
     std::vector<double> times;
     for (int q = -1; q < o.queries; ++q) {
       const std::uint32_t s = sources[static_cast<std::size_t>(std::max(q, 0))];
@@ -308,7 +321,8 @@ int main(int argc, char** argv) try {
   for (std::size_t k = 0; k < o.chunks.size(); ++k) {
     std::fprintf(stderr, "[bench_table] %s: chunk %zu\n", name.c_str(), o.chunks[k]);
     std::vector<double> ms;
-    for (int r = 0; r < o.reps; ++r) ms.push_back(timeTable(*solver, sources, o.chunks[k], threads));
+    for (int r = 0; r < o.reps; ++r)
+      ms.push_back(timeTable(*solver, sources, o.chunks[k], threads));
     std::snprintf(buf, sizeof buf, "%s{\"rows\":%zu,\"chunk\":%zu,\"per_row_ms\":%.3f}",
                   k ? "," : "", sources.size(), o.chunks[k],
                   median(ms) / static_cast<double>(sources.size()));

@@ -3,9 +3,9 @@
 #include <exception>
 
 #include "commands.h"
-#include "table_commands.h"
 #include "heatgeo/error.h"
 #include "heatgeo/process_init.h"
+#include "table_commands.h"
 
 int main(int argc, char** argv) {
   heatgeo::core::initProcessThreading();

@@ -195,7 +195,8 @@ int runTable(const TableArgs& args) {
 void addTableCommands(CLI::App& app, TableCommands& c) {
   c.nearest = app.add_subcommand("nearest", "Closest surface points to points in space (JSON)");
   c.nearest->add_option("mesh", c.nearest_args.mesh, "Mesh file")->required();
-  c.nearest->add_option("--format", c.nearest_args.format, "Format name; default: from the extension");
+  c.nearest->add_option("--format", c.nearest_args.format,
+                        "Format name; default: from the extension");
   c.nearest->add_option("--point", c.nearest_args.points, "A point x,y,z (repeatable)");
   c.nearest->add_option("--points-file", c.nearest_args.points_file,
                         "A file of points, one 'x y z' (or x,y,z) a line");

@@ -7,8 +7,8 @@
 #include <nlohmann/json.hpp>
 
 #include "heatgeo/error.h"
-#include "heatgeo/surface_locator.h"
 #include "heatgeo/server/api_error.h"
+#include "heatgeo/surface_locator.h"
 
 namespace heatgeo::server {
 

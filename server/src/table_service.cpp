@@ -1,11 +1,12 @@
 // /nearest and /table: see table_service.h.
 #include "heatgeo/server/table_service.h"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <cmath>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <spdlog/spdlog.h>
 #include <string>
 
 #include "heatgeo/error.h"
@@ -28,7 +29,8 @@ ApiError tooLarge(const std::string& message) {
 
 // The body as a JSON object whose keys are all in `known`; no query string.
 json parseBody(const HttpRequest& req, std::initializer_list<std::string_view> known) {
-  if (!req.query.empty()) throw badRequest("unknown query parameter '" + req.query.begin()->first + "'");
+  if (!req.query.empty())
+    throw badRequest("unknown query parameter '" + req.query.begin()->first + "'");
   if (auto ct = req.header("content-type")) {
     std::string type = ct->substr(0, ct->find(';'));
     std::transform(type.begin(), type.end(), type.begin(),
@@ -84,7 +86,8 @@ Admitted admit(ServiceContext& ctx, const MeshRef& ref, const Principal& who,
   try {
     out.lookup = ctx.registry.solver(who.name, ref.content_id, deadline);
   } catch (const DomainError& e) {
-    if (e.fault() == Fault::kNotFound) throw DomainError(Fault::kNotFound, "no mesh with id " + ref.id);
+    if (e.fault() == Fault::kNotFound)
+      throw DomainError(Fault::kNotFound, "no mesh with id " + ref.id);
     throw;
   }
   return out;
@@ -230,11 +233,11 @@ TableRequest parseTableRequest(const HttpRequest& req, const Limits& limits) {
   if (!body.contains("sources")) throw badRequest("\"sources\" is required");
   TableRequest out;
   out.binary = wantsBinary(req);
-  out.sources = parseSourceList(body["sources"], "sources", limits.max_table_rows,
-                                "--max-table-rows");
+  out.sources =
+      parseSourceList(body["sources"], "sources", limits.max_table_rows, "--max-table-rows");
   if (body.contains("targets")) {
-    out.targets = parseSourceList(body["targets"], "targets", limits.max_table_cols,
-                                  "--max-table-cols");
+    out.targets =
+        parseSourceList(body["targets"], "targets", limits.max_table_cols, "--max-table-cols");
   } else if (out.sources.size() > limits.max_table_cols) {
     throw tooLarge("targets (the sources): " + std::to_string(out.sources.size()) +
                    " entries, more than the limit of " + std::to_string(limits.max_table_cols) +
@@ -257,7 +260,8 @@ HttpResponse TableService::nearest(const MeshRef& ref, const NearestRequest& req
   const auto deadline = ctx_.deadlineFrom(received);
   const Admitted admitted = admit(ctx_, ref, who, deadline);
   const core::HeatSolver& solver = *admitted.lookup.solver;
-  const std::size_t units = ctx_.query_threads.acquire(who.name, ctx_.config.query_threads, deadline);
+  const std::size_t units =
+      ctx_.query_threads.acquire(who.name, ctx_.config.query_threads, deadline);
   if (units == 0) throw DomainError(Fault::kBusy, "too many queries in progress");
   std::vector<core::ClosestPoint> found;
   {
@@ -299,8 +303,8 @@ HttpResponse TableService::table(const MeshRef& ref, const TableRequest& req,
   const std::size_t chunk = static_cast<std::size_t>(std::clamp<std::uint64_t>(
       ctx_.config.limits.table_chunk_bytes / row_bytes, 1, ctx_.config.limits.table_chunk));
   const std::size_t num_rows = rows.size(), num_cols = cols.size();
-  auto job = std::make_shared<TableJob>(ctx_, std::move(admitted), std::move(rows),
-                                        std::move(cols), who.name, req.binary, chunk);
+  auto job = std::make_shared<TableJob>(ctx_, std::move(admitted), std::move(rows), std::move(cols),
+                                        who.name, req.binary, chunk);
   // The first chunk before the status is sent: a busy server or a failed
   // solve is still an error response. Later failures end the stream early.
   auto first = std::make_shared<std::string>(job->nextPiece(deadline));
@@ -315,7 +319,7 @@ HttpResponse TableService::table(const MeshRef& ref, const TableRequest& req,
     first->shrink_to_fit();
     while (!job->done()) {
       const auto chunk_deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                               std::chrono::duration<double>(timeout_s));
+                                                     std::chrono::duration<double>(timeout_s));
       try {
         if (!sink(job->nextPiece(chunk_deadline))) return false;
       } catch (const std::exception& e) {

@@ -22,8 +22,12 @@ namespace {
 using core::Mesh;
 using core::Vec3;
 
-Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+Vec3 sub(const Vec3& a, const Vec3& b) {
+  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+}
+double dot(const Vec3& a, const Vec3& b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
 Vec3 cross(const Vec3& a, const Vec3& b) {
   return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }
@@ -54,8 +58,8 @@ double triangleDistance(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3&
 double bruteForce(const Mesh& mesh, const Vec3& p) {
   double best = std::numeric_limits<double>::infinity();
   for (const auto& f : mesh.faces) {
-    best = std::min(best, triangleDistance(p, mesh.vertices[f[0]], mesh.vertices[f[1]],
-                                           mesh.vertices[f[2]]));
+    best = std::min(
+        best, triangleDistance(p, mesh.vertices[f[0]], mesh.vertices[f[1]], mesh.vertices[f[2]]));
   }
   return best;
 }
@@ -101,7 +105,8 @@ void expectExact(const Mesh& mesh, const std::vector<Vec3>& points) {
   const double scale = test::distance3(box.min, box.max);
   // Round-off of coordinate differences grows with the coordinates' size.
   double magnitude = 0;
-  for (int k = 0; k < 3; ++k) magnitude = std::max({magnitude, std::abs(box.min[k]), std::abs(box.max[k])});
+  for (int k = 0; k < 3; ++k)
+    magnitude = std::max({magnitude, std::abs(box.min[k]), std::abs(box.max[k])});
   const auto found = locator.closest(points, 1);
   ASSERT_EQ(found.size(), points.size());
   for (std::size_t i = 0; i < points.size(); ++i) {
@@ -116,9 +121,9 @@ void expectExact(const Mesh& mesh, const std::vector<Vec3>& points) {
     EXPECT_NEAR(w[0] + w[1] + w[2], 1.0, 1e-12);
     // The reported face holds the point: its own distance is the best.
     const auto& f = mesh.faces[c.point.face];
-    EXPECT_NEAR(triangleDistance(points[i], mesh.vertices[f[0]], mesh.vertices[f[1]],
-                                 mesh.vertices[f[2]]),
-                truth, tol);
+    EXPECT_NEAR(
+        triangleDistance(points[i], mesh.vertices[f[0]], mesh.vertices[f[1]], mesh.vertices[f[2]]),
+        truth, tol);
   }
 }
 
@@ -136,7 +141,8 @@ TEST(SurfaceLocator, MatchesBruteForceOnDegenerateFaces) {
 }
 
 TEST(SurfaceLocator, MatchesBruteForceOnACgalDemoMesh) {
-  const Mesh mesh = core::readMeshFile(std::filesystem::path(HEATGEO_MESH_DIR) / "elephant.off").mesh;
+  const Mesh mesh =
+      core::readMeshFile(std::filesystem::path(HEATGEO_MESH_DIR) / "elephant.off").mesh;
   ASSERT_GT(mesh.faces.size(), 5000u);
   expectExact(mesh, queryPoints(mesh, 400));
 }
@@ -210,8 +216,10 @@ TEST(HeatSolverPositions, NonFinitePositionIsInvalidInput) {
       core::Source::atPosition({0, std::numeric_limits<double>::quiet_NaN(), 0})};
   for (int call = 0; call < 2; ++call) {
     try {
-      if (call == 0) solver->checkSources(bad);
-      else (void)solver->distance(bad);
+      if (call == 0)
+        solver->checkSources(bad);
+      else
+        (void)solver->distance(bad);
       ADD_FAILURE() << "accepted a NaN position";
     } catch (const core::Error& e) {
       EXPECT_EQ(e.code(), core::ErrorCode::kInvalidInput);

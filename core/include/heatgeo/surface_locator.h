@@ -24,9 +24,9 @@
 namespace heatgeo::core {
 
 struct ClosestPoint {
-  SurfacePoint point;     // the closest point's face and weights (sum 1)
-  Vec3 xyz{0, 0, 0};      // its position
-  double distance = 0;    // Euclidean distance from the query point
+  SurfacePoint point;   // the closest point's face and weights (sum 1)
+  Vec3 xyz{0, 0, 0};    // its position
+  double distance = 0;  // Euclidean distance from the query point
 };
 
 class SurfaceLocator {

@@ -55,8 +55,8 @@ void failIfError(RTCDevice device, const char* what) {
 // The search state of one query, shared with the point-query callback.
 struct Search {
   const Mesh* mesh;
-  Vec3 query;           // in the caller's coordinates
-  double margin;        // added to the best distance as the search radius
+  Vec3 query;     // in the caller's coordinates
+  double margin;  // added to the best distance as the search radius
   double best_d2 = INFINITY;
   std::uint32_t best_face = 0;
   std::array<double, 3> best_bary{1, 0, 0};
@@ -93,7 +93,8 @@ bool visitFace(RTCPointQueryFunctionArguments* args) {
 
 }  // namespace
 
-SurfaceLocator::SurfaceLocator(const Mesh& mesh, unsigned threads) : impl_(std::make_unique<Impl>()) {
+SurfaceLocator::SurfaceLocator(const Mesh& mesh, unsigned threads)
+    : impl_(std::make_unique<Impl>()) {
   Impl& im = *impl_;
   im.mesh = &mesh;
   const BoundingBox box = boundingBox(mesh);
@@ -121,8 +122,8 @@ SurfaceLocator::SurfaceLocator(const Mesh& mesh, unsigned threads) : impl_(std::
   RTCGeometry geometry = rtcNewGeometry(im.device, RTC_GEOMETRY_TYPE_TRIANGLE);
   rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                              im.vertices.data(), 0, 3 * sizeof(float), mesh.vertices.size());
-  rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                             im.faces.data(), 0, 3 * sizeof(std::uint32_t), mesh.faces.size());
+  rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, im.faces.data(),
+                             0, 3 * sizeof(std::uint32_t), mesh.faces.size());
   rtcCommitGeometry(geometry);
   rtcAttachGeometry(im.scene, geometry);
   rtcReleaseGeometry(geometry);
@@ -169,9 +170,9 @@ ClosestPoint SurfaceLocator::closest(const Vec3& query) const {
 std::vector<ClosestPoint> SurfaceLocator::closest(std::span<const Vec3> queries,
                                                   unsigned threads) const {
   std::vector<ClosestPoint> out(queries.size());
-  const std::size_t parts =
-      std::min<std::size_t>(detail::resolveThreads(threads),
-                            (queries.size() + tuning::kLocatorPartMin - 1) / tuning::kLocatorPartMin);
+  const std::size_t parts = std::min<std::size_t>(
+      detail::resolveThreads(threads),
+      (queries.size() + tuning::kLocatorPartMin - 1) / tuning::kLocatorPartMin);
   detail::runParts(std::max<std::size_t>(parts, 1), [&](std::size_t p, std::size_t count) {
     const auto [begin, end] = detail::partOf(queries.size(), p, count);
     for (std::size_t i = begin; i < end; ++i) out[i] = closest(queries[i]);

@@ -29,7 +29,7 @@ struct Limits {
   // ...and fewer on large meshes, so that a chunk's fields (8 bytes a vertex
   // a row) stay under this: 47 rows of a 700k-vertex mesh.
   std::uint64_t table_chunk_bytes = std::uint64_t{256} << 20;
-  double request_timeout_s = 30.0;   // waiting for query threads or a preparation
+  double request_timeout_s = 30.0;  // waiting for query threads or a preparation
 };
 
 struct Config {
