@@ -28,12 +28,11 @@ def tables(runs):
                        f"{fmt(t['per_row_ms'])} | {fmt(r['single_query_ms'])} | "
                        f"{fmt(t['ratio_to_single'], 2)} | {fmt(r.get('cgal_query_ms'))} | "
                        f"{fmt(t.get('ratio_to_cgal'), 2)} |")
-    out += ["", "Rows per distanceBatch (the server's `--table-chunk`), per row in ms:", "",
-            "| mesh | rows | " + " | ".join(f"chunk {c['chunk']}" for c in runs[0]["chunks"]) + " |",
-            "|---|---:|" + "---:|" * len(runs[0]["chunks"])]
+    out += ["", "Rows per distanceBatch (the server's `--table-chunk`):", "",
+            "| mesh | rows | chunk | per row (ms) |", "|---|---:|---:|---:|"]
     for r in runs:
-        out.append(f"| {r['mesh']} | {r['chunks'][0]['rows']} | " +
-                   " | ".join(fmt(c["per_row_ms"]) for c in r["chunks"]) + " |")
+        for c in r["chunks"]:
+            out.append(f"| {r['mesh']} | {c['rows']} | {c['chunk']} | {fmt(c['per_row_ms'])} |")
     return out
 
 
