@@ -13,6 +13,7 @@ heatgeo_add_test(test_server_unit SOURCES test_server_unit.cpp LIBS heatgeo_serv
 
 heatgeo_add_test(test_auth_unit SOURCES test_auth_unit.cpp LIBS heatgeo_server_lib TIMEOUT 60)
 heatgeo_add_test(test_openapi_routes SOURCES test_openapi_routes.cpp LIBS heatgeo_server_lib)
+heatgeo_add_test(test_table_stream SOURCES test_table_stream.cpp LIBS heatgeo_server_lib)
 
 heatgeo_add_test(test_server_layers SOURCES test_server_layers.cpp LIBS heatgeo_server_lib
                  TIMEOUT 60)
