@@ -5,6 +5,10 @@ heatgeo_add_test(test_core_operators SOURCES test_operators.cpp test_topology.cp
 # set-up: the factors' results must not depend on it.
 target_include_directories(test_core_operators PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
 heatgeo_add_test(test_core_heat SOURCES test_heat_solver.cpp test_locator.cpp test_heat_accuracy.cpp test_far_field.cpp test_intrinsic.cpp test_refine.cpp)
+# test_locator.cpp reads TBB's process-wide settings, to check that the
+# locator leaves them alone.
+find_package(TBB REQUIRED)
+target_link_libraries(test_core_heat PRIVATE TBB::tbb)
 # Every thread budget against one thread, on meshes where every parallel path runs.
 heatgeo_add_test(test_core_threads SOURCES test_threads.cpp)
 # The Cholesky tests again on the compact kernels' SSE2 baseline (they take

@@ -2,6 +2,8 @@
 // point-triangle distance (projection to the plane, else the closest edge),
 // and positions as sources against the surface points they snap to.
 #include <gtest/gtest.h>
+#include <immintrin.h>
+#include <tbb/global_control.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -181,6 +183,24 @@ TEST(SurfaceLocator, RejectsNonFiniteAndHugeCoordinates) {
     }
   }
   EXPECT_GT(locator.bytesHeld(), mesh.vertices.size() * 3 * sizeof(float));
+}
+
+TEST(SurfaceLocator, LeavesProcessWideStateAlone) {
+  // TBB's process-wide thread cap (what Embree's "threads=" would set) and
+  // this thread's floating-point control word, before and after a build on
+  // two threads and a query.
+  using tbb::global_control;
+  const std::size_t cap = global_control::active_value(global_control::max_allowed_parallelism);
+  const unsigned csr = _mm_getcsr();
+  {
+    const Mesh mesh = core::icosphere(4);
+    const core::SurfaceLocator locator(mesh, 2);
+    (void)locator.closest(Vec3{0.1, 0.2, 3.0});
+    EXPECT_EQ(global_control::active_value(global_control::max_allowed_parallelism), cap);
+    EXPECT_EQ(_mm_getcsr(), csr);
+  }
+  EXPECT_EQ(global_control::active_value(global_control::max_allowed_parallelism), cap);
+  EXPECT_EQ(_mm_getcsr(), csr);
 }
 
 TEST(HeatSolverPositions, EqualTheSurfacePointsTheySnapTo) {

@@ -36,6 +36,7 @@ class SurfaceLocator {
   // `threads` threads (0: every core). Throws Error(kInternal) if Embree
   // fails.
   explicit SurfaceLocator(const Mesh& mesh, unsigned threads = 1);
+  SurfaceLocator(Mesh&&, unsigned = 1) = delete;  // it would outlive its mesh
   ~SurfaceLocator();
   SurfaceLocator(const SurfaceLocator&) = delete;
   SurfaceLocator& operator=(const SurfaceLocator&) = delete;
