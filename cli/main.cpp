@@ -5,6 +5,7 @@
 #include "commands.h"
 #include "heatgeo/error.h"
 #include "heatgeo/process_init.h"
+#include "table_commands.h"
 
 int main(int argc, char** argv) {
   heatgeo::core::initProcessThreading();
@@ -73,8 +74,12 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"read", "write", "admin"}))
       ->capture_default_str();
 
+  TableCommands tables;
+  addTableCommands(app, tables);
+
   CLI11_PARSE(app, argc, argv);
   try {
+    if (auto rc = tables.run()) return *rc;
     if (*info_cmd) return runInfo(info);
     if (*dist_cmd) return runDistance(dist);
     if (*path_cmd) return runPath(path);

@@ -22,6 +22,7 @@ add_library(heatgeo_server_lib
   src/mesh_id.cpp
   src/query_service.cpp
   src/path_service.cpp
+  src/table_service.cpp
   src/responses.cpp
   src/route_table.cpp
   src/service_context.cpp

@@ -197,4 +197,16 @@ constexpr double kPathAngleSlack = 1e-9;
 // ring to 6 with two).
 constexpr int kPathStartRings = 2;
 
+// ---------------------------------------------------------------------------
+// Closest surface points (SurfaceLocator; evidence: docs/nearest.md)
+// ---------------------------------------------------------------------------
+
+// The search radius's margin over the best distance so far, in
+// single-precision units of the mesh's extent: covers the rounding of
+// Embree's float bounds and query point (under 2 units) several times over.
+constexpr double kLocatorMargin = 16;
+// Queries per thread below which a batch of closest points runs on fewer
+// threads: a query takes microseconds, a thread's start about ten.
+constexpr std::size_t kLocatorPartMin = 256;
+
 }  // namespace heatgeo::core::tuning

@@ -58,6 +58,8 @@ const std::vector<RouteSpec>& routeTable() {
       {RouteId::kGeometry, "GET", "/v1/meshes/{id}/geometry"},
       {RouteId::kPrepare, "POST", "/v1/meshes/{id}/prepare"},
       {RouteId::kPath, "POST", "/v1/meshes/{id}/path"},
+      {RouteId::kNearest, "POST", "/v1/meshes/{id}/nearest"},
+      {RouteId::kTable, "POST", "/v1/meshes/{id}/table"},
   };
   return table;
 }

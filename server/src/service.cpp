@@ -36,6 +36,7 @@ Service::Service(Config config, FileOps ops)
       uploads_(ctx_),
       queries_(ctx_),
       paths_(ctx_),
+      tables_(ctx_),
       admin_(ctx_),
       web_(ctx_.config.web_root.empty() ? defaultWebRoot()
                                         : std::filesystem::path(ctx_.config.web_root)) {
@@ -80,8 +81,10 @@ std::uint64_t Service::bodyLimit(std::string_view method, std::string_view path)
   const auto m = matchRoute(method, path);
   if (m.route == nullptr) return 0;
   if (m.route->id == RouteId::kUpload) return ctx_.config.limits.max_upload_bytes;
-  if (m.route->id == RouteId::kDistance) return ctx_.config.limits.max_query_bytes;
-  if (m.route->id == RouteId::kPath) return ctx_.config.limits.max_query_bytes;
+  if (m.route->id == RouteId::kDistance || m.route->id == RouteId::kNearest ||
+      m.route->id == RouteId::kTable || m.route->id == RouteId::kPath) {
+    return ctx_.config.limits.max_query_bytes;
+  }
   return 0;
 }
 
@@ -165,6 +168,14 @@ HttpResponse Service::route(HttpRequest& req, const RouteMatch& match, Clock::ti
       const MeshRef ref = ctx_.resolveOwn(req.path_params.at("id"), who);
       return paths_.handleOn(ref, parsePathRequest(req, ctx_.config.limits), received, who);
     }
+    case RouteId::kNearest: {
+      const MeshRef ref = ctx_.resolveOwn(req.path_params.at("id"), who);
+      return tables_.nearest(ref, parseNearestRequest(req, ctx_.config.limits), received, who);
+    }
+    case RouteId::kTable: {
+      const MeshRef ref = ctx_.resolveOwn(req.path_params.at("id"), who);
+      return tables_.table(ref, parseTableRequest(req, ctx_.config.limits), received, who);
+    }
     default:
       break;
   }
@@ -176,7 +187,8 @@ std::optional<HttpResponse> Service::admit(HttpRequest& req, Clock::time_point r
   const RouteMatch match = matchRoute(req.method, req.path);
   if (match.route == nullptr) return std::nullopt;
   const RouteId rid = match.route->id;
-  if (rid != RouteId::kUpload && rid != RouteId::kDistance && rid != RouteId::kPath) {
+  if (rid != RouteId::kUpload && rid != RouteId::kDistance && rid != RouteId::kNearest &&
+      rid != RouteId::kTable && rid != RouteId::kPath) {
     return std::nullopt;
   }
   HttpResponse res;

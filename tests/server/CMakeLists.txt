@@ -14,6 +14,7 @@ heatgeo_add_test(test_server_unit SOURCES test_server_unit.cpp LIBS heatgeo_serv
 heatgeo_add_test(test_auth_unit SOURCES test_auth_unit.cpp LIBS heatgeo_server_lib TIMEOUT 60)
 heatgeo_add_test(test_async_unit SOURCES test_async_unit.cpp LIBS heatgeo_server_lib TIMEOUT 60)
 heatgeo_add_test(test_openapi_routes SOURCES test_openapi_routes.cpp LIBS heatgeo_server_lib)
+heatgeo_add_test(test_table_stream SOURCES test_table_stream.cpp LIBS heatgeo_server_lib)
 
 heatgeo_add_test(test_server_layers SOURCES test_server_layers.cpp LIBS heatgeo_server_lib
                  TIMEOUT 60)
@@ -25,7 +26,8 @@ target_compile_definitions(test_server_core_equality PRIVATE
 add_dependencies(test_server_core_equality heatgeo-server)
 
 set(HEATGEO_PYTHON /usr/bin/python3)
-foreach(script test_api test_contract test_durability test_static test_path test_point_cloud_api)
+foreach(script test_api test_contract test_durability test_static test_path test_point_cloud_api
+               test_nearest_table)
   add_test(NAME server_${script}
            COMMAND ${HEATGEO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/${script}.py
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
@@ -52,3 +54,9 @@ set_tests_properties(server_readme_curl PROPERTIES TIMEOUT 60 LABELS server
                      ENVIRONMENT "HEATGEO_SERVER_BIN=$<TARGET_FILE:heatgeo-server>")
 # "method": "exact" on /distance and the method every response reports.
 heatgeo_add_test(test_server_exact SOURCES test_exact_query.cpp LIBS heatgeo_server_lib TIMEOUT 60)
+# `heatgeo nearest` and `heatgeo table`.
+add_test(NAME cli_nearest_table
+         COMMAND ${HEATGEO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_tables.py
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(cli_nearest_table PROPERTIES TIMEOUT 60 LABELS server
+                     ENVIRONMENT "HEATGEO_CLI_BIN=$<TARGET_FILE:heatgeo>")

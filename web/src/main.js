@@ -293,13 +293,9 @@ function showMesh(id, positions, indices, meta) {
     mesh.raycast = acceleratedRaycast;
   }
   scene.add(mesh);
-<<<<<<< HEAD
-  Object.assign(state, { id, mesh, positions, indices, field: null, sources: [], target: null });
-  showPath(null);
-=======
-  Object.assign(state, { id, mesh, positions, indices, cloud, field: null, sources: [] });
+  Object.assign(state, { id, mesh, positions, indices, cloud, field: null, sources: [], target: null });
   raycaster.params.Points.threshold = cloud ? pointsMaterial.uniforms.splat.value : 1;
->>>>>>> cloud
+  showPath(null);
   material.uniforms.hasField.value = false;
   markers.clear();
 
@@ -608,6 +604,8 @@ ui.canvas.addEventListener('pointerup', (e) => {
   if (!hit) return;
   clearError();
   if (e.altKey) {
+    // Paths run on a triangle mesh's faces; a cloud has none.
+    if (state.cloud) return showError('Geodesic paths need a triangle mesh; this is a point cloud.');
     state.target = hit;
     tracePath();
     return;

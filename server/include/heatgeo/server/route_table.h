@@ -23,6 +23,8 @@ enum class RouteId {
   kGeometry,
   kPrepare,
   kPath,
+  kNearest,
+  kTable,
 };
 
 struct RouteSpec {
