@@ -44,6 +44,7 @@ add_library(heatgeo_core
   # Closest surface points (heatgeo/surface_locator.h), on Embree:
   src/locate/surface_locator.cpp
   src/locate/closest_triangle.cpp
+  src/pointcloud/point_index.cpp
   # Readers and the validation report:
   src/io.cpp
   src/io_off.cpp

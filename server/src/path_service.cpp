@@ -82,6 +82,13 @@ HttpResponse PathService::handleOn(const MeshRef& ref, const PathRequest& req,
   checkPathAgainstMesh(req, solver);
   solver.checkSources(std::span<const core::Source>(&req.source, 1));
   solver.checkSources(req.targets);
+  if (solver.numFaces() == 0) {
+    throw core::Error(core::ErrorCode::kInvalidInput,
+                      "path: geodesic paths run on a triangle mesh's faces; this is a point cloud");
+  }
+  // Positions snapped to the surface: the tracer takes vertices and surface points.
+  const core::Source source = solver.resolve(std::span<const core::Source>(&req.source, 1)).front();
+  const std::vector<core::Source> targets = solver.resolve(req.targets);
 
   const auto queued = Clock::now();
   const std::size_t units =
@@ -91,10 +98,10 @@ HttpResponse PathService::handleOn(const MeshRef& ref, const PathRequest& req,
   const core::QueryOptions options{.threads = static_cast<unsigned>(units)};
   const auto solve_start = Clock::now();
   const std::vector<double> field =
-      solver.distance(std::span<const core::Source>(&req.source, 1), options, nullptr);
+      solver.distance(std::span<const core::Source>(&source, 1), options, nullptr);
   const auto trace_start = Clock::now();
   const core::PathTracer tracer(solver.mesh());
-  const auto paths = tracer.paths(field, req.source, req.targets, static_cast<unsigned>(units));
+  const auto paths = tracer.paths(field, source, targets, static_cast<unsigned>(units));
   const auto trace_end = Clock::now();
 
   HttpResponse res;

@@ -17,7 +17,7 @@ double msBetween(Clock::time_point a, Clock::time_point b) {
 // them together. The ExactGeodesics is built per request rather than cached:
 // its preparation is O(F) (about 40 ms at 44k vertices), a few percent of
 // the query it serves, and it then holds no cache bytes.
-std::vector<std::vector<double>> exactFields(const core::Mesh& mesh,
+std::vector<std::vector<double>> exactFields(const core::HeatSolver& solver,
                                              const std::vector<std::vector<core::Source>>& sets,
                                              double timeout_ms) {
   const auto stop_at = Clock::now() + std::chrono::duration_cast<Clock::duration>(
@@ -29,9 +29,9 @@ std::vector<std::vector<double>> exactFields(const core::Mesh& mesh,
                                                   std::to_string(timeout_ms) + " ms)");
     }
   };
-  const core::ExactGeodesics exact(mesh);
+  const core::ExactGeodesics exact(solver.mesh());
   std::vector<std::vector<double>> out;
-  for (const auto& set : sets) out.push_back(exact.distance(set, options));
+  for (const auto& set : sets) out.push_back(exact.distance(solver.resolve(set), options));
   return out;
 }
 }  // namespace
@@ -64,6 +64,11 @@ HttpResponse QueryService::handleOn(const MeshRef& ref, const DistanceRequest& r
   checkAgainstMesh(req, solver);
   const bool exact = req.method == DistanceMethod::kExact;
   const Limits& limits = ctx_.config.limits;
+  if (exact && solver.numFaces() == 0) {
+    throw core::Error(core::ErrorCode::kInvalidInput,
+                      "method exact: exact geodesics run on a triangle mesh's faces; this is a "
+                      "point cloud (use the heat method)");
+  }
   if (exact && solver.numVertices() > limits.exact_max_vertices) {
     throw core::Error(core::ErrorCode::kTooLarge,
                       "method exact: the mesh has " + std::to_string(solver.numVertices()) +
@@ -85,7 +90,7 @@ HttpResponse QueryService::handleOn(const MeshRef& ref, const DistanceRequest& r
     const core::QueryOptions options{.threads = static_cast<unsigned>(units)};
     solve_start = Clock::now();
     if (exact) {
-      out.fields = exactFields(solver.mesh(), req.sets, limits.exact_timeout_ms);
+      out.fields = exactFields(solver, req.sets, limits.exact_timeout_ms);
     } else if (req.batched) {
       out.fields = solver.distanceBatch(req.sets, options, nullptr);
     } else {

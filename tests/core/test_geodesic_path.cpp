@@ -146,6 +146,23 @@ TEST(GeodesicPath, SphereGreatCircles) {
   }
 }
 
+// Ends given as positions in space snap to the closest surface point: on a
+// flat grid, a position above a point of the square gives the straight path
+// from that point.
+TEST(GeodesicPath, PositionsSnapToTheSurface) {
+  const Mesh m = heatgeo::core::grid(20, 20);
+  const auto solver = HeatSolver::prepare(m);
+  const Vec3 from{0.21, 0.33, 0.5};
+  const Vec3 to{0.87, 0.64, -0.25};
+  const auto paths = geodesicPaths(*solver, Source::atPosition(from),
+                                   std::vector<Source>{Source::atPosition(to)});
+  ASSERT_TRUE(paths[0].has_value());
+  const double straight = std::hypot(to[0] - from[0], to[1] - from[1]);
+  EXPECT_NEAR(paths[0]->length, straight, 1e-9);
+  EXPECT_NEAR(paths[0]->points.front().xyz[0], from[0], 1e-12);
+  EXPECT_NEAR(paths[0]->points.back().xyz[1], to[1], 1e-12);
+}
+
 // An L-shaped flat domain: a path between the two arms wraps the reflex
 // boundary corner, so its length is the two straight pieces through it.
 TEST(GeodesicPath, AroundABoundaryCorner) {

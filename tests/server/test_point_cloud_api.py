@@ -80,6 +80,30 @@ class PointClouds(unittest.TestCase):
         self.assertTrue(all(x is not None for x in d[:300]))
         self.assertTrue(all(x is None for x in d[300:]))
 
+    def test_positions_snap_to_the_nearest_point(self):
+        # A cloud has no surface: a position source is its nearest point
+        # (found here by brute force), and what needs faces says so.
+        points = fibonacci_sphere(800)
+        up = self.server.upload(to_xyz(points))
+        self.assertEqual(up.status, 201, up)
+        mesh_id = up.json()["id"]
+        for q in [(0.3, -0.2, 1.4), (0.0, 0.0, 0.05), (-2.0, 1.0, 0.5)]:
+            nearest = min(range(len(points)), key=lambda i: sum((points[i][k] - q[k]) ** 2 for k in range(3)))
+            by_point = self.server.distance(mesh_id, {"sources": [{"point": list(q)}]})
+            by_index = self.server.distance(mesh_id, {"sources": [nearest]})
+            self.assertEqual(by_point.status, 200, by_point)
+            self.assertEqual(by_point.json()["distances"], by_index.json()["distances"])
+        for path, payload in [("nearest", {"points": [[0.0, 0.0, 2.0]]}),
+                              ("path", {"source": 0, "targets": [5]})]:
+            r = self.server.request("POST", f"/v1/meshes/{mesh_id}/{path}", json.dumps(payload).encode(),
+                                    headers={"Content-Type": "application/json"})
+            self.assertEqual(r.status, 400, (path, r.body[:200]))
+            validate(r.json(), "error.json")
+            self.assertIn("point cloud", r.json()["error"]["message"])
+        r = self.server.distance(mesh_id, {"sources": [0], "method": "exact"})
+        self.assertEqual(r.status, 400, r)
+        self.assertIn("point cloud", r.json()["error"]["message"])
+
     def test_bad_clouds(self):
         cases = [
             (b"0 0 0\n1 0 0\n0 1 nan\n", 422, "invalid_mesh"),

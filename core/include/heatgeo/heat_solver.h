@@ -227,14 +227,16 @@ class HeatSolver {
   void checkSources(std::span<const Source> sources) const;
 
   // `sources` with every position (Source::kPosition) replaced by its
-  // closest surface point, the others as given: the form algorithms other
-  // than this solver's queries (paths, exact distances) take. Checks as
-  // checkSources does.
+  // closest surface point (on a point cloud: its nearest point, as a vertex
+  // source), the others as given: the form algorithms other than this
+  // solver's queries (paths, exact distances) take. Checks as checkSources
+  // does.
   std::vector<Source> resolve(std::span<const Source> sources) const;
 
   // The closest surface point to each of `points`, exactly (to round-off;
   // see surface_locator.h), on up to `threads` threads (0: the solver's
-  // budget). Throws Error(kInvalidInput) for a non-finite coordinate.
+  // budget). Throws Error(kInvalidInput) for a non-finite coordinate, and
+  // on a point cloud, which has no surface.
   std::vector<ClosestPoint> nearest(std::span<const Vec3> points, unsigned threads = 0) const;
 
   // The value of a per-vertex field at a surface point (barycentric

@@ -531,7 +531,7 @@ std::size_t countBytes(const Impl& impl) {
   bytes += impl.pinned.size() * sizeof(std::uint32_t);
   bytes += impl.heat_mass.size() * sizeof(double);
   bytes += impl.rank.size() * sizeof(std::uint32_t);
-  bytes += impl.locator->bytesHeld();
+  bytes += impl.locator ? impl.locator->bytesHeld() : impl.cloud_index->bytesHeld();
   return bytes + sizeof(Impl);
 }
 
@@ -613,7 +613,11 @@ std::shared_ptr<HeatSolver> HeatSolver::prepareOn(const Mesh& input, const Mesh&
   impl->num_vertices = n;
   impl->default_threads = detail::resolveThreads(options.threads);
   const auto locator_start = Clock::now();
-  impl->locator = std::make_unique<SurfaceLocator>(impl->input, impl->default_threads);
+  if (cloud) {
+    impl->cloud_index = std::make_unique<detail::PointIndex>(impl->input.vertices);
+  } else {
+    impl->locator = std::make_unique<SurfaceLocator>(impl->input, impl->default_threads);
+  }
   impl->stats.locator_ms = msSince(locator_start);
 
   // The input's edges sorted once, for h here, its boundary and the flips.

@@ -24,6 +24,7 @@
 #include "heatgeo/heat_solver.h"
 #include "heatgeo/operators.h"
 #include "heatgeo/surface_locator.h"
+#include "../pointcloud/point_index.h"
 #include "heatgeo/topology.h"
 #include "tuning.h"
 #include "work_pool.h"
@@ -84,8 +85,10 @@ struct HeatSolver::Impl {
   // The input mesh, positions and faces: surface points refer to its faces,
   // and paths, closest points and exact distances read its geometry.
   Mesh input;
-  // Closest surface points on `input` (Source::kPosition, nearest()).
+  // Closest surface points on `input` (Source::kPosition, nearest()); on a
+  // point cloud instead, its nearest point (positions snap to it).
   std::unique_ptr<SurfaceLocator> locator;
+  std::unique_ptr<detail::PointIndex> cloud_index;
   // The operators' faces, in query order, when they differ from `faces`
   // (intrinsic Delaunay, or the input's relabeled).
   std::vector<Triangle> intrinsic_faces;

@@ -56,6 +56,10 @@ std::vector<Source> HeatSolver::resolve(std::span<const Source> sources) const {
   std::vector<Source> out(sources.begin(), sources.end());
   for (Source& src : out) {
     if (src.kind != Source::Kind::kPosition) continue;
+    if (impl_->cloud_index) {
+      src = Source::atVertex(impl_->cloud_index->nearest(src.position));
+      continue;
+    }
     const ClosestPoint c = impl_->locator->closest(src.position);
     src = Source::atPoint(c.point.face, c.point.bary);
   }
@@ -64,6 +68,11 @@ std::vector<Source> HeatSolver::resolve(std::span<const Source> sources) const {
 
 std::vector<ClosestPoint> HeatSolver::nearest(std::span<const Vec3> points,
                                               unsigned threads) const {
+  if (!impl_->locator) {
+    throw Error(ErrorCode::kInvalidInput,
+                "closest surface points need a triangle mesh; this is a point cloud (a position "
+                "given as a source or target snaps to its nearest point)");
+  }
   return impl_->locator->closest(points, threads != 0 ? threads : impl_->default_threads);
 }
 

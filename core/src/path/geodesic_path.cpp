@@ -185,6 +185,10 @@ std::vector<std::optional<GeodesicPath>> geodesicPaths(const HeatSolver& solver,
                                                        std::span<const Source> targets,
                                                        const QueryOptions& options) {
   if (targets.empty()) throw Error(ErrorCode::kInvalidInput, "path: no targets");
+  if (solver.numFaces() == 0) {
+    throw Error(ErrorCode::kInvalidInput,
+                "path: geodesic paths run on a triangle mesh's faces; this is a point cloud");
+  }
   solver.checkSources(std::span<const Source>(&source, 1));
   for (std::size_t i = 0; i < targets.size(); ++i) {
     try {
@@ -193,9 +197,12 @@ std::vector<std::optional<GeodesicPath>> geodesicPaths(const HeatSolver& solver,
       throw Error(e.code(), "target " + std::to_string(i) + ": " + e.what());
     }
   }
-  const std::vector<double> field = solver.distance(std::span<const Source>(&source, 1), options);
+  // Positions snapped to the surface: the tracer takes vertices and surface points.
+  const Source from = solver.resolve(std::span<const Source>(&source, 1)).front();
+  const std::vector<Source> to = solver.resolve(targets);
+  const std::vector<double> field = solver.distance(std::span<const Source>(&from, 1), options);
   const PathTracer tracer(solver.mesh());
-  return tracer.paths(field, source, targets,
+  return tracer.paths(field, from, to,
                       options.threads != 0 ? options.threads : solver.stats().threads);
 }
 
