@@ -4,17 +4,30 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 
 namespace heatgeo::cli {
 
 namespace {
-// Work shorter than this draws nothing; then the line is redrawn every kRedraw.
-constexpr auto kProgressDelay = std::chrono::seconds(1);
+// Work shorter than the delay draws nothing; then the line is redrawn every
+// kRedraw. HEATGEO_PROGRESS_DELAY (seconds, default 1) sets the delay.
+constexpr double kProgressDelaySeconds = 1.0;
 constexpr auto kRedraw = std::chrono::milliseconds(100);
+
+std::chrono::steady_clock::duration progressDelay() {
+  double seconds = kProgressDelaySeconds;
+  if (const char* text = std::getenv("HEATGEO_PROGRESS_DELAY")) {
+    char* end = nullptr;
+    const double v = std::strtod(text, &end);
+    if (end != text && *end == '\0' && v >= 0 && v <= 3600) seconds = v;
+  }
+  return std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(seconds));
+}
 }  // namespace
 
 ProgressLine::ProgressLine(bool enabled)
-    : enabled_(enabled), start_(std::chrono::steady_clock::now()) {
+    : enabled_(enabled), start_(std::chrono::steady_clock::now()), delay_(progressDelay()) {
   if (enabled_) drawer_ = std::thread([this] { loop(); });
 }
 
@@ -52,7 +65,7 @@ core::PrepareProgress ProgressLine::prepareCallback() {
 
 void ProgressLine::loop() {
   std::unique_lock lock(mutex_);
-  if (wake_.wait_until(lock, start_ + kProgressDelay, [&] { return stop_; })) return;
+  if (wake_.wait_until(lock, start_ + delay_, [&] { return stop_; })) return;
   while (true) {
     drawLocked();
     if (wake_.wait_for(lock, kRedraw, [&] { return stop_; })) return;

@@ -36,6 +36,7 @@ class ProgressLine {
 
   const bool enabled_;
   const std::chrono::steady_clock::time_point start_;
+  const std::chrono::steady_clock::duration delay_;  // nothing is drawn before it
   std::mutex mutex_;
   std::condition_variable wake_;
   std::string phase_;

@@ -42,7 +42,7 @@ FROM debian:12-slim AS runtime
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
       libcholmod3 libmetis5 libopenblas0-pthread libcpp-httplib0.11 libspdlog1.10 \
-      libprometheus-cpp-core1.0 libssl3 libbrotli1 zlib1g curl \
+      libprometheus-cpp-core1.0 libembree3-3 libtbb12 libssl3 libbrotli1 zlib1g curl \
  && rm -rf /var/lib/apt/lists/* \
  && groupadd --gid 10001 heatgeo \
  && useradd --uid 10001 --gid 10001 --no-log-init --home-dir /var/lib/heatgeo --create-home heatgeo \

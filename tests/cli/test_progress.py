@@ -1,6 +1,8 @@
 """`heatgeo distance` shows its progress on stderr when stderr is a terminal
-(here a pseudo-terminal) and the work takes over a second, clears the line
-at the end, and writes nothing of it when stderr is not a terminal.
+(here a pseudo-terminal) and the work outlasts the delay (1 s by default;
+HEATGEO_PROGRESS_DELAY=0 here, so that a fast machine draws too), clears the
+line at the end, draws nothing for work shorter than the delay, and writes
+nothing of it when stderr is not a terminal.
 Run: HEATGEO_CLI_BIN=... /usr/bin/python3 test_progress.py"""
 
 import os
@@ -16,12 +18,17 @@ PHASES = {"reading", "operators", "intrinsic_triangulation", "analysis", "factor
           "solving"}
 
 
-def run_on_pty(args):
-    """Runs `args` with stderr on a pseudo-terminal; returns (exit code, what
-    it wrote there)."""
+def run_on_pty(args, delay="0"):
+    """Runs `args` with stderr on a pseudo-terminal and the progress delay
+    `delay` (seconds; None: the default); returns (exit code, what it wrote
+    there)."""
+    env = dict(os.environ)
+    env.pop("HEATGEO_PROGRESS_DELAY", None)
+    if delay is not None:
+        env["HEATGEO_PROGRESS_DELAY"] = delay
     master, slave = pty.openpty()
     proc = subprocess.Popen(args, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                            stderr=slave)
+                            stderr=slave, env=env)
     os.close(slave)
     out = b""
     while True:
@@ -42,7 +49,7 @@ class Progress(unittest.TestCase):
         assert CLI_BIN, "set HEATGEO_CLI_BIN to the heatgeo binary"
         cls.tmp = tempfile.TemporaryDirectory(prefix="heatgeo-cli-")
         cls.mesh = pathlib.Path(cls.tmp.name) / "grid.ply"
-        # 263k vertices: 2 to 5 s to prepare on 2 cores, over the 1 s delay.
+        # 263k vertices: seconds to prepare on 2 cores, a phase or more in view.
         subprocess.run([CLI_BIN, "generate", "grid", "--level", "7", "--out", str(cls.mesh)],
                        check=True, capture_output=True)
         cls.tty_out = pathlib.Path(cls.tmp.name) / "tty.txt"
@@ -69,6 +76,17 @@ class Progress(unittest.TestCase):
         # Cleared: the last thing written is spaces over the line, then \r.
         self.assertRegex(text, r"\r +\r$")
         self.assertEqual(len(self.tty_out.read_text().splitlines()), 513 * 513)
+
+    def test_short_work_draws_nothing(self):
+        # An 81-vertex grid takes milliseconds, far under the default second.
+        small = pathlib.Path(self.tmp.name) / "small.off"
+        subprocess.run([CLI_BIN, "generate", "grid", "--level", "1", "--out", str(small)],
+                       check=True, capture_output=True)
+        out = pathlib.Path(self.tmp.name) / "small.txt"
+        rc, text = run_on_pty([CLI_BIN, "distance", str(small), "--source", "0", "--out", str(out)],
+                              delay=None)
+        self.assertEqual(rc, 0, text)
+        self.assertEqual(text, "")
 
     def test_no_terminal_no_progress(self):
         self.assertEqual(self.pipe.returncode, 0, self.pipe.stderr)
