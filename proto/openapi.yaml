@@ -319,7 +319,9 @@ paths:
         two consecutive points lie on one face. One distance query from the
         source serves every target. A target in another component than the
         source gets null. A source equal to the target gives a one-point
-        path of length 0.
+        path of length 0. With "method": "exact" the paths are traced on
+        exact polyhedral distances instead of the heat method's (the limits
+        of exact distance queries apply); the response names the method.
       requestBody:
         required: true
         content:
@@ -328,6 +330,7 @@ paths:
             examples:
               vertices: {value: {source: 0, targets: [17, 42]}}
               point: {value: {source: {face: 3, bary: [0.2, 0.3, 0.5]}, targets: [5]}}
+              exact: {value: {source: 0, targets: [17], method: exact}}
       responses:
         '200':
           description: Paths, one per target.
@@ -344,6 +347,7 @@ paths:
                         points:
                           - {face: 0, bary: [1, 0, 0], xyz: [0, 0, 0]}
                           - {face: 0, bary: [0, 1, 0], xyz: [0.5, 0, 0]}
+                    method: {name: heat, laplacian: intrinsic_delaunay, time_step: 0.0004}
                     cache: hit
                     timing: {prepare_ms: 0, queue_ms: 0.01, solve_ms: 1.2, trace_ms: 0.3, total_ms: 1.6}
         '400': {$ref: '#/components/responses/BadRequest'}
@@ -355,6 +359,7 @@ paths:
         '429': {$ref: '#/components/responses/TooManyRequests'}
         '500': {$ref: '#/components/responses/ServerError'}
         '503': {$ref: '#/components/responses/Overloaded'}
+        '504': {$ref: '#/components/responses/ExactTimeout'}
   /v1/meshes/{id}/geometry:
     parameters:
       - $ref: '#/components/parameters/MeshId'

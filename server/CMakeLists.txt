@@ -21,6 +21,7 @@ add_library(heatgeo_server_lib
   src/json_out.cpp
   src/mesh_id.cpp
   src/query_service.cpp
+  src/exact_query.cpp
   src/path_service.cpp
   src/table_service.cpp
   src/responses.cpp

@@ -289,14 +289,15 @@ export class Client {
    * source to target, or null where no path reaches (another component).
    * @param {Source} source
    * @param {Source[]} targets
-   * @param {{signal?: AbortSignal}} [options]
+   * @param {{method?: 'heat'|'exact', signal?: AbortSignal}} [options] method
+   *   'exact' traces the paths on exact distances (slower; the server bounds it).
    * @returns {Promise<Array<{length: number, points: Array<{face: number, bary: number[], xyz: number[]}>}|null>>}
    */
-  async path(id, source, targets, { signal } = {}) {
+  async path(id, source, targets, { method, signal } = {}) {
     const response = await this.#call(`v1/meshes/${encodeURIComponent(id)}/path`, {
       method: 'POST',
       headers: { 'Content-Type': 'application/json' },
-      body: JSON.stringify({ source, targets }),
+      body: JSON.stringify({ source, targets, ...(method ? { method } : {}) }),
       signal,
     });
     return (await response.json()).paths;

@@ -7,6 +7,9 @@
 #include "heatgeo/error.h"
 #include "heatgeo/geodesic_path.h"
 #include "heatgeo/server/domain_error.h"
+#include "heatgeo/server/exact_query.h"
+#include "heatgeo/server/mesh_id.h"
+#include "heatgeo/server/responses.h"
 #include "heatgeo/server/json_out.h"
 
 namespace heatgeo::server {
@@ -80,6 +83,7 @@ HttpResponse PathService::handleOn(const MeshRef& ref, const PathRequest& req,
   }
   const core::HeatSolver& solver = *lookup.solver;
   checkPathAgainstMesh(req, solver);
+  if (req.method == DistanceMethod::kExact) checkExactAllowed(solver, ctx_.config.limits);
   solver.checkSources(std::span<const core::Source>(&req.source, 1));
   solver.checkSources(req.targets);
   if (solver.numFaces() == 0) {
@@ -97,8 +101,10 @@ HttpResponse PathService::handleOn(const MeshRef& ref, const PathRequest& req,
   ThreadBudget::Lease lease(ctx_.query_threads, units);
   const core::QueryOptions options{.threads = static_cast<unsigned>(units)};
   const auto solve_start = Clock::now();
+  const bool exact = req.method == DistanceMethod::kExact;
   const std::vector<double> field =
-      solver.distance(std::span<const core::Source>(&source, 1), options, nullptr);
+      exact ? exactFields(solver, {{source}}, ctx_.config.limits.exact_timeout_ms).front()
+            : solver.distance(std::span<const core::Source>(&source, 1), options, nullptr);
   const auto trace_start = Clock::now();
   const core::PathTracer tracer(solver.mesh());
   const auto paths = tracer.paths(field, source, targets, static_cast<unsigned>(units));
@@ -114,7 +120,14 @@ HttpResponse PathService::handleOn(const MeshRef& ref, const PathRequest& req,
     if (i > 0) out += ",";
     appendPath(out, paths[i]);
   }
-  out += "],\"cache\":";
+  out += "],\"method\":";
+  MethodInfo method{.exact = exact};
+  if (!exact) {
+    method.laplacian = std::string(laplacianName(solver.stats().laplacian));
+    method.time_step = solver.stats().time_step;
+  }
+  out += methodJson(method).dump();
+  out += ",\"cache\":";
   out += lookup.hit ? "\"hit\"" : "\"miss\"";
   out += ",\"timing\":{\"prepare_ms\":";
   appendNumber(out, lookup.wait_ms);

@@ -1,8 +1,8 @@
 #include "heatgeo/server/query_service.h"
 
 #include "heatgeo/error.h"
-#include "heatgeo/exact_geodesics.h"
 #include "heatgeo/server/domain_error.h"
+#include "heatgeo/server/exact_query.h"
 #include "heatgeo/server/mesh_id.h"
 #include "heatgeo/server/responses.h"
 
@@ -11,28 +11,6 @@ namespace heatgeo::server {
 namespace {
 double msBetween(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
-}
-
-// Exact distances for each set, one thread, within `timeout_ms` for all of
-// them together. The ExactGeodesics is built per request rather than cached:
-// its preparation is O(F) (about 40 ms at 44k vertices), a few percent of
-// the query it serves, and it then holds no cache bytes.
-std::vector<std::vector<double>> exactFields(const core::HeatSolver& solver,
-                                             const std::vector<std::vector<core::Source>>& sets,
-                                             double timeout_ms) {
-  const auto stop_at = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                          std::chrono::duration<double, std::milli>(timeout_ms));
-  core::ExactOptions options;
-  options.poll = [stop_at, timeout_ms] {
-    if (Clock::now() > stop_at) {
-      throw DomainError(Fault::kExactTimeout, "exact query ran past --exact-timeout-ms (" +
-                                                  std::to_string(timeout_ms) + " ms)");
-    }
-  };
-  const core::ExactGeodesics exact(solver.mesh());
-  std::vector<std::vector<double>> out;
-  for (const auto& set : sets) out.push_back(exact.distance(solver.resolve(set), options));
-  return out;
 }
 }  // namespace
 
@@ -64,17 +42,7 @@ HttpResponse QueryService::handleOn(const MeshRef& ref, const DistanceRequest& r
   checkAgainstMesh(req, solver);
   const bool exact = req.method == DistanceMethod::kExact;
   const Limits& limits = ctx_.config.limits;
-  if (exact && solver.numFaces() == 0) {
-    throw core::Error(core::ErrorCode::kInvalidInput,
-                      "method exact: exact geodesics run on a triangle mesh's faces; this is a "
-                      "point cloud (use the heat method)");
-  }
-  if (exact && solver.numVertices() > limits.exact_max_vertices) {
-    throw core::Error(core::ErrorCode::kTooLarge,
-                      "method exact: the mesh has " + std::to_string(solver.numVertices()) +
-                          " vertices, more than the limit of " +
-                          std::to_string(limits.exact_max_vertices) + " (--exact-max-vertices)");
-  }
+  if (exact) checkExactAllowed(solver, limits);
 
   DistanceFields out;
   const auto queued = Clock::now();

@@ -120,6 +120,17 @@ core::Vec3 parsePoint(const json& j, const std::string& where) {
   return p;
 }
 
+namespace {
+
+// "method": "heat" (the default) or "exact", on /distance and /path.
+DistanceMethod parseMethod(const json& m) {
+  if (m == "exact") return DistanceMethod::kExact;
+  if (m != "heat") throw badRequest("method must be \"heat\" or \"exact\", got " + m.dump());
+  return DistanceMethod::kHeat;
+}
+
+}  // namespace
+
 std::vector<core::Source> parseSourceList(const json& j, const std::string& where,
                                           std::size_t max_count, std::string_view flag) {
   if (!j.is_array()) throw badRequest(where + ": expected an array");
@@ -253,14 +264,7 @@ DistanceRequest parseDistanceRequest(const HttpRequest& req, const Limits& limit
                        "' (expected sources, source_sets, targets, method)");
     }
   }
-  if (body.contains("method")) {
-    const json& m = body["method"];
-    if (m == "exact") {
-      out.method = DistanceMethod::kExact;
-    } else if (m != "heat") {
-      throw badRequest("method must be \"heat\" or \"exact\", got " + m.dump());
-    }
-  }
+  if (body.contains("method")) out.method = parseMethod(body["method"]);
   const bool has_sources = body.contains("sources");
   const bool has_sets = body.contains("source_sets");
   if (has_sources == has_sets)
@@ -310,10 +314,11 @@ PathRequest parsePathRequest(const HttpRequest& req, const Limits& limits) {
   }
   if (!body.is_object()) throw badRequest("the body must be a JSON object");
   for (const auto& [key, value] : body.items()) {
-    if (key != "source" && key != "targets") {
-      throw badRequest("unknown key '" + key + "' (expected source, targets)");
+    if (key != "source" && key != "targets" && key != "method") {
+      throw badRequest("unknown key '" + key + "' (expected source, targets, method)");
     }
   }
+  if (body.contains("method")) out.method = parseMethod(body["method"]);
   if (!body.contains("source")) throw badRequest("\"source\" is required");
   if (!body.contains("targets")) throw badRequest("\"targets\" is required");
   out.source = parseSource(body["source"], "source");

@@ -147,6 +147,12 @@ describe('against the real server', () => {
   });
 
   test('paths: surface curves near great circles, null across components', async () => {
+    const exact = await client.distance(mesh.id, [0], { binary: false, method: 'exact' });
+    const exactPaths = await client.path(mesh.id, 0, [100, 300], { method: 'exact' });
+    for (const [k, t] of [[0, 100], [1, 300]]) {
+      assert.ok(exactPaths[k].length >= exact[t] * (1 - 1e-9), `exact path ${k} below exact`);
+      assert.ok(exactPaths[k].length <= exact[t] * 1.005, `exact path ${k}: ${exactPaths[k].length}`);
+    }
     const paths = await client.path(mesh.id, 0, [100, 300, 0]);
     assert.equal(paths.length, 3);
     for (const [k, t] of [[0, 100], [1, 300]]) {

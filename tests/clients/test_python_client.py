@@ -141,6 +141,11 @@ class LiveServer(unittest.TestCase):
         two = concatenate(grid(4, 4), grid(4, 4, offset=(5.0, 0.0, 0.0)))
         m = self.client.upload(to_off(two))
         self.assertEqual(self.client.path(m.id, 0, [30, 24])[0], None)
+        # On exact distances: never below them, and on this convex mesh at them.
+        exact = self.client.distance(self.mesh.id, [0], method="exact", binary=False)
+        for t, p in zip((100, 300), self.client.path(self.mesh.id, 0, [100, 300], method="exact")):
+            self.assertGreaterEqual(p["length"], exact[t] * (1 - 1e-9))
+            self.assertLessEqual(p["length"], exact[t] * 1.005)
         with self.assertRaises(heatgeo.ApiError) as e:
             self.client.path(self.mesh.id, 0, [])
         self.assertEqual(e.exception.status, 400)

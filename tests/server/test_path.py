@@ -89,6 +89,26 @@ class PathEndpoint(unittest.TestCase):
             self.assertGreaterEqual(path["length"], chord - 1e-12)
             self.assertLess(abs(path["length"] - arc) / max(arc, 1e-9), 0.02)
 
+    def test_exact_method_paths_match_exact_distances(self):
+        # Traced on exact distances, a path is a surface curve: never shorter
+        # than the exact distance (from the exact method on /distance), and
+        # on this convex polyhedron straightened to it.
+        verts = SPHERE[0]
+        targets = list(range(20, len(verts), 80))
+        r = self.post("sphere", {"source": 1, "targets": targets, "method": "exact"})
+        self.assertEqual(r.status, 200, r)
+        body = r.json()
+        validate(body, "path_response.json")
+        self.assertEqual(body["method"], {"name": "exact"})
+        d = self.server.distance(self.ids["sphere"], {"sources": [1], "method": "exact"}).json()
+        for t, path in zip(targets, body["paths"]):
+            check_path(self, SPHERE, path)
+            exact = d["distances"][t]
+            self.assertGreaterEqual(path["length"], exact * (1 - 1e-9))
+            self.assertLessEqual(path["length"], exact * 1.005)
+        heat = self.post("sphere", {"source": 1, "targets": targets[:1]}).json()
+        self.assertEqual(heat["method"]["name"], "heat")
+
     def test_other_component_is_null(self):
         r = self.post("two", {"source": 0, "targets": [30, 24, {"face": 40, "bary": [1, 1, 1]}]})
         self.assertEqual(r.status, 200, r)

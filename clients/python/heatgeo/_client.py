@@ -311,12 +311,16 @@ class Client:
             payload["targets"] = _sources_json(targets)
         return self._distances(id, payload, binary)
 
-    def path(self, id: str, source: Source, targets: Sequence[Source]) -> List[Any]:
+    def path(self, id: str, source: Source, targets: Sequence[Source],
+             method: Optional[str] = None) -> List[Any]:
         """A geodesic path on the surface from ``source`` to each of ``targets``
         (one distance query serves them all): a dict with ``length`` and
         ``points`` (each ``face``, ``bary``, ``xyz``, source first), or None
-        for a target no path reaches (another component)."""
-        payload = {"source": _source_json(source), "targets": _sources_json(targets)}
+        for a target no path reaches (another component). ``method="exact"``
+        traces them on exact distances (slower; the server bounds it)."""
+        payload: Dict[str, Any] = {"source": _source_json(source), "targets": _sources_json(targets)}
+        if method is not None:
+            payload["method"] = method
         r = self._call("POST", f"/v1/meshes/{_mesh_id(id)}/path", json.dumps(payload).encode(),
                        {"Content-Type": "application/json"})
         return list(r.json()["paths"])

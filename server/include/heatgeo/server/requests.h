@@ -78,6 +78,7 @@ struct PathRequest {
   std::string mesh_id;
   core::Source source;
   std::vector<core::Source> targets;
+  DistanceMethod method = DistanceMethod::kHeat;  // the field traced: "heat" | "exact"
 };
 PathRequest parsePathRequest(const HttpRequest& req, const Limits& limits);
 
