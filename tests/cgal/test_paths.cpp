@@ -6,7 +6,8 @@
 // shortest route the wrong way round, chosen where the heat field's error
 // exceeds the gap between two routes, or pinned on a saddle vertex:
 // docs/algorithm.md#paths), so that share is bounded apart, and no path may
-// exceed 1.5%.
+// exceed 1.5%. Traced on exact distances ("method": "exact"), every path is
+// within the 0.5%.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -17,6 +18,7 @@
 
 #include "../core/path_checks.h"
 #include "exact_geodesics.h"
+#include "heatgeo/exact_geodesics.h"
 #include "heatgeo/geodesic_path.h"
 #include "heatgeo/heat_solver.h"
 #include "heatgeo/io.h"
@@ -45,8 +47,10 @@ double meanEdge(const Mesh& m) {
 }
 
 // Paths from a few sources (vertices and surface points) to vertices spread
-// over the mesh, each against the exact distance from its source.
-void checkMesh(const std::string& name) {
+// over the mesh, each against the exact distance from its source: traced on
+// the heat method's distances, or with `exact_field` on the core's exact
+// ones (what "method": "exact" on /path does).
+void checkMesh(const std::string& name, bool exact_field = false) {
   const Mesh m = loadMesh(name);
   const auto solver = HeatSolver::prepare(m);
   ExactGeodesics exact(m);
@@ -66,7 +70,11 @@ void checkMesh(const std::string& name) {
   std::size_t compared = 0, over = 0;
   for (const Source& s : sources) {
     const std::vector<double> truth = exact.distances(std::span<const Source>(&s, 1));
-    const auto paths = geodesicPaths(*solver, s, targets);
+    const auto paths =
+        exact_field ? heatgeo::core::PathTracer(m).paths(
+                          heatgeo::core::ExactGeodesics(m).distance(std::span<const Source>(&s, 1)),
+                          s, targets)
+                    : geodesicPaths(*solver, s, targets);
     const heatgeo::core::Vec3 from =
         s.kind == Source::Kind::kVertex ? m.vertices[s.vertex] : heatgeo::test::at(m, s.point);
     for (std::size_t k = 0; k < targets.size(); ++k) {
@@ -80,14 +88,17 @@ void checkMesh(const std::string& name) {
       if (e < 1e-9 * h) continue;
       const double ratio = paths[k]->length / e;
       EXPECT_GE(ratio, kShortest) << name << " target " << targets[k].vertex;
-      EXPECT_LE(ratio, kLongest) << name << " target " << targets[k].vertex;
+      // On exact distances every path meets the target; on the heat
+      // method's, a bounded share may miss it (the file's comment).
+      EXPECT_LE(ratio, exact_field ? kTarget : kLongest) << name << " target " << targets[k].vertex;
       if (ratio > kTarget) ++over;
       worst = std::max(worst, ratio - 1);
       sum += ratio - 1;
       ++compared;
     }
   }
-  std::printf("%s: %zu paths, mean excess %.2e, max excess %.2e, %zu over 0.5%%\n", name.c_str(),
+  std::printf("%s%s: %zu paths, mean excess %.2e, max excess %.2e, %zu over 0.5%%\n", name.c_str(),
+              exact_field ? " (exact field)" : "",
               compared, sum / static_cast<double>(compared), worst, over);
   EXPECT_LE(static_cast<double>(over), kOverShare * static_cast<double>(compared)) << name;
 }
@@ -106,6 +117,12 @@ TEST(PathsVsExact, Sphere966) {
 }
 TEST(PathsVsExact, Cow) {
   checkMesh("cow.off");
+}
+TEST(PathsVsExact, OnExactDistances) {
+  for (const char* name :
+       {"elephant.off", "fandisk.off", "elephant-with-holes.off", "sphere966.off", "cow.off"}) {
+    checkMesh(name, true);
+  }
 }
 
 }  // namespace
