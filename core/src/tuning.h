@@ -20,6 +20,9 @@ namespace heatgeo::core::tuning {
 // mean relative error) but cost on random samples (a nonuniform sphere: 3.25%
 // at 20 vs 2.07%) and irregular ones (sphere966 at 12: 2.90% vs 1.92%).
 constexpr std::size_t kCloudNeighbors = 30;
+// Points per leaf of the clouds' k-d trees (nanoflann's usual range is 10
+// to 50): small leaves suit the few-neighbour searches made of them.
+constexpr std::size_t kCloudTreeLeaf = 16;
 
 // --- Prepare: factor kind, ordering, refinement (#prepare-policy) ---
 // From here supernodal factors answer queries faster than simplicial ones

@@ -66,21 +66,8 @@ void appendPath(std::string& out, const std::optional<core::GeodesicPath>& path)
 HttpResponse PathService::handleOn(const MeshRef& ref, const PathRequest& req,
                                    Clock::time_point received, const Principal& who) {
   const auto deadline = ctx_.deadlineFrom(received);
-  const std::size_t inflight = who.limits.max_inflight_queries;
-  if (!ctx_.queries.tryEnter(who.name, inflight)) {
-    throw DomainError(Fault::kConcurrencyLimit, "this client already has " +
-                                                    std::to_string(inflight) +
-                                                    " queries in progress (max_inflight_queries)");
-  }
-  ClientCounters::Guard in_progress(ctx_.queries, who.name);
-  SolverCache::Lookup lookup;
-  try {
-    lookup = ctx_.registry.solver(who.name, ref.content_id, deadline);
-  } catch (const DomainError& e) {
-    if (e.fault() == Fault::kNotFound)
-      throw DomainError(Fault::kNotFound, "no mesh with id " + ref.id);
-    throw;
-  }
+  const AdmittedQuery admitted = ctx_.admitQuery(ref, who, deadline);
+  const SolverCache::Lookup& lookup = admitted.lookup;
   const core::HeatSolver& solver = *lookup.solver;
   checkPathAgainstMesh(req, solver);
   if (req.method == DistanceMethod::kExact) checkExactAllowed(solver, ctx_.config.limits);
@@ -121,7 +108,8 @@ HttpResponse PathService::handleOn(const MeshRef& ref, const PathRequest& req,
     appendPath(out, paths[i]);
   }
   out += "],\"method\":";
-  MethodInfo method{.exact = exact};
+  MethodInfo method;
+  method.exact = exact;
   if (!exact) {
     method.laplacian = std::string(laplacianName(solver.stats().laplacian));
     method.time_step = solver.stats().time_step;

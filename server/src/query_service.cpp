@@ -22,22 +22,8 @@ HttpResponse QueryService::handle(const DistanceRequest& req, Clock::time_point 
 HttpResponse QueryService::handleOn(const MeshRef& ref, const DistanceRequest& req,
                                     Clock::time_point received, const Principal& who) {
   const auto deadline = ctx_.deadlineFrom(received);
-  const std::size_t inflight = who.limits.max_inflight_queries;
-  if (!ctx_.queries.tryEnter(who.name, inflight)) {
-    throw DomainError(Fault::kConcurrencyLimit, "this client already has " +
-                                                    std::to_string(inflight) +
-                                                    " queries in progress (max_inflight_queries)");
-  }
-  ClientCounters::Guard in_progress(ctx_.queries, who.name);
-  SolverCache::Lookup lookup;
-  try {
-    lookup = ctx_.registry.solver(who.name, ref.content_id, deadline);
-  } catch (const DomainError& e) {
-    // The API ID, not the content ID, is what the client knows.
-    if (e.fault() == Fault::kNotFound)
-      throw DomainError(Fault::kNotFound, "no mesh with id " + ref.id);
-    throw;
-  }
+  const AdmittedQuery admitted = ctx_.admitQuery(ref, who, deadline);
+  const SolverCache::Lookup& lookup = admitted.lookup;
   const core::HeatSolver& solver = *lookup.solver;
   checkAgainstMesh(req, solver);
   const bool exact = req.method == DistanceMethod::kExact;

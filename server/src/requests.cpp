@@ -120,6 +120,38 @@ core::Vec3 parsePoint(const json& j, const std::string& where) {
   return p;
 }
 
+json parseJsonBody(const HttpRequest& req, std::initializer_list<std::string_view> known) {
+  rejectUnknownQuery(req, {});
+  if (auto ct = req.header("content-type")) {
+    const std::string type = lower(ct->substr(0, ct->find(';')));
+    if (type != "application/json" && type != "application/x-www-form-urlencoded" &&
+        type != "text/plain") {
+      throw unsupported("query bodies are JSON (Content-Type: application/json), got '" + *ct +
+                        "'");
+    }
+  }
+  json body;
+  try {
+    body = json::parse(req.body);
+  } catch (const json::exception& e) {
+    throw badRequest(std::string("malformed JSON: ") + e.what());
+  }
+  if (!body.is_object()) throw badRequest("the body must be a JSON object");
+  for (const auto& [key, value] : body.items()) {
+    if (std::find(known.begin(), known.end(), key) == known.end()) {
+      std::string list;
+      for (auto k : known) list += (list.empty() ? "" : ", ") + std::string(k);
+      throw badRequest("unknown key '" + key + "' (expected " + list + ")");
+    }
+  }
+  return body;
+}
+
+bool wantsBinary(const HttpRequest& req) {
+  const auto accept = req.header("accept");
+  return accept && lower(*accept).find("application/octet-stream") != std::string::npos;
+}
+
 namespace {
 
 // "method": "heat" (the default) or "exact", on /distance and /path.
@@ -237,33 +269,10 @@ UploadRequest parseUploadRequest(const HttpRequest& req) {
 }
 
 DistanceRequest parseDistanceRequest(const HttpRequest& req, const Limits& limits) {
-  rejectUnknownQuery(req, {});
   DistanceRequest out;
   if (auto it = req.path_params.find("id"); it != req.path_params.end()) out.mesh_id = it->second;
-  if (auto accept = req.header("accept")) {
-    out.binary = lower(*accept).find("application/octet-stream") != std::string::npos;
-  }
-  if (auto ct = req.header("content-type")) {
-    const std::string type = lower(ct->substr(0, ct->find(';')));
-    if (type != "application/json" && type != "application/x-www-form-urlencoded" &&
-        type != "text/plain") {
-      throw unsupported("query bodies are JSON (Content-Type: application/json), got '" + *ct +
-                        "'");
-    }
-  }
-  json body;
-  try {
-    body = json::parse(req.body);
-  } catch (const json::exception& e) {
-    throw badRequest(std::string("malformed JSON: ") + e.what());
-  }
-  if (!body.is_object()) throw badRequest("the body must be a JSON object");
-  for (const auto& [key, value] : body.items()) {
-    if (key != "sources" && key != "source_sets" && key != "targets" && key != "method") {
-      throw badRequest("unknown key '" + key +
-                       "' (expected sources, source_sets, targets, method)");
-    }
-  }
+  out.binary = wantsBinary(req);
+  const json body = parseJsonBody(req, {"sources", "source_sets", "targets", "method"});
   if (body.contains("method")) out.method = parseMethod(body["method"]);
   const bool has_sources = body.contains("sources");
   const bool has_sets = body.contains("source_sets");
@@ -295,29 +304,9 @@ DistanceRequest parseDistanceRequest(const HttpRequest& req, const Limits& limit
 }
 
 PathRequest parsePathRequest(const HttpRequest& req, const Limits& limits) {
-  rejectUnknownQuery(req, {});
   PathRequest out;
   if (auto it = req.path_params.find("id"); it != req.path_params.end()) out.mesh_id = it->second;
-  if (auto ct = req.header("content-type")) {
-    const std::string type = lower(ct->substr(0, ct->find(';')));
-    if (type != "application/json" && type != "application/x-www-form-urlencoded" &&
-        type != "text/plain") {
-      throw unsupported("query bodies are JSON (Content-Type: application/json), got '" + *ct +
-                        "'");
-    }
-  }
-  json body;
-  try {
-    body = json::parse(req.body);
-  } catch (const json::parse_error& e) {
-    throw badRequest(std::string("malformed JSON: ") + e.what());
-  }
-  if (!body.is_object()) throw badRequest("the body must be a JSON object");
-  for (const auto& [key, value] : body.items()) {
-    if (key != "source" && key != "targets" && key != "method") {
-      throw badRequest("unknown key '" + key + "' (expected source, targets, method)");
-    }
-  }
+  const json body = parseJsonBody(req, {"source", "targets", "method"});
   if (body.contains("method")) out.method = parseMethod(body["method"]);
   if (!body.contains("source")) throw badRequest("\"source\" is required");
   if (!body.contains("targets")) throw badRequest("\"targets\" is required");

@@ -51,4 +51,24 @@ nlohmann::json ServiceContext::replicaName() const {
   return config.replica_name.empty() ? nlohmann::json() : nlohmann::json(config.replica_name);
 }
 
+AdmittedQuery ServiceContext::admitQuery(const MeshRef& ref, const Principal& who,
+                                         Clock::time_point deadline) {
+  const std::size_t inflight = who.limits.max_inflight_queries;
+  if (!queries.tryEnter(who.name, inflight)) {
+    throw DomainError(Fault::kConcurrencyLimit, "this client already has " +
+                                                    std::to_string(inflight) +
+                                                    " queries in progress (max_inflight_queries)");
+  }
+  AdmittedQuery out;
+  out.in_progress = std::make_shared<ClientCounters::Guard>(queries, who.name);
+  try {
+    out.lookup = registry.solver(who.name, ref.content_id, deadline);
+  } catch (const DomainError& e) {
+    // The API ID, not the content ID, is what the client knows.
+    if (e.fault() == Fault::kNotFound) throw DomainError(Fault::kNotFound, "no mesh with id " + ref.id);
+    throw;
+  }
+  return out;
+}
+
 }  // namespace heatgeo::server

@@ -27,72 +27,6 @@ ApiError tooLarge(const std::string& message) {
   return ApiError(413, core::errorCodeName(core::ErrorCode::kTooLarge), message);
 }
 
-// The body as a JSON object whose keys are all in `known`; no query string.
-json parseBody(const HttpRequest& req, std::initializer_list<std::string_view> known) {
-  if (!req.query.empty())
-    throw badRequest("unknown query parameter '" + req.query.begin()->first + "'");
-  if (auto ct = req.header("content-type")) {
-    std::string type = ct->substr(0, ct->find(';'));
-    std::transform(type.begin(), type.end(), type.begin(),
-                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    if (type != "application/json" && type != "application/x-www-form-urlencoded" &&
-        type != "text/plain") {
-      throw ApiError(415, core::errorCodeName(core::ErrorCode::kUnsupportedFormat),
-                     "query bodies are JSON (Content-Type: application/json), got '" + *ct + "'");
-    }
-  }
-  json body;
-  try {
-    body = json::parse(req.body);
-  } catch (const json::exception& e) {
-    throw badRequest(std::string("malformed JSON: ") + e.what());
-  }
-  if (!body.is_object()) throw badRequest("the body must be a JSON object");
-  for (const auto& [key, value] : body.items()) {
-    if (std::find(known.begin(), known.end(), key) == known.end()) {
-      std::string list;
-      for (auto k : known) list += (list.empty() ? "" : ", ") + std::string(k);
-      throw badRequest("unknown key '" + key + "' (expected " + list + ")");
-    }
-  }
-  return body;
-}
-
-bool wantsBinary(const HttpRequest& req) {
-  auto accept = req.header("accept");
-  if (!accept) return false;
-  std::string a = *accept;
-  std::transform(a.begin(), a.end(), a.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return a.find("application/octet-stream") != std::string::npos;
-}
-
-// The caller's prepared solver, a slot among its queries in progress held.
-struct Admitted {
-  std::shared_ptr<ClientCounters::Guard> in_progress;
-  SolverCache::Lookup lookup;
-};
-
-Admitted admit(ServiceContext& ctx, const MeshRef& ref, const Principal& who,
-               Clock::time_point deadline) {
-  const std::size_t inflight = who.limits.max_inflight_queries;
-  if (!ctx.queries.tryEnter(who.name, inflight)) {
-    throw DomainError(Fault::kConcurrencyLimit, "this client already has " +
-                                                    std::to_string(inflight) +
-                                                    " queries in progress (max_inflight_queries)");
-  }
-  Admitted out;
-  out.in_progress = std::make_shared<ClientCounters::Guard>(ctx.queries, who.name);
-  try {
-    out.lookup = ctx.registry.solver(who.name, ref.content_id, deadline);
-  } catch (const DomainError& e) {
-    if (e.fault() == Fault::kNotFound)
-      throw DomainError(Fault::kNotFound, "no mesh with id " + ref.id);
-    throw;
-  }
-  return out;
-}
-
 // checkSources with errors naming the list.
 void checkList(const core::HeatSolver& solver, std::span<const core::Source> list,
                const std::string& name) {
@@ -125,7 +59,7 @@ struct Column {
 // A table in progress: the rows left, solved a chunk at a time.
 class TableJob {
  public:
-  TableJob(ServiceContext& ctx, Admitted admitted, std::vector<core::Source> rows,
+  TableJob(ServiceContext& ctx, AdmittedQuery admitted, std::vector<core::Source> rows,
            std::vector<Column> cols, std::string client, bool binary, std::size_t chunk)
       : ctx_(ctx),
         admitted_(std::move(admitted)),
@@ -181,7 +115,7 @@ class TableJob {
 
  private:
   ServiceContext& ctx_;
-  Admitted admitted_;
+  AdmittedQuery admitted_;
   std::vector<core::Source> rows_;
   std::vector<Column> cols_;
   std::string client_;
@@ -210,7 +144,7 @@ std::vector<Column> columnsOf(const core::HeatSolver& solver,
 }  // namespace
 
 NearestRequest parseNearestRequest(const HttpRequest& req, const Limits& limits) {
-  const json body = parseBody(req, {"points"});
+  const json body = parseJsonBody(req, {"points"});
   if (!body.contains("points")) throw badRequest("\"points\" is required");
   const json& points = body["points"];
   if (!points.is_array() || points.empty()) {
@@ -229,7 +163,7 @@ NearestRequest parseNearestRequest(const HttpRequest& req, const Limits& limits)
 }
 
 TableRequest parseTableRequest(const HttpRequest& req, const Limits& limits) {
-  const json body = parseBody(req, {"sources", "targets"});
+  const json body = parseJsonBody(req, {"sources", "targets"});
   if (!body.contains("sources")) throw badRequest("\"sources\" is required");
   TableRequest out;
   out.binary = wantsBinary(req);
@@ -258,7 +192,7 @@ TableRequest parseTableRequest(const HttpRequest& req, const Limits& limits) {
 HttpResponse TableService::nearest(const MeshRef& ref, const NearestRequest& req,
                                    Clock::time_point received, const Principal& who) {
   const auto deadline = ctx_.deadlineFrom(received);
-  const Admitted admitted = admit(ctx_, ref, who, deadline);
+  const AdmittedQuery admitted = ctx_.admitQuery(ref, who, deadline);
   const core::HeatSolver& solver = *admitted.lookup.solver;
   const std::size_t units =
       ctx_.query_threads.acquire(who.name, ctx_.config.query_threads, deadline);
@@ -293,7 +227,7 @@ HttpResponse TableService::nearest(const MeshRef& ref, const NearestRequest& req
 HttpResponse TableService::table(const MeshRef& ref, const TableRequest& req,
                                  Clock::time_point received, const Principal& who) {
   const auto deadline = ctx_.deadlineFrom(received);
-  Admitted admitted = admit(ctx_, ref, who, deadline);
+  AdmittedQuery admitted = ctx_.admitQuery(ref, who, deadline);
   const core::HeatSolver& solver = *admitted.lookup.solver;
   checkList(solver, req.sources, "sources");
   checkList(solver, req.targets, "targets");

@@ -3,28 +3,18 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <nanoflann.hpp>
 #include <string>
 
 #include "../parallel.h"
+#include "kd_tree.h"
 #include "heatgeo/error.h"
 #include "heatgeo/point_cloud.h"
 
 namespace heatgeo::core {
 namespace {
 
-struct CloudAdaptor {
-  const std::vector<Vec3>& points;
-  std::size_t kdtree_get_point_count() const { return points.size(); }
-  double kdtree_get_pt(std::size_t i, std::size_t d) const { return points[i][d]; }
-  template <class Box>
-  bool kdtree_get_bbox(Box& /*box*/) const {
-    return false;
-  }
-};
-
-using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, CloudAdaptor>,
-                                                 CloudAdaptor, 3, std::uint32_t>;
+using detail::CloudAdaptor;
+using Tree = detail::CloudTree;
 
 // Runs visit(i, neighbours, squared distances) for every point with its k
 // nearest others, nearest first, split over `threads`.
@@ -32,7 +22,7 @@ template <class Visit>
 void forEachNeighborhood(const std::vector<Vec3>& points, std::size_t k, unsigned threads,
                          const Visit& visit) {
   const CloudAdaptor adaptor{points};
-  const Tree tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+  const Tree tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(tuning::kCloudTreeLeaf));
   const std::size_t n = points.size();
   const std::size_t want = std::min(k + 1, n);
   const std::size_t parts = std::min<std::size_t>(detail::resolveThreads(threads), 1 + n / 4096);

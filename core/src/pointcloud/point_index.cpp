@@ -1,31 +1,14 @@
 #include "point_index.h"
 
-#include <nanoflann.hpp>
+#include "kd_tree.h"
 
 namespace heatgeo::core::detail {
 
-namespace {
-
-struct Adaptor {
-  const std::vector<Vec3>& points;
-  std::size_t kdtree_get_point_count() const { return points.size(); }
-  double kdtree_get_pt(std::size_t i, std::size_t d) const { return points[i][d]; }
-  template <class Box>
-  bool kdtree_get_bbox(Box& /*box*/) const {
-    return false;
-  }
-};
-
-using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Adaptor>,
-                                                 Adaptor, 3, std::uint32_t>;
-
-}  // namespace
-
 struct PointIndex::Impl {
-  Adaptor adaptor;
-  Tree tree;
+  CloudAdaptor adaptor;
+  CloudTree tree;
   explicit Impl(const std::vector<Vec3>& points)
-      : adaptor{points}, tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16)) {}
+      : adaptor{points}, tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(tuning::kCloudTreeLeaf)) {}
 };
 
 PointIndex::PointIndex(const std::vector<Vec3>& points) : impl_(std::make_unique<Impl>(points)) {}

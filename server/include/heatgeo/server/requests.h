@@ -4,6 +4,7 @@
 #pragma once
 
 #include <nlohmann/json.hpp>
+#include <initializer_list>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -74,6 +75,13 @@ void checkAgainstMesh(const DistanceRequest& req, const core::HeatSolver& solver
 // POST /v1/meshes/{id}/path: {"source": S, "targets": [T, ...]}, each a
 // vertex index or {"face": f, "bary": [a, b, c]}; at most
 // limits.max_path_targets targets (413), at least one (400).
+// A query's JSON body as an object whose keys are all in `known`, with no
+// query string and a JSON (or unspecified) Content-Type. Throws ApiError
+// (400, or 415 for another Content-Type).
+nlohmann::json parseJsonBody(const HttpRequest& req, std::initializer_list<std::string_view> known);
+// Accept asks for application/octet-stream (float32 bodies).
+bool wantsBinary(const HttpRequest& req);
+
 struct PathRequest {
   std::string mesh_id;
   core::Source source;

@@ -22,6 +22,14 @@
 
 namespace heatgeo::server {
 
+// A query let in: one of its client's queries in progress (held until the
+// last holder of `in_progress` lets go: a streamed table keeps it to its end)
+// and the prepared solver of its mesh.
+struct AdmittedQuery {
+  std::shared_ptr<ClientCounters::Guard> in_progress;
+  SolverCache::Lookup lookup;
+};
+
 struct ServiceContext {
   // Opens (creating) the data directory; files are written through `ops`.
   ServiceContext(Config c, FileOps ops);
@@ -48,6 +56,10 @@ struct ServiceContext {
   // never existed) otherwise.
   MeshRef resolveOwn(const std::string& id, const Principal& who);
   nlohmann::json replicaName() const;  // --replica-name, or null
+  // Lets a query on `ref` in: DomainError kConcurrencyLimit past the
+  // client's max_inflight_queries, kNotFound (naming the API ID) for a mesh
+  // no longer stored; waits for its preparation up to `deadline`.
+  AdmittedQuery admitQuery(const MeshRef& ref, const Principal& who, Clock::time_point deadline);
 };
 
 }  // namespace heatgeo::server
