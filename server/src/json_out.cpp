@@ -68,4 +68,14 @@ double maxFinite(std::span<const double> values) {
   return any ? best : std::numeric_limits<double>::quiet_NaN();
 }
 
+void appendSurfacePoint(std::string& out, std::uint32_t face, std::span<const double> bary,
+                        std::span<const double> xyz) {
+  out += "\"face\":";
+  out += std::to_string(face);
+  out += ",\"bary\":";
+  appendNumberArray(out, bary);
+  out += ",\"xyz\":";
+  appendNumberArray(out, xyz);
+}
+
 }  // namespace heatgeo::server

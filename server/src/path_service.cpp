@@ -50,12 +50,8 @@ void appendPath(std::string& out, const std::optional<core::GeodesicPath>& path)
   out += ",\"points\":[";
   for (std::size_t k = 0; k < path->points.size(); ++k) {
     const core::PathPoint& p = path->points[k];
-    out += k == 0 ? "{\"face\":" : ",{\"face\":";
-    out += std::to_string(p.point.face);
-    out += ",\"bary\":";
-    appendNumberArray(out, p.point.bary);
-    out += ",\"xyz\":";
-    appendNumberArray(out, p.xyz);
+    out += k == 0 ? "{" : ",{";
+    appendSurfacePoint(out, p.point.face, p.point.bary, p.xyz);
     out += "}";
   }
   out += "]}";

@@ -210,12 +210,8 @@ HttpResponse TableService::nearest(const MeshRef& ref, const NearestRequest& req
   out += ",\"points\":[";
   for (std::size_t i = 0; i < found.size(); ++i) {
     const core::ClosestPoint& c = found[i];
-    out += i == 0 ? "{\"face\":" : ",{\"face\":";
-    out += std::to_string(c.point.face);
-    out += ",\"bary\":";
-    appendNumberArray(out, c.point.bary);
-    out += ",\"xyz\":";
-    appendNumberArray(out, c.xyz);
+    out += i == 0 ? "{" : ",{";
+    appendSurfacePoint(out, c.point.face, c.point.bary, c.xyz);
     out += ",\"distance\":";
     appendNumber(out, c.distance);
     out += '}';

@@ -3,6 +3,7 @@
 // costs several times more).
 #pragma once
 
+#include <cstdint>
 #include <span>
 #include <string>
 #include <string_view>
@@ -17,6 +18,10 @@ void appendNumberArray(std::string& out, std::span<const double> values);
 
 // Appends a JSON string literal (quotes and escapes).
 void appendString(std::string& out, std::string_view s);
+// The members "face":f,"bary":[...],"xyz":[...] of a surface point (no
+// braces), as /nearest and /path write each point.
+void appendSurfacePoint(std::string& out, std::uint32_t face, std::span<const double> bary,
+                        std::span<const double> xyz);
 
 // The largest finite value, or NaN when there is none (written as null).
 double maxFinite(std::span<const double> values);
