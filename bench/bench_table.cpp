@@ -3,8 +3,8 @@
 //
 //   bench_table MESH [options]   one JSON line on stdout
 //     --rows LIST      table sizes (square: the sources are the targets), default 64,256
-//     --chunks LIST    rows per distanceBatch tried at the largest size, default 8,16,32,64
-//     --chunk N        rows per distanceBatch for the --rows runs (default 64, the server's)
+//     --chunks LIST    rows per distanceTable tried at the largest size, default 8,16,32,64
+//     --chunk N        rows per distanceTable for the --rows runs (default 64, the server's)
 //     --reps N         repetitions of each table (median), default 3
 //     --queries N      single queries, ours and CGAL's (median), default 7
 //     --points N       closest-point queries per locator, default 20000
@@ -12,7 +12,7 @@
 //     --threads N      thread budget (default: every core)
 //
 // Tables are solved as the server's /table solves them: chunks of rows
-// through distanceBatch, each row read off at the targets. Closest points:
+// through distanceTable, each row read off at the targets only. Closest points:
 // SurfaceLocator (Embree BVH) beside a nanoflann kd-tree over face centroids
 // searched exactly (nearest centroid, then every centroid within that face's
 // distance plus the largest centroid-to-corner radius).
@@ -102,9 +102,12 @@ Options parse(int argc, char** argv) {
   return o;
 }
 
-// One square table of `sources`, `chunk` rows a distanceBatch; returns ms.
+// One square table of `sources`, `chunk` rows a distanceTable, as the
+// server solves it; returns ms.
 double timeTable(const HeatSolver& solver, const std::vector<std::uint32_t>& sources,
                  std::size_t chunk, unsigned threads) {
+  std::vector<Source> targets;
+  for (std::uint32_t v : sources) targets.push_back(Source::atVertex(v));
   const auto start = Clock::now();
   std::vector<float> row(sources.size());
   double sink = 0;
@@ -113,9 +116,11 @@ double timeTable(const HeatSolver& solver, const std::vector<std::uint32_t>& sou
     for (std::size_t i = begin; i < std::min(sources.size(), begin + chunk); ++i) {
       sets.push_back({Source::atVertex(sources[i])});
     }
-    const auto fields = solver.distanceBatch(sets, {.threads = threads});
-    for (const auto& f : fields) {
-      for (std::size_t c = 0; c < sources.size(); ++c) row[c] = static_cast<float>(f[sources[c]]);
+    const std::vector<double> values = solver.distanceTable(sets, targets, {.threads = threads});
+    for (std::size_t r = 0; r < sets.size(); ++r) {
+      for (std::size_t c = 0; c < targets.size(); ++c) {
+        row[c] = static_cast<float>(values[r * targets.size() + c]);
+      }
       sink += row[0];
     }
   }

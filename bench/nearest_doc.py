@@ -28,7 +28,7 @@ def tables(runs):
                        f"{fmt(t['per_row_ms'])} | {fmt(r['single_query_ms'])} | "
                        f"{fmt(t['ratio_to_single'], 2)} | {fmt(r.get('cgal_query_ms'))} | "
                        f"{fmt(t.get('ratio_to_cgal'), 2)} |")
-    out += ["", "Rows per distanceBatch (the server's `--table-chunk`):", "",
+    out += ["", "Rows per distanceTable (the server's `--table-chunk`):", "",
             "| mesh | rows | chunk | per row (ms) |", "|---|---:|---:|---:|"]
     for r in runs:
         for c in r["chunks"]:

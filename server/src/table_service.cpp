@@ -37,30 +37,11 @@ void checkList(const core::HeatSolver& solver, std::span<const core::Source> lis
   }
 }
 
-// A table target, ready to read off a field as HeatSolver::evaluate does.
-struct Column {
-  std::array<std::uint32_t, 3> corner{};
-  std::array<double, 3> weight{1, 0, 0};
-  double sum = 1;
-  bool vertex = true;
-
-  double at(const std::vector<double>& field) const {
-    if (vertex) return field[corner[0]];
-    double value = 0;
-    for (int i = 0; i < 3; ++i) {
-      if (weight[i] == 0) continue;
-      if (std::isinf(field[corner[i]])) return INFINITY;
-      value += weight[i] * field[corner[i]];
-    }
-    return value / sum;
-  }
-};
-
 // A table in progress: the rows left, solved a chunk at a time.
 class TableJob {
  public:
   TableJob(ServiceContext& ctx, AdmittedQuery admitted, std::vector<core::Source> rows,
-           std::vector<Column> cols, std::string client, bool binary, std::size_t chunk)
+           std::vector<core::Source> cols, std::string client, bool binary, std::size_t chunk)
       : ctx_(ctx),
         admitted_(std::move(admitted)),
         rows_(std::move(rows)),
@@ -78,7 +59,7 @@ class TableJob {
     std::vector<std::vector<core::Source>> sets;
     sets.reserve(end - begin);
     for (std::size_t i = begin; i < end; ++i) sets.push_back({rows_[i]});
-    std::vector<std::vector<double>> fields;
+    std::vector<double> values;  // row-major, (end - begin) × cols
     const core::HeatSolver& solver = *admitted_.lookup.solver;
     ctx_.batch_pool.run(
         client_,
@@ -87,20 +68,19 @@ class TableJob {
               ctx_.query_threads.acquire(client_, ctx_.config.query_threads, deadline);
           if (units == 0) throw DomainError(Fault::kBusy, "too many queries in progress");
           ThreadBudget::Lease lease(ctx_.query_threads, units);
-          fields = solver.distanceBatch(sets, {.threads = static_cast<unsigned>(units)});
+          values = solver.distanceTable(sets, cols_, {.threads = static_cast<unsigned>(units)});
         },
         deadline);
     std::string out;
-    std::vector<double> row(cols_.size());
     if (!binary_) {
-      out.reserve(fields.size() * (cols_.size() * 20 + 4) + 64);
+      out.reserve(sets.size() * (cols_.size() * 20 + 4) + 64);
       if (begin == 0) {
         out += "{\"rows\":" + std::to_string(rows_.size()) +
                ",\"cols\":" + std::to_string(cols_.size()) + ",\"distances\":[";
       }
     }
-    for (std::size_t r = 0; r < fields.size(); ++r) {
-      for (std::size_t c = 0; c < cols_.size(); ++c) row[c] = cols_[c].at(fields[r]);
+    for (std::size_t r = 0; r < sets.size(); ++r) {
+      const std::span<const double> row(values.data() + r * cols_.size(), cols_.size());
       if (binary_) {
         appendFloat32Le(out, row);
       } else {
@@ -117,29 +97,12 @@ class TableJob {
   ServiceContext& ctx_;
   AdmittedQuery admitted_;
   std::vector<core::Source> rows_;
-  std::vector<Column> cols_;
+  std::vector<core::Source> cols_;  // resolved: no positions
   std::string client_;
   bool binary_;
   std::size_t chunk_;
   std::size_t next_ = 0;
 };
-
-std::vector<Column> columnsOf(const core::HeatSolver& solver,
-                              const std::vector<core::Source>& targets) {
-  std::vector<Column> cols(targets.size());
-  for (std::size_t i = 0; i < targets.size(); ++i) {
-    const core::Source& t = targets[i];
-    if (t.kind == core::Source::Kind::kVertex) {
-      cols[i].corner[0] = t.vertex;
-      continue;
-    }
-    cols[i].vertex = false;
-    cols[i].corner = solver.mesh().faces[t.point.face];
-    cols[i].weight = t.point.bary;
-    cols[i].sum = t.point.bary[0] + t.point.bary[1] + t.point.bary[2];
-  }
-  return cols;
-}
 
 }  // namespace
 
@@ -228,10 +191,8 @@ HttpResponse TableService::table(const MeshRef& ref, const TableRequest& req,
   checkList(solver, req.sources, "sources");
   checkList(solver, req.targets, "targets");
   std::vector<core::Source> rows = solver.resolve(req.sources);
-  std::vector<Column> cols = columnsOf(solver, solver.resolve(req.targets));
-  const std::uint64_t row_bytes = std::uint64_t{8} * std::max<std::size_t>(solver.numVertices(), 1);
-  const std::size_t chunk = static_cast<std::size_t>(std::clamp<std::uint64_t>(
-      ctx_.config.limits.table_chunk_bytes / row_bytes, 1, ctx_.config.limits.table_chunk));
+  std::vector<core::Source> cols = solver.resolve(req.targets);
+  const std::size_t chunk = std::max<std::size_t>(ctx_.config.limits.table_chunk, 1);
   const std::size_t num_rows = rows.size(), num_cols = cols.size();
   auto job = std::make_shared<TableJob>(ctx_, std::move(admitted), std::move(rows), std::move(cols),
                                         who.name, req.binary, chunk);

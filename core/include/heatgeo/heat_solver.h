@@ -222,6 +222,16 @@ class HeatSolver {
                                                  const QueryOptions& options,
                                                  QueryTiming* timing = nullptr) const;
 
+  // Row k: distance(sets[k]) read at each of `targets` (a vertex's value, a
+  // surface point's as evaluate() gives it, a position's at the point it
+  // snaps to), row-major, sets.size() × targets.size(); +inf: unreachable.
+  // The same values as distanceBatch read off, without writing any set's
+  // field at every vertex: a table's cost is its solves.
+  std::vector<double> distanceTable(std::span<const std::vector<Source>> sets,
+                                    std::span<const Source> targets,
+                                    const QueryOptions& options = {},
+                                    QueryTiming* timing = nullptr) const;
+
   // Throws as distance() would for these sources; does no work otherwise.
   // A position must have finite coordinates (Error(kInvalidInput)).
   void checkSources(std::span<const Source> sources) const;

@@ -150,11 +150,47 @@ void readOutColumns(const Impl& impl, const ChunkPhi& phi, const SourceShift& sh
   }
 }
 
+// A table's target: its corners (input vertices and operator rows) and
+// weights; a vertex is one corner of weight 1.
+struct TableTarget {
+  std::array<std::uint32_t, 3> vertex{};
+  std::array<std::uint32_t, 3> row{};
+  std::array<double, 3> weight{1, 0, 0};
+  double sum = 1;
+};
+
+// Where a chunk's distances go: every vertex of each set's field (`fields`),
+// or the targets' values into the rows of a table (`table`, row-major).
+struct ChunkSink {
+  std::span<std::vector<double>> fields;
+  std::span<const TableTarget> targets;
+  double* table = nullptr;
+};
+
+// Each set's distances at the targets, as HeatSolver::evaluate mixes a
+// point's corners (a zero weight skipped, an unreachable corner unreachable).
+void readOutTargets(const Impl& impl, const ChunkPhi& phi, const SourceShift& shift,
+                    std::span<const TableTarget> targets, double* rows) {
+  for (std::size_t c = 0; c < phi.chunk; ++c) {
+    double* out = rows + c * targets.size();
+    for (std::size_t j = 0; j < targets.size(); ++j) {
+      const TableTarget& t = targets[j];
+      double value = 0;
+      for (int i = 0; i < 3 && std::isfinite(value); ++i) {
+        if (t.weight[i] == 0) continue;
+        const std::uint32_t r = t.row[i];
+        value += t.weight[i] * shift.distance(c, phi.at(r, c), impl.components.label[r], t.vertex[i]);
+      }
+      out[j] = std::isfinite(value) ? value / t.sum : kInf;
+    }
+  }
+}
+
 // Chunks first_chunk, first_chunk + stride, ... of `sets`, one after
 // another on `threads`, into `out`; their times summed into `timing`.
-void solveChunks(const Impl& impl, std::span<const std::vector<Source>> sets,
-                 std::span<std::vector<double>> out, std::size_t first_chunk, std::size_t stride,
-                 unsigned threads, QueryTiming& timing) {
+void solveChunks(const Impl& impl, std::span<const std::vector<Source>> sets, const ChunkSink& sink,
+                 std::size_t first_chunk, std::size_t stride, unsigned threads,
+                 QueryTiming& timing) {
   std::optional<PooledMatrix> phi_buffer, phi_rows_buffer;
   for (std::size_t first = first_chunk * kBatchChunk; first < sets.size();
        first += stride * kBatchChunk) {
@@ -170,11 +206,17 @@ void solveChunks(const Impl& impl, std::span<const std::vector<Source>> sets,
     const ChunkPhi phi{by_rows ? (*phi_rows_buffer)->data() : (*phi_buffer)->data(), chunk,
                        impl.num_operator_vertices, by_rows};
     const SourceShift shift(impl, chunk_sets, phi);
+    if (sink.table != nullptr) {
+      readOutTargets(impl, phi, shift, sink.targets, sink.table + first * sink.targets.size());
+      phi_buffer.reset();
+      phi_rows_buffer.reset();
+      continue;
+    }
     // The distances are zeroed on every thread of the budget on large
     // meshes, its share of the sets each: the zeroing is their first touch.
     const std::size_t nv = impl.num_vertices;
     const std::size_t parts = heat::partsFor(threads, nv);
-    const auto chunk_out = out.subspan(first, chunk);
+    const auto chunk_out = sink.fields.subspan(first, chunk);
     for (std::vector<double>& d : chunk_out) reserveAdvised(d, nv);
     detail::runParts(parts, [&](std::size_t p, std::size_t count) {
       for (std::size_t c = p; c < chunk; c += count) chunk_out[c].resize(nv);
@@ -202,36 +244,16 @@ std::size_t chunkRunners(const Impl& impl, std::size_t sets, unsigned threads) {
   return std::min<std::size_t>(threads, chunks);
 }
 
-}  // namespace
-
-std::vector<std::vector<double>> HeatSolver::distanceBatch(
-    std::span<const std::vector<Source>> sets, const QueryOptions& options,
-    QueryTiming* timing) const {
-  const auto start = Clock::now();
-  const heat::FlushSubnormals flush;
-  for (const auto& set : sets) checkSources(set);
-  // Positions become surface points first; the chunks see no positions.
-  std::vector<std::vector<Source>> resolved;
-  const auto hasPosition = [](const std::vector<Source>& set) {
-    return std::any_of(set.begin(), set.end(),
-                       [](const Source& s) { return s.kind == Source::Kind::kPosition; });
-  };
-  if (std::any_of(sets.begin(), sets.end(), hasPosition)) {
-    resolved.reserve(sets.size());
-    for (const auto& set : sets) resolved.push_back(resolve(set));
-    sets = resolved;
-  }
-  std::vector<std::vector<double>> out(sets.size());
-  if (sets.empty()) return out;
-  const unsigned threads = options.threads != 0 ? options.threads : impl_->default_threads;
-  // Chunks side by side, runner p taking chunks p, p + runners, ..., with
-  // threads / runners of the budget each (the first ones one more, if any
-  // is left over).
-  const std::size_t runners = chunkRunners(*impl_, sets.size(), threads);
+// The sets' chunks into `sink`: side by side, runner p taking chunks p,
+// p + runners, ..., with threads / runners of the budget each (the first
+// ones one more, if any is left over).
+void runChunks(const Impl& impl, std::span<const std::vector<Source>> sets, const ChunkSink& sink,
+               unsigned threads, Clock::time_point start, QueryTiming* timing) {
+  const std::size_t runners = chunkRunners(impl, sets.size(), threads);
   std::vector<QueryTiming> timings(runners);
   detail::runParts(runners, [&](std::size_t p, std::size_t count) {
     const auto share = static_cast<unsigned>(threads / count + (p < threads % count ? 1 : 0));
-    solveChunks(*impl_, sets, out, p, count, share, timings[p]);
+    solveChunks(impl, sets, sink, p, count, share, timings[p]);
   });
   // Each runner's phases ran one after another: the longest runner's sums
   // are the wall time.
@@ -244,7 +266,67 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
   }
   local.total_ms = msSince(start);
   if (timing) *timing = local;
+}
+
+// The sets checked, with positions replaced by surface points (in
+// `storage`, when any set has one): the chunks see no positions.
+std::span<const std::vector<Source>> checkedSets(const HeatSolver& solver,
+                                                 std::span<const std::vector<Source>> sets,
+                                                 std::vector<std::vector<Source>>& storage) {
+  for (const auto& set : sets) solver.checkSources(set);
+  const auto hasPosition = [](const std::vector<Source>& set) {
+    return std::any_of(set.begin(), set.end(),
+                       [](const Source& s) { return s.kind == Source::Kind::kPosition; });
+  };
+  if (!std::any_of(sets.begin(), sets.end(), hasPosition)) return sets;
+  storage.reserve(sets.size());
+  for (const auto& set : sets) storage.push_back(solver.resolve(set));
+  return storage;
+}
+
+}  // namespace
+
+std::vector<std::vector<double>> HeatSolver::distanceBatch(
+    std::span<const std::vector<Source>> sets, const QueryOptions& options,
+    QueryTiming* timing) const {
+  const auto start = Clock::now();
+  const heat::FlushSubnormals flush;
+  std::vector<std::vector<Source>> resolved;
+  sets = checkedSets(*this, sets, resolved);
+  std::vector<std::vector<double>> out(sets.size());
+  if (sets.empty()) return out;
+  const unsigned threads = options.threads != 0 ? options.threads : impl_->default_threads;
+  runChunks(*impl_, sets, ChunkSink{out, {}, nullptr}, threads, start, timing);
   return out;
+}
+
+std::vector<double> HeatSolver::distanceTable(std::span<const std::vector<Source>> sets,
+                                              std::span<const Source> targets,
+                                              const QueryOptions& options,
+                                              QueryTiming* timing) const {
+  const auto start = Clock::now();
+  const heat::FlushSubnormals flush;
+  std::vector<std::vector<Source>> resolved;
+  sets = checkedSets(*this, sets, resolved);
+  if (targets.empty()) return {};
+  std::vector<TableTarget> at(targets.size());
+  const std::vector<Source> snapped = resolve(targets);
+  for (std::size_t j = 0; j < snapped.size(); ++j) {
+    const Source& t = snapped[j];
+    if (t.kind == Source::Kind::kVertex) {
+      at[j].vertex[0] = t.vertex;
+    } else {
+      at[j].vertex = impl_->input.faces[t.point.face];
+      at[j].weight = t.point.bary;
+      at[j].sum = t.point.bary[0] + t.point.bary[1] + t.point.bary[2];
+    }
+    for (int i = 0; i < 3; ++i) at[j].row[i] = impl_->rowOf(at[j].vertex[i]);
+  }
+  std::vector<double> table(sets.size() * targets.size());
+  if (sets.empty() || targets.empty()) return table;
+  const unsigned threads = options.threads != 0 ? options.threads : impl_->default_threads;
+  runChunks(*impl_, sets, ChunkSink{{}, at, table.data()}, threads, start, timing);
+  return table;
 }
 
 std::vector<std::vector<double>> HeatSolver::distanceBatch(

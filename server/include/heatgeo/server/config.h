@@ -33,12 +33,9 @@ struct Limits {
   std::size_t max_table_rows = 10'000;
   std::size_t max_table_cols = 100'000;
   std::size_t max_table_cells = 50'000'000;
-  // Table rows solved per chunk (one distanceBatch, its fields freed before
-  // the next): 32 to 64 were fastest per row in bench_table (docs/nearest.md).
+  // Table rows solved per chunk (one distanceTable, streamed before the
+  // next): 32 to 64 were fastest per row in bench_table (docs/nearest.md).
   std::size_t table_chunk = 64;
-  // ...and fewer on large meshes, so that a chunk's fields (8 bytes a vertex
-  // a row) stay under this: 47 rows of a 700k-vertex mesh.
-  std::uint64_t table_chunk_bytes = std::uint64_t{256} << 20;
 };
 
 struct Config {
