@@ -26,7 +26,9 @@ core::Mesh loadMesh(const std::string& path, const std::string& format) {
     if (!parsed) throw Error(ErrorCode::kUnsupportedFormat, "unknown format '" + format + "'");
     fmt = *parsed;
   }
-  return core::readMeshFile(path, fmt).mesh;
+  core::ReadLimits limits;
+  limits.point_clouds = true;  // a file without faces is a point cloud
+  return core::readMeshFile(path, fmt, limits).mesh;
 }
 
 // The shortest decimal that round-trips, or null for inf.
@@ -120,9 +122,13 @@ int runNearest(const NearestArgs& args) {
   const auto found = solver->nearest(points);
   std::string out = "{\"points\":[";
   for (std::size_t i = 0; i < found.size(); ++i) {
-    out += i ? ",{\"face\":" : "{\"face\":";
-    out += std::to_string(found[i].point.face) + ",\"bary\":";
-    appendArray(out, found[i].point.bary.data(), 3);
+    out += i ? ",{" : "{";
+    if (found[i].vertex) {  // a point cloud: its nearest point
+      out += "\"vertex\":" + std::to_string(*found[i].vertex);
+    } else {
+      out += "\"face\":" + std::to_string(found[i].point.face) + ",\"bary\":";
+      appendArray(out, found[i].point.bary.data(), 3);
+    }
     out += ",\"xyz\":";
     appendArray(out, found[i].xyz.data(), 3);
     out += ",\"distance\":";

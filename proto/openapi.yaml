@@ -425,12 +425,14 @@ paths:
     post:
       tags: [queries]
       operationId: nearest
-      summary: The closest surface point to each point in space.
+      summary: The closest surface point (on a point cloud, the nearest cloud point) to each point in space.
       description: |
         Exact to round-off (a BVH over the faces, each candidate measured in
-        double precision; docs/nearest.md). `{"point": [x, y, z]}` as a source
-        or target of `/distance` and `/table` snaps to the same point. 413
-        beyond --max-nearest-points points.
+        double precision; docs/nearest.md). On a point cloud the answer is
+        the nearest cloud point, `{"vertex", "xyz", "distance"}` without face
+        or weights (a k-d tree; docs/point-clouds.md). `{"point": [x, y, z]}`
+        as a source or target of `/distance` and `/table` snaps to the same
+        point. 413 beyond --max-nearest-points points.
       requestBody:
         required: true
         content:

@@ -327,10 +327,11 @@ export class Client {
   }
 
   /**
-   * The closest surface point to each of `points` ([x, y, z] each).
+   * The closest surface point to each of `points` ([x, y, z] each); on a
+   * point cloud the nearest cloud point, `{vertex, xyz, distance}`.
    * @param {string} id
    * @param {number[][]} points
-   * @returns {Promise<Array<{face: number, bary: number[], xyz: number[], distance: number}>>}
+   * @returns {Promise<Array<{face?: number, bary?: number[], vertex?: number, xyz: number[], distance: number}>>}
    */
   async nearest(id, points, { signal } = {}) {
     const response = await this.#call(`v1/meshes/${encodeURIComponent(id)}/nearest`, {

@@ -211,7 +211,14 @@ HttpResponse TableService::nearest(const MeshRef& ref, const NearestRequest& req
   for (std::size_t i = 0; i < found.size(); ++i) {
     const core::ClosestPoint& c = found[i];
     out += i == 0 ? "{" : ",{";
-    appendSurfacePoint(out, c.point.face, c.point.bary, c.xyz);
+    if (c.vertex) {  // a point cloud: its nearest point, no face to stand on
+      out += "\"vertex\":";
+      out += std::to_string(*c.vertex);
+      out += ",\"xyz\":";
+      appendNumberArray(out, c.xyz);
+    } else {
+      appendSurfacePoint(out, c.point.face, c.point.bary, c.xyz);
+    }
     out += ",\"distance\":";
     appendNumber(out, c.distance);
     out += '}';

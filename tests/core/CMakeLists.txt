@@ -5,7 +5,8 @@ heatgeo_add_test(test_core_operators SOURCES test_operators.cpp test_topology.cp
 # set-up: the factors' results must not depend on it.
 target_include_directories(test_core_operators PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
 heatgeo_add_test(test_core_heat SOURCES test_heat_solver.cpp test_locator.cpp test_heat_accuracy.cpp test_far_field.cpp test_intrinsic.cpp test_refine.cpp
-                 test_prepare_progress.cpp test_tufted.cpp test_point_cloud.cpp)
+                 test_prepare_progress.cpp test_tufted.cpp test_point_cloud.cpp
+                 test_cloud_nearest.cpp)
 # test_locator.cpp reads TBB's process-wide settings, to check that the
 # locator leaves them alone.
 find_package(TBB REQUIRED)

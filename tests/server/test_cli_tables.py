@@ -1,5 +1,5 @@
 """`heatgeo nearest` and `heatgeo table` on a mesh file: closest points against
-a brute-force loop, the table's JSON against its float32 file, bad input.
+a brute-force loop (on a point cloud file, its nearest points), the table's JSON against its float32 file, bad input.
 Run: HEATGEO_CLI_BIN=... /usr/bin/python3 test_cli_tables.py"""
 
 import json
@@ -43,6 +43,24 @@ class CliTables(unittest.TestCase):
         self.assertEqual(len(got), 3)
         for p, g in zip(points, got):
             self.assertAlmostEqual(g["distance"], brute_force(SPHERE, p), delta=1e-12)
+
+    def test_nearest_on_a_cloud(self):
+        # A file without faces is a point cloud: the nearest of its points.
+        cloud = pathlib.Path(self.tmp.name) / "cloud.xyz"
+        points = SPHERE[0]
+        cloud.write_text("".join(f"{x!r} {y!r} {z!r}\n" for x, y, z in points))
+        queries = [[0.0, 0.0, 2.0], [0.1, -0.3, 0.2], list(points[17])]
+        args = [a for q in queries for a in ("--point", ",".join(repr(c) for c in q))]
+        r = run("nearest", str(cloud), *args)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        got = json.loads(r.stdout)["points"]
+        self.assertEqual(len(got), 3)
+        for q, g in zip(queries, got):
+            d2 = [sum((p[k] - q[k]) ** 2 for k in range(3)) for p in points]
+            best = min(range(len(points)), key=lambda i: (d2[i], i))
+            self.assertEqual(set(g), {"vertex", "xyz", "distance"}, g)
+            self.assertEqual(g["vertex"], best)
+            self.assertAlmostEqual(g["distance"], d2[best] ** 0.5, delta=1e-12)
 
     def test_table_json_and_binary(self):
         spec = ["--source", "0", "--source", "7:0.2,0.3,0.5", "--source", "0.0,0.0,1.5",

@@ -1,7 +1,8 @@
 """Point-cloud uploads over real HTTP: xyz and JSON {"points": ...} bodies
 are prepared as clouds (report kind point_cloud, spacing, components), their
 distances match great circles on a sampled sphere, separated clouds give
-null, and bad clouds get a clear 4xx. Run: HEATGEO_SERVER_BIN=... python3 test_point_cloud_api.py"""
+null, /nearest answers the nearest cloud point (against brute force), and
+bad clouds get a clear 4xx. Run: HEATGEO_SERVER_BIN=... python3 test_point_cloud_api.py"""
 
 import json
 import math
@@ -93,16 +94,46 @@ class PointClouds(unittest.TestCase):
             by_index = self.server.distance(mesh_id, {"sources": [nearest]})
             self.assertEqual(by_point.status, 200, by_point)
             self.assertEqual(by_point.json()["distances"], by_index.json()["distances"])
-        for path, payload in [("nearest", {"points": [[0.0, 0.0, 2.0]]}),
-                              ("path", {"source": 0, "targets": [5]})]:
-            r = self.server.request("POST", f"/v1/meshes/{mesh_id}/{path}", json.dumps(payload).encode(),
-                                    headers={"Content-Type": "application/json"})
-            self.assertEqual(r.status, 400, (path, r.body[:200]))
-            validate(r.json(), "error.json")
-            self.assertIn("point cloud", r.json()["error"]["message"])
+        r = self.server.request("POST", f"/v1/meshes/{mesh_id}/path",
+                                json.dumps({"source": 0, "targets": [5]}).encode(),
+                                headers={"Content-Type": "application/json"})
+        self.assertEqual(r.status, 400, r.body[:200])
+        validate(r.json(), "error.json")
+        self.assertIn("point cloud", r.json()["error"]["message"])
         r = self.server.distance(mesh_id, {"sources": [0], "method": "exact"})
         self.assertEqual(r.status, 400, r)
         self.assertIn("point cloud", r.json()["error"]["message"])
+
+    def test_nearest_is_the_nearest_cloud_point(self):
+        # Against a brute-force scan; a duplicated point ties, and the lower
+        # index wins. Each answer's point also snaps a position source.
+        points = fibonacci_sphere(700) + [fibonacci_sphere(700)[123]]
+        up = self.server.upload(to_xyz(points))
+        self.assertEqual(up.status, 201, up)
+        mesh_id = up.json()["id"]
+        queries = [[0.3, -0.2, 1.4], [0.0, 0.0, 0.05], [-2.0, 1.0, 0.5], list(points[123]),
+                   [c * 1.02 for c in points[123]], list(points[699])]
+        r = self.server.request("POST", f"/v1/meshes/{mesh_id}/nearest",
+                                json.dumps({"points": queries}).encode(),
+                                headers={"Content-Type": "application/json"})
+        self.assertEqual(r.status, 200, r.body[:300])
+        body = r.json()
+        validate(body, "nearest_response.json")
+        self.assertEqual(len(body["points"]), len(queries))
+        for q, hit in zip(queries, body["points"]):
+            d2 = [sum((p[k] - q[k]) ** 2 for k in range(3)) for p in points]
+            best = min(range(len(points)), key=lambda i: (d2[i], i))
+            self.assertEqual(set(hit), {"vertex", "xyz", "distance"}, hit)
+            self.assertEqual(hit["vertex"], best, q)
+            self.assertEqual(hit["xyz"], list(points[best]))
+            self.assertAlmostEqual(hit["distance"], math.sqrt(d2[best]), delta=1e-12)
+        self.assertEqual(body["points"][3]["vertex"], 123)  # not the copy at 700
+        bad = self.server.request("POST", f"/v1/meshes/{mesh_id}/nearest",
+                                  json.dumps({"points": [[0, 0, 0], [0, 1e31, 0]]}).encode(),
+                                  headers={"Content-Type": "application/json"})
+        self.assertEqual(bad.status, 400, bad.body[:200])
+        validate(bad.json(), "error.json")
+        self.assertIn("points[1]", bad.json()["error"]["message"])
 
     def test_bad_clouds(self):
         cases = [

@@ -351,7 +351,8 @@ class Client:
 
     def nearest(self, id: str, points: Sequence[Sequence[float]]) -> List[Dict[str, Any]]:
         """The closest surface point to each of ``points`` ([x, y, z] each):
-        a list of ``{"face", "bary", "xyz", "distance"}``, in order."""
+        a list of ``{"face", "bary", "xyz", "distance"}``, in order; on a
+        point cloud ``{"vertex", "xyz", "distance"}``, the nearest cloud point."""
         payload = {"points": [[float(c) for c in p] for p in points]}
         r = self._call("POST", f"/v1/meshes/{_mesh_id(id)}/nearest", json.dumps(payload).encode(),
                        {"Content-Type": "application/json"})

@@ -235,8 +235,10 @@ class HeatSolver {
 
   // The closest surface point to each of `points`, exactly (to round-off;
   // see surface_locator.h), on up to `threads` threads (0: the solver's
-  // budget). Throws Error(kInvalidInput) for a non-finite coordinate, and
-  // on a point cloud, which has no surface.
+  // budget). On a point cloud, which has no surface: the nearest cloud point
+  // (ClosestPoint::vertex, lowest index among ties), from a k-d tree. Throws
+  // Error(kInvalidInput) for a coordinate not finite or beyond
+  // SurfaceLocator::kMaxCoordinate in magnitude.
   std::vector<ClosestPoint> nearest(std::span<const Vec3> points, unsigned threads = 0) const;
 
   // The value of a per-vertex field at a surface point (barycentric

@@ -15,6 +15,7 @@
 
 #include <cstddef>
 #include <memory>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -27,6 +28,9 @@ struct ClosestPoint {
   SurfacePoint point;   // the closest point's face and weights (sum 1)
   Vec3 xyz{0, 0, 0};    // its position
   double distance = 0;  // Euclidean distance from the query point
+  // On a point cloud (HeatSolver::nearest), which has no faces: the nearest
+  // cloud point's index, and `point` is unused. Unset on a mesh.
+  std::optional<std::uint32_t> vertex;
 };
 
 class SurfaceLocator {

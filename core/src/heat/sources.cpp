@@ -1,9 +1,12 @@
 // Source checks, evaluation at surface points, and the solver's accessors.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <string>
 
 #include "heat/solver_impl.h"
+#include "parallel.h"
+#include "tuning.h"
 #include "heatgeo/error.h"
 
 namespace heatgeo::core {
@@ -68,12 +71,32 @@ std::vector<Source> HeatSolver::resolve(std::span<const Source> sources) const {
 
 std::vector<ClosestPoint> HeatSolver::nearest(std::span<const Vec3> points,
                                               unsigned threads) const {
-  if (!impl_->locator) {
-    throw Error(ErrorCode::kInvalidInput,
-                "closest surface points need a triangle mesh; this is a point cloud (a position "
-                "given as a source or target snaps to its nearest point)");
+  const unsigned budget = threads != 0 ? threads : impl_->default_threads;
+  if (impl_->locator) return impl_->locator->closest(points, budget);
+  // A point cloud: the nearest cloud point, under the locator's input rules.
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    for (double x : points[i]) {
+      if (!std::isfinite(x) || std::abs(x) > SurfaceLocator::kMaxCoordinate) {
+        throw Error(ErrorCode::kInvalidInput,
+                    "point " + std::to_string(i) +
+                        ": coordinates must be finite numbers of magnitude at most 1e30");
+      }
+    }
   }
-  return impl_->locator->closest(points, threads != 0 ? threads : impl_->default_threads);
+  std::vector<ClosestPoint> out(points.size());
+  const std::size_t parts = std::clamp<std::size_t>(
+      (points.size() + tuning::kLocatorPartMin - 1) / tuning::kLocatorPartMin, 1, budget);
+  detail::runParts(parts, [&](std::size_t p, std::size_t count) {
+    const auto [begin, end] = detail::partOf(points.size(), p, count);
+    for (std::size_t i = begin; i < end; ++i) {
+      const detail::PointIndex::Hit hit = impl_->cloud_index->nearestHit(points[i]);
+      ClosestPoint& c = out[i];
+      c.vertex = hit.index;
+      c.xyz = impl_->input.vertices[hit.index];
+      c.distance = std::sqrt(hit.squared_distance);
+    }
+  });
+  return out;
 }
 
 double HeatSolver::evaluate(std::span<const double> field, const SurfacePoint& point) const {

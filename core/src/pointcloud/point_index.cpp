@@ -1,5 +1,8 @@
 #include "point_index.h"
 
+#include <cmath>
+#include <vector>
+
 #include "kd_tree.h"
 
 namespace heatgeo::core::detail {
@@ -14,11 +17,20 @@ struct PointIndex::Impl {
 PointIndex::PointIndex(const std::vector<Vec3>& points) : impl_(std::make_unique<Impl>(points)) {}
 PointIndex::~PointIndex() = default;
 
-std::uint32_t PointIndex::nearest(const Vec3& query) const {
-  std::uint32_t index = 0;
-  double squared = 0;
-  impl_->tree.knnSearch(query.data(), 1, &index, &squared);
-  return index;
+PointIndex::Hit PointIndex::nearestHit(const Vec3& query) const {
+  Hit hit;
+  impl_->tree.knnSearch(query.data(), 1, &hit.index, &hit.squared_distance);
+  // nanoflann keeps the first of equally near points it visits, not the
+  // lowest index: gather every point at that distance (coincident cloud
+  // points, a query on a bisector) and take the lowest. The radius search
+  // keeps distances strictly below its radius, hence the next double up.
+  const double radius = std::nextafter(hit.squared_distance, HUGE_VAL);
+  std::vector<std::pair<std::uint32_t, double>> ties;
+  impl_->tree.radiusSearch(query.data(), radius, ties, nanoflann::SearchParams(32, 0, false));
+  for (const auto& [index, squared] : ties) {
+    if (squared == hit.squared_distance && index < hit.index) hit.index = index;
+  }
+  return hit;
 }
 
 std::size_t PointIndex::bytesHeld() const {

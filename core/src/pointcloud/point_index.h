@@ -21,8 +21,14 @@ class PointIndex {
   PointIndex(const PointIndex&) = delete;
   PointIndex& operator=(const PointIndex&) = delete;
 
-  // The index of the point nearest `query` (the lowest index among ties).
-  std::uint32_t nearest(const Vec3& query) const;
+  struct Hit {
+    std::uint32_t index = 0;
+    double squared_distance = 0;
+  };
+  // The point nearest `query` (the lowest index among ties, as a brute-force
+  // scan in index order finds it); `query` must have finite coordinates.
+  Hit nearestHit(const Vec3& query) const;
+  std::uint32_t nearest(const Vec3& query) const { return nearestHit(query).index; }
   std::size_t bytesHeld() const;
 
   struct Impl;

@@ -1,0 +1,113 @@
+// HeatSolver::nearest on a point cloud: the nearest cloud point of each
+// query against a brute-force scan (squared distances summed in the same
+// order, so the comparison is exact), ties to the lowest index included.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "heatgeo/error.h"
+#include "heatgeo/generators.h"
+#include "heatgeo/heat_solver.h"
+
+namespace heatgeo::core {
+namespace {
+
+// Random points on the unit sphere, every 50th a copy of an earlier one
+// (coincident points: every query ties between the copies).
+Mesh sphereWithDuplicates(std::size_t n, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g;
+  Mesh cloud;
+  while (cloud.vertices.size() < n) {
+    if (cloud.vertices.size() % 50 == 49) {
+      cloud.vertices.push_back(cloud.vertices[cloud.vertices.size() / 2]);
+      continue;
+    }
+    Vec3 p{g(rng), g(rng), g(rng)};
+    const double len = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+    if (!(len > 1e-9)) continue;
+    for (double& c : p) c /= len;
+    cloud.vertices.push_back(p);
+  }
+  return cloud;
+}
+
+struct Brute {
+  std::uint32_t index = 0;
+  double squared = std::numeric_limits<double>::infinity();
+};
+
+Brute bruteNearest(const Mesh& cloud, const Vec3& q) {
+  Brute best;
+  for (std::uint32_t i = 0; i < cloud.vertices.size(); ++i) {
+    const Vec3& p = cloud.vertices[i];
+    double s = 0;
+    for (int d = 0; d < 3; ++d) s += (q[d] - p[d]) * (q[d] - p[d]);
+    if (s < best.squared) best = {i, s};
+  }
+  return best;
+}
+
+TEST(CloudNearest, MatchesBruteForceWithTies) {
+  const Mesh cloud = sphereWithDuplicates(3000, 7);
+  const auto solver = HeatSolver::prepare(cloud);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> box(-1.5, 1.5);
+  std::vector<Vec3> queries;
+  for (int i = 0; i < 600; ++i) queries.push_back({box(rng), box(rng), box(rng)});
+  // Exactly at cloud points, duplicated ones among them (distance 0, a tie).
+  for (std::size_t v = 0; v < cloud.vertices.size(); v += 7) queries.push_back(cloud.vertices[v]);
+  for (std::size_t v = 49; v < cloud.vertices.size(); v += 50) {
+    queries.push_back(cloud.vertices[v]);
+    const Vec3& p = cloud.vertices[v];
+    queries.push_back({p[0] * 1.01, p[1] * 1.01, p[2] * 1.01});
+  }
+  queries.push_back({0, 0, 0});  // the centre: nearly every point nearly as near
+  for (unsigned threads : {1u, 2u}) {
+    const std::vector<ClosestPoint> found = solver->nearest(queries, threads);
+    ASSERT_EQ(found.size(), queries.size());
+    for (std::size_t i = 0; i < queries.size(); ++i) {
+      const Brute truth = bruteNearest(cloud, queries[i]);
+      ASSERT_TRUE(found[i].vertex.has_value()) << i;
+      EXPECT_EQ(*found[i].vertex, truth.index) << "query " << i;
+      EXPECT_EQ(found[i].distance, std::sqrt(truth.squared)) << "query " << i;
+      EXPECT_EQ(found[i].xyz, cloud.vertices[truth.index]) << "query " << i;
+    }
+  }
+}
+
+TEST(CloudNearest, SnapsPositionSourcesToTheSamePoint) {
+  const Mesh cloud = sphereWithDuplicates(1000, 3);
+  const auto solver = HeatSolver::prepare(cloud);
+  const Vec3 q{0.3, -0.7, 0.8};
+  const std::vector<Source> resolved = solver->resolve(std::vector{Source::atPosition(q)});
+  const std::vector<ClosestPoint> found = solver->nearest(std::vector{q});
+  ASSERT_EQ(resolved[0].kind, Source::Kind::kVertex);
+  EXPECT_EQ(resolved[0].vertex, *found[0].vertex);
+  EXPECT_EQ(resolved[0].vertex, bruteNearest(cloud, q).index);
+}
+
+TEST(CloudNearest, BadCoordinatesAreRefused) {
+  const auto solver = HeatSolver::prepare(sphereWithDuplicates(500, 5));
+  for (const Vec3& bad : {Vec3{std::nan(""), 0, 0}, Vec3{0, 1e31, 0},
+                          Vec3{0, 0, std::numeric_limits<double>::infinity()}}) {
+    try {
+      (void)solver->nearest(std::vector{Vec3{0, 0, 0}, bad});
+      ADD_FAILURE() << "accepted a bad coordinate";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::kInvalidInput);
+      EXPECT_NE(std::string(e.what()).find("point 1"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(CloudNearest, MeshResultsCarryNoVertex) {
+  const auto solver = HeatSolver::prepare(icosphere(2));
+  const std::vector<ClosestPoint> found = solver->nearest(std::vector{Vec3{0.1, 0.2, 2.0}});
+  EXPECT_FALSE(found[0].vertex.has_value());
+}
+
+}  // namespace
+}  // namespace heatgeo::core
