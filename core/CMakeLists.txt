@@ -45,6 +45,7 @@ add_library(heatgeo_core
   src/locate/surface_locator.cpp
   src/locate/closest_triangle.cpp
   src/pointcloud/point_index.cpp
+  src/pointcloud/cloud_triangulation.cpp
   # Readers and the validation report:
   src/io.cpp
   src/io_off.cpp

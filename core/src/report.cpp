@@ -2,12 +2,14 @@
 // (bounding box, degenerate faces, mean edge length) and topology.
 #include "heatgeo/report.h"
 
+#include "heatgeo/error.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
-#include "tuning.h"
 
 namespace heatgeo::core {
 namespace {
@@ -24,14 +26,22 @@ Vec3 cross(const Vec3& a, const Vec3& b) {
 
 }  // namespace
 
-MeshReport makeReport(const Mesh& mesh, const ReadStats& stats) {
+MeshReport makeReport(const Mesh& mesh, const ReadStats& stats, const CloudTriangulation* cloud) {
   MeshReport r;
   if (mesh.faces.empty()) {
-    validatePointCloud(mesh);
+    std::shared_ptr<const CloudTriangulation> own;
+    if (cloud == nullptr) {
+      own = triangulateCloud(mesh);
+      cloud = own.get();
+    } else {
+      validatePointCloud(mesh);
+      if (cloud->soup.vertices.size() != mesh.vertices.size()) {
+        throw Error(ErrorCode::kInvalidInput, "the triangulation is not this cloud's");
+      }
+    }
     r.point_cloud = true;
     r.spacing = pointSpacing(mesh.vertices);
-    const Mesh soup = localTriangulationSoup(mesh.vertices, tuning::kCloudNeighbors);
-    r.topology.components = connectedComponents(mesh.vertices.size(), soup.faces).count;
+    r.topology.components = cloud->components;
   } else {
     validateMesh(mesh);  // a public precondition: always checked
     r.topology = analyzeTopology(mesh);

@@ -227,7 +227,8 @@ Namespaces::Usage Namespaces::usage(const std::string& owner) const {
 NamespacedUpload Namespaces::upload(const std::string& owner, const core::Mesh& mesh,
                                     const MeshOptions& options, const nlohmann::json& report,
                                     Clock::time_point deadline,
-                                    const std::function<void(std::uint64_t)>& admit, bool prepare) {
+                                    const std::function<void(std::uint64_t)>& admit, bool prepare,
+                                    const CloudPtr& cloud) {
   const std::string canonical = canonicalMeshBytes(mesh);
   const std::string cid = meshId(canonical, options);
   const std::string id = apiId(owner, cid);
@@ -252,7 +253,8 @@ NamespacedUpload Namespaces::upload(const std::string& owner, const core::Mesh& 
   NamespacedUpload out;
   try {
     if (prepare) {
-      out.content = registry_.upload(owner, mesh, canonical, cid, options, report, deadline);
+      out.content =
+          registry_.upload(owner, mesh, canonical, cid, options, report, deadline, cloud);
     } else {
       auto stored = registry_.store(mesh, canonical, cid, options, report);
       out.content = {std::move(stored.meta), stored.created, 0, 0};

@@ -44,11 +44,13 @@ std::size_t Registry::loadIndex(std::vector<std::string>* skipped) {
 
 SolverPtr Registry::prepareTimed(const std::string& client, const std::string& id,
                                  const core::Mesh& mesh, const MeshOptions& options,
-                                 std::string_view reason, Clock::time_point deadline, double* ms) {
+                                 std::string_view reason, Clock::time_point deadline, double* ms,
+                                 const CloudPtr& cloud) {
   SolverPtr solver;
   double seconds = 0;
   core::PrepareOptions prepare_options = options.prepareOptions();
   prepare_options.threads = prepare_threads_;
+  prepare_options.cloud = cloud;
   status_.update(id, "queued", 0.0);
   prepare_options.progress = [this, &id](core::PreparePhase phase, double fraction) {
     status_.update(id, core::preparePhaseName(phase), fraction);
@@ -67,7 +69,7 @@ SolverPtr Registry::prepareTimed(const std::string& client, const std::string& i
 UploadOutcome Registry::upload(const std::string& client, const core::Mesh& mesh,
                                const std::string& canonical, const std::string& id,
                                const MeshOptions& options, const nlohmann::json& report,
-                               Clock::time_point deadline) {
+                               Clock::time_point deadline, const CloudPtr& cloud) {
   // find() checks the shared directory, so a mesh deleted by another replica
   // is stored again rather than reported as already there.
   if (auto existing = find(id)) return {*existing, false, cache_.bytesOf(id).value_or(0), 0};
@@ -81,7 +83,7 @@ UploadOutcome Registry::upload(const std::string& client, const core::Mesh& mesh
             return UploadOutcome{it->second, false, cache_.bytesOf(id).value_or(0), 0};
           }
         }
-        return storeNew(client, mesh, canonical, id, options, report, deadline);
+        return storeNew(client, mesh, canonical, id, options, report, deadline, cloud);
       },
       deadline);
   if (!flight) {
@@ -99,7 +101,7 @@ UploadOutcome Registry::upload(const std::string& client, const core::Mesh& mesh
 UploadOutcome Registry::storeNew(const std::string& client, const core::Mesh& mesh,
                                  const std::string& canonical, const std::string& id,
                                  const MeshOptions& options, const nlohmann::json& report,
-                                 Clock::time_point deadline) {
+                                 Clock::time_point deadline, const CloudPtr& cloud) {
   UploadOutcome out;
   if (auto existing = store_.getMeta(id)) {
     // Written by another replica sharing the data directory.
@@ -107,7 +109,7 @@ UploadOutcome Registry::storeNew(const std::string& client, const core::Mesh& me
   } else {
     SolverPtr solver;
     try {
-      solver = prepareTimed(client, id, mesh, options, "upload", deadline, &out.prepare_ms);
+      solver = prepareTimed(client, id, mesh, options, "upload", deadline, &out.prepare_ms, cloud);
     } catch (...) {
       status_.clear(id);  // nothing is stored: no state to show
       throw;
@@ -261,7 +263,8 @@ std::string Registry::readVerified(const std::string& id, const MeshOptions& opt
 }
 
 SolverCache::Lookup Registry::solver(const std::string& client, const std::string& id,
-                                     Clock::time_point deadline, std::string_view reason) {
+                                     Clock::time_point deadline, std::string_view reason,
+                                     const CloudPtr& cloud) {
   auto meta = find(id);
   if (!meta) throw DomainError(Fault::kNotFound, "no mesh with id " + id);
   if (auto failure = status_.stickyFailure(id);
@@ -277,7 +280,7 @@ SolverCache::Lookup Registry::solver(const std::string& client, const std::strin
             status_.update(id, "reading", 0.0);
             const core::Mesh mesh = meshFromCanonicalBytes(readVerified(id, meta->options));
             SolverPtr solver =
-                prepareTimed(client, id, mesh, meta->options, reason, deadline, nullptr);
+                prepareTimed(client, id, mesh, meta->options, reason, deadline, nullptr, cloud);
             status_.clear(id);
             return solver;
           } catch (...) {

@@ -52,10 +52,10 @@ constexpr auto kBackgroundWait = std::chrono::hours(24);
 // is on the board (solver() records it). Takes only the context: the job
 // may outlive the UploadService, never the context.
 void prepareInBackground(ServiceContext& ctx, const std::string& client,
-                         const std::string& content_id) {
+                         const std::string& content_id, const CloudPtr& cloud) {
   try {
     const auto lookup =
-        ctx.registry.solver(client, content_id, Clock::now() + kBackgroundWait, "upload");
+        ctx.registry.solver(client, content_id, Clock::now() + kBackgroundWait, "upload", cloud);
     const std::size_t bytes = lookup.solver->bytesHeld();
     if (bytes > ctx.cache.budget()) {
       // Kept stored (a later DELETE removes it); its state says why it cannot be queried.
@@ -74,6 +74,10 @@ void prepareInBackground(ServiceContext& ctx, const std::string& client,
 struct UploadService::Parsed {
   core::Mesh mesh;
   json report;
+  // A point cloud's local triangulations: found once for the report's
+  // components and handed on to the preparation, which would otherwise
+  // triangulate the cloud a second time.
+  CloudPtr cloud;
 };
 
 HttpResponse UploadService::handle(const UploadRequest& req, const Principal& who) {
@@ -94,7 +98,7 @@ HttpResponse UploadService::handle(const UploadRequest& req, const Principal& wh
   const NamespacedUpload out = ctx_.namespaces.upload(
       who.name, parsed.mesh, req.options, parsed.report, deadline,
       [&](std::uint64_t stored_bytes) { admitStored(who, stored_bytes); },
-      /*prepare=*/!ctx_.placement);
+      /*prepare=*/!ctx_.placement, parsed.cloud);
   if (ctx_.placement) return placeUpload(out, who, req.authorization, start);
   // content.created: this upload stored the blob, and so prepared it.
   if (out.content.created) ctx_.metrics.observePlacement("local");
@@ -130,8 +134,8 @@ HttpResponse UploadService::handleAsync(const UploadRequest& req, const Principa
     ctx_.registry.markQueued(cid);
     ServiceContext& ctx = ctx_;
     try {
-      ctx_.background.start([&ctx, client = who.name, cid] {
-        prepareInBackground(ctx, client, cid);
+      ctx_.background.start([&ctx, client = who.name, cid, cloud = parsed.cloud] {
+        prepareInBackground(ctx, client, cid, cloud);
         ctx.prepares.leave(client);
       });
     } catch (...) {
@@ -173,8 +177,13 @@ UploadService::Parsed UploadService::parse(const UploadRequest& req, const Princ
                                                        std::to_string(quota) +
                                                        " vertices per mesh (max_vertices)");
         }
-        json report = reportJson(core::makeReport(read.mesh, read.stats));
-        parsed.emplace(Parsed{std::move(read.mesh), std::move(report)});
+        CloudPtr cloud;
+        if (read.mesh.faces.empty()) {
+          cloud = core::triangulateCloud(read.mesh,
+                                         static_cast<unsigned>(ctx_.config.prepare_threads));
+        }
+        json report = reportJson(core::makeReport(read.mesh, read.stats, cloud.get()));
+        parsed.emplace(Parsed{std::move(read.mesh), std::move(report), std::move(cloud)});
       },
       deadline);
   return std::move(*parsed);

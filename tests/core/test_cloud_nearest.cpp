@@ -1,6 +1,7 @@
 // HeatSolver::nearest on a point cloud: the nearest cloud point of each
 // query against a brute-force scan (squared distances summed in the same
-// order, so the comparison is exact), ties to the lowest index included.
+// order, so the comparison is exact), ties to the lowest index included;
+// and a cloud's triangulation computed once for its report and prepare.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,6 +11,8 @@
 #include "heatgeo/error.h"
 #include "heatgeo/generators.h"
 #include "heatgeo/heat_solver.h"
+#include "heatgeo/point_cloud.h"
+#include "heatgeo/report.h"
 
 namespace heatgeo::core {
 namespace {
@@ -107,6 +110,32 @@ TEST(CloudNearest, MeshResultsCarryNoVertex) {
   const auto solver = HeatSolver::prepare(icosphere(2));
   const std::vector<ClosestPoint> found = solver->nearest(std::vector{Vec3{0.1, 0.2, 2.0}});
   EXPECT_FALSE(found[0].vertex.has_value());
+}
+
+// A triangulation handed to prepare (as an upload that reported on the cloud
+// does) gives the same solver as prepare's own; another cloud's is refused.
+TEST(CloudTriangulation, HandedOnGivesTheSameDistances) {
+  const Mesh cloud = sphereWithDuplicates(2000, 9);
+  const auto tri = triangulateCloud(cloud, 2);
+  const MeshReport report = makeReport(cloud, {}, tri.get());
+  EXPECT_EQ(report.topology.components, makeReport(cloud).topology.components);
+  EXPECT_EQ(report.topology.components, 1u);
+  PrepareOptions given;
+  given.cloud = tri;
+  const auto a = HeatSolver::prepare(cloud);
+  const auto b = HeatSolver::prepare(cloud, given);
+  const Source s = Source::atVertex(17);
+  EXPECT_EQ(a->distance(std::span(&s, 1)), b->distance(std::span(&s, 1)));
+  EXPECT_EQ(a->bytesHeld(), b->bytesHeld());
+
+  PrepareOptions wrong;
+  wrong.cloud = triangulateCloud(sphereWithDuplicates(2000, 10));
+  try {
+    (void)HeatSolver::prepare(cloud, wrong);
+    ADD_FAILURE() << "accepted another cloud's triangulation";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidInput);
+  }
 }
 
 }  // namespace

@@ -8,7 +8,7 @@ import json
 import math
 import unittest
 
-from harness import Server, validate
+from harness import Server, validate, wait_until
 
 
 def fibonacci_sphere(n, offset=(0.0, 0.0, 0.0)):
@@ -134,6 +134,28 @@ class PointClouds(unittest.TestCase):
         self.assertEqual(bad.status, 400, bad.body[:200])
         validate(bad.json(), "error.json")
         self.assertIn("points[1]", bad.json()["error"]["message"])
+
+    def test_async_upload_of_a_cloud(self):
+        # The report's triangulation goes on to the background preparation:
+        # the same components and distances as a synchronous upload's.
+        points = fibonacci_sphere(900) + fibonacci_sphere(200, offset=(5.0, 0.0, 0.0))
+        up = self.server.upload(to_xyz(points), headers={"Prefer": "respond-async"})
+        self.assertEqual(up.status, 202, up)
+        body = up.json()
+        validate(body, "mesh.json")
+        self.assertEqual(body["report"]["topology"]["components"], 2)
+
+        def settled():
+            r = self.server.request("GET", f"/v1/meshes/{body['id']}")
+            return r.json() if r.json()["state"] != "preparing" else None
+        record = wait_until(settled, "the cloud's background preparation", timeout=60)
+        self.assertEqual(record["state"], "ready", record)
+        d = self.server.distance(body["id"], {"sources": [0]}).json()["distances"]
+        self.assertTrue(all(x is None for x in d[900:]))
+        errors = [abs(d[v] - great_circle(points[0], points[v])) / great_circle(points[0], points[v])
+                  for v in range(1, 900) if great_circle(points[0], points[v]) > 0.2]
+        # 1500 points within 4% (test_xyz_upload_and_distance); 900 within 5%.
+        self.assertLess(sum(errors) / len(errors), 0.05)
 
     def test_bad_clouds(self):
         cases = [

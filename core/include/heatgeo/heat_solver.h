@@ -32,6 +32,8 @@
 
 namespace heatgeo::core {
 
+struct CloudTriangulation;  // point_cloud.h
+
 enum class BoundaryCondition {
   kNeumann,    // zero normal derivative; the default of the plain method
   kDirichlet,  // u = 0 on the boundary (a source set with weight on a boundary
@@ -124,6 +126,12 @@ struct PrepareOptions {
   // Told of each phase as it starts (PrepareProgress); unset: no calls, no
   // cost. Results do not depend on it.
   PrepareProgress progress;
+  // A point cloud's triangulateCloud() result (point_cloud.h) when the
+  // caller has it already, as an upload that reported on the cloud does:
+  // prepare then skips that step. It must be this cloud's (its points
+  // equal, else Error(kInvalidInput)); ignored for a mesh. Unset: prepare
+  // triangulates the cloud itself.
+  std::shared_ptr<const CloudTriangulation> cloud;
 };
 
 // A source is a vertex, a surface point, or a position in space that

@@ -10,6 +10,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "heatgeo/mesh.h"
@@ -39,6 +40,21 @@ std::vector<std::vector<std::uint32_t>> nearestNeighbors(const std::vector<Vec3>
 // skipped (coincident points get no triangle together). Faces index
 // `points`; a triangle appears once from each corner that finds it.
 Mesh localTriangulationSoup(const std::vector<Vec3>& points, std::size_t k, unsigned threads = 1);
+
+// A cloud's local triangulations as HeatSolver::prepare solves on them
+// (localTriangulationSoup with tuning::kCloudNeighbors neighbours) and the
+// number of their connected components. The most expensive step of a
+// cloud's preparation that does not depend on PrepareOptions: computed
+// once, it serves both the upload's report (makeReport) and the
+// preparation (PrepareOptions::cloud).
+struct CloudTriangulation {
+  Mesh soup;  // the soup's vertices are the cloud's points
+  std::size_t components = 0;
+};
+// Checks `cloud` (validatePointCloud, which throws as it says) and
+// triangulates it on up to `threads` threads (0: every core); the result
+// does not depend on the count.
+std::shared_ptr<const CloudTriangulation> triangulateCloud(const Mesh& cloud, unsigned threads = 1);
 
 struct PointSpacing {
   double mean = 0;  // mean distance from a point to its nearest other point

@@ -34,7 +34,11 @@ struct MeshReport {
 // edge squared (so the test is scale-invariant).
 inline constexpr double kDegenerateAreaRatio = 1e-12;
 
-// For a mesh (validateMesh) or a point cloud (validatePointCloud).
-MeshReport makeReport(const Mesh& mesh, const ReadStats& stats = {});
+// For a mesh (validateMesh) or a point cloud (validatePointCloud). A cloud's
+// components come from `cloud` when given (triangulateCloud(mesh), which the
+// caller may then hand to HeatSolver::prepare), else from triangulating it
+// here, on one thread.
+MeshReport makeReport(const Mesh& mesh, const ReadStats& stats = {},
+                      const CloudTriangulation* cloud = nullptr);
 
 }  // namespace heatgeo::core

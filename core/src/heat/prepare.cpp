@@ -582,9 +582,17 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   if (!mesh.faces.empty()) return prepareOn(mesh, mesh, options);
   // A point cloud: the tufted Laplacian of its local triangulations.
   const auto start = Clock::now();
-  validatePointCloud(mesh);
-  const Mesh soup = localTriangulationSoup(mesh.vertices, tuning::kCloudNeighbors,
-                                           detail::resolveThreads(options.threads));
+  std::shared_ptr<const CloudTriangulation> cloud = options.cloud;
+  if (!cloud) {
+    cloud = triangulateCloud(mesh, detail::resolveThreads(options.threads));
+  } else {
+    validatePointCloud(mesh);
+    if (cloud->soup.vertices != mesh.vertices) {
+      throw Error(ErrorCode::kInvalidInput,
+                  "PrepareOptions::cloud is the triangulation of another cloud");
+    }
+  }
+  const Mesh& soup = cloud->soup;
   if (soup.faces.empty()) {
     throw Error(ErrorCode::kInvalidMesh,
                 "point cloud spans no surface (its points are collinear or coincident)");

@@ -78,11 +78,12 @@ class Namespaces {
   // throw (quotas). Throws what Registry::upload throws (DomainError
   // kOutOfSpace on a full disk); nothing is left held on failure. prepare = false stores without
   // preparing (Registry::store: behind a balancer the mesh's owner replica prepares it).
+  // `cloud`: a point cloud's triangulation for its preparation, if at hand.
   NamespacedUpload upload(const std::string& owner, const core::Mesh& mesh,
                           const MeshOptions& options, const nlohmann::json& report,
                           Clock::time_point deadline,
                           const std::function<void(std::uint64_t)>& admit = {},
-                          bool prepare = true);
+                          bool prepare = true, const CloudPtr& cloud = {});
 
   // Drops the owner's reference; the blob and the prepared solver go with the
   // last one. False when the owner has no such mesh.

@@ -5,6 +5,7 @@
 
 #include <functional>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -12,6 +13,7 @@
 #include <vector>
 
 #include "heatgeo/mesh.h"
+#include "heatgeo/point_cloud.h"
 #include "heatgeo/server/mesh_id.h"
 #include "heatgeo/server/prepare_status.h"
 #include "heatgeo/server/single_flight.h"
@@ -21,6 +23,10 @@
 namespace heatgeo::server {
 
 class Metrics;
+
+// A point cloud's triangulation, computed for its upload report and handed
+// on to its preparation (null for a mesh, or when not at hand).
+using CloudPtr = std::shared_ptr<const core::CloudTriangulation>;
 
 struct UploadOutcome {
   StoredMeta meta;
@@ -57,10 +63,11 @@ class Registry {
   // report created = false. Throws DomainError kTooLarge when the prepared
   // solver exceeds the whole cache budget, kOutOfSpace when the disk is full
   // (nothing is stored or recorded then), core::Error from preparation.
+  // `cloud`: a point cloud's triangulation, if the caller has it.
   UploadOutcome upload(const std::string& client, const core::Mesh& mesh,
                        const std::string& canonical, const std::string& id,
                        const MeshOptions& options, const nlohmann::json& report,
-                       Clock::time_point deadline);
+                       Clock::time_point deadline, const CloudPtr& cloud = {});
 
   // Stores `mesh` durably without preparing it (arguments as for upload):
   // for uploads whose solver is prepared by the mesh's owner replica
@@ -90,9 +97,11 @@ class Registry {
   // Throws DomainError kNotFound when the mesh is unknown, kBusy when no
   // prepare thread is free by the deadline, kMeshPreparing when another
   // call's preparation has not finished by then, kStoredMeshCorrupt when
-  // the stored bytes fail their checksum.
+  // the stored bytes fail their checksum. `cloud`: the stored point cloud's
+  // triangulation, if the caller has it (an asynchronous upload's).
   SolverCache::Lookup solver(const std::string& client, const std::string& id,
-                             Clock::time_point deadline, std::string_view reason = "reload");
+                             Clock::time_point deadline, std::string_view reason = "reload",
+                             const CloudPtr& cloud = {});
 
   // The stored canonical bytes of `id`, checked against the ID (a content
   // hash). Throws DomainError kNotFound when gone, kStoredMeshCorrupt (after
@@ -113,11 +122,11 @@ class Registry {
   void forget(const std::string& id);
   SolverPtr prepareTimed(const std::string& client, const std::string& id, const core::Mesh& mesh,
                          const MeshOptions& options, std::string_view reason,
-                         Clock::time_point deadline, double* ms);
+                         Clock::time_point deadline, double* ms, const CloudPtr& cloud);
   UploadOutcome storeNew(const std::string& client, const core::Mesh& mesh,
                          const std::string& canonical, const std::string& id,
                          const MeshOptions& options, const nlohmann::json& report,
-                         Clock::time_point deadline);
+                         Clock::time_point deadline, const CloudPtr& cloud);
 
   MeshStore& store_;
   SolverCache& cache_;
