@@ -185,6 +185,7 @@ void run(const std::string& input, const Options& o) {
   j.put("cloud_intrinsic_ms", cloud_stats.intrinsic_ms);
   j.put("cloud_analyze_ms", cloud_stats.analyze_ms).put("cloud_factor_ms", cloud_stats.factor_ms);
   j.put("cloud_locator_ms", cloud_stats.locator_ms).put("cloud_flips", cloud_stats.flips);
+  j.put("cloud_merged_faces", cloud_stats.merged_faces);
   j.put("cloud_report_given_ms", report_given_ms).put("cloud_prepare_given_ms", prepare_given_ms);
   j.put("upload_before_ms", report_ms + median(cloud_ms));
   j.put("upload_after_ms", triangulate_ms + report_given_ms + prepare_given_ms);

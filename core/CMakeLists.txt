@@ -27,6 +27,7 @@ add_library(heatgeo_core
   # The heat method (core/src/heat/solver_impl.h holds the prepared state):
   src/heat/prepare.cpp
   src/heat/face_order.cpp
+  src/heat/face_merge.cpp
   src/heat/batch.cpp
   src/heat/far_field.cpp
   src/heat/field_step.cpp

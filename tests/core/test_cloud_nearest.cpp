@@ -4,6 +4,7 @@
 // and a cloud's triangulation computed once for its report and prepare.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -135,6 +136,36 @@ TEST(CloudTriangulation, HandedOnGivesTheSameDistances) {
     ADD_FAILURE() << "accepted another cloud's triangulation";
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ErrorCode::kInvalidInput);
+  }
+}
+
+// A cloud's solver merges the congruent copies of its soup's faces; the
+// same soup prepared as a mesh on the tufted Laplacian keeps every copy
+// (and, with Neumann conditions, solves the same systems): the distances
+// agree to round-off, with a fraction of the faces held.
+TEST(CloudTriangulation, MergedFacesGiveTheSoupsDistances) {
+  const Mesh cloud = sphereWithDuplicates(3000, 21);
+  const auto tri = triangulateCloud(cloud);
+  PrepareOptions as_mesh;
+  as_mesh.laplacian = LaplacianKind::kTufted;
+  as_mesh.boundary = BoundaryCondition::kNeumann;
+  const auto merged = HeatSolver::prepare(cloud);
+  const auto full = HeatSolver::prepare(tri->soup, as_mesh);
+  EXPECT_GT(merged->stats().merged_faces, tri->soup.faces.size());  // of the cover's 2x
+  EXPECT_EQ(full->stats().merged_faces, 0u);
+  EXPECT_LT(merged->bytesHeld(), full->bytesHeld());
+  for (std::uint32_t v : {0u, 1234u, 2999u}) {
+    const Source s = Source::atVertex(v);
+    const std::vector<double> a = merged->distance(std::span(&s, 1));
+    const std::vector<double> b = full->distance(std::span(&s, 1));
+    ASSERT_EQ(a.size(), b.size());
+    double most = 0, diff = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      most = std::max(most, b[i]);
+      diff = std::max(diff, std::abs(a[i] - b[i]));
+    }
+    EXPECT_GT(most, 2.0);  // across the sphere
+    EXPECT_LT(diff, 1e-9 * most) << "source " << v;
   }
 }
 

@@ -266,6 +266,16 @@ HeatSolver::Impl::FaceRuns splitFaces(std::vector<Triangle>& faces,
                                       std::vector<HeatSolver::Impl::FaceFrame>& frames,
                                       std::size_t n, int levels);
 
+// Merges congruent copies of a face (the same three vertices, the same
+// three edge lengths) into the first, its frame's area the copies' sum:
+// the field step then does for one what it did for each (to round-off).
+// A point cloud's soup holds most triangles once from each corner that
+// finds them, and its tufted cover doubles them. `lengths` are the faces'
+// (EdgeLengths order), `n` the vertex count. Returns the faces removed.
+std::size_t mergeCongruentFaces(const EdgeLengths& lengths, std::size_t n,
+                                std::vector<Triangle>& faces,
+                                std::vector<HeatSolver::Impl::FaceFrame>& frames);
+
 }  // namespace heat
 
 }  // namespace heatgeo::core
