@@ -15,7 +15,7 @@
 // prepare (median) with the phases' times from PrepareStats, and
 // bytesHeld; and an upload's work (report and prepare) with the cloud
 // triangulated twice (upload_before_ms) and once (upload_after_ms, the
-// prepare given the triangulation timed once). The mesh's and the cloud's
+// prepare given the triangulation, median). The mesh's and the cloud's
 // prepares alternate, so a machine shared with other work slows both alike.
 #include <algorithm>
 #include <chrono>
@@ -149,15 +149,11 @@ void run(const std::string& input, const Options& o) {
   start = Clock::now();
   (void)heatgeo::core::makeReport(cloud, {}, tri.get());
   const double report_given_ms = msSince(start);
-  double prepare_given_ms = 0;
-  {
-    heatgeo::core::PrepareOptions given = options;
-    given.cloud = tri;
-    prepare_given_ms = HeatSolver::prepare(cloud, given)->stats().prepare_ms;
-  }
+  heatgeo::core::PrepareOptions given = options;
+  given.cloud = tri;
   const std::size_t soup_faces = tri->soup.faces.size();
 
-  std::vector<double> mesh_ms, cloud_ms;
+  std::vector<double> mesh_ms, cloud_ms, given_ms;
   std::size_t mesh_bytes = 0, cloud_bytes = 0;
   heatgeo::core::PrepareStats mesh_stats, cloud_stats;
   for (int r = 0; r < reps; ++r) {
@@ -173,7 +169,9 @@ void run(const std::string& input, const Options& o) {
       cloud_bytes = solver->bytesHeld();
       cloud_stats = solver->stats();
     }
+    given_ms.push_back(HeatSolver::prepare(cloud, given)->stats().prepare_ms);
   }
+  const double prepare_given_ms = median(given_ms);
   Json j;
   j.put("mesh", '"' + name + '"').put("vertices", n).put("faces", mesh.faces.size());
   j.put("reps", reps).put("threads", cloud_stats.threads);

@@ -48,17 +48,21 @@ def body(runs, budget):
     out += ["", "Where a cloud's prepare goes (seconds; `triangulation` is the local "
             "triangulations alone, timed apart, `flips` the tufted cover and its intrinsic "
             "Delaunay flips, `analysis` the systems' assembly beside the fill-reducing "
-            "ordering, `factor` the Cholesky factorizations); and an upload's report and "
-            "prepare with the cloud triangulated twice (the report on one thread, then "
-            "prepare) and once (shared):", "",
-           "| input | soup faces | triangulation | flips | analysis | factor | "
-           "upload, twice | upload, once |",
-           "|---|---:|---:|---:|---:|---:|---:|---:|"]
+            "ordering, `factor` the Cholesky factorizations, `merged` the share of the "
+            "cover's faces merged into a congruent copy); the upload's report alone (it "
+            "triangulates on one thread) and given the triangulation; and an upload's "
+            "report and prepare with the cloud triangulated twice and once (shared):", "",
+           "| input | soup faces | merged | triangulation | flips | analysis | factor | "
+           "report alone | report, shared | upload, twice | upload, once |",
+           "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in runs:
+        merged = r["cloud_merged_faces"] / (2 * r["cloud_soup_faces"])
         out.append(
-            f"| {r['mesh']} | {r['cloud_soup_faces']} | {fmt(r['cloud_triangulate_ms'] / 1e3)} | "
+            f"| {r['mesh']} | {r['cloud_soup_faces']} | {merged:.0%} | "
+            f"{fmt(r['cloud_triangulate_ms'] / 1e3)} | "
             f"{fmt(r['cloud_intrinsic_ms'] / 1e3)} | {fmt(r['cloud_analyze_ms'] / 1e3)} | "
-            f"{fmt(r['cloud_factor_ms'] / 1e3)} | {fmt(r['upload_before_ms'] / 1e3)} | "
+            f"{fmt(r['cloud_factor_ms'] / 1e3)} | {fmt(r['cloud_report_ms'] / 1e3)} | "
+            f"{fmt(r['cloud_report_given_ms'] / 1e3)} | {fmt(r['upload_before_ms'] / 1e3)} | "
             f"{fmt(r['upload_after_ms'] / 1e3)} |")
     return out
 
