@@ -14,7 +14,7 @@
 // given the cloud's triangulation, the triangulation alone, the cloud's
 // prepare (median) with the phases' times from PrepareStats, and
 // bytesHeld; and an upload's work (report and prepare) with the cloud
-// triangulated twice (upload_before_ms) and once (upload_after_ms, the
+// triangulated twice (upload_twice_ms) and once (upload_once_ms, the
 // prepare given the triangulation, median). The mesh's and the cloud's
 // prepares alternate, so a machine shared with other work slows both alike.
 #include <algorithm>
@@ -137,9 +137,9 @@ void run(const std::string& input, const Options& o) {
   options.threads = o.threads;
   std::fprintf(stderr, "%s: %zu vertices, %d reps\n", name.c_str(), n, reps);
 
-  // The upload's validation report as it was alone (it triangulates the
-  // cloud on one thread), then as the server makes it now: the cloud
-  // triangulated once, for the report and then for the preparation.
+  // The validation report by itself (it triangulates the cloud on one
+  // thread), then as the server's upload makes it: the cloud triangulated
+  // once, for the report and then for the preparation.
   auto start = Clock::now();
   const heatgeo::core::MeshReport report = heatgeo::core::makeReport(cloud);
   const double report_ms = msSince(start);
@@ -185,8 +185,8 @@ void run(const std::string& input, const Options& o) {
   j.put("cloud_locator_ms", cloud_stats.locator_ms).put("cloud_flips", cloud_stats.flips);
   j.put("cloud_merged_faces", cloud_stats.merged_faces);
   j.put("cloud_report_given_ms", report_given_ms).put("cloud_prepare_given_ms", prepare_given_ms);
-  j.put("upload_before_ms", report_ms + median(cloud_ms));
-  j.put("upload_after_ms", triangulate_ms + report_given_ms + prepare_given_ms);
+  j.put("upload_twice_ms", report_ms + median(cloud_ms));
+  j.put("upload_once_ms", triangulate_ms + report_given_ms + prepare_given_ms);
   std::printf("%s\n", j.done().c_str());
   std::fflush(stdout);
 }

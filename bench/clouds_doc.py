@@ -62,8 +62,8 @@ def body(runs, budget):
             f"{fmt(r['cloud_triangulate_ms'] / 1e3)} | "
             f"{fmt(r['cloud_intrinsic_ms'] / 1e3)} | {fmt(r['cloud_analyze_ms'] / 1e3)} | "
             f"{fmt(r['cloud_factor_ms'] / 1e3)} | {fmt(r['cloud_report_ms'] / 1e3)} | "
-            f"{fmt(r['cloud_report_given_ms'] / 1e3)} | {fmt(r['upload_before_ms'] / 1e3)} | "
-            f"{fmt(r['upload_after_ms'] / 1e3)} |")
+            f"{fmt(r['cloud_report_given_ms'] / 1e3)} | {fmt(r['upload_twice_ms'] / 1e3)} | "
+            f"{fmt(r['upload_once_ms'] / 1e3)} |")
     return out
 
 
