@@ -2,14 +2,13 @@
 // (bounding box, degenerate faces, mean edge length) and topology.
 #include "heatgeo/report.h"
 
-#include "heatgeo/error.h"
-
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <memory>
 #include <vector>
 
+#include "heatgeo/error.h"
 
 namespace heatgeo::core {
 namespace {

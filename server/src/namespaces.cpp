@@ -253,8 +253,7 @@ NamespacedUpload Namespaces::upload(const std::string& owner, const core::Mesh& 
   NamespacedUpload out;
   try {
     if (prepare) {
-      out.content =
-          registry_.upload(owner, mesh, canonical, cid, options, report, deadline, cloud);
+      out.content = registry_.upload(owner, mesh, canonical, cid, options, report, deadline, cloud);
     } else {
       auto stored = registry_.store(mesh, canonical, cid, options, report);
       out.content = {std::move(stored.meta), stored.created, 0, 0};

@@ -179,8 +179,8 @@ UploadService::Parsed UploadService::parse(const UploadRequest& req, const Princ
         }
         CloudPtr cloud;
         if (read.mesh.faces.empty()) {
-          cloud = core::triangulateCloud(read.mesh,
-                                         static_cast<unsigned>(ctx_.config.prepare_threads));
+          cloud =
+              core::triangulateCloud(read.mesh, static_cast<unsigned>(ctx_.config.prepare_threads));
         }
         json report = reportJson(core::makeReport(read.mesh, read.stats, cloud.get()));
         parsed.emplace(Parsed{std::move(read.mesh), std::move(report), std::move(cloud)});

@@ -5,9 +5,9 @@
 #include <string>
 
 #include "heat/solver_impl.h"
+#include "heatgeo/error.h"
 #include "parallel.h"
 #include "tuning.h"
-#include "heatgeo/error.h"
 
 namespace heatgeo::core {
 

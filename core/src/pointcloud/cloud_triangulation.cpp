@@ -1,8 +1,8 @@
 // A point cloud's local triangulations, computed once for its report and
 // its preparation (point_cloud.h).
+#include "../tuning.h"
 #include "heatgeo/point_cloud.h"
 #include "heatgeo/topology.h"
-#include "../tuning.h"
 
 namespace heatgeo::core {
 

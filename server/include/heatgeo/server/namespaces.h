@@ -82,8 +82,8 @@ class Namespaces {
   NamespacedUpload upload(const std::string& owner, const core::Mesh& mesh,
                           const MeshOptions& options, const nlohmann::json& report,
                           Clock::time_point deadline,
-                          const std::function<void(std::uint64_t)>& admit = {},
-                          bool prepare = true, const CloudPtr& cloud = {});
+                          const std::function<void(std::uint64_t)>& admit = {}, bool prepare = true,
+                          const CloudPtr& cloud = {});
 
   // Drops the owner's reference; the blob and the prepared solver go with the
   // last one. False when the owner has no such mesh.
