@@ -32,6 +32,8 @@
 
 namespace heatgeo::core {
 
+struct CloudTriangulation;  // point_cloud.h
+
 enum class BoundaryCondition {
   kNeumann,    // zero normal derivative; the default of the plain method
   kDirichlet,  // u = 0 on the boundary (a source set with weight on a boundary
@@ -124,6 +126,12 @@ struct PrepareOptions {
   // Told of each phase as it starts (PrepareProgress); unset: no calls, no
   // cost. Results do not depend on it.
   PrepareProgress progress;
+  // A point cloud's triangulateCloud() result (point_cloud.h) when the
+  // caller has it already, as an upload that reported on the cloud does:
+  // prepare then skips that step. It must be this cloud's (its points
+  // equal, else Error(kInvalidInput)); ignored for a mesh. Unset: prepare
+  // triangulates the cloud itself.
+  std::shared_ptr<const CloudTriangulation> cloud;
 };
 
 // A source is a vertex, a surface point, or a position in space that
@@ -167,6 +175,8 @@ struct PrepareStats {
   // Far-field trust by an absolute floor rather than relative to the peak
   // (the heat factors passed their range check; docs/algorithm.md).
   bool full_range_heat = false;
+  // A point cloud: congruent copies of its faces merged for the queries.
+  std::size_t merged_faces = 0;
   double prepare_ms = 0;  // total, operators included
   double locator_ms = 0;  // building the closest-point index (SurfaceLocator)
 };
@@ -245,8 +255,10 @@ class HeatSolver {
 
   // The closest surface point to each of `points`, exactly (to round-off;
   // see surface_locator.h), on up to `threads` threads (0: the solver's
-  // budget). Throws Error(kInvalidInput) for a non-finite coordinate, and
-  // on a point cloud, which has no surface.
+  // budget). On a point cloud, which has no surface: the nearest cloud point
+  // (ClosestPoint::vertex, lowest index among ties), from a k-d tree. Throws
+  // Error(kInvalidInput) for a coordinate not finite or beyond
+  // SurfaceLocator::kMaxCoordinate in magnitude.
   std::vector<ClosestPoint> nearest(std::span<const Vec3> points, unsigned threads = 0) const;
 
   // The value of a per-vertex field at a surface point (barycentric

@@ -582,9 +582,17 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   if (!mesh.faces.empty()) return prepareOn(mesh, mesh, options);
   // A point cloud: the tufted Laplacian of its local triangulations.
   const auto start = Clock::now();
-  validatePointCloud(mesh);
-  const Mesh soup = localTriangulationSoup(mesh.vertices, tuning::kCloudNeighbors,
-                                           detail::resolveThreads(options.threads));
+  std::shared_ptr<const CloudTriangulation> cloud = options.cloud;
+  if (!cloud) {
+    cloud = triangulateCloud(mesh, detail::resolveThreads(options.threads));
+  } else {
+    validatePointCloud(mesh);
+    if (cloud->soup.vertices != mesh.vertices) {
+      throw Error(ErrorCode::kInvalidInput,
+                  "PrepareOptions::cloud is the triangulation of another cloud");
+    }
+  }
+  const Mesh& soup = cloud->soup;
   if (soup.faces.empty()) {
     throw Error(ErrorCode::kInvalidMesh,
                 "point cloud spans no surface (its points are collinear or coincident)");
@@ -665,6 +673,12 @@ std::shared_ptr<HeatSolver> HeatSolver::prepareOn(const Mesh& input, const Mesh&
   const Systems systems =
       impl->default_threads >= 2 ? factorSideBySide(job, *impl) : factorSerial(job, *impl);
   if (op.mesh != &mesh) impl->intrinsic_faces = std::move(op.intrinsic.faces);
+  if (cloud) {
+    // The soup holds a triangle once from each corner that finds it, and
+    // the cover doubles it: one copy for the queries (face_merge.cpp).
+    impl->stats.merged_faces =
+        heat::mergeCongruentFaces(op.lengths, n_op, impl->intrinsic_faces, impl->face_gradient);
+  }
   finish(options, systems, op, h, config, *impl);
   setQueryOrder(*impl);
   impl->bytes = countBytes(*impl);
