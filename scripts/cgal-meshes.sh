@@ -4,7 +4,7 @@ set -euo pipefail
 dest="${1:?usage: cgal-meshes.sh DEST}"
 archive=/usr/share/doc/libcgal-dev/data.tar.gz
 mkdir -p "$dest"
-names=(elephant cow fandisk blobby_3cc elephant-with-holes cube_quad sphere966)
+names=(elephant cow fandisk blobby_3cc elephant-with-holes cube_quad sphere966 bull)
 members=()
 for n in "${names[@]}"; do
   [[ -s "$dest/$n.off" ]] || members+=("data/meshes/$n.off")

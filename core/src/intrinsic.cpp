@@ -145,7 +145,7 @@ void link(Halfedges& he, std::size_t a, std::size_t b) {
 // `touched`, when given, collects the faces the flips rewrote.
 class Flipper {
  public:
-  explicit Flipper(Halfedges& he) : he_(he) {}
+  explicit Flipper(Halfedges& he, bool allow_loops = false) : he_(he), allow_loops_(allow_loops) {}
   // Keeps every halfedge's cotangent from cotangents() and recomputes only
   // those of the faces a flip rewrites: for a first pass over all edges, when
   // nothing but this flipper changes `he` (not while refining, whose splits
@@ -195,7 +195,7 @@ class Flipper {
     const std::size_t h1 = Halfedges::next(h), h2 = Halfedges::next(h1);
     const std::size_t t1 = Halfedges::next(t), t2 = Halfedges::next(t1);
     const std::uint32_t k = he.tail[h2], l = he.tail[t2];
-    if (k == l) return false;          // the new edge would be a loop: refuse
+    if (k == l && !allow_loops_) return false;  // the new edge would be a loop: refuse
     if (h / 3 == t / 3) return false;  // a face glued to itself (a tufted cover can have them)
     // Lay the two triangles out in the plane and measure the diagonal kl.
     const double c = he.length[h];
@@ -233,6 +233,7 @@ class Flipper {
   static constexpr double kUnknownCot = std::numeric_limits<double>::quiet_NaN();
 
   Halfedges& he_;
+  bool allow_loops_ = false;
   std::deque<std::size_t> queue_;
   std::vector<char> queued_;
   std::vector<double> cot_;  // see cacheCotangents; NaN: recompute
@@ -271,8 +272,8 @@ IntrinsicTriangulation output(const Halfedges& he, const EdgeLengths& lengths) {
 
 }  // namespace
 
-void detail::flipAll(Halfedges& he, std::size_t& flips) {
-  Flipper flipper(he);
+void detail::flipAll(Halfedges& he, std::size_t& flips, bool allow_loops) {
+  Flipper flipper(he, allow_loops);
   flipper.cacheCotangents();
   for (std::size_t h = 0; h < he.tail.size(); ++h) {
     if (he.twin[h] >= 0 && static_cast<std::size_t>(he.twin[h]) > h) flipper.push(h);

@@ -34,8 +34,10 @@ struct Halfedges {
 Halfedges unglued(const std::vector<Triangle>& faces, const EdgeLengths& lengths);
 
 // Flips every glued edge of `he` until Delaunay (or the flip budget of
-// intrinsicDelaunay runs out); adds the flips made to `flips`.
-void flipAll(Halfedges& he, std::size_t& flips);
+// intrinsicDelaunay runs out); adds the flips made to `flips`. A flip whose
+// new edge would be a loop (both faces' apexes one vertex) is refused unless
+// `allow_loops`: then faces may repeat a vertex.
+void flipAll(Halfedges& he, std::size_t& flips, bool allow_loops = false);
 
 // The triangulation `he` describes, with its statistics.
 IntrinsicTriangulation finished(const Halfedges& he, const EdgeLengths& lengths, std::size_t flips,

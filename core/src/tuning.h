@@ -20,6 +20,11 @@ namespace heatgeo::core::tuning {
 // mean relative error) but cost on random samples (a nonuniform sphere: 3.25%
 // at 20 vs 2.07%) and irregular ones (sphere966 at 12: 2.90% vs 1.92%).
 constexpr std::size_t kCloudNeighbors = 30;
+// Of those, the nearest this many give the tangent plane (PCA): all 30 tilt
+// it across creases and thin parts (nine real meshes' vertices as clouds,
+// summed mean relative errors: 48.2% with 30, 45.9% with 12, 46.0% with 15,
+// 45.5% with 10, which costs elephant 3.21% against 2.80%).
+constexpr std::size_t kCloudTangentNeighbors = 12;
 // Points per leaf of the clouds' k-d trees (nanoflann's usual range is 10
 // to 50): small leaves suit the few-neighbour searches made of them.
 constexpr std::size_t kCloudTreeLeaf = 16;

@@ -1,7 +1,8 @@
 // The point-cloud Laplacian (Sharp & Crane 2020, Sec. 5) on the vertices of
 // real meshes, against CGAL's exact geodesics on the mesh itself: mean
-// relative error at most 2.5%, and with Gaussian noise of 0.1 × the mean
-// spacing added to the points at most 1.5 × the noiseless error.
+// relative error within each case's bound (the 2.5% target where it is met),
+// and with Gaussian noise of 0.1 × the mean spacing added to the points at
+// most 1.5 × the noiseless error.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -25,13 +26,14 @@ using heatgeo::core::HeatSolver;
 using heatgeo::core::Mesh;
 using heatgeo::core::Source;
 
-// Mean relative error over three spread sources of the cloud `points`
-// against exact distances on `mesh` (whose vertices the points stand for).
+// Mean relative error over five spread sources of the cloud `points`
+// against exact distances on `mesh` (whose vertices the points stand for),
+// the sources bench/cloud_accuracy.sh takes.
 double cloudError(const Mesh& mesh, ExactGeodesics& exact, const Mesh& cloud) {
   const auto solver = HeatSolver::prepare(cloud);
   double sum = 0;
   const std::size_t n = mesh.numVertices();
-  const int count = 3;
+  const int count = 5;
   for (int i = 0; i < count; ++i) {
     const std::vector<Source> set{Source::atVertex(static_cast<std::uint32_t>(i * n / count))};
     const auto e = compareDistances(solver->distance(set), exact.distances(set));
@@ -52,15 +54,19 @@ std::ostream& operator<<(std::ostream& os, const CloudCase& c) {
   return os << c.file;
 }
 
-// Measured (kCloudNeighbors = 30, t = h² from the local triangles' mean edge
-// length): the bound is the 2.5% target where it is met, else the measured
-// error plus a fifth.
+// Measured (k = 30 for the triangulations, 12 for the tangent planes, t =
+// h², each triangle once, loop flips in the cover; five sources): each bound
+// is the measured error plus about a seventh. fandisk and sphere966 meet the
+// 2.5% target; bull and elephant do not.
 const CloudCase kCases[] = {
-    {"fandisk.off", 0.025, "creases, 6.5k points: 2.07% (the mesh itself: 1.26%)"},
-    {"sphere966.off", 0.025, "irregular vertices: 1.92% (the mesh: 1.96%)"},
-    {"elephant.off", 0.042,
-     "2.8k points with thin trunk, legs and ears a few spacings across: 3.46% (the mesh: "
-     "2.32%), over the 2.5% target"},
+    {"fandisk.off", 0.020, "creases, 6.5k points: 1.73% (the mesh itself: 1.20%)"},
+    {"sphere966.off", 0.020, "irregular vertices: 1.74% (the mesh: 0.79%)"},
+    {"bull.off", 0.035,
+     "6.2k points whose spacing varies tenfold: 3.06%, over the target (7.4% when the "
+     "cover's obtuse pockets kept negative weights; the mesh: 1.11%)"},
+    {"elephant.off", 0.032,
+     "2.8k points with thin trunk, legs and ears a few spacings across: 2.80% (the mesh: "
+     "2.91%), over the 2.5% target"},
 };
 
 class CloudAccuracy : public ::testing::TestWithParam<CloudCase> {};

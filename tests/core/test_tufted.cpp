@@ -96,6 +96,43 @@ TEST(Tufted, BoundaryEdgeGluesFrontToBack) {
   }
 }
 
+// One obtuse triangle (120° at the apex): its cover's front and back are
+// glued along each side, and across the long side the two apex angles sum
+// to 240°. Only a loop flip (apex to itself) makes that edge Delaunay.
+TEST(Tufted, LoopFlipsCloseAnObtusePocket) {
+  const double s = std::sqrt(3.0) / 2;
+  const Mesh mesh{{{-s, 0, 0}, {s, 0, 0}, {0, 0.5, 0}}, {{0, 1, 2}}};
+  const EdgeLengths lengths = edgeLengths(mesh);
+  const IntrinsicTriangulation kept = tuftedDelaunay(mesh, lengths);
+  EXPECT_EQ(kept.non_delaunay_edges, 1u);
+  const IntrinsicTriangulation looped = tuftedDelaunay(mesh, lengths, nullptr, true);
+  EXPECT_EQ(looped.non_delaunay_edges, 0u);
+  EXPECT_EQ(looped.flips, 1u);
+  ASSERT_EQ(looped.faces.size(), 2u);
+  double area = 0;
+  for (std::size_t f = 0; f < 2; ++f) {
+    const Triangle& t = looped.faces[f];
+    EXPECT_TRUE(t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) << f;  // a loop at the apex
+    const auto& l = looped.lengths.lengths[f];
+    const double p = 0.5 * (l[0] + l[1] + l[2]);
+    area += std::sqrt(p * (p - l[0]) * (p - l[1]) * (p - l[2]));
+  }
+  // The flip keeps the cover's area: twice the triangle's (√3/2 · 1/2).
+  EXPECT_NEAR(area, 2 * s * 0.5, 1e-9);
+  // Operators on the looped cover: the loop carries no weight, L·1 = 0.
+  Mesh cover{mesh.vertices, looped.faces};
+  const SparseMatrix lap = cotanLaplacian(cover, looped.lengths);
+  const Eigen::VectorXd ones = Eigen::VectorXd::Ones(3);
+  EXPECT_LT((lap * ones).cwiseAbs().maxCoeff(), 1e-12);
+  for (int k = 0; k < lap.outerSize(); ++k) {
+    for (SparseMatrix::InnerIterator it(lap, k); it; ++it) {
+      if (it.row() != it.col()) {
+        EXPECT_LE(it.value(), 1e-12);  // L = -Lc: nonnegative weights
+      }
+    }
+  }
+}
+
 TEST(Tufted, AutoPicksTuftedOnSoupAndMatchesGreatCircles) {
   const Mesh clean = icosphere(4);
   const Mesh soup = soupOf(clean);

@@ -29,7 +29,8 @@ std::vector<std::vector<std::uint32_t>> nearestNeighbors(const std::vector<Vec3>
 
 // The local triangulations' soup (Sec. 5.1): for each point, the triangles
 // (point, a, b) of the Delaunay triangulation of its k nearest neighbours
-// mapped to its PCA tangent plane that have the point as a corner (the cell
+// mapped to its tangent plane (PCA of the nearest
+// tuning::kCloudTangentNeighbors) that have the point as a corner (the cell
 // of the point in their Voronoi diagram, by clipping). A neighbour is mapped
 // along its tangent direction at its 3D distance from the point, not
 // orthographically: projection pulls points from across thin parts and
@@ -37,7 +38,7 @@ std::vector<std::vector<std::uint32_t>> nearestNeighbors(const std::vector<Vec3>
 // 5.8% mean relative error projected, 3.5% mapped, k = 30). Neighbours
 // within 1e-9 of the k-th neighbour's distance of the point are
 // skipped (coincident points get no triangle together). Faces index
-// `points`; a triangle appears once from each corner that finds it.
+// `points`; each triangle appears once, however many of its corners find it.
 Mesh localTriangulationSoup(const std::vector<Vec3>& points, std::size_t k, unsigned threads = 1);
 
 struct PointSpacing {

@@ -42,10 +42,11 @@ struct TuftedCover {
 TuftedCover tuftedCover(const Mesh& mesh, const EdgeLengths& lengths,
                         const SortedHalfedges* sorted = nullptr);
 
-// tuftedCover, then intrinsic Delaunay flips on it (intrinsicDelaunayGlued):
-// 2F faces over the input's vertices.
+// tuftedCover, then intrinsic Delaunay flips on it (intrinsicDelaunayGlued,
+// loops as `allow_loops` says): 2F faces over the input's vertices.
 IntrinsicTriangulation tuftedDelaunay(const Mesh& mesh, const EdgeLengths& lengths,
-                                      const SortedHalfedges* sorted = nullptr);
+                                      const SortedHalfedges* sorted = nullptr,
+                                      bool allow_loops = false);
 
 struct TuftedOperators {
   SparseMatrix laplacian;  // PSD, L·1 = 0, as cotanLaplacian (operators.h)

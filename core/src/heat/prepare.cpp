@@ -220,14 +220,16 @@ struct OperatorMesh {
 
 // Flips (and refines) the input's triangulation as options.laplacian asks,
 // into `op`; records the flips' statistics and whether X takes ∇(log u).
-void intrinsicStep(const Mesh& mesh, const PrepareOptions& options, bool tufted,
+void intrinsicStep(const Mesh& mesh, const PrepareOptions& options, bool tufted, bool cloud,
                    SortedHalfedges& halfedges, double h, OperatorMesh& op, Impl& impl) {
   const auto idt_start = Clock::now();
   const std::size_t n = mesh.vertices.size();
   IntrinsicTriangulation idt;
   bool small_mesh = false;  // under kRefineMinVertices vertices, with a size bound
   if (tufted) {
-    idt = tuftedDelaunay(mesh, op.lengths, &halfedges);
+    // A cloud's soup repeats no triangle: its loop flips close the pockets
+    // at its boundary edges (intrinsicDelaunayGlued).
+    idt = tuftedDelaunay(mesh, op.lengths, &halfedges, /*allow_loops=*/cloud);
     impl.stats.laplacian = LaplacianKind::kTufted;
   } else if (options.laplacian == LaplacianKind::kIntrinsicDelaunayRefined ||
              options.laplacian == LaplacianKind::kAuto) {
@@ -638,7 +640,7 @@ std::shared_ptr<HeatSolver> HeatSolver::prepareOn(const Mesh& input, const Mesh&
       (options.laplacian == LaplacianKind::kAuto && needsTufted(mesh, input_halfedges));
   if (tufted || options.laplacian != LaplacianKind::kCotan) {
     progress(PreparePhase::kIntrinsic);
-    intrinsicStep(mesh, options, tufted, input_halfedges, h, op, *impl);
+    intrinsicStep(mesh, options, tufted, cloud, input_halfedges, h, op, *impl);
   }
   // From here on every per-vertex quantity covers the operators' vertices.
   const std::size_t n_op = op.mesh->vertices.size();

@@ -1,14 +1,15 @@
 // The point-cloud Laplacian's local triangulations (point_cloud.h).
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <string>
 
 #include "../parallel.h"
-#include "kd_tree.h"
 #include "heatgeo/error.h"
 #include "heatgeo/point_cloud.h"
+#include "kd_tree.h"
 
 namespace heatgeo::core {
 namespace {
@@ -87,6 +88,43 @@ void delaunayStar(const std::vector<std::array<double, 2>>& q, double box,
   }
 }
 
+// The stars' triangles, each once (in the orientation of the first star
+// that has it, in point order): a triangle found from two or three of its
+// corners would glue copies of itself into the cover, pockets that only
+// loop flips make Delaunay and whose loop faces' gradients then run across
+// the true one (nine real meshes' vertices as clouds, summed mean relative
+// errors: 50.1% with repeats, 48.2% once; sphere966 4.16% against 1.74%).
+Mesh uniqueTriangles(
+    const std::vector<Vec3>& points,
+    const std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>>& star) {
+  struct Keyed {
+    std::array<std::uint32_t, 3> key;  // sorted corners
+    Triangle face;
+  };
+  std::vector<Keyed> all;
+  std::size_t total = 0;
+  for (const auto& s : star) total += s.size();
+  all.reserve(total);
+  for (std::size_t i = 0; i < star.size(); ++i) {
+    for (const auto& [a, b] : star[i]) {
+      if (a == b) continue;
+      const Triangle t{static_cast<std::uint32_t>(i), a, b};
+      std::array<std::uint32_t, 3> key = t;
+      std::sort(key.begin(), key.end());
+      all.push_back({key, t});
+    }
+  }
+  std::stable_sort(all.begin(), all.end(),
+                   [](const Keyed& x, const Keyed& y) { return x.key < y.key; });
+  Mesh soup;
+  soup.vertices = points;
+  soup.faces.reserve(all.size() / 2);
+  for (std::size_t j = 0; j < all.size(); ++j) {
+    if (j == 0 || all[j].key != all[j - 1].key) soup.faces.push_back(all[j].face);
+  }
+  return soup;
+}
+
 }  // namespace
 
 void validatePointCloud(const Mesh& cloud) {
@@ -126,7 +164,9 @@ Mesh localTriangulationSoup(const std::vector<Vec3>& points, std::size_t k, unsi
         if (nb.empty()) return;
         const Eigen::Vector3d p(points[i][0], points[i][1], points[i][2]);
         const double far2 = dist2.back();
-        const std::size_t nn = nb.size();
+        // The tangent plane from the nearest few: the k for the triangulation
+        // reach across creases and thin parts, which tilts a plane fit to all.
+        const std::size_t nn = std::min(nb.size(), tuning::kCloudTangentNeighbors);
         Eigen::Vector3d mean = p;
         for (std::size_t jj = 0; jj < nn; ++jj) {
           const auto j = nb[jj];
@@ -164,17 +204,7 @@ Mesh localTriangulationSoup(const std::vector<Vec3>& points, std::size_t k, unsi
         delaunayStar(q, 1e3 * std::sqrt(far2), tris);
         for (const auto& [a, b] : tris) star[i].emplace_back(which[a], which[b]);
       });
-  Mesh soup;
-  soup.vertices = points;
-  std::size_t total = 0;
-  for (const auto& s : star) total += s.size();
-  soup.faces.reserve(total);
-  for (std::size_t i = 0; i < n; ++i) {
-    for (const auto& [a, b] : star[i]) {
-      if (a != b) soup.faces.push_back({static_cast<std::uint32_t>(i), a, b});
-    }
-  }
-  return soup;
+  return uniqueTriangles(points, star);
 }
 
 PointSpacing pointSpacing(const std::vector<Vec3>& points, unsigned threads) {

@@ -14,7 +14,7 @@ using detail::unglued;
 IntrinsicTriangulation intrinsicDelaunayGlued(const std::vector<Triangle>& faces,
                                               const EdgeLengths& lengths,
                                               const std::vector<std::int64_t>& twins,
-                                              std::size_t num_vertices) {
+                                              std::size_t num_vertices, bool allow_loops) {
   const std::size_t nh = faces.size() * 3;
   if (lengths.lengths.size() != faces.size() || twins.size() != nh) {
     throw Error(ErrorCode::kInvalidInput,
@@ -32,7 +32,7 @@ IntrinsicTriangulation intrinsicDelaunayGlued(const std::vector<Triangle>& faces
     he.twin[h] = twins[h];
   }
   std::size_t flips = 0;
-  flipAll(he, flips);
+  flipAll(he, flips, allow_loops);
   return finished(he, lengths, flips, num_vertices);
 }
 }  // namespace heatgeo::core

@@ -114,9 +114,10 @@ TuftedCover tuftedCover(const Mesh& mesh, const EdgeLengths& lengths,
 }
 
 IntrinsicTriangulation tuftedDelaunay(const Mesh& mesh, const EdgeLengths& lengths,
-                                      const SortedHalfedges* sorted) {
+                                      const SortedHalfedges* sorted, bool allow_loops) {
   const TuftedCover cover = tuftedCover(mesh, lengths, sorted);
-  return intrinsicDelaunayGlued(cover.faces, cover.lengths, cover.twins, mesh.vertices.size());
+  return intrinsicDelaunayGlued(cover.faces, cover.lengths, cover.twins, mesh.vertices.size(),
+                                allow_loops);
 }
 
 TuftedOperators tuftedLaplacian(const Mesh& mesh) {
