@@ -96,9 +96,12 @@ def main():
         clean, noisy = root / f"{stem}-clean", root / f"{stem}-noise"
         row = {"mesh": r["mesh"], "points": r["points"]}
         for m in METHODS:
-            row[m] = stats(clean, m)
+            # A peer's files count only with its run's record (a stale one
+            # from older clouds is removed by cloud_accuracy.sh).
+            use = m != "gc" or f"{stem}-clean" in peer
+            row[m] = stats(clean, m) if use else None
             if m != "mesh":
-                row[m + "_noise"] = stats(noisy, m)
+                row[m + "_noise"] = stats(noisy, m) if use else None
         row["prepare_ms"] = {"heatgeo": r["prepare_ms"],
                              "gc": peer.get(f"{stem}-clean", {}).get("prepare_ms")}
         row["noise_sigma"] = by_case[f"{stem}-noise"]["noise_sigma"]
