@@ -62,8 +62,8 @@ const CloudCase kCases[] = {
     {"fandisk.off", 0.020, "creases, 6.5k points: 1.73% (the mesh itself: 1.20%)"},
     {"sphere966.off", 0.020, "irregular vertices: 1.74% (the mesh: 0.79%)"},
     {"bull.off", 0.035,
-     "6.2k points whose spacing varies tenfold: 3.06%, over the target (7.4% when the "
-     "cover's obtuse pockets kept negative weights; the mesh: 1.11%)"},
+     "6.2k points whose spacing varies tenfold: 3.06%, over the target (7.4% with the "
+     "cover's obtuse pockets left non-Delaunay; the mesh: 1.11%)"},
     {"elephant.off", 0.032,
      "2.8k points with thin trunk, legs and ears a few spacings across: 2.80% (the mesh: "
      "2.91%), over the 2.5% target"},
