@@ -180,6 +180,10 @@ constexpr double kExactEdgeSlack = 1e-12;
 // the square of the miss, under 1e-14 of the edge, and a ray through a flat
 // vertex reaches what lies behind it from either side.
 constexpr double kExactVertexSlack = 1e-7;
+// A saddle emits into the cone where geodesics through it may go on,
+// widened by this angle (radians) on each side: far above the round-off of
+// the arrival's direction (1e-13), far below the cones of real saddles.
+constexpr double kExactConeSlack = 1e-9;
 // ExactOptions::poll is called every this many window events: about a
 // millisecond of work, so a time limit is kept to within that.
 constexpr std::size_t kExactPollEvents = 4096;

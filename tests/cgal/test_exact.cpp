@@ -145,3 +145,19 @@ TEST(ExactVsCgal, SeveralComponents) {
   const Mesh mesh = loadMesh("blobby_3cc.off");
   expectMatchesCgal(mesh, {vertices({0}), {Source::atPoint(50, {0.3, 0.3, 0.4})}});
 }
+
+TEST(ExactVsCgal, NearlyFlatSaddles) {
+  // A plate with shallow bumps and dips: most interior vertices are saddles
+  // whose angle sum exceeds 2π by 1e-6 to 1e-2, so geodesics graze them from
+  // every direction and each emits only into its narrow cone.
+  Mesh mesh = heatgeo::core::irregularSquare(40, 1.0, 0.3, 5);
+  for (auto& p : mesh.vertices) {
+    p[2] = 0.02 * std::sin(13 * p[0]) * std::sin(11 * p[1]) + 0.004 * std::sin(41 * p[0] + 29 * p[1]);
+  }
+  const auto n = static_cast<std::uint32_t>(mesh.numVertices());
+  expectMatchesCgal(mesh, {vertices({n / 2 + 20}), vertices({3, n - 5}),
+                           {Source::atPoint(700, {0.2, 0.3, 0.5})}});
+  // The torus' inner half is all saddles of large excess.
+  const Mesh torus = heatgeo::core::torus(48, 24, 1.0, 0.4);
+  expectMatchesCgal(torus, {vertices({0}), vertices({30, 600})});
+}

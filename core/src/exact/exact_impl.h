@@ -31,16 +31,26 @@ namespace heatgeo::core {
 
 struct ExactGeodesics::Impl {
   Mesh mesh;
-  std::vector<std::uint32_t> twin;     // per halfedge: the other face's halfedge, or kNone
-  std::vector<std::uint32_t> edge;     // per halfedge: its edge (twins share one)
+  std::vector<std::uint32_t> twin;       // per halfedge: the other face's halfedge, or kNone
+  std::vector<std::uint32_t> edge;       // per halfedge: its edge (twins share one)
   std::vector<std::uint32_t> edge_half;  // per edge: the halfedge whose frame it is kept in
-  std::vector<double> len;             // per halfedge
-  std::vector<exact::Point2> apex;     // per halfedge: the third corner in its frame
-  std::vector<std::uint8_t> pseudo;    // per vertex: saddle, boundary or degenerate-face vertex
-  std::vector<std::uint8_t> flat_face; // per face: zero area, windows do not enter
+  // Per halfedge: its frame against its edge's (edge_half's): the same, the
+  // y axis mirrored (a twin running the same way), or both axes reversed.
+  static constexpr std::uint8_t kOwn = 0, kMirrored = 1, kReversed = 2;
+  std::vector<std::uint8_t> frame;
+  std::vector<double> len;              // per halfedge
+  std::vector<exact::Point2> apex;      // per halfedge: the third corner in its frame
+  std::vector<std::uint8_t> pseudo;     // per vertex: saddle, boundary or degenerate-face vertex
+  std::vector<std::uint8_t> flat_face;  // per face: zero area, windows do not enter
   // Per vertex, the halfedges opposite it (one per incident face), CSR.
   std::vector<std::uint32_t> opp_start;
   std::vector<std::uint32_t> opp;
+  // Interior saddles whose faces form one consistently oriented fan: their
+  // angle sum, NaN for every other vertex (which emits in all directions).
+  std::vector<double> cone_total;
+  // Per halfedge out of such a saddle: the angle of its direction around
+  // the saddle, counterclockwise from one of its edges; NaN elsewhere.
+  std::vector<double> fan;
 
   std::uint32_t from(std::uint32_t h) const { return mesh.faces[h / 3][h % 3]; }
   std::uint32_t to(std::uint32_t h) const { return mesh.faces[h / 3][(h % 3 + 1) % 3]; }

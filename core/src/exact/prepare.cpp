@@ -2,6 +2,7 @@
 // pseudo-source flags; the source checks and accessors.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <string>
 
@@ -41,6 +42,13 @@ void pairTwins(const Mesh& mesh, ExactGeodesics::Impl& impl) {
     impl.edge[h] = static_cast<std::uint32_t>(impl.edge_half.size());
     if (impl.twin[h] != kNone) impl.edge[impl.twin[h]] = impl.edge[h];
     impl.edge_half.push_back(h);
+  }
+  impl.frame.assign(impl.twin.size(), ExactGeodesics::Impl::kOwn);
+  for (std::uint32_t h = 0; h < impl.twin.size(); ++h) {
+    const std::uint32_t h0 = impl.edge_half[impl.edge[h]];
+    if (h0 == h) continue;
+    impl.frame[h] = impl.from(h0) == impl.from(h) ? ExactGeodesics::Impl::kMirrored
+                                                  : ExactGeodesics::Impl::kReversed;
   }
 }
 
@@ -90,6 +98,52 @@ void flagPseudoSources(const Mesh& mesh, ExactGeodesics::Impl& impl) {
   for (std::uint32_t h = 0; h < impl.twin.size(); ++h) impl.opp[fill[impl.third(h)]++] = h;
 }
 
+// Walks the fan of every interior saddle counterclockwise (halfedge g out of
+// v, then the twin of the face's edge back into v) and numbers its
+// directions by angle. A vertex whose walk does not close over all its faces
+// (a boundary, a nonmanifold fan, a twin running the same way) keeps NaN.
+void buildFans(ExactGeodesics::Impl& impl) {
+  const std::size_t nv = impl.pseudo.size();
+  impl.cone_total.assign(nv, std::numeric_limits<double>::quiet_NaN());
+  impl.fan.assign(impl.twin.size(), std::numeric_limits<double>::quiet_NaN());
+  std::vector<std::uint8_t> blocked(nv, 0);
+  for (std::uint32_t h = 0; h < impl.twin.size(); ++h) {
+    if (impl.twin[h] == kNone || impl.flat_face[h / 3]) {
+      blocked[impl.from(h)] = 1;
+      blocked[impl.to(h)] = 1;
+    }
+  }
+  for (std::uint32_t v = 0; v < nv; ++v) {
+    if (!impl.pseudo[v] || blocked[v] || impl.opp_start[v] == impl.opp_start[v + 1]) continue;
+    const std::uint32_t degree = impl.opp_start[v + 1] - impl.opp_start[v];
+    const std::uint32_t start = ExactGeodesics::Impl::prev(impl.opp[impl.opp_start[v]]);
+    std::uint32_t g = start;
+    double around = 0;
+    std::uint32_t steps = 0;
+    bool closed = false;
+    while (steps < degree) {
+      impl.fan[g] = around;
+      around += std::atan2(impl.apex[g].y, impl.apex[g].x);
+      ++steps;
+      const std::uint32_t t = impl.twin[ExactGeodesics::Impl::prev(g)];
+      if (t == kNone || impl.from(t) != v) break;
+      if (t == start) {
+        closed = true;
+        break;
+      }
+      g = t;
+    }
+    if (closed && steps == degree) {
+      impl.cone_total[v] = around;
+    } else {
+      for (std::uint32_t i = impl.opp_start[v]; i < impl.opp_start[v + 1]; ++i) {
+        impl.fan[ExactGeodesics::Impl::prev(impl.opp[i])] =
+            std::numeric_limits<double>::quiet_NaN();
+      }
+    }
+  }
+}
+
 }  // namespace
 
 void prepare(const Mesh& mesh, ExactGeodesics::Impl& impl) {
@@ -98,6 +152,7 @@ void prepare(const Mesh& mesh, ExactGeodesics::Impl& impl) {
   pairTwins(mesh, impl);
   layOut(mesh, impl);
   flagPseudoSources(mesh, impl);
+  buildFans(impl);
 }
 
 }  // namespace exact
@@ -108,15 +163,20 @@ ExactGeodesics::ExactGeodesics(const Mesh& mesh) : impl_(std::make_unique<Impl>(
 
 ExactGeodesics::~ExactGeodesics() = default;
 
-std::size_t ExactGeodesics::numVertices() const { return impl_->mesh.vertices.size(); }
-std::size_t ExactGeodesics::numFaces() const { return impl_->mesh.faces.size(); }
+std::size_t ExactGeodesics::numVertices() const {
+  return impl_->mesh.vertices.size();
+}
+std::size_t ExactGeodesics::numFaces() const {
+  return impl_->mesh.faces.size();
+}
 
 std::size_t ExactGeodesics::bytesHeld() const {
   const Impl& m = *impl_;
   return m.mesh.vertices.capacity() * sizeof(Vec3) + m.mesh.faces.capacity() * sizeof(Triangle) +
-         m.twin.capacity() * 4 + m.edge.capacity() * 4 + m.edge_half.capacity() * 4 + m.len.capacity() * 8 + m.apex.capacity() * sizeof(exact::Point2) +
-         m.pseudo.capacity() + m.flat_face.capacity() + m.opp_start.capacity() * 4 +
-         m.opp.capacity() * 4 + sizeof(Impl);
+         m.twin.capacity() * 4 + m.edge.capacity() * 4 + m.edge_half.capacity() * 4 +
+         m.len.capacity() * 8 + m.apex.capacity() * sizeof(exact::Point2) + m.pseudo.capacity() +
+         m.flat_face.capacity() + m.frame.capacity() + m.opp_start.capacity() * 4 +
+         m.opp.capacity() * 4 + m.cone_total.capacity() * 8 + m.fan.capacity() * 8 + sizeof(Impl);
 }
 
 void ExactGeodesics::checkSources(std::span<const Source> sources) const {
@@ -146,13 +206,13 @@ void ExactGeodesics::checkSources(std::span<const Source> sources) const {
       }
       sum += b;
     }
-    if (!(sum > 0)) throw Error(ErrorCode::kInvalidInput, which + "barycentric weights sum to zero");
+    if (!(sum > 0))
+      throw Error(ErrorCode::kInvalidInput, which + "barycentric weights sum to zero");
   }
 }
 
 std::vector<double> ExactGeodesics::distance(std::span<const Source> sources,
-                                             const ExactOptions& options,
-                                             ExactStats* stats) const {
+                                             const ExactOptions& options, ExactStats* stats) const {
   checkSources(sources);
   return exact::propagate(*impl_, sources, options, stats);
 }

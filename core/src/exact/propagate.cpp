@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
+#include <numbers>
 #include <vector>
 
 #include "exact/exact_impl.h"
@@ -17,15 +19,15 @@ namespace heatgeo::core::exact {
 namespace {
 
 using Impl = ExactGeodesics::Impl;
+constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 
 struct Window {
-  double key;     // least distance over the interval: sigma + |S, [b0, b1]|
-  double b0, b1;  // the interval on halfedge h, 0 <= b0 <= b1 <= len[h]
-  double sx, sy;  // the unfolded source in h's frame, sy <= 0
-  double sigma;   // the source's own distance from the nearest real source
+  double key;         // least distance over the interval: sigma + |S, [b0, b1]|
+  double b0, b1;      // the interval on halfedge h, 0 <= b0 <= b1 <= len[h]
+  double sx, sy;      // the unfolded source in h's frame, sy <= 0
+  double sigma;       // the source's own distance from the nearest real source
   std::uint32_t h;    // kNone: a vertex event (src emits when its distance is final)
   std::uint32_t src;  // the pseudo-source vertex, kNone for a surface-point source
-  std::uint32_t id;   // its record's place in its edge's records (Stored)
 };
 
 // A window as its edge keeps it, in the frame of the edge's own halfedge
@@ -49,11 +51,21 @@ struct Later {
   bool operator()(const Entry& a, const Entry& b) const { return a.key > b.key; }
 };
 
-Point2 sub(Point2 a, Point2 b) { return {a.x - b.x, a.y - b.y}; }
-double dot(Point2 a, Point2 b) { return a.x * b.x + a.y * b.y; }
-double cross(Point2 a, Point2 b) { return a.x * b.y - a.y * b.x; }
-double hypot2(double x, double y) { return std::sqrt(x * x + y * y); }
-double norm(Point2 a) { return std::sqrt(a.x * a.x + a.y * a.y); }
+Point2 sub(Point2 a, Point2 b) {
+  return {a.x - b.x, a.y - b.y};
+}
+double dot(Point2 a, Point2 b) {
+  return a.x * b.x + a.y * b.y;
+}
+double cross(Point2 a, Point2 b) {
+  return a.x * b.y - a.y * b.x;
+}
+double hypot2(double x, double y) {
+  return std::sqrt(x * x + y * y);
+}
+double norm(Point2 a) {
+  return std::sqrt(a.x * a.x + a.y * a.y);
+}
 
 // Where the ray from s through (x, 0) meets segment pq (clamped to it).
 Point2 hit(Point2 s, double x, Point2 p, Point2 q) {
@@ -88,8 +100,12 @@ class Run {
   ExactStats stats;
 
  private:
-  void relax(std::uint32_t v, double d);
+  void relax(std::uint32_t v, double d, double back = kNan);
+  void relaxFrom(const Layout& at, int j, double d, Point2 s, double lo = -std::numbers::pi);
+  double backAngle(const Layout& at, int j, Point2 s, double lo) const;
   void emitFromVertex(std::uint32_t v, double sigma);
+  void emitCone(const Layout& at, int k, double from, double to, double corner, double sigma,
+                std::uint32_t v);
   void emitFromPoint(const Layout& at, Point2 p, std::uint32_t skip_corner);
   void child(const Layout& at, int k, Point2 x0, Point2 x1, Point2 s, double sigma,
              std::uint32_t src);
@@ -99,34 +115,31 @@ class Run {
   void admit(const Window& w);
   Front canonical(const Window& w, Interval& span) const;
   Window fromCanonical(const Window& w, Interval span) const;
-  void cutByEdge(const Front& f, std::uint32_t edge, std::uint32_t newer_than,
-                 Pieces& pieces) const;
+  void cutByEdge(const Front& f, std::uint32_t edge, Pieces& pieces) const;
   Layout faceLayout(std::uint32_t h) const;
 
   const Impl& m_;
   const ExactOptions& options_;
   std::vector<double> dist_;
+  // Per pseudo-source: the fan angle (Impl::fan) pointing back along the
+  // segment that set its distance; NaN where unknown (it emits everywhere).
+  std::vector<double> back_ = std::vector<double>(m_.mesh.vertices.size(), kNan);
   std::vector<Entry> heap_;
   std::vector<Window> pool_;
   std::vector<std::uint32_t> free_;
-  std::vector<std::vector<Stored>> records_ =
-      std::vector<std::vector<Stored>>(m_.edge_half.size());
+  std::vector<std::vector<Stored>> records_ = std::vector<std::vector<Stored>>(m_.edge_half.size());
   std::size_t record_bytes_ = 0;
 };
 
 // w's front and interval in its edge's frame (the twin's frame mirrors
 // y, and x too when the twins run in opposite directions).
 Front Run::canonical(const Window& w, Interval& span) const {
-  const std::uint32_t h0 = m_.edge_half[m_.edge[w.h]];
-  if (h0 == w.h) {
+  const std::uint8_t frame = m_.frame[w.h];
+  if (frame != Impl::kReversed) {
     span = Interval{w.b0, w.b1};
-    return Front{w.sx, w.sy, w.sigma};
+    return Front{w.sx, frame == Impl::kOwn ? w.sy : -w.sy, w.sigma};
   }
   const double len = m_.len[w.h];
-  if (m_.from(h0) == m_.from(w.h)) {
-    span = Interval{w.b0, w.b1};
-    return Front{w.sx, -w.sy, w.sigma};
-  }
   span = Interval{len - w.b1, len - w.b0};
   return Front{len - w.sx, -w.sy, w.sigma};
 }
@@ -134,8 +147,7 @@ Front Run::canonical(const Window& w, Interval& span) const {
 // w cut down to `span` (in its edge's frame).
 Window Run::fromCanonical(const Window& w, Interval span) const {
   Window out = w;
-  const std::uint32_t h0 = m_.edge_half[m_.edge[w.h]];
-  if (h0 == w.h || m_.from(h0) == m_.from(w.h)) {
+  if (m_.frame[w.h] != Impl::kReversed) {
     out.b0 = span.lo;
     out.b1 = span.hi;
   } else {
@@ -146,18 +158,16 @@ Window Run::fromCanonical(const Window& w, Interval span) const {
   return out;
 }
 
-// Cuts `pieces` of front f by every record of `edge` newer than newer_than
-// (kNone: all of them).
-void Run::cutByEdge(const Front& f, std::uint32_t edge, std::uint32_t newer_than,
-                    Pieces& pieces) const {
+// Cuts `pieces` of front f by every record of `edge`.
+void Run::cutByEdge(const Front& f, std::uint32_t edge, Pieces& pieces) const {
   // f is convex along the edge: its largest value is at an end of the span.
-  const double most =
-      std::max(f.at(pieces.item[0].lo), f.at(pieces.item[pieces.count - 1].hi));
+  const double most = std::max(f.at(pieces.item[0].lo), f.at(pieces.item[pieces.count - 1].hi));
   const std::vector<Stored>& list = records_[edge];
-  const std::size_t first = newer_than == kNone ? 0 : std::size_t{newer_than} + 1;
-  for (std::size_t r = first; r < list.size() && pieces.count > 0; ++r) {
+  for (std::size_t r = 0; r < list.size() && pieces.count > 0; ++r) {
     const Stored& o = list[r];
     if (o.least >= most) continue;  // nowhere shorter than f
+    // Disjoint from what is left (most records are, at this point).
+    if (o.b1 <= pieces.item[0].lo || o.b0 >= pieces.item[pieces.count - 1].hi) continue;
     cutPieces(f, o.front, o.b0, o.b1, tuning::kExactPruneSlack, pieces);
   }
 }
@@ -171,21 +181,23 @@ void Run::admit(const Window& w) {
   pieces.item[0] = span;
   pieces.count = 1;
   const std::uint32_t e = m_.edge[w.h];
-  cutByEdge(f, e, kNone, pieces);
+  cutByEdge(f, e, pieces);
   if (pieces.count == 0) {
     ++stats.windows_pruned;
     return;
   }
   std::vector<Stored>& list = records_[e];
-  const auto id = static_cast<std::uint32_t>(list.size());
   const std::size_t held = list.capacity();
   list.push_back(Stored{f, span.lo, span.hi, w.key});
   record_bytes_ += (list.capacity() - held) * sizeof(Stored);
-  for (std::size_t i = 0; i < pieces.count; ++i) {
-    Window piece = fromCanonical(w, pieces.item[i]);
-    piece.id = id;
+  if (pieces.count == 1 && pieces.item[0].lo == span.lo && pieces.item[0].hi == span.hi) {
     ++stats.windows_created;
-    push(piece);
+    push(w);
+    return;
+  }
+  for (std::size_t i = 0; i < pieces.count; ++i) {
+    ++stats.windows_created;
+    push(fromCanonical(w, pieces.item[i]));
   }
 }
 
@@ -209,10 +221,39 @@ void Run::push(const Window& w) {
                      record_bytes_ + records_.capacity() * sizeof(std::vector<Stored>);
 }
 
-void Run::relax(std::uint32_t v, double d) {
+void Run::relax(std::uint32_t v, double d, double back) {
   if (!(d < dist_[v])) return;
   dist_[v] = d;
-  if (m_.pseudo[v]) push(Window{d, 0, 0, 0, 0, d, kNone, v, kNone});
+  if (!m_.pseudo[v]) return;
+  back_[v] = back;
+  push(Window{d, 0, 0, 0, 0, d, kNone, v});
+}
+
+// Corner j of the laid-out face reached at distance d by the straight
+// segment from s (a point in the layout's frame).
+void Run::relaxFrom(const Layout& at, int j, double d, Point2 s, double lo) {
+  const std::uint32_t v = m_.mesh.faces[at.face][j];
+  if (!(d < dist_[v])) return;
+  relax(v, d, m_.pseudo[v] ? backAngle(at, j, s, lo) : kNan);
+}
+
+// The fan angle at corner j of the laid-out face of the direction towards
+// s. Layouts are counterclockwise, as fans are, so an angle measured from
+// the corner's outgoing edge, taken in [lo, lo + 2π), adds to that edge's
+// fan angle; a direction just outside the face's own corner maps onto its
+// neighbours' in the fan, which the unfolding lays out beside it. A source
+// on the line of the corner's edge, behind it, is ambiguous: NaN.
+double Run::backAngle(const Layout& at, int j, Point2 s, double lo) const {
+  const std::uint32_t g = 3 * at.face + static_cast<std::uint32_t>(j);
+  const double base = m_.fan[g];
+  if (std::isnan(base)) return kNan;
+  const Point2 e = sub(at.corner[(j + 1) % 3], at.corner[j]);
+  const Point2 u = sub(s, at.corner[j]);
+  const double c = cross(e, u), d = dot(e, u);
+  if (c == 0 && !(d > 0)) return kNan;
+  double angle = std::atan2(c, d);
+  if (angle < lo) angle += 2 * std::numbers::pi;
+  return base + angle;
 }
 
 // Face h / 3 laid out in halfedge h's frame.
@@ -248,7 +289,7 @@ void Run::child(const Layout& at, int k, Point2 x0, Point2 x1, Point2 s, double 
   double b1 = std::clamp(dot(sub(x1, o), e), 0.0, len);
   if (b0 > b1) std::swap(b0, b1);
   if (b1 - b0 <= tuning::kExactEdgeSlack * len && b0 > 0 && b1 < len) return;
-  Window c{0, b0, b1, sf.x, std::min(sf.y, 0.0), sigma, t, src, kNone};
+  Window c{0, b0, b1, sf.x, std::min(sf.y, 0.0), sigma, t, src};
   c.key = sigma + segmentDistance(c.sx, c.sy, b0, b1);
   const Point2 wf = frame(w);
   if (prunable(c, &wf, m_.mesh.faces[at.face][(k + 2) % 3])) {
@@ -285,17 +326,30 @@ void Run::propagate(const Window& w) {
   const double vertex_slack = tuning::kExactVertexSlack * len;
   const Point2 s{w.sx, w.sy};
   const Point2 a{0, 0}, b{len, 0}, c = m_.apex[h];
-  if (w.b0 <= vertex_slack) relax(m_.from(h), w.sigma + norm(s));
-  if (w.b1 >= len - vertex_slack) relax(m_.to(h), w.sigma + norm(sub(s, b)));
+  const Layout at = faceLayout(h);
+  const int k = static_cast<int>(h % 3);
+  // A vertex reached through the slack, not the window itself, keeps no
+  // direction: the segment to it need not be a geodesic's last.
+  if (w.b0 <= 0) {
+    relaxFrom(at, k, w.sigma + norm(s), s);
+  } else if (w.b0 <= vertex_slack) {
+    relax(m_.from(h), w.sigma + norm(s));
+  }
+  if (w.b1 >= len) {
+    // The source is below the edge: past the corner at b, counterclockwise.
+    relaxFrom(at, (k + 1) % 3, w.sigma + norm(sub(s, b)), s, 0.0);
+  } else if (w.b1 >= len - vertex_slack) {
+    relax(m_.to(h), w.sigma + norm(sub(s, b)));
+  }
   // A source on the edge's line sends its geodesics along the edge: they
   // reach its ends (above) and nothing in the face.
   if (!(w.sy < -edge_slack)) return;
   const double xs = w.sx + (c.x - w.sx) * (-w.sy) / (c.y - w.sy);  // the ray through c
-  if (xs >= w.b0 - vertex_slack && xs <= w.b1 + vertex_slack) {
+  if (xs >= w.b0 && xs <= w.b1) {
+    relaxFrom(at, (k + 2) % 3, w.sigma + norm(sub(s, c)), s);
+  } else if (xs >= w.b0 - vertex_slack && xs <= w.b1 + vertex_slack) {
     relax(m_.third(h), w.sigma + norm(sub(s, c)));
   }
-  const Layout at = faceLayout(h);
-  const int k = static_cast<int>(h % 3);
   if (w.b0 < xs) {  // rays left of c leave through side c -> a
     const double hi = std::min(w.b1, xs);
     const Point2 p0 = hit(s, w.b0, a, c);
@@ -310,26 +364,75 @@ void Run::propagate(const Window& w) {
   }
 }
 
-// Windows on the edges opposite v, one per face around it, each the whole
-// edge, plus v's neighbours along the edges (reached even past a boundary).
+// Windows on the edges opposite v, one per face around it, plus v's
+// neighbours along the edges (reached even past a boundary). A geodesic
+// through a saddle turns by at least π on either side (Mitchell et al.
+// 1987, Lemma 3.4): one arriving from direction `back` goes on only into
+// the cone [back + π, back + total - π] of the fan; any other direction has
+// a shorter path around v, which the windows passing beside v carry. So a
+// saddle whose arrival is known emits into that cone (widened by
+// tuning::kExactConeSlack) only; other pseudo-sources emit everywhere.
 void Run::emitFromVertex(std::uint32_t v, double sigma) {
   ++stats.pseudo_sources;
+  const double total = m_.cone_total[v];
+  const double back = back_[v];
+  const bool cone = !std::isnan(total) && !std::isnan(back);
+  const double width = total - 2 * std::numbers::pi + 2 * tuning::kExactConeSlack;
+  double start = 0;
+  if (cone) {
+    start = std::fmod(back + std::numbers::pi - tuning::kExactConeSlack, total);
+    if (start < 0) start += total;
+  }
   for (std::uint32_t i = m_.opp_start[v]; i < m_.opp_start[v + 1]; ++i) {
     const std::uint32_t h = m_.opp[i];
-    relax(m_.from(h), sigma + m_.len[Impl::prev(h)]);
-    relax(m_.to(h), sigma + m_.len[Impl::next(h)]);
-    if (m_.flat_face[h / 3]) continue;
     const Layout at = faceLayout(h);
     const int k = static_cast<int>(h % 3);
-    child(at, k, at.corner[k], at.corner[(k + 1) % 3], m_.apex[h], sigma, v);
+    const Point2 apex = m_.apex[h];
+    relaxFrom(at, k, sigma + m_.len[Impl::prev(h)], apex);
+    relaxFrom(at, (k + 1) % 3, sigma + m_.len[Impl::next(h)], apex);
+    if (m_.flat_face[h / 3]) continue;
+    if (!cone || width >= total) {
+      child(at, k, at.corner[k], at.corner[(k + 1) % 3], apex, sigma, v);
+      continue;
+    }
+    // The face's corner at v spans [lo, lo + angle] of the fan; the cone
+    // meets it in up to two pieces (it may wrap past the fan's origin).
+    const std::uint32_t g = Impl::prev(h);
+    const double lo = m_.fan[g];
+    const double corner = std::atan2(m_.apex[g].y, m_.apex[g].x);
+    for (int turn = -1; turn <= 1; ++turn) {
+      const double c0 = start + turn * total;
+      const double from = std::max(lo, c0), to = std::min(lo + corner, c0 + width);
+      if (from < to) emitCone(at, k, from - lo, to - lo, corner, sigma, v);
+    }
   }
+}
+
+// The window from v (the apex of side k of the laid-out face) through the
+// part of side k seen between the angles [from, to] counterclockwise from
+// the direction of side k's tail (0 to `corner`, the face's angle at v).
+void Run::emitCone(const Layout& at, int k, double from, double to, double corner, double sigma,
+                   std::uint32_t v) {
+  const Point2 c = at.corner[(k + 2) % 3];
+  const Point2 a = at.corner[k], b = at.corner[(k + 1) % 3];
+  const Point2 d = sub(a, c);
+  const auto onSide = [&](double t) {
+    if (t <= 0) return a;
+    if (t >= corner) return b;
+    const double cs = std::cos(t), sn = std::sin(t);
+    const Point2 r{d.x * cs - d.y * sn, d.x * sn + d.y * cs};
+    // Side k lies on the x axis of this layout (the frame of halfedge 3f+k).
+    const double x = r.y < 0 ? c.x - c.y * r.x / r.y : (t < 0.5 * corner ? a.x : b.x);
+    return Point2{std::clamp(x, a.x, b.x), 0.0};
+  };
+  child(at, k, onSide(from), onSide(to), c, sigma, v);
 }
 
 // Windows from a point p of the laid-out face through its sides, all but the
 // side opposite corner `skip_corner` (kNone: all three).
 void Run::emitFromPoint(const Layout& at, Point2 p, std::uint32_t skip_corner) {
   for (int k = 0; k < 3; ++k) {
-    relax(m_.mesh.faces[at.face][k], norm(sub(at.corner[k], p)));
+    relaxFrom(at, k, norm(sub(at.corner[k], p)), p);
     if (static_cast<std::uint32_t>((k + 2) % 3) == skip_corner) continue;
     child(at, k, at.corner[k], at.corner[(k + 1) % 3], p, 0.0, kNone);
   }
@@ -339,7 +442,7 @@ void Run::addSource(const Source& src) {
   if (src.kind == Source::Kind::kVertex) {
     if (dist_[src.vertex] == 0) return;
     dist_[src.vertex] = 0;
-    push(Window{0, 0, 0, 0, 0, 0, kNone, src.vertex, kNone});
+    push(Window{0, 0, 0, 0, 0, 0, kNone, src.vertex});
     return;
   }
   const auto& bw = src.point.bary;
@@ -396,6 +499,9 @@ void Run::run() {
     std::pop_heap(heap_.begin(), heap_.end(), Later{});
     const std::uint32_t slot = heap_.back().slot;
     heap_.pop_back();
+    // The next window is most often the one now on top: fetch it while this
+    // one propagates.
+    if (!heap_.empty()) __builtin_prefetch(&pool_[heap_.front().slot]);
     const Window w = pool_[slot];
     free_.push_back(slot);
     if (w.h == kNone) {
@@ -406,24 +512,11 @@ void Run::run() {
     }
     // Obsolete: its pseudo-source was reached more quickly since.
     if (w.src != kNone && dist_[w.src] < w.sigma) continue;
-    if (prunable(w, nullptr, kNone)) {
-      ++stats.windows_pruned;
-      continue;
-    }
-    // Windows recorded on its edge since it was queued may cut it further.
-    Interval span{};
-    const Front f = canonical(w, span);
-    Pieces pieces;
-    pieces.item[0] = span;
-    pieces.count = 1;
-    cutByEdge(f, m_.edge[w.h], w.id, pieces);
-    if (pieces.count == 0) ++stats.windows_pruned;
-    for (std::size_t i = 0; i < pieces.count; ++i) {
-      ++stats.windows_propagated;
-      propagate(pieces.count == 1 && pieces.item[0].lo == span.lo && pieces.item[0].hi == span.hi
-                    ? w
-                    : fromCanonical(w, pieces.item[i]));
-    }
+    // Not tested again against the vertices and the edge's newer windows:
+    // that drops under 2% of the windows on the test meshes and costs a
+    // fifth of the run.
+    ++stats.windows_propagated;
+    propagate(w);
   }
 }
 
