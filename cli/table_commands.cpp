@@ -11,6 +11,7 @@
 
 #include "commands.h"
 #include "heatgeo/error.h"
+#include "heatgeo/exact_geodesics.h"
 #include "heatgeo/io.h"
 
 namespace heatgeo::cli {
@@ -143,6 +144,8 @@ int runTable(const TableArgs& args) {
   const auto solver = core::HeatSolver::prepare(loadMesh(args.mesh, args.format));
   sources = solver->resolve(sources);
   targets = solver->resolve(targets);
+  std::optional<core::ExactGeodesics> exact;
+  if (args.method == "exact") exact.emplace(solver->mesh());
   const bool binary = args.out.ends_with(".bin");
   if (binary && std::endian::native != std::endian::little) {
     throw Error(ErrorCode::kIo, "float32 output assumes little-endian");
@@ -163,7 +166,12 @@ int runTable(const TableArgs& args) {
     const std::size_t end = std::min(sources.size(), begin + args.chunk);
     std::vector<std::vector<core::Source>> sets;
     for (std::size_t i = begin; i < end; ++i) sets.push_back({sources[i]});
-    const auto fields = solver->distanceBatch(sets);
+    std::vector<std::vector<double>> fields;
+    if (exact) {
+      for (const auto& set : sets) fields.push_back(exact->distance(set));
+    } else {
+      fields = solver->distanceBatch(sets);
+    }
     for (std::size_t r = 0; r < fields.size(); ++r) {
       for (std::size_t c = 0; c < targets.size(); ++c) {
         const core::Source& t = targets[c];
@@ -212,6 +220,10 @@ void addTableCommands(CLI::App& app, TableCommands& c) {
   c.table->add_option("--out", c.table_args.out,
                       "Output file: JSON, or float32 little-endian row-major if it ends in .bin "
                       "(the shape then printed as JSON); default: JSON on stdout");
+  c.table
+      ->add_option("--method", c.table_args.method,
+                   "heat (the heat method) | exact (exact polyhedral geodesics, a run per row)")
+      ->check(CLI::IsMember({"heat", "exact"}));
   c.table->add_option("--chunk", c.table_args.chunk, "Rows solved together")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();

@@ -467,6 +467,12 @@ paths:
         their status; a failure later (the server stopping) ends the body
         early, which the client sees as a truncated table.
 
+        `"method": "exact"` makes every row an exact run, as on `/distance`:
+        one thread, within `--exact-max-vertices` (413 above it), and the
+        whole table within `--exact-timeout-ms` (504 `exact_timeout` past
+        it). Such a table is computed before the response starts, not
+        streamed. The response names its method (`X-Heatgeo-Method` too).
+
         With `Accept: application/octet-stream` the body is `X-Heatgeo-Rows`
         × `X-Heatgeo-Cols` IEEE-754 float32 values, little-endian, row-major;
         unreachable targets are +inf (0x7f800000) where JSON has null.
@@ -478,12 +484,14 @@ paths:
             examples:
               square: {value: {sources: [0, 17, {point: [0.0, 0.0, 2.0]}]}}
               rectangle: {value: {sources: [0, 17], targets: [3, {face: 3, bary: [0.2, 0.3, 0.5]}]}}
+              exact: {value: {sources: [0, 17, 40], method: exact}}
       responses:
         '200':
           description: The table.
           headers:
             X-Heatgeo-Rows: {schema: {type: integer}, description: rows (sources)}
             X-Heatgeo-Cols: {schema: {type: integer}, description: columns (targets)}
+            X-Heatgeo-Method: {schema: {type: string}, description: '`heat; laplacian=L; time_step=t` or `exact`'}
           content:
             application/json:
               schema: {$ref: 'schemas/table_response.json'}
@@ -498,6 +506,7 @@ paths:
         '429': {$ref: '#/components/responses/TooManyRequests'}
         '500': {$ref: '#/components/responses/ServerError'}
         '503': {$ref: '#/components/responses/Overloaded'}
+        '504': {$ref: '#/components/responses/ExactTimeout'}
   /healthz:
     get:
       tags: [operations]

@@ -31,19 +31,28 @@ void checkExactAllowed(const core::HeatSolver& solver, const Limits& limits) {
 std::vector<std::vector<double>> exactFields(const core::HeatSolver& solver,
                                              const std::vector<std::vector<core::Source>>& sets,
                                              double timeout_ms) {
-  const auto stop_at = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                          std::chrono::duration<double, std::milli>(timeout_ms));
+  const ExactRuns runs(solver, timeout_ms);
+  std::vector<std::vector<double>> out;
+  for (const auto& set : sets) out.push_back(runs.field(set));
+  return out;
+}
+
+ExactRuns::ExactRuns(const core::HeatSolver& solver, double timeout_ms)
+    : solver_(solver),
+      timeout_ms_(timeout_ms),
+      stop_at_(Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                  std::chrono::duration<double, std::milli>(timeout_ms))),
+      exact_(solver.mesh()) {}
+
+std::vector<double> ExactRuns::field(const std::vector<core::Source>& set) const {
   core::ExactOptions options;
-  options.poll = [stop_at, timeout_ms] {
-    if (Clock::now() > stop_at) {
+  options.poll = [this] {
+    if (Clock::now() > stop_at_) {
       throw DomainError(Fault::kExactTimeout, "exact query ran past --exact-timeout-ms (" +
-                                                  std::to_string(timeout_ms) + " ms)");
+                                                  std::to_string(timeout_ms_) + " ms)");
     }
   };
-  const core::ExactGeodesics exact(solver.mesh());
-  std::vector<std::vector<double>> out;
-  for (const auto& set : sets) out.push_back(exact.distance(solver.resolve(set), options));
-  return out;
+  return exact_.distance(solver_.resolve(set), options);
 }
 
 }  // namespace heatgeo::server

@@ -152,16 +152,11 @@ bool wantsBinary(const HttpRequest& req) {
   return accept && lower(*accept).find("application/octet-stream") != std::string::npos;
 }
 
-namespace {
-
-// "method": "heat" (the default) or "exact", on /distance and /path.
 DistanceMethod parseMethod(const json& m) {
   if (m == "exact") return DistanceMethod::kExact;
   if (m != "heat") throw badRequest("method must be \"heat\" or \"exact\", got " + m.dump());
   return DistanceMethod::kHeat;
 }
-
-}  // namespace
 
 std::vector<core::Source> parseSourceList(const json& j, const std::string& where,
                                           std::size_t max_count, std::string_view flag) {

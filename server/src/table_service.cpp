@@ -13,9 +13,11 @@
 #include "heatgeo/server/api_error.h"
 #include "heatgeo/server/codec.h"
 #include "heatgeo/server/domain_error.h"
+#include "heatgeo/server/exact_query.h"
 #include "heatgeo/server/json_out.h"
 #include "heatgeo/server/quota.h"
 #include "heatgeo/server/requests.h"
+#include "heatgeo/server/responses.h"
 
 namespace heatgeo::server {
 
@@ -69,6 +71,13 @@ class TableJob {
         binary_(binary),
         chunk_(chunk) {}
 
+  // Rows as exact runs (nullptr: the heat method), and the response's
+  // "method" member.
+  void setMethod(std::shared_ptr<const ExactRuns> exact, std::string method_json) {
+    exact_ = std::move(exact);
+    method_json_ = std::move(method_json);
+  }
+
   bool done() const { return next_ >= rows_.size(); }
 
   // The next chunk's rows, encoded (the JSON opening before the first, its
@@ -83,11 +92,16 @@ class TableJob {
     ctx_.batch_pool.run(
         client_,
         [&] {
+          // An exact run is single-threaded: it takes one unit.
           const std::size_t units =
-              ctx_.query_threads.acquire(client_, ctx_.config.query_threads, deadline);
+              ctx_.query_threads.acquire(client_, exact_ ? 1 : ctx_.config.query_threads, deadline);
           if (units == 0) throw DomainError(Fault::kBusy, "too many queries in progress");
           ThreadBudget::Lease lease(ctx_.query_threads, units);
-          fields = solver.distanceBatch(sets, {.threads = static_cast<unsigned>(units)});
+          if (exact_) {
+            for (const auto& set : sets) fields.push_back(exact_->field(set));
+          } else {
+            fields = solver.distanceBatch(sets, {.threads = static_cast<unsigned>(units)});
+          }
         },
         deadline);
     std::string out;
@@ -96,7 +110,8 @@ class TableJob {
       out.reserve(fields.size() * (cols_.size() * 20 + 4) + 64);
       if (begin == 0) {
         out += "{\"rows\":" + std::to_string(rows_.size()) +
-               ",\"cols\":" + std::to_string(cols_.size()) + ",\"distances\":[";
+               ",\"cols\":" + std::to_string(cols_.size()) + ",\"method\":" + method_json_ +
+               ",\"distances\":[";
       }
     }
     for (std::size_t r = 0; r < fields.size(); ++r) {
@@ -122,6 +137,8 @@ class TableJob {
   bool binary_;
   std::size_t chunk_;
   std::size_t next_ = 0;
+  std::shared_ptr<const ExactRuns> exact_;
+  std::string method_json_;
 };
 
 std::vector<Column> columnsOf(const core::HeatSolver& solver,
@@ -163,10 +180,11 @@ NearestRequest parseNearestRequest(const HttpRequest& req, const Limits& limits)
 }
 
 TableRequest parseTableRequest(const HttpRequest& req, const Limits& limits) {
-  const json body = parseJsonBody(req, {"sources", "targets"});
+  const json body = parseJsonBody(req, {"sources", "targets", "method"});
   if (!body.contains("sources")) throw badRequest("\"sources\" is required");
   TableRequest out;
   out.binary = wantsBinary(req);
+  if (body.contains("method")) out.method = parseMethod(body["method"]);
   out.sources =
       parseSourceList(body["sources"], "sources", limits.max_table_rows, "--max-table-rows");
   if (body.contains("targets")) {
@@ -227,6 +245,8 @@ HttpResponse TableService::table(const MeshRef& ref, const TableRequest& req,
   const core::HeatSolver& solver = *admitted.lookup.solver;
   checkList(solver, req.sources, "sources");
   checkList(solver, req.targets, "targets");
+  const bool exact = req.method == DistanceMethod::kExact;
+  if (exact) checkExactAllowed(solver, ctx_.config.limits);
   std::vector<core::Source> rows = solver.resolve(req.sources);
   std::vector<Column> cols = columnsOf(solver, solver.resolve(req.targets));
   const std::uint64_t row_bytes = std::uint64_t{8} * std::max<std::size_t>(solver.numVertices(), 1);
@@ -235,6 +255,16 @@ HttpResponse TableService::table(const MeshRef& ref, const TableRequest& req,
   const std::size_t num_rows = rows.size(), num_cols = cols.size();
   auto job = std::make_shared<TableJob>(ctx_, std::move(admitted), std::move(rows), std::move(cols),
                                         who.name, req.binary, chunk);
+  MethodInfo method;
+  method.exact = exact;
+  if (!exact) {
+    method.laplacian = std::string(laplacianName(solver.stats().laplacian));
+    method.time_step = solver.stats().time_step;
+  }
+  job->setMethod(
+      exact ? std::make_shared<const ExactRuns>(solver, ctx_.config.limits.exact_timeout_ms)
+            : nullptr,
+      methodJson(method).dump());
   // The first chunk before the status is sent: a busy server or a failed
   // solve is still an error response. Later failures end the stream early.
   auto first = std::make_shared<std::string>(job->nextPiece(deadline));
@@ -242,6 +272,14 @@ HttpResponse TableService::table(const MeshRef& ref, const TableRequest& req,
   res.content_type = req.binary ? "application/octet-stream" : "application/json";
   res.setHeader("X-Heatgeo-Rows", std::to_string(num_rows));
   res.setHeader("X-Heatgeo-Cols", std::to_string(num_cols));
+  res.setHeader("X-Heatgeo-Method", methodHeader(method));
+  if (exact) {
+    // Exact rows are slow and bounded by one timeout: all of them before
+    // the status, so that running out of time is a 504, not a cut body.
+    while (!job->done()) *first += job->nextPiece(deadline);
+    res.body = std::move(*first);
+    return res;
+  }
   const double timeout_s = ctx_.config.limits.request_timeout_s;
   res.stream = [job, first, timeout_s](const HttpResponse::Sink& sink) {
     if (!sink(*first)) return false;

@@ -27,7 +27,7 @@ add_dependencies(test_server_core_equality heatgeo-server)
 
 set(HEATGEO_PYTHON /usr/bin/python3)
 foreach(script test_api test_contract test_durability test_static test_path test_point_cloud_api
-               test_nearest_table)
+               test_nearest_table test_exact_table)
   add_test(NAME server_${script}
            COMMAND ${HEATGEO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/${script}.py
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})

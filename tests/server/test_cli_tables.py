@@ -61,6 +61,27 @@ class CliTables(unittest.TestCase):
                 expect = table["distances"][i][j]
                 self.assertAlmostEqual(values[2 * i + j], expect, delta=1e-6 * (1 + expect))
 
+    def test_table_exact(self):
+        vs = ["0", "10", "50", "161"]
+        spec = [a for v in vs for a in ("--source", v)]
+        r = run("table", str(self.mesh), *spec, "--method", "exact")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        d = json.loads(r.stdout)["distances"]
+        for i, v in enumerate(vs):
+            r = run("distance", str(self.mesh), "--source", v, "--method", "exact")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            row = [float(x) for x in r.stdout.split()]
+            self.assertEqual(d[i][i], 0.0)
+            for j, w in enumerate(vs):
+                self.assertAlmostEqual(d[i][j], row[int(w)], delta=1e-12 * row[int(w)])
+                self.assertAlmostEqual(d[i][j], d[j][i], delta=1e-9 * d[i][j])
+                # Never shorter than the chord through the sphere.
+                a, b = SPHERE[0][int(v)], SPHERE[0][int(w)]
+                chord = sum((a[k] - b[k]) ** 2 for k in range(3)) ** 0.5
+                self.assertGreaterEqual(d[i][j] * (1 + 1e-12), chord)
+        r = run("table", str(self.mesh), "--source", "0", "--method", "fast")
+        self.assertNotEqual(r.returncode, 0)
+
     def test_bad_input(self):
         for args in (["nearest", str(self.mesh), "--point", "nan,0,0"],
                      ["nearest", str(self.mesh), "--point", "1,2"],

@@ -50,10 +50,11 @@ struct Fixture {
     id = json::parse(service->uploads().handle(up).body).at("id");
   }
 
-  HttpResponse query(const std::string& body, bool binary = false) {
+  HttpResponse query(const std::string& body, bool binary = false,
+                     const std::string& what = "distance") {
     HttpRequest req;
     req.method = "POST";
-    req.path = "/v1/meshes/" + id + "/distance";
+    req.path = "/v1/meshes/" + id + "/" + what;
     req.request_id = "t";
     req.headers["content-type"] = "application/json";
     if (binary) req.headers["accept"] = "application/octet-stream";
@@ -149,6 +150,38 @@ TEST(ExactQuery, LimitsGiveClearErrors) {
   EXPECT_EQ(res.status, 504);
   EXPECT_EQ(json::parse(res.body)["error"]["code"], "exact_timeout");
   EXPECT_EQ(g.query(R"({"sources": [100000], "method": "exact"})").status, 422);
+}
+
+TEST(ExactQuery, TablesKeepTheExactLimits) {
+  Limits small;
+  small.exact_max_vertices = 10;
+  Fixture f(small);
+  HttpResponse res = f.query(R"({"sources": [3, 4], "method": "exact"})", false, "table");
+  EXPECT_EQ(res.status, 413);
+  EXPECT_EQ(json::parse(res.body)["error"]["code"], "too_large");
+  EXPECT_EQ(f.query(R"({"sources": [3, 4]})", false, "table").status, 200);
+
+  // The whole table shares one time limit, and runs out of it before the
+  // status is sent: a 504, not a cut body.
+  Limits quick;
+  quick.exact_timeout_ms = 1e-6;
+  Fixture g(quick);
+  res = g.query(R"({"sources": [3, 4, 5], "method": "exact"})", false, "table");
+  EXPECT_EQ(res.status, 504);
+  EXPECT_EQ(json::parse(res.body)["error"]["code"], "exact_timeout");
+  EXPECT_FALSE(res.stream);
+
+  Fixture h;
+  res = h.query(R"({"sources": [3, 40], "method": "exact"})", false, "table");
+  ASSERT_EQ(res.status, 200);
+  EXPECT_FALSE(res.stream);
+  const json body = json::parse(res.body);
+  EXPECT_EQ(body["method"], json({{"name", "exact"}}));
+  // The rows carry the core's exact fields unchanged.
+  const core::ExactGeodesics exact(h.mesh);
+  const std::vector<double> from3 = exact.distance(std::vector{core::Source::atVertex(3)});
+  EXPECT_DOUBLE_EQ(body["distances"][0][1].get<double>(), from3[40]);
+  EXPECT_EQ(body["distances"][0][0].get<double>(), 0.0);
 }
 
 }  // namespace

@@ -1,10 +1,13 @@
-// Exact distances for a query ("method": "exact" on /distance and /path):
+// Exact distances for a query ("method": "exact" on /distance, /path and /table):
 // the exact method's own limits (--exact-max-vertices, --exact-timeout-ms)
 // and its runs, shared by the handlers that offer it.
 #pragma once
 
+#include <chrono>
+#include <memory>
 #include <vector>
 
+#include "heatgeo/exact_geodesics.h"
 #include "heatgeo/heat_solver.h"
 #include "heatgeo/server/config.h"
 
@@ -20,5 +23,23 @@ void checkExactAllowed(const core::HeatSolver& solver, const Limits& limits);
 std::vector<std::vector<double>> exactFields(const core::HeatSolver& solver,
                                              const std::vector<std::vector<core::Source>>& sets,
                                              double timeout_ms);
+
+// Exact runs on one mesh sharing one preparation and one deadline, for a
+// request that asks for many fields one at a time (/table's rows). The
+// clock starts at construction; field() is const and thread-safe.
+class ExactRuns {
+ public:
+  ExactRuns(const core::HeatSolver& solver, double timeout_ms);
+
+  // The exact field of `set` (positions snapped); past the deadline,
+  // DomainError(kExactTimeout).
+  std::vector<double> field(const std::vector<core::Source>& set) const;
+
+ private:
+  const core::HeatSolver& solver_;
+  double timeout_ms_;
+  std::chrono::steady_clock::time_point stop_at_;
+  core::ExactGeodesics exact_;
+};
 
 }  // namespace heatgeo::server

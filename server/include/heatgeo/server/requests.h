@@ -40,6 +40,8 @@ std::optional<core::MeshFormat> formatFromContentType(std::string_view content_t
 // How distances are computed: the heat method on the prepared solver, or
 // exact polyhedral geodesics (core/include/heatgeo/exact_geodesics.h).
 enum class DistanceMethod { kHeat, kExact };
+// "method": "heat" or "exact" (on /distance, /path and /table); else ApiError 400.
+DistanceMethod parseMethod(const nlohmann::json& m);
 
 struct DistanceRequest {
   std::string mesh_id;

@@ -7,7 +7,10 @@
 // takes is one chunk's fields, whatever its size. Each chunk runs on the
 // batch pool with units of the thread budget, like a batched query, and
 // the request counts against the client's queries in progress until its
-// last row is sent.
+// last row is sent. With "method": "exact" each row is an exact run
+// (exact_query.h): one thread, within --exact-max-vertices, and the whole
+// table within --exact-timeout-ms, solved before the status is sent so
+// that a timeout is a 504 rather than a truncated body.
 #pragma once
 
 #include <string>
@@ -17,6 +20,7 @@
 #include "heatgeo/server/auth.h"
 #include "heatgeo/server/config.h"
 #include "heatgeo/server/http_types.h"
+#include "heatgeo/server/requests.h"
 #include "heatgeo/server/service_context.h"
 
 namespace heatgeo::server {
@@ -26,15 +30,16 @@ struct NearestRequest {
 };
 
 struct TableRequest {
-  std::vector<core::Source> sources;  // the rows
-  std::vector<core::Source> targets;  // the columns (the sources when not given)
-  bool binary = false;                // Accept: application/octet-stream
+  std::vector<core::Source> sources;              // the rows
+  std::vector<core::Source> targets;              // the columns (the sources when not given)
+  bool binary = false;                            // Accept: application/octet-stream
+  DistanceMethod method = DistanceMethod::kHeat;  // "method": "heat" | "exact"
 };
 
 // {"points": [[x, y, z], ...]}: at most --max-nearest-points (413), each
 // three finite numbers (400). Throws ApiError.
 NearestRequest parseNearestRequest(const HttpRequest& req, const Limits& limits);
-// {"sources": [...], "targets": [...]}: sources and targets as /distance
+// {"sources": [...], "targets": [...], "method": ...}: sources, targets and method as /distance
 // takes them, nonempty, within --max-table-rows, --max-table-cols and
 // --max-table-cells (413). Throws ApiError.
 TableRequest parseTableRequest(const HttpRequest& req, const Limits& limits);
