@@ -7,7 +7,7 @@
 #   bench/out/accuracy.jsonl        one line per (mesh, variant)
 #   bench/out/accuracy-machine.md   the machine, read at run time (bench/machine.py)
 #   bench/out/accuracy.md           the Markdown tables (bench/accuracy_table.py)
-#   bench/out/exact.jsonl           exact geodesics against CGAL's (bench_exact), EXACT=1
+#   bench/out/exact.jsonl           exact geodesics against CGAL's (bench/exact.sh), EXACT=1
 #   docs/accuracy-results.md        the generated page: machine, command, tables
 #
 # Environment:
@@ -16,9 +16,10 @@
 #             original surface, near and far from the source (heatgeo only: CGAL's
 #             heat method does not finish at these sizes in reasonable time).
 #             About 10 minutes and 8 GB on 2 cores.
-#   EXACT=1   0: skip the exact-geodesics speed comparison (fandisk 6.5k,
-#             elephant subdivided to 44k: 3 runs each; fandisk subdivided to 104k:
-#             one run, where CGAL alone takes about 4 minutes and 11 GB)
+#   EXACT=1   0: skip the exact-geodesics speed comparison (bench/exact.sh: three
+#             ~5k meshes and 44k, RUNS=5 each; fandisk subdivided to 104k, one run,
+#             where CGAL alone takes about 4 minutes and 11 GB; LARGE_EXACT=0 skips
+#             it); it writes its own block at the end of docs/accuracy-results.md
 #   EXTRA=    further bench_accuracy arguments (e.g. "--gen sphere:6")
 #   JOBS=2    build parallelism
 set -euo pipefail
@@ -53,12 +54,6 @@ fi
   --doc "$repo/docs/accuracy-results.md" >"$out/accuracy.md"
 
 if [[ "$EXACT" == 1 ]]; then
-  "$build/bench/bench_subdivide" "$m/elephant.off" "$m" --levels 2 --format ply >/dev/null
-  "$build/bench/bench_subdivide" "$m/fandisk.off" "$m" --levels 2 --format ply >/dev/null
-  "$build/bench/bench_exact" --runs 3 "$m/fandisk.off" "$m/elephant-s2.ply" >"$out/exact.jsonl"
-  # One run at 104k: CGAL's alone takes minutes and gigabytes there.
-  "$build/bench/bench_exact" --runs 1 "$m/fandisk-s2.ply" >>"$out/exact.jsonl"
-  /usr/bin/python3 "$here/exact_table.py" "$out/exact.jsonl" | tee -a "$out/accuracy.md" \
-    >>"$repo/docs/accuracy-results.md"
+  BUILD="$build" LARGE="${LARGE_EXACT:-1}" "$here/exact.sh" >>"$out/accuracy.md"
 fi
 cat "$out/accuracy.md"

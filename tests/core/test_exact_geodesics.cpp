@@ -1,5 +1,6 @@
 // Exact geodesics (heatgeo/exact_geodesics.h) against analytic distances:
-// flat meshes (Euclidean, also with slivers and jitter), a cube (its
+// flat meshes (Euclidean, also with slivers and jitter), a long strip flat
+// and folded (its unfolding), a cube (its
 // unfolding), an L-shaped prism (around its saddle vertices), several
 // components, and the input checks. CGAL comparisons: tests/cgal/test_exact.cpp.
 #include <gtest/gtest.h>
@@ -210,6 +211,38 @@ TEST(ExactGeodesics, PollCanStopARun) {
   const auto d = exact.distance(std::vector{Source::atVertex(0)});
   EXPECT_EQ(d[0], 0.0);
   EXPECT_GT(exact.bytesHeld(), mesh.numFaces() * 3 * sizeof(double));
+}
+
+}  // namespace
+
+namespace {
+
+TEST(ExactGeodesics, LongStripFlatAndFolded) {
+  // A strip 40 long and 0.1 wide in triangles of aspect 8, then the same
+  // strip folded twice by right angles (a developable surface whose fold
+  // vertices have angle sum 2π): distances are those of the flat strip, a
+  // convex shape in which every shortest path is straight.
+  const Mesh flat = heatgeo::core::grid(50, 1, 40.0, 0.1);  // columns 0.8 apart
+  Mesh folded = flat;
+  for (auto& p : folded.vertices) {
+    const double x = p[0];  // folds at the columns x = 8 and x = 32
+    if (x > 8 && x <= 32) p = Vec3{8, p[1], x - 8};
+    if (x > 32) p = Vec3{8 - (x - 32), p[1], 24};
+  }
+  for (const Mesh* mesh : std::vector<const Mesh*>{&flat, &folded}) {
+    const ExactGeodesics exact(*mesh);
+    for (const std::uint32_t s : {0u, 26u, 77u}) {
+      const std::vector<double> d = exact.distance(std::vector{Source::atVertex(s)});
+      for (std::size_t i = 0; i < d.size(); ++i) {
+        const double want = distance3(flat.vertices[i], flat.vertices[s]);
+        EXPECT_LE(std::abs(d[i] - want), kTol * std::max(want, 1.0))
+            << (mesh == &flat ? "flat" : "folded") << ", source " << s << ", vertex " << i;
+      }
+    }
+    const std::array<double, 3> w{0.1, 0.6, 0.3};
+    const std::vector<double> d = exact.distance(std::vector{Source::atPoint(60, w)});
+    expectEuclidean(flat, d, pointOf(flat, 60, w));
+  }
 }
 
 }  // namespace
