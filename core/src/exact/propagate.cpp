@@ -109,13 +109,14 @@ class Run {
   void emitFromPoint(const Layout& at, Point2 p, std::uint32_t skip_corner);
   void child(const Layout& at, int k, Point2 x0, Point2 x1, Point2 s, double sigma,
              std::uint32_t src);
-  bool prunable(const Window& w, const Point2* other, std::uint32_t other_vertex) const;
+  bool prunable(const Window& w, Point2 other, std::uint32_t other_vertex, double d0,
+                double d1) const;
   void propagate(const Window& w);
   void push(const Window& w);
-  void admit(const Window& w);
+  void admit(const Window& w, double most);
   Front canonical(const Window& w, Interval& span) const;
   Window fromCanonical(const Window& w, Interval span) const;
-  void cutByEdge(const Front& f, std::uint32_t edge, Pieces& pieces) const;
+  void cutByEdge(const Front& f, double most, std::uint32_t edge, Pieces& pieces) const;
   Layout faceLayout(std::uint32_t h) const;
 
   const Impl& m_;
@@ -158,10 +159,9 @@ Window Run::fromCanonical(const Window& w, Interval span) const {
   return out;
 }
 
-// Cuts `pieces` of front f by every record of `edge`.
-void Run::cutByEdge(const Front& f, std::uint32_t edge, Pieces& pieces) const {
-  // f is convex along the edge: its largest value is at an end of the span.
-  const double most = std::max(f.at(pieces.item[0].lo), f.at(pieces.item[pieces.count - 1].hi));
+// Cuts `pieces` of front f by every record of `edge`; `most` bounds f over
+// the pieces from above.
+void Run::cutByEdge(const Front& f, double most, std::uint32_t edge, Pieces& pieces) const {
   const std::vector<Stored>& list = records_[edge];
   for (std::size_t r = 0; r < list.size() && pieces.count > 0; ++r) {
     const Stored& o = list[r];
@@ -172,16 +172,16 @@ void Run::cutByEdge(const Front& f, std::uint32_t edge, Pieces& pieces) const {
   }
 }
 
-// Cuts a new window by the windows its edge already has; records it and
+// Cuts a new window (at most `most` anywhere) by the windows its edge already has; records it and
 // queues what is left (up to Pieces::kMaxPieces windows).
-void Run::admit(const Window& w) {
+void Run::admit(const Window& w, double most) {
   Interval span{};
   const Front f = canonical(w, span);
   Pieces pieces;
   pieces.item[0] = span;
   pieces.count = 1;
   const std::uint32_t e = m_.edge[w.h];
-  cutByEdge(f, e, pieces);
+  cutByEdge(f, most, e, pieces);
   if (pieces.count == 0) {
     ++stats.windows_pruned;
     return;
@@ -292,11 +292,14 @@ void Run::child(const Layout& at, int k, Point2 x0, Point2 x1, Point2 s, double 
   Window c{0, b0, b1, sf.x, std::min(sf.y, 0.0), sigma, t, src};
   c.key = sigma + segmentDistance(c.sx, c.sy, b0, b1);
   const Point2 wf = frame(w);
-  if (prunable(c, &wf, m_.mesh.faces[at.face][(k + 2) % 3])) {
+  // Its distances at its ends; f is convex along the edge, so the larger
+  // bounds it everywhere.
+  const double d0 = sigma + hypot2(b0 - c.sx, c.sy), d1 = sigma + hypot2(b1 - c.sx, c.sy);
+  if (prunable(c, wf, m_.mesh.faces[at.face][(k + 2) % 3], d0, d1)) {
     ++stats.windows_pruned;
     return;
   }
-  admit(c);
+  admit(c, std::max(d0, d1));
 }
 
 // True when a vertex of the faces beside w's edge reaches every point of w
@@ -304,19 +307,20 @@ void Run::child(const Layout& at, int k, Point2 x0, Point2 x1, Point2 s, double 
 // point (Xin & Wang 2009, Sec. 4.2). For the edge's ends the difference of
 // the two distances is monotone along the edge, so one end decides; for the
 // faces' third corners the bound takes the far end against w's least distance.
-bool Run::prunable(const Window& w, const Point2* other, std::uint32_t other_vertex) const {
+// d0 and d1: w's distances at b0 and b1.
+bool Run::prunable(const Window& w, Point2 other, std::uint32_t other_vertex, double d0,
+                   double d1) const {
   const double len = m_.len[w.h];
-  const double d0 = w.sigma + hypot2(w.b0 - w.sx, w.sy);
-  const double d1 = w.sigma + hypot2(w.b1 - w.sx, w.sy);
   const double slack = tuning::kExactPruneSlack * std::max(d0, d1);
   if (dist_[m_.from(w.h)] + w.b1 < d1 - slack) return true;
   if (dist_[m_.to(w.h)] + (len - w.b0) < d0 - slack) return true;
   const auto corner = [&](Point2 c, std::uint32_t v) {
+    const double at = dist_[v];
+    if (!(at < w.key - slack)) return false;  // most often unreached: no square roots
     const double far = std::max(hypot2(c.x - w.b0, c.y), hypot2(c.x - w.b1, c.y));
-    return dist_[v] + far < w.key - slack;
+    return at + far < w.key - slack;
   };
-  if (corner(m_.apex[w.h], m_.third(w.h))) return true;
-  return other != nullptr && corner(*other, other_vertex);
+  return corner(m_.apex[w.h], m_.third(w.h)) || corner(other, other_vertex);
 }
 
 void Run::propagate(const Window& w) {
