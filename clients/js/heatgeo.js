@@ -346,15 +346,16 @@ export class Client {
    * may also be {point: [x, y, z]}, snapped to the closest surface point.
    * @param {string} id
    * @param {Source[]} sources
-   * @param {{targets?: Source[], binary?: boolean, signal?: AbortSignal}} [options]
+   * @param {{targets?: Source[], binary?: boolean, method?: 'heat'|'exact', signal?: AbortSignal}} [options]
    *   binary (default true): float32 transfer, one Float32Array row-major;
-   *   false: JSON, an array of rows.
+   *   false: JSON, an array of rows. method: as for distance(), each row an
+   *   exact run with 'exact'.
    * @returns {Promise<{rows: number, cols: number, distances: Float32Array|number[][]}>}
    */
-  async table(id, sources, { targets, binary = true, signal } = {}) {
+  async table(id, sources, { targets, binary = true, method, signal } = {}) {
     const headers = { 'Content-Type': 'application/json' };
     if (binary) headers.Accept = 'application/octet-stream';
-    const payload = { sources, ...(targets ? { targets } : {}) };
+    const payload = { sources, ...(targets ? { targets } : {}), ...(method ? { method } : {}) };
     const response = await this.#call(`v1/meshes/${encodeURIComponent(id)}/table`, {
       method: 'POST', headers, body: JSON.stringify(payload), signal,
     });

@@ -144,6 +144,12 @@ describe('against the real server', () => {
     }
     const [first] = await client.distanceBatch(mesh.id, [[0]], { binary: false, method: 'exact' });
     assert.deepEqual(first, d);
+    const ends = [...neighbours].slice(0, 3);
+    const t = await client.table(mesh.id, [0, ...ends], { binary: false, method: 'exact' });
+    ends.forEach((v, j) => {
+      assert.ok(Math.abs(t.distances[0][j + 1] - d[v]) <= 1e-12, `table row 0, vertex ${v}`);
+      assert.ok(Math.abs(t.distances[j + 1][0] - d[v]) <= 1e-12, `table column 0, vertex ${v}`);
+    });
   });
 
   test('paths: surface curves near great circles, null across components', async () => {

@@ -81,6 +81,11 @@ class LiveServer(unittest.TestCase):
             self.assertAlmostEqual(d[v], math.dist(verts[0], verts[v]), delta=1e-12)
         fields = self.client.distance_batch(self.mesh.id, [[0], [3]], binary=False, method="exact")
         self.assertEqual(fields[0], d)
+        ends = sorted(neighbours)[:3]
+        rows = self.client.table(self.mesh.id, [0] + ends, binary=False, method="exact")
+        for j, v in enumerate(ends):
+            self.assertAlmostEqual(rows[0][j + 1], math.dist(verts[0], verts[v]), delta=1e-12)
+            self.assertAlmostEqual(rows[j + 1][0], rows[0][j + 1], delta=1e-12)
         with self.assertRaises(heatgeo.ApiError) as e:
             self.client.distance(self.mesh.id, [0], method="fast")
         self.assertEqual(e.exception.status, 400)

@@ -358,17 +358,22 @@ class Client:
         return r.json()["points"]
 
     def table(self, id: str, sources: Sequence[Source],
-              targets: Optional[Sequence[Source]] = None, binary: Optional[bool] = None) -> Any:
+              targets: Optional[Sequence[Source]] = None, binary: Optional[bool] = None,
+              method: Optional[str] = None) -> Any:
         """Row i: the distances from ``sources[i]`` alone to every target
         (``targets`` defaults to ``sources``); ``math.inf`` where unreachable.
 
         binary: transfer float32 instead of JSON (default: when numpy is
         installed, which then returns a 2-D numpy array; otherwise a list of
         rows).
+        method: as for :meth:`distance`; with ``"exact"`` every row is an
+        exact run, the whole table within the server's exact time limit.
         """
         if binary is None:
             binary = _np is not None
         payload: Dict[str, Any] = {"sources": _sources_json(sources)}
+        if method is not None:
+            payload["method"] = method
         if targets is not None:
             payload["targets"] = _sources_json(targets)
         headers = {"Content-Type": "application/json"}
