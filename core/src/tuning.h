@@ -182,7 +182,9 @@ constexpr double kExactEdgeSlack = 1e-12;
 constexpr double kExactVertexSlack = 1e-7;
 // A saddle emits into the cone where geodesics through it may go on,
 // widened by this angle (radians) on each side: far above the round-off of
-// the arrival's direction (1e-13), far below the cones of real saddles.
+// the arrival's direction (1e-13) and twice the turn a vertex reached
+// through the slack may have (else it emits everywhere), far below the
+// cones of real saddles.
 constexpr double kExactConeSlack = 1e-9;
 // ExactOptions::poll is called every this many window events: about a
 // millisecond of work, so a time limit is kept to within that.

@@ -172,8 +172,9 @@ void Run::cutByEdge(const Front& f, double most, std::uint32_t edge, Pieces& pie
   }
 }
 
-// Cuts a new window (at most `most` anywhere) by the windows its edge already has; records it and
-// queues what is left (up to Pieces::kMaxPieces windows).
+// Cuts a new window (at most `most` anywhere) by the windows its edge
+// already has; records it and queues what is left (up to
+// Pieces::kMaxPieces windows).
 void Run::admit(const Window& w, double most) {
   Interval span{};
   const Front f = canonical(w, span);
@@ -332,26 +333,35 @@ void Run::propagate(const Window& w) {
   const Point2 a{0, 0}, b{len, 0}, c = m_.apex[h];
   const Layout at = faceLayout(h);
   const int k = static_cast<int>(h % 3);
-  // A vertex reached through the slack, not the window itself, keeps no
-  // direction: the segment to it need not be a geodesic's last.
-  if (w.b0 <= 0) {
-    relaxFrom(at, k, w.sigma + norm(s), s);
-  } else if (w.b0 <= vertex_slack) {
-    relax(m_.from(h), w.sigma + norm(s));
+  // A vertex reached through the slack keeps its arrival direction only
+  // when the miss turns that direction by under half the cone's margin
+  // (about miss / distance radians); else it emits everywhere.
+  const double aim = 0.5 * tuning::kExactConeSlack;
+  if (w.b0 <= vertex_slack) {
+    const double to_a = norm(s);
+    if (w.b0 <= aim * to_a) {
+      relaxFrom(at, k, w.sigma + to_a, s);
+    } else {
+      relax(m_.from(h), w.sigma + to_a);
+    }
   }
-  if (w.b1 >= len) {
-    // The source is below the edge: past the corner at b, counterclockwise.
-    relaxFrom(at, (k + 1) % 3, w.sigma + norm(sub(s, b)), s, 0.0);
-  } else if (w.b1 >= len - vertex_slack) {
-    relax(m_.to(h), w.sigma + norm(sub(s, b)));
+  if (w.b1 >= len - vertex_slack) {
+    const double to_b = norm(sub(s, b));
+    if (len - w.b1 <= aim * to_b) {
+      // The source is below the edge: past the corner at b, counterclockwise.
+      relaxFrom(at, (k + 1) % 3, w.sigma + to_b, s, 0.0);
+    } else {
+      relax(m_.to(h), w.sigma + to_b);
+    }
   }
   // A source on the edge's line sends its geodesics along the edge: they
   // reach its ends (above) and nothing in the face.
   if (!(w.sy < -edge_slack)) return;
   const double xs = w.sx + (c.x - w.sx) * (-w.sy) / (c.y - w.sy);  // the ray through c
-  if (xs >= w.b0 && xs <= w.b1) {
+  const double miss = std::max({w.b0 - xs, xs - w.b1, 0.0});
+  if (miss == 0 || (miss <= vertex_slack && miss <= aim * hypot2(xs - w.sx, w.sy))) {
     relaxFrom(at, (k + 2) % 3, w.sigma + norm(sub(s, c)), s);
-  } else if (xs >= w.b0 - vertex_slack && xs <= w.b1 + vertex_slack) {
+  } else if (miss <= vertex_slack) {
     relax(m_.third(h), w.sigma + norm(sub(s, c)));
   }
   if (w.b0 < xs) {  // rays left of c leave through side c -> a
