@@ -1,7 +1,7 @@
 // bench_exact: heatgeo's exact geodesics against CGAL's exact method
 // (Surface_mesh_shortest_path) in one process, on the same meshes and the
-// same sources: query time (medians over --runs), memory, and the largest
-// relative difference between the two at any vertex.
+// same sources: query time (medians over --runs, the two alternating),
+// memory, and the largest relative difference between the two at any vertex.
 //
 //   bench_exact [--runs 3] [--sources 1] [--no-cgal] MESH...
 //
@@ -64,22 +64,20 @@ void benchMesh(const std::string& path, int runs, std::size_t count, bool with_c
   }
   std::vector<double> ours, cgal, ours_ms, cgal_ms;
   heatgeo::core::ExactStats stats;
-  double prepare_ms = 0;
-  std::size_t held = 0;
-  {
-    std::unique_ptr<heatgeo::core::ExactGeodesics> exact;
-    prepare_ms = timeMs([&] { exact = std::make_unique<heatgeo::core::ExactGeodesics>(mesh); });
-    held = exact->bytesHeld();
-    for (int r = 0; r < runs; ++r) {
-      ours_ms.push_back(timeMs([&] { ours = exact->distance(sources, {}, &stats); }));
-    }
-  }
+  std::unique_ptr<heatgeo::core::ExactGeodesics> exact;
+  const double prepare_ms = timeMs([&] { exact = std::make_unique<heatgeo::core::ExactGeodesics>(mesh); });
+  const std::size_t held = exact->bytesHeld();
   std::size_t cgal_bytes = 0;
   double cgal_build_ms = 0;
-  for (int r = 0; with_cgal && r < runs; ++r) {
+  // The two alternate run by run, so that a busy spell of a shared machine
+  // falls on both rather than on one.
+  for (int r = 0; r < runs; ++r) {
+    ours_ms.push_back(timeMs([&] { ours = exact->distance(sources, {}, &stats); }));
+    if (!with_cgal) continue;
     const std::size_t before = heapBytes();
     std::unique_ptr<heatgeo::cgal_oracle::ExactGeodesics> oracle;
-    cgal_build_ms = timeMs([&] { oracle = std::make_unique<heatgeo::cgal_oracle::ExactGeodesics>(mesh); });
+    cgal_build_ms =
+        timeMs([&] { oracle = std::make_unique<heatgeo::cgal_oracle::ExactGeodesics>(mesh); });
     cgal_ms.push_back(timeMs([&] { cgal = oracle->distances(sources); }));
     cgal_bytes = std::max(cgal_bytes, heapBytes() - before);
   }

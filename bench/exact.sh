@@ -38,8 +38,10 @@ for n in bull mech-holes-shark; do
   [[ -s "$m/$n.off" ]] || tar -xzf /usr/share/doc/libcgal-dev/data.tar.gz -C "$m" \
     --strip-components=2 "data/meshes/$n.off"
 done
-[[ -s "$m/elephant-s2.ply" ]] || "$build/bench/bench_subdivide" "$m/elephant.off" "$m" --levels 2 --format ply >/dev/null
-[[ -s "$m/fandisk-s2.ply" ]] || "$build/bench/bench_subdivide" "$m/fandisk.off" "$m" --levels 2 --format ply >/dev/null
+for n in elephant fandisk; do
+  [[ -s "$m/$n-s2.ply" ]] ||
+    "$build/bench/bench_subdivide" "$m/$n.off" "$m" --levels 2 --format ply >/dev/null
+done
 /usr/bin/python3 "$here/machine.py" "$build" >"$out/exact-machine.md"
 
 "$build/bench/bench_exact" --runs "$RUNS" "$m/fandisk.off" "$m/bull.off" "$m/mech-holes-shark.off" \

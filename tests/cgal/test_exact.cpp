@@ -147,12 +147,13 @@ TEST(ExactVsCgal, SeveralComponents) {
 }
 
 TEST(ExactVsCgal, NearlyFlatSaddles) {
-  // A plate with shallow bumps and dips: most interior vertices are saddles
-  // whose angle sum exceeds 2π by 1e-6 to 1e-2, so geodesics graze them from
+  // A plate with shallow bumps and dips: many interior vertices are saddles
+  // whose angle sum exceeds 2π only a little, so geodesics graze them from
   // every direction and each emits only into its narrow cone.
   Mesh mesh = heatgeo::core::irregularSquare(40, 1.0, 0.3, 5);
   for (auto& p : mesh.vertices) {
-    p[2] = 0.02 * std::sin(13 * p[0]) * std::sin(11 * p[1]) + 0.004 * std::sin(41 * p[0] + 29 * p[1]);
+    p[2] = 0.02 * std::sin(13 * p[0]) * std::sin(11 * p[1]) +
+           0.004 * std::sin(41 * p[0] + 29 * p[1]);
   }
   const auto n = static_cast<std::uint32_t>(mesh.numVertices());
   expectMatchesCgal(mesh, {vertices({n / 2 + 20}), vertices({3, n - 5}),
