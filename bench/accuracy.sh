@@ -6,6 +6,7 @@
 # Writes
 #   bench/out/accuracy.jsonl        one line per (mesh, variant)
 #   bench/out/accuracy-machine.md   the machine, read at run time (bench/machine.py)
+#   bench/out/accuracy-list.jsonl   the default settings on every mesh of bench/accuracy-meshes.txt
 #   bench/out/accuracy.md           the Markdown tables (bench/accuracy_table.py)
 #   bench/out/exact.jsonl           exact geodesics against CGAL's (bench_exact), EXACT=1
 #   docs/accuracy-results.md        the generated page: machine, command, tables
@@ -19,6 +20,9 @@
 #   EXACT=1   0: skip the exact-geodesics speed comparison (fandisk 6.5k,
 #             elephant subdivided to 44k: 3 runs each; fandisk subdivided to 104k:
 #             one run, where CGAL alone takes about 4 minutes and 11 GB)
+#   LIST=1    0: skip the default settings on the mesh list
+#   TABLES=1  0: the mesh list only, rewriting only its block of the page
+#             (the variant tables and the exact block stay as they are)
 #   EXTRA=    further bench_accuracy arguments (e.g. "--gen sphere:6")
 #   JOBS=2    build parallelism
 set -euo pipefail
@@ -28,7 +32,9 @@ build="$repo/build-bench"
 out="$here/out"
 LARGE="${LARGE:-0}"
 EXACT="${EXACT:-1}"
-command="EXACT=$EXACT LARGE=$LARGE${EXTRA:+ EXTRA=\"$EXTRA\"} bench/accuracy.sh"
+LIST="${LIST:-1}"
+TABLES="${TABLES:-1}"
+command="EXACT=$EXACT LARGE=$LARGE LIST=$LIST TABLES=$TABLES${EXTRA:+ EXTRA=\"$EXTRA\"} bench/accuracy.sh"
 
 cmake -S "$repo" -B "$build" -DCMAKE_BUILD_TYPE=Release -DHEATGEO_BUILD_TESTS=OFF \
   -DHEATGEO_BUILD_SERVER=OFF -DHEATGEO_BUILD_BENCH=ON -DHEATGEO_WITH_CGAL=ON >/dev/null
@@ -37,6 +43,23 @@ mkdir -p "$out/meshes"
 "$repo/scripts/cgal-meshes.sh" "$out/meshes"
 /usr/bin/python3 "$here/machine.py" "$build" >"$out/accuracy-machine.md"
 m="$out/meshes"
+listed=()
+if [[ "$LIST" == 1 ]]; then
+  # The default on every listed mesh; CGAL's exact distances are kept in
+  # bench/out/truth/ for the next run (they are most of the time).
+  "$repo/scripts/cgal-meshes.sh" --list "$here/accuracy-meshes.txt" "$out/list-meshes"
+  mapfile -t files < <(sed -e 's/#.*//' -e 's/[[:space:]]//g' "$here/accuracy-meshes.txt" |
+    grep -v '^$' | sed "s|^|$out/list-meshes/|")
+  "$build/bench/bench_accuracy" --default-only --truth-cache "$out/truth" "${files[@]}" \
+    >"$out/accuracy-list.jsonl"
+  listed=(--list "$out/accuracy-list.jsonl" --mesh-list "$here/accuracy-meshes.txt")
+  if [[ "$TABLES" == 0 ]]; then
+    /usr/bin/python3 "$here/accuracy_table.py" --list-only "$out/accuracy-list.jsonl" \
+      --mesh-list "$here/accuracy-meshes.txt" --machine "$out/accuracy-machine.md" \
+      --command "$command" --doc "$repo/docs/accuracy-results.md"
+    exit 0
+  fi
+fi
 # shellcheck disable=SC2086  # EXTRA is a list of arguments
 "$build/bench/bench_accuracy" "$m/elephant.off" "$m/cow.off" "$m/fandisk.off" "$m/blobby_3cc.off" \
   "$m/elephant-with-holes.off" "$m/sphere966.off" "$m/cube_quad.off" \
@@ -48,7 +71,7 @@ if [[ "$LARGE" == 1 ]]; then
     --gen sphere:9 >"$out/accuracy-large.jsonl"
   large=(--large "$out/accuracy-large.jsonl")
 fi
-/usr/bin/python3 "$here/accuracy_table.py" "$out/accuracy.jsonl" "${large[@]}" \
+/usr/bin/python3 "$here/accuracy_table.py" "$out/accuracy.jsonl" "${large[@]}" "${listed[@]}" \
   --machine "$out/accuracy-machine.md" --command "$command" \
   --doc "$repo/docs/accuracy-results.md" >"$out/accuracy.md"
 

@@ -2,11 +2,16 @@
 """Markdown tables from bench_accuracy's JSON lines (bench/accuracy.sh writes them).
 
 usage: accuracy_table.py accuracy.jsonl [--large accuracy-large.jsonl]
+                         [--list accuracy-list.jsonl --mesh-list bench/accuracy-meshes.txt]
                          [--doc docs/accuracy-results.md --machine machine.md --command CMD]
        accuracy_table.py --regions accuracy-large.jsonl
+       accuracy_table.py --list-only accuracy-list.jsonl --mesh-list FILE
+                         [--doc docs/accuracy-results.md --machine machine.md --command CMD]
 
 Prints the tables; with --doc, also writes the whole generated page (the
-machine description, the command, the tables).
+machine description, the command, the tables). --list-only rewrites only the
+page's block of the default on the mesh list (LIST_BLOCK), with its own machine
+and command, and leaves the rest of the page as it is.
 """
 import argparse
 import json
@@ -121,18 +126,100 @@ the diameter, "far" at least 60%.
 """
 
 
+# The default's bounds on every real mesh of 2k-50k vertices (docs/accuracy.md).
+MEAN_BOUND = 0.01
+MAX_BOUND = 0.02
+LIST_BLOCK = "default-list"
+
+LIST_INTRO = """
+## The default on every real mesh of 2k-50k vertices
+
+The default settings only, on every mesh of bench/accuracy-meshes.txt (all of
+libcgal-demo's data/meshes/ of 2k-50k vertices, but the eight kept aside for
+independent checks), from three spread source vertices each, against CGAL's
+exact `Surface_mesh_shortest_path`. A mesh passes with a mean relative error
+of at most 1% and a largest absolute error of at most 2% of the diameter (the
+largest exact distance from the sources). "query" is the median wall time of
+one single-source query, "prepare" the preparation's, both on the machine
+above.
+"""
+
+
+def left_out(mesh_list):
+    """(name, reason) of each '# left out: NAME: REASON' line of the mesh list."""
+    out = []
+    for line in pathlib.Path(mesh_list).read_text().splitlines():
+        if line.startswith("# left out:"):
+            name, _, reason = line[len("# left out:"):].strip().partition(": ")
+            out.append((name, reason))
+    return out
+
+
+def list_table(lines, mesh_list):
+    """The default's errors per listed mesh, pass/fail, the worst named, then the left out."""
+    rows = [r for r in lines if "skipped" not in r and r["variant"] == "heatgeo default"]
+    out = ["| mesh | vertices | operator vertices | mean rel. | max abs / diam. | query ms | prepare ms | result |",
+           "|---|---:|---:|---:|---:|---:|---:|---|"]
+    failed = []
+    for r in rows:
+        ok = r["mean_rel"] is not None and r["max_abs_over_diam"] is not None and \
+            r["mean_rel"] <= MEAN_BOUND and r["max_abs_over_diam"] <= MAX_BOUND and not r["nonfinite"]
+        if not ok:
+            failed.append(r["mesh"])
+        verdict = "pass" if ok else "**fail**"
+        if r["nonfinite"]:
+            verdict += f", {r['nonfinite']} non-finite"
+        out.append(f"| {r['mesh']} | {r['vertices']:,} | {r['vertices'] + r['inserted']:,} "
+                   f"| {pct(r['mean_rel'])} | {pct(r['max_abs_over_diam'])} "
+                   f"| {r['query_ms']:.1f} | {r['prepare_ms']:.0f} | {verdict} |")
+    if rows:
+        worst_mean = max(rows, key=lambda r: r["mean_rel"] or 0)
+        worst_max = max(rows, key=lambda r: r["max_abs_over_diam"] or 0)
+        out += ["", f"{len(rows) - len(failed)} of {len(rows)} meshes pass"
+                + (f"; failing: {', '.join(failed)}." if failed else "."),
+                f"Worst mean relative error: {worst_mean['mesh']}, {pct(worst_mean['mean_rel'])}. "
+                f"Worst max absolute error: {worst_max['mesh']}, {pct(worst_max['max_abs_over_diam'])} "
+                "of the diameter."]
+    skipped = [(r["mesh"], r["skipped"]) for r in lines if "skipped" in r] + left_out(mesh_list)
+    if skipped:
+        out += ["", "Left out:", ""] + [f"- {name}: {reason}" for name, reason in skipped]
+    return "\n".join(out)
+
+
+def list_block(lines, mesh_list, machine=None, command=None):
+    """The mesh-list section between its markers, with the machine when given apart."""
+    parts = [LIST_INTRO.strip(), ""]
+    if machine:
+        parts += ["Machine:", "", machine.strip(), "", f"Command: `{command}`", ""]
+    parts.append(list_table(lines, mesh_list))
+    return "\n".join(parts)
+
+
 def main():
     if len(sys.argv) > 1 and sys.argv[1] == "--regions":
         print(regions(load(sys.argv[2])))
         return
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("accuracy")
+    ap.add_argument("accuracy", nargs="?")
+    ap.add_argument("--list", help="bench_accuracy --default-only lines for the mesh list")
+    ap.add_argument("--list-only", help="as --list, rewriting only the page's list block")
+    ap.add_argument("--mesh-list", default="bench/accuracy-meshes.txt")
     ap.add_argument("--large", help="bench_accuracy's lines for the large meshes (LARGE=1)")
     ap.add_argument("--doc", help="write the generated page here")
     ap.add_argument("--machine", help="machine.py's description (a file)")
     ap.add_argument("--command", default="bench/accuracy.sh", help="the command that produced the data")
     args = ap.parse_args()
+    if args.list_only:
+        machine = pathlib.Path(args.machine).read_text() if args.machine else None
+        block = list_block(load(args.list_only), args.mesh_list, machine, args.command)
+        print(block)
+        if args.doc:
+            gendoc.replace_block(args.doc, LIST_BLOCK, block)
+        return
     body = tables(load(args.accuracy))
+    if args.list:
+        body = (f"<!-- {LIST_BLOCK}:begin -->\n" + list_block(load(args.list), args.mesh_list)
+                + f"\n<!-- {LIST_BLOCK}:end -->\n\n## All variants\n\n" + body)
     if args.large:
         body += "\n\n" + LARGE_INTRO.strip() + "\n\n" + regions(load(args.large))
     else:

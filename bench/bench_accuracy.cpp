@@ -13,7 +13,14 @@
 // values on reachable vertices. One JSON object per (mesh, variant) on stdout.
 //
 //   bench_accuracy [--sources N] [--slivers F] [--no-slivers] [--cgal-max-vertices N]
-//                  [--heatgeo-only] MESH_FILE... [--gen NAME ...] [--subdivided FILE:L ...]
+//                  [--heatgeo-only] [--default-only] [--truth-cache DIR]
+//                  MESH_FILE... [--gen NAME ...] [--subdivided FILE:L ...]
+//   --default-only  only the default settings (no slivers either), with their
+//       query time: the mesh-list run of bench/accuracy.sh.
+//   --truth-cache DIR  keeps CGAL's exact distances in DIR (one file per mesh,
+//       vertex count and source) and reads them back on the next run.
+//   A mesh that cannot be read, or that CGAL's exact oracle does not take,
+//   gives a line {"mesh": ..., "skipped": reason} instead of results.
 //   generated: sphere:L (icosphere, great circles), torus:A:B, strip:N (N×N/2000 ... )
 //   --subdivided FILE:L  FILE subdivided 1-to-4 L times (flat midpoints, so the
 //       surface, and with it every exact distance, is the original's): the
@@ -23,9 +30,12 @@
 // Besides all compared vertices, each line reports the near region (truth at
 // most 20% of the diameter) and the far region (at least 60%) on their own.
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <optional>
 #include <string>
@@ -139,9 +149,34 @@ struct Settings {
   double sliver_fraction = 0.5;
   bool slivers = true;
   bool heatgeo_only = false;
+  bool default_only = false;
+  std::string truth_cache;  // empty: no cache
   std::size_t exact_max = 60000;
   std::size_t cgal_max = 800000;  // CGAL's heat method above this takes minutes to prepare
 };
+
+// JSON string contents: quotes, backslashes and control characters escaped.
+std::string jsonText(const std::string& text) {
+  std::string out;
+  for (char ch : text) {
+    if (ch == '"' || ch == '\\') {
+      out += '\\';
+      out += ch;
+    } else if (static_cast<unsigned char>(ch) < 0x20) {
+      out += ' ';
+    } else {
+      out += ch;
+    }
+  }
+  return out;
+}
+
+void printSkipped(const std::string& mesh, const std::string& reason) {
+  std::fprintf(stderr, "%s: skipped: %s\n", mesh.c_str(), reason.c_str());
+  std::printf("{\"mesh\":\"%s\",\"skipped\":\"%s\"}\n", jsonText(mesh).c_str(),
+              jsonText(reason).c_str());
+  std::fflush(stdout);
+}
 
 // A --gen spec as a case; false for an unknown generator.
 bool addGenerated(const std::string& g, std::vector<Case>& cases) {
@@ -179,6 +214,11 @@ std::vector<Case> parseCases(int argc, char** argv, Settings& st) {
       st.slivers = false;
     } else if (a == "--heatgeo-only") {
       st.heatgeo_only = true;
+    } else if (a == "--default-only") {
+      st.default_only = true;
+      st.slivers = false;
+    } else if (a == "--truth-cache" && i + 1 < argc) {
+      st.truth_cache = argv[++i];
     } else if (a == "--exact-max-vertices" && i + 1 < argc) {
       st.exact_max = std::strtoull(argv[++i], nullptr, 10);
     } else if (a == "--cgal-max-vertices" && i + 1 < argc) {
@@ -202,7 +242,11 @@ std::vector<Case> parseCases(int argc, char** argv, Settings& st) {
       }
     } else {
       const std::string name = a.substr(a.find_last_of('/') + 1);
-      cases.push_back({name, readMeshFile(a).mesh, {}, {}});
+      try {
+        cases.push_back({name, readMeshFile(a).mesh, {}, {}});
+      } catch (const std::exception& e) {
+        printSkipped(name, std::string("unreadable: ") + e.what());
+      }
     }
   }
   const std::size_t base_count = cases.size();
@@ -216,18 +260,41 @@ std::vector<Case> parseCases(int argc, char** argv, Settings& st) {
 
 // The true distances from each source: analytic, or CGAL's exact geodesics
 // on the case's truth mesh.
+// With a cache directory, each source's exact distances are read from (or
+// written to) a file of raw doubles named by mesh, vertex count and source.
 std::vector<std::vector<double>> truthFor(const Case& c, const Mesh& truth_mesh,
-                                          const std::vector<std::uint32_t>& sources) {
+                                          const std::vector<std::uint32_t>& sources,
+                                          const std::string& cache) {
   std::vector<std::vector<double>> exact;
   std::optional<ExactGeodesics> oracle;
-  if (!c.analytic) oracle.emplace(truth_mesh);
+  const std::size_t n = truth_mesh.numVertices();
   for (std::uint32_t s : sources) {
     if (c.analytic) {
       exact.push_back(c.analytic(c.mesh, s));
-    } else {
-      const Source src = Source::atVertex(s);
-      exact.push_back(oracle->distances(std::span<const Source>(&src, 1)));
+      continue;
     }
+    const std::string file = cache.empty() ? std::string()
+                                           : cache + "/" + c.name + "." + std::to_string(n) + "." +
+                                                 std::to_string(s) + ".f64";
+    std::vector<double> d(n);
+    std::error_code missing;
+    if (!file.empty() && std::filesystem::file_size(file, missing) == n * sizeof(double)) {
+      std::ifstream(file, std::ios::binary)
+          .read(reinterpret_cast<char*>(d.data()),
+                static_cast<std::streamsize>(n * sizeof(double)));
+      exact.push_back(std::move(d));
+      continue;
+    }
+    if (!oracle) oracle.emplace(truth_mesh);
+    const Source src = Source::atVertex(s);
+    d = oracle->distances(std::span<const Source>(&src, 1));
+    if (!file.empty()) {
+      std::filesystem::create_directories(cache);
+      std::ofstream(file, std::ios::binary)
+          .write(reinterpret_cast<const char*>(d.data()),
+                 static_cast<std::streamsize>(d.size() * sizeof(double)));
+    }
+    exact.push_back(std::move(d));
   }
   return exact;
 }
@@ -272,6 +339,7 @@ std::vector<Variant> variantsFor(const Mesh& mesh, const Settings& st) {
   plain_opt.far_field = false;
   std::vector<Variant> variants;
   variants.push_back({"heatgeo default", heatgeo(def)});
+  if (st.default_only) return variants;
   variants.push_back({"heatgeo refined", heatgeo(refined_opt)});
   variants.push_back({"heatgeo iDT flips", heatgeo(flips_opt)});
   variants.push_back({"heatgeo cotan", heatgeo(cotan_opt)});
@@ -291,15 +359,15 @@ std::vector<Variant> variantsFor(const Mesh& mesh, const Settings& st) {
   return variants;
 }
 
-void printResult(const Case& c, const Variant& var, const PrepareStats& stats,
-                 const Regions& acc) {
+void printResult(const Case& c, const Variant& var, const PrepareStats& stats, const Regions& acc,
+                 double query_ms) {
   const double diam = acc.all.diameter;
   std::printf(
       "{\"mesh\":\"%s\",\"vertices\":%zu,\"variant\":\"%s\",\"truth\":\"%s\","
       "\"compared\":%zu,\"mean_rel\":%s,\"p99_abs_over_diam\":%s,\"max_abs_over_diam\":%s,"
       "\"nonfinite\":%zu,\"flips\":%zu,\"inserted\":%zu,\"refined\":%s,\"prepare_ms\":%s,"
       "\"near_mean_rel\":%s,\"near_max_abs_over_diam\":%s,"
-      "\"far_mean_rel\":%s,\"far_max_abs_over_diam\":%s}\n",
+      "\"far_mean_rel\":%s,\"far_max_abs_over_diam\":%s,\"query_ms\":%s}\n",
       c.name.c_str(), c.mesh.numVertices(), var.name.c_str(),
       c.analytic ? "analytic" : (c.coarse ? "exact on the original" : "exact"),
       acc.all.abs.size() + acc.all.nonfinite, json(mean(acc.all.rel)).c_str(),
@@ -308,7 +376,7 @@ void printResult(const Case& c, const Variant& var, const PrepareStats& stats,
       stats.laplacian == LaplacianKind::kIntrinsicDelaunayRefined ? "true" : "false",
       json(stats.prepare_ms).c_str(), json(mean(acc.near.rel)).c_str(),
       json(maxOf(acc.near.abs) / diam).c_str(), json(mean(acc.far.rel)).c_str(),
-      json(maxOf(acc.far.abs) / diam).c_str());
+      json(maxOf(acc.far.abs) / diam).c_str(), json(query_ms).c_str());
   std::fflush(stdout);
 }
 
@@ -332,7 +400,13 @@ int main(int argc, char** argv) {
       sources.push_back(
           static_cast<std::uint32_t>((truth_n - 1) * (2 * s + 1) / (2 * st.num_sources)));
     }
-    const std::vector<std::vector<double>> exact = truthFor(c, truth_mesh, sources);
+    std::vector<std::vector<double>> exact;
+    try {
+      exact = truthFor(c, truth_mesh, sources, st.truth_cache);
+    } catch (const std::exception& e) {
+      printSkipped(c.name, std::string("no exact distances: ") + e.what());
+      continue;
+    }
     for (const Variant& var : variantsFor(c.mesh, st)) {
       PrepareStats stats;
       Query run;
@@ -343,9 +417,17 @@ int main(int argc, char** argv) {
         continue;
       }
       Regions acc;
-      for (std::size_t k = 0; k < sources.size(); ++k) accumulate(acc, run(sources[k]), exact[k]);
+      std::vector<double> query_ms;  // per source; the median is reported
+      for (std::size_t k = 0; k < sources.size(); ++k) {
+        const auto start = std::chrono::steady_clock::now();
+        const std::vector<double> d = run(sources[k]);
+        query_ms.push_back(
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+                .count());
+        accumulate(acc, d, exact[k]);
+      }
       run = nullptr;  // releases the prepared method
-      printResult(c, var, stats, acc);
+      printResult(c, var, stats, acc, percentile(query_ms, 0.5));
     }
   }
   return 0;
