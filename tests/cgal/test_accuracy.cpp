@@ -3,7 +3,8 @@
 // (Heat_method_3, Direct mode) at the same time step, on the real meshes of
 // libcgal-demo. The heat method is an approximation: what is tested is that
 // its mean relative error stays within a stated bound per mesh, and that
-// heatgeo is no worse than CGAL's implementation of the same method (Crane et al. 2013, Sec. 3; 2017, Sec. 3.3 for boundaries).
+// heatgeo is no worse than CGAL's implementation of the same method (Crane et al. 2013, Sec. 3;
+// 2017, Sec. 3.3 for boundaries).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -113,8 +114,8 @@ TEST_P(ExactComparison, VertexSourcesMatchExactGeodesics) {
   const Mesh mesh = loadMesh(c.file);
   // heatgeo's intrinsic Delaunay flips are held against CGAL's intrinsic
   // Delaunay mode, and heatgeo's cotan Laplacian against CGAL's Direct mode,
-  // at the same t. (The default, kAuto, refines cow and sphere966, with its
-  // own t; Refinement.* and bench_accuracy hold that against exact.)
+  // at the same t. (The default, kAuto, refines these meshes, with its own
+  // t; Default.* and bench_accuracy hold that against exact.)
   PrepareOptions idt_options;
   idt_options.laplacian = LaplacianKind::kIntrinsicDelaunay;
   const auto solver = HeatSolver::prepare(mesh, idt_options);
@@ -212,6 +213,42 @@ INSTANTIATE_TEST_SUITE_P(RealMeshes, ExactComparison, ::testing::ValuesIn(kCases
                            std::replace(name.begin(), name.end(), '-', '_');
                            return name;
                          });
+
+// The default settings' bounds (docs/accuracy.md): on a real mesh, a mean
+// relative error of at most 1% and a largest absolute error of at most 2% of
+// the largest exact distance from the sources, against CGAL's exact
+// distances from three spread vertices. bench/accuracy.sh holds the same
+// bounds on every libcgal-demo mesh of 2k-50k vertices; here the test
+// suite's meshes but cube_quad, whose 8 vertices keep the bound of kCases.
+TEST(Default, WithinOnePercentOfExact) {
+  for (const char* file : {"elephant.off", "cow.off", "fandisk.off", "blobby_3cc.off",
+                           "elephant-with-holes.off", "sphere966.off"}) {
+    SCOPED_TRACE(file);
+    const Mesh mesh = loadMesh(file);
+    const auto solver = HeatSolver::prepare(mesh);
+    ExactGeodesics exact(mesh);
+    double mean_sum = 0, max_abs = 0, diameter = 0;
+    const auto sources = spreadVertices(mesh.numVertices(), 3);
+    for (std::uint32_t s : sources) {
+      const std::vector<Source> set{Source::atVertex(s)};
+      const std::vector<double> e = exact.distances(set);
+      const std::vector<double> d = solver->distance(set);
+      const ErrorStats stats = compareDistances(d, e);
+      EXPECT_EQ(stats.mismatched_infinite, 0u);
+      EXPECT_EQ(stats.nan, 0u);
+      mean_sum += stats.mean_relative;
+      max_abs = std::max(max_abs, stats.max_abs);
+      for (double x : e) {
+        if (std::isfinite(x)) diameter = std::max(diameter, x);
+      }
+    }
+    const double mean = mean_sum / static_cast<double>(sources.size());
+    std::printf("[accuracy] %-24s default: mean rel. error %.4f, max abs / diameter %.4f\n", file,
+                mean, max_abs / diameter);
+    EXPECT_LE(mean, 0.01);
+    EXPECT_LE(max_abs, 0.02 * diameter);
+  }
+}
 
 // blobby_3cc has three components: distances are +inf exactly on those
 // without a source, finite (and exact-like) on the others.

@@ -19,8 +19,12 @@ struct FieldRun {
   bool full_range = false;
 };
 
+// On the flips' triangulation at t = m h²: these tests are about the
+// continuation, whose stages scale with √t (the default refines these
+// meshes, with a t of its own).
 FieldRun solve(const Mesh& mesh, std::uint32_t source, bool far_field, double m = 1.0) {
   PrepareOptions opt;
+  opt.laplacian = LaplacianKind::kIntrinsicDelaunay;
   opt.far_field = far_field;
   opt.time_factor = m;
   const auto solver = HeatSolver::prepare(mesh, opt);

@@ -28,7 +28,11 @@ TEST(HeatAccuracy, SphereErrorFallsWithRefinement) {
   double previous = INFINITY;
   for (int level = 2; level <= 6; ++level) {
     const Mesh mesh = icosphere(level, 1.0);
-    const std::vector<double> d = solveFrom(mesh, 0);
+    // The method itself at t = h² (the default refines levels 4 to 6, with
+    // a t of its own: bench/accuracy.sh measures that).
+    PrepareOptions flips;
+    flips.laplacian = LaplacianKind::kIntrinsicDelaunay;
+    const std::vector<double> d = solveFrom(mesh, 0, flips);
     std::vector<double> truth(mesh.numVertices());
     for (std::size_t v = 0; v < truth.size(); ++v) {
       truth[v] = test::greatCircle(mesh.vertices[0], mesh.vertices[v], 1.0);
@@ -103,6 +107,7 @@ TEST(HeatAccuracy, DiskUnderEachBoundaryCondition) {
                                     BoundaryCondition::kAverage};
   for (int i = 0; i < 3; ++i) {
     PrepareOptions opt;
+    opt.laplacian = LaplacianKind::kIntrinsicDelaunay;  // t = h², as in the paper
     opt.boundary = bcs[i];
     const ErrorStats e = compare(solveFrom(mesh, src, opt), truth, 0.1);
     err[i] = e.mean_relative;
@@ -139,7 +144,12 @@ TEST(HeatAccuracy, SurfacePointInsideAPlaneFaceConvergesToExact) {
         break;
       }
     }
-    const auto solver = HeatSolver::prepare(mesh);
+    // On the flips at t = h²: a refined triangulation spreads a point's heat
+    // over its input face's corners, a few of its own edges apart, so there
+    // the error near the point does not fall with h (docs/accuracy.md).
+    PrepareOptions flips;
+    flips.laplacian = LaplacianKind::kIntrinsicDelaunay;
+    const auto solver = HeatSolver::prepare(mesh, flips);
     const Source s = Source::atPoint(face, bary);
     const std::vector<double> d = solver->distance(std::span<const Source>(&s, 1));
     std::vector<double> truth(mesh.numVertices());

@@ -405,7 +405,8 @@ TEST(HeatSolver, ConcurrentMetisPreparesAreDeterministic) {
 }
 
 TEST(HeatSolver, TimeFactorChangesSmoothing) {
-  const Mesh mesh = icosphere(4);
+  // Under tuning::kRefineAlwaysMin vertices: kAuto keeps the flips and t = h².
+  const Mesh mesh = icosphere(3);
   PrepareOptions small, large;
   small.time_factor = 1;
   large.time_factor = 100;

@@ -48,10 +48,12 @@ enum class LaplacianKind {
   // PrepareOptions::refine_min_angle (intrinsicDelaunayRefined); results are
   // still reported at the input's vertices only.
   kIntrinsicDelaunayRefined,
-  // kIntrinsicDelaunayRefined where more than refine_auto_fraction of the
-  // flipped faces have an angle under refine_min_angle, else
-  // kIntrinsicDelaunay: refinement where it pays (sliver-heavy and obtuse
-  // meshes), the flips alone on Delaunay-quality ones (docs/accuracy.md).
+  // kIntrinsicDelaunayRefined on every mesh of 1k to 50k vertices
+  // (tuning::kRefineAlwaysMin, kRefineAlwaysMax: the flips alone miss 1% on
+  // most real meshes there), and on others where more than
+  // refine_auto_fraction of the flipped faces have an angle under
+  // refine_min_angle; else kIntrinsicDelaunay: the flips alone on
+  // Delaunay-quality meshes outside that range (docs/accuracy.md).
   kAuto,
   // The intrinsic Delaunay triangulation of the mesh's tufted cover
   // (tufted.h): for nonmanifold meshes and soups. kAuto takes it wherever
@@ -107,19 +109,20 @@ struct PrepareOptions {
   // kIntrinsicDelaunayRefined only (RefineOptions in intrinsic.h): faces
   // with an angle below refine_min_angle degrees or a circumradius above
   // refine_size × h are refined, inserting at most refine_budget × (input
-  // vertices) vertices; a mesh of under 20k vertices is refined further, to
-  // about 20k (tuning::kRefineMinVertices), with the budget and size floor
+  // vertices) vertices; a mesh of under 100k vertices is refined further, to
+  // about 100k (tuning::kRefineMinVertices), with the budget and size floor
   // raised to match. With a size bound (refine_size > 0) h in t is the
   // refined triangulation's mean edge length: a finer mesh is only more
-  // accurate with a proportionally smaller t. On an input of under 20k
+  // accurate with a proportionally smaller t. On an input of under 100k
   // vertices t is further scaled by tuning::kRefinedTimeScale and X taken
   // from the gradient of log u, whose direction lets t go smaller still
   // (docs/algorithm.md, docs/accuracy.md).
   double refine_min_angle = 25.0;
   double refine_size = 0.5;
   double refine_budget = 4.0;
-  // kAuto: the share of bad faces (after the flips) above which it refines
-  // (the benchmark meshes' shares: docs/performance-solver.md#refinement).
+  // kAuto, outside the range it always refines: the share of bad faces
+  // (after the flips) above which it refines (the benchmark meshes' shares:
+  // docs/performance-solver.md#refinement).
   double refine_auto_fraction = 0.1;
   // Told of each phase as it starts (PrepareProgress); unset: no calls, no
   // cost. Results do not depend on it.

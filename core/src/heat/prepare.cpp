@@ -175,6 +175,10 @@ RefineOptions refineOptions(const PrepareOptions& options, std::size_t n,
     }
     // 0 would mean "always" to RefineOptions; here it means "any bad face".
     refine.min_bad_fraction = std::max(options.refine_auto_fraction, 1e-300);
+    // Meshes in this range are refined whatever their quality: on good ones
+    // the flips' error at t = h² is the method's smoothing, which only a finer
+    // triangulation and a smaller t remove (docs/accuracy.md).
+    if (n >= tuning::kRefineAlwaysMin && n < tuning::kRefineAlwaysMax) refine.min_bad_fraction = 0;
   }
   // Chew's algorithm cannot reach angles above 30° in general (it would stop
   // only at the budget); a size bound under the size floor
