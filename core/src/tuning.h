@@ -32,8 +32,8 @@ constexpr std::size_t kSupernodalThreshold = 20'000;
 constexpr std::size_t kSimplicialFactorMax = 15'000;
 // From here METIS's smaller factors outweigh its slower, serial analysis.
 constexpr std::size_t kMetisThreshold = 300'000;
-// A refined mesh smaller than this is refined to about this many vertices:
-// on the 33 real meshes of bench/accuracy-meshes.txt 29 are then within 1%
+// A refined mesh of under kRefineAlwaysMax vertices is refined to about this
+// many: on the 33 real meshes of bench/accuracy-meshes.txt 29 are then within 1%
 // mean and 2% max error, against 13 at 20k and 24 at 60k, for about 2 s of
 // preparation and 20-90 ms a query (docs/accuracy.md).
 constexpr double kRefineMinVertices = 100'000;
@@ -41,11 +41,11 @@ constexpr double kRefineMinVertices = 100'000;
 // whatever its quality: the flips alone miss 1% on 25 of those 33 meshes.
 // Smaller meshes (toys and tests) refine only where their faces are bad.
 constexpr std::size_t kRefineAlwaysMin = 1'000;
-// From here kAuto refines only meshes with many bad faces, as it did: their
-// preparation time stays where it is.
+// From here kAuto refines only meshes with many bad faces, and a refinement
+// keeps its size bound, t = h'² and ∇u: large meshes keep their prepare time.
 constexpr std::size_t kRefineAlwaysMax = 50'000;
-// Such a mesh takes t scaled by this and X from ∇(log u): the flat optimum
-// of the accuracy benchmark (#refinement).
+// A refined mesh under kRefineAlwaysMax takes t scaled by this and X from
+// ∇(log u): the flat optimum of the accuracy benchmark (#refinement).
 constexpr double kRefinedTimeScale = 0.15;
 // From this many vertices prepare returns freed memory to the system, so
 // that resident memory tracks bytesHeld().

@@ -109,11 +109,11 @@ struct PrepareOptions {
   // kIntrinsicDelaunayRefined only (RefineOptions in intrinsic.h): faces
   // with an angle below refine_min_angle degrees or a circumradius above
   // refine_size × h are refined, inserting at most refine_budget × (input
-  // vertices) vertices; a mesh of under 100k vertices is refined further, to
+  // vertices) vertices; a mesh of under 50k vertices is refined further, to
   // about 100k (tuning::kRefineMinVertices), with the budget and size floor
   // raised to match. With a size bound (refine_size > 0) h in t is the
   // refined triangulation's mean edge length: a finer mesh is only more
-  // accurate with a proportionally smaller t. On an input of under 100k
+  // accurate with a proportionally smaller t. On an input of under 50k
   // vertices t is further scaled by tuning::kRefinedTimeScale and X taken
   // from the gradient of log u, whose direction lets t go smaller still
   // (docs/algorithm.md, docs/accuracy.md).

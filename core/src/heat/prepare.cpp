@@ -162,7 +162,8 @@ CholeskyConfig factorConfig(const PrepareOptions& options, std::size_t n_op, uns
 }
 
 // The refinement options asked for, checked; `small_mesh` is set where a
-// mesh of under kRefineMinVertices vertices is refined to about that many.
+// mesh of under kRefineAlwaysMax vertices is refined to about
+// kRefineMinVertices.
 RefineOptions refineOptions(const PrepareOptions& options, std::size_t n,
                             const EdgeLengths& lengths, double h, bool& small_mesh) {
   RefineOptions refine;
@@ -192,7 +193,10 @@ RefineOptions refineOptions(const PrepareOptions& options, std::size_t n,
                 "a size bound of 0 or in [0.1, 1e6]");
   }
   const double min_vertices = tuning::kRefineMinVertices;
-  small_mesh = refine.max_circumradius > 0 && static_cast<double>(n) < min_vertices;
+  // From kRefineAlwaysMax vertices a refinement keeps its size bound, t and ∇u
+  // (their preparation and results stay where they were).
+  small_mesh = refine.max_circumradius > 0 && static_cast<double>(n) < min_vertices &&
+               n < tuning::kRefineAlwaysMax;
   if (small_mesh) {
     const double area = faceAreas(lengths).sum();
     // Equilateral faces of side e and circumradius e / √3 would give about
@@ -229,7 +233,7 @@ void intrinsicStep(const Mesh& mesh, const PrepareOptions& options, bool tufted,
   const auto idt_start = Clock::now();
   const std::size_t n = mesh.vertices.size();
   IntrinsicTriangulation idt;
-  bool small_mesh = false;  // under kRefineMinVertices vertices, with a size bound
+  bool small_mesh = false;  // under kRefineAlwaysMax vertices, with a size bound
   if (tufted) {
     idt = tuftedDelaunay(mesh, op.lengths, &halfedges);
     impl.stats.laplacian = LaplacianKind::kTufted;
