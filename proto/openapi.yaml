@@ -359,7 +359,7 @@ paths:
         '429': {$ref: '#/components/responses/TooManyRequests'}
         '500': {$ref: '#/components/responses/ServerError'}
         '503': {$ref: '#/components/responses/Overloaded'}
-        '504': {$ref: '#/components/responses/ExactTimeout'}
+        '504': {$ref: '#/components/responses/PathTimeout'}
   /v1/meshes/{id}/geometry:
     parameters:
       - $ref: '#/components/parameters/MeshId'
@@ -639,6 +639,15 @@ components:
         An exact query ran past the server's --exact-timeout-ms
         (exact_timeout). Retrying the same query does not help: use the heat
         method or a smaller mesh.
+      content:
+        application/json:
+          schema: {$ref: 'schemas/error.json'}
+    PathTimeout:
+      description: >-
+        Tracing the paths ran past the server's --request-timeout
+        (deadline_exceeded: send fewer targets at a time), or, with "method":
+        "exact", the exact distances ran past --exact-timeout-ms
+        (exact_timeout). Retrying the same request does not help.
       content:
         application/json:
           schema: {$ref: 'schemas/error.json'}

@@ -60,6 +60,11 @@ FaultStatus faultStatus(Fault fault) {
       return {504, codes::kExactTimeout, 0,
               "the exact computation ran past this server's time limit (--exact-timeout-ms); "
               "use method heat, or a smaller mesh"};
+    case Fault::kDeadlineExceeded:
+      // The same request would take as long again: no Retry-After.
+      return {504, codes::kDeadlineExceeded, 0,
+              "the request ran past this server's time limit (--request-timeout); "
+              "ask for fewer targets at a time"};
     case Fault::kOutOfSpace:
       return {507, codes::kInsufficientStorage, 0,
               "the server's storage is full; nothing was stored, retry later"};

@@ -89,8 +89,17 @@ HttpResponse PathService::handleOn(const MeshRef& ref, const PathRequest& req,
       exact ? exactFields(solver, {{source}}, ctx_.config.limits.exact_timeout_ms).front()
             : solver.distance(std::span<const core::Source>(&source, 1), options, nullptr);
   const auto trace_start = Clock::now();
-  const core::PathTracer tracer(solver.mesh());
-  const auto paths = tracer.paths(field, source, targets, static_cast<unsigned>(units));
+  // Checked before each target: a long list stops at the request's deadline
+  // instead of holding its threads to the end.
+  const double timeout_s = ctx_.config.limits.request_timeout_s;
+  const auto past_deadline = [deadline, timeout_s] {
+    if (Clock::now() > deadline) {
+      throw DomainError(Fault::kDeadlineExceeded, "path: tracing ran past the request deadline (" +
+                                                      std::to_string(timeout_s) + " s)");
+    }
+  };
+  const auto paths = solver.pathTracer().paths(field, source, targets,
+                                               static_cast<unsigned>(units), past_deadline);
   const auto trace_end = Clock::now();
 
   HttpResponse res;

@@ -6,9 +6,11 @@
 // under refinement), and the failure cases.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <thread>
 #include <vector>
 
 #include "heatgeo/error.h"
@@ -302,6 +304,57 @@ TEST(GeodesicPath, ThreadCountDoesNotChangePaths) {
     EXPECT_EQ(a[k]->length, b[k]->length);
     EXPECT_EQ(a[k]->points.size(), b[k]->points.size());
   }
+}
+
+// The solver builds its tracer once, on the first call, also when threads
+// race for it, and counts it in bytesHeld() from then on.
+TEST(GeodesicPath, SolverKeepsOneTracerCountedInItsBytes) {
+  const Mesh m = heatgeo::core::icosphere(3);
+  const auto solver = HeatSolver::prepare(m);
+  const std::size_t before = solver->bytesHeld();
+  std::vector<const heatgeo::core::PathTracer*> seen(4, nullptr);
+  std::vector<std::thread> threads;
+  for (std::size_t i = 0; i < seen.size(); ++i) {
+    threads.emplace_back([&, i] { seen[i] = &solver->pathTracer(); });
+  }
+  for (std::thread& t : threads) t.join();
+  for (const auto* t : seen) EXPECT_EQ(t, seen[0]);
+  EXPECT_EQ(&solver->pathTracer(), seen[0]);
+  EXPECT_GT(seen[0]->bytesHeld(), 48 * m.numFaces());  // neighbours, angles, fans
+  EXPECT_EQ(solver->bytesHeld(), before + seen[0]->bytesHeld());
+  // geodesicPaths traces with it: the same paths as a tracer of its own.
+  const std::vector<Source> targets = randomEnds(m, 5, 4);
+  const auto cached = geodesicPaths(*solver, Source::atVertex(2), targets);
+  const std::vector<double> field = solver->distance(std::vector<Source>{Source::atVertex(2)});
+  const auto own = heatgeo::core::PathTracer(m).paths(field, Source::atVertex(2), targets);
+  for (std::size_t k = 0; k < targets.size(); ++k) {
+    ASSERT_TRUE(cached[k] && own[k]);
+    EXPECT_EQ(cached[k]->length, own[k]->length);
+  }
+}
+
+// The poll runs before each target and its exception ends the run: on one
+// thread, the targets after the failing call are never traced.
+TEST(GeodesicPath, PollStopsTheRunBetweenTargets) {
+  const Mesh m = heatgeo::core::icosphere(3);
+  const auto solver = HeatSolver::prepare(m);
+  const std::vector<Source> targets = randomEnds(m, 20, 5);
+  const Source source = Source::atVertex(1);
+  const std::vector<double> field = solver->distance(std::vector<Source>{source});
+  const heatgeo::core::PathTracer& tracer = solver->pathTracer();
+  std::atomic<int> calls{0};
+  auto stop_at_4 = [&] {
+    if (++calls == 4) throw Error(ErrorCode::kInvalidInput, "stop");
+  };
+  EXPECT_THROW(tracer.paths(field, source, targets, 1, stop_at_4), Error);
+  EXPECT_EQ(calls.load(), 4);
+  calls = 0;
+  EXPECT_THROW(tracer.paths(field, source, targets, 3, stop_at_4), Error);
+  EXPECT_LT(calls.load(), static_cast<int>(targets.size()) + 1);
+  calls = 0;
+  const auto all = tracer.paths(field, source, targets, 2, [&] { ++calls; });
+  EXPECT_EQ(calls.load(), static_cast<int>(targets.size()));
+  EXPECT_EQ(all.size(), targets.size());
 }
 
 }  // namespace

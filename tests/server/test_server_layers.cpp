@@ -90,6 +90,7 @@ TEST(ErrorMapping, EveryFaultHasItsStatusAndCode) {
       {Fault::kOutOfSpace, 507, "insufficient_storage", nullptr},
       {Fault::kMeshPreparing, 503, "mesh_preparing", "1"},
       {Fault::kExactTimeout, 504, "exact_timeout", nullptr},
+      {Fault::kDeadlineExceeded, 504, "deadline_exceeded", nullptr},
   };
   for (const auto& row : rows) {
     const auto mapped =
@@ -126,7 +127,8 @@ TEST(ErrorMapping, EveryFaultCodeIsInTheErrorSchema) {
       schema["properties"]["error"]["properties"]["code"]["enum"].get<std::vector<std::string>>();
   for (Fault f : {Fault::kNotFound, Fault::kBusy, Fault::kShuttingDown, Fault::kTooLarge,
                   Fault::kQuotaExceeded, Fault::kConcurrencyLimit, Fault::kRateLimited,
-                  Fault::kStoredMeshCorrupt, Fault::kOutOfSpace, Fault::kMeshPreparing}) {
+                  Fault::kStoredMeshCorrupt, Fault::kOutOfSpace, Fault::kMeshPreparing,
+                  Fault::kExactTimeout, Fault::kDeadlineExceeded}) {
     EXPECT_NE(std::find(codes.begin(), codes.end(), std::string(faultName(f))), codes.end())
         << faultName(f);
   }
@@ -388,6 +390,36 @@ TEST(StoredMeshCorrupt, QueriesPreparesAndGeometryReportItAndTheLogNamesTheFile)
   }
   // One line per failed read of the file (three requests).
   EXPECT_EQ(checksum_lines, 3u) << text;
+}
+
+// A path request whose deadline has passed by the time its tracing starts
+// (received two timeouts ago: the mesh is cached and the threads are free,
+// so it gets that far) stops before its first target with 504
+// deadline_exceeded; the same request on time gets its paths.
+TEST(PathDeadline, TracingPastTheDeadlineAnswers504) {
+  TempDir dir;
+  Config config;
+  config.data_dir = dir.path.string();
+  Service service(config);
+  const std::string mesh = core::writeMesh(core::icosphere(4), core::MeshFormat::kRaw);
+  UploadRequest up;
+  up.body = mesh;
+  const std::string id = json::parse(service.uploads().handle(up).body)["id"];
+  json body = {{"source", 0}, {"targets", json::array()}};
+  for (std::size_t v = 1; v <= config.limits.max_path_targets; ++v) {  // the most allowed
+    body["targets"].push_back(20 * v);
+  }
+  HttpRequest late = request("POST", "/v1/meshes/" + id + "/path", body.dump());
+  const auto timeout = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(config.limits.request_timeout_s));
+  const HttpResponse res = service.handle(late, Clock::now() - 2 * timeout);
+  EXPECT_EQ(res.status, 504) << res.body;
+  EXPECT_EQ(json::parse(res.body)["error"]["code"], "deadline_exceeded");
+  EXPECT_EQ(service.queryThreads().inUse(), 0u);
+  HttpRequest on_time = request("POST", "/v1/meshes/" + id + "/path", body.dump());
+  const HttpResponse ok = service.handle(on_time, Clock::now());
+  ASSERT_EQ(ok.status, 200) << ok.body;
+  EXPECT_EQ(json::parse(ok.body)["paths"].size(), body["targets"].size());
 }
 
 }  // namespace

@@ -19,7 +19,9 @@
 // not cross nonmanifold edges (three or more faces): they go round them.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <span>
@@ -61,10 +63,18 @@ class PathTracer {
                                    const Source& target) const;
 
   // path() for every target, on up to `threads` threads (0: every core).
+  // `poll`, when set, is called before each target's trace on the thread
+  // tracing it (so from several threads at once); an exception it throws
+  // ends the run and is rethrown once every thread has stopped. A caller
+  // bounds a request's time so.
   std::vector<std::optional<GeodesicPath>> paths(std::span<const double> field,
                                                  const Source& source,
                                                  std::span<const Source> targets,
-                                                 unsigned threads = 1) const;
+                                                 unsigned threads = 1,
+                                                 const std::function<void()>& poll = {}) const;
+
+  // Bytes of the topology arrays (the mesh is referenced, not copied).
+  std::size_t bytesHeld() const;
 
   struct Impl;
 
@@ -74,7 +84,8 @@ class PathTracer {
 
 // Paths from `source` to each of `targets` on the solver's input mesh: one
 // distance query for all of them, then a trace per target (on
-// options.threads threads). Throws Error(kInvalidInput) for an empty target
+// options.threads threads) with the solver's cached tracer
+// (HeatSolver::pathTracer). Throws Error(kInvalidInput) for an empty target
 // list and as HeatSolver::distance does for a bad source or target.
 std::vector<std::optional<GeodesicPath>> geodesicPaths(const HeatSolver& solver,
                                                        const Source& source,

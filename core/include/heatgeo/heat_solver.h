@@ -32,6 +32,8 @@
 
 namespace heatgeo::core {
 
+class PathTracer;  // geodesic_path.h
+
 enum class BoundaryCondition {
   kNeumann,    // zero normal derivative; the default of the plain method
   kDirichlet,  // u = 0 on the boundary (a source set with weight on a boundary
@@ -253,6 +255,12 @@ class HeatSolver {
   // included): what a cache budgets.
   std::size_t bytesHeld() const;
   const PrepareStats& stats() const;
+
+  // The tracer of geodesic paths on the input mesh (geodesic_path.h): built
+  // by the first call, once, also when threads call at the same time, then
+  // kept for every later path query and counted in bytesHeld(). Throws
+  // Error(kInvalidInput) on a point cloud (paths run on faces).
+  const PathTracer& pathTracer() const;
 
   struct Impl;
 

@@ -9,12 +9,14 @@
 #endif
 
 #include <Eigen/Core>
+#include <atomic>
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <span>
 #include <utility>
@@ -132,6 +134,11 @@ struct HeatSolver::Impl {
   BoundaryCondition boundary_condition = BoundaryCondition::kAverage;
   PrepareStats stats;
   std::size_t bytes = 0;
+  // The path tracer's topology, built by the first pathTracer() call
+  // (core/src/path/geodesic_path.cpp); its bytes join bytesHeld() then.
+  std::once_flag path_tracer_once;
+  std::shared_ptr<const PathTracer> path_tracer;
+  std::atomic<std::size_t> path_tracer_bytes{0};
 
   std::vector<std::uint32_t> boundary_list;  // vertices on an edge with one face
   bool far_field = true;

@@ -102,7 +102,7 @@ std::size_t HeatSolver::numFaces() const {
 
 const Mesh& HeatSolver::mesh() const { return impl_->input; }
 std::size_t HeatSolver::bytesHeld() const {
-  return impl_->bytes;
+  return impl_->bytes + impl_->path_tracer_bytes.load(std::memory_order_acquire);
 }
 const PrepareStats& HeatSolver::stats() const {
   return impl_->stats;

@@ -6,6 +6,7 @@
 #include <string>
 #include <unordered_set>
 
+#include "heat/solver_impl.h"
 #include "heatgeo/error.h"
 #include "parallel.h"
 #include "path/path_internal.h"
@@ -93,6 +94,13 @@ bool reachable(const path::Topology& topo, std::span<const double> field, const 
 PathTracer::PathTracer(const Mesh& mesh) : impl_(std::make_unique<Impl>(mesh)) {}
 PathTracer::~PathTracer() = default;
 
+std::size_t PathTracer::bytesHeld() const {
+  const path::Topology& t = impl_->topo;
+  auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
+  return sizeof(Impl) + bytes(t.opposite) + bytes(t.corner_angle) + bytes(t.angle_sum) +
+         bytes(t.open_fan) + bytes(t.vertex_face_start) + bytes(t.vertex_faces);
+}
+
 namespace {
 
 // The shortest of the straightened candidate routes (the heat descents from
@@ -163,7 +171,8 @@ std::optional<GeodesicPath> PathTracer::path(std::span<const double> field, cons
 std::vector<std::optional<GeodesicPath>> PathTracer::paths(std::span<const double> field,
                                                            const Source& source,
                                                            std::span<const Source> targets,
-                                                           unsigned threads) const {
+                                                           unsigned threads,
+                                                           const std::function<void()>& poll) const {
   const path::Topology& topo = impl_->topo;
   std::vector<std::optional<GeodesicPath>> out(targets.size());
   std::optional<path::VertexTree> tree;
@@ -174,6 +183,7 @@ std::vector<std::optional<GeodesicPath>> PathTracer::paths(std::span<const doubl
   detail::runParts(parts, [&](std::size_t part, std::size_t count) {
     const auto [begin, end] = detail::partOf(targets.size(), part, count);
     for (std::size_t i = begin; i < end; ++i) {
+      if (poll) poll();
       out[i] = pathBetween(topo, field, source, targets[i], tree ? &*tree : nullptr);
     }
   });
@@ -201,9 +211,24 @@ std::vector<std::optional<GeodesicPath>> geodesicPaths(const HeatSolver& solver,
   const Source from = solver.resolve(std::span<const Source>(&source, 1)).front();
   const std::vector<Source> to = solver.resolve(targets);
   const std::vector<double> field = solver.distance(std::span<const Source>(&from, 1), options);
-  const PathTracer tracer(solver.mesh());
-  return tracer.paths(field, from, to,
-                      options.threads != 0 ? options.threads : solver.stats().threads);
+  return solver.pathTracer().paths(field, from, to,
+                                   options.threads != 0 ? options.threads : solver.stats().threads);
+}
+
+// The solver's member, defined beside the tracer it builds: one topology per
+// prepared mesh, referencing the solver's own copy of it, so it lives as
+// long as the solver and every query after the first skips its O(F) build.
+const PathTracer& HeatSolver::pathTracer() const {
+  if (numFaces() == 0) {
+    throw Error(ErrorCode::kInvalidInput,
+                "path: geodesic paths run on a triangle mesh's faces; this is a point cloud");
+  }
+  std::call_once(impl_->path_tracer_once, [&] {
+    auto tracer = std::make_shared<const PathTracer>(impl_->input);
+    impl_->path_tracer_bytes.store(tracer->bytesHeld(), std::memory_order_release);
+    impl_->path_tracer = std::move(tracer);
+  });
+  return *impl_->path_tracer;
 }
 
 }  // namespace heatgeo::core

@@ -39,6 +39,7 @@ inline constexpr std::string_view kInsufficientStorage = "insufficient_storage";
 inline constexpr std::string_view kStoredMeshCorrupt = "stored_mesh_corrupt";
 inline constexpr std::string_view kMeshPreparing = "mesh_preparing";
 inline constexpr std::string_view kExactTimeout = "exact_timeout";
+inline constexpr std::string_view kDeadlineExceeded = "deadline_exceeded";
 }  // namespace codes
 
 class ApiError : public std::runtime_error {

@@ -22,6 +22,7 @@ enum class Fault {
   kOutOfSpace,         // the data directory's file system is full (ENOSPC, EDQUOT)
   kMeshPreparing,      // the mesh's preparation did not finish by the deadline: retry
   kExactTimeout,       // an exact query ran past --exact-timeout-ms
+  kDeadlineExceeded,   // a request's own work (tracing paths) ran past --request-timeout
 };
 
 class DomainError : public std::runtime_error {
