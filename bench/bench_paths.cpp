@@ -1,8 +1,10 @@
 // Path timing: for each mesh, geodesic paths from one source to 1, 10 and
-// 100 targets (heatgeo/geodesic_path.h), split into the one distance query
-// and the tracing and straightening of every path. Medians over --reps
-// repetitions, each with fresh random targets. One JSON line per (mesh,
-// target count) on stdout.
+// 100 targets (heatgeo/geodesic_path.h), split into the one distance query,
+// the tracer's topology (built once per solver by HeatSolver::pathTracer,
+// timed here on a fresh tracer) and the tracing and straightening of every
+// path. "cached" totals leave the topology out (every request after a
+// mesh's first), "uncached" include it. Medians over --reps repetitions,
+// each with fresh random ends. One JSON line per (mesh, target count).
 //
 //   bench_paths MESH... [--reps N] [--threads T]
 #include <algorithm>
@@ -55,6 +57,7 @@ int main(int argc, char** argv) {
     prep.threads = threads;
     const auto solver = heatgeo::core::HeatSolver::prepare(mesh, prep);
     const heatgeo::core::QueryOptions q{.threads = threads};
+    solver->pathTracer();  // built once here, as by a mesh's first path request
     std::mt19937 rng(7);
     std::uniform_int_distribution<std::uint32_t> vertex(
         0, static_cast<std::uint32_t>(mesh.numVertices() - 1));
@@ -67,9 +70,9 @@ int main(int argc, char** argv) {
         const auto t0 = Clock::now();
         const std::vector<double> field = solver->distance(std::span<const Source>(&source, 1), q);
         const auto t1 = Clock::now();
-        const heatgeo::core::PathTracer tracer(solver->mesh());
+        { const heatgeo::core::PathTracer fresh(solver->mesh()); }
         const auto t2 = Clock::now();
-        const auto paths = tracer.paths(field, source, targets, threads);
+        const auto paths = solver->pathTracer().paths(field, source, targets, threads);
         const auto t3 = Clock::now();
         query.push_back(ms(t0, t1));
         topology.push_back(ms(t1, t2));
@@ -80,11 +83,12 @@ int main(int argc, char** argv) {
       }
       std::printf(
           "{\"mesh\":\"%s\",\"vertices\":%zu,\"targets\":%d,\"threads\":%u,\"reps\":%d,"
-          "\"query_ms\":%.3f,\"topology_ms\":%.3f,\"trace_ms\":%.3f,\"total_ms\":%.3f,"
-          "\"points_per_path\":%.1f}\n",
+          "\"query_ms\":%.3f,\"topology_ms\":%.3f,\"trace_ms\":%.3f,\"cached_ms\":%.3f,"
+          "\"uncached_ms\":%.3f,\"tracer_bytes\":%zu,\"points_per_path\":%.1f}\n",
           std::filesystem::path(path).filename().c_str(), mesh.numVertices(), count, threads, reps,
-          median(query), median(topology), median(trace),
-          median(query) + median(topology) + median(trace), median(points));
+          median(query), median(topology), median(trace), median(query) + median(trace),
+          median(query) + median(topology) + median(trace), solver->pathTracer().bytesHeld(),
+          median(points));
       std::fflush(stdout);
     }
   }

@@ -8,9 +8,9 @@
 #include "heatgeo/geodesic_path.h"
 #include "heatgeo/server/domain_error.h"
 #include "heatgeo/server/exact_query.h"
+#include "heatgeo/server/json_out.h"
 #include "heatgeo/server/mesh_id.h"
 #include "heatgeo/server/responses.h"
-#include "heatgeo/server/json_out.h"
 
 namespace heatgeo::server {
 
@@ -98,8 +98,8 @@ HttpResponse PathService::handleOn(const MeshRef& ref, const PathRequest& req,
                                                       std::to_string(timeout_s) + " s)");
     }
   };
-  const auto paths = solver.pathTracer().paths(field, source, targets,
-                                               static_cast<unsigned>(units), past_deadline);
+  const auto paths = solver.pathTracer().paths(field, source, targets, static_cast<unsigned>(units),
+                                               past_deadline);
   const auto trace_end = Clock::now();
 
   HttpResponse res;

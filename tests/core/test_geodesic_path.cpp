@@ -156,8 +156,8 @@ TEST(GeodesicPath, PositionsSnapToTheSurface) {
   const auto solver = HeatSolver::prepare(m);
   const Vec3 from{0.21, 0.33, 0.5};
   const Vec3 to{0.87, 0.64, -0.25};
-  const auto paths = geodesicPaths(*solver, Source::atPosition(from),
-                                   std::vector<Source>{Source::atPosition(to)});
+  const auto paths =
+      geodesicPaths(*solver, Source::atPosition(from), std::vector<Source>{Source::atPosition(to)});
   ASSERT_TRUE(paths[0].has_value());
   const double straight = std::hypot(to[0] - from[0], to[1] - from[1]);
   EXPECT_NEAR(paths[0]->length, straight, 1e-9);

@@ -168,11 +168,9 @@ std::optional<GeodesicPath> PathTracer::path(std::span<const double> field, cons
   return pathBetween(impl_->topo, field, source, target, nullptr);
 }
 
-std::vector<std::optional<GeodesicPath>> PathTracer::paths(std::span<const double> field,
-                                                           const Source& source,
-                                                           std::span<const Source> targets,
-                                                           unsigned threads,
-                                                           const std::function<void()>& poll) const {
+std::vector<std::optional<GeodesicPath>> PathTracer::paths(
+    std::span<const double> field, const Source& source, std::span<const Source> targets,
+    unsigned threads, const std::function<void()>& poll) const {
   const path::Topology& topo = impl_->topo;
   std::vector<std::optional<GeodesicPath>> out(targets.size());
   std::optional<path::VertexTree> tree;
