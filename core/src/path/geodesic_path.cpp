@@ -83,6 +83,14 @@ std::vector<std::vector<std::uint32_t>> leads(const path::Topology& topo, const 
   return out;
 }
 
+// The vertices the edge tree must settle for a path to `e`: its vertex, or
+// its face's corners.
+std::vector<std::uint32_t> endVertices(const path::Topology& topo, const path::Endpoint& e) {
+  if (e.vertex != path::kNone) return {e.vertex};
+  const Triangle& f = topo.mesh.faces[e.face];
+  return {f[0], f[1], f[2]};
+}
+
 bool reachable(const path::Topology& topo, std::span<const double> field, const path::Endpoint& e) {
   if (e.vertex != path::kNone) return std::isfinite(field[e.vertex]);
   return std::all_of(topo.mesh.faces[e.face].begin(), topo.mesh.faces[e.face].end(),
@@ -156,7 +164,7 @@ std::optional<GeodesicPath> pathBetween(const path::Topology& topo, std::span<co
   if (shared_tree != nullptr) {
     consider(path::treeStrip(topo, *shared_tree, *s, *t));
   } else {
-    consider(path::treeStrip(topo, path::edgeTree(topo, *s), *s, *t));
+    consider(path::treeStrip(topo, path::edgeTree(topo, *s, endVertices(topo, *t)), *s, *t));
   }
   return best;  // nullopt: apart but for a nonmanifold vertex
 }
@@ -174,8 +182,16 @@ std::vector<std::optional<GeodesicPath>> PathTracer::paths(
   const path::Topology& topo = impl_->topo;
   std::vector<std::optional<GeodesicPath>> out(targets.size());
   std::optional<path::VertexTree> tree;
-  if (const std::optional<path::Endpoint> s = endpoint(topo, source))
-    tree = path::edgeTree(topo, *s);
+  if (const std::optional<path::Endpoint> s = endpoint(topo, source)) {
+    std::vector<std::uint32_t> needed;
+    for (const Source& target : targets) {
+      if (const std::optional<path::Endpoint> t = endpoint(topo, target)) {
+        const std::vector<std::uint32_t> ends = endVertices(topo, *t);
+        needed.insert(needed.end(), ends.begin(), ends.end());
+      }
+    }
+    tree = path::edgeTree(topo, *s, needed);
+  }
   const std::size_t parts = std::min<std::size_t>(detail::resolveThreads(threads),
                                                   std::max<std::size_t>(1, targets.size()));
   detail::runParts(parts, [&](std::size_t part, std::size_t count) {

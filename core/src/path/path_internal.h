@@ -84,7 +84,11 @@ struct VertexTree {
   std::vector<double> dist;
   std::vector<std::uint32_t> parent;  // kNone at the source's vertices
 };
-VertexTree edgeTree(const Topology& topo, const Endpoint& source);
+// Stops once every vertex of `needed` is settled (empty: the whole
+// component): their distances and chains are final by then, and a request's
+// targets usually lie much closer than the far side of the mesh.
+VertexTree edgeTree(const Topology& topo, const Endpoint& source,
+                    std::span<const std::uint32_t> needed = {});
 // The strip along the tree's chain from the target to the source (target's
 // face first); empty when the chain cannot be followed.
 std::vector<std::uint32_t> treeStrip(const Topology& topo, const VertexTree& tree,

@@ -304,11 +304,18 @@ std::vector<std::uint32_t> adjacencyStrip(const Topology& topo, const Endpoint& 
 
 }  // namespace
 
-VertexTree edgeTree(const Topology& topo, const Endpoint& source) {
+VertexTree edgeTree(const Topology& topo, const Endpoint& source,
+                    std::span<const std::uint32_t> needed) {
   const Mesh& m = topo.mesh;
   VertexTree tree;
   tree.dist.assign(m.vertices.size(), std::numeric_limits<double>::infinity());
   tree.parent.assign(m.vertices.size(), kNone);
+  std::vector<std::uint8_t> wanted(needed.empty() ? 0 : m.vertices.size(), 0);
+  std::size_t waiting = 0;
+  for (std::uint32_t v : needed) {
+    if (!wanted[v]) ++waiting;
+    wanted[v] = 1;
+  }
   using Item = std::pair<double, std::uint32_t>;
   std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
   if (source.vertex != kNone) {
@@ -325,6 +332,10 @@ VertexTree edgeTree(const Topology& topo, const Endpoint& source) {
     const auto [d, v] = queue.top();
     queue.pop();
     if (d > tree.dist[v]) continue;
+    if (!wanted.empty() && wanted[v]) {
+      wanted[v] = 0;
+      if (--waiting == 0) break;  // every needed vertex settled
+    }
     for (std::uint32_t f : topo.facesAround(v)) {
       for (std::uint32_t w : m.faces[f]) {
         const double nd = d + norm(sub(m.vertices[w], m.vertices[v]));
