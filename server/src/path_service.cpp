@@ -101,6 +101,7 @@ HttpResponse PathService::handleOn(const MeshRef& ref, const PathRequest& req,
   const auto paths = solver.pathTracer().paths(field, source, targets, static_cast<unsigned>(units),
                                                past_deadline);
   const auto trace_end = Clock::now();
+  ctx_.cache.recount(ref.content_id);  // the tracer's topology, built by the mesh's first path
 
   HttpResponse res;
   std::string& out = res.body;

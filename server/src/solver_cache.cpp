@@ -98,6 +98,25 @@ void SolverCache::erase(const std::string& id) {
   publishLocked();
 }
 
+void SolverCache::recount(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  const auto it = index_.find(id);
+  if (it == index_.end()) return;
+  Entry& entry = *it->second;
+  const std::size_t now = entry.solver->bytesHeld();
+  if (now == entry.bytes) return;
+  bytes_ = bytes_ - entry.bytes + now;
+  entry.bytes = now;
+  while (bytes_ > budget_ && lru_.size() > 1 && &lru_.back() != &entry) {
+    Entry& victim = lru_.back();
+    bytes_ -= victim.bytes;
+    index_.erase(victim.id);
+    lru_.pop_back();
+    if (metrics_ != nullptr) metrics_->cacheEviction();
+  }
+  publishLocked();
+}
+
 void SolverCache::publishLocked() {
   if (metrics_ != nullptr) metrics_->setCacheState(bytes_, lru_.size());
 }

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "heatgeo/generators.h"
+#include "heatgeo/geodesic_path.h"
 #include "heatgeo/io.h"
 #include "heatgeo/server/api_error.h"
 #include "heatgeo/server/codec.h"
@@ -263,6 +264,25 @@ TEST(SolverCache, LruEvictionAndSingleFlight) {
                    "z", []() -> SolverPtr { throw std::runtime_error("x"); }, deadline),
                std::runtime_error);
   EXPECT_EQ(cache.state("z"), SolverCache::State::kAbsent);
+}
+
+// A solver's bytes grow when its path tracer is built; recount charges the
+// growth and evicts the least recently used others past the budget.
+TEST(SolverCache, RecountChargesTheTracerAndEvicts) {
+  const auto a = core::HeatSolver::prepare(core::grid(8, 8));
+  const auto b = core::HeatSolver::prepare(core::grid(6, 7));
+  const std::size_t a0 = a->bytesHeld();
+  const std::size_t tracer = core::PathTracer(a->mesh()).bytesHeld();
+  SolverCache cache(a0 + b->bytesHeld() + tracer / 2, nullptr);
+  cache.insert("b", b);
+  cache.insert("a", a);  // most recently used
+  a->pathTracer();
+  EXPECT_EQ(cache.bytesOf("a"), a0);  // charged at insertion only
+  cache.recount("a");
+  EXPECT_EQ(cache.bytesOf("a"), a0 + tracer);
+  EXPECT_EQ(cache.state("b"), SolverCache::State::kAbsent);
+  EXPECT_EQ(cache.bytesHeld(), a0 + tracer);
+  cache.recount("gone");  // not cached: nothing to do
 }
 
 TEST(Storage, CommitMarkerAndRemoval) {

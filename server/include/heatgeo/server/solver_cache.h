@@ -53,6 +53,9 @@ class SolverCache {
   // Puts a freshly prepared solver in (most recently used), evicting others.
   void insert(const std::string& id, SolverPtr solver);
   void erase(const std::string& id);
+  // Re-reads the cached solver's bytesHeld() (it grows when a lazily built
+  // part, such as its path tracer, appears) and evicts others past the budget.
+  void recount(const std::string& id);
 
   State state(const std::string& id) const;
   std::optional<std::size_t> bytesOf(const std::string& id) const;
