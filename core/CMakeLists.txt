@@ -40,6 +40,7 @@ add_library(heatgeo_core
   src/path/topology.cpp
   src/path/trace.cpp
   src/path/strip.cpp
+  src/path/corridor.cpp
   src/path/geodesic_path.cpp
   # Closest surface points (heatgeo/surface_locator.h), on Embree:
   src/locate/surface_locator.cpp

@@ -199,6 +199,11 @@ constexpr double kPathAngleSlack = 1e-9;
 // CGAL demo meshes: paths over 0.5% above exact from 8 of 1830 with one
 // ring to 6 with two).
 constexpr int kPathStartRings = 2;
+// Rings of faces round the candidates' strips in the submesh on which exact
+// distances choose a path's route (core/src/path/corridor.cpp): room for the
+// other way round a saddle or hole the candidates missed (all CGAL demo test
+// paths within 0.5% of exact with 3; one at 0.54% with 1).
+constexpr int kPathCorridorRings = 3;
 
 // ---------------------------------------------------------------------------
 // Closest surface points (SurfaceLocator; evidence: docs/nearest.md)

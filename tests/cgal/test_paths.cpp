@@ -1,13 +1,10 @@
 // Geodesic path lengths against CGAL's exact polyhedral distances
 // (Surface_mesh_shortest_path) on the real meshes of libcgal-demo: a path is
 // a curve on the surface, so it is never shorter than the exact distance
-// (beyond round-off); every segment lies on one face (path_checks.h). The
-// target is 0.5% above exact at most; a few paths exceed it (a locally
-// shortest route the wrong way round, chosen where the heat field's error
-// exceeds the gap between two routes, or pinned on a saddle vertex:
-// docs/algorithm.md#paths), so that share is bounded apart, and no path may
-// exceed 1.5%. Traced on exact distances ("method": "exact"), every path is
-// within the 0.5%.
+// (beyond round-off); every segment lies on one face (path_checks.h). Every
+// path is within 0.5% of exact, traced on the heat method's distances (the
+// candidates' corridor checked on exact distances: docs/algorithm.md#paths)
+// and on exact ones ("method": "exact").
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -32,8 +29,6 @@ using heatgeo::core::Mesh;
 using heatgeo::core::Source;
 
 constexpr double kTarget = 1.005;       // 0.5% above exact
-constexpr double kOverShare = 0.015;    // at most this share of the paths above kTarget
-constexpr double kLongest = 1.015;      // and none above this
 constexpr double kShortest = 1 - 1e-9;  // round-off
 
 Mesh loadMesh(const std::string& name) {
@@ -88,9 +83,7 @@ void checkMesh(const std::string& name, bool exact_field = false) {
       if (e < 1e-9 * h) continue;
       const double ratio = paths[k]->length / e;
       EXPECT_GE(ratio, kShortest) << name << " target " << targets[k].vertex;
-      // On exact distances every path meets the target; on the heat
-      // method's, a bounded share may miss it (the file's comment).
-      EXPECT_LE(ratio, exact_field ? kTarget : kLongest) << name << " target " << targets[k].vertex;
+      EXPECT_LE(ratio, kTarget) << name << " target " << targets[k].vertex;
       if (ratio > kTarget) ++over;
       worst = std::max(worst, ratio - 1);
       sum += ratio - 1;
@@ -100,7 +93,6 @@ void checkMesh(const std::string& name, bool exact_field = false) {
   std::printf("%s%s: %zu paths, mean excess %.2e, max excess %.2e, %zu over 0.5%%\n", name.c_str(),
               exact_field ? " (exact field)" : "",
               compared, sum / static_cast<double>(compared), worst, over);
-  EXPECT_LE(static_cast<double>(over), kOverShare * static_cast<double>(compared)) << name;
 }
 
 TEST(PathsVsExact, Elephant) {

@@ -13,6 +13,10 @@
 //       vertices): reroute the strip around that side of the vertex and
 //       repeat. The result is a geodesic; a path through a saddle (angle of
 //       at least π on both sides) or around a boundary vertex is kept.
+//   (4) steps (1)-(3) run from the target and from its neighbours, and along
+//       mesh edges; the candidates' faces grown by a few rings make a
+//       submesh on which exact distances (exact_geodesics.h) choose the
+//       route, traced and straightened there. The shortest result is kept.
 //
 // Every segment of the result lies on one input face, so its length is a
 // true surface length: never below the exact polyhedral distance. Paths do

@@ -145,6 +145,7 @@ std::optional<GeodesicPath> pathBetween(const path::Topology& topo, std::span<co
   }
   std::optional<GeodesicPath> best;
   std::unordered_set<std::uint64_t> tried;  // strips already straightened, by hash
+  std::vector<std::vector<std::uint32_t>> finals;  // the candidates' straightened strips
   auto consider = [&](std::vector<std::uint32_t> strip) {
     if (strip.empty()) return;
     std::reverse(strip.begin(), strip.end());
@@ -152,6 +153,7 @@ std::optional<GeodesicPath> pathBetween(const path::Topology& topo, std::span<co
     for (std::uint32_t f : strip) h = (h ^ f) * 1099511628211ull;
     if (!tried.insert(h).second) return;
     GeodesicPath p = path::straighten(topo, strip, *s, *t);
+    finals.push_back(std::move(strip));
     if (!best || p.length < best->length) best = std::move(p);
   };
   // Near a cut locus the heat field's error can send the descent the wrong
@@ -165,6 +167,12 @@ std::optional<GeodesicPath> pathBetween(const path::Topology& topo, std::span<co
     consider(path::treeStrip(topo, *shared_tree, *s, *t));
   } else {
     consider(path::treeStrip(topo, path::edgeTree(topo, *s, endVertices(topo, *t)), *s, *t));
+  }
+  // The candidates differ by less than the heat field's error where routes
+  // round a saddle or hole nearly tie: exact distances on their corridor
+  // choose (corridor.cpp).
+  if (std::optional<GeodesicPath> exact = path::corridorPath(topo, finals, *s, *t)) {
+    if (!best || exact->length < best->length) best = std::move(exact);
   }
   return best;  // nullopt: apart but for a nonmanifold vertex
 }

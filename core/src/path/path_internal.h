@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <unordered_set>
 #include <vector>
@@ -100,5 +101,13 @@ std::vector<std::uint32_t> treeStrip(const Topology& topo, const VertexTree& tre
 // `strip` is left as the path's final strip.
 GeodesicPath straighten(const Topology& topo, std::vector<std::uint32_t>& strip,
                         const Endpoint& source, const Endpoint& target);
+
+// The path traced and straightened on exact distances (exact_geodesics.h)
+// over the corridor of `strips` (each from source to target) grown by
+// tuning::kPathCorridorRings rings of faces (corridor.cpp); its points on
+// input faces. nullopt when the strips are empty or the trace stalls.
+std::optional<GeodesicPath> corridorPath(const Topology& topo,
+                                         std::span<const std::vector<std::uint32_t>> strips,
+                                         const Endpoint& source, const Endpoint& target);
 
 }  // namespace heatgeo::core::path
