@@ -195,9 +195,10 @@ constexpr std::size_t kPathMaxReroutes = 10'000;
 constexpr double kPathAngleSlack = 1e-9;
 // Rings of the target's neighbours a path's descent also starts from: a
 // target near the source's cut locus has neighbours across it, whose descents
-// take the other route where the heat field's error chose wrongly (on the
-// CGAL demo meshes: paths over 0.5% above exact from 8 of 1830 with one
-// ring to 6 with two).
+// take the other route where the heat field's error chose wrongly, and
+// their strips widen the exact corridor (kPathCorridorRings): on the CGAL
+// demo meshes one path stays 0.86% above exact with one ring, none over 0.5%
+// with two.
 constexpr int kPathStartRings = 2;
 // Rings of faces round the candidates' strips in the submesh on which exact
 // distances choose a path's route (core/src/path/corridor.cpp): room for the

@@ -112,9 +112,9 @@ std::size_t PathTracer::bytesHeld() const {
 namespace {
 
 // The shortest of the straightened candidate routes (the heat descents from
-// the target and its neighbours, the edge-tree route): each is a geodesic,
-// and any can be the wrong way round where another is not
-// (docs/algorithm.md#paths).
+// the target and its neighbours, the edge-tree route) and the route exact
+// distances choose on their corridor: each is a geodesic, and any can be the
+// wrong way round where another is not (docs/algorithm.md#paths).
 std::optional<GeodesicPath> pathBetween(const path::Topology& topo, std::span<const double> field,
                                         const Source& source, const Source& target,
                                         const path::VertexTree* shared_tree) {
