@@ -64,6 +64,23 @@ Corridor submesh(const Topology& topo, std::span<const std::uint32_t> faces) {
   return c;
 }
 
+// An input edge the path may not cross (boundary or nonmanifold) stays so in
+// the submesh, where a nonmanifold edge can keep just two of its faces.
+void keepClosed(const Topology& topo, const Corridor& c, Topology& sub) {
+  for (std::uint32_t f = 0; f < c.mesh.faces.size(); ++f) {
+    for (int i = 0; i < 3; ++i) {
+      const std::uint32_t g = sub.opposite[f][i];
+      if (g == kNone || topo.opposite[c.input_face[f]][i] != kNone) continue;
+      for (int j = 0; j < 3; ++j) {
+        if (sub.opposite[g][j] == f) sub.opposite[g][j] = kNone;
+      }
+      sub.opposite[f][i] = kNone;
+      sub.open_fan[c.mesh.faces[f][(i + 1) % 3]] = 1;
+      sub.open_fan[c.mesh.faces[f][(i + 2) % 3]] = 1;
+    }
+  }
+}
+
 // An input end in submesh indices; nullopt when the corridor lacks it.
 std::optional<Endpoint> mapEnd(const Corridor& c, const Topology& sub, const Endpoint& e) {
   Endpoint out = e;
@@ -101,7 +118,8 @@ std::optional<GeodesicPath> corridorPath(const Topology& topo,
   if (faces.empty()) return std::nullopt;
   faces = grow(topo, std::move(faces), tuning::kPathCorridorRings);
   const Corridor c = submesh(topo, faces);
-  const Topology sub(c.mesh);
+  Topology sub(c.mesh);
+  keepClosed(topo, c, sub);
   const std::optional<Endpoint> s = mapEnd(c, sub, source);
   const std::optional<Endpoint> t = mapEnd(c, sub, target);
   if (!s || !t) return std::nullopt;  // the strips hold both ends: not reached
