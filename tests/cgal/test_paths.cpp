@@ -91,8 +91,8 @@ void checkMesh(const std::string& name, bool exact_field = false) {
     }
   }
   std::printf("%s%s: %zu paths, mean excess %.2e, max excess %.2e, %zu over 0.5%%\n", name.c_str(),
-              exact_field ? " (exact field)" : "",
-              compared, sum / static_cast<double>(compared), worst, over);
+              exact_field ? " (exact field)" : "", compared, sum / static_cast<double>(compared),
+              worst, over);
 }
 
 TEST(PathsVsExact, Elephant) {

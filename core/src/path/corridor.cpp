@@ -19,7 +19,7 @@ namespace {
 // The submesh of some input faces, with maps both ways.
 struct Corridor {
   Mesh mesh;
-  std::vector<std::uint32_t> input_face;            // submesh face -> input face
+  std::vector<std::uint32_t> input_face;                       // submesh face -> input face
   std::unordered_map<std::uint32_t, std::uint32_t> face_of;    // input face -> submesh face
   std::unordered_map<std::uint32_t, std::uint32_t> vertex_of;  // input vertex -> submesh vertex
 };

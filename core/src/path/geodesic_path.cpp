@@ -144,7 +144,7 @@ std::optional<GeodesicPath> pathBetween(const path::Topology& topo, std::span<co
     return one;
   }
   std::optional<GeodesicPath> best;
-  std::unordered_set<std::uint64_t> tried;  // strips already straightened, by hash
+  std::unordered_set<std::uint64_t> tried;         // strips already straightened, by hash
   std::vector<std::vector<std::uint32_t>> finals;  // the candidates' straightened strips
   auto consider = [&](std::vector<std::uint32_t> strip) {
     if (strip.empty()) return;
