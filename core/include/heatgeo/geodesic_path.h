@@ -13,13 +13,19 @@
 //       vertices): reroute the strip around that side of the vertex and
 //       repeat. The result is a geodesic; a path through a saddle (angle of
 //       at least π on both sides) or around a boundary vertex is kept.
+//   (4) steps (1)-(3) run from the target and from its neighbours, and along
+//       mesh edges; the candidates' faces grown by a few rings make a
+//       submesh on which exact distances (exact_geodesics.h) choose the
+//       route, traced and straightened there. The shortest result is kept.
 //
 // Every segment of the result lies on one input face, so its length is a
 // true surface length: never below the exact polyhedral distance. Paths do
 // not cross nonmanifold edges (three or more faces): they go round them.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <span>
@@ -61,10 +67,18 @@ class PathTracer {
                                    const Source& target) const;
 
   // path() for every target, on up to `threads` threads (0: every core).
+  // `poll`, when set, is called before each target's trace on the thread
+  // tracing it (so from several threads at once); an exception it throws
+  // ends the run and is rethrown once every thread has stopped. A caller
+  // bounds a request's time so.
   std::vector<std::optional<GeodesicPath>> paths(std::span<const double> field,
                                                  const Source& source,
                                                  std::span<const Source> targets,
-                                                 unsigned threads = 1) const;
+                                                 unsigned threads = 1,
+                                                 const std::function<void()>& poll = {}) const;
+
+  // Bytes of the topology arrays (the mesh is referenced, not copied).
+  std::size_t bytesHeld() const;
 
   struct Impl;
 
@@ -74,7 +88,8 @@ class PathTracer {
 
 // Paths from `source` to each of `targets` on the solver's input mesh: one
 // distance query for all of them, then a trace per target (on
-// options.threads threads). Throws Error(kInvalidInput) for an empty target
+// options.threads threads) with the solver's cached tracer
+// (HeatSolver::pathTracer). Throws Error(kInvalidInput) for an empty target
 // list and as HeatSolver::distance does for a bad source or target.
 std::vector<std::optional<GeodesicPath>> geodesicPaths(const HeatSolver& solver,
                                                        const Source& source,

@@ -6,6 +6,7 @@
 #include <string>
 #include <unordered_set>
 
+#include "heat/solver_impl.h"
 #include "heatgeo/error.h"
 #include "parallel.h"
 #include "path/path_internal.h"
@@ -82,6 +83,14 @@ std::vector<std::vector<std::uint32_t>> leads(const path::Topology& topo, const 
   return out;
 }
 
+// The vertices the edge tree must settle for a path to `e`: its vertex, or
+// its face's corners.
+std::vector<std::uint32_t> endVertices(const path::Topology& topo, const path::Endpoint& e) {
+  if (e.vertex != path::kNone) return {e.vertex};
+  const Triangle& f = topo.mesh.faces[e.face];
+  return {f[0], f[1], f[2]};
+}
+
 bool reachable(const path::Topology& topo, std::span<const double> field, const path::Endpoint& e) {
   if (e.vertex != path::kNone) return std::isfinite(field[e.vertex]);
   return std::all_of(topo.mesh.faces[e.face].begin(), topo.mesh.faces[e.face].end(),
@@ -93,12 +102,19 @@ bool reachable(const path::Topology& topo, std::span<const double> field, const 
 PathTracer::PathTracer(const Mesh& mesh) : impl_(std::make_unique<Impl>(mesh)) {}
 PathTracer::~PathTracer() = default;
 
+std::size_t PathTracer::bytesHeld() const {
+  const path::Topology& t = impl_->topo;
+  auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
+  return sizeof(Impl) + bytes(t.opposite) + bytes(t.corner_angle) + bytes(t.angle_sum) +
+         bytes(t.open_fan) + bytes(t.vertex_face_start) + bytes(t.vertex_faces);
+}
+
 namespace {
 
 // The shortest of the straightened candidate routes (the heat descents from
-// the target and its neighbours, the edge-tree route): each is a geodesic,
-// and any can be the wrong way round where another is not
-// (docs/algorithm.md#paths).
+// the target and its neighbours, the edge-tree route) and the route exact
+// distances choose on their corridor: each is a geodesic, and any can be the
+// wrong way round where another is not (docs/algorithm.md#paths).
 std::optional<GeodesicPath> pathBetween(const path::Topology& topo, std::span<const double> field,
                                         const Source& source, const Source& target,
                                         const path::VertexTree* shared_tree) {
@@ -128,7 +144,8 @@ std::optional<GeodesicPath> pathBetween(const path::Topology& topo, std::span<co
     return one;
   }
   std::optional<GeodesicPath> best;
-  std::unordered_set<std::uint64_t> tried;  // strips already straightened, by hash
+  std::unordered_set<std::uint64_t> tried;         // strips already straightened, by hash
+  std::vector<std::vector<std::uint32_t>> finals;  // the candidates' straightened strips
   auto consider = [&](std::vector<std::uint32_t> strip) {
     if (strip.empty()) return;
     std::reverse(strip.begin(), strip.end());
@@ -136,6 +153,7 @@ std::optional<GeodesicPath> pathBetween(const path::Topology& topo, std::span<co
     for (std::uint32_t f : strip) h = (h ^ f) * 1099511628211ull;
     if (!tried.insert(h).second) return;
     GeodesicPath p = path::straighten(topo, strip, *s, *t);
+    finals.push_back(std::move(strip));
     if (!best || p.length < best->length) best = std::move(p);
   };
   // Near a cut locus the heat field's error can send the descent the wrong
@@ -148,7 +166,13 @@ std::optional<GeodesicPath> pathBetween(const path::Topology& topo, std::span<co
   if (shared_tree != nullptr) {
     consider(path::treeStrip(topo, *shared_tree, *s, *t));
   } else {
-    consider(path::treeStrip(topo, path::edgeTree(topo, *s), *s, *t));
+    consider(path::treeStrip(topo, path::edgeTree(topo, *s, endVertices(topo, *t)), *s, *t));
+  }
+  // The candidates differ by less than the heat field's error where routes
+  // round a saddle or hole nearly tie: exact distances on their corridor
+  // choose (corridor.cpp).
+  if (std::optional<GeodesicPath> exact = path::corridorPath(topo, finals, *s, *t)) {
+    if (!best || exact->length < best->length) best = std::move(exact);
   }
   return best;  // nullopt: apart but for a nonmanifold vertex
 }
@@ -160,20 +184,28 @@ std::optional<GeodesicPath> PathTracer::path(std::span<const double> field, cons
   return pathBetween(impl_->topo, field, source, target, nullptr);
 }
 
-std::vector<std::optional<GeodesicPath>> PathTracer::paths(std::span<const double> field,
-                                                           const Source& source,
-                                                           std::span<const Source> targets,
-                                                           unsigned threads) const {
+std::vector<std::optional<GeodesicPath>> PathTracer::paths(
+    std::span<const double> field, const Source& source, std::span<const Source> targets,
+    unsigned threads, const std::function<void()>& poll) const {
   const path::Topology& topo = impl_->topo;
   std::vector<std::optional<GeodesicPath>> out(targets.size());
   std::optional<path::VertexTree> tree;
-  if (const std::optional<path::Endpoint> s = endpoint(topo, source))
-    tree = path::edgeTree(topo, *s);
+  if (const std::optional<path::Endpoint> s = endpoint(topo, source)) {
+    std::vector<std::uint32_t> needed;
+    for (const Source& target : targets) {
+      if (const std::optional<path::Endpoint> t = endpoint(topo, target)) {
+        const std::vector<std::uint32_t> ends = endVertices(topo, *t);
+        needed.insert(needed.end(), ends.begin(), ends.end());
+      }
+    }
+    tree = path::edgeTree(topo, *s, needed);
+  }
   const std::size_t parts = std::min<std::size_t>(detail::resolveThreads(threads),
                                                   std::max<std::size_t>(1, targets.size()));
   detail::runParts(parts, [&](std::size_t part, std::size_t count) {
     const auto [begin, end] = detail::partOf(targets.size(), part, count);
     for (std::size_t i = begin; i < end; ++i) {
+      if (poll) poll();
       out[i] = pathBetween(topo, field, source, targets[i], tree ? &*tree : nullptr);
     }
   });
@@ -201,9 +233,24 @@ std::vector<std::optional<GeodesicPath>> geodesicPaths(const HeatSolver& solver,
   const Source from = solver.resolve(std::span<const Source>(&source, 1)).front();
   const std::vector<Source> to = solver.resolve(targets);
   const std::vector<double> field = solver.distance(std::span<const Source>(&from, 1), options);
-  const PathTracer tracer(solver.mesh());
-  return tracer.paths(field, from, to,
-                      options.threads != 0 ? options.threads : solver.stats().threads);
+  return solver.pathTracer().paths(field, from, to,
+                                   options.threads != 0 ? options.threads : solver.stats().threads);
+}
+
+// The solver's member, defined beside the tracer it builds: one topology per
+// prepared mesh, referencing the solver's own copy of it, so it lives as
+// long as the solver and every query after the first skips its O(F) build.
+const PathTracer& HeatSolver::pathTracer() const {
+  if (numFaces() == 0) {
+    throw Error(ErrorCode::kInvalidInput,
+                "path: geodesic paths run on a triangle mesh's faces; this is a point cloud");
+  }
+  std::call_once(impl_->path_tracer_once, [&] {
+    auto tracer = std::make_shared<const PathTracer>(impl_->input);
+    impl_->path_tracer_bytes.store(tracer->bytesHeld(), std::memory_order_release);
+    impl_->path_tracer = std::move(tracer);
+  });
+  return *impl_->path_tracer;
 }
 
 }  // namespace heatgeo::core

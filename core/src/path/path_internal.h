@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <unordered_set>
 #include <vector>
@@ -84,7 +85,11 @@ struct VertexTree {
   std::vector<double> dist;
   std::vector<std::uint32_t> parent;  // kNone at the source's vertices
 };
-VertexTree edgeTree(const Topology& topo, const Endpoint& source);
+// Stops once every vertex of `needed` is settled (empty: the whole
+// component): their distances and chains are final by then, and a request's
+// targets usually lie much closer than the far side of the mesh.
+VertexTree edgeTree(const Topology& topo, const Endpoint& source,
+                    std::span<const std::uint32_t> needed = {});
 // The strip along the tree's chain from the target to the source (target's
 // face first); empty when the chain cannot be followed.
 std::vector<std::uint32_t> treeStrip(const Topology& topo, const VertexTree& tree,
@@ -96,5 +101,13 @@ std::vector<std::uint32_t> treeStrip(const Topology& topo, const VertexTree& tre
 // `strip` is left as the path's final strip.
 GeodesicPath straighten(const Topology& topo, std::vector<std::uint32_t>& strip,
                         const Endpoint& source, const Endpoint& target);
+
+// The path traced and straightened on exact distances (exact_geodesics.h)
+// over the corridor of `strips` (each from source to target) grown by
+// tuning::kPathCorridorRings rings of faces (corridor.cpp); its points on
+// input faces. nullopt when the strips are empty or the trace stalls.
+std::optional<GeodesicPath> corridorPath(const Topology& topo,
+                                         std::span<const std::vector<std::uint32_t>> strips,
+                                         const Endpoint& source, const Endpoint& target);
 
 }  // namespace heatgeo::core::path
