@@ -255,7 +255,9 @@ int main(int argc, char** argv) try {
   const Mesh mesh = heatgeo::core::readMeshFile(o.mesh).mesh;
   const std::string name = o.mesh.substr(o.mesh.find_last_of('/') + 1);
   std::fprintf(stderr, "[bench_table] %s: prepare\n", name.c_str());
-  const auto solver = HeatSolver::prepare(mesh, {.threads = o.threads});
+  heatgeo::core::PrepareOptions prepare_options;
+  prepare_options.threads = o.threads;
+  const auto solver = HeatSolver::prepare(mesh, prepare_options);
   const unsigned threads = solver->stats().threads;
   std::mt19937 rng(1);
   std::uniform_int_distribution<std::uint32_t> pick(

@@ -42,7 +42,9 @@ std::vector<Source> mixedTargets(const Mesh& mesh, std::uint32_t first_faces,
 // evaluate() reads it, bit for bit, and a single query's to round-off.
 void checkTable(const Mesh& mesh, std::uint32_t first_faces, std::uint32_t other_vertex,
                 unsigned threads) {
-  const auto solver = HeatSolver::prepare(mesh, {.threads = threads});
+  heatgeo::core::PrepareOptions options;
+  options.threads = threads;
+  const auto solver = HeatSolver::prepare(mesh, options);
   std::vector<std::vector<Source>> sets;
   for (std::uint32_t i = 0; i < 19; ++i) sets.push_back({Source::atVertex(i * 211 % other_vertex)});
   sets.push_back({Source::atPoint(3, {0.5, 0.25, 0.25})});
