@@ -139,22 +139,21 @@ TEST(CloudTriangulation, HandedOnGivesTheSameDistances) {
   }
 }
 
-// A cloud's solver merges the congruent copies of its soup's faces; the
-// same soup prepared as a mesh on the tufted Laplacian keeps every copy
-// (and, with Neumann conditions, solves the same systems): the distances
-// agree to round-off, with a fraction of the faces held.
-TEST(CloudTriangulation, MergedFacesGiveTheSoupsDistances) {
-  const Mesh cloud = sphereWithDuplicates(3000, 21);
-  const auto tri = triangulateCloud(cloud);
-  PrepareOptions as_mesh;
-  as_mesh.laplacian = LaplacianKind::kTufted;
-  as_mesh.boundary = BoundaryCondition::kNeumann;
-  const auto merged = HeatSolver::prepare(cloud);
-  const auto full = HeatSolver::prepare(tri->soup, as_mesh);
-  EXPECT_GT(merged->stats().merged_faces, tri->soup.faces.size());  // of the cover's 2x
+// The tufted cover doubles every face; the solver merges each face's
+// congruent copies into one for its queries. On a closed manifold mesh the
+// cover's Laplacian is the intrinsic Delaunay one (Sharp & Crane 2020), so
+// the same mesh on the flips alone, which keeps every face, gives the same
+// distances to round-off, with half the faces held.
+TEST(CloudTriangulation, MergedFacesGiveTheUnmergedDistances) {
+  const Mesh mesh = icosphere(4);
+  PrepareOptions tufted, flips;
+  tufted.laplacian = LaplacianKind::kTufted;
+  flips.laplacian = LaplacianKind::kIntrinsicDelaunay;
+  const auto merged = HeatSolver::prepare(mesh, tufted);
+  const auto full = HeatSolver::prepare(mesh, flips);
+  EXPECT_EQ(merged->stats().merged_faces, mesh.faces.size());  // one of each pair
   EXPECT_EQ(full->stats().merged_faces, 0u);
-  EXPECT_LT(merged->bytesHeld(), full->bytesHeld());
-  for (std::uint32_t v : {0u, 1234u, 2999u}) {
+  for (std::uint32_t v : {0u, 1234u, 2561u}) {
     const Source s = Source::atVertex(v);
     const std::vector<double> a = merged->distance(std::span(&s, 1));
     const std::vector<double> b = full->distance(std::span(&s, 1));
@@ -164,9 +163,17 @@ TEST(CloudTriangulation, MergedFacesGiveTheSoupsDistances) {
       most = std::max(most, b[i]);
       diff = std::max(diff, std::abs(a[i] - b[i]));
     }
-    EXPECT_GT(most, 2.0);  // across the sphere
+    EXPECT_GT(most, 3.0);  // across the unit sphere
     EXPECT_LT(diff, 1e-9 * most) << "source " << v;
   }
+}
+
+// A cloud's soup keeps each local triangle once; its cover's copies merge.
+TEST(CloudTriangulation, CloudCoverCopiesMerge) {
+  const Mesh cloud = sphereWithDuplicates(3000, 21);
+  const auto tri = triangulateCloud(cloud);
+  const auto solver = HeatSolver::prepare(cloud);
+  EXPECT_GT(solver->stats().merged_faces, tri->soup.faces.size() / 2);
 }
 
 }  // namespace

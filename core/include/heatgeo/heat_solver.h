@@ -179,7 +179,8 @@ struct PrepareStats {
   // Far-field trust by an absolute floor rather than relative to the peak
   // (the heat factors passed their range check; docs/algorithm.md).
   bool full_range_heat = false;
-  // A point cloud: congruent copies of its faces merged for the queries.
+  // The tufted Laplacian (clouds, soups): congruent copies of the cover's
+  // faces merged into one for the queries.
   std::size_t merged_faces = 0;
   double prepare_ms = 0;  // total, operators included
   double locator_ms = 0;  // building the closest-point index (SurfaceLocator)

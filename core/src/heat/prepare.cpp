@@ -683,9 +683,9 @@ std::shared_ptr<HeatSolver> HeatSolver::prepareOn(const Mesh& input, const Mesh&
   const Systems systems =
       impl->default_threads >= 2 ? factorSideBySide(job, *impl) : factorSerial(job, *impl);
   if (op.mesh != &mesh) impl->intrinsic_faces = std::move(op.intrinsic.faces);
-  if (cloud) {
-    // The soup holds a triangle once from each corner that finds it, and
-    // the cover doubles it: one copy for the queries (face_merge.cpp).
+  if (tufted) {
+    // The tufted cover doubles every face (and a soup may repeat some): one
+    // copy of each for the queries (face_merge.cpp).
     impl->stats.merged_faces =
         heat::mergeCongruentFaces(op.lengths, n_op, impl->intrinsic_faces, impl->face_gradient);
   }
