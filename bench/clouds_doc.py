@@ -7,11 +7,9 @@ usage: clouds_doc.py RESULTS.jsonl --machine MACHINE.md --command CMD
 The cache budget is read from the server's own default (cache_mb in config.h),
 so the check follows the code.
 """
-import argparse
-import json
 import re
 
-from gendoc import replace_block
+from gendoc import block_args, block_header, replace_block
 
 
 def fmt(x, digits=3):
@@ -68,19 +66,8 @@ def body(runs, budget):
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("results")
-    ap.add_argument("--machine", required=True)
-    ap.add_argument("--command", required=True)
-    ap.add_argument("--config", required=True)
-    ap.add_argument("--doc", required=True)
-    ap.add_argument("--note", default="")
-    a = ap.parse_args()
-    runs = [json.loads(line) for line in open(a.results) if line.strip()]
-    text = ["Machine:", "", open(a.machine).read().strip(), ""]
-    if a.note:
-        text += [a.note, ""]
-    text += ["Command:", "", "```sh", a.command, "```", ""] + body(runs, default_budget_mib(a.config))
+    a, runs = block_args(("--config", None), ("--note", ""))
+    text = block_header(a.machine, a.command, a.note) + body(runs, default_budget_mib(a.config))
     replace_block(a.doc, "clouds-scale", "\n".join(text))
 
 

@@ -4,6 +4,8 @@ The numbers in docs/benchmarks.md, docs/accuracy-results.md and the README's
 headline table come only from here, so each always says which machine and
 which command produced it.
 """
+import argparse
+import json
 import pathlib
 import re
 
@@ -47,3 +49,27 @@ def replace_block(path, name, text):
     if not pattern.search(src):
         raise SystemExit(f"{path}: no {begin} ... {end} block to rewrite")
     p.write_text(pattern.sub(lambda _: f"{begin}\n{text.strip()}\n{end}", src, count=1))
+
+
+def block_args(*extra):
+    """The arguments of a script writing one measured block: RESULTS.jsonl,
+    --machine, --command, --doc, and any (flag, default) pairs in `extra`
+    (default None: required). Returns the arguments and the results' runs."""
+    ap = argparse.ArgumentParser()
+    ap.add_argument("results")
+    ap.add_argument("--machine", required=True)
+    ap.add_argument("--command", required=True)
+    ap.add_argument("--doc", required=True)
+    for flag, default in extra:
+        ap.add_argument(flag, required=default is None, default=default)
+    a = ap.parse_args()
+    runs = [json.loads(line) for line in open(a.results) if line.strip()]
+    return a, runs
+
+
+def block_header(machine_path, command, note=""):
+    """A measured block's opening lines: the machine, a note if any, the command."""
+    out = ["Machine:", "", pathlib.Path(machine_path).read_text().strip(), ""]
+    if note:
+        out += [note, ""]
+    return out + ["Command:", "", "```sh", command, "```", ""]

@@ -3,10 +3,8 @@
 
 usage: nearest_doc.py RESULTS.jsonl --machine MACHINE.md --command CMD --doc docs/nearest.md
 """
-import argparse
-import json
 
-from gendoc import replace_block
+from gendoc import block_args, block_header, replace_block
 
 
 def fmt(x, digits=3):
@@ -67,15 +65,8 @@ def locators(runs):
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("results")
-    ap.add_argument("--machine", required=True)
-    ap.add_argument("--command", required=True)
-    ap.add_argument("--doc", required=True)
-    a = ap.parse_args()
-    runs = [json.loads(line) for line in open(a.results) if line.strip()]
-    body = ["Machine:", "", open(a.machine).read().strip(), "", "Command:", "", "```sh",
-            a.command, "```", ""] + tables(runs) + locators(runs)
+    a, runs = block_args()
+    body = block_header(a.machine, a.command) + tables(runs) + locators(runs)
     replace_block(a.doc, "nearest-results", "\n".join(body))
 
 

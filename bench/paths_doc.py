@@ -3,10 +3,8 @@
 
 usage: paths_doc.py RESULTS.jsonl --machine MACHINE.md --command CMD --doc docs/paths.md
 """
-import argparse
-import json
 
-from gendoc import replace_block
+from gendoc import block_args, block_header, replace_block
 
 
 def fmt(x, digits=3):
@@ -33,19 +31,12 @@ def table(runs):
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("results")
-    ap.add_argument("--machine", required=True)
-    ap.add_argument("--command", required=True)
-    ap.add_argument("--doc", required=True)
-    a = ap.parse_args()
-    runs = [json.loads(line) for line in open(a.results) if line.strip()]
+    a, runs = block_args()
     threads = sorted({r["threads"] for r in runs})
     reps = sorted({r["reps"] for r in runs})
-    body = ["Machine:", "", open(a.machine).read().strip(), "", "Command:", "", "```sh",
-            a.command, "```", "",
-            f"Threads: {', '.join(map(str, threads))}; medians of {', '.join(map(str, reps))} "
-            "repetitions, each from a random source to random target vertices.", ""] + table(runs)
+    body = block_header(a.machine, a.command) + [
+        f"Threads: {', '.join(map(str, threads))}; medians of {', '.join(map(str, reps))} "
+        "repetitions, each from a random source to random target vertices.", ""] + table(runs)
     replace_block(a.doc, "paths-results", "\n".join(body))
 
 
