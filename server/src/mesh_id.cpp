@@ -121,8 +121,10 @@ core::Mesh meshFromCanonicalBytes(std::string_view bytes) {
   core::Mesh mesh;
   mesh.vertices.resize(nv);
   mesh.faces.resize(nf);
-  std::memcpy(mesh.vertices.data(), bytes.data() + pos, nv * 24);
-  std::memcpy(mesh.faces.data(), bytes.data() + pos + nv * 24, nf * 12);
+  // A point cloud has no faces: an empty vector's data() may be null, which
+  // memcpy must not be given even for zero bytes.
+  if (nv != 0) std::memcpy(mesh.vertices.data(), bytes.data() + pos, nv * 24);
+  if (nf != 0) std::memcpy(mesh.faces.data(), bytes.data() + pos + nv * 24, nf * 12);
   return mesh;
 }
 
