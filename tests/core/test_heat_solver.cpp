@@ -43,6 +43,14 @@ void expectNoNaN(const std::vector<double>& d) {
   for (double x : d) ASSERT_FALSE(std::isnan(x));
 }
 
+// The flips alone, for tests of the solver's machinery on meshes in the
+// range the default refines: a larger solver there tests no further step.
+PrepareOptions flipsOnly() {
+  PrepareOptions options;
+  options.laplacian = LaplacianKind::kIntrinsicDelaunay;
+  return options;
+}
+
 TEST(HeatSolver, ZeroAtSourceAndPositiveElsewhere) {
   const Mesh mesh = torus(40, 20);
   const auto solver = HeatSolver::prepare(mesh);
@@ -221,7 +229,7 @@ TEST(HeatSolver, BatchesLargerThanOneChunkEqualSingles) {
 
 TEST(HeatSolver, ConcurrentQueriesMatchSequential) {
   const Mesh mesh = icosphere(4);
-  const auto solver = HeatSolver::prepare(mesh);
+  const auto solver = HeatSolver::prepare(mesh, flipsOnly());
   const int kThreads = 8, kPerThread = 6;
   std::vector<std::vector<double>> expected;
   for (int i = 0; i < kThreads * kPerThread; ++i) {
@@ -249,7 +257,7 @@ TEST(HeatSolver, FactorMethodsAndOrderingsAgree) {
   for (FactorMethod method : {FactorMethod::kSimplicial, FactorMethod::kSupernodal}) {
     for (Ordering ordering : {Ordering::kAmd, Ordering::kMetis}) {
       for (unsigned threads : {1u, 2u}) {  // factorizations one after another, side by side
-        PrepareOptions opt;
+        PrepareOptions opt = flipsOnly();
         opt.method = method;
         opt.ordering = ordering;
         opt.threads = threads;
@@ -313,7 +321,7 @@ TEST(HeatSolver, SupernodalSolvesMatchSimplicialForBatchesAndSparseRightHandSide
 // against plain substitution and long double.)
 TEST(HeatSolver, CompactFactorsStayCloseToDoubleOnes) {
   for (const Mesh& mesh : {concatenate(icosphere(6), disk(40)), grid(4000, 4, 1000.0, 1.0)}) {
-    PrepareOptions compact, plain;
+    PrepareOptions compact = flipsOnly(), plain = flipsOnly();
     compact.method = plain.method = FactorMethod::kSupernodal;
     plain.compact_factors = false;
     const auto a = HeatSolver::prepare(mesh, plain);
@@ -340,7 +348,7 @@ TEST(HeatSolver, TwoThreadSolvesMatchSerialOnes) {
   // elimination tree on two threads), with two components so that the tree
   // is a forest; single queries, point sources and a batch.
   const Mesh mesh = concatenate(icosphere(6), disk(40));
-  PrepareOptions serial, parallel;
+  PrepareOptions serial = flipsOnly(), parallel = flipsOnly();
   serial.method = parallel.method = FactorMethod::kSupernodal;
   serial.ordering = parallel.ordering = Ordering::kMetis;
   serial.threads = 1;
@@ -386,7 +394,7 @@ TEST(HeatSolver, ConcurrentMetisPreparesAreDeterministic) {
   // a thread of its own) must give exactly the sequential one's factor and
   // distances.
   const Mesh mesh = concatenate(icosphere(5), disk(30));
-  PrepareOptions opt;
+  PrepareOptions opt = flipsOnly();
   opt.ordering = Ordering::kMetis;
   const auto ref = HeatSolver::prepare(mesh, opt);
   const std::vector<Source> sources = {Source::atVertex(3), Source::atPoint(100, {0.2, 0.3, 0.5})};

@@ -86,8 +86,11 @@ void expectBudgetsAgree(const HeatSolver& solver, const Mesh& mesh) {
   }
 }
 
+// The flips alone: these meshes are in the range the default refines, which
+// would make each solver larger without putting another step in play.
 PrepareOptions withThreads(unsigned threads) {
   PrepareOptions options;
+  options.laplacian = LaplacianKind::kIntrinsicDelaunay;
   options.threads = threads;
   return options;
 }
