@@ -27,17 +27,15 @@
 #include "heatgeo/io.h"
 #include "heatgeo/point_cloud.h"
 #include "heatgeo/process_init.h"
+#include "bench_timing.h"
 
 namespace {
 
 using heatgeo::cgal_oracle::ExactGeodesics;
 using namespace heatgeo::core;
-using Clock = std::chrono::steady_clock;
+using bench_timing::Clock;
+using bench_timing::msSince;
 namespace fs = std::filesystem;
-
-double msSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
 
 void writeValues(const fs::path& path, const std::vector<double>& values) {
   std::FILE* f = std::fopen(path.c_str(), "w");

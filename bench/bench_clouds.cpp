@@ -34,22 +34,15 @@
 #include "heatgeo/point_cloud.h"
 #include "heatgeo/process_init.h"
 #include "heatgeo/report.h"
+#include "bench_timing.h"
 
 namespace {
 
 using heatgeo::core::HeatSolver;
 using heatgeo::core::Mesh;
-using Clock = std::chrono::steady_clock;
-
-double msSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const std::size_t m = v.size() / 2;
-  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
-}
+using bench_timing::Clock;
+using bench_timing::median;
+using bench_timing::msSince;
 
 struct Options {
   int reps = 3;

@@ -50,6 +50,7 @@
 #include "heatgeo/heat_solver.h"
 #include "heatgeo/io.h"
 #include "heatgeo/process_init.h"
+#include "bench_timing.h"
 
 namespace {
 
@@ -59,18 +60,9 @@ using heatgeo::cgal_oracle::ExactGeodesics;
 using heatgeo::core::HeatSolver;
 using heatgeo::core::Mesh;
 using heatgeo::core::Source;
-using Clock = std::chrono::steady_clock;
-
-double msSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
-
-double median(std::vector<double> v) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const std::size_t m = v.size() / 2;
-  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
-}
+using bench_timing::Clock;
+using bench_timing::median;
+using bench_timing::msSince;
 
 // Resident set size now (not the peak): the growth across a prepare is a
 // rough measure of what a method holds, comparable between the two.

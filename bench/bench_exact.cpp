@@ -24,15 +24,13 @@
 #include "heatgeo/exact_geodesics.h"
 #include "heatgeo/io.h"
 #include "heatgeo/process_init.h"
+#include "bench_timing.h"
 
 namespace {
 
-using heatgeo::core::Source;
+using bench_timing::median;
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
+using heatgeo::core::Source;
 
 std::size_t heapBytes() {
   const struct mallinfo2 mi = mallinfo2();

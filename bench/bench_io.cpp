@@ -24,17 +24,14 @@
 
 #include "heatgeo/generators.h"
 #include "heatgeo/io.h"
+#include "bench_timing.h"
 
 namespace {
 
 using namespace heatgeo::core;
-using Clock = std::chrono::steady_clock;
+using bench_timing::Clock;
+using bench_timing::median;
 using Point = CGAL::Simple_cartesian<double>::Point_3;
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
 
 std::vector<double> timeRuns(int runs, const std::function<void()>& body) {
   std::vector<double> t;

@@ -19,19 +19,16 @@
 #include "heatgeo/heat_solver.h"
 #include "heatgeo/io.h"
 #include "heatgeo/process_init.h"
+#include "bench_timing.h"
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using bench_timing::Clock;
+using bench_timing::median;
 using heatgeo::core::Source;
 
 double ms(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
 }
 
 }  // namespace

@@ -32,6 +32,7 @@
 #include "heatgeo/io.h"
 #include "heatgeo/process_init.h"
 #include "heatgeo/surface_locator.h"
+#include "bench_timing.h"
 
 namespace {
 
@@ -39,16 +40,9 @@ using heatgeo::core::HeatSolver;
 using heatgeo::core::Mesh;
 using heatgeo::core::Source;
 using heatgeo::core::Vec3;
-using Clock = std::chrono::steady_clock;
-
-double msSince(Clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? NAN : v[v.size() / 2];
-}
+using bench_timing::Clock;
+using bench_timing::median;
+using bench_timing::msSince;
 
 std::vector<std::size_t> parseList(const std::string& s) {
   std::vector<std::size_t> out;
