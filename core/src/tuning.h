@@ -77,6 +77,9 @@ constexpr int kMaxContinuations = 64;
 // Below this many rows a query's solves, field step and scans stay on one
 // thread: a thread costs more than it saves.
 constexpr std::ptrdiff_t kParallelSolveMin = 20'000;
+// Values per thread below which the log of the heat (∇log u directions)
+// stays on fewer threads: starting one costs about as much as this many logs.
+constexpr std::ptrdiff_t kParallelLogMin = 65'536;
 // Each of two independent solves side by side (Neumann and Dirichlet heat)
 // gets half the budget, but never fewer threads than this.
 constexpr unsigned kSideBySideSolveMinThreads = 2;

@@ -387,6 +387,29 @@ TEST(HeatSolver, FullChunksOnLargeMeshesMatchSingles) {
   EXPECT_TRUE(std::isfinite(batch[3][45000]));
 }
 
+TEST(HeatSolver, FullChunksOnRefinedMeshesMatchSingles) {
+  // A small mesh in the range kAuto refines to about 100k vertices, with
+  // directions from ∇log u, and a time step made small enough that the
+  // heat underflows: the interleaved chunk logs its heat and the far-field
+  // continuations' fields, as the column path (singles, the ninth set) does.
+  const Mesh mesh = icosphere(4);  // 2,562 vertices
+  PrepareOptions two_threads;
+  two_threads.threads = 2;
+  two_threads.time_factor = 0.02;
+  const auto solver = HeatSolver::prepare(mesh, two_threads);
+  ASSERT_EQ(solver->stats().laplacian, LaplacianKind::kIntrinsicDelaunayRefined);
+  ASSERT_GT(solver->stats().inserted_vertices, 20'000u);  // above the interleaved threshold
+  ASSERT_TRUE(solver->stats().supernodal);
+  std::vector<std::vector<Source>> sets;
+  for (std::uint32_t i = 0; i < 8; ++i) sets.push_back({Source::atVertex(i * 311 + 7)});
+  sets[2].push_back(Source::atPoint(900, {0.2, 0.3, 0.5}));
+  sets.push_back({Source::atVertex(2000)});
+  QueryTiming timing;
+  solver->distanceBatch(std::span(sets).first(8), QueryOptions{}, &timing);
+  EXPECT_GT(timing.continuation_solves, 0);
+  expectSameFields(*solver, *solver, sets);
+}
+
 TEST(HeatSolver, ConcurrentMetisPreparesAreDeterministic) {
   // METIS keeps its random state in globals: two orderings computed at once
   // must not interleave their draws and give different factors run to run.

@@ -236,11 +236,27 @@ std::vector<Impl::FarField> farFieldsOfRows(const Impl& impl, const BatchRhs& rh
   return far;
 }
 
+// Nonpositive heat (unreached, or cotan noise) has no log: its faces get a
+// non-finite gradient and no direction, as untrusted ones do. Split over the
+// threads when there are enough values to pay for them.
+void toLog(double* f, Eigen::Index count, unsigned threads) {
+  const auto most = static_cast<std::size_t>(count / tuning::kParallelLogMin);
+  const std::size_t parts = std::max<std::size_t>(1, std::min<std::size_t>(threads, most));
+  detail::runParts(parts, [&](std::size_t part, std::size_t of) {
+    const auto [v0, v1] = detail::partOf(count, part, of);
+    for (Eigen::Index v = v0; v < v1; ++v) {
+      f[v] = f[v] > 0 ? std::log(f[v]) : std::numeric_limits<double>::quiet_NaN();
+    }
+  });
+}
+
 // A full chunk on a large mesh, in query order, with the Neumann heat
 // alone, kept interleaved from the right-hand sides to φ: the heat solved
 // in place, the field step reading it as its vertex-major copy and writing
 // the divergence so, the Poisson system solved in place, and φ read so by
-// the read-out. Far fields continue from the rows.
+// the read-out. Far fields continue from the rows; with directions from
+// ∇log u, the heat and the continuations' fields are logged once all
+// continuations have read them.
 void solveChunkByRows(const Impl& impl, BatchRhs& rhs, std::optional<PooledMatrix>& phi_rows,
                       QueryTiming& timing, unsigned threads) {
   const auto n = static_cast<Eigen::Index>(impl.num_operator_vertices);
@@ -253,6 +269,10 @@ void solveChunkByRows(const Impl& impl, BatchRhs& rhs, std::optional<PooledMatri
   if (impl.far_field) far = farFieldsOfRows(impl, rhs, y, threads, far_of);
   std::vector<std::unique_ptr<PooledMatrix>> stage_rows;  // the continuations' fields
   if (!far.empty()) timing.continuation_solves += impl.continueFarField(far, threads, &stage_rows);
+  if (impl.log_direction) {
+    toLog(y, n * k, threads);
+    for (const auto& stage : stage_rows) toLog((**stage).data(), n * k, threads);
+  }
   timing.heat_ms = msSince(heat_start);
 
   const auto field_start = Clock::now();
@@ -306,14 +326,6 @@ void splitFarFields(const Impl& impl, const WorkMatrix& u, const BatchRhs& rhs,
   }
 }
 
-// Nonpositive heat (unreached, or cotan noise) has no log: its faces get a
-// non-finite gradient and no direction, as untrusted ones do.
-void toLog(double* f, Eigen::Index count) {
-  for (Eigen::Index v = 0; v < count; ++v) {
-    f[v] = f[v] > 0 ? std::log(f[v]) : std::numeric_limits<double>::quiet_NaN();
-  }
-}
-
 }  // namespace
 
 void Impl::solveBatch(std::span<const std::vector<Source>> sets, std::optional<PooledMatrix>& phi,
@@ -324,7 +336,7 @@ void Impl::solveBatch(std::span<const std::vector<Source>> sets, std::optional<P
   // Each work matrix goes back to the pool as soon as its step is done, so
   // that the next step's one of the same size reuses its memory.
   const bool by_rows = !rank.empty() && k == static_cast<Eigen::Index>(kBatchChunk) &&
-                       n >= tuning::kParallelSolveMin && !log_direction &&
+                       n >= tuning::kParallelSolveMin &&
                        !(heat_dirichlet && boundary_condition != BoundaryCondition::kNeumann);
   BatchRhs rhs;
   batchRhs(*this, sets, by_rows, rhs);
@@ -356,10 +368,10 @@ void Impl::solveBatch(std::span<const std::vector<Source>> sets, std::optional<P
     continuation_ms = msSince(cont_start);
   }
   if (log_direction) {
-    for (Eigen::Index c : plain) toLog(u.col(c).data(), n);
+    for (Eigen::Index c : plain) toLog(u.col(c).data(), n, threads);
     for (FarField& ff : far) {
-      toLog(u.col(ff.column).data(), n);
-      for (Eigen::VectorXd& e : ff.extra) toLog(e.data(), n);
+      toLog(u.col(ff.column).data(), n, threads);
+      for (Eigen::VectorXd& e : ff.extra) toLog(e.data(), n, threads);
     }
   }
   std::vector<FieldColumn> columns;
