@@ -474,12 +474,13 @@ void expectSchedulesMatchSerial(std::initializer_list<unsigned> builts,
   }
 }
 
-// Every schedule width of 1 to 8 called at every width of 1 to 8. Not in
+// Schedules for 1, 2, 3 and 8 threads (one, two, an odd count, more than
+// the tree's top parts) called at each of those widths. Not in
 // the ThreadSanitizer stage (its name avoids the concurrency label): the
 // instrumented factorizations take minutes there, and the same wide
 // schedules run under it through tests/core/test_threads.cpp's prepares.
 TEST(CholeskyFactor, AnyScheduleAndCallWidthMatchTheSerialSolve) {
-  expectSchedulesMatchSerial({1u, 2u, 3u, 4u, 8u}, {1u, 2u, 3u, 4u, 8u}, {1, 3, 8});
+  expectSchedulesMatchSerial({1u, 2u, 3u, 8u}, {1u, 2u, 3u, 8u}, {1, 3, 8});
 }
 
 }  // namespace

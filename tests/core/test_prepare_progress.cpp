@@ -2,6 +2,7 @@
 // nondecreasing share ending at 1, and results that do not depend on it.
 #include <gtest/gtest.h>
 
+#include <memory>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -51,14 +52,21 @@ void expectOrdered(const std::vector<Call>& calls, bool intrinsic) {
 }
 
 TEST(PrepareProgress, PhasesInOrderOnTheCallingThread) {
-  const Mesh mesh = torus(60, 30);
+  const Mesh mesh = torus(60, 30);  // 1,800 vertices: the default refines it
   for (unsigned threads : {1u, 2u}) {
     PrepareOptions options;
     options.threads = threads;
+    options.laplacian = LaplacianKind::kIntrinsicDelaunay;
     expectOrdered(prepareRecording(mesh, options), /*intrinsic=*/true);
     options.laplacian = LaplacianKind::kCotan;
     expectOrdered(prepareRecording(mesh, options), /*intrinsic=*/false);
   }
+  // The default's refinement, its factorizations side by side.
+  PrepareOptions options;
+  options.threads = 2;
+  std::shared_ptr<const HeatSolver> solver;
+  expectOrdered(prepareRecording(mesh, options, &solver), /*intrinsic=*/true);
+  EXPECT_EQ(solver->stats().laplacian, LaplacianKind::kIntrinsicDelaunayRefined);
 }
 
 TEST(PrepareProgress, ResultsDoNotDependOnIt) {

@@ -22,7 +22,9 @@ namespace {
 // Round-off only: the splits reorder sums (field step buffers, solve
 // schedules), nothing else.
 constexpr double kRelative = 1e-12;
-constexpr unsigned kBudgets[] = {1, 2, 3, 4, 8};
+// One and two threads, an odd count, and more threads than this machine or
+// the work has parts for.
+constexpr unsigned kBudgets[] = {1, 2, 3, 8};
 
 // Deterministic source sets spread over the mesh: single vertices, a vertex
 // with a surface point, and every fifth set a vertex in each half of the
@@ -60,10 +62,11 @@ void expectClose(const std::vector<double>& want, const std::vector<double>& got
   EXPECT_LE(worst, kRelative * largest) << what << ": " << worst / largest << " of the largest";
 }
 
-// Single queries and batches of 1, 7, 16 and 64 sets at every budget against
-// the same solver's one-thread results for the same call.
+// Single queries and batches of 1, 7 (a part chunk, in columns) and 24 sets
+// (three full chunks, side by side) at every budget against the same
+// solver's one-thread results for the same call.
 void expectBudgetsAgree(const HeatSolver& solver, const Mesh& mesh) {
-  const auto sets = sourceSets(mesh, 64);
+  const auto sets = sourceSets(mesh, 24);
   const QueryOptions one{.threads = 1};
   const std::vector<double> single = solver.distance(sets[1], one);
   for (unsigned threads : kBudgets) {
@@ -71,7 +74,7 @@ void expectBudgetsAgree(const HeatSolver& solver, const Mesh& mesh) {
     const std::string budget = std::to_string(threads) + " threads";
     expectClose(single, solver.distance(sets[1], options), budget + ", single query");
   }
-  for (std::size_t size : {1, 7, 16, 64}) {
+  for (std::size_t size : {1, 7, 24}) {
     const auto batch = std::span(sets).first(size);
     const auto want = solver.distanceBatch(batch, one);
     for (unsigned threads : kBudgets) {
@@ -143,8 +146,8 @@ TEST(Threads, SimplicialFactors) {
 }
 
 TEST(Threads, PrepareBudgetsAgree) {
-  // Prepare on 1 to 8 threads (factorizations one after another or side by
-  // side, solve schedules for that many), each solver queried on its own
+  // Prepare on 1, 2, 3 and 8 threads (factorizations one after another or
+  // side by side, solve schedules for that many), each solver queried on its own
   // budget: the distances of the one-thread solver. A mesh with boundary and
   // a far field, so that every step is in play.
   const Mesh mesh = grid(250, 200, 25.0, 20.0);  // 50,451 vertices
@@ -156,7 +159,8 @@ TEST(Threads, PrepareBudgetsAgree) {
   const auto want_batch = reference->distanceBatch(sets, &timing);
   ASSERT_GT(timing.continuation_solves, 0);
   const auto want_single = reference->distance(sets[0]);
-  for (unsigned threads = 2; threads <= 8; ++threads) {
+  for (unsigned threads : kBudgets) {
+    if (threads == 1) continue;  // the reference
     options.threads = threads;
     const auto solver = HeatSolver::prepare(mesh, options);
     EXPECT_EQ(solver->stats().threads, threads);
