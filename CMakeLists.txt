@@ -20,6 +20,11 @@ option(HEATGEO_BUILD_BENCH "Build the benchmarks (needs CGAL)" ON)
 option(HEATGEO_BUILD_SERVER "Build the HTTP server" ON)
 option(HEATGEO_WITH_CGAL "Build the tests that compare against CGAL" ON)
 option(HEATGEO_BUILD_WEB "Build the web viewer (needs node and npm)" ON)
+# Precompiled headers for the libraries' and tests' common includes (the
+# standard library, Eigen, GoogleTest, nlohmann-json, spdlog): parsed once
+# per target instead of once per file. With ccache, set
+# CCACHE_SLOPPINESS=pch_defines,time_macros or turn this off.
+option(HEATGEO_PCH "Precompile the common headers" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow)
 string(TOLOWER "${HEATGEO_SANITIZE}" sanitize)

@@ -60,6 +60,10 @@ add_library(heatgeo_core
   src/report.cpp
 )
 target_include_directories(heatgeo_core PUBLIC include PRIVATE src)
+if(HEATGEO_PCH)
+  target_precompile_headers(heatgeo_core PRIVATE <algorithm> <cmath> <cstdint> <string> <vector>
+                            <Eigen/Core> <Eigen/SparseCore>)
+endif()
 target_link_libraries(heatgeo_core PUBLIC Eigen3::Eigen PRIVATE CHOLMOD::CHOLMOD METIS::METIS BLAS::BLAS Threads::Threads
                                     embree TBB::tbb)
 

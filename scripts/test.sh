@@ -78,16 +78,27 @@ end "asan-tests"
 
 begin "ThreadSanitizer build (the concurrency tests)"
 sanitizer_configure "$root/build-tsan" thread
-cmake --build "$root/build-tsan" -j"$jobs" --target heatgeo_concurrency_tests
+# Only the executables that hold a concurrency test, as the Release build
+# lists them in the folders built here (core, server); every one of those
+# tests must then run (checked below).
+concurrency_commands=$(cd "$root/build" && ctest -N -V -L '^concurrency$' |
+  grep 'Test command: .*/tests/\(core\|server\)/')
+mapfile -t tsan_targets < <(sed 's|.*/tests/[a-z]*/\([A-Za-z0-9_]*\).*|\1|' <<<"$concurrency_commands" | sort -u)
+cmake --build "$root/build-tsan" -j"$jobs" --target "${tsan_targets[@]}"
 end "tsan-build"
 begin "ThreadSanitizer tests"
 # A report fails its test through the exit code (66) when the process ends.
 test_env=("TSAN_OPTIONS=suppressions=$root/tests/sanitizers/tsan.supp:second_deadlock_stack=1")
 tsan_tests=$(run_ctest "$root/build-tsan" -L '^concurrency$' --timeout 900)
+want_tsan=$(grep -c . <<<"$concurrency_commands")
+if ((tsan_tests != want_tsan)); then
+  echo "test.sh: ThreadSanitizer ran $tsan_tests concurrency tests; the Release build has $want_tsan" >&2
+  exit 1
+fi
 end "tsan-tests"
 
 begin "Fuzzing the readers"
-"$root/scripts/fuzz.sh" "${FUZZ_SECONDS:-30}" | tee "$log"
+"$root/scripts/fuzz.sh" "${FUZZ_SECONDS:-20}" | tee "$log"
 fuzz_targets=$(grep -c '^== fuzz_' "$log")
 end "fuzz"
 

@@ -43,6 +43,10 @@ add_library(heatgeo_server_lib
   src/static_files.cpp
 )
 target_include_directories(heatgeo_server_lib PUBLIC include)
+if(HEATGEO_PCH)
+  target_precompile_headers(heatgeo_server_lib PRIVATE <algorithm> <string> <vector>
+                            <nlohmann/json.hpp> <spdlog/spdlog.h>)
+endif()
 target_link_libraries(heatgeo_server_lib
   PUBLIC heatgeo_core nlohmann_json::nlohmann_json spdlog::spdlog prometheus-cpp::core
   PRIVATE CLI11::CLI11 OpenSSL::Crypto ZLIB::ZLIB Threads::Threads)

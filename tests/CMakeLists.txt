@@ -29,6 +29,15 @@ add_custom_target(heatgeo_concurrency_tests)
 
 include(GoogleTest)
 
+# One precompiled header for every test executable (HEATGEO_PCH), built once
+# here and reused by each: GoogleTest, Eigen's core and the standard library.
+if(HEATGEO_PCH)
+  add_library(heatgeo_test_pch OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/pch.cpp)
+  target_link_libraries(heatgeo_test_pch PRIVATE GTest::gtest Eigen3::Eigen)
+  target_precompile_headers(heatgeo_test_pch PRIVATE <algorithm> <cmath> <string> <vector>
+                            <gtest/gtest.h> <Eigen/Core>)
+endif()
+
 # heatgeo_add_test(NAME SOURCES... [LIBS ...] [TIMEOUT s] [NO_PROCESS_INIT]) —
 # one GoogleTest executable registered test by test with CTest, labelled as
 # described above. Its main() calls initProcessThreading() first
@@ -37,6 +46,9 @@ include(GoogleTest)
 function(heatgeo_add_test name)
   cmake_parse_arguments(arg "NO_PROCESS_INIT" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${arg_SOURCES})
+  if(HEATGEO_PCH)
+    target_precompile_headers(${name} REUSE_FROM heatgeo_test_pch)
+  endif()
   if(arg_NO_PROCESS_INIT)
     target_link_libraries(${name} PRIVATE GTest::gtest_main)
   else()
