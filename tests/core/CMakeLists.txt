@@ -15,9 +15,11 @@ heatgeo_add_test(test_core_exact SOURCES test_exact_geodesics.cpp)
 # Every thread budget against one thread, on meshes where every parallel path runs.
 heatgeo_add_test(test_core_threads SOURCES test_threads.cpp)
 # The Cholesky tests again on the compact kernels' SSE2 baseline (they take
-# AVX2 where the CPU has it; see core/src/cholesky/compact_kernels.h).
+# AVX2 where the CPU has it; see core/src/cholesky/compact_kernels.h), but
+# the schedules-by-widths sweep, whose splits do not depend on the kernels.
 add_test(NAME CholeskyFactor.BaselineKernels
-         COMMAND test_core_operators --gtest_filter=CholeskyFactor.*)
+         COMMAND test_core_operators
+                 --gtest_filter=CholeskyFactor.*:-CholeskyFactor.AnyScheduleAndCallWidthMatchTheSerialSolve)
 set_tests_properties(CholeskyFactor.BaselineKernels PROPERTIES ENVIRONMENT HEATGEO_NO_AVX2=1
                                                                TIMEOUT 300 LABELS core)
 # And the batches against single queries on the field step's scalar loop

@@ -347,7 +347,7 @@ TEST(HeatSolver, TwoThreadSolvesMatchSerialOnes) {
   // Large enough for the two-thread supernodal solve (subtrees of the
   // elimination tree on two threads), with two components so that the tree
   // is a forest; single queries, point sources and a batch.
-  const Mesh mesh = concatenate(icosphere(6), disk(40));
+  const Mesh mesh = concatenate(torus(200, 120), disk(40));  // 24,000 vertices and a disk
   PrepareOptions serial = flipsOnly(), parallel = flipsOnly();
   serial.method = parallel.method = FactorMethod::kSupernodal;
   serial.ordering = parallel.ordering = Ordering::kMetis;

@@ -1,7 +1,8 @@
 // The thread budget (PrepareOptions::threads, QueryOptions::threads) changes
 // how a query's work is split, never what it computes: on meshes large
 // enough that every parallel path runs (solves, field steps, far-field
-// scans, chunks side by side, read-out), every budget gives the one-thread
+// scans, chunks side by side, read-out: from 20k vertices, tuning.h's
+// kParallelSolveMin and kSupernodalThreshold), every budget gives the one-thread
 // result to round-off. The reference is the same solver on one thread, so
 // this holds the splitting, not the method (the accuracy tests hold that).
 #include <gtest/gtest.h>
@@ -100,7 +101,7 @@ PrepareOptions withThreads(unsigned threads) {
 
 TEST(Threads, ClosedSurface) {
   // No boundary: Neumann heat alone, full chunks kept interleaved.
-  const Mesh mesh = icosphere(6);  // 40,962 vertices
+  const Mesh mesh = torus(200, 120);  // 24,000 vertices
   const auto solver = HeatSolver::prepare(mesh, withThreads(8));
   ASSERT_TRUE(solver->stats().supernodal);
   ASSERT_GE(solver->stats().solve_threads, 2u);
@@ -112,7 +113,7 @@ TEST(Threads, BoundaryAndComponents) {
   // Two components, one with boundary: Neumann and Dirichlet heat solved
   // side by side, one pinned vertex per component, and sets that reach one
   // component only (the other stays +inf).
-  const Mesh mesh = concatenate(torus(240, 120), grid(150, 150));  // 28,800 + 22,801
+  const Mesh mesh = concatenate(torus(120, 100), grid(110, 110));  // 12,000 + 12,321
   const auto solver = HeatSolver::prepare(mesh, withThreads(8));
   ASSERT_TRUE(solver->stats().supernodal);
   ASSERT_EQ(solver->stats().components, 2u);
@@ -123,9 +124,9 @@ TEST(Threads, BoundaryAndComponents) {
 TEST(Threads, FarFieldContinuation) {
   // A small time step: the heat underflows far from the sources, and the
   // continuation's scans and solves run, in columns and in interleaved chunks.
-  const Mesh mesh = icosphere(6);
+  const Mesh mesh = torus(200, 120);
   PrepareOptions options = withThreads(8);
-  options.time_factor = 0.01;
+  options.time_factor = 0.001;
   const auto solver = HeatSolver::prepare(mesh, options);
   QueryTiming timing;
   const auto sets = sourceSets(mesh, 16);
@@ -137,7 +138,7 @@ TEST(Threads, FarFieldContinuation) {
 TEST(Threads, SimplicialFactors) {
   // CHOLMOD's own simplicial solves, in the operators' order (no query
   // order): the field step and read-out still split.
-  const Mesh mesh = grid(220, 200);  // 44,421 vertices, with boundary
+  const Mesh mesh = grid(160, 140);  // 22,701 vertices, with boundary
   PrepareOptions options = withThreads(8);
   options.method = FactorMethod::kSimplicial;
   const auto solver = HeatSolver::prepare(mesh, options);
@@ -150,7 +151,7 @@ TEST(Threads, PrepareBudgetsAgree) {
   // side by side, solve schedules for that many), each solver queried on its own
   // budget: the distances of the one-thread solver. A mesh with boundary and
   // a far field, so that every step is in play.
-  const Mesh mesh = grid(250, 200, 25.0, 20.0);  // 50,451 vertices
+  const Mesh mesh = grid(170, 140, 17.0, 14.0);  // 24,111 vertices
   PrepareOptions options = withThreads(1);
   options.time_factor = 0.02;
   const auto reference = HeatSolver::prepare(mesh, options);
