@@ -187,14 +187,20 @@ class RollingRestart(unittest.TestCase):
                 if t > away[by][1]:
                     served_since_restart[by].add(mid)
             # Each replica prepared, since its restart, exactly the meshes it
-            # served since then: once each, nothing it did not become owner of.
+            # served since then: once each, nothing it did not become owner of
+            # (its own, or one whose owner was out of nginx's rotation after
+            # this replica was back: the window checked above, which each
+            # nginx worker keeps apart, so it can outlast the wait for nginx
+            # to route to the owner again).
             for r in cluster.replicas:
                 total = sum(r.metric("heatgeo_prepare_duration_seconds_count", reason=reason)
                             for reason in ("upload", "reload", "prepare", "fallback"))
                 self.assertEqual(total, len(served_since_restart[r.name]), r.name)
+                ready = away[r.name][1]
                 self.assertLessEqual(served_since_restart[r.name],
                                      {m for m in owner if owner[m] == r.name} |
-                                     {m for m in owner if away[owner[m]][0] > away[r.name][1]}, r.name)
+                                     {m for m in owner
+                                      if away[owner[m]][1] + FAIL_TIMEOUT_S + 2 > ready}, r.name)
 
 
 if __name__ == "__main__":
