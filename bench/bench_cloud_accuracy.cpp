@@ -13,7 +13,9 @@
 // points and sources; bench/cloud_accuracy_doc.py compares every file with
 // the exact one. One JSON line per case on stdout (sizes and timings).
 //
-//   bench_cloud_accuracy --out DIR [--sources N] [--noise F] [--seed S] MESH_FILE...
+//   bench_cloud_accuracy --out DIR [--sources N] [--noise F] [--seed S]
+//                        [--time-factor F] MESH_FILE...
+// --time-factor sets the clouds' PrepareOptions::time_factor (default 1), for sweeps.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -63,6 +65,7 @@ struct Options {
   int sources = 5;
   double noise = 0.1;
   unsigned seed = 11;
+  double time_factor = 1.0;  // the clouds' PrepareOptions::time_factor (a sweep's)
   std::vector<std::string> meshes;
 };
 
@@ -70,9 +73,9 @@ struct Options {
 // writes prefix_<k>.txt; returns {prepare_ms, mean query_ms}.
 std::pair<double, double> solveAll(const Mesh& solver_input,
                                    const std::vector<std::uint32_t>& sources, const fs::path& dir,
-                                   const std::string& prefix) {
+                                   const std::string& prefix, const PrepareOptions& options = {}) {
   const auto start = Clock::now();
-  const auto solver = HeatSolver::prepare(solver_input);
+  const auto solver = HeatSolver::prepare(solver_input, options);
   const double prepare_ms = msSince(start);
   double query_ms = 0;
   for (std::size_t k = 0; k < sources.size(); ++k) {
@@ -116,7 +119,10 @@ void runMesh(const Options& o, const std::string& file) {
     for (std::size_t k = 0; k < sources.size(); ++k) {
       writeValues(dir / ("exact_" + std::to_string(k) + ".txt"), truth[k]);
     }
-    const auto [prepare_ms, query_ms] = solveAll(Mesh{points, {}}, sources, dir, "heatgeo");
+    PrepareOptions cloud_options;
+    cloud_options.time_factor = o.time_factor;
+    const auto [prepare_ms, query_ms] =
+        solveAll(Mesh{points, {}}, sources, dir, "heatgeo", cloud_options);
     if (!noisy) solveAll(mesh, sources, dir, "mesh");
     std::printf(
         "{\"case\": \"%s\", \"mesh\": \"%s\", \"noisy\": %s, \"points\": %zu, "
@@ -150,6 +156,8 @@ int main(int argc, char** argv) {
       o.noise = std::atof(next());
     } else if (arg == "--seed") {
       o.seed = static_cast<unsigned>(std::atoi(next()));
+    } else if (arg == "--time-factor") {
+      o.time_factor = std::atof(next());
     } else {
       o.meshes.push_back(arg);
     }
@@ -157,7 +165,7 @@ int main(int argc, char** argv) {
   if (o.out.empty() || o.meshes.empty() || o.sources < 1) {
     std::fprintf(stderr,
                  "usage: bench_cloud_accuracy --out DIR [--sources N] [--noise F] [--seed S] "
-                 "MESH_FILE...\n");
+                 "[--time-factor F] MESH_FILE...\n");
     return 2;
   }
   for (const std::string& m : o.meshes) runMesh(o, m);
