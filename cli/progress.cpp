@@ -58,8 +58,10 @@ void ProgressLine::set(const std::string& phase, double fraction) {
 
 core::PrepareProgress ProgressLine::prepareCallback() {
   if (!enabled_) return {};
+  // kDone is no step of its own: the line keeps the last one until the
+  // command names its next (solving) or clears the line.
   return [this](core::PreparePhase phase, double fraction) {
-    set(core::preparePhaseName(phase), fraction);
+    if (phase != core::PreparePhase::kDone) set(core::preparePhaseName(phase), fraction);
   };
 }
 
