@@ -142,13 +142,14 @@ int nextSignal(double timeout_s) {
   while (true) {
     int wait_ms = -1;
     if (timeout_s >= 0) {
-      const auto left =
-          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+      // Rounded up: a drain never ends before its period.
+      const auto left = std::chrono::ceil<std::chrono::milliseconds>(deadline - Clock::now());
       wait_ms = static_cast<int>(std::max<std::int64_t>(0, left.count()));
     }
     pollfd p{g_signal_pipe[0], POLLIN, 0};
     const int r = ::poll(&p, 1, wait_ms);
     if (r < 0 && errno == EINTR) continue;
+    if (r == 0 && timeout_s >= 0 && Clock::now() < deadline) continue;
     if (r <= 0) return -1;
     char sig = 0;
     const auto n = ::read(g_signal_pipe[0], &sig, 1);
