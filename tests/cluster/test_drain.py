@@ -83,8 +83,8 @@ class Drain(unittest.TestCase):
 
 class Load:
     """Threads querying every mesh through nginx in turn, each on its own
-    connections, recording (time, mesh, replica) of each answer and every
-    failure."""
+    connections, recording (sent, answered, mesh, replica) of each answer
+    (monotonic times) and (time, mesh, error) of every failure."""
 
     def __init__(self, nginx, want, threads=3):
         self.nginx, self.want = nginx, want
@@ -99,10 +99,12 @@ class Load:
         while not self.stop.is_set():
             mid = ids[i % len(ids)]
             i += 1
+            sent = time.monotonic()
             try:
                 r = self.nginx.distance(mid, QUERY)
                 ok = r.status == 200 and r.json()["distances"] == self.want[mid]
-                outcome = (time.monotonic(), mid, r.headers.get("x-heatgeo-replica") if ok else r)
+                by = r.headers.get("x-heatgeo-replica")
+                outcome = (sent, time.monotonic(), mid, by) if ok else (time.monotonic(), mid, r)
             except Exception as e:  # noqa: BLE001 (a failure of any kind is recorded)
                 ok, outcome = False, (time.monotonic(), mid, repr(e))
             with self.lock:
@@ -161,14 +163,14 @@ class RollingRestart(unittest.TestCase):
                     # As a StatefulSet's minReadySeconds does (docker/k8s/base):
                     # the next replica goes only once nginx routes to this one
                     # again, so that never all of them are out of its rotation.
-                    load.wait(lambda a, name=r.name, t0=ready: any(by == name and t > t0 for t, _, by in a),
+                    load.wait(lambda a, name=r.name, t0=ready: any(by == name and t > t0 for _, t, _, by in a),
                               FAIL_TIMEOUT_S + 15, f"nginx to route to {r.name} again")
                 # Until nginx routes every mesh to its owner again (it retries
                 # a failed replica after fail_timeout).
                 back = time.monotonic()
 
                 def home(answers):
-                    last = {mid: by for t, mid, by in answers if t > back}
+                    last = {mid: by for _, t, mid, by in answers if t > back}
                     return all(last.get(mid) == owner[mid] for mid in owner)
                 load.wait(home, FAIL_TIMEOUT_S + 15, "every mesh answered by its owner")
             self.assertEqual(load.failures, [])
@@ -176,14 +178,16 @@ class RollingRestart(unittest.TestCase):
             # Every answer came from the owner, or from a stand-in while the
             # owner was away (from its SIGTERM until nginx tried it again).
             served_since_restart = {r.name: set() for r in cluster.replicas}
-            for t, mid, by in load.answers:
+            for sent, t, mid, by in load.answers:
                 if by != owner[mid]:
                     start, back = away[owner[mid]]
                     # nginx keeps a failed replica out for fail_timeout, counted
                     # in whole seconds from its last failure, which is before
-                    # the replica is back.
-                    self.assertTrue(start <= t <= back + FAIL_TIMEOUT_S + 2,
-                                    (mid, by, t - start, back - start))
+                    # the replica is back. It routes a request when it gets
+                    # it: the bound holds the time sent, not the time answered,
+                    # which a loaded machine can delay.
+                    self.assertTrue(start <= t and sent <= back + FAIL_TIMEOUT_S + 2,
+                                    (mid, by, sent - start, t - start, back - start))
                 if t > away[by][1]:
                     served_since_restart[by].add(mid)
             # Each replica prepared, since its restart, exactly the meshes it
