@@ -69,3 +69,11 @@ add_executable(heatgeo-server src/main.cpp src/http_server.cpp)
 target_link_libraries(heatgeo-server PRIVATE heatgeo_server_lib heatgeo_process PkgConfig::HTTPLIB
                                              Threads::Threads)
 install(TARGETS heatgeo-server RUNTIME DESTINATION bin)
+
+# Sanitizer builds: the server's own code (HTTP, JSON, bookkeeping; no
+# numerics) at -O0, which halves the compile time of its template-heavy
+# files; the core it calls keeps the build's optimization.
+if(NOT sanitize MATCHES "^(off|no|false|n|0|)$")
+  target_compile_options(heatgeo_server_lib PRIVATE -O0)
+  target_compile_options(heatgeo-server PRIVATE -O0)
+endif()

@@ -29,6 +29,10 @@ add_custom_target(heatgeo_concurrency_tests)
 
 include(GoogleTest)
 
+# test_main.cpp, compiled once for every executable that takes it.
+add_library(heatgeo_test_main OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/test_main.cpp)
+target_link_libraries(heatgeo_test_main PRIVATE GTest::gtest heatgeo_process)
+
 # One precompiled header for every test executable (HEATGEO_PCH), built once
 # here and reused by each: GoogleTest, Eigen's core and the standard library.
 if(HEATGEO_PCH)
@@ -52,8 +56,7 @@ function(heatgeo_add_test name)
   if(arg_NO_PROCESS_INIT)
     target_link_libraries(${name} PRIVATE GTest::gtest_main)
   else()
-    target_sources(${name} PRIVATE ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/test_main.cpp)
-    target_link_libraries(${name} PRIVATE heatgeo_process)
+    target_link_libraries(${name} PRIVATE heatgeo_test_main heatgeo_process)
   endif()
   target_link_libraries(${name} PRIVATE heatgeo_core GTest::gtest ${arg_LIBS})
   target_compile_definitions(${name} PRIVATE HEATGEO_MESH_DIR="${HEATGEO_MESH_DIR}"
