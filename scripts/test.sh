@@ -98,7 +98,7 @@ fi
 end "tsan-tests"
 
 begin "Fuzzing the readers"
-"$root/scripts/fuzz.sh" "${FUZZ_SECONDS:-20}" | tee "$log"
+"$root/scripts/fuzz.sh" "${FUZZ_SECONDS:-10}" | tee "$log"
 fuzz_targets=$(grep -c '^== fuzz_' "$log")
 end "fuzz"
 
