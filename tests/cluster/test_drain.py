@@ -182,11 +182,12 @@ class RollingRestart(unittest.TestCase):
                 if by != owner[mid]:
                     start, back = away[owner[mid]]
                     # nginx keeps a failed replica out for fail_timeout, counted
-                    # in whole seconds from its last failure, which is before
+                    # in whole seconds from its last failure (a second either
+                    # side: up to 2 s more), which is up to a second before
                     # the replica is back. It routes a request when it gets
                     # it: the bound holds the time sent, not the time answered,
                     # which a loaded machine can delay.
-                    self.assertTrue(start <= t and sent <= back + FAIL_TIMEOUT_S + 2,
+                    self.assertTrue(start <= t and sent <= back + FAIL_TIMEOUT_S + 3,
                                     (mid, by, sent - start, t - start, back - start))
                 if t > away[by][1]:
                     served_since_restart[by].add(mid)
@@ -204,7 +205,7 @@ class RollingRestart(unittest.TestCase):
                 self.assertLessEqual(served_since_restart[r.name],
                                      {m for m in owner if owner[m] == r.name} |
                                      {m for m in owner
-                                      if away[owner[m]][1] + FAIL_TIMEOUT_S + 2 > ready}, r.name)
+                                      if away[owner[m]][1] + FAIL_TIMEOUT_S + 3 > ready}, r.name)
 
 
 if __name__ == "__main__":
