@@ -34,6 +34,7 @@ add_library(heatgeo_core
   src/heat/field_avx2.cpp
   src/heat/query.cpp
   src/heat/sources.cpp
+  src/heat/accuracy_check.cpp
   # Exact geodesics by window propagation (heatgeo/exact_geodesics.h):
   src/exact/prepare.cpp
   src/exact/propagate.cpp

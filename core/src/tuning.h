@@ -52,6 +52,18 @@ constexpr std::size_t kRefineAlwaysMax = 50'000;
 // A refined mesh under kRefineAlwaysMax takes t scaled by this and X from
 // ∇(log u): the flat optimum of the accuracy benchmark (#refinement).
 constexpr double kRefinedTimeScale = 0.15;
+// PrepareOptions::check_accuracy's range: from the meshes kAuto always
+// refines, up to where three exact runs cost about a tenth of a second each
+// (bench/exact.sh: 80-200 ms at 5-6k vertices) against 1-3 s of prepare.
+constexpr std::size_t kAccuracyCheckMinVertices = kRefineAlwaysMin;
+constexpr std::size_t kAccuracyCheckMaxVertices = 10'000;
+// Sources of the check: three, as bench/accuracy.sh, but spread by the golden
+// ratio rather than evenly, so that the check is not the benchmark's sample.
+constexpr std::size_t kAccuracyCheckSources = 3;
+// Trusted below these, with a fifth of margin under the 1% mean and 2% max
+// targets for the sources the check did not try (docs/accuracy.md).
+constexpr double kAccuracyCheckMeanBound = 0.008;
+constexpr double kAccuracyCheckMaxBound = 0.016;
 // From this many vertices prepare returns freed memory to the system, so
 // that resident memory tracks bytesHeld().
 constexpr std::size_t kTrimMin = 100'000;

@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <limits>
+#include <numbers>
 #include <optional>
 #include <span>
 #include <string>
@@ -220,12 +221,17 @@ INSTANTIATE_TEST_SUITE_P(RealMeshes, ExactComparison, ::testing::ValuesIn(kCases
 // distances from three spread vertices. bench/accuracy.sh holds the same
 // bounds on every libcgal-demo mesh of 2k-50k vertices; here the test
 // suite's meshes but cube_quad, whose 8 vertices keep the bound of kCases.
+// With the server's accuracy check (PrepareOptions::check_accuracy), whose
+// mean, from other sources, must agree with CGAL's measurement here to half
+// of it (plus 0.2 points); its max depends more on where the sources are.
 TEST(Default, WithinOnePercentOfExact) {
   for (const char* file : {"elephant.off", "cow.off", "fandisk.off", "blobby_3cc.off",
                            "elephant-with-holes.off", "sphere966.off"}) {
     SCOPED_TRACE(file);
     const Mesh mesh = loadMesh(file);
-    const auto solver = HeatSolver::prepare(mesh);
+    PrepareOptions options;
+    options.check_accuracy = true;
+    const auto solver = HeatSolver::prepare(mesh, options);
     ExactGeodesics exact(mesh);
     double mean_sum = 0, max_abs = 0, diameter = 0;
     const auto sources = spreadVertices(mesh.numVertices(), 3);
@@ -247,6 +253,49 @@ TEST(Default, WithinOnePercentOfExact) {
                 mean, max_abs / diameter);
     EXPECT_LE(mean, 0.01);
     EXPECT_LE(max_abs, 0.02 * diameter);
+    const heatgeo::core::AccuracyCheck& check = solver->stats().accuracy;
+    const std::size_t n = mesh.numVertices();
+    EXPECT_EQ(check.checked, n >= 1000 && n <= 10'000) << n;
+    if (check.checked) {
+      std::printf("[accuracy] %-24s check: mean rel. error %.4f, max %.4f, %s\n", file,
+                  check.mean_relative_error, check.max_error,
+                  check.within_bounds ? "heat" : "exact");
+      EXPECT_EQ(check.sources, 3u);
+      EXPECT_NEAR(check.mean_relative_error, mean, 0.5 * mean + 0.002);
+    }
+  }
+}
+
+// The check's numbers, recomputed from its documented sources (vertex
+// ⌊(0.25 + k/φ mod 1)·(n - 1)⌋, k = 0, 1, 2) with CGAL's exact distances.
+TEST(AccuracyCheck, MatchesCgalFromItsSources) {
+  for (const char* file : {"elephant.off", "blobby_3cc.off"}) {
+    SCOPED_TRACE(file);
+    const Mesh mesh = loadMesh(file);
+    PrepareOptions options;
+    options.check_accuracy = true;
+    const auto solver = HeatSolver::prepare(mesh, options);
+    ExactGeodesics exact(mesh);
+    const std::size_t n = mesh.numVertices();
+    double mean_sum = 0, worst = 0, largest = 0;
+    for (int k = 0; k < 3; ++k) {
+      const double at = std::fmod(0.25 + k / std::numbers::phi, 1.0);
+      const std::vector<Source> set{Source::atVertex(static_cast<std::uint32_t>(at * (n - 1)))};
+      const std::vector<double> e = exact.distances(set);
+      const std::vector<double> d = solver->distance(set);
+      const ErrorStats stats = compareDistances(d, e);
+      EXPECT_EQ(stats.mismatched_infinite, 0u);
+      mean_sum += stats.mean_relative;
+      worst = std::max(worst, stats.max_abs);
+      for (double x : e) {
+        if (std::isfinite(x)) largest = std::max(largest, x);
+      }
+    }
+    const heatgeo::core::AccuracyCheck& check = solver->stats().accuracy;
+    ASSERT_TRUE(check.checked);
+    EXPECT_NEAR(check.mean_relative_error, mean_sum / 3, 1e-9);
+    EXPECT_NEAR(check.max_error, worst / largest, 1e-9);
+    EXPECT_EQ(check.within_bounds, mean_sum / 3 <= 0.008 && worst / largest <= 0.016);
   }
 }
 

@@ -4,6 +4,7 @@
 // are printed with the test's output (docs/accuracy.md).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -166,6 +167,44 @@ TEST(HeatAccuracy, SurfacePointInsideAPlaneFaceConvergesToExact) {
   }
   // Measured 6.4%, 3.5%, 2.1% for n = 16, 32, 64: O(h).
   EXPECT_LT(previous, 0.025);
+}
+
+// PrepareOptions::check_accuracy: where it runs, and what it finds on
+// separate triangles, whose heat distances miss the side lengths the exact
+// distances are (one normalized gradient a component cannot give both legs).
+TEST(AccuracyCheck, RunsInItsRangeAndFindsTheHeatMethodsMisses) {
+  PrepareOptions check;
+  check.check_accuracy = true;
+  Mesh triangles;
+  for (std::uint32_t k = 0; k < 400; ++k) {
+    const double x = 10.0 * k, leg = 1.0 + k / 400.0;
+    triangles.vertices.insert(triangles.vertices.end(), {{x, 0, 0}, {x + 1, 0, 0}, {x, leg, 0}});
+    triangles.faces.push_back({3 * k, 3 * k + 1, 3 * k + 2});
+  }
+  const AccuracyCheck found = HeatSolver::prepare(triangles, check)->stats().accuracy;
+  EXPECT_TRUE(found.checked);
+  EXPECT_EQ(found.sources, 3u);
+  EXPECT_FALSE(found.within_bounds);
+  // From the check's corners, against the side lengths themselves.
+  const auto solver = HeatSolver::prepare(triangles);
+  double worst = 0;
+  for (std::uint32_t k : {100u, 347u}) {
+    const Source s = Source::atVertex(3 * k);
+    const std::vector<double> d = solver->distance(std::span<const Source>(&s, 1));
+    const double leg = 1.0 + k / 400.0;
+    worst = std::max({worst, std::abs(d[3 * k + 1] - 1.0), std::abs(d[3 * k + 2] - leg) / leg});
+  }
+  EXPECT_GT(worst, 0.01);
+  EXPECT_GT(found.mean_relative_error, 0.008);
+
+  // Out of its range, off, or for another Laplacian, it does not run.
+  EXPECT_FALSE(HeatSolver::prepare(icosphere(3), check)->stats().accuracy.checked);  // 642
+  EXPECT_FALSE(solver->stats().accuracy.checked);
+  PrepareOptions cotan = check;
+  cotan.laplacian = LaplacianKind::kCotan;
+  const AccuracyCheck none = HeatSolver::prepare(triangles, cotan)->stats().accuracy;
+  EXPECT_FALSE(none.checked);
+  EXPECT_TRUE(none.within_bounds);
 }
 
 }  // namespace

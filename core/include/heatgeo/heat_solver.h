@@ -127,6 +127,13 @@ struct PrepareOptions {
   // (after the flips) above which it refines (the benchmark meshes' shares:
   // docs/performance-solver.md#refinement).
   double refine_auto_fraction = 0.1;
+  // Measure the heat method against exact geodesics at the end of prepare
+  // (stats().accuracy) on a triangle mesh of tuning::kAccuracyCheckMinVertices
+  // to kAccuracyCheckMaxVertices vertices with laplacian kAuto: a few heat
+  // queries and exact runs (exact_geodesics.h), so that a caller can tell
+  // whether this mesh's heat distances are within 1% and answer exactly where
+  // they are not, as the server's method "auto" does (docs/accuracy.md).
+  bool check_accuracy = false;
   // Told of each phase as it starts (PrepareProgress); unset: no calls, no
   // cost. Results do not depend on it.
   PrepareProgress progress;
@@ -152,6 +159,22 @@ struct Source {
     return Source{Kind::kPoint, 0, SurfacePoint{face, bary}, {}};
   }
   static Source atPosition(const Vec3& xyz) { return Source{Kind::kPosition, 0, {}, xyz}; }
+};
+
+// PrepareOptions::check_accuracy's measurement: heat distances against exact
+// ones from tuning::kAccuracyCheckSources vertices spread over the mesh (as
+// bench/accuracy.sh measures: mean relative error over the vertices the
+// source reaches, averaged over the sources; the largest absolute error over
+// the largest exact distance, both over all the sources).
+struct AccuracyCheck {
+  bool checked = false;  // the mesh was in the check's range and it ran
+  std::size_t sources = 0;
+  double mean_relative_error = 0;
+  double max_error = 0;
+  // Mean and max under tuning::kAccuracyCheckMeanBound and MaxBound, and the
+  // same vertices reachable: the heat method is trusted on this mesh.
+  bool within_bounds = true;
+  double ms = 0;  // the check's share of prepare_ms
 };
 
 struct PrepareStats {
@@ -182,7 +205,8 @@ struct PrepareStats {
   // The tufted Laplacian (clouds, soups): congruent copies of the cover's
   // faces merged into one for the queries.
   std::size_t merged_faces = 0;
-  double prepare_ms = 0;  // total, operators included
+  AccuracyCheck accuracy;  // PrepareOptions::check_accuracy
+  double prepare_ms = 0;   // total, operators included
   double locator_ms = 0;  // building the closest-point index (SurfaceLocator)
 };
 

@@ -696,8 +696,13 @@ std::shared_ptr<HeatSolver> HeatSolver::prepareOn(const Mesh& input, const Mesh&
   // CHOLMOD workspace) back to the system, so that the process's resident
   // memory tracks bytesHeld(), which the server's cache budgets by.
   if (n_op >= tuning::kTrimMin) malloc_trim(0);
-  impl->stats.prepare_ms = msSince(start);
+  const bool check = options.check_accuracy && !cloud &&
+                     options.laplacian == LaplacianKind::kAuto &&
+                     n >= tuning::kAccuracyCheckMinVertices &&
+                     n <= tuning::kAccuracyCheckMaxVertices;
   auto solver = std::shared_ptr<HeatSolver>(new HeatSolver(std::move(impl)));
+  if (check) solver->impl_->stats.accuracy = heat::checkAccuracy(*solver);
+  solver->impl_->stats.prepare_ms = msSince(start);
   progress(PreparePhase::kDone);
   return solver;
 }

@@ -283,6 +283,10 @@ std::size_t mergeCongruentFaces(const EdgeLengths& lengths, std::size_t n,
                                 std::vector<Triangle>& faces,
                                 std::vector<HeatSolver::Impl::FaceFrame>& frames);
 
+// PrepareOptions::check_accuracy's measurement on a prepared solver
+// (accuracy_check.cpp).
+AccuracyCheck checkAccuracy(const HeatSolver& solver);
+
 }  // namespace heat
 
 }  // namespace heatgeo::core
