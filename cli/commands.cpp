@@ -127,7 +127,13 @@ std::vector<double> heatDistance(const core::Mesh& mesh, std::span<const core::S
   } else if (args.laplacian == "tufted") {
     options.laplacian = core::LaplacianKind::kTufted;
   }
+  options.check_accuracy = args.method == "auto";
   const auto solver = core::HeatSolver::prepare(mesh, options);
+  const core::AccuracyCheck& check = solver->stats().accuracy;
+  if (check.checked && !check.within_bounds) {
+    progress.set("exact propagation");
+    return core::ExactGeodesics(mesh).distance(sources);
+  }
   progress.set("solving");
   return solver->distance(sources);
 }

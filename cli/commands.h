@@ -25,7 +25,10 @@ struct DistanceArgs {
   double time_factor = 1.0;
   std::string boundary = "average";
   std::string laplacian = "auto";
-  std::string method = "heat";  // heat | exact (heatgeo/exact_geodesics.h)
+  // auto | heat | exact (heatgeo/exact_geodesics.h); auto: exact where the
+  // prepare's accuracy check finds the heat method outside its bounds, as
+  // the server's default does.
+  std::string method = "auto";
   std::string out;  // empty: stdout; *.bin: float64 little-endian
 };
 

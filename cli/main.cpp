@@ -27,7 +27,7 @@ int main(int argc, char** argv) {
                        "Source surface point F:b0,b1,b2 (face, barycentric; repeatable)");
   dist_cmd
       ->add_option("--time-factor", dist.time_factor,
-                   "m in t = m h^2 (0.15 m h^2 on a refined mesh of under 20k vertices)")
+                   "m in t = m h^2 (0.15 m h^2 on a refined mesh of under 50k vertices)")
       ->check(CLI::PositiveNumber);
   dist_cmd->add_option("--boundary", dist.boundary, "neumann | dirichlet | average")
       ->check(CLI::IsMember({"neumann", "dirichlet", "average"}));
@@ -38,9 +38,11 @@ int main(int argc, char** argv) {
           {"auto", "cotan", "intrinsic_delaunay", "intrinsic_delaunay_refined", "tufted"}));
   dist_cmd
       ->add_option("--method", dist.method,
-                   "heat (the heat method) | exact (exact polyhedral geodesics: slower; "
-                   "--time-factor, --boundary and --laplacian do not apply)")
-      ->check(CLI::IsMember({"heat", "exact"}));
+                   "auto (default: exact where prepare's check finds the heat method over 0.8% "
+                   "mean or 1.6% max error on a mesh of 1k-10k vertices, else heat) | heat (the "
+                   "heat method) | exact (exact polyhedral geodesics: slower; --time-factor, "
+                   "--boundary and --laplacian do not apply)")
+      ->check(CLI::IsMember({"auto", "heat", "exact"}));
   dist_cmd->add_option("--out", dist.out,
                        "Output file: one distance per line ('inf' if unreachable), or float64 "
                        "little-endian if it ends in .bin; default stdout");

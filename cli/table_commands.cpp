@@ -147,11 +147,16 @@ int runTable(const TableArgs& args) {
   for (const auto& t : args.targets) targets.push_back(parseTableSource(t));
   if (sources.empty()) throw Error(ErrorCode::kInvalidInput, "give at least one --source");
   if (targets.empty()) targets = sources;
-  const auto solver = core::HeatSolver::prepare(loadMesh(args.mesh, args.format));
+  core::PrepareOptions options;
+  options.check_accuracy = args.method == "auto";
+  const auto solver = core::HeatSolver::prepare(loadMesh(args.mesh, args.format), options);
   sources = solver->resolve(sources);
   targets = solver->resolve(targets);
+  const core::AccuracyCheck& check = solver->stats().accuracy;
   std::optional<core::ExactGeodesics> exact;
-  if (args.method == "exact") exact.emplace(solver->mesh());
+  if (args.method == "exact" || (check.checked && !check.within_bounds)) {
+    exact.emplace(solver->mesh());
+  }
   const bool binary = args.out.ends_with(".bin");
   if (binary && std::endian::native != std::endian::little) {
     throw Error(ErrorCode::kIo, "float32 output assumes little-endian");
@@ -228,8 +233,9 @@ void addTableCommands(CLI::App& app, TableCommands& c) {
                       "(the shape then printed as JSON); default: JSON on stdout");
   c.table
       ->add_option("--method", c.table_args.method,
-                   "heat (the heat method) | exact (exact polyhedral geodesics, a run per row)")
-      ->check(CLI::IsMember({"heat", "exact"}));
+                   "auto (default: as distance's) | heat (the heat method) | exact (exact "
+                   "polyhedral geodesics, a run per row)")
+      ->check(CLI::IsMember({"auto", "heat", "exact"}));
   c.table->add_option("--chunk", c.table_args.chunk, "Rows solved together")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();

@@ -26,7 +26,7 @@ struct TableArgs {
   std::vector<std::string> targets;  // empty: the sources
   std::string out;                   // empty: JSON on stdout; *.bin: float32 row-major
   std::size_t chunk = 64;            // rows solved together
-  std::string method = "heat";       // heat | exact (a run per row, heatgeo/exact_geodesics.h)
+  std::string method = "auto";       // auto | heat | exact (a run per row), as distance's
 };
 
 int runNearest(const NearestArgs& args);

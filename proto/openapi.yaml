@@ -267,6 +267,11 @@ paths:
         instead of the heat method's (docs/algorithm.md#exact-geodesics-method-exact):
         slower, on one thread, within the server's `--exact-max-vertices`
         (413 above it) and `--exact-timeout-ms` (504 `exact_timeout` past it).
+        The default, `"auto"`, computes exactly on a mesh whose prepare-time
+        accuracy check (meshes of 1k-10k vertices, the mesh's `accuracy`)
+        found the heat method over 0.8% mean or 1.6% max error, and with the
+        heat method otherwise; `"heat"` forces the heat method. The response's
+        `method.chosen_by` says which of the two chose.
         Every response says which method produced it: `method` in JSON,
         `X-Heatgeo-Method` in binary responses.
       requestBody:
@@ -347,7 +352,7 @@ paths:
                         points:
                           - {face: 0, bary: [1, 0, 0], xyz: [0, 0, 0]}
                           - {face: 0, bary: [0, 1, 0], xyz: [0.5, 0, 0]}
-                    method: {name: heat, laplacian: intrinsic_delaunay, time_step: 0.0004}
+                    method: {name: heat, laplacian: intrinsic_delaunay, time_step: 0.0004, chosen_by: auto}
                     cache: hit
                     timing: {prepare_ms: 0, queue_ms: 0.01, solve_ms: 1.2, trace_ms: 0.3, total_ms: 1.6}
         '400': {$ref: '#/components/responses/BadRequest'}

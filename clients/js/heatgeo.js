@@ -247,11 +247,12 @@ export class Client {
    * Geodesic distance from the nearest source to every vertex (vertex order)
    * or to each target; Infinity where no source reaches.
    * @param {Source[]} sources
-   * @param {{targets?: Source[], binary?: boolean, method?: 'heat'|'exact', signal?: AbortSignal}} [options]
+   * @param {{targets?: Source[], binary?: boolean, method?: 'auto'|'heat'|'exact', signal?: AbortSignal}} [options]
    *   binary (default true): float32 transfer, a Float32Array; false: JSON, an
-   *   Array of numbers in double precision. method: 'heat' (the server's
-   *   default) or 'exact' (exact polyhedral geodesics: slower, within the
-   *   server's exact limits)
+   *   Array of numbers in double precision. method: 'auto' (the server's
+   *   default: exact where the mesh's accuracy check found the heat method
+   *   over its bounds), 'heat' or 'exact' (exact polyhedral geodesics:
+   *   slower, within the server's exact limits)
    * @returns {Promise<Float32Array|number[]>}
    */
   async distance(id, sources, { targets, binary = true, method, signal } = {}) {
@@ -262,7 +263,7 @@ export class Client {
   /**
    * One field per source set, in one batched solve.
    * @param {Source[][]} sourceSets
-   * @param {{targets?: Source[], binary?: boolean, method?: 'heat'|'exact', signal?: AbortSignal}} [options]
+   * @param {{targets?: Source[], binary?: boolean, method?: 'auto'|'heat'|'exact', signal?: AbortSignal}} [options]
    * @returns {Promise<Array<Float32Array|number[]>>}
    */
   async distanceBatch(id, sourceSets, { targets, binary = true, method, signal } = {}) {
@@ -289,7 +290,7 @@ export class Client {
    * source to target, or null where no path reaches (another component).
    * @param {Source} source
    * @param {Source[]} targets
-   * @param {{method?: 'heat'|'exact', signal?: AbortSignal}} [options] method
+   * @param {{method?: 'auto'|'heat'|'exact', signal?: AbortSignal}} [options] method
    *   'exact' traces the paths on exact distances (slower; the server bounds it).
    * @returns {Promise<Array<{length: number, points: Array<{face: number, bary: number[], xyz: number[]}>}|null>>}
    */
@@ -347,7 +348,7 @@ export class Client {
    * may also be {point: [x, y, z]}, snapped to the closest surface point.
    * @param {string} id
    * @param {Source[]} sources
-   * @param {{targets?: Source[], binary?: boolean, method?: 'heat'|'exact', signal?: AbortSignal}} [options]
+   * @param {{targets?: Source[], binary?: boolean, method?: 'auto'|'heat'|'exact', signal?: AbortSignal}} [options]
    *   binary (default true): float32 transfer, one Float32Array row-major;
    *   false: JSON, an array of rows. method: as for distance(), each row an
    *   exact run with 'exact'.

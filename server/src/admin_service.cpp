@@ -3,6 +3,7 @@
 #include "heatgeo/error.h"
 #include "heatgeo/server/codec.h"
 #include "heatgeo/server/domain_error.h"
+#include "heatgeo/server/exact_query.h"
 #include "heatgeo/server/mesh_record.h"
 #include "heatgeo/server/responses.h"
 
@@ -41,7 +42,7 @@ HttpResponse AdminService::getMesh(const std::string& id, const Principal& who) 
   const MeshRef ref = ctx_.resolveOwn(id, who);
   auto meta = ctx_.registry.find(ref.content_id);
   if (!meta) throw DomainError(Fault::kNotFound, "no mesh with id " + id);
-  return jsonResponse(200, meshRecordJson(ref, *meta, ctx_.cache, ctx_.registry.status()));
+  return jsonResponse(200, meshRecordJson(ref, *meta, ctx_.cache, ctx_.registry.status(), ctx_.config.limits));
 }
 
 HttpResponse AdminService::deleteMesh(const std::string& id, const Principal& who) {
@@ -115,6 +116,7 @@ HttpResponse AdminService::prepare(const std::string& id, Clock::time_point rece
                             {"cache", lookup.hit ? "hit" : "miss"},
                             {"bytes_held", bytes},
                             {"prepare_ms", lookup.wait_ms},
+                            {"accuracy", accuracyJson(*lookup.solver, ctx_.config.limits)},
                             {"replica", ctx_.replicaName()}});
 }
 

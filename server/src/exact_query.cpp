@@ -25,6 +25,34 @@ void checkExactAllowed(const core::HeatSolver& solver, const Limits& limits) {
   }
 }
 
+bool resolveExact(DistanceMethod method, const core::HeatSolver& solver, const Limits& limits) {
+  switch (method) {
+    case DistanceMethod::kExact:
+      checkExactAllowed(solver, limits);
+      return true;
+    case DistanceMethod::kHeat:
+      return false;
+    case DistanceMethod::kAuto: {
+      const core::AccuracyCheck& check = solver.stats().accuracy;
+      return check.checked && !check.within_bounds && solver.numFaces() > 0 &&
+             solver.numVertices() <= limits.exact_max_vertices;
+    }
+  }
+  return false;
+}
+
+nlohmann::json accuracyJson(const core::HeatSolver& solver, const Limits& limits) {
+  const core::AccuracyCheck& check = solver.stats().accuracy;
+  const bool exact = resolveExact(DistanceMethod::kAuto, solver, limits);
+  nlohmann::json out{{"checked", check.checked}, {"default_method", exact ? "exact" : "heat"}};
+  if (check.checked) {
+    out["sources"] = check.sources;
+    out["heat_mean_relative_error"] = check.mean_relative_error;
+    out["heat_max_error"] = check.max_error;
+  }
+  return out;
+}
+
 // The ExactGeodesics is built per request rather than cached:
 // its preparation is O(F) (about 40 ms at 44k vertices), a few percent of
 // the query it serves, and it then holds no cache bytes.

@@ -1,6 +1,7 @@
 #include "heatgeo/server/mesh_record.h"
 
 #include "heatgeo/server/api_error.h"
+#include "heatgeo/server/exact_query.h"
 #include "heatgeo/server/responses.h"
 
 namespace heatgeo::server {
@@ -29,7 +30,7 @@ void addPrepareState(json& record, const PrepareStatusBoard::Status& status) {
 }
 
 json meshRecordJson(const MeshRef& ref, const StoredMeta& meta, const SolverCache& cache,
-                    const PrepareStatusBoard& board) {
+                    const PrepareStatusBoard& board, const Limits& limits) {
   json record{{"id", ref.id},
               {"vertices", meta.vertices},
               {"faces", meta.faces},
@@ -39,6 +40,9 @@ json meshRecordJson(const MeshRef& ref, const StoredMeta& meta, const SolverCach
               {"created_at", ref.created_at},
               {"cache", cacheStateJson(cache, ref.content_id)}};
   addPrepareState(record, board.get(ref.content_id));
+  if (const SolverPtr solver = cache.peek(ref.content_id)) {
+    record["accuracy"] = accuracyJson(*solver, limits);
+  }
   return record;
 }
 

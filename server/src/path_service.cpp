@@ -66,7 +66,7 @@ HttpResponse PathService::handleOn(const MeshRef& ref, const PathRequest& req,
   const SolverCache::Lookup& lookup = admitted.lookup;
   const core::HeatSolver& solver = *lookup.solver;
   checkPathAgainstMesh(req, solver);
-  if (req.method == DistanceMethod::kExact) checkExactAllowed(solver, ctx_.config.limits);
+  const bool exact = resolveExact(req.method, solver, ctx_.config.limits);
   solver.checkSources(std::span<const core::Source>(&req.source, 1));
   solver.checkSources(req.targets);
   if (solver.numFaces() == 0) {
@@ -84,7 +84,6 @@ HttpResponse PathService::handleOn(const MeshRef& ref, const PathRequest& req,
   ThreadBudget::Lease lease(ctx_.query_threads, units);
   const core::QueryOptions options{.threads = static_cast<unsigned>(units)};
   const auto solve_start = Clock::now();
-  const bool exact = req.method == DistanceMethod::kExact;
   const std::vector<double> field =
       exact ? exactFields(solver, {{source}}, ctx_.config.limits.exact_timeout_ms).front()
             : solver.distance(std::span<const core::Source>(&source, 1), options, nullptr);
@@ -116,6 +115,7 @@ HttpResponse PathService::handleOn(const MeshRef& ref, const PathRequest& req,
   out += "],\"method\":";
   MethodInfo method;
   method.exact = exact;
+  method.automatic = req.method == DistanceMethod::kAuto;
   if (!exact) {
     method.laplacian = std::string(laplacianName(solver.stats().laplacian));
     method.time_step = solver.stats().time_step;

@@ -26,9 +26,8 @@ HttpResponse QueryService::handleOn(const MeshRef& ref, const DistanceRequest& r
   const SolverCache::Lookup& lookup = admitted.lookup;
   const core::HeatSolver& solver = *lookup.solver;
   checkAgainstMesh(req, solver);
-  const bool exact = req.method == DistanceMethod::kExact;
   const Limits& limits = ctx_.config.limits;
-  if (exact) checkExactAllowed(solver, limits);
+  const bool exact = resolveExact(req.method, solver, limits);
 
   DistanceFields out;
   const auto queued = Clock::now();
@@ -71,6 +70,7 @@ HttpResponse QueryService::handleOn(const MeshRef& ref, const DistanceRequest& r
     }
   }
   out.method.exact = exact;
+  out.method.automatic = req.method == DistanceMethod::kAuto;
   if (!exact) {
     out.method.laplacian = std::string(laplacianName(solver.stats().laplacian));
     out.method.time_step = solver.stats().time_step;

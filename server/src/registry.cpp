@@ -51,6 +51,8 @@ SolverPtr Registry::prepareTimed(const std::string& client, const std::string& i
   core::PrepareOptions prepare_options = options.prepareOptions();
   prepare_options.threads = prepare_threads_;
   prepare_options.cloud = cloud;
+  // Method "auto" answers exactly where the heat method misses its bounds.
+  prepare_options.check_accuracy = true;
   status_.update(id, "queued", 0.0);
   prepare_options.progress = [this, &id](core::PreparePhase phase, double fraction) {
     status_.update(id, core::preparePhaseName(phase), fraction);

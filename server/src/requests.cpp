@@ -154,8 +154,11 @@ bool wantsBinary(const HttpRequest& req) {
 
 DistanceMethod parseMethod(const json& m) {
   if (m == "exact") return DistanceMethod::kExact;
-  if (m != "heat") throw badRequest("method must be \"heat\" or \"exact\", got " + m.dump());
-  return DistanceMethod::kHeat;
+  if (m == "heat") return DistanceMethod::kHeat;
+  if (m != "auto") {
+    throw badRequest("method must be \"auto\", \"heat\" or \"exact\", got " + m.dump());
+  }
+  return DistanceMethod::kAuto;
 }
 
 std::vector<core::Source> parseSourceList(const json& j, const std::string& where,

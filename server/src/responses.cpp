@@ -24,8 +24,10 @@ HttpResponse jsonResponse(int status, const json& body) {
 }
 
 json methodJson(const MethodInfo& m) {
-  if (m.exact) return {{"name", "exact"}};
-  return {{"name", "heat"}, {"laplacian", m.laplacian}, {"time_step", m.time_step}};
+  json out = m.exact ? json{{"name", "exact"}}
+                     : json{{"name", "heat"}, {"laplacian", m.laplacian}, {"time_step", m.time_step}};
+  out["chosen_by"] = m.automatic ? "auto" : "request";
+  return out;
 }
 
 std::string methodHeader(const MethodInfo& m) {

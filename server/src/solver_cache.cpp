@@ -127,6 +127,12 @@ SolverCache::State SolverCache::state(const std::string& id) const {
   return loading_.inFlight(id) ? State::kLoading : State::kAbsent;
 }
 
+SolverPtr SolverCache::peek(const std::string& id) const {
+  std::lock_guard lock(mutex_);
+  if (auto it = index_.find(id); it != index_.end()) return it->second->solver;
+  return nullptr;
+}
+
 std::optional<std::size_t> SolverCache::bytesOf(const std::string& id) const {
   std::lock_guard lock(mutex_);
   if (auto it = index_.find(id); it != index_.end()) return it->second->bytes;

@@ -224,8 +224,7 @@ HttpResponse TableService::table(const MeshRef& ref, const TableRequest& req,
   const core::HeatSolver& solver = *admitted.lookup.solver;
   checkList(solver, req.sources, "sources");
   checkList(solver, req.targets, "targets");
-  const bool exact = req.method == DistanceMethod::kExact;
-  if (exact) checkExactAllowed(solver, ctx_.config.limits);
+  const bool exact = resolveExact(req.method, solver, ctx_.config.limits);
   std::vector<core::Source> rows = solver.resolve(req.sources);
   std::vector<core::Source> cols = solver.resolve(req.targets);
   const std::size_t chunk = std::max<std::size_t>(ctx_.config.limits.table_chunk, 1);
@@ -234,6 +233,7 @@ HttpResponse TableService::table(const MeshRef& ref, const TableRequest& req,
                                         who.name, req.binary, chunk);
   MethodInfo method;
   method.exact = exact;
+  method.automatic = req.method == DistanceMethod::kAuto;
   if (!exact) {
     method.laplacian = std::string(laplacianName(solver.stats().laplacian));
     method.time_step = solver.stats().time_step;

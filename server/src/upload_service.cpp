@@ -6,6 +6,7 @@
 #include "heatgeo/io.h"
 #include "heatgeo/report.h"
 #include "heatgeo/server/domain_error.h"
+#include "heatgeo/server/exact_query.h"
 #include "heatgeo/server/mesh_record.h"
 #include "heatgeo/server/responses.h"
 
@@ -102,9 +103,11 @@ HttpResponse UploadService::handle(const UploadRequest& req, const Principal& wh
   if (ctx_.placement) return placeUpload(out, who, req.authorization, start);
   // content.created: this upload stored the blob, and so prepared it.
   if (out.content.created) ctx_.metrics.observePlacement("local");
+  const SolverPtr solver = ctx_.cache.peek(out.ref.content_id);
   return uploadResponse(out, out.content.bytes_held, out.content.prepare_ms,
                         out.content.created ? "local" : "none",
-                        out.content.created ? ctx_.replicaName() : json());
+                        out.content.created ? ctx_.replicaName() : json(),
+                        solver ? accuracyJson(*solver, ctx_.config.limits) : json());
 }
 
 HttpResponse UploadService::handleAsync(const UploadRequest& req, const Principal& who,
@@ -146,7 +149,8 @@ HttpResponse UploadService::handleAsync(const UploadRequest& req, const Principa
     slot_passed = true;
   }
   nlohmann::json body =
-      meshRecordJson(out.ref, out.content.meta, ctx_.cache, ctx_.registry.status());
+      meshRecordJson(out.ref, out.content.meta, ctx_.cache, ctx_.registry.status(),
+                     ctx_.config.limits);
   body["created"] = out.created;
   HttpResponse res = jsonResponse(202, body);
   res.setHeader("Location", "/v1/meshes/" + out.ref.id);
@@ -210,7 +214,7 @@ void UploadService::admitStored(const Principal& who, std::uint64_t stored_bytes
 
 HttpResponse UploadService::uploadResponse(const NamespacedUpload& out, std::size_t bytes_held,
                                            double prepare_ms, std::string_view placement,
-                                           const json& prepared_by) const {
+                                           const json& prepared_by, const json& accuracy) const {
   const StoredMeta& meta = out.content.meta;
   json body{{"id", out.ref.id},
             {"created", out.created},
@@ -223,6 +227,7 @@ HttpResponse UploadService::uploadResponse(const NamespacedUpload& out, std::siz
             {"prepare_ms", prepare_ms},
             {"placement", placement},
             {"prepared_by", prepared_by}};
+  if (!accuracy.is_null()) body["accuracy"] = accuracy;
   HttpResponse res = jsonResponse(out.created ? 201 : 200, body);
   res.setHeader("Location", "/v1/meshes/" + out.ref.id);
   return res;
@@ -240,7 +245,9 @@ HttpResponse UploadService::placeUpload(const NamespacedUpload& out, const Princ
       ctx_.metrics.observePlacement("owner");
       const json& b = remote.body;
       return uploadResponse(out, b["bytes_held"].get<std::size_t>(), b["prepare_ms"].get<double>(),
-                            "owner", b.contains("replica") ? b["replica"] : json());
+                            "owner", b.contains("replica") ? b["replica"] : json(),
+                            b.contains("accuracy") && b["accuracy"].is_object() ? b["accuracy"]
+                                                                                : json());
     }
     case RemotePrepare::Outcome::kRefused:
       // The owner cannot prepare this mesh (too large for the cache budget,
@@ -270,7 +277,8 @@ HttpResponse UploadService::placeUpload(const NamespacedUpload& out, const Princ
     if (out.created) ctx_.namespaces.remove(who.name, out.ref.id);
     throw tooLargeForCache(bytes, ctx_.cache.budget());
   }
-  return uploadResponse(out, bytes, lookup.wait_ms, "fallback", ctx_.replicaName());
+  return uploadResponse(out, bytes, lookup.wait_ms, "fallback", ctx_.replicaName(),
+                        accuracyJson(*lookup.solver, ctx_.config.limits));
 }
 
 }  // namespace heatgeo::server

@@ -1,6 +1,9 @@
 """heatgeo distance --method exact on a generated flat grid: every distance
 is the Euclidean one from the source (the grid is flat and convex); a bad
---method is refused."""
+--method is refused. The default, --method auto, on 400 separate triangles
+(whose heat distances miss the side lengths, so prepare's check fails):
+distance and table give the side lengths, --method heat does not."""
+import json
 import math
 import os
 import subprocess
@@ -24,5 +27,22 @@ with tempfile.TemporaryDirectory() as tmp:
     bad = subprocess.run([cli, "distance", mesh, "--source", "5", "--method", "fast"],
                          capture_output=True, text=True)
     assert bad.returncode != 0 and "method" in bad.stderr, bad
-print("1 passed, 0 failed")
+
+    tris = os.path.join(tmp, "tris.off")
+    with open(tris, "w") as f:
+        f.write(f"OFF\n1200 400 0\n")
+        for k in range(400):
+            x, leg = 10.0 * k, 1 + k / 400
+            f.write(f"{x} 0 0\n{x + 1} 0 0\n{x} {leg} 0\n")
+        f.write("".join(f"3 {3 * k} {3 * k + 1} {3 * k + 2}\n" for k in range(400)))
+    def run(*args):
+        return subprocess.run([cli, *args], check=True, capture_output=True, text=True).stdout
+    auto = run("distance", tris, "--source", "300").split()  # legs 1 and 1.25
+    assert abs(float(auto[301]) - 1) < 1e-12 and abs(float(auto[302]) - 1.25) < 1e-12, auto[300:303]
+    assert auto[0] == "inf", auto[0]
+    heat = run("distance", tris, "--source", "300", "--method", "heat").split()
+    assert max(abs(float(heat[301]) - 1), abs(float(heat[302]) - 1.25) / 1.25) > 0.01, heat[300:303]
+    table = run("table", tris, "--source", "301", "--target", "302")
+    assert abs(json.loads(table)["distances"][0][0] - math.hypot(1, 1.25)) < 1e-9, table
+print("2 passed, 0 failed")
 sys.exit(0)

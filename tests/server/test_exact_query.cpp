@@ -3,6 +3,7 @@
 // reports (JSON "method", binary X-Heatgeo-Method).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -38,17 +39,20 @@ struct Fixture {
   Config config;
   std::unique_ptr<Service> service;
   std::string id;
-  core::Mesh mesh = core::torus(24, 12, 1.0, 0.4);
+  core::Mesh mesh;
 
-  explicit Fixture(const Limits& limits = {}) {
+  explicit Fixture(const Limits& limits = {}, core::Mesh m = core::torus(24, 12, 1.0, 0.4))
+      : mesh(std::move(m)) {
     config.data_dir = dir.path.string();
     config.limits = limits;
     service = std::make_unique<Service>(config);
     const std::string body = core::writeMesh(mesh, core::MeshFormat::kRaw);
     UploadRequest up;
     up.body = body;
-    id = json::parse(service->uploads().handle(up).body).at("id");
+    uploaded = json::parse(service->uploads().handle(up).body);
+    id = uploaded.at("id");
   }
+  json uploaded;  // the upload's response
 
   HttpResponse query(const std::string& body, bool binary = false,
                      const std::string& what = "distance") {
@@ -69,8 +73,10 @@ TEST(ExactQuery, ParsesMethod) {
   EXPECT_EQ(parseDistanceRequest(req, {}).method, DistanceMethod::kExact);
   req.body = R"({"sources": [0], "method": "heat"})";
   EXPECT_EQ(parseDistanceRequest(req, {}).method, DistanceMethod::kHeat);
+  req.body = R"({"sources": [0], "method": "auto"})";
+  EXPECT_EQ(parseDistanceRequest(req, {}).method, DistanceMethod::kAuto);
   req.body = R"({"sources": [0]})";
-  EXPECT_EQ(parseDistanceRequest(req, {}).method, DistanceMethod::kHeat);
+  EXPECT_EQ(parseDistanceRequest(req, {}).method, DistanceMethod::kAuto);
   for (const char* bad : {R"({"sources": [0], "method": "fast"})",
                           R"({"sources": [0], "method": 1})"}) {
     req.body = bad;
@@ -92,7 +98,7 @@ TEST(ExactQuery, ExactDistancesAndTheirMethod) {
   const HttpResponse res = f.query(R"({"sources": [3], "method": "exact"})");
   ASSERT_EQ(res.status, 200) << res.body;
   const json j = json::parse(res.body);
-  EXPECT_EQ(j.at("method"), json({{"name", "exact"}}));
+  EXPECT_EQ(j.at("method"), json({{"name", "exact"}, {"chosen_by", "request"}}));
   const auto got = j.at("distances").get<std::vector<double>>();
   ASSERT_EQ(got.size(), want.size());
   for (std::size_t i = 0; i < got.size(); ++i) EXPECT_DOUBLE_EQ(got[i], want[i]);
@@ -176,12 +182,97 @@ TEST(ExactQuery, TablesKeepTheExactLimits) {
   ASSERT_EQ(res.status, 200);
   EXPECT_FALSE(res.stream);
   const json body = json::parse(res.body);
-  EXPECT_EQ(body["method"], json({{"name", "exact"}}));
+  EXPECT_EQ(body["method"], json({{"name", "exact"}, {"chosen_by", "request"}}));
   // The rows carry the core's exact fields unchanged.
   const core::ExactGeodesics exact(h.mesh);
   const std::vector<double> from3 = exact.distance(std::vector{core::Source::atVertex(3)});
   EXPECT_DOUBLE_EQ(body["distances"][0][1].get<double>(), from3[40]);
   EXPECT_EQ(body["distances"][0][0].get<double>(), 0.0);
+}
+
+// `count` separate triangles, far apart, with legs 1 and 1 + k/count: the
+// heat method's normalized gradient is one vector per component, so it
+// cannot give both legs (on a right isosceles triangle it gives √½ for
+// both), while the exact distances from a corner are the side lengths.
+core::Mesh separateTriangles(std::uint32_t count) {
+  core::Mesh mesh;
+  for (std::uint32_t k = 0; k < count; ++k) {
+    const double x = 10.0 * k, leg = 1.0 + static_cast<double>(k) / count;
+    mesh.vertices.push_back({x, 0, 0});
+    mesh.vertices.push_back({x + 1, 0, 0});
+    mesh.vertices.push_back({x, leg, 0});
+    mesh.faces.push_back({3 * k, 3 * k + 1, 3 * k + 2});
+  }
+  return mesh;
+}
+
+TEST(ExactQuery, AutoAnswersExactlyWhereTheAccuracyCheckFails) {
+  Fixture f({}, separateTriangles(400));
+  const json& acc = f.uploaded.at("accuracy");
+  EXPECT_EQ(acc.at("checked"), true);
+  EXPECT_EQ(acc.at("default_method"), "exact");
+  EXPECT_EQ(acc.at("sources"), 3);
+  EXPECT_GT(acc.at("heat_mean_relative_error").get<double>(), 0.008);
+
+  // k = 100: legs 1 and 1.25 from corner 300, hypotenuse √(1 + 1.25²) from 301.
+  const HttpResponse res = f.query(R"({"sources": [300]})");
+  ASSERT_EQ(res.status, 200) << res.body;
+  const json j = json::parse(res.body);
+  EXPECT_EQ(j.at("method"), json({{"name", "exact"}, {"chosen_by", "auto"}}));
+  const json& d = j.at("distances");
+  EXPECT_EQ(d.at(300).get<double>(), 0.0);
+  EXPECT_NEAR(d.at(301).get<double>(), 1.0, 1e-12);
+  EXPECT_NEAR(d.at(302).get<double>(), 1.25, 1e-12);
+  EXPECT_TRUE(d.at(0).is_null()) << d.at(0);  // another component: unreachable
+
+  // Asked for, the heat method answers, and misses the legs by more than 1%.
+  const json heat = json::parse(f.query(R"({"sources": [300], "method": "heat"})").body);
+  EXPECT_EQ(heat.at("method").at("name"), "heat");
+  EXPECT_EQ(heat.at("method").at("chosen_by"), "request");
+  const double h1 = heat.at("distances").at(301).get<double>();
+  const double h2 = heat.at("distances").at(302).get<double>();
+  EXPECT_GT(std::max(std::abs(h1 - 1.0), std::abs(h2 - 1.25) / 1.25), 0.01) << h1 << " " << h2;
+
+  // A table and a path follow the same default.
+  const json table = json::parse(f.query(R"({"sources": [301], "targets": [302]})", false, "table").body);
+  EXPECT_EQ(table.at("method").at("chosen_by"), "auto");
+  EXPECT_NEAR(table.at("distances").at(0).at(0).get<double>(), std::sqrt(1 + 1.25 * 1.25), 1e-12);
+  const HttpResponse path = f.query(R"({"source": 300, "targets": [302]})", false, "path");
+  ASSERT_EQ(path.status, 200) << path.body;
+  EXPECT_EQ(json::parse(path.body).at("method").at("name"), "exact");
+}
+
+TEST(ExactQuery, AutoKeepsTheHeatMethodWhereTheCheckPasses) {
+  Fixture f({}, core::icosphere(4));  // 2562 vertices, in the check's range
+  const json& acc = f.uploaded.at("accuracy");
+  EXPECT_EQ(acc.at("checked"), true);
+  EXPECT_EQ(acc.at("default_method"), "heat");
+  EXPECT_LE(acc.at("heat_mean_relative_error").get<double>(), 0.008);
+  const json j = json::parse(f.query(R"({"sources": [0]})").body);
+  EXPECT_EQ(j.at("method").at("name"), "heat");
+  EXPECT_EQ(j.at("method").at("chosen_by"), "auto");
+  // Great-circle distances on the unit sphere (the polyhedron is within
+  // 0.3% of it at this level): the trusted heat method is within 1%.
+  const core::Vec3 p = f.mesh.vertices[0];
+  double sum = 0;
+  std::size_t counted = 0;
+  for (std::size_t v = 1; v < f.mesh.vertices.size(); ++v) {
+    const core::Vec3& q = f.mesh.vertices[v];
+    const double c = (p[0] * q[0] + p[1] * q[1] + p[2] * q[2]) /
+                     std::sqrt((p[0] * p[0] + p[1] * p[1] + p[2] * p[2]) *
+                               (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]));
+    const double truth = std::acos(std::clamp(c, -1.0, 1.0));
+    sum += std::abs(j.at("distances").at(v).get<double>() - truth) / truth;
+    ++counted;
+  }
+  EXPECT_LT(sum / static_cast<double>(counted), 0.01);
+
+  // Under --exact-max-vertices auto cannot answer exactly: the default is heat.
+  Limits small;
+  small.exact_max_vertices = 1000;
+  Fixture g(small, separateTriangles(400));
+  EXPECT_EQ(g.uploaded.at("accuracy").at("default_method"), "heat");
+  EXPECT_EQ(json::parse(g.query(R"({"sources": [0]})").body).at("method").at("name"), "heat");
 }
 
 }  // namespace

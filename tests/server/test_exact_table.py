@@ -60,7 +60,7 @@ class ExactTable(unittest.TestCase):
         self.assertEqual(r.headers.get("x-heatgeo-method"), "exact")
         body = r.json()
         validate(body, "table_response.json")
-        self.assertEqual(body["method"], {"name": "exact"})
+        self.assertEqual(body["method"], {"name": "exact", "chosen_by": "request"})
         return body["distances"]
 
     def test_rows_equal_exact_distance_rows(self):

@@ -99,7 +99,7 @@ class PathEndpoint(unittest.TestCase):
         self.assertEqual(r.status, 200, r)
         body = r.json()
         validate(body, "path_response.json")
-        self.assertEqual(body["method"], {"name": "exact"})
+        self.assertEqual(body["method"], {"name": "exact", "chosen_by": "request"})
         d = self.server.distance(self.ids["sphere"], {"sources": [1], "method": "exact"}).json()
         for t, path in zip(targets, body["paths"]):
             check_path(self, SPHERE, path)

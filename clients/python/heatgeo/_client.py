@@ -287,8 +287,10 @@ class Client:
         binary: transfer float32 instead of JSON (default: when numpy is
         installed, which then returns a numpy array; otherwise a list of
         floats in double precision).
-        method: ``"heat"`` (the server's default) or ``"exact"`` (exact
-        polyhedral geodesics: slower, within the server's exact limits).
+        method: ``"auto"`` (the server's default: exact where the mesh's
+        accuracy check found the heat method over its bounds, see the mesh's
+        ``accuracy``), ``"heat"`` or ``"exact"`` (exact polyhedral
+        geodesics: slower, within the server's exact limits).
         """
         payload: Dict[str, Any] = {"sources": _sources_json(sources)}
         if method is not None:

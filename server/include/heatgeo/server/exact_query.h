@@ -3,6 +3,8 @@
 // and its runs, shared by the handlers that offer it.
 #pragma once
 
+#include <nlohmann/json.hpp>
+
 #include <chrono>
 #include <memory>
 #include <vector>
@@ -10,12 +12,23 @@
 #include "heatgeo/exact_geodesics.h"
 #include "heatgeo/heat_solver.h"
 #include "heatgeo/server/config.h"
+#include "heatgeo/server/requests.h"
 
 namespace heatgeo::server {
 
 // Throws core::Error for a point cloud (no faces to propagate on, 400) and
 // for a mesh over --exact-max-vertices (413).
 void checkExactAllowed(const core::HeatSolver& solver, const Limits& limits);
+
+// Whether `method` computes exactly on this solver's mesh: kExact always
+// (after checkExactAllowed), kHeat never, kAuto where the prepare's accuracy
+// check (core::AccuracyCheck) found the heat method outside its bounds and
+// the exact method's limits allow the mesh.
+bool resolveExact(DistanceMethod method, const core::HeatSolver& solver, const Limits& limits);
+
+// The mesh's accuracy check and the method kAuto takes on it, as the mesh
+// resource reports them (proto/schemas/accuracy.json).
+nlohmann::json accuracyJson(const core::HeatSolver& solver, const Limits& limits);
 
 // Exact distances for each set (positions snapped as the solver snaps
 // them), on one thread, within `timeout_ms` for all of them together; past

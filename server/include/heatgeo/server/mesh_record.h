@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "heatgeo/server/config.h"
 #include "heatgeo/server/namespaces.h"
 #include "heatgeo/server/prepare_status.h"
 #include "heatgeo/server/solver_cache.h"
@@ -21,7 +22,8 @@ nlohmann::json cacheStateJson(const SolverCache& cache, const std::string& conte
 // once failed.
 void addPrepareState(nlohmann::json& record, const PrepareStatusBoard::Status& status);
 
+// With "accuracy" (accuracyJson, exact_query.h) while the solver is cached here.
 nlohmann::json meshRecordJson(const MeshRef& ref, const StoredMeta& meta, const SolverCache& cache,
-                              const PrepareStatusBoard& board);
+                              const PrepareStatusBoard& board, const Limits& limits);
 
 }  // namespace heatgeo::server

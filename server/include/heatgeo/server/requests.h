@@ -38,14 +38,16 @@ UploadRequest parseUploadRequest(const HttpRequest& req);
 std::optional<core::MeshFormat> formatFromContentType(std::string_view content_type);
 
 // How distances are computed: the heat method on the prepared solver, or
-// exact polyhedral geodesics (core/include/heatgeo/exact_geodesics.h).
-enum class DistanceMethod { kHeat, kExact };
-// "method": "heat" or "exact" (on /distance, /path and /table); else ApiError 400.
+// exact polyhedral geodesics (core/include/heatgeo/exact_geodesics.h), or
+// (kAuto, the default) whichever the mesh's accuracy check chose
+// (resolveMethod, exact_query.h).
+enum class DistanceMethod { kAuto, kHeat, kExact };
+// "method": "auto", "heat" or "exact" (on /distance, /path and /table); else ApiError 400.
 DistanceMethod parseMethod(const nlohmann::json& m);
 
 struct DistanceRequest {
   std::string mesh_id;
-  DistanceMethod method = DistanceMethod::kHeat;  // "method": "heat" | "exact"
+  DistanceMethod method = DistanceMethod::kAuto;  // "method": "auto" | "heat" | "exact"
   // One set for "sources"; several for "source_sets" (batched).
   std::vector<std::vector<core::Source>> sets;
   bool batched = false;
@@ -56,7 +58,7 @@ struct DistanceRequest {
 };
 
 // Parses {"sources": [...]} or {"source_sets": [[...], ...]}, optional
-// "targets" and "method" ("heat", the default, or "exact"). A source or target is a vertex index or {"face": f, "bary": [a, b, c]}.
+// "targets" and "method" ("auto", the default, "heat" or "exact"). A source or target is a vertex index or {"face": f, "bary": [a, b, c]}.
 // Checks counts against `limits`; index ranges are checked against the mesh
 // by checkAgainstMesh (422). Throws ApiError.
 DistanceRequest parseDistanceRequest(const HttpRequest& req, const Limits& limits);
@@ -88,7 +90,7 @@ struct PathRequest {
   std::string mesh_id;
   core::Source source;
   std::vector<core::Source> targets;
-  DistanceMethod method = DistanceMethod::kHeat;  // the field traced: "heat" | "exact"
+  DistanceMethod method = DistanceMethod::kAuto;  // the field traced: "auto" | "heat" | "exact"
 };
 PathRequest parsePathRequest(const HttpRequest& req, const Limits& limits);
 

@@ -30,9 +30,11 @@ nlohmann::json optionsJson(const MeshOptions& o);
 HttpResponse noContent();
 
 // Which method produced a query's distances, as responses report it:
-// {"name": "heat", "laplacian": ..., "time_step": t} or {"name": "exact"}.
+// {"name": "heat", "laplacian": ..., "time_step": t} or {"name": "exact"},
+// with "chosen_by": "auto" (the default method) or "request".
 struct MethodInfo {
   bool exact = false;
+  bool automatic = false;  // chosen by method "auto" (the default)
   std::string laplacian;  // heat only: the Laplacian used (kAuto resolved)
   double time_step = 0;   // heat only: t
 };

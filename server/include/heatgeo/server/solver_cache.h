@@ -58,6 +58,8 @@ class SolverCache {
   void recount(const std::string& id);
 
   State state(const std::string& id) const;
+  // The cached solver, if any, without touching its recency.
+  SolverPtr peek(const std::string& id) const;
   std::optional<std::size_t> bytesOf(const std::string& id) const;
   std::uint64_t bytesHeld() const;
   std::vector<std::string> cachedIds() const;  // most recently used first

@@ -33,7 +33,7 @@ struct TableRequest {
   std::vector<core::Source> sources;              // the rows
   std::vector<core::Source> targets;              // the columns (the sources when not given)
   bool binary = false;                            // Accept: application/octet-stream
-  DistanceMethod method = DistanceMethod::kHeat;  // "method": "heat" | "exact"
+  DistanceMethod method = DistanceMethod::kAuto;  // "method": "auto" | "heat" | "exact"
 };
 
 // {"points": [[x, y, z], ...]}: at most --max-nearest-points (413), each

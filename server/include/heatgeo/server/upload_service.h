@@ -41,7 +41,8 @@ class UploadService {
                            const std::string& authorization, Clock::time_point start);
   HttpResponse uploadResponse(const NamespacedUpload& out, std::size_t bytes_held,
                               double prepare_ms, std::string_view placement,
-                              const nlohmann::json& prepared_by) const;
+                              const nlohmann::json& prepared_by,
+                              const nlohmann::json& accuracy) const;
 
   ServiceContext& ctx_;
 };
