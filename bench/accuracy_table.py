@@ -139,9 +139,13 @@ libcgal-demo's data/meshes/ of 2k-50k vertices, but the eight kept aside for
 independent checks), from three spread source vertices each, against CGAL's
 exact `Surface_mesh_shortest_path`. A mesh passes with a mean relative error
 of at most 1% and a largest absolute error of at most 2% of the diameter (the
-largest exact distance from the sources). "query" is the median wall time of
-one single-source query, "prepare" the preparation's, both on the machine
-above.
+largest exact distance from the sources). "method" is what the default
+method (auto) answers with: exact geodesics where prepare's accuracy check
+(1k-10k vertices: heat against exact from three other sources, "check"
+giving its mean and max, and its time in ms) found the heat method over
+0.8% mean or 1.6% max error, the heat method otherwise. "query" is the
+median wall time of one single-source query by that method, "prepare" the
+preparation's (the check included), both on the machine above.
 """
 
 
@@ -158,8 +162,8 @@ def left_out(mesh_list):
 def list_table(lines, mesh_list):
     """The default's errors per listed mesh, pass/fail, the worst named, then the left out."""
     rows = [r for r in lines if "skipped" not in r and r["variant"] == "heatgeo default"]
-    out = ["| mesh | vertices | operator vertices | mean rel. | max abs / diam. | query ms | prepare ms | result |",
-           "|---|---:|---:|---:|---:|---:|---:|---|"]
+    out = ["| mesh | vertices | operator vertices | method | mean rel. | max abs / diam. | check | query ms | prepare ms | result |",
+           "|---|---:|---:|---|---:|---:|---:|---:|---:|---|"]
     failed = []
     for r in rows:
         ok = r["mean_rel"] is not None and r["max_abs_over_diam"] is not None and \
@@ -169,8 +173,11 @@ def list_table(lines, mesh_list):
         verdict = "pass" if ok else "**fail**"
         if r["nonfinite"]:
             verdict += f", {r['nonfinite']} non-finite"
+        check = (f"{pct(r['check_mean_rel'])} / {pct(r['check_max_abs'])}, {r['check_ms']:.0f}"
+                 if r.get("checked") else "–")
         out.append(f"| {r['mesh']} | {r['vertices']:,} | {r['vertices'] + r['inserted']:,} "
-                   f"| {pct(r['mean_rel'])} | {pct(r['max_abs_over_diam'])} "
+                   f"| {r.get('method', 'heat')} | {pct(r['mean_rel'])} | {pct(r['max_abs_over_diam'])} "
+                   f"| {check} "
                    f"| {r['query_ms']:.1f} | {r['prepare_ms']:.0f} | {verdict} |")
     if rows:
         worst_mean = max(rows, key=lambda r: r["mean_rel"] or 0)

@@ -2,8 +2,9 @@
 // geodesics, mesh by mesh (docs/accuracy.md). For every mesh and a few spread source
 // vertices it compares, against CGAL's exact Surface_mesh_shortest_path (or
 // the analytic distance where one exists):
-//   heatgeo default (auto: intrinsic Delaunay, refined where many faces are
-//   bad; far-field continuation), heatgeo refined (intrinsic Delaunay
+//   heatgeo default (the server's: auto, intrinsic Delaunay refined, far-field
+//   continuation, and heatgeo's exact geodesics where prepare's accuracy check
+//   says the heat method misses its bounds), heatgeo refined (intrinsic Delaunay
 //   refinement, + continuation), heatgeo iDT flips, heatgeo cotan
 //   (+ continuation), the plain heat method (cotan, no continuation),
 //   CGAL Heat_method_3 Direct and Intrinsic Delaunay (same t = h²).
@@ -42,6 +43,7 @@
 #include <vector>
 
 #include "exact_geodesics.h"
+#include "heatgeo/exact_geodesics.h"
 #include "heatgeo/generators.h"
 #include "heatgeo/heat_solver.h"
 #include "heatgeo/io.h"
@@ -313,20 +315,32 @@ std::vector<Variant> variantsFor(const Mesh& mesh, const Settings& st) {
     return [&mesh, opt](PrepareStats& stats) -> Query {
       std::shared_ptr<const HeatSolver> solver = HeatSolver::prepare(mesh, opt);
       stats = solver->stats();
+      if (stats.accuracy.checked && !stats.accuracy.within_bounds) {
+        // What the server's method "auto" answers with on such a mesh.
+        auto exact = std::make_shared<const heatgeo::core::ExactGeodesics>(mesh);
+        return [exact](std::uint32_t s) {
+          const Source src = Source::atVertex(s);
+          return exact->distance(std::span<const Source>(&src, 1));
+        };
+      }
       return [solver](std::uint32_t s) {
         const Source src = Source::atVertex(s);
         return solver->distance(std::span<const Source>(&src, 1));
       };
     };
   };
-  PrepareOptions def;  // auto (flips, refined where many faces are bad), far-field continuation
+  // The server's default: auto (flips, refined where many faces are bad),
+  // far-field continuation, and exact geodesics where the check says the
+  // heat method misses its bounds.
+  PrepareOptions def;
+  def.check_accuracy = true;
   PrepareOptions flips_opt;
   flips_opt.laplacian = LaplacianKind::kIntrinsicDelaunay;
   PrepareOptions refined_opt;  // intrinsic Delaunay refinement, its default bounds
   refined_opt.laplacian = LaplacianKind::kIntrinsicDelaunayRefined;
   // Bounds to try (REFINE_ANGLE degrees, REFINE_SIZE × h, REFINE_BUDGET × n),
   // and REFINE_TIME, the m of its t = m·(refined mean edge)² (0.15 m on an
-  // input of under 20k vertices, where X comes from log u): where the error
+  // input of under 50k vertices, where X comes from log u): where the error
   // is the method's smoothing (elephant-with-holes) a smaller m gains, where
   // it is the mesh's (sphere966, blobby_3cc) it loses (docs/accuracy.md).
   if (const char* a = std::getenv("REFINE_ANGLE")) refined_opt.refine_min_angle = std::atof(a);
@@ -367,7 +381,9 @@ void printResult(const Case& c, const Variant& var, const PrepareStats& stats, c
       "\"compared\":%zu,\"mean_rel\":%s,\"p99_abs_over_diam\":%s,\"max_abs_over_diam\":%s,"
       "\"nonfinite\":%zu,\"flips\":%zu,\"inserted\":%zu,\"refined\":%s,\"prepare_ms\":%s,"
       "\"near_mean_rel\":%s,\"near_max_abs_over_diam\":%s,"
-      "\"far_mean_rel\":%s,\"far_max_abs_over_diam\":%s,\"query_ms\":%s}\n",
+      "\"far_mean_rel\":%s,\"far_max_abs_over_diam\":%s,\"query_ms\":%s,"
+      "\"method\":\"%s\",\"checked\":%s,\"check_mean_rel\":%s,\"check_max_abs\":%s,"
+      "\"check_ms\":%s}\n",
       c.name.c_str(), c.mesh.numVertices(), var.name.c_str(),
       c.analytic ? "analytic" : (c.coarse ? "exact on the original" : "exact"),
       acc.all.abs.size() + acc.all.nonfinite, json(mean(acc.all.rel)).c_str(),
@@ -376,7 +392,10 @@ void printResult(const Case& c, const Variant& var, const PrepareStats& stats, c
       stats.laplacian == LaplacianKind::kIntrinsicDelaunayRefined ? "true" : "false",
       json(stats.prepare_ms).c_str(), json(mean(acc.near.rel)).c_str(),
       json(maxOf(acc.near.abs) / diam).c_str(), json(mean(acc.far.rel)).c_str(),
-      json(maxOf(acc.far.abs) / diam).c_str(), json(query_ms).c_str());
+      json(maxOf(acc.far.abs) / diam).c_str(), json(query_ms).c_str(),
+      stats.accuracy.checked && !stats.accuracy.within_bounds ? "exact" : "heat",
+      stats.accuracy.checked ? "true" : "false", json(stats.accuracy.mean_relative_error).c_str(),
+      json(stats.accuracy.max_error).c_str(), json(stats.accuracy.ms).c_str());
   std::fflush(stdout);
 }
 
