@@ -730,12 +730,29 @@ IntrinsicTriangulation intrinsicDelaunay(const Mesh& mesh, const EdgeLengths& le
   return finished(he, lengths, flips, mesh.vertices.size());
 }
 
+IntrinsicTriangulation detail::refineFlipped(Halfedges& he, std::size_t num_vertices,
+                                             const RefineOptions& options,
+                                             const EdgeLengths& lengths, std::size_t flips) {
+  const auto start = std::chrono::steady_clock::now();
+  IntrinsicTriangulation out;  // the refiner's counts, then its triangulation
+  Refiner(he, num_vertices, options, lengths.mean_edge_length, flips).run(out);
+  IntrinsicTriangulation triangulation = output(he, lengths);
+  out.faces = std::move(triangulation.faces);
+  out.lengths = std::move(triangulation.lengths);
+  out.edges = std::move(triangulation.edges);
+  out.non_delaunay_edges = triangulation.non_delaunay_edges;
+  out.flips = flips;
+  out.refined = true;
+  out.refine_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return out;
+}
+
 IntrinsicTriangulation intrinsicDelaunayRefined(const Mesh& mesh, const EdgeLengths& lengths,
                                                 const RefineOptions& options,
                                                 const SortedHalfedges* sorted) {
   std::size_t flips = 0;
   Halfedges he = flipped(mesh, lengths, sorted, flips);
-  const auto start = std::chrono::steady_clock::now();
   // The share of faces under the angle bound, without trigonometry: the
   // smallest angle is opposite the shortest side a, and θ < bound exactly
   // when cos θ = (b² + c² - a²) / 2bc > cos(bound).
@@ -748,27 +765,11 @@ IntrinsicTriangulation intrinsicDelaunayRefined(const Mesh& mesh, const EdgeLeng
   }
   const double bad_fraction =
       he.numFaces() ? static_cast<double>(bad) / static_cast<double>(he.numFaces()) : 0.0;
-  if (options.min_bad_fraction > 0 && !(bad_fraction > options.min_bad_fraction)) {
-    IntrinsicTriangulation out = finished(he, lengths, flips, mesh.vertices.size());
-    out.bad_fraction = bad_fraction;
-    return out;
-  }
-  IntrinsicTriangulation refined;
-  Refiner refiner(he, mesh.vertices.size(), options, lengths.mean_edge_length, flips);
-  refiner.run(refined);
-  IntrinsicTriangulation out = output(he, lengths);
-  out.flips = flips;
-  out.refined = true;
+  IntrinsicTriangulation out =
+      options.min_bad_fraction > 0 && !(bad_fraction > options.min_bad_fraction)
+          ? finished(he, lengths, flips, mesh.vertices.size())
+          : refineFlipped(he, mesh.vertices.size(), options, lengths, flips);
   out.bad_fraction = bad_fraction;
-  out.num_vertices = refined.num_vertices;
-  out.inserted = refined.inserted;
-  out.inserted_on_boundary = std::move(refined.inserted_on_boundary);
-  out.left_small_cone = refined.left_small_cone;
-  out.left_small = refined.left_small;
-  out.left_trace = refined.left_trace;
-  out.left_budget = refined.left_budget;
-  out.refine_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return out;
 }
 

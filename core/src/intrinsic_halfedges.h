@@ -39,6 +39,12 @@ Halfedges unglued(const std::vector<Triangle>& faces, const EdgeLengths& lengths
 // `allow_loops`: then faces may repeat a vertex.
 void flipAll(Halfedges& he, std::size_t& flips, bool allow_loops = false);
 
+// Intrinsic Delaunay refinement (intrinsicDelaunayRefined) of a flipped
+// `he` whose vertices are [0, num_vertices): `flips` made so far.
+IntrinsicTriangulation refineFlipped(Halfedges& he, std::size_t num_vertices,
+                                     const RefineOptions& options, const EdgeLengths& lengths,
+                                     std::size_t flips);
+
 // The triangulation `he` describes, with its statistics.
 IntrinsicTriangulation finished(const Halfedges& he, const EdgeLengths& lengths, std::size_t flips,
                                 std::size_t num_vertices);

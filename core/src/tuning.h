@@ -25,6 +25,12 @@ constexpr std::size_t kCloudNeighbors = 30;
 // summed mean relative errors: 48.2% with 30, 45.9% with 12, 46.0% with 15,
 // 45.5% with 10, which costs elephant 3.21% against 2.80%).
 constexpr std::size_t kCloudTangentNeighbors = 12;
+// A cloud of fewer points is refined as a small mesh is, to about this many
+// vertices (t = 0.15 h'², ∇log u): nine clouds of real meshes' vertices,
+// mean relative errors summed 36.0% at 20k against 45.8% with the flips alone
+// (elephant 1.16% against 2.79%, bull 2.18% against 3.06%); 50k gains a
+// little more (elephant 0.98%) but not on noisy clouds (docs/point-clouds.md).
+constexpr std::size_t kCloudRefineVertices = 20'000;
 // Points per leaf of the clouds' k-d trees (nanoflann's usual range is 10
 // to 50): small leaves suit the few-neighbour searches made of them.
 constexpr std::size_t kCloudTreeLeaf = 16;

@@ -168,11 +168,14 @@ TEST(CloudTriangulation, MergedFacesGiveTheUnmergedDistances) {
   }
 }
 
-// A cloud's soup keeps each local triangle once; its cover's copies merge.
+// A cloud's soup keeps each local triangle once; its cover's copies merge
+// (with the flips alone: a refinement inserts different vertices on each).
 TEST(CloudTriangulation, CloudCoverCopiesMerge) {
   const Mesh cloud = sphereWithDuplicates(3000, 21);
   const auto tri = triangulateCloud(cloud);
-  const auto solver = HeatSolver::prepare(cloud);
+  PrepareOptions flips;
+  flips.laplacian = LaplacianKind::kTufted;
+  const auto solver = HeatSolver::prepare(cloud, flips);
   EXPECT_GT(solver->stats().merged_faces, tri->soup.faces.size() / 2);
 }
 

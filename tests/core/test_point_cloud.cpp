@@ -65,16 +65,16 @@ test::ErrorStats sphereError(const Mesh& cloud, std::uint32_t source) {
   return test::compare(d, truth, 0.2);
 }
 
-// Tolerances: about 1.2-1.5x what these samples give (printed; 1.6% uniform,
-// 2.1% nonuniform, 1.1% plane), and about the
-// 2.5% the point-cloud Laplacian is held to on a real mesh's vertices: a
-// regression in the normals, the local triangulations or the cover shows as
-// several percent.
+// Tolerances: about 1.2-1.5x what these samples give on the refined cover
+// (printed; 1.2% uniform, 0.68% nonuniform, 0.63% plane; with the flips
+// alone 1.6%, 2.1% and 1.1%): a regression in the normals, the local
+// triangulations, the cover or its refinement shows as a percent or more.
 TEST(PointCloud, UniformSphereMatchesGreatCircles) {
   const Mesh cloud = fibonacciSphere(4000);
   PrepareStats stats;
   (void)fromPoint(cloud, 0, &stats);
   EXPECT_EQ(stats.laplacian, LaplacianKind::kTufted);
+  EXPECT_GT(stats.inserted_vertices, 4000u);  // refined: under kCloudRefineVertices points
   EXPECT_EQ(stats.boundary_vertices, 0u);
   EXPECT_EQ(stats.components, 1u);
   double worst = 0;
@@ -83,7 +83,7 @@ TEST(PointCloud, UniformSphereMatchesGreatCircles) {
     std::printf("uniform sphere, source %u: mean relative %.3f%%\n", s, 100 * e.mean_relative);
     worst = std::max(worst, e.mean_relative);
   }
-  EXPECT_LT(worst, 0.025);
+  EXPECT_LT(worst, 0.015);
 }
 
 TEST(PointCloud, NonuniformSphereMatchesGreatCircles) {
@@ -94,7 +94,7 @@ TEST(PointCloud, NonuniformSphereMatchesGreatCircles) {
     std::printf("nonuniform sphere, source %u: mean relative %.3f%%\n", s, 100 * e.mean_relative);
     worst = std::max(worst, e.mean_relative);
   }
-  EXPECT_LT(worst, 0.03);  // 2.07% measured
+  EXPECT_LT(worst, 0.01);
 }
 
 TEST(PointCloud, JitteredPlaneMatchesEuclidean) {
@@ -115,10 +115,10 @@ TEST(PointCloud, JitteredPlaneMatchesEuclidean) {
   }
   const auto e = test::compare(d, truth, 0.1);
   std::printf("plane: mean relative %.3f%%, max abs %.4f\n", 100 * e.mean_relative, e.max_absolute);
-  EXPECT_LT(e.mean_relative, 0.02);
+  EXPECT_LT(e.mean_relative, 0.009);
   // The largest errors sit at the square's corners, where Neumann heat
-  // bends the gradient: within 4 spacings.
-  EXPECT_LT(e.max_absolute, 0.08);  // 0.052 measured
+  // bends the gradient: within 4 spacings (0.050 measured).
+  EXPECT_LT(e.max_absolute, 0.065);
 }
 
 TEST(PointCloud, SeparatedCloudsAreUnreachableNeverNan) {

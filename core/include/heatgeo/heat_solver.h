@@ -233,7 +233,9 @@ class HeatSolver {
   // Prepares the solver for `mesh` (which must pass validateMesh), or for a
   // point cloud: a Mesh with no faces (which must pass validatePointCloud,
   // point_cloud.h), on the tufted Laplacian of its local triangulations,
-  // whatever options.laplacian says, with no boundary; h in t is then the
+  // with no boundary: refined as a small mesh is under
+  // tuning::kCloudRefineVertices points with laplacian kAuto or
+  // kIntrinsicDelaunayRefined, the flips alone otherwise, h in t then the
   // local triangles' mean edge length, about the mean spacing. Throws
   // Error(kInvalidMesh) for an invalid mesh or options and
   // Error(kSolverFailure) when a factorization fails.

@@ -114,11 +114,14 @@ IntrinsicTriangulation intrinsicDelaunayRefined(const Mesh& mesh, const EdgeLeng
 // 3.1%); soups whose repeated faces glue into such pockets do not (the loop
 // faces' gradients run across the true one: sphere966 as a soup 2.62%
 // with loops, 2.15% without). Terminates as intrinsicDelaunay; num_vertices
-// is copied to the result.
+// is copied to the result. With `refine` (and without `allow_loops`:
+// Error(kInvalidInput)), the flips are followed by intrinsicDelaunayRefined's
+// refinement, min_bad_fraction ignored: a small point cloud's cover.
 IntrinsicTriangulation intrinsicDelaunayGlued(const std::vector<Triangle>& faces,
                                               const EdgeLengths& lengths,
                                               const std::vector<std::int64_t>& twins,
-                                              std::size_t num_vertices, bool allow_loops = false);
+                                              std::size_t num_vertices, bool allow_loops = false,
+                                              const RefineOptions* refine = nullptr);
 
 // The smallest corner angle of each face, in radians (for tests).
 std::vector<double> minimumAngles(const EdgeLengths& lengths);

@@ -43,10 +43,12 @@ TuftedCover tuftedCover(const Mesh& mesh, const EdgeLengths& lengths,
                         const SortedHalfedges* sorted = nullptr);
 
 // tuftedCover, then intrinsic Delaunay flips on it (intrinsicDelaunayGlued,
-// loops as `allow_loops` says): 2F faces over the input's vertices.
+// loops as `allow_loops` says): 2F faces over the input's vertices; with
+// `refine`, refined (intrinsicDelaunayGlued), inserted vertices after them.
 IntrinsicTriangulation tuftedDelaunay(const Mesh& mesh, const EdgeLengths& lengths,
                                       const SortedHalfedges* sorted = nullptr,
-                                      bool allow_loops = false);
+                                      bool allow_loops = false,
+                                      const RefineOptions* refine = nullptr);
 
 struct TuftedOperators {
   SparseMatrix laplacian;  // PSD, L·1 = 0, as cotanLaplacian (operators.h)

@@ -162,10 +162,10 @@ CholeskyConfig factorConfig(const PrepareOptions& options, std::size_t n_op, uns
 }
 
 // The refinement options asked for, checked; `small_mesh` is set where a
-// mesh of under kRefineAlwaysMax vertices is refined to about
-// kRefineMinVertices.
+// mesh of under kRefineAlwaysMax vertices is refined to about `min_vertices`.
 RefineOptions refineOptions(const PrepareOptions& options, std::size_t n,
-                            const EdgeLengths& lengths, double h, bool& small_mesh) {
+                            const EdgeLengths& lengths, double h, bool& small_mesh,
+                            double min_vertices = tuning::kRefineMinVertices) {
   RefineOptions refine;
   refine.min_angle_degrees = options.refine_min_angle;
   refine.budget = options.refine_budget;
@@ -192,7 +192,6 @@ RefineOptions refineOptions(const PrepareOptions& options, std::size_t n,
                 "refinement needs an angle bound in [0, 30] degrees, a budget in [0, 100] and "
                 "a size bound of 0 or in [0.1, 1e6]");
   }
-  const double min_vertices = tuning::kRefineMinVertices;
   // From kRefineAlwaysMax vertices a refinement keeps its size bound, t and ∇u
   // (their preparation and results stay where they were).
   small_mesh = refine.max_circumradius > 0 && static_cast<double>(n) < min_vertices &&
@@ -237,7 +236,21 @@ void intrinsicStep(const Mesh& mesh, const PrepareOptions& options, bool tufted,
   if (tufted) {
     // A cloud's soup repeats no triangle: its loop flips close the pockets
     // at its boundary edges (intrinsicDelaunayGlued).
-    idt = tuftedDelaunay(mesh, op.lengths, &halfedges, /*allow_loops=*/cloud);
+    // A small cloud is refined as a small mesh is (to about
+    // kCloudRefineVertices, on the cover's two sheets), and then without
+    // loops: Chew's refinement assumes faces with three distinct corners.
+    const bool refine_cloud =
+        cloud && n < tuning::kCloudRefineVertices &&
+        (options.laplacian == LaplacianKind::kAuto ||
+         options.laplacian == LaplacianKind::kIntrinsicDelaunayRefined);
+    RefineOptions refine;
+    if (refine_cloud) {
+      refine = refineOptions(options, n, op.lengths, h, small_mesh, tuning::kCloudRefineVertices);
+      refine.budget *= 2;  // each sheet of the cover takes its own vertices
+    }
+    idt = tuftedDelaunay(mesh, op.lengths, &halfedges, /*allow_loops=*/cloud && !refine_cloud,
+                         refine_cloud ? &refine : nullptr);
+    impl.stats.refine_ms = idt.refine_ms;
     impl.stats.laplacian = LaplacianKind::kTufted;
   } else if (options.laplacian == LaplacianKind::kIntrinsicDelaunayRefined ||
              options.laplacian == LaplacianKind::kAuto) {
@@ -607,7 +620,20 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
     throw Error(ErrorCode::kInvalidMesh,
                 "point cloud spans no surface (its points are collinear or coincident)");
   }
-  auto solver = prepareOn(mesh, soup, options);
+  std::shared_ptr<HeatSolver> solver;
+  try {
+    solver = prepareOn(mesh, soup, options);
+  } catch (const Error& e) {
+    // A refined cover whose systems do not factor (its refinement left
+    // negative weights) falls back to the flips alone, which always factor.
+    if (e.code() != ErrorCode::kSolverFailure || options.laplacian == LaplacianKind::kTufted ||
+        mesh.vertices.size() >= tuning::kCloudRefineVertices) {
+      throw;
+    }
+    PrepareOptions flips = options;
+    flips.laplacian = LaplacianKind::kTufted;
+    solver = prepareOn(mesh, soup, flips);
+  }
   solver->impl_->stats.prepare_ms = msSince(start);
   return solver;
 }

@@ -14,11 +14,16 @@ using detail::unglued;
 IntrinsicTriangulation intrinsicDelaunayGlued(const std::vector<Triangle>& faces,
                                               const EdgeLengths& lengths,
                                               const std::vector<std::int64_t>& twins,
-                                              std::size_t num_vertices, bool allow_loops) {
+                                              std::size_t num_vertices, bool allow_loops,
+                                              const RefineOptions* refine) {
   const std::size_t nh = faces.size() * 3;
   if (lengths.lengths.size() != faces.size() || twins.size() != nh) {
     throw Error(ErrorCode::kInvalidInput,
                 "glued triangulation: faces, lengths and twins differ in size");
+  }
+  if (refine != nullptr && allow_loops) {
+    throw Error(ErrorCode::kInvalidInput,
+                "glued triangulation: refinement needs faces of three distinct corners (no loops)");
   }
   Halfedges he = unglued(faces, lengths);
   for (std::size_t h = 0; h < nh; ++h) {
@@ -33,6 +38,7 @@ IntrinsicTriangulation intrinsicDelaunayGlued(const std::vector<Triangle>& faces
   }
   std::size_t flips = 0;
   flipAll(he, flips, allow_loops);
+  if (refine != nullptr) return detail::refineFlipped(he, num_vertices, *refine, lengths, flips);
   return finished(he, lengths, flips, num_vertices);
 }
 }  // namespace heatgeo::core

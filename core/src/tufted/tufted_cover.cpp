@@ -114,10 +114,11 @@ TuftedCover tuftedCover(const Mesh& mesh, const EdgeLengths& lengths,
 }
 
 IntrinsicTriangulation tuftedDelaunay(const Mesh& mesh, const EdgeLengths& lengths,
-                                      const SortedHalfedges* sorted, bool allow_loops) {
+                                      const SortedHalfedges* sorted, bool allow_loops,
+                                      const RefineOptions* refine) {
   const TuftedCover cover = tuftedCover(mesh, lengths, sorted);
   return intrinsicDelaunayGlued(cover.faces, cover.lengths, cover.twins, mesh.vertices.size(),
-                                allow_loops);
+                                allow_loops, refine);
 }
 
 TuftedOperators tuftedLaplacian(const Mesh& mesh) {
