@@ -224,6 +224,12 @@ constexpr double kExactConeSlack = 1e-9;
 // ExactOptions::poll is called every this many window events: about a
 // millisecond of work, so a time limit is kept to within that.
 constexpr std::size_t kExactPollEvents = 4096;
+// Records an edge keeps per chunk of the query's record pool: most edges
+// get a few windows, so a chunk or two holds them without wasting much.
+constexpr std::size_t kExactRecordChunk = 8;
+// Chunks per block of the record pool: a block of some 100 kB is one
+// allocation, and a query holds at most one block it does not use.
+constexpr std::size_t kExactChunkBlock = 256;
 // ---------------------------------------------------------------------------
 // Geodesic paths (core/src/path/; docs/algorithm.md#paths)
 // ---------------------------------------------------------------------------

@@ -77,9 +77,11 @@ void flagPseudoSources(const Mesh& mesh, ExactGeodesics::Impl& impl) {
   std::vector<double> angle(nv, 0.0);
   impl.pseudo.assign(nv, 0);
   impl.opp_start.assign(nv + 1, 0);
+  impl.corner.resize(impl.twin.size());
   for (std::uint32_t h = 0; h < impl.twin.size(); ++h) {
     const std::uint32_t v = impl.from(h);
-    angle[v] += std::atan2(impl.apex[h].y, impl.apex[h].x);
+    impl.corner[h] = std::atan2(impl.apex[h].y, impl.apex[h].x);
+    angle[v] += impl.corner[h];
     if (impl.twin[h] == kNone) {
       impl.pseudo[v] = 1;
       impl.pseudo[impl.to(h)] = 1;
@@ -123,7 +125,7 @@ void buildFans(ExactGeodesics::Impl& impl) {
     bool closed = false;
     while (steps < degree) {
       impl.fan[g] = around;
-      around += std::atan2(impl.apex[g].y, impl.apex[g].x);
+      around += impl.corner[g];
       ++steps;
       const std::uint32_t t = impl.twin[ExactGeodesics::Impl::prev(g)];
       if (t == kNone || impl.from(t) != v) break;
@@ -174,9 +176,10 @@ std::size_t ExactGeodesics::bytesHeld() const {
   const Impl& m = *impl_;
   return m.mesh.vertices.capacity() * sizeof(Vec3) + m.mesh.faces.capacity() * sizeof(Triangle) +
          m.twin.capacity() * 4 + m.edge.capacity() * 4 + m.edge_half.capacity() * 4 +
-         m.len.capacity() * 8 + m.apex.capacity() * sizeof(exact::Point2) + m.pseudo.capacity() +
-         m.flat_face.capacity() + m.frame.capacity() + m.opp_start.capacity() * 4 +
-         m.opp.capacity() * 4 + m.cone_total.capacity() * 8 + m.fan.capacity() * 8 + sizeof(Impl);
+         m.len.capacity() * 8 + m.corner.capacity() * 8 +
+         m.apex.capacity() * sizeof(exact::Point2) + m.pseudo.capacity() + m.flat_face.capacity() +
+         m.frame.capacity() + m.opp_start.capacity() * 4 + m.opp.capacity() * 4 +
+         m.cone_total.capacity() * 8 + m.fan.capacity() * 8 + sizeof(Impl);
 }
 
 void ExactGeodesics::checkSources(std::span<const Source> sources) const {

@@ -5,13 +5,16 @@
 // every distance is one straight segment in the plane plus the source's own
 // distance: no error accumulates beyond that of the frame changes.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <numbers>
 #include <vector>
 
 #include "exact/exact_impl.h"
+#include "exact/queue.h"
 #include "exact/trim.h"
 #include "tuning.h"
 
@@ -30,25 +33,21 @@ struct Window {
   std::uint32_t src;  // the pseudo-source vertex, kNone for a surface-point source
 };
 
-// A window as its edge keeps it, in the frame of the edge's own halfedge
-// (Impl::edge_half), whole as it was created: each is a real path to every
-// point of its interval, so it may cut any later window there. An edge's
-// records are contiguous, oldest first: a comparison scans them in order
-// rather than chasing links through the whole run's records.
-struct Stored {
-  Front front;
-  double b0, b1;
-  double least;  // its least distance over [b0, b1]
-};
-
-// The queue orders small entries; the windows wait in slots of a pool
-// (reused once taken), so a heap step moves 16 bytes, not a whole window.
-struct Entry {
-  double key;
-  std::uint32_t slot;
-};
-struct Later {
-  bool operator()(const Entry& a, const Entry& b) const { return a.key > b.key; }
+// The windows an edge keeps, in the frame of the edge's own halfedge
+// (Impl::edge_half), whole as they were created: each is a real path to
+// every point of its interval, so it may cut any later window there. An
+// edge's records are oldest first in chunks, linked in order: a comparison
+// scans a few records side by side rather than chasing a link per record,
+// and the run allocates blocks of chunks, not a vector per edge. The fields
+// the scan tests are arrays of their own, so it reads only them until a
+// record overlaps.
+struct Chunk {
+  static constexpr std::size_t kSize = tuning::kExactRecordChunk;
+  std::array<double, kSize> least;  // the least distance over [b0, b1]
+  std::array<double, kSize> b0, b1;
+  std::array<Front, kSize> front;
+  std::uint32_t count;
+  Chunk* next;  // the edge's next chunk, nullptr for its last
 };
 
 Point2 sub(Point2 a, Point2 b) {
@@ -113,6 +112,8 @@ class Run {
                 double d1) const;
   void propagate(const Window& w);
   void push(const Window& w);
+  void record(std::uint32_t edge, const Front& f, Interval span, double least);
+  std::size_t bytesNow() const;
   void admit(const Window& w, double most);
   Front canonical(const Window& w, Interval& span) const;
   Window fromCanonical(const Window& w, Interval span) const;
@@ -125,11 +126,17 @@ class Run {
   // Per pseudo-source: the fan angle (Impl::fan) pointing back along the
   // segment that set its distance; NaN where unknown (it emits everywhere).
   std::vector<double> back_ = std::vector<double>(m_.mesh.vertices.size(), kNan);
-  std::vector<Entry> heap_;
+  // The queue orders small entries; the windows wait in slots of a pool
+  // (reused once taken), so a queue step moves 16 bytes, not a whole window.
+  Queue queue_;
   std::vector<Window> pool_;
   std::vector<std::uint32_t> free_;
-  std::vector<std::vector<Stored>> records_ = std::vector<std::vector<Stored>>(m_.edge_half.size());
-  std::size_t record_bytes_ = 0;
+  // Chunks never move once made: blocks of them, the last one in use.
+  std::vector<std::unique_ptr<Chunk[]>> blocks_;
+  std::size_t block_used_ = tuning::kExactChunkBlock;
+  // Per edge: its first and last chunk, nullptr while it has no record.
+  std::vector<Chunk*> first_ = std::vector<Chunk*>(m_.edge_half.size(), nullptr);
+  std::vector<Chunk*> last_ = std::vector<Chunk*>(m_.edge_half.size(), nullptr);
 };
 
 // w's front and interval in its edge's frame (the twin's frame mirrors
@@ -162,14 +169,52 @@ Window Run::fromCanonical(const Window& w, Interval span) const {
 // Cuts `pieces` of front f by every record of `edge`; `most` bounds f over
 // the pieces from above.
 void Run::cutByEdge(const Front& f, double most, std::uint32_t edge, Pieces& pieces) const {
-  const std::vector<Stored>& list = records_[edge];
-  for (std::size_t r = 0; r < list.size() && pieces.count > 0; ++r) {
-    const Stored& o = list[r];
-    if (o.least >= most) continue;  // nowhere shorter than f
-    // Disjoint from what is left (most records are, at this point).
-    if (o.b1 <= pieces.item[0].lo || o.b0 >= pieces.item[pieces.count - 1].hi) continue;
-    cutPieces(f, o.front, o.b0, o.b1, tuning::kExactPruneSlack, pieces);
+  for (const Chunk* c = first_[edge]; c != nullptr; c = c->next) {
+    const Chunk& chunk = *c;
+    double lo = pieces.item[0].lo, hi = pieces.item[pieces.count - 1].hi;
+    for (std::uint32_t r = 0; r < chunk.count; ++r) {
+      if (chunk.least[r] >= most) continue;  // nowhere shorter than f
+      // Disjoint from what is left (most records are, at this point).
+      if (chunk.b1[r] <= lo || chunk.b0[r] >= hi) continue;
+      cutPieces(f, chunk.front[r], chunk.b0[r], chunk.b1[r], tuning::kExactPruneSlack, pieces);
+      if (pieces.count == 0) return;
+      lo = pieces.item[0].lo;
+      hi = pieces.item[pieces.count - 1].hi;
+    }
   }
+}
+
+// Appends a record to edge's.
+void Run::record(std::uint32_t edge, const Front& f, Interval span, double least) {
+  Chunk* c = last_[edge];
+  if (c == nullptr || c->count == Chunk::kSize) {
+    if (block_used_ == tuning::kExactChunkBlock) {
+      blocks_.push_back(std::make_unique_for_overwrite<Chunk[]>(tuning::kExactChunkBlock));
+      block_used_ = 0;
+    }
+    Chunk* fresh = &blocks_.back()[block_used_++];
+    fresh->count = 0;
+    fresh->next = nullptr;
+    (c == nullptr ? first_[edge] : c->next) = fresh;
+    last_[edge] = c = fresh;
+  }
+  Chunk& chunk = *c;
+  const std::uint32_t r = chunk.count++;
+  chunk.least[r] = least;
+  chunk.b0[r] = span.lo;
+  chunk.b1[r] = span.hi;
+  chunk.front[r] = f;
+}
+
+// The bytes the query holds. Every buffer only grows, so the value at the
+// end of a run is its peak.
+std::size_t Run::bytesNow() const {
+  return queue_.capacity() * sizeof(Entry) + pool_.capacity() * sizeof(Window) +
+         free_.capacity() * sizeof(std::uint32_t) + dist_.capacity() * sizeof(double) +
+         back_.capacity() * sizeof(double) +
+         blocks_.size() * tuning::kExactChunkBlock * sizeof(Chunk) +
+         blocks_.capacity() * sizeof(blocks_[0]) +
+         (first_.capacity() + last_.capacity()) * sizeof(Chunk*);
 }
 
 // Cuts a new window (at most `most` anywhere) by the windows its edge
@@ -187,10 +232,7 @@ void Run::admit(const Window& w, double most) {
     ++stats.windows_pruned;
     return;
   }
-  std::vector<Stored>& list = records_[e];
-  const std::size_t held = list.capacity();
-  list.push_back(Stored{f, span.lo, span.hi, w.key});
-  record_bytes_ += (list.capacity() - held) * sizeof(Stored);
+  record(e, f, span, w.key);
   if (pieces.count == 1 && pieces.item[0].lo == span.lo && pieces.item[0].hi == span.hi) {
     ++stats.windows_created;
     push(w);
@@ -212,14 +254,8 @@ void Run::push(const Window& w) {
     free_.pop_back();
     pool_[slot] = w;
   }
-  heap_.push_back(Entry{w.key, slot});
-  std::push_heap(heap_.begin(), heap_.end(), Later{});
-  stats.peak_queue = std::max(stats.peak_queue, heap_.size());
-  // Records only grow and the queue's capacity only grows: the sum now is
-  // the most held so far.
-  stats.peak_bytes = heap_.capacity() * sizeof(Entry) + pool_.capacity() * sizeof(Window) +
-                     free_.capacity() * sizeof(std::uint32_t) + dist_.capacity() * sizeof(double) +
-                     record_bytes_ + records_.capacity() * sizeof(std::vector<Stored>);
+  queue_.push(w.key, slot);
+  stats.peak_queue = std::max(stats.peak_queue, queue_.size());
 }
 
 void Run::relax(std::uint32_t v, double d, double back) {
@@ -413,7 +449,7 @@ void Run::emitFromVertex(std::uint32_t v, double sigma) {
     // meets it in up to two pieces (it may wrap past the fan's origin).
     const std::uint32_t g = Impl::prev(h);
     const double lo = m_.fan[g];
-    const double corner = std::atan2(m_.apex[g].y, m_.apex[g].x);
+    const double corner = m_.corner[g];
     for (int turn = -1; turn <= 1; ++turn) {
       const double c0 = start + turn * total;
       const double from = std::max(lo, c0), to = std::min(lo + corner, c0 + width);
@@ -508,14 +544,12 @@ void Run::addSource(const Source& src) {
 void Run::run() {
   std::size_t events = 0;
   if (options_.poll) options_.poll();
-  while (!heap_.empty()) {
+  while (!queue_.empty()) {
     if (++events % tuning::kExactPollEvents == 0 && options_.poll) options_.poll();
-    std::pop_heap(heap_.begin(), heap_.end(), Later{});
-    const std::uint32_t slot = heap_.back().slot;
-    heap_.pop_back();
+    const std::uint32_t slot = queue_.pop();
     // The next window is most often the one now on top: fetch it while this
     // one propagates.
-    if (!heap_.empty()) __builtin_prefetch(&pool_[heap_.front().slot]);
+    if (const std::uint32_t* next = queue_.peek()) __builtin_prefetch(&pool_[*next]);
     const Window w = pool_[slot];
     free_.push_back(slot);
     if (w.h == kNone) {
@@ -532,6 +566,7 @@ void Run::run() {
     ++stats.windows_propagated;
     propagate(w);
   }
+  stats.peak_bytes = bytesNow();
 }
 
 }  // namespace
