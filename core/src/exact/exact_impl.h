@@ -25,13 +25,27 @@ struct Point2 {
   double x = 0, y = 0;
 };
 
+// k + 1 and k + 2 modulo 3 for a corner k of a face, without a division.
+template <class T>
+constexpr T next3(T k) {
+  return k == 2 ? 0 : k + 1;
+}
+template <class T>
+constexpr T prev3(T k) {
+  return k == 0 ? 2 : k - 1;
+}
+
 }  // namespace heatgeo::core::exact
 
 namespace heatgeo::core {
 
 struct ExactGeodesics::Impl {
   Mesh mesh;
-  std::vector<std::uint32_t> twin;       // per halfedge: the other face's halfedge, or kNone
+  std::vector<std::uint32_t> twin;  // per halfedge: the other face's halfedge, or kNone
+  // Per halfedge: its twin when windows may enter the twin's face (it is
+  // not flat), else kNone; and whether the two run the same way.
+  std::vector<std::uint32_t> across;
+  std::vector<std::uint8_t> across_same;
   std::vector<std::uint32_t> edge;       // per halfedge: its edge (twins share one)
   std::vector<std::uint32_t> edge_half;  // per edge: the halfedge whose frame it is kept in
   // Per halfedge: its frame against its edge's (edge_half's): the same, the
@@ -54,10 +68,10 @@ struct ExactGeodesics::Impl {
   std::vector<double> fan;
 
   std::uint32_t from(std::uint32_t h) const { return mesh.faces[h / 3][h % 3]; }
-  std::uint32_t to(std::uint32_t h) const { return mesh.faces[h / 3][(h % 3 + 1) % 3]; }
-  std::uint32_t third(std::uint32_t h) const { return mesh.faces[h / 3][(h % 3 + 2) % 3]; }
-  static std::uint32_t next(std::uint32_t h) { return h - h % 3 + (h % 3 + 1) % 3; }
-  static std::uint32_t prev(std::uint32_t h) { return h - h % 3 + (h % 3 + 2) % 3; }
+  std::uint32_t to(std::uint32_t h) const { return mesh.faces[h / 3][exact::next3(h % 3)]; }
+  std::uint32_t third(std::uint32_t h) const { return mesh.faces[h / 3][exact::prev3(h % 3)]; }
+  static std::uint32_t next(std::uint32_t h) { return h % 3 == 2 ? h - 2 : h + 1; }
+  static std::uint32_t prev(std::uint32_t h) { return h % 3 == 0 ? h + 2 : h - 1; }
 };
 
 namespace exact {

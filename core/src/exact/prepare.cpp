@@ -44,6 +44,11 @@ void pairTwins(const Mesh& mesh, ExactGeodesics::Impl& impl) {
     impl.edge_half.push_back(h);
   }
   impl.frame.assign(impl.twin.size(), ExactGeodesics::Impl::kOwn);
+  impl.across_same.assign(impl.twin.size(), 0);
+  for (std::uint32_t h = 0; h < impl.twin.size(); ++h) {
+    const std::uint32_t t = impl.twin[h];
+    if (t != kNone && impl.from(t) == impl.from(h)) impl.across_same[h] = 1;
+  }
   for (std::uint32_t h = 0; h < impl.twin.size(); ++h) {
     const std::uint32_t h0 = impl.edge_half[impl.edge[h]];
     if (h0 == h) continue;
@@ -69,6 +74,11 @@ void layOut(const Mesh& mesh, ExactGeodesics::Impl& impl) {
     impl.apex[h] = Point2{x, y};
     const double longest = std::max({l, la, lb});
     if (!(y > tuning::kExactFlatFace * longest)) impl.flat_face[h / 3] = 1;
+  }
+  impl.across.assign(nh, kNone);
+  for (std::uint32_t h = 0; h < nh; ++h) {
+    const std::uint32_t t = impl.twin[h];
+    if (t != kNone && !impl.flat_face[t / 3]) impl.across[h] = t;
   }
 }
 
@@ -175,11 +185,11 @@ std::size_t ExactGeodesics::numFaces() const {
 std::size_t ExactGeodesics::bytesHeld() const {
   const Impl& m = *impl_;
   return m.mesh.vertices.capacity() * sizeof(Vec3) + m.mesh.faces.capacity() * sizeof(Triangle) +
-         m.twin.capacity() * 4 + m.edge.capacity() * 4 + m.edge_half.capacity() * 4 +
-         m.len.capacity() * 8 + m.corner.capacity() * 8 +
-         m.apex.capacity() * sizeof(exact::Point2) + m.pseudo.capacity() + m.flat_face.capacity() +
-         m.frame.capacity() + m.opp_start.capacity() * 4 + m.opp.capacity() * 4 +
-         m.cone_total.capacity() * 8 + m.fan.capacity() * 8 + sizeof(Impl);
+         m.twin.capacity() * 4 + m.across.capacity() * 4 + m.across_same.capacity() +
+         m.edge.capacity() * 4 + m.edge_half.capacity() * 4 + m.len.capacity() * 8 +
+         m.corner.capacity() * 8 + m.apex.capacity() * sizeof(exact::Point2) + m.pseudo.capacity() +
+         m.flat_face.capacity() + m.frame.capacity() + m.opp_start.capacity() * 4 +
+         m.opp.capacity() * 4 + m.cone_total.capacity() * 8 + m.fan.capacity() * 8 + sizeof(Impl);
 }
 
 void ExactGeodesics::checkSources(std::span<const Source> sources) const {

@@ -108,8 +108,8 @@ class Run {
   void emitFromPoint(const Layout& at, Point2 p, std::uint32_t skip_corner);
   void child(const Layout& at, int k, Point2 x0, Point2 x1, Point2 s, double sigma,
              std::uint32_t src);
-  bool prunable(const Window& w, Point2 other, std::uint32_t other_vertex, double d0,
-                double d1) const;
+  bool prunable(const Window& w, std::uint32_t tail, std::uint32_t head, Point2 other,
+                std::uint32_t other_vertex, double d0, double d1) const;
   void propagate(const Window& w);
   void push(const Window& w);
   void record(std::uint32_t edge, const Front& f, Interval span, double least);
@@ -284,7 +284,7 @@ double Run::backAngle(const Layout& at, int j, Point2 s, double lo) const {
   const std::uint32_t g = 3 * at.face + static_cast<std::uint32_t>(j);
   const double base = m_.fan[g];
   if (std::isnan(base)) return kNan;
-  const Point2 e = sub(at.corner[(j + 1) % 3], at.corner[j]);
+  const Point2 e = sub(at.corner[next3(j)], at.corner[j]);
   const Point2 u = sub(s, at.corner[j]);
   const double c = cross(e, u), d = dot(e, u);
   if (c == 0 && !(d > 0)) return kNan;
@@ -298,8 +298,8 @@ Layout Run::faceLayout(std::uint32_t h) const {
   Layout at{h / 3, {}};
   const int k = static_cast<int>(h % 3);
   at.corner[k] = Point2{0, 0};
-  at.corner[(k + 1) % 3] = Point2{m_.len[h], 0};
-  at.corner[(k + 2) % 3] = m_.apex[h];
+  at.corner[next3(k)] = Point2{m_.len[h], 0};
+  at.corner[prev3(k)] = m_.apex[h];
   return at;
 }
 
@@ -308,18 +308,20 @@ Layout Run::faceLayout(std::uint32_t h) const {
 void Run::child(const Layout& at, int k, Point2 x0, Point2 x1, Point2 s, double sigma,
                 std::uint32_t src) {
   const std::uint32_t side = 3 * at.face + static_cast<std::uint32_t>(k);
-  const std::uint32_t t = m_.twin[side];
-  if (t == kNone || m_.flat_face[t / 3]) return;
+  const std::uint32_t t = m_.across[side];
+  if (t == kNone) return;
   // t's frame: its tail is one end of side k, its head the other; the laid
-  // out face is on the negative side.
-  const bool same = m_.from(t) == m_.from(side);
-  const Point2 o = at.corner[same ? k : (k + 1) % 3];
-  const Point2 q = at.corner[same ? (k + 1) % 3 : k];
-  const Point2 w = at.corner[(k + 2) % 3];
+  // out face is on the negative side. Layouts are counterclockwise, so the
+  // face is left of side k run from corner k to corner k + 1.
+  const bool same = m_.across_same[side] != 0;
+  const int k1 = next3(k), k2 = prev3(k);
+  const Point2 o = at.corner[same ? k : k1];
+  const Point2 q = at.corner[same ? k1 : k];
+  const Point2 w = at.corner[k2];
   const double len = m_.len[t];
-  const Point2 e{(q.x - o.x) / len, (q.y - o.y) / len};
-  Point2 n{-e.y, e.x};
-  if (dot(n, sub(w, o)) > 0) n = Point2{-n.x, -n.y};
+  const double inv = 1 / len;
+  const Point2 e{(q.x - o.x) * inv, (q.y - o.y) * inv};
+  const Point2 n = same ? Point2{e.y, -e.x} : Point2{-e.y, e.x};
   const auto frame = [&](Point2 p) { return Point2{dot(sub(p, o), e), dot(sub(p, o), n)}; };
   const Point2 sf = frame(s);
   double b0 = std::clamp(dot(sub(x0, o), e), 0.0, len);
@@ -332,7 +334,8 @@ void Run::child(const Layout& at, int k, Point2 x0, Point2 x1, Point2 s, double 
   // Its distances at its ends; f is convex along the edge, so the larger
   // bounds it everywhere.
   const double d0 = sigma + hypot2(b0 - c.sx, c.sy), d1 = sigma + hypot2(b1 - c.sx, c.sy);
-  if (prunable(c, wf, m_.mesh.faces[at.face][(k + 2) % 3], d0, d1)) {
+  const std::uint32_t* v = m_.mesh.faces[at.face].data();
+  if (prunable(c, v[same ? k : k1], v[same ? k1 : k], wf, v[k2], d0, d1)) {
     ++stats.windows_pruned;
     return;
   }
@@ -345,12 +348,12 @@ void Run::child(const Layout& at, int k, Point2 x0, Point2 x1, Point2 s, double 
 // the two distances is monotone along the edge, so one end decides; for the
 // faces' third corners the bound takes the far end against w's least distance.
 // d0 and d1: w's distances at b0 and b1.
-bool Run::prunable(const Window& w, Point2 other, std::uint32_t other_vertex, double d0,
-                   double d1) const {
+bool Run::prunable(const Window& w, std::uint32_t tail, std::uint32_t head, Point2 other,
+                   std::uint32_t other_vertex, double d0, double d1) const {
   const double len = m_.len[w.h];
   const double slack = tuning::kExactPruneSlack * std::max(d0, d1);
-  if (dist_[m_.from(w.h)] + w.b1 < d1 - slack) return true;
-  if (dist_[m_.to(w.h)] + (len - w.b0) < d0 - slack) return true;
+  if (dist_[tail] + w.b1 < d1 - slack) return true;
+  if (dist_[head] + (len - w.b0) < d0 - slack) return true;
   const auto corner = [&](Point2 c, std::uint32_t v) {
     const double at = dist_[v];
     if (!(at < w.key - slack)) return false;  // most often unreached: no square roots
@@ -385,7 +388,7 @@ void Run::propagate(const Window& w) {
     const double to_b = norm(sub(s, b));
     if (len - w.b1 <= aim * to_b) {
       // The source is below the edge: past the corner at b, counterclockwise.
-      relaxFrom(at, (k + 1) % 3, w.sigma + to_b, s, 0.0);
+      relaxFrom(at, next3(k), w.sigma + to_b, s, 0.0);
     } else {
       relax(m_.to(h), w.sigma + to_b);
     }
@@ -396,7 +399,7 @@ void Run::propagate(const Window& w) {
   const double xs = w.sx + (c.x - w.sx) * (-w.sy) / (c.y - w.sy);  // the ray through c
   const double miss = std::max({w.b0 - xs, xs - w.b1, 0.0});
   if (miss == 0 || (miss <= vertex_slack && miss <= aim * hypot2(xs - w.sx, w.sy))) {
-    relaxFrom(at, (k + 2) % 3, w.sigma + norm(sub(s, c)), s);
+    relaxFrom(at, prev3(k), w.sigma + norm(sub(s, c)), s);
   } else if (miss <= vertex_slack) {
     relax(m_.third(h), w.sigma + norm(sub(s, c)));
   }
@@ -404,13 +407,13 @@ void Run::propagate(const Window& w) {
     const double hi = std::min(w.b1, xs);
     const Point2 p0 = hit(s, w.b0, a, c);
     const Point2 p1 = hi >= xs ? c : hit(s, hi, a, c);
-    child(at, (k + 2) % 3, p0, p1, s, w.sigma, w.src);
+    child(at, prev3(k), p0, p1, s, w.sigma, w.src);
   }
   if (w.b1 > xs) {  // rays right of c leave through side b -> c
     const double lo = std::max(w.b0, xs);
     const Point2 p0 = lo <= xs ? c : hit(s, lo, c, b);
     const Point2 p1 = hit(s, w.b1, c, b);
-    child(at, (k + 1) % 3, p0, p1, s, w.sigma, w.src);
+    child(at, next3(k), p0, p1, s, w.sigma, w.src);
   }
 }
 
@@ -439,10 +442,10 @@ void Run::emitFromVertex(std::uint32_t v, double sigma) {
     const int k = static_cast<int>(h % 3);
     const Point2 apex = m_.apex[h];
     relaxFrom(at, k, sigma + m_.len[Impl::prev(h)], apex);
-    relaxFrom(at, (k + 1) % 3, sigma + m_.len[Impl::next(h)], apex);
+    relaxFrom(at, next3(k), sigma + m_.len[Impl::next(h)], apex);
     if (m_.flat_face[h / 3]) continue;
     if (!cone || width >= total) {
-      child(at, k, at.corner[k], at.corner[(k + 1) % 3], apex, sigma, v);
+      child(at, k, at.corner[k], at.corner[next3(k)], apex, sigma, v);
       continue;
     }
     // The face's corner at v spans [lo, lo + angle] of the fan; the cone
@@ -463,8 +466,8 @@ void Run::emitFromVertex(std::uint32_t v, double sigma) {
 // the direction of side k's tail (0 to `corner`, the face's angle at v).
 void Run::emitCone(const Layout& at, int k, double from, double to, double corner, double sigma,
                    std::uint32_t v) {
-  const Point2 c = at.corner[(k + 2) % 3];
-  const Point2 a = at.corner[k], b = at.corner[(k + 1) % 3];
+  const Point2 c = at.corner[prev3(k)];
+  const Point2 a = at.corner[k], b = at.corner[next3(k)];
   const Point2 d = sub(a, c);
   const auto onSide = [&](double t) {
     if (t <= 0) return a;
@@ -483,8 +486,8 @@ void Run::emitCone(const Layout& at, int k, double from, double to, double corne
 void Run::emitFromPoint(const Layout& at, Point2 p, std::uint32_t skip_corner) {
   for (int k = 0; k < 3; ++k) {
     relaxFrom(at, k, norm(sub(at.corner[k], p)), p);
-    if (static_cast<std::uint32_t>((k + 2) % 3) == skip_corner) continue;
-    child(at, k, at.corner[k], at.corner[(k + 1) % 3], p, 0.0, kNone);
+    if (static_cast<std::uint32_t>(prev3(k)) == skip_corner) continue;
+    child(at, k, at.corner[k], at.corner[next3(k)], p, 0.0, kNone);
   }
 }
 
@@ -536,7 +539,7 @@ void Run::addSource(const Source& src) {
   const std::uint32_t side = 3 * f + static_cast<std::uint32_t>(k);
   const std::uint32_t t = m_.twin[side];
   if (t == kNone || m_.flat_face[t / 3]) return;
-  const double along = w[(k + 1) % 3] / (w[k] + w[(k + 1) % 3]);  // from corner k
+  const double along = w[next3(k)] / (w[k] + w[next3(k)]);  // from corner k
   const double x = m_.from(t) == m_.from(side) ? along * m_.len[t] : (1 - along) * m_.len[t];
   emitFromPoint(faceLayout(t), Point2{x, 0}, (t % 3 + 2) % 3);
 }
