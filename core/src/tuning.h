@@ -230,6 +230,11 @@ constexpr std::size_t kExactRecordChunk = 8;
 // Chunks per block of the record pool: a block of some 100 kB is one
 // allocation, and a query holds at most one block it does not use.
 constexpr std::size_t kExactChunkBlock = 256;
+// A queue bucket of at most this many windows is sorted when its turn comes
+// rather than spread over the buckets below, one bit at a time; larger, and
+// the windows pushed meanwhile shift too many sorted entries (16 to 128
+// tried on bull, fandisk and mech-holes-shark: 64 to 128 best).
+constexpr std::size_t kExactQueueSort = 64;
 // ---------------------------------------------------------------------------
 // Geodesic paths (core/src/path/; docs/algorithm.md#paths)
 // ---------------------------------------------------------------------------
