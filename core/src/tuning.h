@@ -225,8 +225,9 @@ constexpr double kExactConeSlack = 1e-9;
 // millisecond of work, so a time limit is kept to within that.
 constexpr std::size_t kExactPollEvents = 4096;
 // Records an edge keeps per chunk of the query's record pool: most edges
-// get a few windows, so a chunk or two holds them without wasting much.
-constexpr std::size_t kExactRecordChunk = 8;
+// get a few windows, so a chunk or two holds them without wasting much (4
+// and 8 cost the same instructions on the test meshes, 4 less memory).
+constexpr std::size_t kExactRecordChunk = 4;
 // Chunks per block of the record pool: a block of some 100 kB is one
 // allocation, and a query holds at most one block it does not use.
 constexpr std::size_t kExactChunkBlock = 256;

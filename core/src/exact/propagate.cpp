@@ -46,6 +46,11 @@ struct Chunk {
   std::array<double, kSize> least;  // the least distance over [b0, b1]
   std::array<double, kSize> b0, b1;
   std::array<Front, kSize> front;
+  // The least of `least`, the least b0 and the largest b1 over the chunk's
+  // records: a chunk of windows that lie elsewhere on the edge is skipped
+  // whole (a chunk's windows were made about the same time, so they tend to
+  // lie side by side).
+  double least_all, lo_all, hi_all;
   std::uint32_t count;
   Chunk* next;  // the edge's next chunk, nullptr for its last
 };
@@ -172,6 +177,7 @@ void Run::cutByEdge(const Front& f, double most, std::uint32_t edge, Pieces& pie
   for (const Chunk* c = first_[edge]; c != nullptr; c = c->next) {
     const Chunk& chunk = *c;
     double lo = pieces.item[0].lo, hi = pieces.item[pieces.count - 1].hi;
+    if (chunk.least_all >= most || chunk.hi_all <= lo || chunk.lo_all >= hi) continue;
     for (std::uint32_t r = 0; r < chunk.count; ++r) {
       if (chunk.least[r] >= most) continue;  // nowhere shorter than f
       // Disjoint from what is left (most records are, at this point).
@@ -193,6 +199,9 @@ void Run::record(std::uint32_t edge, const Front& f, Interval span, double least
       block_used_ = 0;
     }
     Chunk* fresh = &blocks_.back()[block_used_++];
+    fresh->least_all = kInf;
+    fresh->lo_all = kInf;
+    fresh->hi_all = -kInf;
     fresh->count = 0;
     fresh->next = nullptr;
     (c == nullptr ? first_[edge] : c->next) = fresh;
@@ -204,6 +213,9 @@ void Run::record(std::uint32_t edge, const Front& f, Interval span, double least
   chunk.b0[r] = span.lo;
   chunk.b1[r] = span.hi;
   chunk.front[r] = f;
+  chunk.least_all = std::min(chunk.least_all, least);
+  chunk.lo_all = std::min(chunk.lo_all, span.lo);
+  chunk.hi_all = std::max(chunk.hi_all, span.hi);
 }
 
 // The bytes the query holds. Every buffer only grows, so the value at the

@@ -66,6 +66,16 @@ inline int crossings(const Front& a, const Front& b, double lo, double hi, doubl
   return m;
 }
 
+// Appends [lo, hi] to `out`, merged with the last piece where they touch.
+inline void addPiece(Pieces& out, double lo, double hi) {
+  if (hi <= lo) return;
+  if (out.count > 0 && out.item[out.count - 1].hi >= lo) {
+    out.item[out.count - 1].hi = std::max(out.item[out.count - 1].hi, hi);
+    return;
+  }
+  out.item[out.count++] = Interval{lo, hi};
+}
+
 // Removes from `pieces` the points of [o_lo, o_hi] where `other` is shorter
 // than `self` by more than rel_slack of the distance (judged at the middle
 // of each stretch between crossings).
@@ -78,14 +88,31 @@ inline void cutPieces(const Front& self, const Front& other, double o_lo, double
   // its larger end value: when the first is not below the second, no cut.
   if (other.sigma + std::abs(other.sy) >= std::max(self.at(lo_all), self.at(hi_all))) return;
   Pieces out;
-  const auto add = [&out](double lo, double hi) {
-    if (hi <= lo) return;
-    if (out.count > 0 && out.item[out.count - 1].hi >= lo) {
-      out.item[out.count - 1].hi = std::max(out.item[out.count - 1].hi, hi);
-      return;
+  const auto add = [&out](double lo, double hi) { addPiece(out, lo, hi); };
+  if (pieces.count == 1) {
+    // Most often: one piece, which the comparison leaves whole (two thirds
+    // of the calls on the test meshes), so nothing is rebuilt then.
+    double cut[4] = {lo_all, 0, 0, 0};
+    const int m = crossings(self, other, lo_all, hi_all, cut + 1);
+    cut[m + 1] = hi_all;
+    bool keep[3];
+    bool whole = true;
+    for (int k = 0; k <= m; ++k) {
+      const double mid = 0.5 * (cut[k] + cut[k + 1]);
+      const double mine = self.at(mid);
+      keep[k] = !(other.at(mid) < mine * (1 - rel_slack));
+      whole = whole && keep[k];
     }
-    out.item[out.count++] = Interval{lo, hi};
-  };
+    if (whole) return;
+    const Interval p = pieces.item[0];
+    add(p.lo, lo_all);
+    for (int k = 0; k <= m; ++k) {
+      if (keep[k]) add(cut[k], cut[k + 1]);
+    }
+    add(hi_all, p.hi);
+    pieces = out;
+    return;
+  }
   for (std::size_t i = 0; i < pieces.count; ++i) {
     const Interval p = pieces.item[i];
     const double lo = std::max(p.lo, o_lo), hi = std::min(p.hi, o_hi);
