@@ -231,11 +231,15 @@ constexpr std::size_t kExactRecordChunk = 4;
 // Chunks per block of the record pool: a block of some 100 kB is one
 // allocation, and a query holds at most one block it does not use.
 constexpr std::size_t kExactChunkBlock = 256;
-// A queue bucket of at most this many windows is sorted when its turn comes
-// rather than spread over the buckets below, one bit at a time; larger, and
-// the windows pushed meanwhile shift too many sorted entries (16 to 128
-// tried on bull, fandisk and mech-holes-shark: 64 to 128 best).
-constexpr std::size_t kExactQueueSort = 64;
+// The window queue's buckets span this fraction of the mean edge length:
+// a few windows to some tens a bucket on the test meshes (1/16 to 1/256
+// tried on bull, fandisk and mech-holes-shark: 1/64 to 1/256 the fastest).
+constexpr double kExactQueueWidth = 1.0 / 128;
+// Buckets of the window queue per longest edge at most (the width grows on
+// a mesh whose edges differ more in length): the queue spans the keys
+// waiting, a few longest edges, so this bounds its bucket array (24 bytes a
+// bucket) to some megabytes.
+constexpr std::size_t kExactQueueSpan = std::size_t{1} << 14;
 // ---------------------------------------------------------------------------
 // Geodesic paths (core/src/path/; docs/algorithm.md#paths)
 // ---------------------------------------------------------------------------

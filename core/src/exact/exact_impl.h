@@ -66,6 +66,8 @@ struct ExactGeodesics::Impl {
   // Per halfedge out of such a saddle: the angle of its direction around
   // the saddle, counterclockwise from one of its edges; NaN elsewhere.
   std::vector<double> fan;
+  // The span of keys a bucket of a query's window queue holds (queue.h).
+  double queue_width = 1;
 
   std::uint32_t from(std::uint32_t h) const { return mesh.faces[h / 3][h % 3]; }
   std::uint32_t to(std::uint32_t h) const { return mesh.faces[h / 3][exact::next3(h % 3)]; }

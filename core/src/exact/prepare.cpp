@@ -156,6 +156,23 @@ void buildFans(ExactGeodesics::Impl& impl) {
   }
 }
 
+// A fraction of the mean edge length, but at least the longest edge over
+// tuning::kExactQueueSpan: the keys waiting in a query's queue lie within a
+// few edge lengths of the least (a window's children and the vertices it
+// reaches are at most about two edge lengths farther), so the buckets that
+// span them are bounded whatever the mesh's edge lengths.
+double queueWidth(const ExactGeodesics::Impl& impl) {
+  double total = 0, longest = 0;
+  for (const std::uint32_t h : impl.edge_half) {
+    total += impl.len[h];
+    longest = std::max(longest, impl.len[h]);
+  }
+  const double mean = total / static_cast<double>(std::max<std::size_t>(impl.edge_half.size(), 1));
+  const double width = std::max(mean * tuning::kExactQueueWidth,
+                                longest / static_cast<double>(tuning::kExactQueueSpan));
+  return width > 0 && std::isfinite(width) ? width : 1.0;
+}
+
 }  // namespace
 
 void prepare(const Mesh& mesh, ExactGeodesics::Impl& impl) {
@@ -165,6 +182,7 @@ void prepare(const Mesh& mesh, ExactGeodesics::Impl& impl) {
   layOut(mesh, impl);
   flagPseudoSources(mesh, impl);
   buildFans(impl);
+  impl.queue_width = queueWidth(impl);
 }
 
 }  // namespace exact

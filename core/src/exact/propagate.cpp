@@ -133,7 +133,7 @@ class Run {
   std::vector<double> back_ = std::vector<double>(m_.mesh.vertices.size(), kNan);
   // The queue orders small entries; the windows wait in slots of a pool
   // (reused once taken), so a queue step moves 16 bytes, not a whole window.
-  Queue queue_;
+  Queue queue_{m_.queue_width};
   std::vector<Window> pool_;
   std::vector<std::uint32_t> free_;
   // Chunks never move once made: blocks of them, the last one in use.
@@ -221,7 +221,7 @@ void Run::record(std::uint32_t edge, const Front& f, Interval span, double least
 // The bytes the query holds. Every buffer only grows, so the value at the
 // end of a run is its peak.
 std::size_t Run::bytesNow() const {
-  return queue_.capacity() * sizeof(Entry) + pool_.capacity() * sizeof(Window) +
+  return queue_.bytes() + pool_.capacity() * sizeof(Window) +
          free_.capacity() * sizeof(std::uint32_t) + dist_.capacity() * sizeof(double) +
          back_.capacity() * sizeof(double) +
          blocks_.size() * tuning::kExactChunkBlock * sizeof(Chunk) +
