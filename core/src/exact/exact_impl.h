@@ -54,6 +54,7 @@ struct ExactGeodesics::Impl {
   std::vector<std::uint8_t> frame;
   std::vector<double> len;              // per halfedge
   std::vector<exact::Point2> apex;      // per halfedge: the third corner in its frame
+  std::vector<std::uint32_t> opposite;  // per halfedge: the third corner's vertex, third(h)
   std::vector<double> corner;           // per halfedge: the face's angle at its tail
   std::vector<std::uint8_t> pseudo;     // per vertex: saddle, boundary or degenerate-face vertex
   std::vector<std::uint8_t> flat_face;  // per face: zero area, windows do not enter

@@ -75,6 +75,8 @@ void layOut(const Mesh& mesh, ExactGeodesics::Impl& impl) {
     const double longest = std::max({l, la, lb});
     if (!(y > tuning::kExactFlatFace * longest)) impl.flat_face[h / 3] = 1;
   }
+  impl.opposite.resize(nh);
+  for (std::uint32_t h = 0; h < nh; ++h) impl.opposite[h] = impl.third(h);
   impl.across.assign(nh, kNone);
   for (std::uint32_t h = 0; h < nh; ++h) {
     const std::uint32_t t = impl.twin[h];
@@ -203,11 +205,12 @@ std::size_t ExactGeodesics::numFaces() const {
 std::size_t ExactGeodesics::bytesHeld() const {
   const Impl& m = *impl_;
   return m.mesh.vertices.capacity() * sizeof(Vec3) + m.mesh.faces.capacity() * sizeof(Triangle) +
-         m.twin.capacity() * 4 + m.across.capacity() * 4 + m.across_same.capacity() +
-         m.edge.capacity() * 4 + m.edge_half.capacity() * 4 + m.len.capacity() * 8 +
-         m.corner.capacity() * 8 + m.apex.capacity() * sizeof(exact::Point2) + m.pseudo.capacity() +
-         m.flat_face.capacity() + m.frame.capacity() + m.opp_start.capacity() * 4 +
-         m.opp.capacity() * 4 + m.cone_total.capacity() * 8 + m.fan.capacity() * 8 + sizeof(Impl);
+         m.twin.capacity() * 4 + m.across.capacity() * 4 + m.opposite.capacity() * 4 +
+         m.across_same.capacity() + m.edge.capacity() * 4 + m.edge_half.capacity() * 4 +
+         m.len.capacity() * 8 + m.corner.capacity() * 8 +
+         m.apex.capacity() * sizeof(exact::Point2) + m.pseudo.capacity() + m.flat_face.capacity() +
+         m.frame.capacity() + m.opp_start.capacity() * 4 + m.opp.capacity() * 4 +
+         m.cone_total.capacity() * 8 + m.fan.capacity() * 8 + sizeof(Impl);
 }
 
 void ExactGeodesics::checkSources(std::span<const Source> sources) const {

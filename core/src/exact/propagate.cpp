@@ -71,14 +71,14 @@ double norm(Point2 a) {
   return std::sqrt(a.x * a.x + a.y * a.y);
 }
 
-// Where the ray from s through (x, 0) meets segment pq (clamped to it).
-Point2 hit(Point2 s, double x, Point2 p, Point2 q) {
+// Where the ray from s through (x, 0) meets segment pq, as the fraction of
+// the way from p to q (clamped to the segment).
+double hit(Point2 s, double x, Point2 p, Point2 q) {
   const Point2 d{x - s.x, -s.y};
   const Point2 e = sub(q, p);
   const double den = cross(e, d);
-  double u = den != 0 ? cross(sub(s, p), d) / den : 0.0;
-  u = std::clamp(u, 0.0, 1.0);
-  return {p.x + u * e.x, p.y + u * e.y};
+  const double u = den != 0 ? cross(sub(s, p), d) / den : 0.0;
+  return std::clamp(u, 0.0, 1.0);
 }
 
 // Distance from s to the segment [b0, b1] of the x axis.
@@ -105,13 +105,20 @@ class Run {
 
  private:
   void relax(std::uint32_t v, double d, double back = kNan);
-  void relaxFrom(const Layout& at, int j, double d, Point2 s, double lo = -std::numbers::pi);
+  // Corner j of the laid-out face reached at distance d by the straight
+  // segment from s (a point in the layout's frame). Most calls find the
+  // corner nearer already: that test is inlined where it is called.
+  void relaxFrom(const Layout& at, int j, double d, Point2 s, double lo = -std::numbers::pi) {
+    const std::uint32_t v = m_.mesh.faces[at.face][j];
+    if (d < dist_[v]) relaxCorner(at, j, v, d, s, lo);
+  }
+  void relaxCorner(const Layout& at, int j, std::uint32_t v, double d, Point2 s, double lo);
   double backAngle(const Layout& at, int j, Point2 s, double lo) const;
   void emitFromVertex(std::uint32_t v, double sigma);
   void emitCone(const Layout& at, int k, double from, double to, double corner, double sigma,
                 std::uint32_t v);
   void emitFromPoint(const Layout& at, Point2 p, std::uint32_t skip_corner);
-  void child(const Layout& at, int k, Point2 x0, Point2 x1, Point2 s, double sigma,
+  void child(const Layout& at, int k, double f0, double f1, Point2 s, double sigma,
              std::uint32_t src);
   bool prunable(const Window& w, std::uint32_t tail, std::uint32_t head, Point2 other,
                 std::uint32_t other_vertex, double d0, double d1) const;
@@ -278,11 +285,8 @@ void Run::relax(std::uint32_t v, double d, double back) {
   push(Window{d, 0, 0, 0, 0, d, kNone, v});
 }
 
-// Corner j of the laid-out face reached at distance d by the straight
-// segment from s (a point in the layout's frame).
-void Run::relaxFrom(const Layout& at, int j, double d, Point2 s, double lo) {
-  const std::uint32_t v = m_.mesh.faces[at.face][j];
-  if (!(d < dist_[v])) return;
+// relaxFrom where corner j (vertex v) is reached more quickly than before.
+void Run::relaxCorner(const Layout& at, int j, std::uint32_t v, double d, Point2 s, double lo) {
   relax(v, d, m_.pseudo[v] ? backAngle(at, j, s, lo) : kNan);
 }
 
@@ -316,8 +320,9 @@ Layout Run::faceLayout(std::uint32_t h) const {
 }
 
 // A child window on the far side of side k of the laid-out face: the part
-// [x0, x1] of that side (points in the layout's frame), source s.
-void Run::child(const Layout& at, int k, Point2 x0, Point2 x1, Point2 s, double sigma,
+// of that side between the fractions f0 and f1 of the way from corner k to
+// corner k + 1, source s (a point in the layout's frame).
+void Run::child(const Layout& at, int k, double f0, double f1, Point2 s, double sigma,
                 std::uint32_t src) {
   const std::uint32_t side = 3 * at.face + static_cast<std::uint32_t>(k);
   const std::uint32_t t = m_.across[side];
@@ -336,8 +341,8 @@ void Run::child(const Layout& at, int k, Point2 x0, Point2 x1, Point2 s, double 
   const Point2 n = same ? Point2{e.y, -e.x} : Point2{-e.y, e.x};
   const auto frame = [&](Point2 p) { return Point2{dot(sub(p, o), e), dot(sub(p, o), n)}; };
   const Point2 sf = frame(s);
-  double b0 = std::clamp(dot(sub(x0, o), e), 0.0, len);
-  double b1 = std::clamp(dot(sub(x1, o), e), 0.0, len);
+  double b0 = (same ? f0 : 1 - f0) * len;
+  double b1 = (same ? f1 : 1 - f1) * len;
   if (b0 > b1) std::swap(b0, b1);
   if (b1 - b0 <= tuning::kExactEdgeSlack * len && b0 > 0 && b1 < len) return;
   Window c{0, b0, b1, sf.x, std::min(sf.y, 0.0), sigma, t, src};
@@ -372,7 +377,7 @@ bool Run::prunable(const Window& w, std::uint32_t tail, std::uint32_t head, Poin
     const double far = std::max(hypot2(c.x - w.b0, c.y), hypot2(c.x - w.b1, c.y));
     return at + far < w.key - slack;
   };
-  return corner(m_.apex[w.h], m_.third(w.h)) || corner(other, other_vertex);
+  return corner(m_.apex[w.h], m_.opposite[w.h]) || corner(other, other_vertex);
 }
 
 void Run::propagate(const Window& w) {
@@ -417,15 +422,17 @@ void Run::propagate(const Window& w) {
   }
   if (w.b0 < xs) {  // rays left of c leave through side c -> a
     const double hi = std::min(w.b1, xs);
-    const Point2 p0 = hit(s, w.b0, a, c);
-    const Point2 p1 = hi >= xs ? c : hit(s, hi, a, c);
-    child(at, prev3(k), p0, p1, s, w.sigma, w.src);
+    // Side k + 2 runs from c to a.
+    const double f0 = hit(s, w.b0, c, a);
+    const double f1 = hi >= xs ? 0.0 : hit(s, hi, c, a);
+    child(at, prev3(k), f0, f1, s, w.sigma, w.src);
   }
   if (w.b1 > xs) {  // rays right of c leave through side b -> c
     const double lo = std::max(w.b0, xs);
-    const Point2 p0 = lo <= xs ? c : hit(s, lo, c, b);
-    const Point2 p1 = hit(s, w.b1, c, b);
-    child(at, next3(k), p0, p1, s, w.sigma, w.src);
+    // Side k + 1 runs from b to c.
+    const double f0 = lo <= xs ? 1.0 : hit(s, lo, b, c);
+    const double f1 = hit(s, w.b1, b, c);
+    child(at, next3(k), f0, f1, s, w.sigma, w.src);
   }
 }
 
@@ -457,7 +464,7 @@ void Run::emitFromVertex(std::uint32_t v, double sigma) {
     relaxFrom(at, next3(k), sigma + m_.len[Impl::next(h)], apex);
     if (m_.flat_face[h / 3]) continue;
     if (!cone || width >= total) {
-      child(at, k, at.corner[k], at.corner[next3(k)], apex, sigma, v);
+      child(at, k, 0.0, 1.0, apex, sigma, v);
       continue;
     }
     // The face's corner at v spans [lo, lo + angle] of the fan; the cone
@@ -481,14 +488,16 @@ void Run::emitCone(const Layout& at, int k, double from, double to, double corne
   const Point2 c = at.corner[prev3(k)];
   const Point2 a = at.corner[k], b = at.corner[next3(k)];
   const Point2 d = sub(a, c);
+  // The fraction of side k from a to b that the direction t meets.
   const auto onSide = [&](double t) {
-    if (t <= 0) return a;
-    if (t >= corner) return b;
+    if (t <= 0) return 0.0;
+    if (t >= corner) return 1.0;
     const double cs = std::cos(t), sn = std::sin(t);
     const Point2 r{d.x * cs - d.y * sn, d.x * sn + d.y * cs};
-    // Side k lies on the x axis of this layout (the frame of halfedge 3f+k).
+    // Side k lies on the x axis of this layout (the frame of halfedge 3f+k),
+    // from a at 0 to b.
     const double x = r.y < 0 ? c.x - c.y * r.x / r.y : (t < 0.5 * corner ? a.x : b.x);
-    return Point2{std::clamp(x, a.x, b.x), 0.0};
+    return std::clamp(x, a.x, b.x) / b.x;
   };
   child(at, k, onSide(from), onSide(to), c, sigma, v);
 }
@@ -499,7 +508,7 @@ void Run::emitFromPoint(const Layout& at, Point2 p, std::uint32_t skip_corner) {
   for (int k = 0; k < 3; ++k) {
     relaxFrom(at, k, norm(sub(at.corner[k], p)), p);
     if (static_cast<std::uint32_t>(prev3(k)) == skip_corner) continue;
-    child(at, k, at.corner[k], at.corner[next3(k)], p, 0.0, kNone);
+    child(at, k, 0.0, 1.0, p, 0.0, kNone);
   }
 }
 
