@@ -228,7 +228,7 @@ constexpr std::size_t kExactPollEvents = 4096;
 // get a few windows, so a chunk or two holds them without wasting much (4
 // and 8 cost the same instructions on the test meshes, 4 less memory).
 constexpr std::size_t kExactRecordChunk = 4;
-// Chunks per block of the record pool: a block of some 100 kB is one
+// Chunks per block of the record pool: a block of some 60 kB is one
 // allocation, and a query holds at most one block it does not use.
 constexpr std::size_t kExactChunkBlock = 256;
 // The window queue's buckets span this fraction of the mean edge length:

@@ -72,7 +72,7 @@ double norm(Point2 a) {
 }
 
 // Where the ray from s through (x, 0) meets segment pq, as the fraction of
-// the way from p to q (clamped to the segment).
+// the way from p to q (clamped to the segment; p for a ray parallel to it).
 double hit(Point2 s, double x, Point2 p, Point2 q) {
   const Point2 d{x - s.x, -s.y};
   const Point2 e = sub(q, p);
@@ -423,15 +423,15 @@ void Run::propagate(const Window& w) {
   if (w.b0 < xs) {  // rays left of c leave through side c -> a
     const double hi = std::min(w.b1, xs);
     // Side k + 2 runs from c to a.
-    const double f0 = hit(s, w.b0, c, a);
-    const double f1 = hi >= xs ? 0.0 : hit(s, hi, c, a);
+    const double f0 = 1 - hit(s, w.b0, a, c);
+    const double f1 = hi >= xs ? 0.0 : 1 - hit(s, hi, a, c);
     child(at, prev3(k), f0, f1, s, w.sigma, w.src);
   }
   if (w.b1 > xs) {  // rays right of c leave through side b -> c
     const double lo = std::max(w.b0, xs);
     // Side k + 1 runs from b to c.
-    const double f0 = lo <= xs ? 1.0 : hit(s, lo, b, c);
-    const double f1 = hit(s, w.b1, b, c);
+    const double f0 = lo <= xs ? 1.0 : 1 - hit(s, lo, c, b);
+    const double f1 = 1 - hit(s, w.b1, c, b);
     child(at, next3(k), f0, f1, s, w.sigma, w.src);
   }
 }
