@@ -224,6 +224,30 @@ INSTANTIATE_TEST_SUITE_P(RealMeshes, ExactComparison, ::testing::ValuesIn(kCases
 // With the server's accuracy check (PrepareOptions::check_accuracy), whose
 // mean, from other sources, must agree with CGAL's measurement here to half
 // of it (plus 0.2 points); its max depends more on where the sources are.
+struct Measured {
+  double mean = 0;      // the sources' mean relative errors, averaged
+  double max_abs = 0;   // the largest absolute error over the sources
+  double diameter = 0;  // the largest exact distance from them
+};
+
+Measured measure(const HeatSolver& solver, ExactGeodesics& exact,
+                 const std::vector<std::uint32_t>& sources) {
+  Measured m;
+  for (std::uint32_t s : sources) {
+    const std::vector<Source> set{Source::atVertex(s)};
+    const std::vector<double> e = exact.distances(set);
+    const ErrorStats stats = compareDistances(solver.distance(set), e);
+    EXPECT_EQ(stats.mismatched_infinite, 0u);
+    EXPECT_EQ(stats.nan, 0u);
+    m.mean += stats.mean_relative / static_cast<double>(sources.size());
+    m.max_abs = std::max(m.max_abs, stats.max_abs);
+    for (double x : e) {
+      if (std::isfinite(x)) m.diameter = std::max(m.diameter, x);
+    }
+  }
+  return m;
+}
+
 TEST(Default, WithinOnePercentOfExact) {
   for (const char* file : {"elephant.off", "cow.off", "fandisk.off", "blobby_3cc.off",
                            "elephant-with-holes.off", "sphere966.off"}) {
@@ -233,26 +257,11 @@ TEST(Default, WithinOnePercentOfExact) {
     options.check_accuracy = true;
     const auto solver = HeatSolver::prepare(mesh, options);
     ExactGeodesics exact(mesh);
-    double mean_sum = 0, max_abs = 0, diameter = 0;
-    const auto sources = spreadVertices(mesh.numVertices(), 3);
-    for (std::uint32_t s : sources) {
-      const std::vector<Source> set{Source::atVertex(s)};
-      const std::vector<double> e = exact.distances(set);
-      const std::vector<double> d = solver->distance(set);
-      const ErrorStats stats = compareDistances(d, e);
-      EXPECT_EQ(stats.mismatched_infinite, 0u);
-      EXPECT_EQ(stats.nan, 0u);
-      mean_sum += stats.mean_relative;
-      max_abs = std::max(max_abs, stats.max_abs);
-      for (double x : e) {
-        if (std::isfinite(x)) diameter = std::max(diameter, x);
-      }
-    }
-    const double mean = mean_sum / static_cast<double>(sources.size());
+    const Measured m = measure(*solver, exact, spreadVertices(mesh.numVertices(), 3));
     std::printf("[accuracy] %-24s default: mean rel. error %.4f, max abs / diameter %.4f\n", file,
-                mean, max_abs / diameter);
-    EXPECT_LE(mean, 0.01);
-    EXPECT_LE(max_abs, 0.02 * diameter);
+                m.mean, m.max_abs / m.diameter);
+    EXPECT_LE(m.mean, 0.01);
+    EXPECT_LE(m.max_abs, 0.02 * m.diameter);
     const heatgeo::core::AccuracyCheck& check = solver->stats().accuracy;
     const std::size_t n = mesh.numVertices();
     EXPECT_EQ(check.checked, n >= 1000 && n <= 10'000) << n;
@@ -261,7 +270,7 @@ TEST(Default, WithinOnePercentOfExact) {
                   check.mean_relative_error, check.max_error,
                   check.within_bounds ? "heat" : "exact");
       EXPECT_EQ(check.sources, 3u);
-      EXPECT_NEAR(check.mean_relative_error, mean, 0.5 * mean + 0.002);
+      EXPECT_NEAR(check.mean_relative_error, m.mean, 0.5 * m.mean + 0.002);
     }
   }
 }
@@ -277,25 +286,17 @@ TEST(AccuracyCheck, MatchesCgalFromItsSources) {
     const auto solver = HeatSolver::prepare(mesh, options);
     ExactGeodesics exact(mesh);
     const std::size_t n = mesh.numVertices();
-    double mean_sum = 0, worst = 0, largest = 0;
+    std::vector<std::uint32_t> sources;
     for (int k = 0; k < 3; ++k) {
       const double at = std::fmod(0.25 + k / std::numbers::phi, 1.0);
-      const std::vector<Source> set{Source::atVertex(static_cast<std::uint32_t>(at * (n - 1)))};
-      const std::vector<double> e = exact.distances(set);
-      const std::vector<double> d = solver->distance(set);
-      const ErrorStats stats = compareDistances(d, e);
-      EXPECT_EQ(stats.mismatched_infinite, 0u);
-      mean_sum += stats.mean_relative;
-      worst = std::max(worst, stats.max_abs);
-      for (double x : e) {
-        if (std::isfinite(x)) largest = std::max(largest, x);
-      }
+      sources.push_back(static_cast<std::uint32_t>(at * static_cast<double>(n - 1)));
     }
+    const Measured m = measure(*solver, exact, sources);
     const heatgeo::core::AccuracyCheck& check = solver->stats().accuracy;
     ASSERT_TRUE(check.checked);
-    EXPECT_NEAR(check.mean_relative_error, mean_sum / 3, 1e-9);
-    EXPECT_NEAR(check.max_error, worst / largest, 1e-9);
-    EXPECT_EQ(check.within_bounds, mean_sum / 3 <= 0.008 && worst / largest <= 0.016);
+    EXPECT_NEAR(check.mean_relative_error, m.mean, 1e-9);
+    EXPECT_NEAR(check.max_error, m.max_abs / m.diameter, 1e-9);
+    EXPECT_EQ(check.within_bounds, m.mean <= 0.008 && m.max_abs / m.diameter <= 0.016);
   }
 }
 
