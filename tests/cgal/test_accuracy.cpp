@@ -248,14 +248,19 @@ Measured measure(const HeatSolver& solver, ExactGeodesics& exact,
   return m;
 }
 
+// The default as the server prepares it: with the accuracy check.
+std::shared_ptr<const HeatSolver> checkedSolver(const Mesh& mesh) {
+  PrepareOptions options;
+  options.check_accuracy = true;
+  return HeatSolver::prepare(mesh, options);
+}
+
 TEST(Default, WithinOnePercentOfExact) {
   for (const char* file : {"elephant.off", "cow.off", "fandisk.off", "blobby_3cc.off",
                            "elephant-with-holes.off", "sphere966.off"}) {
     SCOPED_TRACE(file);
     const Mesh mesh = loadMesh(file);
-    PrepareOptions options;
-    options.check_accuracy = true;
-    const auto solver = HeatSolver::prepare(mesh, options);
+    const auto solver = checkedSolver(mesh);
     ExactGeodesics exact(mesh);
     const Measured m = measure(*solver, exact, spreadVertices(mesh.numVertices(), 3));
     std::printf("[accuracy] %-24s default: mean rel. error %.4f, max abs / diameter %.4f\n", file,
@@ -281,9 +286,7 @@ TEST(AccuracyCheck, MatchesCgalFromItsSources) {
   for (const char* file : {"elephant.off", "blobby_3cc.off"}) {
     SCOPED_TRACE(file);
     const Mesh mesh = loadMesh(file);
-    PrepareOptions options;
-    options.check_accuracy = true;
-    const auto solver = HeatSolver::prepare(mesh, options);
+    const auto solver = checkedSolver(mesh);
     ExactGeodesics exact(mesh);
     const std::size_t n = mesh.numVertices();
     std::vector<std::uint32_t> sources;

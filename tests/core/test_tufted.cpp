@@ -6,7 +6,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 
+#include "heatgeo/error.h"
 #include "heatgeo/generators.h"
 #include "heatgeo/heat_solver.h"
 #include "heatgeo/intrinsic.h"
@@ -62,6 +64,35 @@ TEST(Tufted, ClosedManifoldMeshMatchesIntrinsicDelaunay) {
   EXPECT_LT((tufted.laplacian - l_idt).norm(), 1e-9 * l_idt.norm());
   EXPECT_LT((tufted.mass - m_idt).lpNorm<Eigen::Infinity>(), 1e-12 * m_idt.maxCoeff());
   EXPECT_FALSE(needsTufted(mesh, sortedHalfedges(mesh.faces)));
+}
+
+// Refining the flipped cover (as a small cloud's is): vertices inserted on
+// both sheets, the total area (twice the mesh's) kept, fewer faces under
+// the angle bound; with loops it is refused.
+TEST(Tufted, RefinedCoverKeepsItsArea) {
+  const Mesh mesh = addSlivers(icosphere(2), 0.3, 4);
+  const EdgeLengths lengths = edgeLengths(mesh);
+  RefineOptions refine;
+  refine.budget = 4;
+  const IntrinsicTriangulation flipped = tuftedDelaunay(mesh, lengths);
+  const IntrinsicTriangulation refined = tuftedDelaunay(mesh, lengths, nullptr, false, &refine);
+  EXPECT_TRUE(refined.refined);
+  EXPECT_GT(refined.inserted, 0u);
+  EXPECT_EQ(refined.num_vertices, mesh.vertices.size() + refined.inserted);
+  const double area = faceAreas(lengths).sum();
+  EXPECT_NEAR(faceAreas(refined.lengths).sum(), 2 * area, 1e-9 * area);
+  auto under = [](const IntrinsicTriangulation& t) {
+    std::size_t count = 0;
+    for (double a : minimumAngles(t.lengths)) count += a < 25.0 * std::numbers::pi / 180 - 1e-9;
+    return count;
+  };
+  EXPECT_LT(under(refined), under(flipped));
+  try {
+    tuftedDelaunay(mesh, lengths, nullptr, /*allow_loops=*/true, &refine);
+    ADD_FAILURE() << "refinement with loops accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidInput);
+  }
 }
 
 TEST(Tufted, SoupOperatorIdentities) {

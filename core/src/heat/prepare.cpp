@@ -212,6 +212,14 @@ RefineOptions refineOptions(const PrepareOptions& options, std::size_t n,
   return refine;
 }
 
+// Whether a cloud of `points` points has its cover refined: under
+// kCloudRefineVertices, with a Laplacian that asks for refinement.
+bool refinesCloud(const PrepareOptions& options, std::size_t points) {
+  return points < tuning::kCloudRefineVertices &&
+         (options.laplacian == LaplacianKind::kAuto ||
+          options.laplacian == LaplacianKind::kIntrinsicDelaunayRefined);
+}
+
 // The triangulation the operators live on: the input's, or its intrinsic
 // Delaunay triangulation over the same vertices (so results still come out
 // at the input's vertices, in its order), possibly refined with vertices
@@ -234,15 +242,12 @@ void intrinsicStep(const Mesh& mesh, const PrepareOptions& options, bool tufted,
   IntrinsicTriangulation idt;
   bool small_mesh = false;  // under kRefineAlwaysMax vertices, with a size bound
   if (tufted) {
-    // A cloud's soup repeats no triangle: its loop flips close the pockets
-    // at its boundary edges (intrinsicDelaunayGlued).
-    // A small cloud is refined as a small mesh is (to about
-    // kCloudRefineVertices, on the cover's two sheets), and then without
-    // loops: Chew's refinement assumes faces with three distinct corners.
-    const bool refine_cloud =
-        cloud && n < tuning::kCloudRefineVertices &&
-        (options.laplacian == LaplacianKind::kAuto ||
-         options.laplacian == LaplacianKind::kIntrinsicDelaunayRefined);
+    // A cloud's soup repeats no triangle: unrefined, its loop flips close
+    // the pockets at its boundary edges (intrinsicDelaunayGlued). A small
+    // cloud is refined as a small mesh is (to about kCloudRefineVertices, on
+    // the cover's two sheets), and then without loops: Chew's refinement
+    // assumes faces with three distinct corners.
+    const bool refine_cloud = cloud && refinesCloud(options, n);
     RefineOptions refine;
     if (refine_cloud) {
       refine = refineOptions(options, n, op.lengths, h, small_mesh, tuning::kCloudRefineVertices);
@@ -626,8 +631,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
   } catch (const Error& e) {
     // A refined cover whose systems do not factor (its refinement left
     // negative weights) falls back to the flips alone, which always factor.
-    if (e.code() != ErrorCode::kSolverFailure || options.laplacian == LaplacianKind::kTufted ||
-        mesh.vertices.size() >= tuning::kCloudRefineVertices) {
+    if (e.code() != ErrorCode::kSolverFailure || !refinesCloud(options, mesh.vertices.size())) {
       throw;
     }
     PrepareOptions flips = options;
