@@ -194,9 +194,8 @@ class RollingRestart(unittest.TestCase):
             # Each replica prepared, since its restart, exactly the meshes it
             # served since then: once each, nothing it did not become owner of
             # (its own, or one whose owner was out of nginx's rotation after
-            # this replica was back: the window checked above, which each
-            # nginx worker keeps apart, so it can outlast the wait for nginx
-            # to route to the owner again).
+            # this replica was back: the window checked above, which can
+            # outlast the wait for nginx to route to the owner again).
             for r in cluster.replicas:
                 total = sum(r.metric("heatgeo_prepare_duration_seconds_count", reason=reason)
                             for reason in ("upload", "reload", "prepare", "fallback"))
