@@ -1,9 +1,10 @@
 // bench_cloud_accuracy: the point-cloud heat method on the vertices of real
 // meshes, against CGAL's exact geodesics on the mesh the points came from
 // (docs/point-clouds.md, bench/cloud_accuracy.sh). For every mesh it writes
-// two cases, the vertices as they are ("clean") and with Gaussian noise of
-// --noise × the mean nearest-neighbour spacing added to every coordinate
-// ("noise"), each into OUT/<mesh>-<case>/:
+// the vertices as they are ("clean") and, once for each of --noise-seeds
+// seeds (S, S+1, ...), with Gaussian noise of --noise × the mean
+// nearest-neighbour spacing added to every coordinate ("noise-<seed>"), each
+// case into OUT/<mesh>-<case>/:
 //   points.xyz      the cloud, one point a line
 //   sources.txt     the source point indices, one a line (spread in index order)
 //   exact_<k>.txt   CGAL's exact distance on the mesh from source k, per point
@@ -14,7 +15,9 @@
 // the exact one. One JSON line per case on stdout (sizes and timings).
 //
 //   bench_cloud_accuracy --out DIR [--sources N] [--noise F] [--seed S]
-//                        [--time-factor F] MESH_FILE...
+//                        [--noise-seeds N] [--time-factor F] MESH_FILE...
+// One draw of noise moves a small cloud's error by up to a factor of two,
+// so the noisy error is read as the mean over several (default 5, S = 1).
 // --time-factor sets the clouds' PrepareOptions::time_factor (default 1), for sweeps.
 #include <chrono>
 #include <cstdio>
@@ -64,7 +67,8 @@ struct Options {
   fs::path out;
   int sources = 5;
   double noise = 0.1;
-  unsigned seed = 11;
+  unsigned seed = 1;
+  unsigned noise_seeds = 5;
   double time_factor = 1.0;  // the clouds' PrepareOptions::time_factor (a sweep's)
   std::vector<std::string> meshes;
 };
@@ -104,16 +108,18 @@ void runMesh(const Options& o, const std::string& file) {
     truth.push_back(exact.distances(set));
   }
   const double spacing = pointSpacing(mesh.vertices).mean;
-  for (const bool noisy : {false, true}) {
+  for (unsigned draw = 0; draw <= o.noise_seeds; ++draw) {
+    const bool noisy = draw > 0;
+    const unsigned seed = o.seed + draw - 1;
     std::vector<Vec3> points = mesh.vertices;
     if (noisy) {
-      std::mt19937 rng(o.seed);
+      std::mt19937 rng(seed);
       std::normal_distribution<double> noise(0.0, o.noise * spacing);
       for (Vec3& p : points) {
         for (double& x : p) x += noise(rng);
       }
     }
-    const std::string name = stem + (noisy ? "-noise" : "-clean");
+    const std::string name = stem + (noisy ? "-noise-" + std::to_string(seed) : "-clean");
     const fs::path dir = o.out / name;
     writeCloud(dir, points, sources);
     for (std::size_t k = 0; k < sources.size(); ++k) {
@@ -156,6 +162,8 @@ int main(int argc, char** argv) {
       o.noise = std::atof(next());
     } else if (arg == "--seed") {
       o.seed = static_cast<unsigned>(std::atoi(next()));
+    } else if (arg == "--noise-seeds") {
+      o.noise_seeds = static_cast<unsigned>(std::atoi(next()));
     } else if (arg == "--time-factor") {
       o.time_factor = std::atof(next());
     } else {
@@ -165,7 +173,7 @@ int main(int argc, char** argv) {
   if (o.out.empty() || o.meshes.empty() || o.sources < 1) {
     std::fprintf(stderr,
                  "usage: bench_cloud_accuracy --out DIR [--sources N] [--noise F] [--seed S] "
-                 "[--time-factor F] MESH_FILE...\n");
+                 "[--noise-seeds N] [--time-factor F] MESH_FILE...\n");
     return 2;
   }
   for (const std::string& m : o.meshes) runMesh(o, m);

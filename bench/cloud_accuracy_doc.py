@@ -6,8 +6,9 @@ usage: cloud_accuracy_doc.py DIR --runs RUNS.jsonl [--peer PEER.jsonl]
                              --machine MACHINE.md --command CMD [--doc docs/point-clouds.md]
                              [--json OUT.json]
 
-DIR holds one folder per case (<mesh>-clean, <mesh>-noise) with exact_<k>.txt
-and one <method>_<k>.txt per method and source. Mean relative error: the mean
+DIR holds one folder per case (<mesh>-clean, <mesh>-noise-<seed> for each
+noise seed) with exact_<k>.txt and one <method>_<k>.txt per method and
+source; a noisy error is the mean over the seeds. Mean relative error: the mean
 over sources of the mean of |d - e| / e over the points whose exact distance
 is finite and positive (the source and other components left out), the
 definition tests/cgal/exact_geodesics.cpp's compareDistances uses. A point
@@ -53,6 +54,16 @@ def stats(case_dir, method):
     return {"mean_relative": sum(means) / len(means), "mismatched": mismatches}
 
 
+def mean_stats(case_dirs, method):
+    """stats() averaged over several cases (noise seeds): mean of the means,
+    sum of the mismatches; None if any case lacks the method."""
+    all_stats = [stats(d, method) for d in case_dirs]
+    if not all_stats or any(s is None for s in all_stats):
+        return None
+    return {"mean_relative": sum(s["mean_relative"] for s in all_stats) / len(all_stats),
+            "mismatched": sum(s["mismatched"] for s in all_stats)}
+
+
 def pct(s):
     return "–" if s is None else f"{100 * s['mean_relative']:.2f}%"
 
@@ -93,7 +104,8 @@ def main():
     rows, out = [], []
     for r in meshes:
         stem = r["case"][: -len("-clean")]
-        clean, noisy = root / f"{stem}-clean", root / f"{stem}-noise"
+        clean = root / f"{stem}-clean"
+        noisy = sorted(root.glob(f"{stem}-noise-*"))
         row = {"mesh": r["mesh"], "points": r["points"]}
         for m in METHODS:
             # A peer's files count only with its run's record (a stale one
@@ -101,10 +113,11 @@ def main():
             use = m != "gc" or f"{stem}-clean" in peer
             row[m] = stats(clean, m) if use else None
             if m != "mesh":
-                row[m + "_noise"] = stats(noisy, m) if use else None
+                row[m + "_noise"] = mean_stats(noisy, m) if use else None
         row["prepare_ms"] = {"heatgeo": r["prepare_ms"],
                              "gc": peer.get(f"{stem}-clean", {}).get("prepare_ms")}
-        row["noise_sigma"] = by_case[f"{stem}-noise"]["noise_sigma"]
+        row["noise_sigma"] = by_case[noisy[0].name]["noise_sigma"]
+        row["noise_seeds"] = len(noisy)
         rows.append(row)
         out.append(f"| {r['mesh']} | {r['points']} | {pct(row['mesh'])} | {pct(row['heatgeo'])} | "
                    f"{pct(row['heatgeo_noise'])} | {ratio(row['heatgeo_noise'], row['heatgeo'])} | "
@@ -112,13 +125,14 @@ def main():
                    f"{ratio(row['gc_noise'], row['gc'])} | {mism(row['heatgeo'])} | "
                    f"{mism(row['gc'])} |")
     sources = runs[0]["sources"] if runs else 0
+    seeds = rows[0]["noise_seeds"] if rows else 0
     body = [
         "Machine:", "", open(a.machine).read().strip(), "", "Command:", "", "```sh", a.command,
         "```", "",
         f"Mean relative error against CGAL's exact geodesics on the mesh whose vertices the cloud "
         f"is, {sources} sources spread in vertex order; `noise`: Gaussian noise of 0.1 × the mean "
-        "nearest-neighbour spacing added to every coordinate (the truth stays the mesh's); "
-        "`×`: noisy over clean. `mesh`: heatgeo's default on the mesh itself. `gc`: "
+        "nearest-neighbour spacing added to every coordinate (the truth stays the mesh's), "
+        f"the mean over {seeds} draws of it; `×`: noisy over clean. `mesh`: heatgeo's default on the mesh itself. `gc`: "
         "geometry-central's PointCloudHeatSolver (k = 30, t = h²) on the same points and "
         "sources" + ("" if peer else " (not run: bench/clouds-peer.sh)") + ". `mismatched`: "
         "points whose answer is finite where the exact distance is not (another component "

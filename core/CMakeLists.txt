@@ -11,7 +11,9 @@ add_library(heatgeo_core
   src/intrinsic.cpp
   src/tufted/tufted_cover.cpp
   src/tufted/glued_flips.cpp
-  src/pointcloud/local_triangulation.cpp  # nanoflann, header-only, private to this file
+  # nanoflann (header-only) stays private to the point-cloud files:
+  src/pointcloud/local_triangulation.cpp
+  src/pointcloud/surface_fit.cpp
   # The Cholesky wrapper (cholmod_solver.h), one file per part:
   src/cholesky/cholmod_util.cpp
   src/cholesky/ordering.cpp

@@ -34,7 +34,7 @@ MeshReport makeReport(const Mesh& mesh, const ReadStats& stats, const CloudTrian
       cloud = own.get();
     } else {
       validatePointCloud(mesh);
-      if (cloud->soup.vertices.size() != mesh.vertices.size()) {
+      if (!cloud->isOf(mesh.vertices)) {
         throw Error(ErrorCode::kInvalidInput, "the triangulation is not this cloud's");
       }
     }

@@ -25,6 +25,16 @@ constexpr std::size_t kCloudNeighbors = 30;
 // summed mean relative errors: 48.2% with 30, 45.9% with 12, 46.0% with 15,
 // 45.5% with 10, which costs elephant 3.21% against 2.80%).
 constexpr std::size_t kCloudTangentNeighbors = 12;
+// Before triangulating, each point moves along its normal onto a quadratic
+// fit of this many nearest neighbours (moving least squares, one step):
+// nine clouds of real meshes' vertices, five noise seeds, summed mean
+// relative errors of the five sampled finely enough 7.11% → 6.18% clean and
+// 8.49% → 7.82% noisy (elephant's noisy over clean 1.52 → 1.32); 20 and 30
+// did less (docs/point-clouds.md).
+constexpr std::size_t kCloudFitNeighbors = 24;
+// The fit's Gaussian weights: their width over the farthest of those
+// neighbours' distance (0.5 rounded fandisk's creases: 1.75% → 2.28% clean).
+constexpr double kCloudFitWidth = 0.35;
 // A cloud of fewer points is refined as a small mesh is, to about this many
 // vertices (t = 0.15 h'², ∇log u): nine clouds of real meshes' vertices,
 // mean relative errors summed 36.0% at 20k against 45.8% with the flips alone

@@ -5,7 +5,9 @@
 // Delaunay triangulation, and that triangulation's triangles at the point
 // the point's local triangles. Their union is a triangle soup over the
 // points, nonmanifold everywhere, whose tufted Laplacian (tufted.h) is the
-// cloud's. HeatSolver::prepare does all of this for a Mesh without faces.
+// cloud's. Before that, each point is moved onto a quadratic fit of its
+// neighbourhood (fitPointsToSurface), which takes out noise. HeatSolver::
+// prepare does all of this for a Mesh without faces.
 #pragma once
 
 #include <cstddef>
@@ -42,15 +44,26 @@ std::vector<std::vector<std::uint32_t>> nearestNeighbors(const std::vector<Vec3>
 // `points`; each triangle appears once, however many of its corners find it.
 Mesh localTriangulationSoup(const std::vector<Vec3>& points, std::size_t k, unsigned threads = 1);
 
+// Each point moved along its normal (the tangent frame's) onto the
+// weighted least-squares quadratic height field over its
+// tuning::kCloudFitNeighbors nearest neighbours: one step of moving least
+// squares, which takes out noise across the surface while curved parts keep
+// their shape. Points with fewer neighbours, or a degenerate fit, stay put.
+std::vector<Vec3> fitPointsToSurface(const std::vector<Vec3>& points, unsigned threads = 1);
+
 // A cloud's local triangulations as HeatSolver::prepare solves on them
-// (localTriangulationSoup with tuning::kCloudNeighbors neighbours) and the
+// (localTriangulationSoup with tuning::kCloudNeighbors neighbours, on the
+// points fitPointsToSurface moved) and the
 // number of their connected components. The most expensive step of a
 // cloud's preparation that does not depend on PrepareOptions: computed
 // once, it serves both the upload's report (makeReport) and the
 // preparation (PrepareOptions::cloud).
 struct CloudTriangulation {
-  Mesh soup;  // the soup's vertices are the cloud's points
+  Mesh soup;  // its vertices: the cloud's points, fitted (fitPointsToSurface)
   std::size_t components = 0;
+  std::uint64_t fingerprint = 0;  // of the cloud's points as given
+  // Whether this is the triangulation of `points` (same count and fingerprint).
+  bool isOf(const std::vector<Vec3>& points) const;
 };
 // Checks `cloud` (validatePointCloud, which throws as it says) and
 // triangulates it on up to `threads` threads (0: every core); the result

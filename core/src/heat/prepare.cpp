@@ -615,7 +615,7 @@ std::shared_ptr<const HeatSolver> HeatSolver::prepare(const Mesh& mesh,
     cloud = triangulateCloud(mesh, detail::resolveThreads(options.threads));
   } else {
     validatePointCloud(mesh);
-    if (cloud->soup.vertices != mesh.vertices) {
+    if (!cloud->isOf(mesh.vertices)) {
       throw Error(ErrorCode::kInvalidInput,
                   "PrepareOptions::cloud is the triangulation of another cloud");
     }

@@ -1,53 +1,19 @@
 // The point-cloud Laplacian's local triangulations (point_cloud.h).
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
 #include <string>
 
-#include "../parallel.h"
 #include "heatgeo/error.h"
 #include "heatgeo/point_cloud.h"
-#include "kd_tree.h"
+#include "neighborhoods.h"
 
 namespace heatgeo::core {
 namespace {
 
-using detail::CloudAdaptor;
-using Tree = detail::CloudTree;
-
-// Runs visit(i, neighbours, squared distances) for every point with its k
-// nearest others, nearest first, split over `threads`.
-template <class Visit>
-void forEachNeighborhood(const std::vector<Vec3>& points, std::size_t k, unsigned threads,
-                         const Visit& visit) {
-  const CloudAdaptor adaptor{points};
-  const Tree tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(tuning::kCloudTreeLeaf));
-  const std::size_t n = points.size();
-  const std::size_t want = std::min(k + 1, n);
-  const std::size_t parts = std::min<std::size_t>(detail::resolveThreads(threads), 1 + n / 4096);
-  detail::runParts(parts, [&](std::size_t part, std::size_t count) {
-    const auto [begin, end] = detail::partOf(n, part, count);
-    std::vector<std::uint32_t> index(want), others;
-    std::vector<double> dist2(want), other_dist2;
-    for (std::size_t i = begin; i < end; ++i) {
-      const std::size_t found = tree.knnSearch(points[i].data(), want, index.data(), dist2.data());
-      others.clear();
-      other_dist2.clear();
-      for (std::size_t j = 0; j < found; ++j) {
-        if (index[j] == i) continue;
-        others.push_back(index[j]);
-        other_dist2.push_back(dist2[j]);
-      }
-      if (others.size() > k) {  // i itself was not among the results (ties)
-        others.resize(k);
-        other_dist2.resize(k);
-      }
-      visit(i, others, other_dist2);
-    }
-  });
-}
+using detail::forEachNeighborhood;
+using detail::point3;
 
 struct Vertex2 {
   double x, y;
@@ -162,34 +128,16 @@ Mesh localTriangulationSoup(const std::vector<Vec3>& points, std::size_t k, unsi
       points, k, threads,
       [&](std::size_t i, const std::vector<std::uint32_t>& nb, const std::vector<double>& dist2) {
         if (nb.empty()) return;
-        const Eigen::Vector3d p(points[i][0], points[i][1], points[i][2]);
+        const Eigen::Vector3d p = point3(points[i]);
         const double far2 = dist2.back();
-        // The tangent plane from the nearest few: the k for the triangulation
-        // reach across creases and thin parts, which tilts a plane fit to all.
-        const std::size_t nn = std::min(nb.size(), tuning::kCloudTangentNeighbors);
-        Eigen::Vector3d mean = p;
-        for (std::size_t jj = 0; jj < nn; ++jj) {
-          const auto j = nb[jj];
-          mean += Eigen::Vector3d(points[j][0], points[j][1], points[j][2]);
-        }
-        mean /= static_cast<double>(nn + 1);
-        Eigen::Matrix3d cov = (p - mean) * (p - mean).transpose();
-        for (std::size_t jj = 0; jj < nn; ++jj) {
-          const auto j = nb[jj];
-          const Eigen::Vector3d d =
-              Eigen::Vector3d(points[j][0], points[j][1], points[j][2]) - mean;
-          cov += d * d.transpose();
-        }
-        // The eigenvalues come in increasing order: the normal is the first.
-        const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
-        const Eigen::Vector3d u = eig.eigenvectors().col(2), w = eig.eigenvectors().col(1);
+        const detail::TangentFrame frame = detail::tangentFrame(points, i, nb);
+        const Eigen::Vector3d &u = frame.u, &w = frame.w;
         std::vector<std::array<double, 2>> q;
         std::vector<std::uint32_t> which;
         q.reserve(nb.size());
         for (std::size_t j = 0; j < nb.size(); ++j) {
           if (!(dist2[j] > 1e-18 * far2)) continue;  // coincident with the point
-          const Eigen::Vector3d d =
-              Eigen::Vector3d(points[nb[j]][0], points[nb[j]][1], points[nb[j]][2]) - p;
+          const Eigen::Vector3d d = point3(points[nb[j]]) - p;
           {
             const double x = d.dot(u), y = d.dot(w), r = std::hypot(x, y);
             if (!(r > 1e-9 * d.norm())) continue;
