@@ -121,6 +121,38 @@ TEST(PointCloud, JitteredPlaneMatchesEuclidean) {
   EXPECT_LT(e.max_absolute, 0.065);
 }
 
+// The surface fit against the sphere it samples: a clean sample stays on
+// it (a quadratic fits a sphere's cap to its fourth-order term), noise
+// along the normals shrinks (one narrow-weighted step: by about a third),
+// and a plane's points stay in their plane exactly.
+TEST(PointCloud, SurfaceFitTakesNoiseOffASphere) {
+  const Mesh clean = fibonacciSphere(4000);
+  const double spacing = pointSpacing(clean.vertices).mean;
+  auto offSphere = [](const std::vector<Vec3>& points) {
+    double sum = 0;
+    for (const Vec3& p : points) sum += std::abs(test::norm(p) - 1.0);
+    return sum / static_cast<double>(points.size());
+  };
+  EXPECT_LT(offSphere(fitPointsToSurface(clean.vertices)), 1e-3 * spacing);
+
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.1 * spacing);
+  std::vector<Vec3> noisy = clean.vertices;
+  for (Vec3& p : noisy) {
+    const double r = 1.0 + noise(rng);  // along the normal only
+    for (double& c : p) c *= r;
+  }
+  const double before = offSphere(noisy), after = offSphere(fitPointsToSurface(noisy, 2));
+  std::printf("mean distance off the sphere: noisy %.4g, fitted %.4g (spacing %.4g)\n", before,
+              after, spacing);
+  EXPECT_LT(after, 0.8 * before);  // measured: by about a third
+
+  std::vector<Vec3> plane;
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int i = 0; i < 500; ++i) plane.push_back({u(rng), u(rng), 0.25});
+  for (const Vec3& p : fitPointsToSurface(plane)) EXPECT_NEAR(p[2], 0.25, 1e-12);
+}
+
 TEST(PointCloud, SeparatedCloudsAreUnreachableNeverNan) {
   Mesh cloud = fibonacciSphere(500);
   const std::size_t half = cloud.vertices.size();
