@@ -37,6 +37,7 @@ add_library(heatgeo_core
   src/heat/query.cpp
   src/heat/sources.cpp
   src/heat/accuracy_check.cpp
+  src/heat/tiny_components.cpp
   # Exact geodesics by window propagation (heatgeo/exact_geodesics.h):
   src/exact/prepare.cpp
   src/exact/propagate.cpp

@@ -68,6 +68,13 @@ constexpr std::size_t kRefineAlwaysMax = 50'000;
 // A refined mesh under kRefineAlwaysMax takes t scaled by this and X from
 // ∇(log u): the flat optimum of the accuracy benchmark (#refinement).
 constexpr double kRefinedTimeScale = 0.15;
+// A component of at most this many faces is answered exactly
+// (heat/tiny_components.h): the heat method's few gradients there cannot
+// follow distances (one triangle alone gets 0.68 and 0.92 for sides 1 and
+// 1.25; boeing's components of a few dozen faces, mean relative error
+// 3.12% with 16 here, 0.62% with 64), while window propagation on it takes
+// microseconds (docs/accuracy.md#tiny-components).
+constexpr std::size_t kExactComponentFaces = 64;
 // PrepareOptions::check_accuracy's range: from the meshes kAuto always
 // refines, up to where three exact runs cost about a tenth of a second each
 // (bench/exact.sh: 80-200 ms at 5-6k vertices) against 1-3 s of prepare.

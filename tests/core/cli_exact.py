@@ -1,8 +1,9 @@
 """heatgeo distance --method exact on a generated flat grid: every distance
 is the Euclidean one from the source (the grid is flat and convex); a bad
---method is refused. The default, --method auto, on 400 separate triangles
-(whose heat distances miss the side lengths, so prepare's check fails):
-distance and table give the side lengths, --method heat does not."""
+--method is refused. The default, --method auto, on 25 sharp open cones
+(tests/core/exact_meshes.h: the heat method misses their distances, so
+prepare's check fails): distance and table give the chords of the unfolded
+cones, --method heat does not."""
 import json
 import math
 import os
@@ -28,21 +29,39 @@ with tempfile.TemporaryDirectory() as tmp:
                          capture_output=True, text=True)
     assert bad.returncode != 0 and "method" in bad.stderr, bad
 
-    tris = os.path.join(tmp, "tris.off")
-    with open(tris, "w") as f:
-        f.write(f"OFF\n1200 400 0\n")
-        for k in range(400):
-            x, leg = 10.0 * k, 1 + k / 400
-            f.write(f"{x} 0 0\n{x + 1} 0 0\n{x} {leg} 0\n")
-        f.write("".join(f"3 {3 * k} {3 * k + 1} {3 * k + 2}\n" for k in range(400)))
+    # As test::sharpCones: cone k's apex over 24 rim vertices on a unit circle.
+    count, sides = 25, 72
+    def height(k):
+        return 8 + 4 * k / count
+    def chord(k, i, j):  # between rim vertices i and j of cone k, unfolded
+        slant = math.hypot(height(k), 1)
+        beta = 2 * math.asin(math.sin(math.pi / sides) / slant)
+        m = min(abs(i - j), sides - abs(i - j))
+        return 2 * slant * math.sin(m * beta / 2)
+    cones = os.path.join(tmp, "cones.off")
+    with open(cones, "w") as f:
+        f.write(f"OFF\n{count * (sides + 1)} {count * sides} 0\n")
+        for k in range(count):
+            f.write(f"{5.0 * k} 0 {height(k)}\n")
+            for i in range(sides):
+                a = 2 * math.pi * i / sides
+                f.write(f"{5.0 * k + math.cos(a)} {math.sin(a)} 0\n")
+        for k in range(count):
+            apex = (sides + 1) * k
+            f.write("".join(f"3 {apex} {apex + 1 + i} {apex + 1 + (i + 1) % sides}\n"
+                            for i in range(sides)))
     def run(*args):
         return subprocess.run([cli, *args], check=True, capture_output=True, text=True).stdout
-    auto = run("distance", tris, "--source", "300").split()  # legs 1 and 1.25
-    assert abs(float(auto[301]) - 1) < 1e-12 and abs(float(auto[302]) - 1.25) < 1e-12, auto[300:303]
+    k = 10
+    rim = (sides + 1) * k + 1
+    auto = run("distance", cones, "--source", str(rim)).split()
+    worst = max(abs(float(auto[rim + i]) - chord(k, 0, i)) for i in range(sides))
+    assert worst < 1e-9, (worst, auto[rim:rim + sides])
     assert auto[0] == "inf", auto[0]
-    heat = run("distance", tris, "--source", "300", "--method", "heat").split()
-    assert max(abs(float(heat[301]) - 1), abs(float(heat[302]) - 1.25) / 1.25) > 0.01, heat[300:303]
-    table = run("table", tris, "--source", "301", "--target", "302")
-    assert abs(json.loads(table)["distances"][0][0] - math.hypot(1, 1.25)) < 1e-9, table
+    heat = run("distance", cones, "--source", str(rim), "--method", "heat").split()
+    miss = max(abs(float(heat[rim + i]) - chord(k, 0, i)) / chord(k, 0, i) for i in range(1, sides))
+    assert miss > 0.05, heat[rim:rim + sides]
+    table = run("table", cones, "--source", str(rim + 3), "--target", str(rim + 40))
+    assert abs(json.loads(table)["distances"][0][0] - chord(k, 3, 40)) < 1e-9, table
 print("2 passed, 0 failed")
 sys.exit(0)

@@ -3,7 +3,10 @@
 // along its reflex edge), consistently oriented, outward normals.
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cmath>
+#include <cstdint>
 #include <map>
 #include <set>
 #include <vector>
@@ -63,6 +66,46 @@ inline int findVertex(const core::Mesh& mesh, const core::Vec3& p) {
     }
   }
   return -1;
+}
+
+// `count` open cones, far apart, each an apex over kConeSides rim vertices
+// on a unit circle (more faces than tuning::kExactComponentFaces, so the
+// heat method answers them), of heights 8 to 12: cone k's apex is vertex
+// kConeVertices * k, its rim vertices the next kConeSides. Their points
+// are sharp (a total angle of 45° or less), and the heat method misses
+// their distances by far more than the accuracy check's bounds, while
+// each unfolds to a convex fan, where geodesics are straight
+// (coneDistance).
+constexpr std::uint32_t kConeSides = 72, kConeVertices = kConeSides + 1;
+inline double coneHeight(std::uint32_t k, std::uint32_t count) {
+  return 8.0 + 4.0 * k / count;
+}
+inline core::Mesh sharpCones(std::uint32_t count) {
+  core::Mesh mesh;
+  const double pi = 3.14159265358979323846;
+  for (std::uint32_t k = 0; k < count; ++k) {
+    const std::uint32_t apex = kConeVertices * k;
+    const double x = 5.0 * k;
+    mesh.vertices.push_back({x, 0, coneHeight(k, count)});
+    for (std::uint32_t i = 0; i < kConeSides; ++i) {
+      const double a = 2 * pi * i / kConeSides;
+      mesh.vertices.push_back({x + std::cos(a), std::sin(a), 0});
+      mesh.faces.push_back({apex, apex + 1 + i, apex + 1 + (i + 1) % kConeSides});
+    }
+  }
+  return mesh;
+}
+// The geodesic distance on cone k between rim vertices i and j (0 to
+// kConeSides - 1): the chord between them in the unfolded fan, whose
+// triangles each have apex angle 2 asin(side / 2L), L the slant height.
+inline double coneDistance(std::uint32_t k, std::uint32_t count, std::uint32_t i,
+                           std::uint32_t j) {
+  const double pi = 3.14159265358979323846;
+  const double h = coneHeight(k, count), slant = std::sqrt(h * h + 1);
+  const double side = 2 * std::sin(pi / kConeSides);
+  const double beta = 2 * std::asin(side / (2 * slant));
+  const std::uint32_t m = std::min(i > j ? i - j : j - i, kConeSides - (i > j ? i - j : j - i));
+  return 2 * slant * std::sin(m * beta / 2);
 }
 
 }  // namespace heatgeo::test

@@ -11,6 +11,7 @@
 
 #include "heatgeo/generators.h"
 #include "heatgeo/heat_solver.h"
+#include "exact_meshes.h"
 #include "test_support.h"
 
 namespace heatgeo::core {
@@ -169,40 +170,103 @@ TEST(HeatAccuracy, SurfacePointInsideAPlaneFaceConvergesToExact) {
   EXPECT_LT(previous, 0.025);
 }
 
-// PrepareOptions::check_accuracy: where it runs, and what it finds on
-// separate triangles, whose heat distances miss the side lengths the exact
-// distances are (one normalized gradient a component cannot give both legs).
+// A component of a few faces (tuning::kExactComponentFaces) is answered
+// exactly: a lone right triangle beside a sphere gets its side lengths from
+// a corner, in single queries, batches and tables alike, and the sphere's
+// distances are the heat method's from the sphere's sources alone.
+TEST(TinyComponents, AnsweredExactlyBesideALargeOne) {
+  Mesh mesh = icosphere(3);
+  const auto n = static_cast<std::uint32_t>(mesh.vertices.size());
+  mesh.vertices.insert(mesh.vertices.end(), {{5, 0, 0}, {5.3, 0, 0}, {5, 0.4, 0}});
+  mesh.faces.push_back({n, n + 1, n + 2});
+  const auto solver = HeatSolver::prepare(mesh);
+
+  const std::vector<double> d = solver->distance(std::vector{Source::atVertex(n)});
+  EXPECT_EQ(d[n], 0.0);
+  EXPECT_NEAR(d[n + 1], 0.3, 1e-12);
+  EXPECT_NEAR(d[n + 2], 0.4, 1e-12);
+  EXPECT_TRUE(std::isinf(d[0]));
+
+  // A set with a source on each: the sphere as alone, the triangle exact.
+  const std::vector<std::vector<Source>> sets{{Source::atVertex(7), Source::atVertex(n + 1)},
+                                              {Source::atPoint(20, {1, 1, 1})}};
+  const auto fields = solver->distanceBatch(sets);
+  const std::vector<double> from7 = solver->distance(std::vector{Source::atVertex(7)});
+  for (std::uint32_t v = 0; v < n; ++v) EXPECT_NEAR(fields[0][v], from7[v], 1e-12) << v;
+  EXPECT_NEAR(fields[0][n], 0.3, 1e-12);
+  EXPECT_NEAR(fields[0][n + 2], 0.5, 1e-12);  // the hypotenuse
+  EXPECT_TRUE(std::isinf(fields[1][n]));
+
+  // Table rows at a vertex and at the triangle's centroid, as the fields give them.
+  const std::vector<Source> targets{Source::atVertex(n + 2),
+                                    Source::atPoint(static_cast<std::uint32_t>(mesh.faces.size() - 1),
+                                                    {1, 1, 1})};
+  const std::vector<double> table = solver->distanceTable(sets, targets);
+  EXPECT_NEAR(table[0], 0.5, 1e-12);
+  EXPECT_NEAR(table[1], (0.3 + 0 + 0.5) / 3, 1e-12);
+  EXPECT_TRUE(std::isinf(table[2]));
+
+  // Three triangles on one edge (a fin): not edge-manifold, so the exact
+  // method would cut them apart there; they keep the heat method's answer,
+  // which reaches all three from the edge's end.
+  Mesh fin = mesh;
+  const auto m = static_cast<std::uint32_t>(fin.vertices.size());
+  fin.vertices.insert(fin.vertices.end(),
+                      {{9, 0, 0}, {9, 0, 1}, {9.5, 0.5, 0.5}, {8.5, 0.5, 0.5}, {9, -0.7, 0.5}});
+  for (std::uint32_t apex : {m + 2, m + 3, m + 4}) fin.faces.push_back({m, m + 1, apex});
+  const auto fin_solver = HeatSolver::prepare(fin);
+  const std::vector<double> f = fin_solver->distance(std::vector{Source::atVertex(m)});
+  EXPECT_EQ(f[m], 0.0);
+  for (std::uint32_t v = m + 1; v < m + 5; ++v) EXPECT_TRUE(std::isfinite(f[v]) && f[v] > 0) << v;
+  EXPECT_NEAR(fin_solver->distance(std::vector{Source::atVertex(n)})[n + 1], 0.3, 1e-12);
+}
+
+// PrepareOptions::check_accuracy: where it runs, and what it finds on sharp
+// cones (test::sharpCones), whose heat distances miss the straight lines of
+// their unfolded fans.
 TEST(AccuracyCheck, RunsInItsRangeAndFindsTheHeatMethodsMisses) {
   PrepareOptions check;
   check.check_accuracy = true;
+  const std::uint32_t count = 25;  // 1825 vertices
+  const Mesh cones = test::sharpCones(count);
+  const AccuracyCheck found = HeatSolver::prepare(cones, check)->stats().accuracy;
+  EXPECT_TRUE(found.checked);
+  EXPECT_EQ(found.sources, 3u);
+  EXPECT_FALSE(found.within_bounds);
+  EXPECT_GT(found.mean_relative_error, 0.008);
+  // From rim vertices, against the unfolded chords.
+  const auto solver = HeatSolver::prepare(cones);
+  double worst = 0;
+  for (std::uint32_t k : {5u, 17u}) {
+    const std::uint32_t rim = test::kConeVertices * k + 1;
+    const Source s = Source::atVertex(rim);
+    const std::vector<double> d = solver->distance(std::span<const Source>(&s, 1));
+    for (std::uint32_t j = 1; j < test::kConeSides; ++j) {
+      const double truth = test::coneDistance(k, count, 0, j);
+      worst = std::max(worst, std::abs(d[rim + j] - truth) / truth);
+    }
+  }
+  EXPECT_GT(worst, 0.05);
+
+  // Separate triangles are tiny components, answered exactly: nothing is
+  // left to check, and the check passes.
   Mesh triangles;
   for (std::uint32_t k = 0; k < 400; ++k) {
     const double x = 10.0 * k, leg = 1.0 + k / 400.0;
     triangles.vertices.insert(triangles.vertices.end(), {{x, 0, 0}, {x + 1, 0, 0}, {x, leg, 0}});
     triangles.faces.push_back({3 * k, 3 * k + 1, 3 * k + 2});
   }
-  const AccuracyCheck found = HeatSolver::prepare(triangles, check)->stats().accuracy;
-  EXPECT_TRUE(found.checked);
-  EXPECT_EQ(found.sources, 3u);
-  EXPECT_FALSE(found.within_bounds);
-  // From the check's corners, against the side lengths themselves.
-  const auto solver = HeatSolver::prepare(triangles);
-  double worst = 0;
-  for (std::uint32_t k : {100u, 347u}) {
-    const Source s = Source::atVertex(3 * k);
-    const std::vector<double> d = solver->distance(std::span<const Source>(&s, 1));
-    const double leg = 1.0 + k / 400.0;
-    worst = std::max({worst, std::abs(d[3 * k + 1] - 1.0), std::abs(d[3 * k + 2] - leg) / leg});
-  }
-  EXPECT_GT(worst, 0.01);
-  EXPECT_GT(found.mean_relative_error, 0.008);
+  const AccuracyCheck tiny = HeatSolver::prepare(triangles, check)->stats().accuracy;
+  EXPECT_TRUE(tiny.checked);
+  EXPECT_EQ(tiny.sources, 0u);
+  EXPECT_TRUE(tiny.within_bounds) << tiny.mean_relative_error;
 
   // Out of its range, off, or for another Laplacian, it does not run.
   EXPECT_FALSE(HeatSolver::prepare(icosphere(3), check)->stats().accuracy.checked);  // 642
   EXPECT_FALSE(solver->stats().accuracy.checked);
   PrepareOptions cotan = check;
   cotan.laplacian = LaplacianKind::kCotan;
-  const AccuracyCheck none = HeatSolver::prepare(triangles, cotan)->stats().accuracy;
+  const AccuracyCheck none = HeatSolver::prepare(cones, cotan)->stats().accuracy;
   EXPECT_FALSE(none.checked);
   EXPECT_TRUE(none.within_bounds);
 }

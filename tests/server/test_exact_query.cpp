@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "../core/exact_meshes.h"
 #include "heatgeo/exact_geodesics.h"
 #include "heatgeo/generators.h"
 #include "heatgeo/io.h"
@@ -190,54 +191,51 @@ TEST(ExactQuery, TablesKeepTheExactLimits) {
   EXPECT_EQ(body["distances"][0][0].get<double>(), 0.0);
 }
 
-// `count` separate triangles, far apart, with legs 1 and 1 + k/count: the
-// heat method's normalized gradient is one vector per component, so it
-// cannot give both legs (on a right isosceles triangle it gives √½ for
-// both), while the exact distances from a corner are the side lengths.
-core::Mesh separateTriangles(std::uint32_t count) {
-  core::Mesh mesh;
-  for (std::uint32_t k = 0; k < count; ++k) {
-    const double x = 10.0 * k, leg = 1.0 + static_cast<double>(k) / count;
-    mesh.vertices.push_back({x, 0, 0});
-    mesh.vertices.push_back({x + 1, 0, 0});
-    mesh.vertices.push_back({x, leg, 0});
-    mesh.faces.push_back({3 * k, 3 * k + 1, 3 * k + 2});
-  }
-  return mesh;
-}
-
+// Sharp cones (test::sharpCones): the accuracy check finds the heat method
+// off their unfolded chords, so `auto` answers exactly.
 TEST(ExactQuery, AutoAnswersExactlyWhereTheAccuracyCheckFails) {
-  Fixture f({}, separateTriangles(400));
+  const std::uint32_t count = 25, k = 10, rim = test::kConeVertices * k + 1;
+  Fixture f({}, test::sharpCones(count));
   const json& acc = f.uploaded.at("accuracy");
   EXPECT_EQ(acc.at("checked"), true);
   EXPECT_EQ(acc.at("default_method"), "exact");
   EXPECT_EQ(acc.at("sources"), 3);
   EXPECT_GT(acc.at("heat_mean_relative_error").get<double>(), 0.008);
 
-  // k = 100: legs 1 and 1.25 from corner 300, hypotenuse √(1 + 1.25²) from 301.
-  const HttpResponse res = f.query(R"({"sources": [300]})");
+  const std::string from_rim = "{\"sources\": [" + std::to_string(rim) + "]}";
+  const HttpResponse res = f.query(from_rim);
   ASSERT_EQ(res.status, 200) << res.body;
   const json j = json::parse(res.body);
   EXPECT_EQ(j.at("method"), json({{"name", "exact"}, {"chosen_by", "auto"}}));
   const json& d = j.at("distances");
-  EXPECT_EQ(d.at(300).get<double>(), 0.0);
-  EXPECT_NEAR(d.at(301).get<double>(), 1.0, 1e-12);
-  EXPECT_NEAR(d.at(302).get<double>(), 1.25, 1e-12);
-  EXPECT_TRUE(d.at(0).is_null()) << d.at(0);  // another component: unreachable
+  EXPECT_EQ(d.at(rim).get<double>(), 0.0);
+  for (std::uint32_t i = 1; i < test::kConeSides; ++i) {
+    EXPECT_NEAR(d.at(rim + i).get<double>(), test::coneDistance(k, count, 0, i), 1e-9) << i;
+  }
+  EXPECT_TRUE(d.at(0).is_null()) << d.at(0);  // another cone: unreachable
 
-  // Asked for, the heat method answers, and misses the legs by more than 1%.
-  const json heat = json::parse(f.query(R"({"sources": [300], "method": "heat"})").body);
+  // Asked for, the heat method answers, and misses the chords by more than 5%.
+  const json heat =
+      json::parse(f.query(from_rim.substr(0, from_rim.size() - 1) + R"(, "method": "heat"})").body);
   EXPECT_EQ(heat.at("method").at("name"), "heat");
   EXPECT_EQ(heat.at("method").at("chosen_by"), "request");
-  const double h1 = heat.at("distances").at(301).get<double>();
-  const double h2 = heat.at("distances").at(302).get<double>();
-  EXPECT_GT(std::max(std::abs(h1 - 1.0), std::abs(h2 - 1.25) / 1.25), 0.01) << h1 << " " << h2;
+  double worst = 0;
+  for (std::uint32_t i = 1; i < test::kConeSides; ++i) {
+    const double truth = test::coneDistance(k, count, 0, i);
+    worst = std::max(worst, std::abs(heat.at("distances").at(rim + i).get<double>() - truth) / truth);
+  }
+  EXPECT_GT(worst, 0.05);
 
   // A table and a path follow the same default.
-  const json table = json::parse(f.query(R"({"sources": [301], "targets": [302]})", false, "table").body);
+  const std::string pair = "[" + std::to_string(rim + 3) + "], \"targets\": [" +
+                           std::to_string(rim + 40) + "]}";
+  const json table = json::parse(f.query("{\"sources\": " + pair, false, "table").body);
   EXPECT_EQ(table.at("method").at("chosen_by"), "auto");
-  EXPECT_NEAR(table.at("distances").at(0).at(0).get<double>(), std::sqrt(1 + 1.25 * 1.25), 1e-12);
-  const HttpResponse path = f.query(R"({"source": 300, "targets": [302]})", false, "path");
+  EXPECT_NEAR(table.at("distances").at(0).at(0).get<double>(), test::coneDistance(k, count, 3, 40),
+              1e-9);
+  const HttpResponse path = f.query("{\"source\": " + std::to_string(rim) + ", \"targets\": [" +
+                                        std::to_string(rim + 36) + "]}",
+                                    false, "path");
   ASSERT_EQ(path.status, 200) << path.body;
   EXPECT_EQ(json::parse(path.body).at("method").at("name"), "exact");
 }
@@ -270,7 +268,7 @@ TEST(ExactQuery, AutoKeepsTheHeatMethodWhereTheCheckPasses) {
   // Under --exact-max-vertices auto cannot answer exactly: the default is heat.
   Limits small;
   small.exact_max_vertices = 1000;
-  Fixture g(small, separateTriangles(400));
+  Fixture g(small, test::sharpCones(25));
   EXPECT_EQ(g.uploaded.at("accuracy").at("default_method"), "heat");
   EXPECT_EQ(json::parse(g.query(R"({"sources": [0]})").body).at("method").at("name"), "heat");
 }

@@ -162,10 +162,12 @@ struct Source {
 };
 
 // PrepareOptions::check_accuracy's measurement: heat distances against exact
-// ones from tuning::kAccuracyCheckSources vertices spread over the mesh (as
-// bench/accuracy.sh measures: mean relative error over the vertices the
-// source reaches, averaged over the sources; the largest absolute error over
-// the largest exact distance, both over all the sources).
+// ones from tuning::kAccuracyCheckSources vertices spread over those the heat
+// method answers (none on a component answered exactly; no source when
+// every component is), as bench/accuracy.sh measures: mean relative error
+// over the vertices the source reaches, averaged over the sources; the
+// largest absolute error over the largest exact distance, both over all
+// the sources.
 struct AccuracyCheck {
   bool checked = false;  // the mesh was in the check's range and it ran
   std::size_t sources = 0;

@@ -13,16 +13,25 @@
 
 namespace heatgeo::core::heat {
 
-AccuracyCheck checkAccuracy(const HeatSolver& solver) {
+AccuracyCheck checkAccuracy(const HeatSolver& solver, const TinyComponents* tiny) {
   const auto start = std::chrono::steady_clock::now();
   AccuracyCheck check;
   const std::size_t n = solver.numVertices();
+  // The sources are spread over the vertices the heat method answers: a
+  // source on a tiny component gets exact distances, and would hide the
+  // heat method's error elsewhere.
+  std::vector<std::uint32_t> heat_vertices;
+  for (std::uint32_t v = 0; v < n; ++v) {
+    if (tiny == nullptr || !tiny->contains(v)) heat_vertices.push_back(v);
+  }
+  const std::size_t sources = heat_vertices.empty() ? 0 : tuning::kAccuracyCheckSources;
   const ExactGeodesics exact(solver.mesh());
   constexpr double kGolden = 0.6180339887498949;  // 1/φ: a low-discrepancy spread
   double mean_sum = 0, largest = 0, worst = 0;
-  for (std::size_t k = 0; k < tuning::kAccuracyCheckSources; ++k) {
+  for (std::size_t k = 0; k < sources; ++k) {
     const double at = std::fmod(0.25 + kGolden * static_cast<double>(k), 1.0);
-    const auto v = static_cast<std::uint32_t>(at * static_cast<double>(n - 1));
+    const std::uint32_t v = heat_vertices[static_cast<std::size_t>(
+        at * static_cast<double>(heat_vertices.size() - 1))];
     const Source source[] = {Source::atVertex(v)};
     const std::vector<double> truth = exact.distance(source);
     const std::vector<double> heat = solver.distance(source);
@@ -42,7 +51,7 @@ AccuracyCheck checkAccuracy(const HeatSolver& solver) {
     ++check.sources;
   }
   check.checked = true;
-  check.mean_relative_error = mean_sum / static_cast<double>(check.sources);
+  check.mean_relative_error = sources ? mean_sum / static_cast<double>(check.sources) : 0.0;
   check.max_error = largest > 0 ? worst / largest : 0.0;
   check.within_bounds = check.within_bounds &&
                         check.mean_relative_error <= tuning::kAccuracyCheckMeanBound &&

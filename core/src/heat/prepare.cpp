@@ -560,6 +560,7 @@ std::size_t countBytes(const Impl& impl) {
   bytes += impl.heat_mass.size() * sizeof(double);
   bytes += impl.rank.size() * sizeof(std::uint32_t);
   bytes += impl.locator ? impl.locator->bytesHeld() : impl.cloud_index->bytesHeld();
+  if (impl.tiny) bytes += impl.tiny->bytesHeld();
   return bytes + sizeof(Impl);
 }
 
@@ -665,6 +666,7 @@ std::shared_ptr<HeatSolver> HeatSolver::prepareOn(const Mesh& input, const Mesh&
     impl->cloud_index = std::make_unique<detail::PointIndex>(impl->input.vertices);
   } else {
     impl->locator = std::make_unique<SurfaceLocator>(impl->input, impl->default_threads);
+    impl->tiny = heat::TinyComponents::find(impl->input);
   }
   impl->stats.locator_ms = msSince(locator_start);
 
@@ -731,7 +733,7 @@ std::shared_ptr<HeatSolver> HeatSolver::prepareOn(const Mesh& input, const Mesh&
                      n >= tuning::kAccuracyCheckMinVertices &&
                      n <= tuning::kAccuracyCheckMaxVertices;
   auto solver = std::shared_ptr<HeatSolver>(new HeatSolver(std::move(impl)));
-  if (check) solver->impl_->stats.accuracy = heat::checkAccuracy(*solver);
+  if (check) solver->impl_->stats.accuracy = heat::checkAccuracy(*solver, solver->impl_->tiny.get());
   solver->impl_->stats.prepare_ms = msSince(start);
   progress(PreparePhase::kDone);
   return solver;

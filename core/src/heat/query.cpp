@@ -297,6 +297,7 @@ std::vector<std::vector<double>> HeatSolver::distanceBatch(
   if (sets.empty()) return out;
   const unsigned threads = options.threads != 0 ? options.threads : impl_->default_threads;
   runChunks(*impl_, sets, ChunkSink{out, {}, nullptr}, threads, start, timing);
+  if (impl_->tiny) impl_->tiny->patchFields(impl_->input, sets, out);
   return out;
 }
 
@@ -326,6 +327,7 @@ std::vector<double> HeatSolver::distanceTable(std::span<const std::vector<Source
   if (sets.empty() || targets.empty()) return table;
   const unsigned threads = options.threads != 0 ? options.threads : impl_->default_threads;
   runChunks(*impl_, sets, ChunkSink{{}, at, table.data()}, threads, start, timing);
+  if (impl_->tiny) impl_->tiny->patchTable(impl_->input, sets, snapped, table.data());
   return table;
 }
 

@@ -27,6 +27,7 @@
 #include "heatgeo/operators.h"
 #include "heatgeo/surface_locator.h"
 #include "../pointcloud/point_index.h"
+#include "tiny_components.h"
 #include "heatgeo/topology.h"
 #include "tuning.h"
 #include "work_pool.h"
@@ -91,6 +92,8 @@ struct HeatSolver::Impl {
   // point cloud instead, its nearest point (positions snap to it).
   std::unique_ptr<SurfaceLocator> locator;
   std::unique_ptr<detail::PointIndex> cloud_index;
+  // Components answered exactly (tiny_components.h); null when none.
+  std::unique_ptr<heat::TinyComponents> tiny;
   // The operators' faces, in query order, when they differ from `faces`
   // (intrinsic Delaunay, or the input's relabeled).
   std::vector<Triangle> intrinsic_faces;
@@ -285,7 +288,7 @@ std::size_t mergeCongruentFaces(const EdgeLengths& lengths, std::size_t n,
 
 // PrepareOptions::check_accuracy's measurement on a prepared solver
 // (accuracy_check.cpp).
-AccuracyCheck checkAccuracy(const HeatSolver& solver);
+AccuracyCheck checkAccuracy(const HeatSolver& solver, const TinyComponents* tiny);
 
 }  // namespace heat
 
