@@ -10,19 +10,25 @@
 //   exact_<k>.txt   CGAL's exact distance on the mesh from source k, per point
 //   heatgeo_<k>.txt heatgeo's distance on the cloud from source k, per point
 // and, for the clean case only, mesh_<k>.txt: heatgeo's default on the mesh
-// itself, for reference. A peer (bench/peers/gc_cloud.cpp) reads the same
+// itself, for reference, and cut_<k>.txt: the cloud without its shortcuts
+// (findShortcuts), which tells how much of its error they are. A peer (bench/peers/gc_cloud.cpp) reads the same
 // points and sources; bench/cloud_accuracy_doc.py compares every file with
-// the exact one. One JSON line per case on stdout (sizes and timings).
+// the exact one. One JSON line per case on stdout (sizes, timings, and the
+// clean case's shortcut count).
 //
 //   bench_cloud_accuracy --out DIR [--sources N] [--noise F] [--seed S]
 //                        [--noise-seeds N] [--time-factor F] MESH_FILE...
 // One draw of noise moves a small cloud's error by up to a factor of two,
 // so the noisy error is read as the mean over several (default 5, S = 1).
 // --time-factor sets the clouds' PrepareOptions::time_factor (default 1), for sweeps.
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <memory>
+#include <queue>
 #include <random>
 #include <string>
 #include <vector>
@@ -72,6 +78,94 @@ struct Options {
   double time_factor = 1.0;  // the clouds' PrepareOptions::time_factor (a sweep's)
   std::vector<std::string> meshes;
 };
+
+// The cloud's shortcuts: edges of its local triangulations whose ends are
+// more than kShortcutRatio times farther apart along the mesh's edges than
+// in space (two parts of the surface closer than the cloud can tell apart).
+// Edge paths overestimate geodesics by a few tens of percent at most, so
+// the ratio is one no true neighbour comes near.
+constexpr double kShortcutRatio = 5.0;
+struct Shortcuts {
+  std::size_t edges = 0;
+  // The cloud's triangulation without the faces on a shortcut edge: what
+  // the cloud would give were its parts told apart.
+  std::shared_ptr<CloudTriangulation> cut;
+};
+Shortcuts findShortcuts(const Mesh& mesh) {
+  const std::size_t n = mesh.numVertices();
+  std::vector<std::vector<std::pair<std::uint32_t, double>>> adjacent(n);
+  auto length = [&](std::uint32_t a, std::uint32_t b) {
+    const Vec3 &p = mesh.vertices[a], &q = mesh.vertices[b];
+    return std::hypot(p[0] - q[0], p[1] - q[1], p[2] - q[2]);
+  };
+  for (const Triangle& f : mesh.faces) {
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t a = f[k], b = f[(k + 1) % 3];
+      adjacent[a].emplace_back(b, length(a, b));
+      adjacent[b].emplace_back(a, length(a, b));
+    }
+  }
+  std::vector<std::vector<std::uint32_t>> soup_neighbors(n);
+  const auto cloud = triangulateCloud(Mesh{mesh.vertices, {}}, 2);
+  for (const Triangle& f : cloud->soup.faces) {
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t a = std::min(f[k], f[(k + 1) % 3]), b = std::max(f[k], f[(k + 1) % 3]);
+      soup_neighbors[a].push_back(b);
+    }
+  }
+  // Dijkstra from each point over the mesh's edges, to the bound its
+  // soup edges set; a soup neighbour not reached within it is a shortcut.
+  std::vector<double> dist(n, INFINITY);
+  std::vector<std::uint32_t> touched;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> shortcut_edges;
+  for (std::uint32_t a = 0; a < n; ++a) {
+    auto& nb = soup_neighbors[a];
+    std::sort(nb.begin(), nb.end());
+    nb.erase(std::unique(nb.begin(), nb.end()), nb.end());
+    if (nb.empty()) continue;
+    double bound = 0;
+    for (std::uint32_t b : nb) bound = std::max(bound, kShortcutRatio * length(a, b));
+    using Item = std::pair<double, std::uint32_t>;
+    std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+    dist[a] = 0;
+    touched.push_back(a);
+    queue.push({0.0, a});
+    while (!queue.empty()) {
+      const auto [d, v] = queue.top();
+      queue.pop();
+      if (d > dist[v] || d > bound) continue;
+      for (const auto& [w, l] : adjacent[v]) {
+        if (d + l < dist[w]) {
+          if (std::isinf(dist[w])) touched.push_back(w);
+          dist[w] = d + l;
+          queue.push({dist[w], w});
+        }
+      }
+    }
+    for (std::uint32_t b : nb) {
+      if (dist[b] > kShortcutRatio * length(a, b)) shortcut_edges.emplace_back(a, b);
+    }
+    for (std::uint32_t v : touched) dist[v] = INFINITY;
+    touched.clear();
+  }
+  // shortcut_edges is sorted: by a, then by b within each sorted list.
+  Shortcuts out{shortcut_edges.size(), std::make_shared<CloudTriangulation>(*cloud)};
+  auto& faces = out.cut->soup.faces;
+  faces.erase(std::remove_if(faces.begin(), faces.end(),
+                             [&](const Triangle& f) {
+                               for (int k = 0; k < 3; ++k) {
+                                 const std::pair<std::uint32_t, std::uint32_t> e =
+                                     std::minmax(f[k], f[(k + 1) % 3]);
+                                 if (std::binary_search(shortcut_edges.begin(),
+                                                        shortcut_edges.end(), e)) {
+                                   return true;
+                                 }
+                               }
+                               return false;
+                             }),
+              faces.end());
+  return out;
+}
 
 // Prepares `solver_input` (a cloud or the mesh), answers every source and
 // writes prefix_<k>.txt; returns {prepare_ms, mean query_ms}.
@@ -129,13 +223,21 @@ void runMesh(const Options& o, const std::string& file) {
     cloud_options.time_factor = o.time_factor;
     const auto [prepare_ms, query_ms] =
         solveAll(Mesh{points, {}}, sources, dir, "heatgeo", cloud_options);
-    if (!noisy) solveAll(mesh, sources, dir, "mesh");
+    std::size_t shortcuts = 0;
+    if (!noisy) {
+      solveAll(mesh, sources, dir, "mesh");
+      const Shortcuts found = findShortcuts(mesh);
+      shortcuts = found.edges;
+      PrepareOptions cut_options = cloud_options;
+      cut_options.cloud = found.cut;
+      solveAll(Mesh{points, {}}, sources, dir, "cut", cut_options);
+    }
     std::printf(
         "{\"case\": \"%s\", \"mesh\": \"%s\", \"noisy\": %s, \"points\": %zu, "
         "\"spacing\": %.6g, \"noise_sigma\": %.6g, \"sources\": %d, \"prepare_ms\": %.3f, "
-        "\"query_ms\": %.3f}\n",
+        "\"query_ms\": %.3f, \"shortcuts\": %zu}\n",
         name.c_str(), fs::path(file).filename().c_str(), noisy ? "true" : "false", n, spacing,
-        noisy ? o.noise * spacing : 0.0, o.sources, prepare_ms, query_ms);
+        noisy ? o.noise * spacing : 0.0, o.sources, prepare_ms, query_ms, shortcuts);
     std::fflush(stdout);
   }
 }

@@ -22,7 +22,7 @@ import pathlib
 
 from gendoc import replace_block
 
-METHODS = ("heatgeo", "gc", "mesh")
+METHODS = ("heatgeo", "gc", "mesh", "cut")
 
 
 def read(path):
@@ -72,6 +72,10 @@ def mism(s):
     return "–" if s is None else str(s["mismatched"])
 
 
+def cut_off(s):
+    return f" ({s['mismatched']} mismatched)" if s and s["mismatched"] else ""
+
+
 def ratio(noisy, clean):
     if noisy is None or clean is None or clean["mean_relative"] == 0:
         return "–"
@@ -112,18 +116,20 @@ def main():
             # from older clouds is removed by cloud_accuracy.sh).
             use = m != "gc" or f"{stem}-clean" in peer
             row[m] = stats(clean, m) if use else None
-            if m != "mesh":
+            if m not in ("mesh", "cut"):
                 row[m + "_noise"] = mean_stats(noisy, m) if use else None
         row["prepare_ms"] = {"heatgeo": r["prepare_ms"],
                              "gc": peer.get(f"{stem}-clean", {}).get("prepare_ms")}
         row["noise_sigma"] = by_case[noisy[0].name]["noise_sigma"]
         row["noise_seeds"] = len(noisy)
+        row["shortcuts"] = r.get("shortcuts")
         rows.append(row)
         out.append(f"| {r['mesh']} | {r['points']} | {pct(row['mesh'])} | {pct(row['heatgeo'])} | "
                    f"{pct(row['heatgeo_noise'])} | {ratio(row['heatgeo_noise'], row['heatgeo'])} | "
                    f"{pct(row['gc'])} | {pct(row['gc_noise'])} | "
                    f"{ratio(row['gc_noise'], row['gc'])} | {mism(row['heatgeo'])} | "
-                   f"{mism(row['gc'])} |")
+                   f"{mism(row['gc'])} | {row['shortcuts'] if row['shortcuts'] is not None else '–'} | "
+                   f"{pct(row['cut'])}{cut_off(row['cut'])} |")
     sources = runs[0]["sources"] if runs else 0
     seeds = rows[0]["noise_seeds"] if rows else 0
     body = [
@@ -136,10 +142,15 @@ def main():
         "geometry-central's PointCloudHeatSolver (k = 30, t = h²) on the same points and "
         "sources" + ("" if peer else " (not run: bench/clouds-peer.sh)") + ". `mismatched`: "
         "points whose answer is finite where the exact distance is not (another component "
-        "reached through the cloud) or the reverse, summed over the sources.", "",
+        "reached through the cloud) or the reverse, summed over the sources. `shortcuts`: "
+        "edges of the cloud's local triangulations whose ends are more than 5 times farther "
+        "apart along the mesh's edges than in space (parts of the surface closer than the "
+        "cloud can tell apart); `cut`: the clean cloud with the faces on those edges taken "
+        "out, which only the mesh can tell (points it cuts off count as mismatched, not in "
+        "the mean).", "",
         "| mesh | points | mesh | heatgeo cloud | heatgeo + noise | × | gc cloud | gc + noise | × "
-        "| mismatched heatgeo | mismatched gc |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| mismatched heatgeo | mismatched gc | shortcuts | cut |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ] + out
     replace_block(a.doc, "cloud-accuracy", "\n".join(body))
     if a.json:
