@@ -75,6 +75,10 @@ constexpr double kRefinedTimeScale = 0.15;
 // 3.12% with 16 here, 0.62% with 64), while window propagation on it takes
 // microseconds (docs/accuracy.md#tiny-components).
 constexpr std::size_t kExactComponentFaces = 64;
+// Those components share an exact solver per this many faces: one each cost
+// 810 bytes a face on a soup of separate triangles (the heat method's own:
+// 580), while a query's set-up on a group this size stays microseconds.
+constexpr std::size_t kExactGroupFaces = 4096;
 // PrepareOptions::check_accuracy's range: from the meshes kAuto always
 // refines, up to where three exact runs cost about a tenth of a second each
 // (bench/exact.sh: 80-200 ms at 5-6k vertices) against 1-3 s of prepare.

@@ -9,6 +9,7 @@
 #include <numeric>
 
 #include "heatgeo/error.h"
+#include "heatgeo/mesh.h"
 #include "tuning.h"
 
 namespace heatgeo::core::heat {
@@ -49,57 +50,79 @@ std::unique_ptr<TinyComponents> TinyComponents::find(const Mesh& mesh) {
       if (a != b) parent[std::max(a, b)] = std::min(a, b);
     }
   }
+  // Each tiny component's faces, in the mesh's indices.
   std::vector<std::uint32_t> faces_of(n, 0);
   for (const Triangle& f : mesh.faces) ++faces_of[findRoot(parent, f[0])];
+  std::vector<std::int32_t> component_of_root(n, -1);
+  std::vector<std::vector<std::uint32_t>> components;  // face indices
+  for (std::size_t fi = 0; fi < mesh.faces.size(); ++fi) {
+    const std::uint32_t root = findRoot(parent, mesh.faces[fi][0]);
+    if (faces_of[root] > tuning::kExactComponentFaces) continue;
+    if (component_of_root[root] < 0) {
+      component_of_root[root] = static_cast<std::int32_t>(components.size());
+      components.emplace_back();
+    }
+    components[static_cast<std::size_t>(component_of_root[root])].push_back(
+        static_cast<std::uint32_t>(fi));
+  }
+  if (components.empty()) return nullptr;
+  // Components go into groups of up to tuning::kExactGroupFaces faces, one
+  // exact solver each: one per component would cost more than the heat
+  // method's own bytes on a soup of separate triangles.
   auto out = std::make_unique<TinyComponents>();
   out->part_of_.assign(n, -1);
   out->local_of_.assign(n, 0);
-  std::vector<std::int32_t> part_of_root(n, -1);
-  std::vector<Mesh> meshes;
-  for (std::size_t fi = 0; fi < mesh.faces.size(); ++fi) {
-    const Triangle& f = mesh.faces[fi];
-    const std::uint32_t root = findRoot(parent, f[0]);
-    if (faces_of[root] > tuning::kExactComponentFaces) continue;
-    if (part_of_root[root] < 0) {
-      part_of_root[root] = static_cast<std::int32_t>(out->parts_.size());
+  out->local_face_.assign(mesh.faces.size(), 0);
+  Mesh group;
+  auto close = [&] {
+    if (group.faces.empty()) return;
+    out->parts_.back().exact = std::make_unique<ExactGeodesics>(group);
+    group = Mesh{};
+  };
+  for (const auto& faces : components) {
+    Mesh alone;  // the component by itself, to check it
+    std::vector<std::uint32_t> local(0);
+    for (std::uint32_t fi : faces) {
+      Triangle t{};
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t v = mesh.faces[fi][k];
+        auto it = std::find(local.begin(), local.end(), v);
+        if (it == local.end()) {
+          local.push_back(v);
+          alone.vertices.push_back(mesh.vertices[v]);
+          it = local.end() - 1;
+        }
+        t[k] = static_cast<std::uint32_t>(it - local.begin());
+      }
+      alone.faces.push_back(t);
+    }
+    // Only edge-manifold parts the exact method takes: it treats an edge of
+    // three faces as a boundary of each, where the tufted cover crosses it.
+    if (!edgeManifold(alone)) continue;
+    try {
+      validateMesh(alone);
+    } catch (const Error&) {  // the heat method's answer stays
+      continue;
+    }
+    if (out->parts_.empty() || group.faces.size() + faces.size() > tuning::kExactGroupFaces) {
+      close();
       out->parts_.emplace_back();
-      meshes.emplace_back();
     }
-    const auto p = static_cast<std::size_t>(part_of_root[root]);
-    Triangle local{};
-    for (int k = 0; k < 3; ++k) {
-      const std::uint32_t v = f[k];
-      if (out->part_of_[v] < 0) {
-        out->part_of_[v] = part_of_root[root];
-        out->local_of_[v] = static_cast<std::uint32_t>(out->parts_[p].vertices.size());
-        out->parts_[p].vertices.push_back(v);
-        meshes[p].vertices.push_back(mesh.vertices[v]);
-      }
-      local[k] = out->local_of_[v];
+    Part& part = out->parts_.back();
+    const auto base = static_cast<std::uint32_t>(group.vertices.size());
+    for (std::uint32_t v : local) {
+      out->part_of_[v] = static_cast<std::int32_t>(out->parts_.size() - 1);
+      out->local_of_[v] = static_cast<std::uint32_t>(part.vertices.size());
+      part.vertices.push_back(v);
     }
-    if (out->local_face_.empty()) out->local_face_.assign(mesh.faces.size(), 0);
-    out->local_face_[fi] = static_cast<std::uint32_t>(meshes[p].faces.size());
-    meshes[p].faces.push_back(local);
+    group.vertices.insert(group.vertices.end(), alone.vertices.begin(), alone.vertices.end());
+    for (std::size_t j = 0; j < faces.size(); ++j) {
+      out->local_face_[faces[j]] = static_cast<std::uint32_t>(group.faces.size());
+      const Triangle& t = alone.faces[j];
+      group.faces.push_back({base + t[0], base + t[1], base + t[2]});
+    }
   }
-  // Only edge-manifold parts the exact method takes: it treats an edge of
-  // three faces as a boundary of each, where the tufted cover crosses it.
-  std::size_t kept = 0;
-  for (std::size_t p = 0; p < out->parts_.size(); ++p) {
-    Part& part = out->parts_[p];
-    if (edgeManifold(meshes[p])) {
-      try {
-        part.exact = std::make_unique<ExactGeodesics>(meshes[p]);
-      } catch (const Error&) {  // fails validateMesh: the heat method's answer stays
-      }
-    }
-    for (std::uint32_t v : part.vertices) {
-      out->part_of_[v] = part.exact ? static_cast<std::int32_t>(kept) : -1;
-    }
-    if (!part.exact) continue;
-    if (kept != p) out->parts_[kept] = std::move(part);
-    ++kept;
-  }
-  out->parts_.resize(kept);
+  close();
   if (out->parts_.empty()) return nullptr;
   return out;
 }

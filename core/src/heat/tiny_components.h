@@ -33,24 +33,27 @@ class TinyComponents {
   void patchTable(const Mesh& mesh, std::span<const std::vector<Source>> sets,
                   std::span<const Source> targets, double* table) const;
 
-  std::size_t count() const { return parts_.size(); }
   // Whether vertex v is on one of these components (answered exactly).
   bool contains(std::uint32_t v) const { return part_of_[v] >= 0; }
   std::size_t bytesHeld() const;
 
  private:
+  // A group of whole tiny components under one exact solver (up to
+  // tuning::kExactGroupFaces faces). Its components are disjoint, so a
+  // source reaches only its own, and the others' infinities are what the
+  // heat method gives them too.
   struct Part {
     std::vector<std::uint32_t> vertices;  // local index -> the mesh's vertex
     std::unique_ptr<ExactGeodesics> exact;
   };
-  // Per set, the exact field of every part its sources touch (part, field).
+  // Per set, the exact field of every group its sources touch (group, field).
   std::vector<std::pair<std::int32_t, std::vector<double>>> fieldsOf(
       const Mesh& mesh, const std::vector<Source>& set) const;
 
   std::vector<Part> parts_;
-  std::vector<std::int32_t> part_of_;    // per vertex: its tiny part, or -1
-  std::vector<std::uint32_t> local_of_;  // per vertex of a tiny part: its local index
-  std::vector<std::uint32_t> local_face_;  // per face of a tiny part: its local index
+  std::vector<std::int32_t> part_of_;    // per vertex: its group, or -1
+  std::vector<std::uint32_t> local_of_;  // per vertex of a group: its index there
+  std::vector<std::uint32_t> local_face_;  // per face of a group: its index there
 };
 
 }  // namespace heatgeo::core::heat
