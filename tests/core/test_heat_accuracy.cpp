@@ -221,6 +221,29 @@ TEST(TinyComponents, AnsweredExactlyBesideALargeOne) {
   EXPECT_NEAR(fin_solver->distance(std::vector{Source::atVertex(n)})[n + 1], 0.3, 1e-12);
 }
 
+// More tiny components than one exact solver takes (tuning::kExactGroupFaces):
+// a set with a source in each of two groups gets both triangles' sides, and
+// every other triangle stays unreachable.
+TEST(TinyComponents, SetsAcrossGroups) {
+  Mesh soup;
+  const std::uint32_t count = 5000;
+  for (std::uint32_t k = 0; k < count; ++k) {
+    const double x = 3.0 * (k % 100), y = 3.0 * (k / 100);
+    soup.vertices.insert(soup.vertices.end(), {{x, y, 0}, {x + 1, y, 0}, {x, y + 1.5, 0}});
+    soup.faces.push_back({3 * k, 3 * k + 1, 3 * k + 2});
+  }
+  const auto solver = HeatSolver::prepare(soup);
+  const std::vector<std::vector<Source>> sets{{Source::atVertex(30), Source::atVertex(3 * 4500 + 2)}};
+  const std::vector<double> d = solver->distanceBatch(sets)[0];
+  EXPECT_NEAR(d[31], 1.0, 1e-12);
+  EXPECT_NEAR(d[32], 1.5, 1e-12);
+  EXPECT_NEAR(d[3 * 4500], 1.5, 1e-12);
+  EXPECT_NEAR(d[3 * 4500 + 1], std::hypot(1.0, 1.5), 1e-12);
+  std::size_t reached = 0;
+  for (double v : d) reached += std::isfinite(v);
+  EXPECT_EQ(reached, 6u);
+}
+
 // PrepareOptions::check_accuracy: where it runs, and what it finds on sharp
 // cones (test::sharpCones), whose heat distances miss the straight lines of
 // their unfolded fans.
