@@ -208,16 +208,17 @@ class Flipper {
     const double kl = std::hypot(xk - xl, yk - yl);
     if (!(kl > 0) || !std::isfinite(kl)) return false;
 
-    const Slot s_h2 = slotOf(he, h2);  // k→i
-    const Slot s_t1 = slotOf(he, t1);  // i→l
-    const Slot s_t2 = slotOf(he, t2);  // l→j
-    const Slot s_h1 = slotOf(he, h1);  // j→k
-    const std::size_t fa = h - h % 3, fb = t - t % 3;
-    // A' = (k, i, l): k→i, i→l, l→k.   B' = (l, j, k): l→j, j→k, k→l.
-    put(he, fa + 0, s_h2);
-    put(he, fa + 1, s_t1);
-    put(he, fb + 0, s_t2);
-    put(he, fb + 1, s_h1);
+    // A' = (k, i, l): k→i, i→l, l→k.   B' = (l, j, k): l→j, j→k, k→l. With a loop
+    // (k = l) two moved halfedges can be glued to each other: link their new places.
+    const std::size_t fa = h - h % 3, fb = t - t % 3, from[4] = {h2, t1, t2, h1},
+                      to[4] = {fa, fa + 1, fb, fb + 1};
+    Slot moved[4];
+    for (int m = 0; m < 4; ++m) {
+      moved[m] = slotOf(he, from[m]);
+      const std::size_t* q = std::find(from, from + 4, static_cast<std::size_t>(moved[m].twin));
+      if (moved[m].twin >= 0 && q != from + 4) moved[m].twin = std::int64_t(to[q - from]);
+    }
+    for (int m = 0; m < 4; ++m) put(he, to[m], moved[m]);
     he.tail[fa + 2] = l;
     he.tail[fb + 2] = k;
     he.length[fa + 2] = he.length[fb + 2] = kl;

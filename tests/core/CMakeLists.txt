@@ -1,8 +1,10 @@
 heatgeo_add_test(test_core_operators SOURCES test_operators.cpp test_topology.cpp test_generators.cpp test_cholesky.cpp
+                 test_glued_flips.cpp
                  test_work_pool.cpp NO_PROCESS_INIT)
-# test_cholesky.cpp and test_work_pool.cpp hold internal pieces (the Cholesky
-# wrapper, the work-matrix pool) to account directly. Without the process
-# set-up: the factors' results must not depend on it.
+# test_cholesky.cpp, test_glued_flips.cpp and test_work_pool.cpp hold internal
+# pieces (the Cholesky wrapper, the flips' halfedges, the work-matrix pool) to
+# account directly. Without the process set-up: the factors' results must not
+# depend on it.
 target_include_directories(test_core_operators PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
 heatgeo_add_test(test_core_heat SOURCES test_heat_solver.cpp test_locator.cpp test_heat_accuracy.cpp test_far_field.cpp test_intrinsic.cpp test_refine.cpp
                  test_prepare_progress.cpp test_tufted.cpp test_point_cloud.cpp

@@ -4,6 +4,7 @@
 // versions of a sphere against great-circle distances.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -150,6 +151,18 @@ TEST(Tufted, LoopFlipsCloseAnObtusePocket) {
   }
   // The flip keeps the cover's area: twice the triangle's (√3/2 · 1/2).
   EXPECT_NEAR(area, 2 * s * 0.5, 1e-9);
+  // Both sides the flip moves were glued front to back, to each other:
+  // every face's edges are still listed for the operators' sparsity
+  // pattern (a side left out makes a factorization drop its entry).
+  for (const Triangle& t : looped.faces) {
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t a = std::min(t[k], t[(k + 1) % 3]), b = std::max(t[k], t[(k + 1) % 3]);
+      if (a == b) continue;  // the loop: no off-diagonal entry
+      const std::uint64_t key = (std::uint64_t{a} << 32) | b;
+      EXPECT_NE(std::find(looped.edges.begin(), looped.edges.end(), key), looped.edges.end())
+          << a << "-" << b;
+    }
+  }
   // Operators on the looped cover: the loop carries no weight, L·1 = 0.
   Mesh cover{mesh.vertices, looped.faces};
   const SparseMatrix lap = cotanLaplacian(cover, looped.lengths);
