@@ -176,19 +176,28 @@ class RollingRestart(unittest.TestCase):
             self.assertEqual(load.failures, [])
             self.assertGreater(len(load.answers), 100)
             # Every answer came from the owner, or from a stand-in while the
-            # owner was away (from its SIGTERM until nginx tried it again).
+            # owner was away: from its SIGTERM until nginx had it back.
+            # nginx keeps a failed replica out for fail_timeout, counted in
+            # whole seconds from its last failure (a second either side: up
+            # to 2 s more), which is up to a second before the replica is
+            # back; then it sends the replica one request, and the others go
+            # to the stand-in until that one is answered, which is the
+            # owner's first query of a mesh it loads again from the shared
+            # store (3.2 s on a loaded machine). The bound holds the time
+            # sent, not the time answered, which a loaded machine can delay.
+            def owner_back(name):
+                ready = away[name][1]
+                returned = min((t for _, t, _, by in load.answers if by == name and t > ready),
+                               default=ready)
+                return max(ready + FAIL_TIMEOUT_S + 3, returned)
+            window_end = {r.name: owner_back(r.name) for r in cluster.replicas}
             served_since_restart = {r.name: set() for r in cluster.replicas}
             for sent, t, mid, by in load.answers:
                 if by != owner[mid]:
                     start, back = away[owner[mid]]
-                    # nginx keeps a failed replica out for fail_timeout, counted
-                    # in whole seconds from its last failure (a second either
-                    # side: up to 2 s more), which is up to a second before
-                    # the replica is back. It routes a request when it gets
-                    # it: the bound holds the time sent, not the time answered,
-                    # which a loaded machine can delay.
-                    self.assertTrue(start <= t and sent <= back + FAIL_TIMEOUT_S + 3,
-                                    (mid, by, sent - start, t - start, back - start))
+                    self.assertTrue(start <= t and sent <= window_end[owner[mid]],
+                                    (mid, by, sent - start, t - start, back - start,
+                                     window_end[owner[mid]] - start))
                 if t > away[by][1]:
                     served_since_restart[by].add(mid)
             # Each replica prepared, since its restart, exactly the meshes it
@@ -203,8 +212,7 @@ class RollingRestart(unittest.TestCase):
                 ready = away[r.name][1]
                 self.assertLessEqual(served_since_restart[r.name],
                                      {m for m in owner if owner[m] == r.name} |
-                                     {m for m in owner
-                                      if away[owner[m]][1] + FAIL_TIMEOUT_S + 3 > ready}, r.name)
+                                     {m for m in owner if window_end[owner[m]] > ready}, r.name)
 
 
 if __name__ == "__main__":
