@@ -6,33 +6,21 @@
 #include <array>
 #include <cmath>
 #include <limits>
-#include <numeric>
 
 #include "heatgeo/error.h"
 #include "heatgeo/mesh.h"
+#include "heatgeo/topology.h"
 #include "tuning.h"
 
 namespace heatgeo::core::heat {
 
 namespace {
 
-std::uint32_t findRoot(std::vector<std::uint32_t>& parent, std::uint32_t v) {
-  while (parent[v] != v) {
-    parent[v] = parent[parent[v]];
-    v = parent[v];
-  }
-  return v;
-}
-
 // Whether no edge of `mesh` has more than two faces.
 bool edgeManifold(const Mesh& mesh) {
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
-  for (const Triangle& f : mesh.faces) {
-    for (int k = 0; k < 3; ++k) edges.emplace_back(std::minmax(f[k], f[(k + 1) % 3]));
-  }
-  std::sort(edges.begin(), edges.end());
-  for (std::size_t i = 2; i < edges.size(); ++i) {
-    if (edges[i] == edges[i - 2]) return false;
+  const std::vector<std::uint64_t> keys = sortedEdgeKeys(mesh.faces);
+  for (std::size_t i = 2; i < keys.size(); ++i) {
+    if (keys[i] == keys[i - 2]) return false;
   }
   return true;
 }
@@ -42,27 +30,20 @@ bool edgeManifold(const Mesh& mesh) {
 std::unique_ptr<TinyComponents> TinyComponents::find(const Mesh& mesh) {
   const std::size_t n = mesh.vertices.size();
   if (mesh.faces.empty()) return nullptr;
-  std::vector<std::uint32_t> parent(n);
-  std::iota(parent.begin(), parent.end(), 0u);
-  for (const Triangle& f : mesh.faces) {
-    for (int k = 1; k < 3; ++k) {
-      const std::uint32_t a = findRoot(parent, f[0]), b = findRoot(parent, f[k]);
-      if (a != b) parent[std::max(a, b)] = std::min(a, b);
-    }
-  }
   // Each tiny component's faces, in the mesh's indices.
-  std::vector<std::uint32_t> faces_of(n, 0);
-  for (const Triangle& f : mesh.faces) ++faces_of[findRoot(parent, f[0])];
-  std::vector<std::int32_t> component_of_root(n, -1);
+  const Components parts = connectedComponents(n, mesh.faces);
+  std::vector<std::uint32_t> faces_of(parts.count, 0);
+  for (const Triangle& f : mesh.faces) ++faces_of[parts.label[f[0]]];
+  std::vector<std::int32_t> component_of(parts.count, -1);
   std::vector<std::vector<std::uint32_t>> components;  // face indices
   for (std::size_t fi = 0; fi < mesh.faces.size(); ++fi) {
-    const std::uint32_t root = findRoot(parent, mesh.faces[fi][0]);
-    if (faces_of[root] > tuning::kExactComponentFaces) continue;
-    if (component_of_root[root] < 0) {
-      component_of_root[root] = static_cast<std::int32_t>(components.size());
+    const std::uint32_t label = parts.label[mesh.faces[fi][0]];
+    if (faces_of[label] > tuning::kExactComponentFaces) continue;
+    if (component_of[label] < 0) {
+      component_of[label] = static_cast<std::int32_t>(components.size());
       components.emplace_back();
     }
-    components[static_cast<std::size_t>(component_of_root[root])].push_back(
+    components[static_cast<std::size_t>(component_of[label])].push_back(
         static_cast<std::uint32_t>(fi));
   }
   if (components.empty()) return nullptr;
